@@ -1,0 +1,9 @@
+//! # rlbook
+//!
+//! The mathematics behind the report on Robot Learning homework 2: least-squares
+//! learning of the Spinbot's inverse dynamics (Problem 2.1), Dynamic Movement
+//! Primitives on the double-link pendulum (Problem 2.2 a–e) and Probabilistic
+//! Movement Primitives (Problem 2.2 f–i). The crate does no I/O beyond parsing
+//! text it is handed; the `xtask` binary runs it and writes the book.
+
+pub mod imitation;
