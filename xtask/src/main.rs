@@ -1,0 +1,2 @@
+//! `cargo xtask`: builds the report.
+fn main() {}
