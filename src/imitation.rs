@@ -22,3 +22,16 @@ pub struct Demonstration {
     /// Accelerations per joint, rad/s².
     pub qdd: Vec<Vec<f64>>,
 }
+
+/// Several one-joint demonstrations on one shared uniform grid (the ProMP part).
+///
+/// `q[i][k]` is demonstration `i` at time `t[k]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoSet {
+    /// Time step in seconds.
+    pub dt: f64,
+    /// Time of every sample, s.
+    pub t: Vec<f64>,
+    /// Positions, one vector per demonstration.
+    pub q: Vec<Vec<f64>>,
+}
