@@ -1,2 +1,147 @@
-//! `cargo xtask`: builds the report.
-fn main() {}
+//! `cargo xtask`: runs every computation of the report and builds the book.
+//!
+//! `cargo xtask report` computes all results, writes figures, data and tables
+//! into `book/src/generated/`, and renders the book into `book/build/`.
+//! `cargo xtask mdbook-preprocessor` is the same preprocessor for the mdBook
+//! CLI (`mdbook serve book`). See `--help` of each command.
+
+mod book;
+mod math;
+mod outputs;
+mod placeholders;
+mod preprocess;
+mod stages;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "cargo xtask",
+    about = "Builds the Robot Learning homework 2 report",
+    version
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compute every result, write figures and tables into the book, and build it.
+    ///
+    /// On success the book is in book/build/ (index.html, print.html). On any
+    /// error nothing is written: the previous book stays as it was.
+    Report(ReportArgs),
+    /// The book's preprocessor, as the mdBook CLI runs it (declared in book/book.toml).
+    ///
+    /// Reads mdBook's JSON on standard input and writes the processed book to
+    /// standard output; `supports RENDERER` answers whether it supports a renderer.
+    MdbookPreprocessor {
+        #[command(subcommand)]
+        supports: Option<Supports>,
+    },
+    /// Simulate the Spinbot and write the data file the project ships.
+    SimulateSpinbot {
+        /// Where to write the data file.
+        #[arg(long, default_value = "data/spinbotdata.txt")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum Supports {
+    /// Exit 0 if the preprocessor supports this renderer.
+    Supports { renderer: String },
+}
+
+/// Options of `cargo xtask report`.
+#[derive(clap::Args)]
+pub struct ReportArgs {
+    /// The Spinbot data file for Problem 2.1 (12 rows × samples; the course's
+    /// own file is ../shared/reference/spinbotdata.txt).
+    #[arg(long, value_name = "PATH", default_value = "data/spinbotdata.txt")]
+    pub spinbot_data: PathBuf,
+    /// The book's directory.
+    #[arg(long, value_name = "DIR", default_value = "book")]
+    pub book: PathBuf,
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let outcome = match cli.command {
+        Command::Report(args) => in_workspace().and_then(|()| report(&args)),
+        Command::MdbookPreprocessor { supports } => mdbook_preprocessor(supports),
+        Command::SimulateSpinbot { out } => in_workspace().and_then(|()| simulate_spinbot(&out)),
+    };
+    if let Err(e) = outcome {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+/// Runs from the workspace root, so relative paths mean the same everywhere.
+fn in_workspace() -> Result<()> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .context("xtask lives inside the workspace")?;
+    std::env::set_current_dir(root).with_context(|| format!("entering {}", root.display()))
+}
+
+/// Times one stage and prints a line for it.
+pub fn stage<T>(name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    let start = Instant::now();
+    let value = f().with_context(|| format!("stage `{name}` failed"))?;
+    println!(
+        "{name:>24}  {:>8.1} ms",
+        start.elapsed().as_secs_f64() * 1e3
+    );
+    Ok(value)
+}
+
+fn report(args: &ReportArgs) -> Result<()> {
+    let start = Instant::now();
+    let mut out = outputs::Outputs::default();
+    stages::run_all(args, &mut out)?;
+    let results = out.results_json()?;
+    let mut files = out.into_files()?;
+    book::add_math_assets(&mut files);
+    let dirs = book::BookDirs::new(&args.book);
+    let index = stage("book", || book::write_and_build(&dirs, &files, results))?;
+    println!(
+        "{:>24}  {:>8.1} ms",
+        "total",
+        start.elapsed().as_secs_f64() * 1e3
+    );
+    println!(
+        "open {}",
+        std::fs::canonicalize(&index).unwrap_or(index).display()
+    );
+    Ok(())
+}
+
+fn mdbook_preprocessor(supports: Option<Supports>) -> Result<()> {
+    use mdbook_preprocessor::Preprocessor;
+    let pre = preprocess::ReportPreprocessor::from_disk();
+    if let Some(Supports::Supports { renderer }) = supports {
+        if pre
+            .supports_renderer(&renderer)
+            .map_err(|e| anyhow::anyhow!("{e}"))?
+        {
+            return Ok(());
+        }
+        bail!("renderer `{renderer}` is not supported");
+    }
+    let (ctx, book) =
+        mdbook_preprocessor::parse_input(std::io::stdin()).map_err(|e| anyhow::anyhow!("{e:#}"))?;
+    let book = pre.run(&ctx, book).map_err(|e| anyhow::anyhow!("{e:#}"))?;
+    serde_json::to_writer(std::io::stdout(), &book)?;
+    Ok(())
+}
+
+fn simulate_spinbot(out: &Path) -> Result<()> {
+    let _ = out;
+    bail!("the Spinbot simulator is not wired in yet")
+}

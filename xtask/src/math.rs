@@ -1,0 +1,123 @@
+//! LaTeX to MathML, at build time.
+//!
+//! Chapters write mathematics as `$...$` (inline) and `$$...$$` (display).
+//! This module finds those spans with pulldown-cmark's math extension (so
+//! dollar signs in code stay untouched) and replaces each by MathML rendered
+//! with `pulldown-latex`. The book then reads offline: no MathJax, no CDN.
+
+use anyhow::{Result, bail};
+use pulldown_cmark::{Event, Options, Parser};
+use pulldown_latex::config::DisplayMode;
+use pulldown_latex::{RenderConfig, Storage, push_mathml};
+
+/// Renders one LaTeX formula to a single line of MathML.
+///
+/// The text between tags is escaped so that the Markdown renderer, which sees
+/// the MathML as inline HTML, cannot read `*`, `_`, `|` and friends as
+/// emphasis or table cells.
+pub fn render(latex: &str, display: bool) -> Result<String> {
+    let storage = Storage::new();
+    let parser = pulldown_latex::Parser::new(latex, &storage);
+    let config = RenderConfig {
+        display_mode: if display {
+            DisplayMode::Block
+        } else {
+            DisplayMode::Inline
+        },
+        ..RenderConfig::default()
+    };
+    let events: Vec<_> = parser.collect();
+    if let Some(Err(e)) = events.iter().find(|e| e.is_err()) {
+        bail!("cannot render `{}`: {e}", latex.trim());
+    }
+    let mut mathml = String::new();
+    push_mathml(&mut mathml, events.into_iter(), config)?;
+    Ok(protect_from_markdown(&mathml.replace('\n', " ")))
+}
+
+/// Replaces Markdown-significant ASCII characters outside tags by entities.
+fn protect_from_markdown(html: &str) -> String {
+    let mut out = String::with_capacity(html.len());
+    let mut in_tag = false;
+    for c in html.chars() {
+        match c {
+            '<' => in_tag = true,
+            '>' => in_tag = false,
+            _ => {}
+        }
+        if !in_tag && c != '>' && "\\*_[]`~'\"-|$#!".contains(c) {
+            out.push_str(&format!("&#{};", c as u32));
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// Where a formula sits in a chapter's Markdown source.
+pub struct MathSpan {
+    /// Byte range of the whole span, delimiters included.
+    pub range: std::ops::Range<usize>,
+    /// The LaTeX between the delimiters.
+    pub latex: String,
+    /// `$$...$$` rather than `$...$`.
+    pub display: bool,
+}
+
+/// Every math span of a Markdown text, in order. Code spans and code blocks
+/// are skipped by the Markdown parser itself.
+pub fn spans(markdown: &str) -> Vec<MathSpan> {
+    let options = Options::ENABLE_MATH | Options::ENABLE_TABLES | Options::ENABLE_FOOTNOTES;
+    Parser::new_ext(markdown, options)
+        .into_offset_iter()
+        .filter_map(|(event, range)| match event {
+            Event::InlineMath(latex) => Some(MathSpan {
+                range,
+                latex: latex.to_string(),
+                display: false,
+            }),
+            Event::DisplayMath(latex) => Some(MathSpan {
+                range,
+                latex: latex.to_string(),
+                display: true,
+            }),
+            _ => None,
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_inline_and_display_math_but_not_code() {
+        let md = "A $x_1$ and `$y$`\n\n$$a*b$$\n\n```\n$z$\n```\n";
+        let s = spans(md);
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[0].latex, "x_1");
+        assert!(!s[0].display);
+        assert_eq!(s[1].latex, "a*b");
+        assert!(s[1].display);
+        assert_eq!(&md[s[1].range.clone()], "$$a*b$$");
+    }
+
+    #[test]
+    fn rendered_math_is_one_line_without_markdown_specials() {
+        let m = render(r"K_P = \tau^2 \alpha \beta", true).unwrap();
+        assert!(m.starts_with("<math"));
+        assert!(m.contains("display=\"block\""));
+        assert!(!m.contains('\n'));
+        let text: String = m
+            .split('<')
+            .map(|p| p.split_once('>').map_or(p, |x| x.1))
+            .collect();
+        assert!(!text.contains('_') && !text.contains('*'));
+    }
+
+    #[test]
+    fn bad_latex_is_an_error_naming_the_formula() {
+        let err = render(r"\frac{a}", false).unwrap_err().to_string();
+        assert!(err.contains(r"\frac{a}"), "{err}");
+    }
+}

@@ -1,0 +1,94 @@
+//! Everything a report run produces, held in memory until the run succeeds.
+//!
+//! Stages add results (for `results.json`), figures (SVG + CSV) and tables
+//! (Markdown) here; nothing touches the disk until every stage has finished,
+//! so a failed computation leaves the previous book as it was.
+
+use anyhow::{Context, Result};
+use rlbook::plot::Figure;
+use serde::Serialize;
+use serde_json::{Map, Value};
+use std::collections::BTreeMap;
+
+/// A figure's entry in `results.json` `figures`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FigureEntry {
+    pub id: String,
+    pub title: String,
+    /// Path of the SVG, relative to `book/src/generated/`.
+    pub svg: String,
+    /// Path of the CSV, relative to `book/src/generated/`.
+    pub csv: String,
+    /// The CSV's header, `t` first.
+    pub columns: Vec<String>,
+}
+
+/// The results, figures and files of one run.
+#[derive(Default)]
+pub struct Outputs {
+    results: Map<String, Value>,
+    figures: Vec<FigureEntry>,
+    files: BTreeMap<String, Vec<u8>>,
+}
+
+impl Outputs {
+    /// Puts a serializable value under `key` of `results.json`.
+    pub fn result(&mut self, key: &str, value: impl Serialize) -> Result<()> {
+        let value = serde_json::to_value(value).with_context(|| format!("serializing `{key}`"))?;
+        self.results.insert(key.to_string(), value);
+        Ok(())
+    }
+
+    /// Mutable access to a section of `results.json` (created empty if needed).
+    pub fn section(&mut self, key: &str) -> &mut Map<String, Value> {
+        let entry = self
+            .results
+            .entry(key.to_string())
+            .or_insert_with(|| Value::Object(Map::new()));
+        if !entry.is_object() {
+            *entry = Value::Object(Map::new());
+        }
+        entry.as_object_mut().expect("just made an object")
+    }
+
+    /// Renders a figure to `<id>.svg` and `<id>.csv` and lists it.
+    pub fn figure(&mut self, figure: &Figure) -> Result<()> {
+        let svg = figure
+            .to_svg()
+            .with_context(|| format!("figure `{}`", figure.id))?;
+        let mut columns = vec!["t".to_string()];
+        columns.extend(figure.columns.iter().map(|c| c.name.clone()));
+        let entry = FigureEntry {
+            id: figure.id.clone(),
+            title: figure.title.clone(),
+            svg: format!("{}.svg", figure.id),
+            csv: format!("{}.csv", figure.id),
+            columns,
+        };
+        self.file(&entry.svg, svg.into_bytes());
+        self.file(&entry.csv, figure.to_csv().into_bytes());
+        self.figures.push(entry);
+        Ok(())
+    }
+
+    /// Adds a file (a Markdown table, say) under `generated/`.
+    pub fn file(&mut self, name: &str, bytes: Vec<u8>) {
+        self.files.insert(name.to_string(), bytes);
+    }
+
+    /// The complete `results.json` value, figures included.
+    pub fn results_json(&self) -> Result<Value> {
+        let mut all = self.results.clone();
+        all.insert("figures".into(), serde_json::to_value(&self.figures)?);
+        Ok(Value::Object(all))
+    }
+
+    /// Every file to write under `generated/`, `results.json` included.
+    pub fn into_files(self) -> Result<BTreeMap<String, Vec<u8>>> {
+        let mut json = serde_json::to_string_pretty(&self.results_json()?)?;
+        json.push('\n');
+        let mut files = self.files;
+        files.insert("results.json".into(), json.into_bytes());
+        Ok(files)
+    }
+}

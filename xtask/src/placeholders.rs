@@ -1,0 +1,198 @@
+//! `{{res KEY FMT}}`: numbers from the computation, written into prose.
+//!
+//! Every number a chapter states comes from `results.json` through a
+//! placeholder, so prose cannot drift from the results. KEY is a dotted path
+//! (`spinbot.rmse.0`); FMT is `.N` (N decimals), `eN` (scientific, N
+//! decimals) or `sN` (N significant digits). A string value is inserted
+//! verbatim: that is how the code chooses the sentences that judge a result.
+
+use anyhow::{Result, anyhow, bail};
+use serde_json::Value;
+
+/// How a number is to be written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Format {
+    /// As short as round-trips (integers without a decimal point).
+    Shortest,
+    /// Fixed number of decimals.
+    Decimals(usize),
+    /// Scientific notation with this many decimals in the mantissa.
+    Scientific(usize),
+    /// This many significant digits, scientific only when very large or small.
+    Significant(usize),
+}
+
+impl Format {
+    /// Parses `.N`, `eN` or `sN`.
+    pub fn parse(spec: &str) -> Result<Format> {
+        let digits = |s: &str| {
+            s.parse::<usize>()
+                .map_err(|_| anyhow!("format `{spec}` is not one of .N, eN, sN"))
+        };
+        match spec.split_at_checked(1) {
+            Some((".", n)) => Ok(Format::Decimals(digits(n)?)),
+            Some(("e", n)) => Ok(Format::Scientific(digits(n)?)),
+            Some(("s", n)) if digits(n)? > 0 => Ok(Format::Significant(digits(n)?)),
+            _ => bail!("format `{spec}` is not one of .N, eN, sN (N ≥ 1 for sN)"),
+        }
+    }
+}
+
+/// Where the number will stand: prose (HTML) or inside a LaTeX formula.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Context {
+    Prose,
+    Math,
+}
+
+/// Looks a dotted path up in the results.
+pub fn lookup<'a>(results: &'a Value, key: &str) -> Result<&'a Value> {
+    let mut v = results;
+    for part in key.split('.') {
+        v = match v {
+            Value::Object(map) => map.get(part),
+            Value::Array(items) => part.parse::<usize>().ok().and_then(|i| items.get(i)),
+            _ => None,
+        }
+        .ok_or_else(|| anyhow!("results.json has no value `{key}` (no `{part}`)"))?;
+    }
+    Ok(v)
+}
+
+/// Writes a result value as text for the given context.
+pub fn render(value: &Value, format: Format, context: Context) -> Result<String> {
+    match value {
+        Value::String(s) => Ok(s.clone()),
+        Value::Bool(b) => Ok(if *b { "yes" } else { "no" }.to_string()),
+        Value::Number(n) => {
+            let x = n
+                .as_f64()
+                .ok_or_else(|| anyhow!("number {n} is not representable"))?;
+            Ok(number(x, format, context))
+        }
+        Value::Null => bail!("the value is null (not computed for this data)"),
+        Value::Array(_) | Value::Object(_) => {
+            bail!("the value is a list or a table, not a single number or text")
+        }
+    }
+}
+
+/// Formats one number; a negative number gets a true minus sign in prose.
+pub fn number(x: f64, format: Format, context: Context) -> String {
+    let (mantissa, exponent) = match format {
+        Format::Shortest => (format!("{x}"), None),
+        Format::Decimals(d) => (format!("{x:.d$}"), None),
+        Format::Scientific(d) => scientific(x, d),
+        Format::Significant(s) => {
+            let e = if x == 0.0 {
+                0
+            } else {
+                x.abs().log10().floor() as i32
+            };
+            if (-3..6).contains(&e) {
+                let d = (s as i32 - 1 - e).max(0) as usize;
+                (format!("{x:.d$}"), None)
+            } else {
+                scientific(x, s - 1)
+            }
+        }
+    };
+    match (context, exponent) {
+        (Context::Math, None) => mantissa,
+        (Context::Math, Some(e)) => format!(r"{mantissa} \times 10^{{{e}}}"),
+        (Context::Prose, None) => mantissa.replace('-', "−"),
+        (Context::Prose, Some(e)) => format!(
+            "{}&#8239;×&#8239;10<sup>{}</sup>",
+            mantissa.replace('-', "−"),
+            e.to_string().replace('-', "−")
+        ),
+    }
+}
+
+fn scientific(x: f64, decimals: usize) -> (String, Option<i32>) {
+    let s = format!("{x:.decimals$e}");
+    let (m, e) = s.split_once('e').expect("Rust writes an exponent");
+    let e: i32 = e.parse().expect("Rust writes an integer exponent");
+    if e == 0 {
+        (m.to_string(), None)
+    } else {
+        (m.to_string(), Some(e))
+    }
+}
+
+/// One `{{res ...}}` or `{{figure ...}}` directive found in a text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Directive {
+    pub range: std::ops::Range<usize>,
+    pub kind: String,
+    pub args: Vec<String>,
+}
+
+/// Finds our directives: `{{res ...}}`, `{{figure ...}}` (not mdBook's `{{#...}}`).
+pub fn directives(text: &str) -> Result<Vec<Directive>> {
+    let mut found = Vec::new();
+    let mut from = 0;
+    while let Some(start) = text[from..].find("{{").map(|i| i + from) {
+        let rest = &text[start + 2..];
+        let Some(end) = rest.find("}}") else { break };
+        let inner = rest[..end].trim();
+        let mut words = inner.split_whitespace();
+        let kind = words.next().unwrap_or("");
+        if matches!(kind, "res" | "figure" | "fig") {
+            found.push(Directive {
+                range: start..start + 2 + end + 2,
+                kind: kind.to_string(),
+                args: words.map(str::to_string).collect(),
+            });
+        }
+        from = start + 2 + end + 2;
+    }
+    Ok(found)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn formats() {
+        let p = Context::Prose;
+        assert_eq!(number(9.80665, Format::Decimals(2), p), "9.81");
+        assert_eq!(number(-0.5, Format::Decimals(1), p), "−0.5");
+        assert_eq!(number(300.0, Format::Shortest, p), "300");
+        assert_eq!(
+            number(0.000123, Format::Significant(2), Context::Math),
+            r"1.2 \times 10^{-4}"
+        );
+        assert_eq!(number(12.345, Format::Significant(3), p), "12.3");
+        assert_eq!(
+            number(2.5e4, Format::Scientific(1), p),
+            "2.5&#8239;×&#8239;10<sup>4</sup>"
+        );
+    }
+
+    #[test]
+    fn lookup_walks_objects_and_arrays() {
+        let r = json!({"spinbot": {"rmse": [1.5, 2.0]}});
+        assert_eq!(lookup(&r, "spinbot.rmse.1").unwrap(), &json!(2.0));
+        let err = lookup(&r, "spinbot.r2").unwrap_err().to_string();
+        assert!(err.contains("spinbot.r2"), "{err}");
+        assert!(render(&json!([1]), Format::Shortest, Context::Prose).is_err());
+    }
+
+    #[test]
+    fn bad_format_is_rejected() {
+        assert!(Format::parse(".3").is_ok());
+        assert!(Format::parse("x3").is_err());
+        assert!(Format::parse("s0").is_err());
+    }
+
+    #[test]
+    fn finds_directives_but_not_mdbook_links() {
+        let d = directives("a {{res x.y .2}} b {{#include f.rs}} {{figure dmp-q1}}").unwrap();
+        assert_eq!(d.len(), 2);
+        assert_eq!(d[0].args, vec!["x.y", ".2"]);
+        assert_eq!(d[1].kind, "figure");
+    }
+}

@@ -1,0 +1,223 @@
+//! The book's preprocessor: results into prose, figures into pages, LaTeX into MathML.
+//!
+//! It runs after mdBook's `links` preprocessor (so included files are already
+//! in place) and does three things to every chapter: fills `{{res ...}}`
+//! placeholders from `results.json`, turns `{{figure ID}}` into a numbered
+//! figure and `{{fig ID}}` into a "Figure N" link, and renders `$...$` and
+//! `$$...$$` to MathML. `cargo xtask report` registers it in-process; the
+//! mdBook CLI (`mdbook serve book`) runs the same code as
+//! `cargo xtask mdbook-preprocessor`, declared in `book/book.toml`.
+
+use crate::math;
+use crate::placeholders::{self, Context, Directive, Format};
+use anyhow::{Context as _, Result, anyhow, bail};
+use mdbook_preprocessor::book::{Book, Chapter};
+use mdbook_preprocessor::{Preprocessor, PreprocessorContext};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The preprocessor's name in `book.toml` (`[preprocessor.report]`).
+pub const NAME: &str = "report";
+
+/// Where the generated files live, relative to the book's `src`.
+pub const GENERATED: &str = "generated";
+
+/// Our preprocessor, holding the results when run in-process.
+pub struct ReportPreprocessor {
+    results: Option<Value>,
+}
+
+impl ReportPreprocessor {
+    /// With results computed in this process.
+    pub fn with_results(results: Value) -> Self {
+        ReportPreprocessor {
+            results: Some(results),
+        }
+    }
+
+    /// Reading `src/generated/results.json` of the book when run.
+    pub fn from_disk() -> Self {
+        ReportPreprocessor { results: None }
+    }
+}
+
+/// A figure as listed in `results.json` `figures`.
+#[derive(Debug, Clone, serde::Deserialize)]
+struct FigureEntry {
+    id: String,
+    title: String,
+    svg: String,
+    csv: String,
+}
+
+impl Preprocessor for ReportPreprocessor {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn run(
+        &self,
+        ctx: &PreprocessorContext,
+        mut book: Book,
+    ) -> mdbook_preprocessor::errors::Result<Book> {
+        let src = ctx.root.join(&ctx.config.book.src);
+        let results = match &self.results {
+            Some(r) => r.clone(),
+            None => {
+                let path = src.join(GENERATED).join("results.json");
+                let text = std::fs::read_to_string(&path).with_context(|| {
+                    format!(
+                        "cannot read {} (run `cargo xtask report` first)",
+                        path.display()
+                    )
+                })?;
+                serde_json::from_str(&text)
+                    .with_context(|| format!("{} is not valid JSON", path.display()))?
+            }
+        };
+        let figures: Vec<FigureEntry> = match results.get("figures") {
+            Some(f) => serde_json::from_value(f.clone()).context("results.json `figures`")?,
+            None => Vec::new(),
+        };
+        let figures: BTreeMap<String, FigureEntry> =
+            figures.into_iter().map(|f| (f.id.clone(), f)).collect();
+
+        // First pass: number the figures in reading order.
+        let mut numbers = BTreeMap::new();
+        book.for_each_chapter_mut(|ch| {
+            if let Ok(ds) = placeholders::directives(&ch.content) {
+                for d in ds.iter().filter(|d| d.kind == "figure") {
+                    if let Some(id) = d.args.first() {
+                        let n = numbers.len() + 1;
+                        numbers.entry(id.clone()).or_insert(n);
+                    }
+                }
+            }
+        });
+
+        let mut error = None;
+        book.for_each_chapter_mut(|ch| {
+            if error.is_some() {
+                return;
+            }
+            match process_chapter(ch, &src, &results, &figures, &numbers) {
+                Ok(content) => ch.content = content,
+                Err(e) => error = Some(e),
+            }
+        });
+        match error {
+            Some(e) => Err(e),
+            None => Ok(book),
+        }
+    }
+}
+
+/// Processes one chapter; errors name the chapter's file and line.
+fn process_chapter(
+    ch: &Chapter,
+    src: &Path,
+    results: &Value,
+    figures: &BTreeMap<String, FigureEntry>,
+    numbers: &BTreeMap<String, usize>,
+) -> Result<String> {
+    let file = ch
+        .source_path
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| ch.name.clone());
+    let original = ch
+        .source_path
+        .as_ref()
+        .and_then(|p| std::fs::read_to_string(src.join(p)).ok())
+        .unwrap_or_default();
+    let locate = |snippet: &str, offset: usize| -> String {
+        let line = original
+            .lines()
+            .position(|l| l.contains(snippet))
+            .map(|i| i + 1)
+            .unwrap_or_else(|| ch.content[..offset].lines().count().max(1));
+        format!("chapter `{}` ({}:{})", ch.name, file, line)
+    };
+
+    let text = &ch.content;
+    let math_spans = math::spans(text);
+    let in_math = |at: usize| math_spans.iter().any(|s| s.range.contains(&at));
+    let mut out = String::with_capacity(text.len());
+    let mut last = 0;
+    for d in placeholders::directives(text)? {
+        let snippet = &text[d.range.clone()];
+        let replacement = directive(&d, results, figures, numbers, in_math(d.range.start))
+            .map_err(|e| anyhow!("{}: `{}`: {e}", locate(snippet, d.range.start), snippet))?;
+        out.push_str(&text[last..d.range.start]);
+        out.push_str(&replacement);
+        last = d.range.end;
+    }
+    out.push_str(&text[last..]);
+
+    // Mathematics last, so numbers placed inside formulas are rendered too.
+    let mut rendered = String::with_capacity(out.len() * 2);
+    let mut last = 0;
+    for span in math::spans(&out) {
+        let mathml = math::render(&span.latex, span.display).map_err(|e| {
+            let first = span.latex.lines().next().unwrap_or("").trim();
+            anyhow!("{}: {e}", locate(first, span.range.start.min(text.len())))
+        })?;
+        rendered.push_str(&out[last..span.range.start]);
+        rendered.push_str(&mathml);
+        last = span.range.end;
+    }
+    rendered.push_str(&out[last..]);
+    Ok(rendered)
+}
+
+fn directive(
+    d: &Directive,
+    results: &Value,
+    figures: &BTreeMap<String, FigureEntry>,
+    numbers: &BTreeMap<String, usize>,
+    in_math: bool,
+) -> Result<String> {
+    match d.kind.as_str() {
+        "res" => {
+            let (key, format) = match d.args.as_slice() {
+                [key] => (key, Format::Shortest),
+                [key, spec] => (key, Format::parse(spec)?),
+                _ => bail!("expected {{{{res KEY}}}} or {{{{res KEY FMT}}}}"),
+            };
+            let value = placeholders::lookup(results, key)?;
+            let context = if in_math {
+                Context::Math
+            } else {
+                Context::Prose
+            };
+            placeholders::render(value, format, context)
+        }
+        "figure" | "fig" => {
+            let [id] = d.args.as_slice() else {
+                bail!("expected one figure id");
+            };
+            let fig = figures
+                .get(id)
+                .ok_or_else(|| anyhow!("no figure `{id}` was computed"))?;
+            let n = numbers
+                .get(id)
+                .ok_or_else(|| anyhow!("figure `{id}` is referenced but never shown"))?;
+            Ok(if d.kind == "fig" {
+                format!("[Figure {n}](#fig-{id})")
+            } else {
+                format!(
+                    "<figure id=\"fig-{id}\" class=\"report-figure\">\n\
+                     <img src=\"{GENERATED}/{svg}\" alt=\"{title}\">\n\
+                     <figcaption><strong>Figure {n}.</strong> {title} \
+                     <a class=\"figure-data\" href=\"{GENERATED}/{csv}\">(data, CSV)</a></figcaption>\n\
+                     </figure>\n",
+                    svg = fig.svg,
+                    csv = fig.csv,
+                    title = fig.title,
+                )
+            })
+        }
+        other => bail!("unknown directive `{other}`"),
+    }
+}
