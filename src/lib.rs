@@ -7,3 +7,4 @@
 //! text it is handed; the `xtask` binary runs it and writes the book.
 
 pub mod imitation;
+pub mod numpy;
