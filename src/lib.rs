@@ -8,3 +8,4 @@
 
 pub mod imitation;
 pub mod numpy;
+pub mod spline;
