@@ -176,3 +176,166 @@ pub fn multi_demos_with_draws() -> (DemoSet, Vec<DemoDraw>) {
         .collect();
     (DemoSet { dt: DT, t, q }, draws)
 }
+
+/// The numbers the book's chapter "How the demonstrations are made" states,
+/// each used there as `{{res imitation.KEY}}`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ImitationReport {
+    /// Points of either grid (1499).
+    pub grid_len: usize,
+    /// `(3 - 2 dt) / dt` as NumPy computes it; its ceiling is the DMP grid's length.
+    pub dmp_length_quotient: f64,
+    /// First grid time, s.
+    pub t_first: f64,
+    /// Time at index 1150 (the ProMP via point), s.
+    pub t_1150: f64,
+    /// Spline knots per demonstration (505).
+    pub n_knots: usize,
+    /// Knots on the sine part (501).
+    pub n_sine_knots: usize,
+    /// Start of the sine part, s.
+    pub sine_start: f64,
+    /// End of the sine part, s.
+    pub sine_end: f64,
+    /// Smallest and largest position of joint 1 in the single demo (the
+    /// spline overshoots in the long gaps), rad.
+    pub single_q1_min: f64,
+    /// See `single_q1_min`.
+    pub single_q1_max: f64,
+    /// Largest |qd| of joint 1 in the single demo, rad/s.
+    pub single_qd1_max_abs: f64,
+    /// Largest |qdd| of joint 1 in the single demo, rad/s².
+    pub single_qdd1_max_abs: f64,
+    /// Number of ProMP demonstrations (45).
+    pub n_demos: usize,
+    /// Seed of the legacy generator (10).
+    pub seed: u32,
+    /// The first two frequency normals and the first offset normal.
+    pub z_freq_1: f64,
+    /// See `z_freq_1`.
+    pub z_freq_2: f64,
+    /// The 46th normal of the stream: demo 1's offset normal.
+    pub z_offset_1: f64,
+    /// Demo 1's frequency, Hz, and offset, rad.
+    pub freq_1: f64,
+    /// See `freq_1`.
+    pub offset_1: f64,
+    /// Range of the 45 frequencies, Hz.
+    pub freq_min: f64,
+    /// See `freq_min`.
+    pub freq_max: f64,
+    /// Range of the 45 offsets, rad.
+    pub offset_min: f64,
+    /// See `offset_min`.
+    pub offset_max: f64,
+    /// Range of all ProMP demonstration positions, rad.
+    pub promp_q_min: f64,
+    /// See `promp_q_min`.
+    pub promp_q_max: f64,
+    /// Largest error on the grid of the spline through the course's knots
+    /// when the values come from the cubic `0.5 - t + 0.25 t³`.
+    pub cubic_reproduction_error: f64,
+}
+
+fn min_max(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    values
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        })
+}
+
+fn max_abs(values: &[f64]) -> f64 {
+    values.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// Computes every number of [`ImitationReport`].
+#[must_use]
+pub fn report() -> ImitationReport {
+    let single = single_demo();
+    let (set, draws) = multi_demos_with_draws();
+    let t = &single.t;
+    let x = knots(t);
+    let (single_q1_min, single_q1_max) = min_max(single.q[0].iter().copied());
+    let (freq_min, freq_max) = min_max(draws.iter().map(|d| d.freq));
+    let (offset_min, offset_max) = min_max(draws.iter().map(|d| d.offset));
+    let (promp_q_min, promp_q_max) = min_max(set.q.iter().flatten().copied());
+    let cubic = |t: f64| 0.5 - t + 0.25 * t * t * t;
+    let y: Vec<f64> = x.iter().map(|&v| cubic(v)).collect();
+    let spline = CubicSpline::not_a_knot(&x, &y).expect("the course's knots are valid");
+    let cubic_reproduction_error = t
+        .iter()
+        .map(|&v| (spline.eval(v).expect("inside the knots") - cubic(v)).abs())
+        .fold(0.0, f64::max);
+    ImitationReport {
+        grid_len: t.len(),
+        dmp_length_quotient: (3.0 - DT - DT) / DT,
+        t_first: t[0],
+        t_1150: t[1150],
+        n_knots: x.len(),
+        n_sine_knots: SINE_LAST - SINE_FIRST + 1,
+        sine_start: t[SINE_FIRST],
+        sine_end: t[SINE_LAST],
+        single_q1_min,
+        single_q1_max,
+        single_qd1_max_abs: max_abs(&single.qd[0]),
+        single_qdd1_max_abs: max_abs(&single.qdd[0]),
+        n_demos: draws.len(),
+        seed: SEED,
+        z_freq_1: draws[0].z_freq,
+        z_freq_2: draws[1].z_freq,
+        z_offset_1: draws[0].z_offset,
+        freq_1: draws[0].freq,
+        offset_1: draws[0].offset,
+        freq_min,
+        freq_max,
+        offset_min,
+        offset_max,
+        promp_q_min,
+        promp_q_max,
+        cubic_reproduction_error,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shapes_and_ends() {
+        let d = single_demo();
+        assert_eq!(d.t.len(), 1499);
+        for v in d.q.iter().chain(&d.qd).chain(&d.qdd) {
+            assert_eq!(v.len(), 1499);
+        }
+        assert_eq!(d.q[0][0], -PI);
+        assert!((d.q[0][1498] - 0.3).abs() < 1e-15);
+        assert!((d.q[1][1498] + 0.8).abs() < 1e-15);
+        let set = multi_demos();
+        assert_eq!(set.q.len(), N_DEMOS);
+        assert!(set.q.iter().all(|q| q.len() == 1499));
+        assert_eq!(set.t, d.t);
+    }
+
+    #[test]
+    fn draws_follow_the_stream_order() {
+        let draws = demo_draws();
+        let mut rs = RandomState::new(SEED);
+        let stream: Vec<f64> = (0..2 * N_DEMOS).map(|_| rs.standard_normal()).collect();
+        for (i, d) in draws.iter().enumerate() {
+            assert_eq!(d.z_freq, stream[i]);
+            assert_eq!(d.z_offset, stream[N_DEMOS + i]);
+        }
+    }
+
+    #[test]
+    fn report_numbers() {
+        let r = report();
+        assert_eq!((r.grid_len, r.n_knots, r.n_sine_knots), (1499, 505, 501));
+        assert_eq!(r.t_1150, 2.302);
+        assert_eq!((r.sine_start, r.sine_end), (1.002, 2.002));
+        assert!(r.cubic_reproduction_error < 1e-12);
+        assert!(r.single_q1_min < -PI && r.single_q1_max > 1.0);
+        assert!(r.freq_min > 1.8 && r.freq_max < 2.2);
+    }
+}

@@ -9,3 +9,8 @@
 pub mod imitation;
 pub mod numpy;
 pub mod spline;
+
+/// The book's appendix on the demonstrations; its code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/demonstrations.md")]
+pub struct DemonstrationsChapter;
