@@ -73,7 +73,7 @@ fn knots(time: &[f64]) -> Vec<f64> {
 }
 
 /// The not-a-knot cubic through `x` with values `start` (twice),
-/// `middle`, `end` (twice), evaluated on `time`.
+/// `middle`, `end` (twice), evaluated on `time` (inside the knots).
 fn spline_on(x: &[f64], start: f64, middle: &[f64], end: f64, time: &[f64]) -> Vec<f64> {
     let mut y = vec![start, start];
     y.extend_from_slice(middle);
@@ -115,9 +115,7 @@ pub fn single_demo() -> Demonstration {
     let x = knots(&t);
     let n = t.len();
     let q1 = spline_on(&x, -PI, &sine_part(&t, 2.0), 0.3, &t);
-    let q2 = CubicSpline::not_a_knot(&[0.0, DT, t[n - 2], t[n - 1]], &[0.0, 0.0, -0.8, -0.8])
-        .and_then(|s| s.eval_many(&t))
-        .expect("four increasing knots covering the grid");
+    let q2 = spline_on(&[0.0, DT, t[n - 2], t[n - 1]], 0.0, &[], -0.8, &t);
     let q = vec![q1, q2];
     let qd: Vec<Vec<f64>> = q.iter().map(|v| forward_difference(v, DT)).collect();
     let qdd = qd.iter().map(|v| forward_difference(v, DT)).collect();

@@ -150,12 +150,6 @@ impl CubicSpline {
         })
     }
 
-    /// The knots.
-    #[must_use]
-    pub fn knots(&self) -> &[f64] {
-        &self.x
-    }
-
     /// Value of the spline at `x`.
     ///
     /// # Errors
