@@ -7,4 +7,11 @@
 //! text it is handed; the `xtask` binary runs it and writes the book.
 
 pub mod imitation;
+pub mod numpy;
 pub mod plot;
+pub mod spline;
+
+/// The book's appendix on the demonstrations; its code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/demonstrations.md")]
+pub struct DemonstrationsChapter;
