@@ -117,7 +117,8 @@ pub fn write_and_build(
     fs::rename(&new_generated, &generated)
         .with_context(|| format!("putting {} in place", generated.display()))?;
 
-    let new_build = stage.join("build.new");
+    // mdBook resolves a relative build directory against the book's root.
+    let new_build = std::path::absolute(stage.join("build.new"))?;
     match build(&dirs.root, &new_build, results) {
         Ok(()) => {
             let build = dirs.build();
