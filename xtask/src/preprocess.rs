@@ -221,3 +221,56 @@ fn directive(
         other => bail!("unknown directive `{other}`"),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn run(content: &str) -> Result<String> {
+        let ch = Chapter::new("Test chapter", content.to_string(), "test.md", vec![]);
+        let figures = BTreeMap::from([(
+            "f1".to_string(),
+            FigureEntry {
+                id: "f1".into(),
+                title: "A figure".into(),
+                svg: "f1.svg".into(),
+                csv: "f1.csv".into(),
+            },
+        )]);
+        let numbers = BTreeMap::from([("f1".to_string(), 3)]);
+        let results = json!({"a": {"x": 0.000123, "s": "fine"}});
+        process_chapter(&ch, Path::new("/nonexistent"), &results, &figures, &numbers)
+    }
+
+    #[test]
+    fn fills_numbers_in_prose_and_in_math() {
+        let out = run("x is {{res a.x s2}}, $x = {{res a.x s2}}$; {{res a.s}}.").unwrap();
+        assert!(out.starts_with("x is 1.2&#8239;×&#8239;10<sup>−4</sup>, <math"), "{out}");
+        assert!(out.contains("<mn>1.2</mn>"), "{out}");
+        assert!(out.ends_with("; fine."), "{out}");
+    }
+
+    #[test]
+    fn unknown_placeholder_names_chapter_and_line() {
+        let err = run("one\ntwo\nthree {{res a.nope}}\n").unwrap_err().to_string();
+        assert!(err.contains("chapter `Test chapter` (test.md:3)"), "{err}");
+        assert!(err.contains("a.nope"), "{err}");
+    }
+
+    #[test]
+    fn figures_are_numbered_and_referenced() {
+        let out = run("See {{fig f1}}.\n\n{{figure f1}}\n").unwrap();
+        assert!(out.contains("See [Figure 3](#fig-f1)."), "{out}");
+        assert!(out.contains("<figure id=\"fig-f1\""), "{out}");
+        assert!(out.contains("<strong>Figure 3.</strong> A figure"), "{out}");
+        let err = run("{{figure nope}}").unwrap_err().to_string();
+        assert!(err.contains("no figure `nope`"), "{err}");
+    }
+
+    #[test]
+    fn bad_latex_names_chapter_and_line() {
+        let err = run("a\n\n$$\n\\frac{1}\n$$\n").unwrap_err().to_string();
+        assert!(err.contains("(test.md:"), "{err}");
+    }
+}
