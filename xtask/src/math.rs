@@ -54,6 +54,20 @@ fn protect_from_markdown(html: &str) -> String {
     out
 }
 
+/// Removes a `\label{name}` from a formula, returning the formula and the name.
+pub fn take_label(latex: &str) -> (String, Option<String>) {
+    let Some(start) = latex.find("\\label{") else {
+        return (latex.to_string(), None);
+    };
+    let rest = &latex[start + 7..];
+    let Some(end) = rest.find('}') else {
+        return (latex.to_string(), None);
+    };
+    let label = rest[..end].trim().to_string();
+    let formula = format!("{}{}", &latex[..start], &rest[end + 1..]);
+    (formula, Some(label))
+}
+
 /// Where a formula sits in a chapter's Markdown source.
 pub struct MathSpan {
     /// Byte range of the whole span, delimiters included.
@@ -113,6 +127,15 @@ mod tests {
             .map(|p| p.split_once('>').map_or(p, |x| x.1))
             .collect();
         assert!(!text.contains('_') && !text.contains('*'));
+    }
+
+    #[test]
+    fn labels_are_taken_out() {
+        assert_eq!(
+            take_label(r"a = b \label{pd-form} + c"),
+            ("a = b  + c".to_string(), Some("pd-form".to_string()))
+        );
+        assert_eq!(take_label("a"), ("a".to_string(), None));
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! It runs after mdBook's `links` preprocessor (so included files are already
 //! in place) and does three things to every chapter: fills `{{res ...}}`
 //! placeholders from `results.json`, turns `{{figure ID}}` into a numbered
-//! figure and `{{fig ID}}` into a "Figure N" link, and renders `$...$` and
+//! figure and `{{fig ID}}` into a "Figure N" link, numbers display equations
+//! that carry `\label{NAME}` (referenced as `{{eq NAME}}`), and renders `$...$` and
 //! `$$...$$` to MathML. `cargo xtask report` registers it in-process; the
 //! mdBook CLI (`mdbook serve book`) runs the same code as
 //! `cargo xtask mdbook-preprocessor`, declared in `book/book.toml`.
@@ -83,25 +84,14 @@ impl Preprocessor for ReportPreprocessor {
         let figures: BTreeMap<String, FigureEntry> =
             figures.into_iter().map(|f| (f.id.clone(), f)).collect();
 
-        // First pass: number the figures in reading order.
-        let mut numbers = BTreeMap::new();
-        book.for_each_chapter_mut(|ch| {
-            if let Ok(ds) = placeholders::directives(&ch.content) {
-                for d in ds.iter().filter(|d| d.kind == "figure") {
-                    if let Some(id) = d.args.first() {
-                        let n = numbers.len() + 1;
-                        numbers.entry(id.clone()).or_insert(n);
-                    }
-                }
-            }
-        });
+        let labels = Labels::collect(&mut book);
 
         let mut error = None;
         book.for_each_chapter_mut(|ch| {
             if error.is_some() {
                 return;
             }
-            match process_chapter(ch, &src, &results, &figures, &numbers) {
+            match process_chapter(ch, &src, &results, &figures, &labels) {
                 Ok(content) => ch.content = content,
                 Err(e) => error = Some(e),
             }
@@ -119,8 +109,9 @@ fn process_chapter(
     src: &Path,
     results: &Value,
     figures: &BTreeMap<String, FigureEntry>,
-    numbers: &BTreeMap<String, usize>,
+    labels: &Labels,
 ) -> Result<String> {
+    let here = chapter_path(ch);
     let file = ch
         .source_path
         .as_ref()
@@ -147,7 +138,7 @@ fn process_chapter(
     let mut last = 0;
     for d in placeholders::directives(text)? {
         let snippet = &text[d.range.clone()];
-        let replacement = directive(&d, results, figures, numbers, in_math(d.range.start))
+        let replacement = directive(&d, results, figures, labels, &here, in_math(d.range.start))
             .map_err(|e| anyhow!("{}: `{}`: {e}", locate(snippet, d.range.start), snippet))?;
         out.push_str(&text[last..d.range.start]);
         out.push_str(&replacement);
@@ -159,10 +150,27 @@ fn process_chapter(
     let mut rendered = String::with_capacity(out.len() * 2);
     let mut last = 0;
     for span in math::spans(&out) {
-        let mathml = math::render(&span.latex, span.display).map_err(|e| {
+        let (latex, label) = math::take_label(&span.latex);
+        let mathml = math::render(&latex, span.display).map_err(|e| {
             let first = span.latex.lines().next().unwrap_or("").trim();
             anyhow!("{}: {e}", locate(first, span.range.start.min(text.len())))
         })?;
+        let mathml = match label {
+            Some(label) if span.display => {
+                let (number, _) = labels.equations.get(&label).ok_or_else(|| {
+                    anyhow!("{}: equation `{label}` was not numbered", locate(&label, 0))
+                })?;
+                format!(
+                    "<span class=\"equation\" id=\"eq-{label}\">{mathml}\
+                     <span class=\"equation-number\">({number})</span></span>"
+                )
+            }
+            Some(label) => bail!(
+                "{}: `\\label{{{label}}}` only numbers display math ($$...$$)",
+                locate(&label, 0)
+            ),
+            None => mathml,
+        };
         rendered.push_str(&out[last..span.range.start]);
         rendered.push_str(&mathml);
         last = span.range.end;
@@ -171,11 +179,73 @@ fn process_chapter(
     Ok(rendered)
 }
 
+/// Figure and equation numbers of the whole book, found before any chapter
+/// is rewritten so that references may point forwards and across chapters.
+#[derive(Debug, Default)]
+struct Labels {
+    /// Figure id → (number, chapter path).
+    figures: BTreeMap<String, (usize, String)>,
+    /// Equation label → (number such as `2.3`, chapter path).
+    equations: BTreeMap<String, (String, String)>,
+}
+
+impl Labels {
+    /// Numbers figures through the book and equations per chapter, in reading order.
+    fn collect(book: &mut Book) -> Labels {
+        let mut labels = Labels::default();
+        book.for_each_chapter_mut(|ch| {
+            let path = chapter_path(ch);
+            if let Ok(ds) = placeholders::directives(&ch.content) {
+                for d in ds.iter().filter(|d| d.kind == "figure") {
+                    if let Some(id) = d.args.first() {
+                        let n = labels.figures.len() + 1;
+                        labels
+                            .figures
+                            .entry(id.clone())
+                            .or_insert((n, path.clone()));
+                    }
+                }
+            }
+            let prefix = ch
+                .number
+                .as_ref()
+                .and_then(|n| n.first())
+                .map(|n| format!("{n}."))
+                .unwrap_or_default();
+            let mut k = 0;
+            for span in math::spans(&ch.content).iter().filter(|s| s.display) {
+                if let (_, Some(label)) = math::take_label(&span.latex) {
+                    k += 1;
+                    labels
+                        .equations
+                        .entry(label)
+                        .or_insert((format!("{prefix}{k}"), path.clone()));
+                }
+            }
+        });
+        labels
+    }
+}
+
+/// The chapter's source path as mdBook links it (`dmp.md`).
+fn chapter_path(ch: &Chapter) -> String {
+    ch.source_path
+        .as_ref()
+        .map(|p| p.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// A link target for an anchor in `chapter`, seen from chapter `here`.
+fn link_to<'a>(chapter: &'a str, here: &str) -> &'a str {
+    if chapter == here { "" } else { chapter }
+}
+
 fn directive(
     d: &Directive,
     results: &Value,
     figures: &BTreeMap<String, FigureEntry>,
-    numbers: &BTreeMap<String, usize>,
+    labels: &Labels,
+    here: &str,
     in_math: bool,
 ) -> Result<String> {
     match d.kind.as_str() {
@@ -200,11 +270,12 @@ fn directive(
             let fig = figures
                 .get(id)
                 .ok_or_else(|| anyhow!("no figure `{id}` was computed"))?;
-            let n = numbers
+            let (n, chapter) = labels
+                .figures
                 .get(id)
                 .ok_or_else(|| anyhow!("figure `{id}` is referenced but never shown"))?;
             Ok(if d.kind == "fig" {
-                format!("[Figure {n}](#fig-{id})")
+                format!("[Figure {n}]({}#fig-{id})", link_to(chapter, here))
             } else {
                 format!(
                     "<figure id=\"fig-{id}\" class=\"report-figure\">\n\
@@ -217,6 +288,19 @@ fn directive(
                     title = fig.title,
                 )
             })
+        }
+        "eq" => {
+            let [label] = d.args.as_slice() else {
+                bail!("expected one equation label");
+            };
+            let (number, chapter) = labels
+                .equations
+                .get(label)
+                .ok_or_else(|| anyhow!("no equation is labelled `{label}`"))?;
+            Ok(format!(
+                "[Eq. ({number})]({}#eq-{label})",
+                link_to(chapter, here)
+            ))
         }
         other => bail!("unknown directive `{other}`"),
     }
@@ -238,22 +322,39 @@ mod tests {
                 csv: "f1.csv".into(),
             },
         )]);
-        let numbers = BTreeMap::from([("f1".to_string(), 3)]);
+        let labels = Labels {
+            figures: BTreeMap::from([("f1".to_string(), (3, "test.md".to_string()))]),
+            equations: BTreeMap::from([
+                (
+                    "pd".to_string(),
+                    ("2.1".to_string(), "other.md".to_string()),
+                ),
+                (
+                    "here".to_string(),
+                    ("1.4".to_string(), "test.md".to_string()),
+                ),
+            ]),
+        };
         let results = json!({"a": {"x": 0.000123, "s": "fine"}});
-        process_chapter(&ch, Path::new("/nonexistent"), &results, &figures, &numbers)
+        process_chapter(&ch, Path::new("/nonexistent"), &results, &figures, &labels)
     }
 
     #[test]
     fn fills_numbers_in_prose_and_in_math() {
         let out = run("x is {{res a.x s2}}, $x = {{res a.x s2}}$; {{res a.s}}.").unwrap();
-        assert!(out.starts_with("x is 1.2&#8239;×&#8239;10<sup>−4</sup>, <math"), "{out}");
+        assert!(
+            out.starts_with("x is 1.2&#8239;×&#8239;10<sup>−4</sup>, <math"),
+            "{out}"
+        );
         assert!(out.contains("<mn>1.2</mn>"), "{out}");
         assert!(out.ends_with("; fine."), "{out}");
     }
 
     #[test]
     fn unknown_placeholder_names_chapter_and_line() {
-        let err = run("one\ntwo\nthree {{res a.nope}}\n").unwrap_err().to_string();
+        let err = run("one\ntwo\nthree {{res a.nope}}\n")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("chapter `Test chapter` (test.md:3)"), "{err}");
         assert!(err.contains("a.nope"), "{err}");
     }
@@ -266,6 +367,22 @@ mod tests {
         assert!(out.contains("<strong>Figure 3.</strong> A figure"), "{out}");
         let err = run("{{figure nope}}").unwrap_err().to_string();
         assert!(err.contains("no figure `nope`"), "{err}");
+    }
+
+    #[test]
+    fn equations_are_numbered_and_referenced_across_chapters() {
+        let out = run("As {{eq pd}} says:\n\n$$ a = b \\label{here} $$\n").unwrap();
+        assert!(out.contains("As [Eq. (2.1)](other.md#eq-pd) says"), "{out}");
+        assert!(
+            out.contains("<span class=\"equation\" id=\"eq-here\"><math"),
+            "{out}"
+        );
+        assert!(
+            out.contains("<span class=\"equation-number\">(1.4)</span>"),
+            "{out}"
+        );
+        let err = run("{{eq nope}}").unwrap_err().to_string();
+        assert!(err.contains("no equation is labelled `nope`"), "{err}");
     }
 
     #[test]

@@ -17,6 +17,8 @@ pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
             serde_json::json!({ "crate_version": env!("CARGO_PKG_VERSION") }),
         )
     })?;
-    stage("demonstrations", || out.result("imitation", rlbook::imitation::report()))?;
+    stage("demonstrations", || {
+        out.result("imitation", rlbook::imitation::report())
+    })?;
     Ok(())
 }
