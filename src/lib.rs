@@ -8,4 +8,5 @@
 
 pub mod imitation;
 pub mod numpy;
+pub mod promp;
 pub mod spline;

@@ -1,0 +1,144 @@
+//! Probabilistic Movement Primitives (Problem 2.2 f–i).
+//!
+//! A ProMP is a Gaussian over the weights `w` of a basis-function model
+//! `y(t) = φ(t)ᵀ w`, and so a Gaussian over trajectories. This module builds
+//! the homework's normalized RBF basis ([`basis`], question f), learns the
+//! weight distribution from demonstrations ([`model`], g and h), conditions it
+//! on a via point and samples from it ([`model`], i), and computes everything
+//! the chapter reports ([`report`]).
+
+pub mod basis;
+pub mod model;
+pub mod report;
+
+use std::fmt;
+
+pub use basis::{HOMEWORK_BANDWIDTH, ProMpBasis};
+pub use model::{At, ProMp, fit_weights};
+pub use report::{BasisSeries, ConditioningSummary, FitSummary, ProMpReport, homework};
+
+/// What can go wrong building, fitting, conditioning or sampling a ProMP.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProMpError {
+    /// The time grid has no points.
+    EmptyGrid,
+    /// A value that must be finite is not (the argument names which).
+    NonFinite(&'static str),
+    /// A basis needs at least one function.
+    NoBasisFunctions,
+    /// The RBF bandwidth must be a positive finite number of seconds.
+    BadBandwidth(f64),
+    /// The sample covariance (ddof = 1) needs at least two demonstrations.
+    TooFewDemos(usize),
+    /// A demonstration's length differs from the basis' time grid.
+    DemoLength {
+        /// 0-based index of the demonstration.
+        demo: usize,
+        /// Its number of samples.
+        len: usize,
+        /// The grid's number of points.
+        expected: usize,
+    },
+    /// The demonstrations' time grid is not the basis' grid.
+    GridMismatch {
+        /// First index where the grids differ.
+        index: usize,
+    },
+    /// Least squares needs at least as many time points as basis functions.
+    TooFewSamples {
+        /// Grid points.
+        samples: usize,
+        /// Basis functions.
+        basis: usize,
+    },
+    /// `Φ` has (numerically) dependent columns: the weights are not determined.
+    RankDeficient,
+    /// A vector or matrix has the wrong size.
+    DimensionMismatch {
+        /// What was passed.
+        what: &'static str,
+        /// Its size.
+        got: usize,
+        /// The size the basis needs.
+        expected: usize,
+    },
+    /// A grid index past the end of the grid.
+    IndexOutOfRange {
+        /// The index given.
+        index: usize,
+        /// The grid's length.
+        len: usize,
+    },
+    /// An observation variance must be finite and non-negative.
+    BadVariance(f64),
+    /// A covariance must be symmetric.
+    NotSymmetric,
+    /// A covariance must be positive semi-definite (up to round-off).
+    NotPositiveSemidefinite {
+        /// Its most negative eigenvalue.
+        min_eigenvalue: f64,
+    },
+    /// Conditioning with zero observation variance where the prior variance
+    /// is also zero: `Σ_y* + φᵀΣφ = 0`, the update is 0/0.
+    DegenerateConditioning,
+}
+
+impl fmt::Display for ProMpError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::EmptyGrid => write!(f, "the time grid is empty"),
+            Self::NonFinite(what) => write!(f, "{what} contains a non-finite value"),
+            Self::NoBasisFunctions => write!(f, "a ProMP basis needs at least one function"),
+            Self::BadBandwidth(b) => {
+                write!(f, "RBF bandwidth must be positive and finite, got {b}")
+            }
+            Self::TooFewDemos(n) => write!(
+                f,
+                "the sample covariance needs at least 2 demonstrations, got {n}"
+            ),
+            Self::DemoLength {
+                demo,
+                len,
+                expected,
+            } => write!(
+                f,
+                "demonstration {demo} has {len} samples, the time grid has {expected}"
+            ),
+            Self::GridMismatch { index } => write!(
+                f,
+                "the demonstrations' time grid differs from the basis' grid at index {index}"
+            ),
+            Self::TooFewSamples { samples, basis } => write!(
+                f,
+                "least squares with {basis} basis functions needs at least {basis} time points, got {samples}"
+            ),
+            Self::RankDeficient => write!(
+                f,
+                "the basis matrix is rank deficient: the weights are not determined"
+            ),
+            Self::DimensionMismatch {
+                what,
+                got,
+                expected,
+            } => write!(f, "{what} has size {got}, expected {expected}"),
+            Self::IndexOutOfRange { index, len } => {
+                write!(f, "time index {index} is outside the grid of {len} points")
+            }
+            Self::BadVariance(v) => write!(
+                f,
+                "an observation variance must be finite and non-negative, got {v}"
+            ),
+            Self::NotSymmetric => write!(f, "the covariance matrix is not symmetric"),
+            Self::NotPositiveSemidefinite { min_eigenvalue } => write!(
+                f,
+                "the covariance matrix is not positive semi-definite (eigenvalue {min_eigenvalue})"
+            ),
+            Self::DegenerateConditioning => write!(
+                f,
+                "cannot condition on an exact observation where the prior variance is zero"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ProMpError {}

@@ -1,0 +1,471 @@
+//! Everything the ProMP chapter reports (Problem 2.2 f–i), in one pure function.
+//!
+//! [`homework`] builds the N = 30 basis (f), learns ProMPs with N = 30, 20
+//! and 10 basis functions and measures how well each reproduces the 45
+//! demonstrations (g, h), and conditions the N = 30 ProMP on the via point
+//! y* = 3 at index 1150 (t = 2.302 s) with variance 0.0002, sampling 10
+//! trajectories from the result (i). The returned [`ProMpReport`] serializes
+//! to the chapter's `{{res promp.…}}` keys; its field names are stable.
+
+use serde::Serialize;
+
+use super::{At, ProMp, ProMpBasis, ProMpError, fit_weights};
+use crate::imitation::DemoSet;
+
+/// Basis sizes of questions g and h, in the order reported.
+pub const HOMEWORK_BASIS_SIZES: [usize; 3] = [30, 20, 10];
+/// Grid index of the via point (question i); t = 2.302 s on the course grid.
+pub const VIA_INDEX: usize = 1150;
+/// Via-point position y*.
+pub const VIA_POSITION: f64 = 3.0;
+/// Via-point variance Σ_y*.
+pub const VIA_VARIANCE: f64 = 0.0002;
+/// Number of trajectories sampled from the conditioned ProMP.
+pub const N_SAMPLES: usize = 10;
+
+/// The whole chapter's numbers and series. Keys under `promp.` in results.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProMpReport {
+    /// Time grid, s (`t` column of every figure).
+    pub t: Vec<f64>,
+    /// Number of demonstrations.
+    pub n_demos: usize,
+    /// The demonstrations, `demos[i][k]` (columns `demo_1 …` of the fit figures), rad.
+    pub demos: Vec<Vec<f64>>,
+    /// RBF bandwidth b, s.
+    pub bandwidth: f64,
+    /// Median time between successive turning points of a demonstration, s:
+    /// the finest feature the basis has to resolve.
+    pub demo_half_period: f64,
+    /// Question f: the N = 30 basis.
+    pub basis: BasisSeries,
+    /// Questions g: the fit with N = 30.
+    pub n30: FitSummary,
+    /// Question h: the fit with N = 20.
+    pub n20: FitSummary,
+    /// Question h: the fit with N = 10.
+    pub n10: FitSummary,
+    /// `n10.rmse / n30.rmse`.
+    pub rmse_ratio_10_to_30: f64,
+    /// Question h: the comparison of the three fits, chosen from the numbers.
+    pub h_analysis: String,
+    /// Question i: the via-point conditioning.
+    pub conditioning: ConditioningSummary,
+}
+
+/// The basis functions as series (figure `promp-basis`).
+#[derive(Debug, Clone, Serialize)]
+pub struct BasisSeries {
+    /// Number of functions N.
+    pub n: usize,
+    /// Centres c_j, s.
+    pub centres: Vec<f64>,
+    /// `phi[j][k]` = φ_j(t_k) (CSV columns `phi_1 … phi_N`).
+    pub phi: Vec<Vec<f64>>,
+    /// max_k |Σ_j φ_j(t_k) − 1|.
+    pub max_row_sum_error: f64,
+}
+
+/// One ProMP fitted with N basis functions and how well it fits.
+#[derive(Debug, Clone, Serialize)]
+pub struct FitSummary {
+    /// Number of basis functions N.
+    pub n_basis: usize,
+    /// Distance between neighbouring centres, s.
+    pub centre_spacing: f64,
+    /// cond(ΦᵀΦ) = (σ_max/σ_min)² of the basis matrix.
+    pub cond_normal_matrix: f64,
+    /// μ_w.
+    pub mean_weights: Vec<f64>,
+    /// Largest |w| over all demonstrations' weights.
+    pub max_abs_weight: f64,
+    /// Mean trajectory Φμ_w (CSV column `mean`), rad.
+    pub mean: Vec<f64>,
+    /// One-σ trajectory std sqrt(diag(ΦΣ_wΦᵀ)) (CSV column `std`), rad.
+    pub std: Vec<f64>,
+    /// RMSE of Φw_i against demo i over all demos and times, rad.
+    pub rmse: f64,
+    /// 1-based number of the worst-fitted demonstration.
+    pub worst_demo: usize,
+    /// That demonstration's RMSE, rad.
+    pub worst_demo_rmse: f64,
+    /// Largest pointwise |Φw_i − y_i|, rad.
+    pub max_abs_error: f64,
+    /// Time where the band is widest, s.
+    pub widest_band_t: f64,
+    /// The std there, rad.
+    pub widest_band_std: f64,
+    /// max_k |std_k − sample std of the demos at t_k| (ddof = 1), rad.
+    pub max_std_gap: f64,
+    /// How this fit reproduces the demonstrations, chosen from the numbers.
+    pub verdict: String,
+}
+
+/// Conditioning the N = 30 ProMP on a via point (figure `promp-conditioned`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ConditioningSummary {
+    /// Grid index of the via point.
+    pub index: usize,
+    /// Its time, s.
+    pub t: f64,
+    /// y*, rad.
+    pub y_star: f64,
+    /// Σ_y*, rad².
+    pub var: f64,
+    /// Prior mean trajectory (CSV `prior_mean`), rad.
+    pub prior_mean: Vec<f64>,
+    /// Prior one-σ (CSV `prior_std`), rad.
+    pub prior_std: Vec<f64>,
+    /// Conditioned mean trajectory (CSV `cond_mean`), rad.
+    pub cond_mean: Vec<f64>,
+    /// Conditioned one-σ (CSV `cond_std`), rad.
+    pub cond_std: Vec<f64>,
+    /// Prior mean at the via point, rad.
+    pub prior_mean_at_via: f64,
+    /// Prior std at the via point, rad.
+    pub prior_std_at_via: f64,
+    /// (y* − prior mean) / prior std at the via point.
+    pub prior_z: f64,
+    /// Conditioned mean at the via point, rad.
+    pub cond_mean_at_via: f64,
+    /// Conditioned std at the via point, rad.
+    pub cond_std_at_via: f64,
+    /// sqrt(σ²Σ_y*/(σ² + Σ_y*)), σ the prior std there: what it must be, rad.
+    pub expected_cond_std_at_via: f64,
+    /// Mean shift at the first grid point, cond − prior, rad.
+    pub mean_shift_at_start: f64,
+    /// cond std / prior std at the first grid point.
+    pub std_ratio_at_start: f64,
+    /// The smallest cond std / prior std away from the via point (|t − t*| > 0.5 s).
+    pub min_std_ratio_far: f64,
+    /// Where that happens, s.
+    pub min_std_ratio_far_t: f64,
+    /// Most negative eigenvalue of the conditioned Σ_w (clamped to 0 when sampling).
+    pub cond_min_eigenvalue: f64,
+    /// Largest eigenvalue of the conditioned Σ_w.
+    pub cond_max_eigenvalue: f64,
+    /// The sampled trajectories (CSV `sample_1 … sample_10`), rad.
+    pub samples: Vec<Vec<f64>>,
+    /// max_i |sample_i(t*) − y*|, rad.
+    pub samples_max_dev_at_via: f64,
+    /// The analysis of the conditioning, chosen from the numbers.
+    pub verdict: String,
+}
+
+/// Compute everything the ProMP chapter needs from the 45 demonstrations.
+///
+/// `normal` supplies standard normal draws for the 10 samples (N·10 draws).
+///
+/// # Errors
+/// Demonstrations a ProMP cannot be learned from (see [`ProMp::imitate`]),
+/// or a grid too short for the via index 1150.
+pub fn homework(
+    demos: &DemoSet,
+    normal: &mut dyn FnMut() -> f64,
+) -> Result<ProMpReport, ProMpError> {
+    let t = demos.t.clone();
+    let [n30, n20, n10] = HOMEWORK_BASIS_SIZES.map(|n| fit_summary(demos, n));
+    let (n30, n20, n10) = (n30?, n20?, n10?);
+
+    let basis = ProMpBasis::homework(&t, 30)?;
+    let phi = basis.phi();
+    let max_row_sum_error = phi
+        .row_iter()
+        .map(|r| (r.sum() - 1.0).abs())
+        .fold(0.0, f64::max);
+    let basis_series = BasisSeries {
+        n: basis.len(),
+        centres: basis.centres().to_vec(),
+        phi: phi.column_iter().map(|c| c.as_slice().to_vec()).collect(),
+        max_row_sum_error,
+    };
+
+    let prior = ProMp::imitate(basis, demos)?;
+    let conditioning = conditioning_summary(&prior, normal)?;
+
+    let demo_half_period = median_turning_point_spacing(demos);
+    let rmse_ratio_10_to_30 = n10.rmse / n30.rmse;
+    let demo_std_max = sample_std_over_demos(demos).into_iter().fold(0.0, f64::max);
+    let h_analysis = h_analysis(&[&n30, &n20, &n10], demo_half_period, demo_std_max);
+    Ok(ProMpReport {
+        n_demos: demos.q.len(),
+        demos: demos.q.clone(),
+        bandwidth: prior.basis().bandwidth(),
+        demo_half_period,
+        t,
+        basis: basis_series,
+        n30,
+        n20,
+        n10,
+        rmse_ratio_10_to_30,
+        h_analysis,
+        conditioning,
+    })
+}
+
+/// Fit N basis functions and measure the fit against the demonstrations.
+fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
+    let basis = ProMpBasis::homework(&demos.t, n)?;
+    let weights = fit_weights(&basis, demos)?;
+    let fitted = basis.phi() * &weights;
+    let n_t = demos.t.len();
+
+    let mut total_sq = 0.0;
+    let mut max_abs_error: f64 = 0.0;
+    let mut worst = (0, 0.0);
+    for (i, q) in demos.q.iter().enumerate() {
+        let sq: f64 = q
+            .iter()
+            .enumerate()
+            .map(|(k, &y)| {
+                let e = fitted[(k, i)] - y;
+                max_abs_error = max_abs_error.max(e.abs());
+                e * e
+            })
+            .sum();
+        total_sq += sq;
+        let rmse_i = (sq / n_t as f64).sqrt();
+        if rmse_i > worst.1 {
+            worst = (i, rmse_i);
+        }
+    }
+    let rmse = (total_sq / (n_t * demos.q.len()) as f64).sqrt();
+
+    let sv = basis.phi().clone().svd(false, false).singular_values;
+    let cond_normal_matrix = (sv.max() / sv.min()).powi(2);
+    let centre_spacing = basis
+        .centres()
+        .get(1)
+        .map_or(0.0, |c1| c1 - basis.centres()[0]);
+    let max_abs_weight = weights.amax();
+
+    let promp = ProMp::from_weights(basis, &weights)?;
+    let mean = promp.mean_trajectory();
+    let std = promp.std_trajectory();
+    let (k_wide, widest_band_std) = argmax(&std);
+    let demo_std = sample_std_over_demos(demos);
+    let max_std_gap = std
+        .iter()
+        .zip(&demo_std)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let spread = demo_std.iter().sum::<f64>() / n_t as f64;
+    let verdict = fit_verdict(rmse, spread).to_string();
+
+    Ok(FitSummary {
+        n_basis: n,
+        centre_spacing,
+        cond_normal_matrix,
+        mean_weights: promp.mean().as_slice().to_vec(),
+        max_abs_weight,
+        mean,
+        std,
+        rmse,
+        worst_demo: worst.0 + 1,
+        worst_demo_rmse: worst.1,
+        max_abs_error,
+        widest_band_t: demos.t[k_wide],
+        widest_band_std,
+        max_std_gap,
+        verdict,
+    })
+}
+
+/// Judge a fit by its RMSE relative to the demonstrations' mean spread.
+fn fit_verdict(rmse: f64, spread: f64) -> &'static str {
+    let r = rmse / spread;
+    if r < 0.05 {
+        "reproduces every demonstration closely: the fit error is a small fraction of the spread between demonstrations, so the band describes the demonstrations themselves"
+    } else if r < 0.25 {
+        "follows the demonstrations but visibly rounds off their sharpest turns: the fit error is no longer small against the spread between demonstrations"
+    } else {
+        "is too coarse for the demonstrations: it smooths the oscillation away, and the fit error is comparable to the spread between demonstrations, so the band no longer describes them"
+    }
+}
+
+/// Question h's comparison, from the RMSEs, the centre spacing against the
+/// demonstrations' half period, and the band's error against `spread_max`,
+/// the largest std across the demonstrations.
+fn h_analysis(fits: &[&FitSummary], half_period: f64, spread_max: f64) -> String {
+    let fine: Vec<String> = fits
+        .iter()
+        .filter(|f| f.centre_spacing < half_period)
+        .map(|f| format!("N = {}", f.n_basis))
+        .collect();
+    let coarse: Vec<String> = fits
+        .iter()
+        .filter(|f| f.centre_spacing >= half_period)
+        .map(|f| format!("N = {}", f.n_basis))
+        .collect();
+    let monotone = fits.windows(2).all(|w| w[0].rmse <= w[1].rmse);
+    let mut s = String::new();
+    if monotone {
+        s.push_str("Fewer basis functions fit worse at every step. ");
+    } else {
+        s.push_str("The fit error does not grow steadily as basis functions are removed. ");
+    }
+    if !fine.is_empty() {
+        s.push_str(&format!(
+            "With {} the centres are closer together than the demonstrations' turning points, so each half-oscillation gets at least one basis function. ",
+            fine.join(" and ")
+        ));
+    }
+    if !coarse.is_empty() {
+        s.push_str(&format!(
+            "With {} the centres are farther apart than two turning points: a weighted sum of such sparse bumps cannot follow the oscillation, so the mean flattens it. ",
+            coarse.join(" and ")
+        ));
+    }
+    let coarsest = fits
+        .iter()
+        .max_by(|a, b| a.centre_spacing.total_cmp(&b.centre_spacing));
+    if let Some(f) = coarsest.filter(|f| f.max_std_gap > 0.1 * spread_max) {
+        s.push_str(&format!(
+            "With N = {} even the band's width is wrong: in places it differs from the demonstrations' spread by a good part of that spread.",
+            f.n_basis
+        ));
+    }
+    s.trim_end().to_string()
+}
+
+/// Condition the prior on the homework's via point and sample from the result.
+fn conditioning_summary(
+    prior: &ProMp,
+    normal: &mut dyn FnMut() -> f64,
+) -> Result<ConditioningSummary, ProMpError> {
+    let at = At::Index(VIA_INDEX);
+    let cond = prior.condition_position(at, VIA_POSITION, VIA_VARIANCE)?;
+    let t = prior.basis().t();
+    let (prior_mean_at_via, prior_std_at_via) = prior.marginal(at)?;
+    let (cond_mean_at_via, cond_std_at_via) = cond.marginal(at)?;
+    let prior_var = prior_std_at_via.powi(2);
+    let expected_cond_std_at_via = (prior_var * VIA_VARIANCE / (prior_var + VIA_VARIANCE)).sqrt();
+    let prior_z = (VIA_POSITION - prior_mean_at_via) / prior_std_at_via;
+
+    let prior_mean = prior.mean_trajectory();
+    let prior_std = prior.std_trajectory();
+    let cond_mean = cond.mean_trajectory();
+    let cond_std = cond.std_trajectory();
+    let t_via = t[VIA_INDEX];
+    let (min_std_ratio_far, min_std_ratio_far_t) = (0..t.len())
+        .filter(|&k| (t[k] - t_via).abs() > 0.5 && prior_std[k] > 0.0)
+        .map(|k| (cond_std[k] / prior_std[k], t[k]))
+        .fold(
+            (f64::INFINITY, f64::NAN),
+            |a, b| if b.0 < a.0 { b } else { a },
+        );
+
+    let eig = cond.cov().clone().symmetric_eigenvalues();
+    let samples = cond.sample_trajectories(N_SAMPLES, normal);
+    let samples_max_dev_at_via = samples
+        .iter()
+        .map(|s| (s[VIA_INDEX] - VIA_POSITION).abs())
+        .fold(0.0, f64::max);
+
+    let std_ratio_at_start = cond_std[0] / prior_std[0];
+    let verdict = conditioning_verdict(
+        prior_z,
+        prior_var / VIA_VARIANCE,
+        std_ratio_at_start,
+        min_std_ratio_far,
+        samples_max_dev_at_via / cond_std_at_via,
+    );
+    Ok(ConditioningSummary {
+        index: VIA_INDEX,
+        t: t_via,
+        y_star: VIA_POSITION,
+        var: VIA_VARIANCE,
+        mean_shift_at_start: cond_mean[0] - prior_mean[0],
+        std_ratio_at_start,
+        prior_mean,
+        prior_std,
+        cond_mean,
+        cond_std,
+        prior_mean_at_via,
+        prior_std_at_via,
+        prior_z,
+        cond_mean_at_via,
+        cond_std_at_via,
+        expected_cond_std_at_via,
+        min_std_ratio_far,
+        min_std_ratio_far_t,
+        cond_min_eigenvalue: eig.min(),
+        cond_max_eigenvalue: eig.max(),
+        samples,
+        samples_max_dev_at_via,
+        verdict,
+    })
+}
+
+/// Question i's analysis, from how surprising the via point is, how far the
+/// narrowing reaches and where the samples pass.
+fn conditioning_verdict(
+    prior_z: f64,
+    prior_var_over_obs: f64,
+    start_ratio: f64,
+    far_ratio: f64,
+    sample_dev_sigmas: f64,
+) -> String {
+    let mut s = String::new();
+    s.push_str(if prior_z.abs() <= 1.0 {
+        "The via point lies within one prior standard deviation of the prior mean: the demonstrations make it a likely position, so conditioning selects among them rather than forcing a new movement. "
+    } else if prior_z.abs() <= 2.0 {
+        "The via point lies between one and two prior standard deviations from the prior mean: plausible, but only the more extreme demonstrations pass there. "
+    } else {
+        "The via point lies more than two prior standard deviations from the prior mean: the demonstrations hardly support it, and the conditioned movement is an extrapolation. "
+    });
+    s.push_str(if prior_var_over_obs > 10.0 {
+        "At the via point the band collapses to the observation's own uncertainty: the prior variance there is far larger than the via point's, so the observation decides. "
+    } else {
+        "At the via point the band narrows to a compromise between the prior's uncertainty and the observation's, as both variances are of similar size. "
+    });
+    if far_ratio < 0.9 || start_ratio < 0.9 {
+        s.push_str("The band narrows far from the via point as well, because the weights are correlated: the demonstrations differ mainly by a common offset and a frequency, so knowing the position at one time tells much about the others. ");
+    } else {
+        s.push_str("Far from the via point the band keeps its prior width: there the weights are nearly uncorrelated with the observed position. ");
+    }
+    s.push_str(if sample_dev_sigmas <= 3.0 {
+        "All sampled trajectories pass within three conditioned standard deviations of the via point."
+    } else {
+        "Some sampled trajectories miss the via point by more than three conditioned standard deviations, more than ten draws should."
+    });
+    s
+}
+
+/// Index and value of the largest entry.
+fn argmax(v: &[f64]) -> (usize, f64) {
+    v.iter()
+        .copied()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a })
+}
+
+/// Sample std (ddof = 1) over the demonstrations at every time.
+fn sample_std_over_demos(demos: &DemoSet) -> Vec<f64> {
+    let m = demos.q.len() as f64;
+    (0..demos.t.len())
+        .map(|k| {
+            let mean = demos.q.iter().map(|q| q[k]).sum::<f64>() / m;
+            let var = demos.q.iter().map(|q| (q[k] - mean).powi(2)).sum::<f64>() / (m - 1.0);
+            var.sqrt()
+        })
+        .collect()
+}
+
+/// Median time between successive strict turning points (local extrema) of
+/// every demonstration, s; 0 when no demonstration turns twice.
+fn median_turning_point_spacing(demos: &DemoSet) -> f64 {
+    let mut gaps = Vec::new();
+    for q in &demos.q {
+        let turns: Vec<f64> = (1..q.len().saturating_sub(1))
+            .filter(|&k| (q[k] - q[k - 1]) * (q[k + 1] - q[k]) < 0.0)
+            .map(|k| demos.t[k])
+            .collect();
+        gaps.extend(turns.windows(2).map(|w| w[1] - w[0]));
+    }
+    if gaps.is_empty() {
+        return 0.0;
+    }
+    gaps.sort_by(f64::total_cmp);
+    gaps[gaps.len() / 2]
+}
