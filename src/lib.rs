@@ -10,3 +10,7 @@ pub mod imitation;
 pub mod numpy;
 pub mod promp;
 pub mod spline;
+
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/promp.md")]
+mod promp_chapter {}

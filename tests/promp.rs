@@ -375,6 +375,50 @@ fn homework_report_is_consistent() {
             .zip(&c.prior_std)
             .all(|(a, b)| *a <= b + 1e-9)
     );
+    assert_eq!(c.n_samples, 10);
+    assert_eq!(c.prior_side, "above");
+    // The conditioned covariance's negative eigenvalues are round-off.
+    assert!(c.cond_min_eigenvalue.abs() < c.eigenvalue_roundoff_level);
     assert!(c.verdict.contains("within one prior standard deviation"));
+    // Weights differ between solvers far more than trajectories do.
+    let (wg, tg) = (
+        r.n30.normal_equations_weight_gap.unwrap(),
+        r.n30.normal_equations_trajectory_gap.unwrap(),
+    );
+    assert!(wg > 1e-3 && tg < 1e-5, "{wg} {tg}");
+    // N = 30 keeps the movement's path length; N = 10 loses much of it.
+    println!(
+        "travel ratios {} {} {}",
+        r.n30.travel_ratio, r.n20.travel_ratio, r.n10.travel_ratio
+    );
+    assert!((r.n30.travel_ratio - 1.0).abs() < 0.05);
+    assert!(r.n10.travel_ratio < 0.8);
+    println!("{}", r.h_analysis);
     assert!(r.n10.verdict.starts_with("is too coarse"));
+}
+
+/// Every `{{res promp.KEY}}` in the chapter names a number or string in the
+/// serialized report, so the lead's preprocessor finds them all.
+#[test]
+fn every_chapter_placeholder_resolves_in_the_report() {
+    let chapter = include_str!("../book/src/promp.md");
+    let demos = multi_demos();
+    let mut rs = RandomState::new(0);
+    let report = homework(&demos, &mut || rs.standard_normal()).unwrap();
+    let json = serde_json::to_value(&report).unwrap();
+    let mut n = 0;
+    for piece in chapter.split("{{res ").skip(1) {
+        let key = piece.split([' ', '}']).next().unwrap();
+        let path = key.strip_prefix("promp.").expect("key under promp.");
+        let mut v = &json;
+        for part in path.split('.') {
+            v = match part.parse::<usize>() {
+                Ok(i) => &v[i],
+                Err(_) => &v[part],
+            };
+        }
+        assert!(v.is_number() || v.is_string(), "{key} -> {v}");
+        n += 1;
+    }
+    assert!(n > 50, "only {n} placeholders found");
 }

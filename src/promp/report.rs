@@ -22,6 +22,8 @@ pub const VIA_POSITION: f64 = 3.0;
 pub const VIA_VARIANCE: f64 = 0.0002;
 /// Number of trajectories sampled from the conditioned ProMP.
 pub const N_SAMPLES: usize = 10;
+/// "Far from the via point" means more than this from it, s.
+pub const FAR_FROM_VIA: f64 = 0.5;
 
 /// The whole chapter's numbers and series. Keys under `promp.` in results.json.
 #[derive(Debug, Clone, Serialize)]
@@ -79,6 +81,11 @@ pub struct FitSummary {
     pub mean_weights: Vec<f64>,
     /// Largest |w| over all demonstrations' weights.
     pub max_abs_weight: f64,
+    /// Largest |w_NE − w_QR| when the normal equations are solved by
+    /// Cholesky instead of QR (`None` if that Cholesky fails).
+    pub normal_equations_weight_gap: Option<f64>,
+    /// Largest |Φw_NE − Φw_QR| over all demonstrations and times, rad.
+    pub normal_equations_trajectory_gap: Option<f64>,
     /// Mean trajectory Φμ_w (CSV column `mean`), rad.
     pub mean: Vec<f64>,
     /// One-σ trajectory std sqrt(diag(ΦΣ_wΦᵀ)) (CSV column `std`), rad.
@@ -97,6 +104,9 @@ pub struct FitSummary {
     pub widest_band_std: f64,
     /// max_k |std_k − sample std of the demos at t_k| (ddof = 1), rad.
     pub max_std_gap: f64,
+    /// Path length Σ_k |Δ mean_k| of the mean trajectory over that of the
+    /// demonstrations' average: below 1 when the mean flattens the movement.
+    pub travel_ratio: f64,
     /// How this fit reproduces the demonstrations, chosen from the numbers.
     pub verdict: String,
 }
@@ -126,6 +136,10 @@ pub struct ConditioningSummary {
     pub prior_std_at_via: f64,
     /// (y* − prior mean) / prior std at the via point.
     pub prior_z: f64,
+    /// |prior_z|, for prose that says "above" or "below" with [`Self::prior_side`].
+    pub prior_z_abs: f64,
+    /// "above" or "below": where y* lies relative to the prior mean.
+    pub prior_side: String,
     /// Conditioned mean at the via point, rad.
     pub cond_mean_at_via: f64,
     /// Conditioned std at the via point, rad.
@@ -136,7 +150,9 @@ pub struct ConditioningSummary {
     pub mean_shift_at_start: f64,
     /// cond std / prior std at the first grid point.
     pub std_ratio_at_start: f64,
-    /// The smallest cond std / prior std away from the via point (|t − t*| > 0.5 s).
+    /// What "far" means below: |t − t*| greater than this, s.
+    pub far_distance: f64,
+    /// The smallest cond std / prior std far from the via point.
     pub min_std_ratio_far: f64,
     /// Where that happens, s.
     pub min_std_ratio_far_t: f64,
@@ -144,6 +160,10 @@ pub struct ConditioningSummary {
     pub cond_min_eigenvalue: f64,
     /// Largest eigenvalue of the conditioned Σ_w.
     pub cond_max_eigenvalue: f64,
+    /// N ε λ_max: eigenvalues below this are round-off and set to 0 when sampling.
+    pub eigenvalue_roundoff_level: f64,
+    /// Number of sampled trajectories K.
+    pub n_samples: usize,
     /// The sampled trajectories (CSV `sample_1 … sample_10`), rad.
     pub samples: Vec<Vec<f64>>,
     /// max_i |sample_i(t*) − y*|, rad.
@@ -238,6 +258,8 @@ fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
         .get(1)
         .map_or(0.0, |c1| c1 - basis.centres()[0]);
     let max_abs_weight = weights.amax();
+    let (normal_equations_weight_gap, normal_equations_trajectory_gap) =
+        normal_equations_gaps(&basis, demos, &weights).unzip();
 
     let promp = ProMp::from_weights(basis, &weights)?;
     let mean = promp.mean_trajectory();
@@ -250,6 +272,10 @@ fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     let spread = demo_std.iter().sum::<f64>() / n_t as f64;
+    let demo_mean: Vec<f64> = (0..n_t)
+        .map(|k| demos.q.iter().map(|q| q[k]).sum::<f64>() / demos.q.len() as f64)
+        .collect();
+    let travel_ratio = path_length(&mean) / path_length(&demo_mean);
     let verdict = fit_verdict(rmse, spread).to_string();
 
     Ok(FitSummary {
@@ -258,6 +284,8 @@ fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
         cond_normal_matrix,
         mean_weights: promp.mean().as_slice().to_vec(),
         max_abs_weight,
+        normal_equations_weight_gap,
+        normal_equations_trajectory_gap,
         mean,
         std,
         rmse,
@@ -267,8 +295,25 @@ fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
         widest_band_t: demos.t[k_wide],
         widest_band_std,
         max_std_gap,
+        travel_ratio,
         verdict,
     })
+}
+
+/// How far the textbook route, `ΦᵀΦ w = Φᵀ y` by Cholesky, lands from the
+/// QR weights, in weights and in trajectories. Only for the report: it
+/// shows why weights are not comparable across solvers but trajectories are.
+fn normal_equations_gaps(
+    basis: &ProMpBasis,
+    demos: &DemoSet,
+    w_qr: &nalgebra::DMatrix<f64>,
+) -> Option<(f64, f64)> {
+    let phi = basis.phi();
+    let y = nalgebra::DMatrix::from_fn(demos.t.len(), demos.q.len(), |k, i| demos.q[i][k]);
+    let w_ne = (phi.transpose() * phi)
+        .cholesky()?
+        .solve(&(phi.transpose() * y));
+    Some(((&w_ne - w_qr).amax(), (phi * (&w_ne - w_qr)).amax()))
 }
 
 /// Judge a fit by its RMSE relative to the demonstrations' mean spread.
@@ -277,9 +322,9 @@ fn fit_verdict(rmse: f64, spread: f64) -> &'static str {
     if r < 0.05 {
         "reproduces every demonstration closely: the fit error is a small fraction of the spread between demonstrations, so the band describes the demonstrations themselves"
     } else if r < 0.25 {
-        "follows the demonstrations but visibly rounds off their sharpest turns: the fit error is no longer small against the spread between demonstrations"
+        "follows the demonstrations, but its fit error is no longer small against the spread between demonstrations"
     } else {
-        "is too coarse for the demonstrations: it smooths the oscillation away, and the fit error is comparable to the spread between demonstrations, so the band no longer describes them"
+        "is too coarse for the demonstrations: its fit error is comparable to the spread between demonstrations, so neither the mean nor the band describes them"
     }
 }
 
@@ -290,11 +335,6 @@ fn h_analysis(fits: &[&FitSummary], half_period: f64, spread_max: f64) -> String
     let fine: Vec<String> = fits
         .iter()
         .filter(|f| f.centre_spacing < half_period)
-        .map(|f| format!("N = {}", f.n_basis))
-        .collect();
-    let coarse: Vec<String> = fits
-        .iter()
-        .filter(|f| f.centre_spacing >= half_period)
         .map(|f| format!("N = {}", f.n_basis))
         .collect();
     let monotone = fits.windows(2).all(|w| w[0].rmse <= w[1].rmse);
@@ -310,20 +350,25 @@ fn h_analysis(fits: &[&FitSummary], half_period: f64, spread_max: f64) -> String
             fine.join(" and ")
         ));
     }
-    if !coarse.is_empty() {
-        s.push_str(&format!(
-            "With {} the centres are farther apart than two turning points: a weighted sum of such sparse bumps cannot follow the oscillation, so the mean flattens it. ",
-            coarse.join(" and ")
-        ));
-    }
-    let coarsest = fits
-        .iter()
-        .max_by(|a, b| a.centre_spacing.total_cmp(&b.centre_spacing));
-    if let Some(f) = coarsest.filter(|f| f.max_std_gap > 0.1 * spread_max) {
-        s.push_str(&format!(
-            "With N = {} even the band's width is wrong: in places it differs from the demonstrations' spread by a good part of that spread.",
-            f.n_basis
-        ));
+    for f in fits {
+        let mut clauses = Vec::new();
+        if f.centre_spacing >= half_period {
+            clauses.push("the centres are farther apart than two turning points, and a weighted sum of such sparse bumps cannot follow the oscillation");
+        }
+        if f.travel_ratio < 0.8 {
+            clauses.push("the mean flattens the movement, travelling a clearly shorter path than the demonstrations' average");
+        }
+        if f.max_std_gap > 0.25 * spread_max {
+            clauses.push("the band's width is off, in places by a quarter or more of the demonstrations' largest spread");
+        }
+        if let Some((last, rest)) = clauses.split_last() {
+            let joined = if rest.is_empty() {
+                (*last).to_string()
+            } else {
+                format!("{}; and {last}", rest.join("; "))
+            };
+            s.push_str(&format!("With N = {}, {joined}. ", f.n_basis));
+        }
     }
     s.trim_end().to_string()
 }
@@ -348,7 +393,7 @@ fn conditioning_summary(
     let cond_std = cond.std_trajectory();
     let t_via = t[VIA_INDEX];
     let (min_std_ratio_far, min_std_ratio_far_t) = (0..t.len())
-        .filter(|&k| (t[k] - t_via).abs() > 0.5 && prior_std[k] > 0.0)
+        .filter(|&k| (t[k] - t_via).abs() > FAR_FROM_VIA && prior_std[k] > 0.0)
         .map(|k| (cond_std[k] / prior_std[k], t[k]))
         .fold(
             (f64::INFINITY, f64::NAN),
@@ -384,13 +429,18 @@ fn conditioning_summary(
         prior_mean_at_via,
         prior_std_at_via,
         prior_z,
+        prior_z_abs: prior_z.abs(),
+        prior_side: if prior_z >= 0.0 { "above" } else { "below" }.to_string(),
         cond_mean_at_via,
         cond_std_at_via,
         expected_cond_std_at_via,
+        far_distance: FAR_FROM_VIA,
         min_std_ratio_far,
         min_std_ratio_far_t,
         cond_min_eigenvalue: eig.min(),
         cond_max_eigenvalue: eig.max(),
+        eigenvalue_roundoff_level: eig.len() as f64 * f64::EPSILON * eig.amax(),
+        n_samples: samples.len(),
         samples,
         samples_max_dev_at_via,
         verdict,
@@ -430,6 +480,11 @@ fn conditioning_verdict(
         "Some sampled trajectories miss the via point by more than three conditioned standard deviations, more than ten draws should."
     });
     s
+}
+
+/// `Σ_k |y_{k+1} − y_k|`.
+fn path_length(y: &[f64]) -> f64 {
+    y.windows(2).map(|w| (w[1] - w[0]).abs()).sum()
 }
 
 /// Index and value of the largest entry.
