@@ -11,6 +11,11 @@ pub mod numpy;
 pub mod promp;
 pub mod spline;
 
+/// The book's appendix on the demonstrations; its code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/demonstrations.md")]
+pub struct DemonstrationsChapter;
+
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/promp.md")]
 mod promp_chapter {}
