@@ -9,9 +9,15 @@
 pub mod imitation;
 pub mod numpy;
 pub mod plot;
+pub mod promp;
 pub mod spline;
 
 /// The book's appendix on the demonstrations; its code blocks run as doctests.
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/demonstrations.md")]
 pub struct DemonstrationsChapter;
+
+/// Problem 2.2 f–i, ProMPs; the chapter's code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/promp.md")]
+pub struct PrompChapter;
