@@ -30,6 +30,8 @@ pub const FAR_FROM_VIA: f64 = 0.5;
 pub struct ProMpReport {
     /// Time grid, s (`t` column of every figure).
     pub t: Vec<f64>,
+    /// End time T of the demonstrations, s (the last grid point).
+    pub t_end: f64,
     /// Number of demonstrations.
     pub n_demos: usize,
     /// The demonstrations, `demos[i][k]` (columns `demo_1 …` of the fit figures), rad.
@@ -210,6 +212,7 @@ pub fn homework(
     Ok(ProMpReport {
         n_demos: demos.q.len(),
         demos: demos.q.clone(),
+        t_end: *t.last().expect("a ProMP grid is never empty"),
         bandwidth: prior.basis().bandwidth(),
         demo_half_period,
         t,

@@ -23,6 +23,27 @@ pub struct FigureEntry {
     pub columns: Vec<String>,
 }
 
+/// A list with more numbers than this is a time series, not a result.
+pub const SERIES_LEN: usize = 200;
+
+/// How many numbers a JSON value holds, all depths counted.
+fn count_numbers(v: &Value) -> usize {
+    match v {
+        Value::Number(_) => 1,
+        Value::Array(items) => items.iter().map(count_numbers).sum(),
+        Value::Object(map) => map.values().map(count_numbers).sum(),
+        _ => 0,
+    }
+}
+
+/// Removes every array field holding more than [`SERIES_LEN`] numbers.
+fn drop_series(v: &mut Value) {
+    if let Value::Object(map) = v {
+        map.retain(|_, field| !(field.is_array() && count_numbers(field) > SERIES_LEN));
+        map.values_mut().for_each(drop_series);
+    }
+}
+
 /// The results, figures and files of one run.
 #[derive(Default)]
 pub struct Outputs {
@@ -33,8 +54,14 @@ pub struct Outputs {
 
 impl Outputs {
     /// Puts a serializable value under `key` of `results.json`.
+    ///
+    /// Fields that hold a time series (more than [`SERIES_LEN`] numbers) are
+    /// left out: they are the data of figures and live in the figures' CSV
+    /// files, which keeps `results.json` small enough to read.
     pub fn result(&mut self, key: &str, value: impl Serialize) -> Result<()> {
-        let value = serde_json::to_value(value).with_context(|| format!("serializing `{key}`"))?;
+        let mut value =
+            serde_json::to_value(value).with_context(|| format!("serializing `{key}`"))?;
+        drop_series(&mut value);
         self.results.insert(key.to_string(), value);
         Ok(())
     }
@@ -90,5 +117,28 @@ impl Outputs {
         let mut files = self.files;
         files.insert("results.json".into(), json.into_bytes());
         Ok(files)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn series_stay_out_of_results_but_short_lists_stay_in() {
+        let mut out = Outputs::default();
+        let long: Vec<f64> = vec![0.5; SERIES_LEN + 1];
+        out.result(
+            "x",
+            json!({"theta": [1, 2, 3], "t": long, "inner": {"phi": [long, long], "g": 9.8}}),
+        )
+        .unwrap();
+        let r = out.results_json().unwrap();
+        assert_eq!(r["x"]["theta"], json!([1, 2, 3]));
+        assert!(r["x"].get("t").is_none());
+        assert!(r["x"]["inner"].get("phi").is_none());
+        assert_eq!(r["x"]["inner"]["g"], json!(9.8));
+        assert_eq!(r["figures"], json!([]));
     }
 }

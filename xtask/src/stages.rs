@@ -1,12 +1,20 @@
 //! The report's computations, one stage per chapter.
 //!
 //! Each stage calls the library for one homework problem, puts its numbers
-//! under its key of `results.json`, and adds its figures and tables.
+//! under its key of `results.json`, and adds its figures and tables. The
+//! long time series behind the figures go into the figures' CSV files only
+//! (see [`Outputs::result`]).
 
 use crate::ReportArgs;
 use crate::outputs::Outputs;
 use crate::stage;
 use anyhow::Result;
+use rlbook::numpy::RandomState;
+use rlbook::plot::{Figure, Style};
+use rlbook::promp::ProMpReport;
+
+/// Seed of the NumPy-compatible generator that draws the ProMP samples of 2.2 i.
+pub const PROMP_SAMPLE_SEED: u32 = 0;
 
 /// Runs every stage in book order.
 pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
@@ -14,11 +22,107 @@ pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
     stage("meta", || {
         out.result(
             "meta",
-            serde_json::json!({ "crate_version": env!("CARGO_PKG_VERSION") }),
+            serde_json::json!({
+                "crate_version": env!("CARGO_PKG_VERSION"),
+                "promp_sample_seed": PROMP_SAMPLE_SEED,
+            }),
         )
     })?;
+    stage("promp", || promp(out))?;
     stage("demonstrations", || {
         out.result("imitation", rlbook::imitation::report())
     })?;
     Ok(())
+}
+
+/// Problem 2.2 f–i: basis, fits for N = 30, 20, 10, and via-point conditioning.
+fn promp(out: &mut Outputs) -> Result<()> {
+    let demos = rlbook::imitation::multi_demos();
+    let mut rng = RandomState::new(PROMP_SAMPLE_SEED);
+    let report = rlbook::promp::homework(&demos, &mut || rng.standard_normal())?;
+    let t = &report.t;
+
+    let mut basis = Figure::new(
+        "promp-basis",
+        &format!(
+            "Normalized Gaussian basis functions, N = {}, b = {} s",
+            report.basis.n, report.bandwidth
+        ),
+        "t [s]",
+        "φ_j(t) [–]",
+        t.clone(),
+    );
+    for (j, phi) in report.basis.phi.iter().enumerate() {
+        let name = format!("phi_{}", j + 1);
+        basis = basis
+            .data(&name, phi.clone())
+            .draw(&name, None, Style::solid(1 + j % 6));
+    }
+    out.figure(&basis)?;
+
+    for fit in [&report.n30, &report.n20, &report.n10] {
+        let mut fig = Figure::new(
+            &format!("promp-n{}", fit.n_basis),
+            &format!(
+                "ProMP with N = {}: mean ± 2σ and the {} demonstrations",
+                fit.n_basis, report.n_demos
+            ),
+            "t [s]",
+            "q [rad]",
+            t.clone(),
+        )
+        .data("mean", fit.mean.clone())
+        .data("std", fit.std.clone());
+        fig = with_demos(fig, &report);
+        fig = fig.band("mean", "std", 2.0, "mean ± 2σ", 1).draw(
+            "mean",
+            Some("mean"),
+            Style::solid(1),
+        );
+        out.figure(&fig)?;
+    }
+
+    let c = &report.conditioning;
+    let mut fig = Figure::new(
+        "promp-conditioned",
+        &format!(
+            "Conditioning on y* = {} at t = {} s (N = {}): prior, posterior and {} samples",
+            c.y_star, c.t, report.n30.n_basis, c.n_samples
+        ),
+        "t [s]",
+        "q [rad]",
+        t.clone(),
+    )
+    .data("prior_mean", c.prior_mean.clone())
+    .data("prior_std", c.prior_std.clone())
+    .data("cond_mean", c.cond_mean.clone())
+    .data("cond_std", c.cond_std.clone())
+    .band("prior_mean", "prior_std", 2.0, "prior mean ± 2σ", 1)
+    .band("cond_mean", "cond_std", 2.0, "conditioned mean ± 2σ", 2);
+    for (i, s) in c.samples.iter().enumerate() {
+        let name = format!("sample_{}", i + 1);
+        let label = (i == 0).then_some("samples (conditioned)");
+        fig = fig
+            .data(&name, s.clone())
+            .draw(&name, label, Style::faint());
+    }
+    fig = fig
+        .draw("prior_mean", Some("prior mean"), Style::dashed(1))
+        .draw("cond_mean", Some("conditioned mean"), Style::solid(2))
+        .marker(c.t, c.y_star, "via point y*", 0);
+    out.figure(&fig)?;
+
+    out.result("promp", &report)
+}
+
+/// Adds every demonstration as a faint line, one legend entry for all.
+fn with_demos(mut fig: Figure, report: &ProMpReport) -> Figure {
+    for (i, d) in report.demos.iter().enumerate() {
+        let name = format!("demo_{}", i + 1);
+        let label = (i == 0).then_some("demonstrations");
+        fig = fig
+            .data(&name, d.clone())
+            .draw(&name, label, Style::faint());
+    }
+    fig
 }
