@@ -6,4 +6,5 @@
 //! Movement Primitives (Problem 2.2 f–i). The crate does no I/O beyond parsing
 //! text it is handed; the `xtask` binary runs it and writes the book.
 
+pub mod dmp;
 pub mod imitation;

@@ -1,0 +1,874 @@
+//! Everything Problem 2.2 c–e reports, computed in one pure function.
+//!
+//! [`homework`] trains the DMP on the single demonstration, rolls out the
+//! reproduction, the goal variants `[0, 0.2]` and `[0.8, 0.5]` and the time
+//! scalings `τ = 0.5, 1.5`, measures them, chooses the interpretation
+//! sentences from those measurements and collects the series of the figures
+//! `dmp-q1`, `dmp-q2`, `dmp-goal-q1`, `dmp-goal-q2`, `dmp-tau-q1`, `dmp-tau-q2`.
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use super::{COURSE_START, Damping, Dmp, DmpConfig, DmpError, Eigenvalue, Rollout, SpringDamper};
+use crate::imitation::Demonstration;
+
+/// Goals of Problem 2.2 d.
+pub const GOAL_VARIANTS: [[f64; 2]; 2] = [[0.0, 0.2], [0.8, 0.5]];
+/// Temporal scalings of Problem 2.2 e.
+pub const TAU_VARIANTS: [f64; 2] = [0.5, 1.5];
+/// The settling band: 1 % of each joint's start-to-goal distance.
+pub const SETTLE_FRACTION: f64 = 0.01;
+
+/// The report of Problem 2.2 a–e (serialized under the chapter's key, e.g. `dmp`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DmpReport {
+    /// The trained DMP's parameters.
+    pub parameters: DmpParameters,
+    /// `weights[j][i]`: weight `w_i` of joint `j` (`N` per joint).
+    pub weights: Vec<Vec<f64>>,
+    /// How well the least-squares problem is posed and solved.
+    pub training: TrainingSummary,
+    /// The spring–damper for `τ = 1, 0.5, 1.5`, in this order.
+    pub stability: Vec<StabilitySummary>,
+    /// Sentence on stability and damping, chosen from the eigenvalues.
+    pub stability_verdict: String,
+    /// The reproduction with the demonstrated goal and `τ = 1`.
+    pub reproduction: RolloutSummary,
+    /// Sentence judging the reproduction, chosen from its errors.
+    pub reproduction_verdict: String,
+    /// Goals `[0, 0.2]` then `[0.8, 0.5]`.
+    pub goal_variants: Vec<GoalVariant>,
+    /// Interpretation of Problem 2.2 d, chosen from the numbers.
+    pub goal_interpretation: String,
+    /// `τ = 0.5` then `τ = 1.5`.
+    pub tau_variants: Vec<TauVariant>,
+    /// Interpretation of Problem 2.2 e, chosen from the numbers.
+    pub tau_interpretation: String,
+    /// The series of every figure, in chapter order.
+    pub figures: Vec<FigureData>,
+}
+
+/// Parameters of the trained DMP.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DmpParameters {
+    /// `α`.
+    pub alpha: f64,
+    /// `β`.
+    pub beta: f64,
+    /// `α_z = 3 / T`, 1/s.
+    pub alpha_z: f64,
+    /// `τ` of the training.
+    pub tau: f64,
+    /// `N`.
+    pub n_basis: usize,
+    /// `Δt`, s.
+    pub dt: f64,
+    /// Samples per rollout (1499).
+    pub n_steps: usize,
+    /// Horizon `T = n_steps Δt − Δt`, s.
+    pub duration: f64,
+    /// Rollout start `[−π, 0]`, rad.
+    pub start: Vec<f64>,
+    /// Demonstrated goal (last demonstrated position), rad.
+    pub goal: Vec<f64>,
+    /// Basis centres `c_i`.
+    pub centres: Vec<f64>,
+    /// Basis widths `h_i`.
+    pub widths: Vec<f64>,
+    /// Euler phase at the last sample, `(1 − α_z Δt)^(n_steps−1)`.
+    pub final_phase: f64,
+    /// Continuous phase at the horizon, `exp(−α_z T)`.
+    pub final_phase_exact: f64,
+    /// The settling band as a fraction of the start-to-goal distance (0.01).
+    pub settle_fraction: f64,
+}
+
+/// The least-squares fit of the forcing term.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrainingSummary {
+    /// Condition number of `Ψ` (largest over smallest singular value).
+    pub psi_condition: f64,
+    /// Condition number of the normal matrix `ΨᵀΨ` (the square of the above).
+    pub normal_condition: f64,
+    /// RMS of the forcing targets `f` per joint.
+    pub target_rms: Vec<f64>,
+    /// RMS of the residual `Ψ w − f` per joint.
+    pub residual_rms: Vec<f64>,
+}
+
+/// The spring–damper left when the forcing term has faded, for one `τ`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StabilitySummary {
+    /// `τ`.
+    pub tau: f64,
+    /// `K = τ²αβ` (1/s²) and `D = τα` (1/s).
+    pub spring_damper: SpringDamper,
+    /// Roots of `λ² + Dλ + K`, 1/s.
+    pub eigenvalues: [Eigenvalue; 2],
+    /// `ω_n = √K`, rad/s.
+    pub natural_frequency: f64,
+    /// `ζ = D / (2√K)`.
+    pub damping_ratio: f64,
+    /// Classification of `ζ`.
+    pub damping: Damping,
+    /// Time constant `1 / |max Re λ|`, s.
+    pub time_constant: f64,
+    /// Eigenvalues of one Euler step of the rollout.
+    pub euler_eigenvalues: [Eigenvalue; 2],
+    /// Their largest modulus (< 1: the discrete rollout converges).
+    pub euler_spectral_radius: f64,
+}
+
+/// Measurements of one rollout against its goal and the demonstration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RolloutSummary {
+    /// Identifier, e.g. `reproduction`, `g_0_0.2`, `tau_1.5`.
+    pub name: String,
+    /// Legend text, e.g. `g = [0, 0.2]`.
+    pub label: String,
+    /// The goal it was attracted to, rad.
+    pub goal: Vec<f64>,
+    /// Its `τ`.
+    pub tau: f64,
+    /// Position at the last sample, rad.
+    pub final_position: Vec<f64>,
+    /// `q(T) − g` per joint, rad.
+    pub final_error: Vec<f64>,
+    /// `‖q(T) − g‖`, rad.
+    pub final_distance: f64,
+    /// RMS of `q − q_demo` per joint over all samples, rad.
+    pub rmse: Vec<f64>,
+    /// `max |q − q_demo|` per joint, rad.
+    pub max_error: Vec<f64>,
+    /// Seconds from the start after which joint `j` stays within 1 % of its
+    /// start-to-goal distance of its goal until the horizon ends;
+    /// `null` when it is outside that band at the last sample.
+    pub settle_time: Vec<Option<f64>>,
+    /// `settle_time` for prose and tables: `"2.94 s"`, or
+    /// `"not within the horizon"` where it is `null`.
+    pub settle_text: Vec<String>,
+    /// `max |q̈|` per joint, rad/s².
+    pub peak_acceleration: Vec<f64>,
+    /// Phase at the last sample.
+    pub final_phase: f64,
+    /// Forcing term at the last sample, `f_w(z_T) = ψ(z_T)ᵀ w`, per joint.
+    pub final_forcing: Vec<f64>,
+    /// `f_w(z_T) / (αβ)`: where that forcing term would hold the joint at
+    /// rest, relative to `g` (Eq. (1) with `ÿ = ẏ = 0`), rad.
+    pub forcing_offset: Vec<f64>,
+}
+
+/// A goal variant (Problem 2.2 d) and how it relates to the reproduction.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GoalVariant {
+    /// The common measurements (fields appear at this level).
+    #[serde(flatten)]
+    pub summary: RolloutSummary,
+    /// `Δg = g_new − g_demo` per joint, rad.
+    pub goal_shift: Vec<f64>,
+    /// `max |q_new − q_rep − s_Δg|` over samples and joints, rad, where
+    /// `s_Δg` is the spring–damper's rollout (f = 0) from 0 towards `Δg`:
+    /// zero up to rounding because Eq. (1) is linear in `(y, g)`.
+    pub superposition_residual: f64,
+    /// Seconds until `q_new − q_rep` stays within 1 % of `Δg`, per joint.
+    pub shift_settle_time: Vec<Option<f64>>,
+}
+
+/// A time-scaling variant (Problem 2.2 e) against the reproduction.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TauVariant {
+    /// The common measurements (fields appear at this level).
+    #[serde(flatten)]
+    pub summary: RolloutSummary,
+    /// RMS of `q_τ(t) − q_rep(τ t)` per joint (`q_rep` linearly
+    /// interpolated), over `0 ≤ t ≤ compared_until`, rad.
+    pub time_scaling_rmse: Vec<f64>,
+    /// Last time (since the start) with `τ t` inside the horizon, s.
+    pub compared_until: f64,
+    /// `settle_time / settle_time(reproduction)` per joint (≈ 1/τ), if both exist.
+    pub settle_ratio: Vec<Option<f64>>,
+    /// `peak_acceleration / peak_acceleration(reproduction)` per joint (≈ τ² when the whole movement fits).
+    pub acceleration_ratio: Vec<f64>,
+}
+
+/// What a line in a figure shows (for its style).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LineKind {
+    /// The demonstrated trajectory.
+    Demonstration,
+    /// A DMP rollout.
+    Rollout,
+    /// A constant goal (horizontal line).
+    Goal,
+}
+
+/// One line of a figure: a CSV column.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Line {
+    /// Column name.
+    pub name: String,
+    /// Legend text.
+    pub label: String,
+    /// Style hint.
+    pub kind: LineKind,
+    /// One value per entry of the figure's `t`.
+    pub values: Vec<f64>,
+}
+
+/// The data of one figure: `t` against each line.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FigureData {
+    /// Figure id used in the chapter, e.g. `dmp-q1`.
+    pub id: String,
+    /// Title.
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// Time, s (the first CSV column).
+    pub t: Vec<f64>,
+    /// The lines, in legend order.
+    pub lines: Vec<Line>,
+}
+
+/// Problem 2.2 c–e on the course's single demonstration (two joints).
+pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
+    let config = DmpConfig::HOMEWORK;
+    let dmp = Dmp::imitate(demo, &config)?;
+    if dmp.n_dof() != COURSE_START.len() {
+        return Err(DmpError::DimensionMismatch {
+            what: "demonstration joints",
+            expected: COURSE_START.len(),
+            found: dmp.n_dof(),
+        });
+    }
+    let n = demo.t.len();
+    let roll = |d: &Dmp| d.rollout(&COURSE_START, n);
+
+    let reproduction_run = roll(&dmp)?;
+    let reproduction = summarize(
+        "reproduction",
+        "reproduction",
+        &dmp,
+        &reproduction_run,
+        demo,
+    );
+
+    let mut goal_runs = Vec::new();
+    let mut goal_variants = Vec::new();
+    for goal in GOAL_VARIANTS {
+        let variant = dmp.with_goal(&goal)?;
+        let run = roll(&variant)?;
+        let name = format!("g_{}_{}", goal[0], goal[1]);
+        let label = format!("g = [{}, {}]", goal[0], goal[1]);
+        let summary = summarize(&name, &label, &variant, &run, demo);
+        goal_variants.push(goal_variant(summary, &dmp, &run, &reproduction_run)?);
+        goal_runs.push(run);
+    }
+
+    let mut tau_runs = Vec::new();
+    let mut tau_variants = Vec::new();
+    for tau in TAU_VARIANTS {
+        let variant = dmp.with_tau(tau)?;
+        let run = roll(&variant)?;
+        let summary = summarize(
+            &format!("tau_{tau}"),
+            &format!("τ = {tau}"),
+            &variant,
+            &run,
+            demo,
+        );
+        tau_variants.push(tau_variant(summary, &run, &reproduction_run, &reproduction));
+        tau_runs.push(run);
+    }
+
+    let stability: Vec<StabilitySummary> = [config.tau, TAU_VARIANTS[0], TAU_VARIANTS[1]]
+        .iter()
+        .map(|&tau| stability_summary(&dmp, tau))
+        .collect();
+
+    let figures = figures(demo, &dmp, &reproduction_run, &goal_runs, &tau_runs);
+    let final_phase = reproduction_run.z[n - 1];
+    let duration = n as f64 * demo.dt - demo.dt;
+    Ok(DmpReport {
+        parameters: DmpParameters {
+            alpha: dmp.alpha(),
+            beta: dmp.beta(),
+            alpha_z: dmp.alpha_z(),
+            tau: dmp.tau(),
+            n_basis: dmp.basis().len(),
+            dt: dmp.dt(),
+            n_steps: n,
+            duration,
+            start: COURSE_START.to_vec(),
+            goal: dmp.goal().to_vec(),
+            centres: dmp.basis().centres().to_vec(),
+            widths: dmp.basis().widths().to_vec(),
+            final_phase,
+            final_phase_exact: (-dmp.alpha_z() * duration).exp(),
+            settle_fraction: SETTLE_FRACTION,
+        },
+        weights: dmp
+            .weights()
+            .column_iter()
+            .map(|c| c.iter().copied().collect())
+            .collect(),
+        training: training_summary(&dmp, demo)?,
+        stability_verdict: stability_verdict(&stability),
+        stability,
+        reproduction_verdict: reproduction_verdict(&reproduction, demo),
+        goal_interpretation: goal_interpretation(&goal_variants),
+        goal_variants,
+        tau_interpretation: tau_interpretation(&tau_variants, &reproduction, duration, demo.dt),
+        tau_variants,
+        reproduction,
+        figures,
+    })
+}
+
+/// Seconds from `t[0]` after which `|q − goal|` stays within
+/// `SETTLE_FRACTION · |goal − start|` up to the last sample; `None` when the
+/// last sample is outside that band.
+pub fn settle_time(t: &[f64], q: &[f64], start: f64, goal: f64) -> Option<f64> {
+    let band = SETTLE_FRACTION * (goal - start).abs();
+    match q.iter().rposition(|&y| (y - goal).abs() > band) {
+        None => t.first().map(|_| 0.0),
+        Some(k) if k + 1 < q.len() => Some(t[k + 1] - t[0]),
+        Some(_) => None,
+    }
+}
+
+fn summarize(
+    name: &str,
+    label: &str,
+    dmp: &Dmp,
+    run: &Rollout,
+    demo: &Demonstration,
+) -> RolloutSummary {
+    let last = run.t.len() - 1;
+    let final_position: Vec<f64> = run.q.iter().map(|q| q[last]).collect();
+    let final_error: Vec<f64> = final_position
+        .iter()
+        .zip(dmp.goal())
+        .map(|(q, g)| q - g)
+        .collect();
+    let final_distance = final_error.iter().map(|e| e * e).sum::<f64>().sqrt();
+    let final_forcing = dmp.forcing(run.z[last]);
+    let errors: Vec<Vec<f64>> = run
+        .q
+        .iter()
+        .zip(&demo.q)
+        .map(|(q, d)| q.iter().zip(d).map(|(a, b)| a - b).collect())
+        .collect();
+    let settle_time: Vec<Option<f64>> = (0..dmp.n_dof())
+        .map(|j| settle_time(&run.t, &run.q[j], run.q[j][0], dmp.goal()[j]))
+        .collect();
+    RolloutSummary {
+        name: name.to_string(),
+        label: label.to_string(),
+        goal: dmp.goal().to_vec(),
+        tau: dmp.tau(),
+        final_position,
+        final_error,
+        final_distance,
+        rmse: errors.iter().map(|e| rms(e)).collect(),
+        max_error: errors.iter().map(|e| max_abs(e)).collect(),
+        settle_text: settle_time
+            .iter()
+            .map(|s| match s {
+                Some(s) => format!("{s:.2} s"),
+                None => "not within the horizon".to_string(),
+            })
+            .collect(),
+        settle_time,
+        peak_acceleration: run.qdd.iter().map(|a| max_abs(a)).collect(),
+        final_phase: run.z[last],
+        forcing_offset: final_forcing
+            .iter()
+            .map(|f| f / (dmp.alpha() * dmp.beta()))
+            .collect(),
+        final_forcing,
+    }
+}
+
+fn goal_variant(
+    summary: RolloutSummary,
+    trained: &Dmp,
+    run: &Rollout,
+    reproduction: &Rollout,
+) -> Result<GoalVariant, DmpError> {
+    let goal_shift: Vec<f64> = summary
+        .goal
+        .iter()
+        .zip(trained.goal())
+        .map(|(new, old)| new - old)
+        .collect();
+    // The spring–damper alone (f = 0) from rest at 0 towards Δg.
+    let spring = trained
+        .with_weights(DMatrix::zeros(trained.basis().len(), trained.n_dof()))?
+        .with_goal(&goal_shift)?
+        .rollout(&vec![0.0; trained.n_dof()], run.t.len())?;
+    let mut residual: f64 = 0.0;
+    let mut shift_settle_time = Vec::new();
+    for (j, &dg) in goal_shift.iter().enumerate() {
+        let shift: Vec<f64> = run.q[j]
+            .iter()
+            .zip(&reproduction.q[j])
+            .map(|(a, b)| a - b)
+            .collect();
+        for (d, s) in shift.iter().zip(&spring.q[j]) {
+            residual = residual.max((d - s).abs());
+        }
+        shift_settle_time.push(settle_time(&run.t, &shift, 0.0, dg));
+    }
+    Ok(GoalVariant {
+        summary,
+        goal_shift,
+        superposition_residual: residual,
+        shift_settle_time,
+    })
+}
+
+fn tau_variant(
+    summary: RolloutSummary,
+    run: &Rollout,
+    reproduction: &Rollout,
+    reproduction_summary: &RolloutSummary,
+) -> TauVariant {
+    let tau = summary.tau;
+    let (t0, horizon) = (run.t[0], run.t[run.t.len() - 1] - run.t[0]);
+    let dt = run.dt;
+    let mut compared_until: f64 = 0.0;
+    let mut sq = vec![0.0; run.q.len()];
+    let mut count = 0usize;
+    for (k, &t) in run.t.iter().enumerate() {
+        let s = tau * (t - t0);
+        if s > horizon {
+            break;
+        }
+        compared_until = t - t0;
+        count += 1;
+        // q_rep at time s by linear interpolation on its grid.
+        let x = s / dt;
+        let i = (x.floor() as usize).min(run.t.len() - 2);
+        let w = x - i as f64;
+        for (j, acc) in sq.iter_mut().enumerate() {
+            let rep = (1.0 - w) * reproduction.q[j][i] + w * reproduction.q[j][i + 1];
+            *acc += (run.q[j][k] - rep).powi(2);
+        }
+    }
+    let time_scaling_rmse = sq.iter().map(|s| (s / count as f64).sqrt()).collect();
+    let settle_ratio = summary
+        .settle_time
+        .iter()
+        .zip(&reproduction_summary.settle_time)
+        .map(|(a, b)| match (a, b) {
+            (Some(a), Some(b)) if *b > 0.0 => Some(a / b),
+            _ => None,
+        })
+        .collect();
+    let acceleration_ratio = summary
+        .peak_acceleration
+        .iter()
+        .zip(&reproduction_summary.peak_acceleration)
+        .map(|(a, b)| a / b)
+        .collect();
+    TauVariant {
+        summary,
+        time_scaling_rmse,
+        compared_until,
+        settle_ratio,
+        acceleration_ratio,
+    }
+}
+
+fn stability_summary(dmp: &Dmp, tau: f64) -> StabilitySummary {
+    let sd = SpringDamper::of_dmp(dmp.alpha(), dmp.beta(), tau);
+    let eigenvalues = sd.eigenvalues();
+    let slowest = eigenvalues
+        .iter()
+        .map(|l| l.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    StabilitySummary {
+        tau,
+        spring_damper: sd,
+        eigenvalues,
+        natural_frequency: sd.natural_frequency(),
+        damping_ratio: sd.damping_ratio(),
+        damping: sd.damping_kind(),
+        time_constant: 1.0 / slowest.abs(),
+        euler_eigenvalues: sd.euler_eigenvalues(dmp.dt()),
+        euler_spectral_radius: sd.euler_spectral_radius(dmp.dt()),
+    }
+}
+
+fn training_summary(dmp: &Dmp, demo: &Demonstration) -> Result<TrainingSummary, DmpError> {
+    let psi = dmp.basis().psi_matrix(&dmp.phase(demo.t.len()));
+    let targets = dmp.forcing_targets(demo)?;
+    let residual = &psi * dmp.weights() - &targets;
+    let sv = psi.singular_values();
+    let psi_condition = sv.max() / sv.min();
+    let column_rms = |m: &DMatrix<f64>| {
+        m.column_iter()
+            .map(|c| (c.norm_squared() / c.len() as f64).sqrt())
+            .collect()
+    };
+    Ok(TrainingSummary {
+        psi_condition,
+        normal_condition: psi_condition * psi_condition,
+        target_rms: column_rms(&targets),
+        residual_rms: column_rms(&residual),
+    })
+}
+
+fn stability_verdict(stability: &[StabilitySummary]) -> String {
+    let nominal = &stability[0];
+    let all_stable = stability
+        .iter()
+        .all(|s| s.eigenvalues.iter().all(|l| l.re < 0.0));
+    let euler_stable = stability.iter().all(|s| s.euler_spectral_radius < 1.0);
+    let same_damping = stability.iter().all(|s| s.damping == nominal.damping);
+    let l = nominal.eigenvalues[0];
+    let mut text = if !all_stable {
+        "The spring–damper is not asymptotically stable: an eigenvalue has a non-negative real part."
+            .to_string()
+    } else {
+        let kind = match nominal.damping {
+            Damping::Critical => format!(
+                "critically damped (ζ = {:.3}): both eigenvalues coincide at λ = {:.2} s⁻¹ for τ = {}, the fastest approach to g without overshoot",
+                nominal.damping_ratio, l.re, nominal.tau
+            ),
+            Damping::Underdamped => format!(
+                "underdamped (ζ = {:.3}): the eigenvalues λ = {:.2} ± {:.2}i s⁻¹ (τ = {}) have negative real parts, so the joint converges to g but overshoots and oscillates about it",
+                nominal.damping_ratio,
+                l.re,
+                l.im.abs(),
+                nominal.tau
+            ),
+            Damping::Overdamped => format!(
+                "overdamped (ζ = {:.3}): both eigenvalues are real and negative (slowest λ = {:.2} s⁻¹ for τ = {}), so the joint creeps to g without overshoot",
+                nominal.damping_ratio, l.re, nominal.tau
+            ),
+        };
+        format!(
+            "Once the phase has faded, every joint is a stable spring–damper, {kind}; the time constant is {:.3} s.",
+            nominal.time_constant
+        )
+    };
+    if same_damping && all_stable {
+        text.push_str(
+            " Changing τ scales both eigenvalues by τ but leaves the damping ratio unchanged.",
+        );
+    }
+    let worst = stability
+        .iter()
+        .map(|s| s.euler_spectral_radius)
+        .fold(0.0, f64::max);
+    if euler_stable {
+        text.push_str(&format!(
+            " The Euler rollout is stable too: its spectral radius is at most {worst:.4} < 1."
+        ));
+    } else {
+        text.push_str(&format!(
+            " The Euler rollout with this Δt is not: its spectral radius reaches {worst:.4} ≥ 1."
+        ));
+    }
+    text
+}
+
+fn reproduction_verdict(rep: &RolloutSummary, demo: &Demonstration) -> String {
+    let relative: Vec<f64> = rep
+        .max_error
+        .iter()
+        .zip(&demo.q)
+        .map(|(e, q)| e / range(q))
+        .collect();
+    let (j, worst) =
+        relative.iter().copied().enumerate().fold(
+            (0, 0.0),
+            |best, (j, r)| if r > best.1 { (j, r) } else { best },
+        );
+    let quality = if worst < 0.01 {
+        "follows the demonstration closely"
+    } else if worst < 0.05 {
+        "follows the demonstration approximately"
+    } else {
+        "deviates visibly from the demonstration"
+    };
+    format!(
+        "The reproduction {quality}: the largest deviation is {:.2e} rad on joint {}, {:.2} % of that joint's range of motion, and the rollout ends {:.1e} rad from the goal.",
+        rep.max_error[j],
+        j + 1,
+        100.0 * worst,
+        rep.final_distance
+    )
+}
+
+fn goal_interpretation(variants: &[GoalVariant]) -> String {
+    let mut parts = Vec::new();
+    let reached: Vec<bool> = variants
+        .iter()
+        .map(|v| v.summary.settle_time.iter().all(Option::is_some))
+        .collect();
+    let ends: Vec<String> = variants
+        .iter()
+        .map(|v| {
+            format!(
+                "{:.1e} rad from {}",
+                v.summary.final_distance, v.summary.label
+            )
+        })
+        .collect();
+    if reached.iter().all(|&r| r) {
+        parts.push(format!(
+            "Both rollouts reach their new goals: they end {}.",
+            ends.join(" and ")
+        ));
+    } else {
+        for (v, r) in variants.iter().zip(&reached) {
+            parts.push(if *r {
+                format!(
+                    "With {} the rollout settles at its goal (it ends {:.1e} rad from it).",
+                    v.summary.label, v.summary.final_distance
+                )
+            } else {
+                format!(
+                    "With {} the rollout is not within 1 % of its goal at the end ({:.2} rad away).",
+                    v.summary.label, v.summary.final_distance
+                )
+            });
+        }
+    }
+    let residual = variants
+        .iter()
+        .map(|v| v.superposition_residual)
+        .fold(0.0, f64::max);
+    let shift_time = variants
+        .iter()
+        .flat_map(|v| v.shift_settle_time.iter().copied())
+        .try_fold(0.0, |m: f64, t| t.map(|t| m.max(t)));
+    let linear = residual <= 1e-9;
+    match (linear, shift_time) {
+        (true, Some(ts)) => parts.push(format!(
+            "The learned shape is kept but not rescaled: each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (the two differ by at most {residual:.1e} rad), and that response is within 1 % of Δg after {ts:.2} s. So the forcing term still draws the demonstrated oscillation with its original amplitude, and the whole movement is shifted by Δg from about {ts:.1} s on; only the very beginning blends from the common start into the shifted path."
+        )),
+        (true, None) => parts.push(format!(
+            "Each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (difference at most {residual:.1e} rad), but that response has not settled within the horizon."
+        )),
+        (false, _) => parts.push(format!(
+            "The rollouts are not the reproduction shifted by the spring–damper's step response (they differ by up to {residual:.2e} rad), so the goal change also altered the shape."
+        )),
+    }
+    parts.join(" ")
+}
+
+fn tau_interpretation(
+    variants: &[TauVariant],
+    rep: &RolloutSummary,
+    duration: f64,
+    dt: f64,
+) -> String {
+    let mut parts = Vec::new();
+    for v in variants {
+        let tau = v.summary.tau;
+        let worst_scaling = v.time_scaling_rmse.iter().copied().fold(0.0, f64::max);
+        let speed = if tau > 1.0 {
+            format!("runs the phase {tau} times faster")
+        } else {
+            format!("slows the phase down to {tau} of its speed")
+        };
+        parts.push(format!(
+            "τ = {tau} {speed}, and the rollout follows the reproduction's path at that pace: q_τ(t) and q_rep(τt) differ by at most {worst_scaling:.1e} rad RMS over the first {:.2} s.",
+            v.compared_until
+        ));
+        // The whole demonstrated path fits into the horizon only when τ t
+        // reaches T before t does.
+        let finished_path = v.compared_until < duration - 0.5 * dt;
+        if finished_path {
+            parts.push(format!(
+                "It has traced the whole demonstrated path after {:.2} s (T/τ = {:.2} s).",
+                v.compared_until,
+                duration / tau
+            ));
+        }
+        let mut unfinished = Vec::new();
+        for (j, settle) in v.summary.settle_time.iter().enumerate() {
+            let joint = j + 1;
+            match (settle, rep.settle_time[j]) {
+                (Some(s), Some(r)) => parts.push(format!(
+                    "Joint {joint} is within 1 % of its goal after {s:.2} s instead of {r:.2} s (ratio {:.2}; 1/τ = {:.2}).",
+                    s / r,
+                    1.0 / tau
+                )),
+                (Some(s), None) => parts.push(format!(
+                    "Joint {joint} is within 1 % of its goal after {s:.2} s."
+                )),
+                (None, _) if finished_path => parts.push(format!(
+                    "Joint {joint} does not come to rest at its goal: after {:.2} s the phase falls below the smallest value seen in training ({:.4}), where f_w = ψᵀw is only an extrapolation of the fit; at the end (z = {:.3}) f_w = {:.2} still holds the joint near g + f_w/(αβ), {:+.3} rad from the goal, and it ends {:+.3} rad from it.",
+                    v.compared_until,
+                    rep.final_phase,
+                    v.summary.final_phase,
+                    v.summary.final_forcing[j],
+                    v.summary.forcing_offset[j],
+                    v.summary.final_error[j]
+                )),
+                (None, _) => unfinished.push(format!(
+                    "joint {joint} {:+.2} rad",
+                    v.summary.final_error[j]
+                )),
+            }
+        }
+        if !unfinished.is_empty() {
+            parts.push(format!(
+                "The movement has not finished when the {duration:.2} s horizon ends: the phase is still {:.2}, the rollout is where the reproduction is after {:.2} s, and it is still away from the goal ({}).",
+                v.summary.final_phase,
+                tau * duration,
+                unfinished.join(", ")
+            ));
+        }
+        let acc = v.acceleration_ratio.iter().copied().fold(0.0, f64::max);
+        parts.push(format!(
+            "Its peak acceleration is {acc:.2} times the reproduction's (τ² = {:.2}).",
+            tau * tau
+        ));
+    }
+    parts.join(" ")
+}
+
+fn figures(
+    demo: &Demonstration,
+    dmp: &Dmp,
+    reproduction: &Rollout,
+    goal_runs: &[Rollout],
+    tau_runs: &[Rollout],
+) -> Vec<FigureData> {
+    let dof = dmp.n_dof();
+    let n = demo.t.len();
+    let line = |name: String, label: String, kind, values: Vec<f64>| Line {
+        name,
+        label,
+        kind,
+        values,
+    };
+    let demo_line = |j: usize| {
+        line(
+            "demonstration".into(),
+            "demonstration".into(),
+            LineKind::Demonstration,
+            demo.q[j].clone(),
+        )
+    };
+    let figure = |id: String, title: String, j: usize, lines: Vec<Line>| FigureData {
+        id,
+        title,
+        x_label: "t [s]".into(),
+        y_label: format!("q{} [rad]", j + 1),
+        t: demo.t.clone(),
+        lines,
+    };
+    let mut out = Vec::new();
+    for j in 0..dof {
+        out.push(figure(
+            format!("dmp-q{}", j + 1),
+            format!("Joint {}: demonstration and DMP reproduction", j + 1),
+            j,
+            vec![
+                demo_line(j),
+                line(
+                    "reproduction".into(),
+                    "DMP reproduction".into(),
+                    LineKind::Rollout,
+                    reproduction.q[j].clone(),
+                ),
+            ],
+        ));
+    }
+    for j in 0..dof {
+        let mut lines = vec![demo_line(j)];
+        for (goal, run) in GOAL_VARIANTS.iter().zip(goal_runs) {
+            lines.push(line(
+                format!("rollout_g_{}_{}", goal[0], goal[1]),
+                format!("g = [{}, {}]", goal[0], goal[1]),
+                LineKind::Rollout,
+                run.q[j].clone(),
+            ));
+        }
+        for goal in GOAL_VARIANTS {
+            lines.push(line(
+                format!("goal_g_{}_{}", goal[0], goal[1]),
+                format!("goal of g = [{}, {}]", goal[0], goal[1]),
+                LineKind::Goal,
+                vec![goal[j]; n],
+            ));
+        }
+        out.push(figure(
+            format!("dmp-goal-q{}", j + 1),
+            format!("Joint {}: conditioning on the final position", j + 1),
+            j,
+            lines,
+        ));
+    }
+    for j in 0..dof {
+        let mut lines = vec![demo_line(j)];
+        for (tau, run) in TAU_VARIANTS.iter().zip(tau_runs) {
+            lines.push(line(
+                format!("rollout_tau_{tau}"),
+                format!("τ = {tau}"),
+                LineKind::Rollout,
+                run.q[j].clone(),
+            ));
+        }
+        lines.push(line(
+            "goal".into(),
+            "goal".into(),
+            LineKind::Goal,
+            vec![dmp.goal()[j]; n],
+        ));
+        out.push(figure(
+            format!("dmp-tau-q{}", j + 1),
+            format!("Joint {}: temporal modulation", j + 1),
+            j,
+            lines,
+        ));
+    }
+    out
+}
+
+fn rms(x: &[f64]) -> f64 {
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+fn max_abs(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+fn range(x: &[f64]) -> f64 {
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    hi - lo
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settle_time_is_the_last_entry_into_the_band() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        // start 0, goal 1: band 0.01.
+        assert_eq!(
+            settle_time(&t, &[0.0, 0.5, 1.0, 1.02, 1.005], 0.0, 1.0),
+            Some(4.0)
+        );
+        assert_eq!(
+            settle_time(&t, &[0.0, 0.995, 1.0, 1.0, 1.0], 0.0, 1.0),
+            Some(1.0)
+        );
+        assert_eq!(settle_time(&t, &[0.0, 0.5, 1.0, 1.0, 0.9], 0.0, 1.0), None);
+    }
+}
