@@ -8,3 +8,7 @@
 
 pub mod dmp;
 pub mod imitation;
+
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/dmp.md")]
+mod dmp_chapter {}

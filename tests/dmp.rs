@@ -3,7 +3,7 @@
 
 use std::f64::consts::PI;
 
-use rlbook::dmp::{COURSE_START, Dmp, DmpBasis, DmpConfig, homework, phase};
+use rlbook::dmp::{COURSE_START, Dmp, DmpBasis, DmpConfig, DmpReport, homework, phase};
 use rlbook::imitation::Demonstration;
 
 const DT: f64 = 0.002;
@@ -285,4 +285,48 @@ fn rollout_starts_where_the_course_starts() {
     // open_loop starts from the demonstration's first sample instead.
     let open = dmp.open_loop(1499).unwrap();
     assert_eq!(open.q[1][0], demo.q[1][0]);
+}
+
+/// Every `{{res dmp.…}}` key of the chapter resolves to a number or string
+/// of the serialized report, and every `{{figure …}}` is in `figures`.
+#[test]
+fn chapter_placeholders_resolve() {
+    let Some(demo) = demo() else { return };
+    let chapter = include_str!("../book/src/dmp.md");
+    let report: DmpReport = homework(&demo).unwrap();
+    let json = serde_json::to_value(&report).unwrap();
+    let mut keys = 0;
+    for piece in chapter.split("{{res ").skip(1) {
+        let inner = &piece[..piece.find("}}").expect("closed placeholder")];
+        let key = inner.split_whitespace().next().unwrap();
+        let path = key.strip_prefix("dmp.").expect("key under dmp");
+        let mut node = &json;
+        for part in path.split('.') {
+            node = match part.parse::<usize>() {
+                Ok(i) => &node[i],
+                Err(_) => &node[part],
+            };
+        }
+        assert!(
+            node.is_number() || node.is_string(),
+            "{key} resolves to {node}"
+        );
+        keys += 1;
+    }
+    assert!(keys > 20, "only {keys} placeholders");
+    let ids: Vec<&str> = report.figures.iter().map(|f| f.id.as_str()).collect();
+    for piece in chapter.split("{{figure ").skip(1) {
+        let id = piece[..piece.find("}}").unwrap()].trim();
+        assert!(ids.contains(&id), "figure {id} missing");
+    }
+    for f in &report.figures {
+        assert!(
+            chapter.contains(&format!("{{{{figure {}}}}}", f.id)),
+            "{} unused",
+            f.id
+        );
+        for line in &f.lines {
+            assert_eq!(line.values.len(), f.t.len(), "{} {}", f.id, line.name);
+        }
+    }
 }

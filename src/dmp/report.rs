@@ -248,13 +248,12 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
     let roll = |d: &Dmp| d.rollout(&COURSE_START, n);
 
     let reproduction_run = roll(&dmp)?;
-    let reproduction = summarize(
-        "reproduction",
-        "reproduction",
-        &dmp,
-        &reproduction_run,
-        demo,
+    let label = format!(
+        "demonstrated goal g = [{}, {}]",
+        dmp.goal()[0],
+        dmp.goal()[1]
     );
+    let reproduction = summarize("reproduction", &label, &dmp, &reproduction_run, demo);
 
     let mut goal_runs = Vec::new();
     let mut goal_variants = Vec::new();
@@ -706,7 +705,7 @@ fn tau_interpretation(
                     "Joint {joint} is within 1 % of its goal after {s:.2} s."
                 )),
                 (None, _) if finished_path => parts.push(format!(
-                    "Joint {joint} does not come to rest at its goal: after {:.2} s the phase falls below the smallest value seen in training ({:.4}), where f_w = ψᵀw is only an extrapolation of the fit; at the end (z = {:.3}) f_w = {:.2} still holds the joint near g + f_w/(αβ), {:+.3} rad from the goal, and it ends {:+.3} rad from it.",
+                    "Joint {joint} does not come to rest at its goal: after {:.2} s the phase falls below the smallest value seen in training ({:.4}), where f_w = ψᵀw is only an extrapolation of the fit; at the end (z = {:.3}) f_w = {:.2} rad/s² still holds the joint near g + f_w/(αβ), {:+.3} rad from the goal, and it ends {:+.3} rad from it.",
                     v.compared_until,
                     rep.final_phase,
                     v.summary.final_phase,
