@@ -8,6 +8,13 @@
 
 pub mod dmp;
 pub mod imitation;
+pub mod numpy;
+pub mod spline;
+
+/// The book's appendix on the demonstrations; its code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/demonstrations.md")]
+pub struct DemonstrationsChapter;
 
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/dmp.md")]
