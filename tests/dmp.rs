@@ -4,7 +4,7 @@
 use std::f64::consts::PI;
 
 use rlbook::dmp::{COURSE_START, Dmp, DmpBasis, DmpConfig, DmpReport, homework, phase};
-use rlbook::imitation::Demonstration;
+use rlbook::imitation::{Demonstration, single_demo};
 
 const DT: f64 = 0.002;
 
@@ -31,9 +31,9 @@ fn table(text: &str) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The single demonstration from `imitation_single_dmp_grid.txt`
-/// (t, q1, q2, qd1, qd2, qdd1, qdd2).
-fn demo() -> Option<Demonstration> {
+/// The single demonstration as the course's file has it,
+/// `imitation_single_dmp_grid.txt` (t, q1, q2, qd1, qd2, qdd1, qdd2).
+fn reference_demo() -> Option<Demonstration> {
     let rows = table(&reference("imitation_single_dmp_grid.txt")?);
     let col = |i: usize| rows.iter().map(|r| r[i]).collect::<Vec<f64>>();
     Some(Demonstration {
@@ -43,6 +43,11 @@ fn demo() -> Option<Demonstration> {
         qd: vec![col(3), col(4)],
         qdd: vec![col(5), col(6)],
     })
+}
+
+/// The single demonstration, generated as the course does.
+fn demo() -> Demonstration {
+    single_demo()
 }
 
 fn trained(demo: &Demonstration) -> Dmp {
@@ -72,9 +77,35 @@ fn basis_matches_the_course_reference() {
     assert!(worst < 1e-12, "largest psi difference {worst:e}");
 }
 
+/// Training on the generated demonstration and on the course's file gives
+/// the same DMP and the same report.
+#[test]
+fn generated_and_reference_demonstrations_give_the_same_dmp() {
+    let Some(file) = reference_demo() else { return };
+    let ours = single_demo();
+    let (a, b) = (trained(&ours), trained(&file));
+    assert_eq!(a.goal(), b.goal());
+    let dw = (a.weights() - b.weights()).amax();
+    // Weights reach 1e3; the inputs differ by rounding in their 17th digit.
+    assert!(dw < 1e-6 * a.weights().amax(), "weights differ by {dw:e}");
+    let (ra, rb) = (homework(&ours).unwrap(), homework(&file).unwrap());
+    for (x, y) in ra.figures.iter().zip(&rb.figures) {
+        for (lx, ly) in x.lines.iter().zip(&y.lines) {
+            let d = lx
+                .values
+                .iter()
+                .zip(&ly.values)
+                .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+            assert!(d < 1e-9, "{} {}: {d:e}", x.id, lx.name);
+        }
+    }
+    assert_eq!(ra.goal_interpretation, rb.goal_interpretation);
+    assert_eq!(ra.tau_interpretation, rb.tau_interpretation);
+}
+
 #[test]
 fn reproduction_follows_the_demonstration() {
-    let Some(demo) = demo() else { return };
+    let demo = demo();
     let dmp = trained(&demo);
     assert_eq!(dmp.goal(), &[0.3, -0.8]);
     let run = dmp.rollout(&COURSE_START, 1499).unwrap();
@@ -104,7 +135,7 @@ fn reproduction_follows_the_demonstration() {
 
 #[test]
 fn goal_variants_end_near_their_goals_with_the_same_shape() {
-    let Some(demo) = demo() else { return };
+    let demo = demo();
     let report = homework(&demo).unwrap();
     assert_eq!(report.goal_variants.len(), 2);
     for (v, goal) in report.goal_variants.iter().zip([[0.0, 0.2], [0.8, 0.5]]) {
@@ -130,7 +161,7 @@ fn goal_variants_end_near_their_goals_with_the_same_shape() {
 
 #[test]
 fn tau_scales_the_duration() {
-    let Some(demo) = demo() else { return };
+    let demo = demo();
     let dmp = trained(&demo);
     let rep = dmp.rollout(&COURSE_START, 1499).unwrap();
     // τ = 1.5: sample 2m of the fast rollout is at τ t = 3m steps of the reproduction.
@@ -191,7 +222,7 @@ fn tau_scales_the_duration() {
 /// weights mean the same forcing term on both grids.)
 #[test]
 fn time_scaling_error_is_first_order() {
-    let Some(demo) = demo() else { return };
+    let demo = demo();
     let weights = trained(&demo).weights().clone();
     let departure = |dt: f64, n: usize| {
         let dmp = Dmp::new(&DmpConfig::HOMEWORK, dt, n, &COURSE_START, &[0.3, -0.8])
@@ -219,7 +250,7 @@ fn time_scaling_error_is_first_order() {
 
 #[test]
 fn variants_do_not_leak_into_each_other() {
-    let Some(demo) = demo() else { return };
+    let demo = demo();
     let dmp = trained(&demo);
     let run = |d: &Dmp| d.rollout(&COURSE_START, 1499).unwrap();
     let goals = [[0.0, 0.2], [0.8, 0.5]];
@@ -259,7 +290,7 @@ fn variants_do_not_leak_into_each_other() {
 
 #[test]
 fn stability_of_the_spring_damper() {
-    let Some(demo) = demo() else { return };
+    let demo = demo();
     let report = homework(&demo).unwrap();
     let taus: Vec<f64> = report.stability.iter().map(|s| s.tau).collect();
     assert_eq!(taus, [1.0, 0.5, 1.5]);
@@ -276,7 +307,7 @@ fn stability_of_the_spring_damper() {
 
 #[test]
 fn rollout_starts_where_the_course_starts() {
-    let Some(demo) = demo() else { return };
+    let demo = demo();
     let dmp = trained(&demo);
     let run = dmp.rollout(&COURSE_START, 1499).unwrap();
     assert_eq!((run.q[0][0], run.q[1][0]), (-PI, 0.0));
@@ -291,7 +322,7 @@ fn rollout_starts_where_the_course_starts() {
 /// of the serialized report, and every `{{figure …}}` is in `figures`.
 #[test]
 fn chapter_placeholders_resolve() {
-    let Some(demo) = demo() else { return };
+    let demo = demo();
     let chapter = include_str!("../book/src/dmp.md");
     let report: DmpReport = homework(&demo).unwrap();
     let json = serde_json::to_value(&report).unwrap();

@@ -649,9 +649,12 @@ fn goal_interpretation(variants: &[GoalVariant]) -> String {
         .flat_map(|v| v.shift_settle_time.iter().copied())
         .try_fold(0.0, |m: f64, t| t.map(|t| m.max(t)));
     let linear = residual <= 1e-9;
+    // The residual is rounding noise; report the power of ten above it.
+    let residual_bound = 10f64.powf(residual.max(f64::MIN_POSITIVE).log10().ceil());
     match (linear, shift_time) {
         (true, Some(ts)) => parts.push(format!(
-            "The learned shape is kept but not rescaled: each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (the two differ by at most {residual:.1e} rad), and that response is within 1 % of Δg after {ts:.2} s. So the forcing term still draws the demonstrated oscillation with its original amplitude, and the whole movement is shifted by Δg from about {ts:.1} s on; only the very beginning blends from the common start into the shifted path."
+            "The learned shape is kept but not rescaled: each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (the two agree to rounding error, below {:.0e} rad), and that response is within 1 % of Δg after {ts:.2} s. So the forcing term still draws the demonstrated oscillation with its original amplitude, and the whole movement is shifted by Δg from about {ts:.1} s on; only the very beginning blends from the common start into the shifted path.",
+            residual_bound
         )),
         (true, None) => parts.push(format!(
             "Each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (difference at most {residual:.1e} rad), but that response has not settled within the horizon."
