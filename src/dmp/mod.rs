@@ -22,8 +22,9 @@ use crate::imitation::Demonstration;
 
 pub use basis::{DmpBasis, phase};
 pub use report::{
-    DmpParameters, DmpReport, FigureData, GoalVariant, Line, LineKind, RolloutSummary,
-    StabilitySummary, TauVariant, TrainingSummary, homework, settle_time,
+    DmpParameters, DmpReport, FigureData, GOAL_VARIANTS, GoalVariant, Line, LineKind,
+    RolloutSummary, SETTLE_FRACTION, StabilitySummary, TAU_VARIANTS, TauVariant, TrainingSummary,
+    homework, settle_time,
 };
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 
