@@ -6,6 +6,7 @@
 //! Movement Primitives (Problem 2.2 f–i). The crate does no I/O beyond parsing
 //! text it is handed; the `xtask` binary runs it and writes the book.
 
+pub mod dmp;
 pub mod imitation;
 pub mod numpy;
 pub mod plot;
@@ -16,6 +17,11 @@ pub mod spline;
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/demonstrations.md")]
 pub struct DemonstrationsChapter;
+
+/// Problem 2.2 a–e, DMPs; the chapter's code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/dmp.md")]
+pub struct DmpChapter;
 
 /// Problem 2.2 f–i, ProMPs; the chapter's code blocks run as doctests.
 #[cfg(doctest)]
