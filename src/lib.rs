@@ -7,7 +7,10 @@
 //! text it is handed; the `xtask` binary runs it and writes the book.
 
 pub mod imitation;
+pub mod model_learning;
 pub mod numpy;
+pub mod spinbot_data;
+pub mod spinbot_sim;
 pub mod spline;
 
 /// The book's appendix on the demonstrations; its code blocks run as doctests.

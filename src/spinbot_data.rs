@@ -1,0 +1,650 @@
+//! The Spinbot's logged samples, parsed from the course's text format.
+//!
+//! Problem 2.1 hands out `spinbotdata.txt`: a 12-row matrix whose columns are
+//! samples taken at 500 Hz and whose rows are q1, q2, q3, their velocities,
+//! their accelerations and the forces/torques u1, u2, u3. This module turns
+//! that text into [`SpinbotData`] (and back, for the data our simulator
+//! ships), naming `file:line:column` and the problem when the text is not such
+//! a matrix.
+//!
+//! # File format
+//!
+//! * One line per row, values separated by whitespace, one column per sample.
+//!   Numbers may use scientific notation (`9.5e-03`) or Fortran's
+//!   (`9.5D-03`, or `9.5-103` for three-digit exponents); NaN and infinity
+//!   are rejected.
+//! * Blank lines are ignored; a line whose first non-blank character is `#`
+//!   is a comment.
+//! * Optional ground truth, written by our simulator (the course's file has
+//!   none): one comment line starting with `# truth` followed by `key=value`
+//!   pairs, for example
+//!   `# truth m1=2 m2=1 g=9.81 noise_q=1e-5 noise_qd=1e-4 noise_u=0.05`.
+//!   `m1` and `m2` (kg) and `g` (m/s²) are required; the standard deviations
+//!   of the additive Gaussian sensor noise on positions (`noise_q`, m or rad),
+//!   velocities (`noise_qd`, m/s or rad/s) and forces/torques (`noise_u`, N or
+//!   N m) are optional. Other keys, repeated keys and a second `# truth` line
+//!   are errors.
+
+use std::fmt;
+
+/// Time between two samples: the robot was logged at 500 Hz.
+pub const SAMPLE_PERIOD: f64 = 1.0 / 500.0;
+
+/// Names of the twelve rows, in file order.
+pub const ROW_NAMES: [&str; 12] = [
+    "q1", "q2", "q3", "qd1", "qd2", "qd3", "qdd1", "qdd2", "qdd3", "u1", "u2", "u3",
+];
+
+/// The Spinbot's physical constants: point masses and gravity.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SpinbotParameters {
+    /// Point mass at the second joint, kg.
+    pub m1: f64,
+    /// Point mass at the end effector E, kg.
+    pub m2: f64,
+    /// Gravitational acceleration along the linear axis q1, m/s².
+    pub g: f64,
+}
+
+/// Ground truth a simulated data file declares in its `# truth` header.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Truth {
+    /// The constants the data were simulated with.
+    pub parameters: SpinbotParameters,
+    /// Standard deviation of the noise on logged positions, m or rad.
+    pub noise_q: Option<f64>,
+    /// Standard deviation of the noise on logged velocities, m/s or rad/s.
+    pub noise_qd: Option<f64>,
+    /// Standard deviation of the noise on logged forces/torques, N or N m.
+    pub noise_u: Option<f64>,
+}
+
+impl Truth {
+    /// The `# truth …` header line (without newline) that [`SpinbotData::parse`] reads back.
+    pub fn header_line(&self) -> String {
+        let p = &self.parameters;
+        let mut line = format!("# truth m1={} m2={} g={}", p.m1, p.m2, p.g);
+        for (key, value) in [
+            ("noise_q", self.noise_q),
+            ("noise_qd", self.noise_qd),
+            ("noise_u", self.noise_u),
+        ] {
+            if let Some(v) = value {
+                line.push_str(&format!(" {key}={v}"));
+            }
+        }
+        line
+    }
+}
+
+/// The logged samples of the Spinbot: sample `k` was taken at `t = k / 500 s`.
+///
+/// Every series has the same length, at least one sample, and only finite
+/// values (the constructors check this).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpinbotData {
+    q: [Vec<f64>; 3],
+    qd: [Vec<f64>; 3],
+    qdd: [Vec<f64>; 3],
+    u: [Vec<f64>; 3],
+    truth: Option<Truth>,
+}
+
+/// Why a text is not a Spinbot data file, and where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DataError {
+    /// The file name the text was read from, as the caller named it.
+    pub file: String,
+    /// Line of the problem, counted from 1.
+    pub line: usize,
+    /// Column (in characters) of the problem, counted from 1.
+    pub column: usize,
+    /// What is wrong.
+    pub kind: DataErrorKind,
+}
+
+/// The problems [`SpinbotData::parse`] recognizes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DataErrorKind {
+    /// No data rows at all (the file is empty or holds only comments).
+    Empty,
+    /// The file holds `found` data rows instead of 12.
+    WrongRowCount { found: usize },
+    /// Data row `row` (0-based) has `found` values, but the first row has `expected`.
+    RaggedRow {
+        row: usize,
+        found: usize,
+        expected: usize,
+    },
+    /// A token that is not a number.
+    NotANumber { token: String },
+    /// A number that is NaN or infinite (or overflows to infinity).
+    NotFinite { token: String },
+    /// A `# truth` header that does not follow the format.
+    BadTruthHeader { reason: String },
+    /// Series of different lengths handed to [`SpinbotData::new`] (`row` 0-based).
+    LengthMismatch {
+        row: usize,
+        found: usize,
+        expected: usize,
+    },
+}
+
+impl fmt::Display for DataErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Empty => write!(f, "no data: the file is empty or holds only comments"),
+            Self::WrongRowCount { found } => write!(
+                f,
+                "expected 12 rows (q1..q3, qd1..qd3, qdd1..qdd3, u1..u3), found {found}"
+            ),
+            Self::RaggedRow {
+                row,
+                found,
+                expected,
+            } => write!(
+                f,
+                "row {} ({}) has {found} values, expected {expected} as in row 1 (q1)",
+                row + 1,
+                ROW_NAMES[*row]
+            ),
+            Self::NotANumber { token } => write!(f, "`{token}` is not a number"),
+            Self::NotFinite { token } => {
+                write!(
+                    f,
+                    "`{token}` is NaN or infinite; every value must be finite"
+                )
+            }
+            Self::BadTruthHeader { reason } => write!(f, "bad `# truth` header: {reason}"),
+            Self::LengthMismatch {
+                row,
+                found,
+                expected,
+            } => write!(
+                f,
+                "series {} ({}) has {found} samples, expected {expected} as q1",
+                row + 1,
+                ROW_NAMES[*row]
+            ),
+        }
+    }
+}
+
+impl fmt::Display for DataError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}",
+            self.file, self.line, self.column, self.kind
+        )
+    }
+}
+
+impl std::error::Error for DataError {}
+
+impl SpinbotData {
+    /// Samples from series held in memory (our simulator's output).
+    ///
+    /// Each array holds the three joints' series; all twelve must have the
+    /// same, non-zero length and finite values. Errors carry the file name
+    /// `<memory>`, line 1 and column 1 + the series' index of the bad value.
+    pub fn new(
+        q: [Vec<f64>; 3],
+        qd: [Vec<f64>; 3],
+        qdd: [Vec<f64>; 3],
+        u: [Vec<f64>; 3],
+        truth: Option<Truth>,
+    ) -> Result<Self, DataError> {
+        let error = |column: usize, kind| DataError {
+            file: "<memory>".to_owned(),
+            line: 1,
+            column,
+            kind,
+        };
+        let data = Self {
+            q,
+            qd,
+            qdd,
+            u,
+            truth,
+        };
+        let expected = data.q[0].len();
+        if expected == 0 {
+            return Err(error(1, DataErrorKind::Empty));
+        }
+        for (row, series) in data.rows().enumerate() {
+            if series.len() != expected {
+                let kind = DataErrorKind::LengthMismatch {
+                    row,
+                    found: series.len(),
+                    expected,
+                };
+                return Err(error(1, kind));
+            }
+            if let Some(k) = series.iter().position(|v| !v.is_finite()) {
+                let token = series[k].to_string();
+                return Err(error(k + 1, DataErrorKind::NotFinite { token }));
+            }
+        }
+        Ok(data)
+    }
+
+    /// Parses the 12-row text format described in the [module docs](self).
+    ///
+    /// `file` only names the text in error messages.
+    pub fn parse(text: &str, file: &str) -> Result<Self, DataError> {
+        let error = |line: usize, column: usize, kind| DataError {
+            file: file.to_owned(),
+            line,
+            column,
+            kind,
+        };
+        let mut rows: Vec<Vec<f64>> = Vec::with_capacity(12);
+        let mut truth = None;
+        let mut line_count = 0;
+        for (index, line) in text.lines().enumerate() {
+            let line_no = index + 1;
+            line_count = line_no;
+            let trimmed = line.trim_start();
+            if trimmed.is_empty() {
+                continue;
+            }
+            if let Some(comment) = trimmed.strip_prefix('#') {
+                if let Some(pairs) = truth_pairs(comment) {
+                    let column = char_column(line, trimmed);
+                    if truth.is_some() {
+                        let reason = "a second `# truth` line".to_owned();
+                        return Err(error(
+                            line_no,
+                            column,
+                            DataErrorKind::BadTruthHeader { reason },
+                        ));
+                    }
+                    let parsed = parse_truth(pairs).map_err(|reason| {
+                        error(line_no, column, DataErrorKind::BadTruthHeader { reason })
+                    })?;
+                    truth = Some(parsed);
+                }
+                continue;
+            }
+            let row = rows.len();
+            if row == 12 {
+                let column = char_column(line, trimmed);
+                return Err(error(
+                    line_no,
+                    column,
+                    DataErrorKind::WrongRowCount {
+                        found: 13 + count_rows_after(text, index),
+                    },
+                ));
+            }
+            let mut values = Vec::with_capacity(rows.first().map_or(100, Vec::len));
+            let expected = rows.first().map(Vec::len);
+            let tokens = tokens(line);
+            for token in &tokens {
+                if expected == Some(values.len()) {
+                    let kind = DataErrorKind::RaggedRow {
+                        row,
+                        found: tokens.len(),
+                        expected: values.len(),
+                    };
+                    return Err(error(line_no, token.column, kind));
+                }
+                let value =
+                    parse_number(token.text).map_err(|kind| error(line_no, token.column, kind))?;
+                values.push(value);
+            }
+            if let Some(expected) = expected
+                && values.len() != expected
+            {
+                let column = line.chars().count() + 1;
+                let kind = DataErrorKind::RaggedRow {
+                    row,
+                    found: values.len(),
+                    expected,
+                };
+                return Err(error(line_no, column, kind));
+            }
+            rows.push(values);
+        }
+        match rows.len() {
+            0 => Err(error(line_count.max(1), 1, DataErrorKind::Empty)),
+            12 => {
+                let mut rows = rows.into_iter();
+                let mut next3 = || std::array::from_fn(|_| rows.next().unwrap_or_default());
+                let (q, qd, qdd, u) = (next3(), next3(), next3(), next3());
+                Ok(Self {
+                    q,
+                    qd,
+                    qdd,
+                    u,
+                    truth,
+                })
+            }
+            found => Err(error(
+                line_count + 1,
+                1,
+                DataErrorKind::WrongRowCount { found },
+            )),
+        }
+    }
+
+    /// The text format [`parse`](Self::parse) reads: optional header
+    /// comments (`comments`, each written after `# `), the `# truth` line
+    /// when known, then the twelve rows with 17 significant digits in
+    /// C-style scientific notation (`" %24.16e"`), so parsing gives back the
+    /// same numbers.
+    pub fn to_text(&self, comments: &[&str]) -> String {
+        let mut text = String::new();
+        for comment in comments {
+            text.push_str("# ");
+            text.push_str(comment);
+            text.push('\n');
+        }
+        if let Some(truth) = &self.truth {
+            text.push_str(&truth.header_line());
+            text.push('\n');
+        }
+        for series in self.rows() {
+            for &value in series {
+                text.push_str(&format!(" {:>24}", c_scientific(value)));
+            }
+            text.push('\n');
+        }
+        text
+    }
+
+    /// Number of samples n.
+    pub fn len(&self) -> usize {
+        self.q[0].len()
+    }
+
+    /// Always false: parsing rejects a file without samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Sample times `t_k = k / 500` s.
+    pub fn time(&self) -> Vec<f64> {
+        (0..self.len()).map(|k| k as f64 * SAMPLE_PERIOD).collect()
+    }
+
+    /// Joint positions q1 (m), q2 (rad), q3 (m).
+    pub fn q(&self) -> &[Vec<f64>; 3] {
+        &self.q
+    }
+
+    /// Joint velocities.
+    pub fn qd(&self) -> &[Vec<f64>; 3] {
+        &self.qd
+    }
+
+    /// Joint accelerations.
+    pub fn qdd(&self) -> &[Vec<f64>; 3] {
+        &self.qdd
+    }
+
+    /// Forces and torque u1 (N), u2 (N m), u3 (N).
+    pub fn u(&self) -> &[Vec<f64>; 3] {
+        &self.u
+    }
+
+    /// The ground truth of the `# truth` header, if the file has one.
+    pub fn truth(&self) -> Option<&Truth> {
+        self.truth.as_ref()
+    }
+
+    /// The twelve series in file order.
+    fn rows(&self) -> impl Iterator<Item = &Vec<f64>> {
+        self.q
+            .iter()
+            .chain(&self.qd)
+            .chain(&self.qdd)
+            .chain(&self.u)
+    }
+}
+
+/// A whitespace-separated token and its 1-based character column.
+struct Token<'a> {
+    text: &'a str,
+    column: usize,
+}
+
+fn tokens(line: &str) -> Vec<Token<'_>> {
+    let mut out = Vec::new();
+    let mut open: Option<(usize, usize)> = None; // (byte offset, column) of the current token
+    for (index, (byte, c)) in line.char_indices().enumerate() {
+        match (c.is_whitespace(), open) {
+            (false, None) => open = Some((byte, index + 1)),
+            (true, Some((start, column))) => {
+                out.push(Token {
+                    text: &line[start..byte],
+                    column,
+                });
+                open = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some((start, column)) = open {
+        out.push(Token {
+            text: &line[start..],
+            column,
+        });
+    }
+    out
+}
+
+/// 1-based character column where `suffix` (a suffix of `line`) starts.
+fn char_column(line: &str, suffix: &str) -> usize {
+    line[..line.len() - suffix.len()].chars().count() + 1
+}
+
+/// Number of data rows after line `index` (for the row-count message).
+fn count_rows_after(text: &str, index: usize) -> usize {
+    text.lines()
+        .skip(index + 1)
+        .filter(|l| {
+            let t = l.trim_start();
+            !t.is_empty() && !t.starts_with('#')
+        })
+        .count()
+}
+
+/// Parses a number in C or Fortran notation, rejecting NaN and infinity.
+fn parse_number(token: &str) -> Result<f64, DataErrorKind> {
+    let not_a_number = || DataErrorKind::NotANumber {
+        token: token.to_owned(),
+    };
+    // Rust accepts "inf", "NaN", "infinity": only digits, sign, point and
+    // exponent letters may form a number here.
+    if !token
+        .chars()
+        .all(|c| c.is_ascii_digit() || matches!(c, '+' | '-' | '.' | 'e' | 'E' | 'd' | 'D'))
+    {
+        let lower = token.trim_start_matches(['+', '-']).to_ascii_lowercase();
+        if matches!(lower.as_str(), "nan" | "inf" | "infinity") {
+            return Err(DataErrorKind::NotFinite {
+                token: token.to_owned(),
+            });
+        }
+        return Err(not_a_number());
+    }
+    let normalized = fortran_to_c(token);
+    let value: f64 = normalized.parse().map_err(|_| not_a_number())?;
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(DataErrorKind::NotFinite {
+            token: token.to_owned(),
+        })
+    }
+}
+
+/// `1.5D-03` → `1.5e-03`; `1.5-103` (Fortran's three-digit exponent without
+/// letter, only after a mantissa with a point) → `1.5e-103`.
+fn fortran_to_c(token: &str) -> String {
+    let s = token.replace(['d', 'D'], "e");
+    if s.contains(['e', 'E']) || !s.contains('.') {
+        return s;
+    }
+    match s[1..].rfind(['+', '-']) {
+        Some(i) => format!("{}e{}", &s[..=i], &s[i + 1..]),
+        None => s,
+    }
+}
+
+/// `%.16e` as C prints it: two-digit exponent at least, with sign.
+fn c_scientific(value: f64) -> String {
+    let rust = format!("{value:.16e}");
+    match rust.split_once('e') {
+        Some((mantissa, exponent)) => {
+            let (sign, digits) = match exponent.strip_prefix('-') {
+                Some(d) => ('-', d),
+                None => ('+', exponent),
+            };
+            format!("{mantissa}e{sign}{digits:0>2}")
+        }
+        None => rust,
+    }
+}
+
+/// The `key=value` part of a comment if it is a `# truth` line.
+fn truth_pairs(comment: &str) -> Option<&str> {
+    let rest = comment.trim_start().strip_prefix("truth")?;
+    (rest.is_empty() || rest.starts_with(char::is_whitespace)).then_some(rest)
+}
+
+fn parse_truth(pairs: &str) -> Result<Truth, String> {
+    let mut values: [Option<f64>; 6] = [None; 6];
+    const KEYS: [&str; 6] = ["m1", "m2", "g", "noise_q", "noise_qd", "noise_u"];
+    for pair in pairs.split_whitespace() {
+        let (key, value) = pair
+            .split_once('=')
+            .ok_or_else(|| format!("`{pair}` is not key=value"))?;
+        let slot = KEYS
+            .iter()
+            .position(|k| *k == key)
+            .ok_or_else(|| format!("unknown key `{key}` (known: {})", KEYS.join(", ")))?;
+        if values[slot].is_some() {
+            return Err(format!("`{key}` given twice"));
+        }
+        let number = parse_number(value).map_err(|e| format!("{key}: {e}"))?;
+        values[slot] = Some(number);
+    }
+    let required = |slot: usize| values[slot].ok_or_else(|| format!("`{}` is missing", KEYS[slot]));
+    Ok(Truth {
+        parameters: SpinbotParameters {
+            m1: required(0)?,
+            m2: required(1)?,
+            g: required(2)?,
+        },
+        noise_q: values[3],
+        noise_qd: values[4],
+        noise_u: values[5],
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn matrix(n: usize) -> String {
+        (0..12)
+            .map(|r| {
+                (0..n)
+                    .map(|k| format!("{}.5e-1", r + k))
+                    .collect::<Vec<_>>()
+                    .join("  ")
+                    + "\n"
+            })
+            .collect()
+    }
+
+    #[test]
+    fn parses_rows_in_order() {
+        let data = SpinbotData::parse(&matrix(3), "m.txt").unwrap();
+        assert_eq!(data.len(), 3);
+        assert_eq!(data.q()[0], vec![0.05, 0.15, 0.25]);
+        assert_eq!(data.qd()[1][2], 0.65);
+        assert_eq!(data.u()[2][0], 1.15);
+        assert!(data.truth().is_none());
+        assert_eq!(data.time()[2], 0.004);
+    }
+
+    #[test]
+    fn fortran_and_c_notation() {
+        assert_eq!(parse_number("1.5D-03"), Ok(1.5e-3));
+        assert_eq!(parse_number("-1.5d+02"), Ok(-150.0));
+        assert_eq!(parse_number("1.5-103"), Ok(1.5e-103));
+        assert_eq!(parse_number("-2.5+100"), Ok(-2.5e100));
+        assert_eq!(parse_number("7"), Ok(7.0));
+        assert!(matches!(
+            parse_number("1-2"),
+            Err(DataErrorKind::NotANumber { .. })
+        ));
+        assert!(matches!(
+            parse_number("1e999"),
+            Err(DataErrorKind::NotFinite { .. })
+        ));
+        assert!(matches!(
+            parse_number("-inf"),
+            Err(DataErrorKind::NotFinite { .. })
+        ));
+        assert!(matches!(
+            parse_number("x1"),
+            Err(DataErrorKind::NotANumber { .. })
+        ));
+    }
+
+    #[test]
+    fn text_round_trip_is_exact() {
+        let truth = Truth {
+            parameters: SpinbotParameters {
+                m1: 2.0,
+                m2: 0.75,
+                g: 9.81,
+            },
+            noise_q: Some(1e-5),
+            noise_qd: None,
+            noise_u: Some(0.05),
+        };
+        let s = |x: f64| vec![x, -x / 3.0, x * 1e-7, f64::MIN_POSITIVE];
+        let data = SpinbotData::new(
+            [s(1.0), s(2.0), s(3.0)],
+            [s(4.0), s(5.0), s(6.0)],
+            [s(7.0), s(8.0), s(9.0)],
+            [s(10.0), s(11.0), s(1e300)],
+            Some(truth),
+        )
+        .unwrap();
+        let text = data.to_text(&["made by a test"]);
+        assert!(text.starts_with(
+            "# made by a test\n# truth m1=2 m2=0.75 g=9.81 noise_q=0.00001 noise_u=0.05\n"
+        ));
+        assert_eq!(SpinbotData::parse(&text, "t").unwrap(), data);
+    }
+
+    #[test]
+    fn c_scientific_matches_printf() {
+        assert_eq!(c_scientific(0.0095172117), "9.5172117000000001e-03");
+        assert_eq!(c_scientific(-1.5e100), "-1.4999999999999999e+100");
+        assert_eq!(c_scientific(0.0), "0.0000000000000000e+00");
+    }
+
+    #[test]
+    fn new_rejects_inconsistent_series() {
+        let e = SpinbotData::new(
+            [vec![1.0], vec![1.0], vec![1.0]],
+            [vec![1.0], vec![1.0, 2.0], vec![1.0]],
+            [vec![1.0], vec![1.0], vec![1.0]],
+            [vec![1.0], vec![1.0], vec![1.0]],
+            None,
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "<memory>:1:1: series 5 (qd2) has 2 samples, expected 1 as q1"
+        );
+    }
+}
