@@ -17,3 +17,8 @@ pub mod spline;
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/demonstrations.md")]
 pub struct DemonstrationsChapter;
+
+/// The chapter on Problem 2.1; its code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/model-learning.md")]
+mod model_learning_chapter {}

@@ -47,6 +47,7 @@ pub const R2_ACCEPTABLE: f64 = 0.95;
 /// φᵀ  =  ⎢ 0   2 q̇3 q̇2 q3 + q3² q̈2   0 ⎥
 ///        ⎣ 0       q̈3 − q3 q̇2²       0 ⎦
 /// ```
+// ANCHOR: features
 pub fn features_transposed(q: [f64; 3], qd: [f64; 3], qdd: [f64; 3]) -> Matrix3<f64> {
     let [_, _, q3] = q;
     let [_, qd2, qd3] = qd;
@@ -63,6 +64,7 @@ pub fn features_transposed(q: [f64; 3], qd: [f64; 3], qdd: [f64; 3]) -> Matrix3<
         0.0,
     )
 }
+// ANCHOR_END: features
 
 /// θ of given physical constants: `[m1 + m2, m2, (m1 + m2) g]`.
 pub fn theta_of(p: &SpinbotParameters) -> Vector3<f64> {
@@ -82,6 +84,7 @@ pub fn parameters_of(theta: &Vector3<f64>) -> SpinbotParameters {
 ///
 /// Rows are grouped by joint: row `j n + k` is joint `j + 1` at sample `k`,
 /// so `Φ = [φ_1ᵀ; φ_2ᵀ; φ_3ᵀ]` with `φ_jᵀ` the `n × p` block of joint `j`.
+// ANCHOR: stacked_system
 pub fn stacked_system(data: &SpinbotData) -> (DMatrix<f64>, DVector<f64>) {
     let n = data.len();
     let mut phi = DMatrix::zeros(3 * n, PARAMETERS);
@@ -97,6 +100,7 @@ pub fn stacked_system(data: &SpinbotData) -> (DMatrix<f64>, DVector<f64>) {
     }
     (phi, u)
 }
+// ANCHOR_END: stacked_system
 
 /// Why the parameters cannot be learned from the data.
 #[derive(Debug, Clone, PartialEq)]
@@ -275,6 +279,8 @@ pub struct SpinbotReport {
     pub gravity_plausible: bool,
     /// [`G_RELATIVE_TOLERANCE`] in percent, for the prose.
     pub g_tolerance_percent: f64,
+    /// [`STANDARD_GRAVITY`], the value g is judged against, m/s².
+    pub g_reference: f64,
     /// Masses positive, gravity within tolerance and m2 consistent.
     pub model_plausible: bool,
     /// Sentence judging 2.1 e, chosen from the numbers.
@@ -354,6 +360,14 @@ pub struct ExtendedModel {
     pub r2: [f64; 3],
     /// Lag-1 autocorrelation of the residuals per joint.
     pub residual_autocorrelation: [f64; 3],
+    /// m1 = θ1 − θ2 of the extended model, kg.
+    pub m1: f64,
+    /// m2 = θ2 of the extended model, kg.
+    pub m2: f64,
+    /// g = θ3 / θ1 of the extended model, m/s².
+    pub g: f64,
+    /// Both masses positive and g within tolerance.
+    pub plausible: bool,
     /// Per joint: the extended model at least halves the unexplained variance 1 − R².
     pub improves: [bool; 3],
     /// Sentence judging the extension, chosen from the numbers.
@@ -422,7 +436,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     let accuracy_acceptable = r2.iter().all(|&r| r >= R2_ACCEPTABLE);
     let kinds = rho.map(|r| classify(r, autocorrelation_threshold));
 
-    let extended = extended_model(data, &r2, autocorrelation_threshold);
+    let extended = extended_model(data, &r2, autocorrelation_threshold, model_plausible);
     let accuracy_verdict = judge_accuracy(&r2, &kinds, accuracy_acceptable);
     let improvement = suggest_improvement(
         &kinds,
@@ -476,6 +490,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
         masses_plausible,
         gravity_plausible,
         g_tolerance_percent: 100.0 * G_RELATIVE_TOLERANCE,
+        g_reference: STANDARD_GRAVITY,
         model_plausible,
         plausibility_verdict,
         truth,
@@ -496,7 +511,12 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
 
 /// Fits the extended model; `None` when the data do not identify its seven
 /// parameters.
-fn extended_model(data: &SpinbotData, basic_r2: &[f64; 3], rho_max: f64) -> Option<ExtendedModel> {
+fn extended_model(
+    data: &SpinbotData,
+    basic_r2: &[f64; 3],
+    rho_max: f64,
+    basic_plausible: bool,
+) -> Option<ExtendedModel> {
     let (phi, u) = extended_system(data);
     let fit = least_squares(&phi, &u).ok()?;
     let [rmse, r2, rho] = joint_metrics(data.u(), &fit.residual);
@@ -521,7 +541,23 @@ fn extended_model(data: &SpinbotData, basic_r2: &[f64; 3], rho_max: f64) -> Opti
             " The residuals of {still_structured} are still positively correlated in time."
         ));
     }
+    let recovered = parameters_of(&Vector3::new(fit.theta[0], fit.theta[1], fit.theta[2]));
+    let plausible = recovered.m1 > 0.0
+        && recovered.m2 > 0.0
+        && (recovered.g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
+    verdict.push_str(match (basic_plausible, plausible) {
+        (false, true) => {
+            " With them the recovered masses are positive and g is close to Earth's gravity: \
+             the constants become physically plausible."
+        }
+        (true, false) => " With them, though, the recovered constants are no longer plausible.",
+        _ => "",
+    });
     Some(ExtendedModel {
+        m1: recovered.m1,
+        m2: recovered.m2,
+        g: recovered.g,
+        plausible,
         theta_names: EXTENDED_NAMES,
         theta: fit.theta.iter().copied().collect(),
         theta_std_error: fit.covariance.diagonal().iter().map(|v| v.sqrt()).collect(),
@@ -615,8 +651,8 @@ fn judge_plausibility(
     };
     if g_uncertain {
         verdict.push_str(
-            " Moreover g is poorly determined: its standard error exceeds the tolerance, because \
-             q̈₁ varies too little to separate (m₁ + m₂) q̈₁ from (m₁ + m₂) g.",
+            " Moreover g is poorly determined: its standard error exceeds the tolerance, since \
+             only the variation of q̈₁ separates (m₁ + m₂) q̈₁ from (m₁ + m₂) g.",
         );
     }
     verdict

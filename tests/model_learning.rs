@@ -126,6 +126,12 @@ fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
             .contains("m₁ = θ₁ − θ₂ comes out negative")
     );
     assert!(report.truth.is_none() && report.truth_verdict.is_empty());
+    // With joint-2 inertia and friction features the constants become
+    // plausible, and m2 agrees with the u3 equation's.
+    let extended = report.extended.as_ref().unwrap();
+    assert!(extended.plausible && extended.improves[1], "{extended:?}");
+    assert!((extended.m2 - report.m2_from_u3).abs() < 0.01);
+    assert!(extended.verdict.contains("become physically plausible"));
     assert!(!theta_table(&report).contains("true value"));
 }
 
@@ -333,4 +339,36 @@ fn truth_header_errors_and_round_trip() {
         parse_error(&twice),
         "bad.txt:2:1: bad `# truth` header: a second `# truth` line"
     );
+}
+
+/// Every `{{res spinbot.…}}` placeholder of the chapter names a field of the
+/// serialized report (except `data_file`, which the xtask adds).
+#[test]
+fn chapter_placeholders_resolve_in_the_report() {
+    let chapter_path = concat!(env!("CARGO_MANIFEST_DIR"), "/book/src/model-learning.md");
+    let chapter = std::fs::read_to_string(chapter_path).unwrap();
+    let json = serde_json::to_value(homework(&shipped_data()).unwrap()).unwrap();
+    let mut count = 0;
+    for piece in chapter.split("{{res spinbot.").skip(1) {
+        let key = piece.split(['}', ' ']).next().unwrap();
+        if key == "data_file" {
+            continue;
+        }
+        let mut node = &json;
+        for part in key.split('.') {
+            node = match part.parse::<usize>() {
+                Ok(i) => &node[i],
+                Err(_) => &node[part],
+            };
+        }
+        assert!(
+            !node.is_null(),
+            "{{{{res spinbot.{key}}}}} does not resolve"
+        );
+        count += 1;
+    }
+    assert!(count > 40, "only {count} placeholders found");
+    for figure in ["spinbot-u1", "spinbot-u2", "spinbot-u3"] {
+        assert!(chapter.contains(&format!("{{{{figure {figure}}}}}")));
+    }
 }
