@@ -8,15 +8,18 @@
 
 pub mod dmp;
 pub mod imitation;
+pub mod model_learning;
 pub mod numpy;
 pub mod plot;
 pub mod promp;
+pub mod spinbot_data;
+pub mod spinbot_sim;
 pub mod spline;
 
-/// The book's appendix on the demonstrations; its code blocks run as doctests.
+/// Problem 2.1, model learning; the chapter's code blocks run as doctests.
 #[cfg(doctest)]
-#[doc = include_str!("../book/src/demonstrations.md")]
-pub struct DemonstrationsChapter;
+#[doc = include_str!("../book/src/model-learning.md")]
+pub struct ModelLearningChapter;
 
 /// Problem 2.2 a–e, DMPs; the chapter's code blocks run as doctests.
 #[cfg(doctest)]
@@ -27,3 +30,8 @@ pub struct DmpChapter;
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/promp.md")]
 pub struct PrompChapter;
+
+/// The appendix on the demonstrations; its code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/demonstrations.md")]
+pub struct DemonstrationsChapter;
