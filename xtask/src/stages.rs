@@ -8,17 +8,23 @@
 use crate::ReportArgs;
 use crate::outputs::Outputs;
 use crate::stage;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use rlbook::numpy::RandomState;
 use rlbook::plot::{Figure, Style};
 use rlbook::promp::ProMpReport;
+use rlbook::spinbot_data::SpinbotData;
+use std::path::Path;
 
 /// Seed of the NumPy-compatible generator that draws the ProMP samples of 2.2 i.
 pub const PROMP_SAMPLE_SEED: u32 = 0;
 
 /// Runs every stage in book order.
 pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
-    let _ = args;
+    let data = stage("spinbot data", || read_spinbot(&args.spinbot_data))?;
+    stage("model learning", || {
+        model_learning(out, &data, &args.spinbot_data)
+    })?;
+    stage("dmp", || dmp(out))?;
     stage("meta", || {
         out.result(
             "meta",
@@ -33,6 +39,69 @@ pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
         out.result("imitation", rlbook::imitation::report())
     })?;
     Ok(())
+}
+
+/// Reads and parses the Spinbot data; errors name the file, line and column.
+fn read_spinbot(path: &Path) -> Result<SpinbotData> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the Spinbot data file {}", path.display()))?;
+    Ok(SpinbotData::parse(&text, &path.display().to_string())?)
+}
+
+/// Problem 2.1: least-squares inverse dynamics, one figure per joint, θ table.
+fn model_learning(out: &mut Outputs, data: &SpinbotData, path: &Path) -> Result<()> {
+    let report = rlbook::model_learning::homework(data)
+        .with_context(|| format!("learning the model from {}", path.display()))?;
+    for s in &report.series {
+        let fig = Figure::new(&s.figure, &s.title, "t [s]", &s.y_label, s.t.clone())
+            .line("measured", s.measured.clone(), "measured", Style::solid(0))
+            .line(
+                "predicted",
+                s.predicted.clone(),
+                "predicted by the model",
+                Style::dashed(2),
+            );
+        out.figure(&fig)?;
+    }
+    out.file(
+        "spinbot-theta.md",
+        rlbook::model_learning::theta_table(&report).into_bytes(),
+    );
+    out.result("spinbot", &report)?;
+    out.section("spinbot")
+        .insert("data_file".into(), path.display().to_string().into());
+    Ok(())
+}
+
+/// Problem 2.2 a–e: DMP training, reproduction, goal and τ variants.
+fn dmp(out: &mut Outputs) -> Result<()> {
+    use rlbook::dmp::LineKind;
+    let demo = rlbook::imitation::single_demo();
+    let report = rlbook::dmp::homework(&demo)?;
+    for f in &report.figures {
+        let mut fig = Figure::new(&f.id, &f.title, &f.x_label, &f.y_label, f.t.clone());
+        let mut rollouts = 1;
+        let mut goals = 1;
+        for line in &f.lines {
+            let style = match line.kind {
+                LineKind::Demonstration => Style::solid(0),
+                LineKind::Rollout => {
+                    rollouts += 1;
+                    Style::dashed(rollouts - 1)
+                }
+                LineKind::Goal => {
+                    goals += 1;
+                    Style {
+                        width: 1,
+                        ..Style::dashed(goals - 1)
+                    }
+                }
+            };
+            fig = fig.line(&line.name, line.values.clone(), &line.label, style);
+        }
+        out.figure(&fig)?;
+    }
+    out.result("dmp", &report)
 }
 
 /// Problem 2.2 f–i: basis, fits for N = 30, 20, 10, and via-point conditioning.

@@ -1,0 +1,211 @@
+//! End-to-end tests of `cargo xtask report`: reproducible output, and bad
+//! input that fails with a clear error while leaving the previous book intact.
+//!
+//! Each test builds a sandbox copy of the book (and the `src/` its chapters
+//! include code from) under the target directory, so the real book is never
+//! touched.
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+fn copy_dir(from: &Path, to: &Path, skip: &[&str]) {
+    fs::create_dir_all(to).unwrap();
+    for entry in fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let name = entry.file_name();
+        if skip.iter().any(|s| name == *s) {
+            continue;
+        }
+        let target = to.join(&name);
+        if entry.file_type().unwrap().is_dir() {
+            copy_dir(&entry.path(), &target, skip);
+        } else {
+            fs::copy(entry.path(), target).unwrap();
+        }
+    }
+}
+
+/// A fresh copy of `book/`, `src/` and `data/` in `target/xtask-tests/NAME`.
+fn sandbox(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = fs::remove_dir_all(&dir);
+    let ws = workspace();
+    copy_dir(
+        &ws.join("book"),
+        &dir.join("book"),
+        &["build", "generated", ".stage"],
+    );
+    copy_dir(&ws.join("src"), &dir.join("src"), &[]);
+    copy_dir(&ws.join("data"), &dir.join("data"), &[]);
+    dir
+}
+
+fn report(sandbox: &Path, data: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .arg("report")
+        .arg("--book")
+        .arg(sandbox.join("book"))
+        .arg("--spinbot-data")
+        .arg(data)
+        .output()
+        .expect("xtask runs")
+}
+
+/// Every file below `dir` with its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut files = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                files.insert(
+                    path.strip_prefix(dir).unwrap().to_path_buf(),
+                    fs::read(&path).unwrap(),
+                );
+            }
+        }
+    }
+    files
+}
+
+fn book_state(sandbox: &Path) -> (BTreeMap<PathBuf, Vec<u8>>, BTreeMap<PathBuf, Vec<u8>>) {
+    (
+        snapshot(&sandbox.join("book/build")),
+        snapshot(&sandbox.join("book/src/generated")),
+    )
+}
+
+fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "report failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn two_runs_give_byte_identical_files_and_book() {
+    let sb = sandbox("identical");
+    let data = sb.join("data/spinbotdata.txt");
+    let first = report(&sb, &data);
+    assert_success(&first);
+    let stdout = String::from_utf8_lossy(&first.stdout);
+    assert!(
+        stdout.contains("book/build/index.html"),
+        "last line names the book: {stdout}"
+    );
+    let before = book_state(&sb);
+    assert!(before.0.contains_key(Path::new("index.html")));
+    assert!(before.0.contains_key(Path::new("print.html")));
+    assert!(before.1.contains_key(Path::new("results.json")));
+    assert_success(&report(&sb, &data));
+    let after = book_state(&sb);
+    assert_eq!(
+        before.0.keys().collect::<Vec<_>>(),
+        after.0.keys().collect::<Vec<_>>()
+    );
+    for (path, bytes) in &before.0 {
+        assert!(
+            after.0[path] == *bytes,
+            "book/build/{} differs between runs",
+            path.display()
+        );
+    }
+    for (path, bytes) in &before.1 {
+        assert!(
+            after.1[path] == *bytes,
+            "generated/{} differs between runs",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn bad_data_files_fail_clearly_and_leave_the_book_untouched() {
+    let sb = sandbox("bad-input");
+    assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));
+    let before = book_state(&sb);
+
+    let good = fs::read_to_string(sb.join("data/spinbotdata.txt")).unwrap();
+    let data_lines: Vec<&str> = good.lines().filter(|l| !l.starts_with('#')).collect();
+    let header: Vec<&str> = good.lines().filter(|l| l.starts_with('#')).collect();
+    let header_len = header.len();
+    let with_lines = |lines: &[String]| {
+        let mut text = header.join("\n");
+        text.push('\n');
+        text.push_str(&lines.join("\n"));
+        text.push('\n');
+        text
+    };
+    let mut lines: Vec<String> = data_lines.iter().map(|s| s.to_string()).collect();
+
+    let mut cases: Vec<(&str, String, Vec<String>)> = Vec::new();
+    cases.push(("empty", String::new(), vec!["empty".into()]));
+    cases.push((
+        "eleven-rows",
+        with_lines(&lines[..11]),
+        vec!["11".into(), "12".into()],
+    ));
+    let mut ragged = lines.clone();
+    let cut: Vec<&str> = ragged[4].split_whitespace().collect();
+    ragged[4] = cut[..cut.len() - 1].join(" ");
+    cases.push((
+        "ragged",
+        with_lines(&ragged),
+        vec![format!(":{}:", header_len + 5)],
+    ));
+    let mut word = lines.clone();
+    let mut tokens: Vec<String> = lines[2].split_whitespace().map(str::to_string).collect();
+    tokens[3] = "1.0x".into();
+    word[2] = tokens.join(" ");
+    cases.push((
+        "not-a-number",
+        with_lines(&word),
+        vec![format!(":{}:", header_len + 3), "1.0x".into()],
+    ));
+    let mut tokens: Vec<String> = lines[7].split_whitespace().map(str::to_string).collect();
+    tokens[0] = "NaN".into();
+    lines[7] = tokens.join(" ");
+    cases.push((
+        "nan",
+        with_lines(&lines),
+        vec![format!(":{}:1", header_len + 8), "NaN".into()],
+    ));
+
+    for (name, text, expected) in cases {
+        let path = sb.join(format!("{name}.txt"));
+        fs::write(&path, text).unwrap();
+        let out = report(&sb, &path);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{name}: the run should fail");
+        assert!(
+            stderr.contains(&format!("{name}.txt")),
+            "{name}: names the file: {stderr}"
+        );
+        for e in expected {
+            assert!(
+                stderr.contains(&e),
+                "{name}: error should mention `{e}`: {stderr}"
+            );
+        }
+        assert!(before == book_state(&sb), "{name}: the book changed");
+    }
+
+    let out = report(&sb, &sb.join("missing.txt"));
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.txt"));
+    assert!(before == book_state(&sb), "missing file: the book changed");
+}
