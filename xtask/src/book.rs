@@ -119,7 +119,19 @@ pub fn write_and_build(
 
     // mdBook resolves a relative build directory against the book's root.
     let new_build = std::path::absolute(stage.join("build.new"))?;
-    match build(&dirs.root, &new_build, results) {
+    let built = build(&dirs.root, &new_build, results).and_then(|()| {
+        let problems = crate::check::book(&new_build)?;
+        if problems.is_empty() {
+            return Ok(());
+        }
+        let list: Vec<String> = problems.iter().map(|p| format!("  {p}")).collect();
+        anyhow::bail!(
+            "the built book has {} problem(s):\n{}",
+            problems.len(),
+            list.join("\n")
+        )
+    });
+    match built {
         Ok(()) => {
             let build = dirs.build();
             if build.exists() {

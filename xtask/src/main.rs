@@ -6,6 +6,7 @@
 //! CLI (`mdbook serve book`). See `--help` of each command.
 
 mod book;
+mod check;
 mod math;
 mod outputs;
 mod placeholders;

@@ -1,0 +1,254 @@
+//! Checks of the built book, run by every `cargo xtask report` before the
+//! new build replaces the old one.
+//!
+//! A page must not show raw TeX or unfilled `{{...}}` directives, every local
+//! link and every `#anchor` must resolve, every image, script, stylesheet and
+//! font must come from the book itself (it reads offline, nothing is loaded
+//! from the network).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// One problem found in the built book.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// The page or file, relative to the build directory.
+    pub file: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.file, self.message)
+    }
+}
+
+/// Every file below `dir`, relative paths, sorted.
+fn files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in fs::read_dir(&d)? {
+            let path = entry?.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                out.push(path.strip_prefix(dir).expect("below dir").to_path_buf());
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// Removes the elements `<tag ...>...</tag>` (code, preformatted text, MathML).
+fn without(html: &str, tag: &str) -> String {
+    let (open, close) = (format!("<{tag}"), format!("</{tag}>"));
+    let mut out = String::with_capacity(html.len());
+    let mut rest = html;
+    while let Some(start) = rest.find(&open) {
+        out.push_str(&rest[..start]);
+        match rest[start..].find(&close) {
+            Some(end) => rest = &rest[start + end + close.len()..],
+            None => return out,
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Values of `attr="..."` in the HTML, with the tag each stands in.
+fn attributes<'a>(html: &'a str, attr: &str) -> Vec<(&'a str, &'a str)> {
+    let needle = format!(" {attr}=\"");
+    let mut found = Vec::new();
+    let mut from = 0;
+    while let Some(i) = html[from..].find(&needle).map(|i| i + from) {
+        let start = i + needle.len();
+        let Some(len) = html[start..].find('"') else {
+            break;
+        };
+        let tag_start = html[..i].rfind('<').unwrap_or(0);
+        let tag = html[tag_start + 1..i]
+            .split_whitespace()
+            .next()
+            .unwrap_or("");
+        found.push((tag, &html[start..start + len]));
+        from = start + len;
+    }
+    found
+}
+
+fn is_external(url: &str) -> bool {
+    url.starts_with("http:") || url.starts_with("https:") || url.starts_with("//")
+}
+
+/// Checks the book built in `build`; an empty list means all is well.
+pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
+    let all = files(build)?;
+    let existing: BTreeSet<String> = all
+        .iter()
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect();
+    let mut pages = BTreeMap::new();
+    for p in all
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "html"))
+    {
+        pages.insert(
+            p.to_string_lossy().into_owned(),
+            fs::read_to_string(build.join(p))?,
+        );
+    }
+    let ids = |html: &str| -> BTreeSet<String> {
+        attributes(html, "id")
+            .into_iter()
+            .map(|(_, v)| v.to_string())
+            .collect()
+    };
+    let page_ids: BTreeMap<&String, BTreeSet<String>> =
+        pages.iter().map(|(name, html)| (name, ids(html))).collect();
+
+    let mut problems = Vec::new();
+    let mut problem = |file: &str, message: String| {
+        problems.push(Problem {
+            file: file.to_string(),
+            message,
+        })
+    };
+    for (name, html) in &pages {
+        if name == "toc.html" || name == "404.html" {
+            continue;
+        }
+        let body = html.split_once("<main>").map_or(html.as_str(), |(_, b)| b);
+        let prose = without(
+            &without(&without(&without(body, "pre"), "code"), "math"),
+            "script",
+        );
+        for marker in ["{{", "}}", "$$", "\\frac", "\\begin", "\\mathbf", "\\alpha"] {
+            if prose.contains(marker) {
+                problem(name, format!("raw `{marker}` left in the page"));
+            }
+        }
+        if prose.matches('$').count() > 0 {
+            problem(name, "a `$` is left in the prose (unrendered TeX?)".into());
+        }
+        let dir = Path::new(name).parent().unwrap_or(Path::new(""));
+        for attr in ["src", "href"] {
+            for (tag, url) in attributes(html, attr) {
+                if is_external(url) {
+                    if tag != "a" {
+                        problem(name, format!("<{tag}> loads `{url}` from outside the book"));
+                    }
+                    continue;
+                }
+                if url.starts_with("mailto:") || url.starts_with("data:") {
+                    continue;
+                }
+                let (path, anchor) = url.split_once('#').unwrap_or((url, ""));
+                let path = path.split('?').next().unwrap_or("");
+                let target = if path.is_empty() {
+                    name.clone()
+                } else {
+                    normalize(&dir.join(path))
+                };
+                if !path.is_empty() && !existing.contains(&target) {
+                    problem(name, format!("<{tag}> refers to missing `{url}`"));
+                    continue;
+                }
+                if !anchor.is_empty() {
+                    if let Some(ids) = page_ids.get(&target) {
+                        if !ids.contains(anchor) {
+                            problem(name, format!("link `{url}`: no anchor `#{anchor}`"));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for css in existing.iter().filter(|f| f.ends_with(".css")) {
+        let text = fs::read_to_string(build.join(css))?;
+        // `@namespace` names a namespace; it loads nothing.
+        let text: String = text
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("@namespace"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let dir = Path::new(css).parent().unwrap_or(Path::new(""));
+        for piece in text.split("url(").skip(1) {
+            let url = piece
+                .split(')')
+                .next()
+                .unwrap_or("")
+                .trim_matches(|c| c == '\'' || c == '"');
+            if is_external(url) {
+                problem(
+                    css,
+                    format!("stylesheet loads `{url}` from outside the book"),
+                );
+            } else if !url.starts_with("data:") && !url.starts_with('#') {
+                let target = normalize(&dir.join(url.split(['?', '#']).next().unwrap_or("")));
+                if !existing.contains(&target) {
+                    problem(css, format!("stylesheet refers to missing `{url}`"));
+                }
+            }
+        }
+    }
+    Ok(problems)
+}
+
+/// `a/b/../c` → `a/c`, as a forward-slash string.
+fn normalize(path: &Path) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for c in path.components() {
+        match c {
+            std::path::Component::ParentDir => {
+                parts.pop();
+            }
+            std::path::Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
+            _ => {}
+        }
+    }
+    parts.join("/")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_raw_tex_missing_files_and_outside_resources() {
+        let dir = std::env::temp_dir().join(format!("xtask-check-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(dir.join("generated")).unwrap();
+        fs::write(dir.join("generated/a.svg"), "<svg/>").unwrap();
+        fs::write(
+            dir.join("good.html"),
+            r##"<main><p id="x">fine <code>$x$</code> <math><mi>x</mi></math></p>
+            <img src="generated/a.svg"><a href="#x">here</a><a href="https://example.org">ok</a></main>"##,
+        )
+        .unwrap();
+        fs::write(
+            dir.join("bad.html"),
+            r##"<main><p>$x$ {{res a}}</p><img src="generated/b.svg">
+            <script src="https://cdn.example/x.js"></script><a href="good.html#nope">x</a></main>"##,
+        )
+        .unwrap();
+        let problems = book(&dir).unwrap();
+        let text: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
+        assert!(text.iter().all(|p| p.starts_with("bad.html")), "{text:?}");
+        for expected in [
+            "raw `{{`",
+            "`$`",
+            "missing `generated/b.svg`",
+            "outside the book",
+            "no anchor `#nope`",
+        ] {
+            assert!(
+                text.iter().any(|p| p.contains(expected)),
+                "{expected}: {text:?}"
+            );
+        }
+        fs::remove_dir_all(&dir).unwrap();
+    }
+}
