@@ -68,6 +68,9 @@ pub fn add_math_assets(files: &mut BTreeMap<String, Vec<u8>>) {
     }
 }
 
+/// The PDF's name in the build directory.
+pub const PDF: &str = "report.pdf";
+
 /// Paths of the book.
 pub struct BookDirs {
     /// `book/`
@@ -96,6 +99,7 @@ pub fn write_and_build(
     dirs: &BookDirs,
     files: &BTreeMap<String, Vec<u8>>,
     results: Value,
+    pdf: bool,
 ) -> Result<PathBuf> {
     let stage = dirs.stage();
     if stage.exists() {
@@ -122,6 +126,11 @@ pub fn write_and_build(
     let built = build(&dirs.root, &new_build, results).and_then(|()| {
         let problems = crate::check::book(&new_build)?;
         if problems.is_empty() {
+            if pdf {
+                crate::stage("pdf", || {
+                    crate::pdf::print(&new_build, &new_build.join(PDF))
+                })?;
+            }
             return Ok(());
         }
         let list: Vec<String> = problems.iter().map(|p| format!("  {p}")).collect();

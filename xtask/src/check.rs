@@ -79,6 +79,24 @@ fn attributes<'a>(html: &'a str, attr: &str) -> Vec<(&'a str, &'a str)> {
     found
 }
 
+/// The text inside the `<math>` elements (tags removed).
+fn math_text(html: &str) -> String {
+    let mut text = String::new();
+    for piece in html.split("<math").skip(1) {
+        let inner = piece.split("</math>").next().unwrap_or("");
+        let mut in_tag = true;
+        for c in inner.chars() {
+            match c {
+                '<' => in_tag = true,
+                '>' => in_tag = false,
+                c if !in_tag => text.push(c),
+                _ => {}
+            }
+        }
+    }
+    text
+}
+
 fn is_external(url: &str) -> bool {
     url.starts_with("http:") || url.starts_with("https:") || url.starts_with("//")
 }
@@ -129,6 +147,14 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
             if prose.contains(marker) {
                 problem(name, format!("raw `{marker}` left in the page"));
             }
+        }
+        for bad in ["<merror", "&amp;nbsp;"] {
+            if body.contains(bad) {
+                problem(name, format!("a formula did not render (`{bad}`)"));
+            }
+        }
+        if math_text(body).contains('\\') {
+            problem(name, "a formula shows a raw `\\` command".into());
         }
         if prose.matches('$').count() > 0 {
             problem(name, "a `$` is left in the prose (unrendered TeX?)".into());
@@ -230,7 +256,7 @@ mod tests {
         .unwrap();
         fs::write(
             dir.join("bad.html"),
-            r##"<main><p>$x$ {{res a}}</p><img src="generated/b.svg">
+            r##"<main><p>$x$ {{res a}} <math><mi>arg\,min</mi></math></p><img src="generated/b.svg">
             <script src="https://cdn.example/x.js"></script><a href="good.html#nope">x</a></main>"##,
         )
         .unwrap();

@@ -9,9 +9,11 @@ mod book;
 mod check;
 mod math;
 mod outputs;
+mod pdf;
 mod placeholders;
 mod preprocess;
 mod stages;
+mod student;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
@@ -68,6 +70,18 @@ pub struct ReportArgs {
     /// The book's directory.
     #[arg(long, value_name = "DIR", default_value = "book")]
     pub book: PathBuf,
+    /// The student's name on the title page (default: `report.toml`, else blank).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// The student's surname on the title page (default: `report.toml`, else blank).
+    #[arg(long)]
+    pub surname: Option<String>,
+    /// The student's ID number on the title page (default: `report.toml`, else blank).
+    #[arg(long)]
+    pub student_id: Option<String>,
+    /// Also print the book to book/build/report.pdf with headless Chromium.
+    #[arg(long)]
+    pub pdf: bool,
 }
 
 fn main() {
@@ -110,7 +124,12 @@ fn report(args: &ReportArgs) -> Result<()> {
     let mut files = out.into_files()?;
     book::add_math_assets(&mut files);
     let dirs = book::BookDirs::new(&args.book);
-    let index = stage("book", || book::write_and_build(&dirs, &files, results))?;
+    let index = stage("book", || {
+        book::write_and_build(&dirs, &files, results, args.pdf)
+    })?;
+    if args.pdf {
+        println!("{:>24}  {}", "pdf", dirs.build().join(book::PDF).display());
+    }
     println!(
         "{:>24}  {:>8.1} ms",
         "total",

@@ -32,7 +32,13 @@ pub fn render(latex: &str, display: bool) -> Result<String> {
     }
     let mut mathml = String::new();
     push_mathml(&mut mathml, events.into_iter(), config)?;
-    Ok(protect_from_markdown(&mathml.replace('\n', " ")))
+    // pulldown-latex 0.8 writes the control space `\ ` as an escaped
+    // `&amp;nbsp;`, which would show literally: write the character itself.
+    let mathml = mathml
+        .replace('\n', " ")
+        .replace("&amp;nbsp;", "\u{a0}")
+        .replace("&nbsp;", "\u{a0}");
+    Ok(protect_from_markdown(&mathml))
 }
 
 /// Replaces Markdown-significant ASCII characters outside tags by entities.
@@ -127,6 +133,13 @@ mod tests {
             .map(|p| p.split_once('>').map_or(p, |x| x.1))
             .collect();
         assert!(!text.contains('_') && !text.contains('*'));
+    }
+
+    #[test]
+    fn spaces_become_numeric_references() {
+        let m = render(r"a\ b", false).unwrap();
+        assert!(!m.contains("nbsp;"), "{m}");
+        assert!(m.contains('\u{a0}'), "{m}");
     }
 
     #[test]

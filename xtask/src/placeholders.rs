@@ -128,8 +128,8 @@ pub struct Directive {
     pub args: Vec<String>,
 }
 
-/// Finds our directives: `{{res ...}}`, `{{figure ...}}`, `{{fig ...}}`, `{{eq ...}}`
-/// (not mdBook's `{{#...}}`).
+/// Finds our directives: `{{res ...}}`, `{{figure ...}}`, `{{fig ...}}`, `{{eq ...}}`,
+/// `{{questions}}` (not mdBook's `{{#...}}`).
 pub fn directives(text: &str) -> Result<Vec<Directive>> {
     let mut found = Vec::new();
     let mut from = 0;
@@ -139,7 +139,7 @@ pub fn directives(text: &str) -> Result<Vec<Directive>> {
         let inner = rest[..end].trim();
         let mut words = inner.split_whitespace();
         let kind = words.next().unwrap_or("");
-        if matches!(kind, "res" | "figure" | "fig" | "eq") {
+        if matches!(kind, "res" | "figure" | "fig" | "eq" | "questions") {
             found.push(Directive {
                 range: start..start + 2 + end + 2,
                 kind: kind.to_string(),

@@ -187,6 +187,68 @@ struct Labels {
     figures: BTreeMap<String, (usize, String)>,
     /// Equation label → (number such as `2.3`, chapter path).
     equations: BTreeMap<String, (String, String)>,
+    /// The homework's questions in reading order: headings with an id `q-…`.
+    questions: Vec<Question>,
+}
+
+/// A heading that answers one homework question, e.g. `## a) … {#q-2-1-a}`.
+#[derive(Debug, Clone)]
+struct Question {
+    /// The anchor, `q-2-1-a`.
+    id: String,
+    /// The heading's text without its attribute.
+    title: String,
+    /// The chapter it is in.
+    chapter: String,
+    /// Ids of the figures shown under it, up to the next question.
+    figures: Vec<String>,
+}
+
+impl Question {
+    /// `q-2-1-a` → `2.1 a`.
+    fn label(&self) -> String {
+        let parts: Vec<&str> = self.id.trim_start_matches("q-").split('-').collect();
+        match parts.as_slice() {
+            [major, minor, letter] => format!("{major}.{minor} {letter}"),
+            _ => self.id.clone(),
+        }
+    }
+}
+
+/// `## a) What kind of problem ` → `What kind of problem` (the table names the question).
+fn heading_title(heading: &str) -> String {
+    let text = heading.trim_start_matches('#').trim();
+    match text.split_once(") ") {
+        Some((letter, rest)) if letter.len() == 1 => rest.to_string(),
+        _ => text.to_string(),
+    }
+}
+
+/// Questions found in a chapter's Markdown, each with the byte offset of its heading.
+fn questions(content: &str, chapter: &str) -> Vec<(usize, Question)> {
+    let mut found = Vec::new();
+    let mut offset = 0;
+    for line in content.split_inclusive('\n') {
+        let trimmed = line.trim_end();
+        if trimmed.starts_with('#') {
+            if let Some((text, attr)) = trimmed.rsplit_once("{#") {
+                let id = attr.trim_end_matches('}').trim();
+                if id.starts_with("q-") {
+                    found.push((
+                        offset,
+                        Question {
+                            id: id.to_string(),
+                            title: heading_title(text),
+                            chapter: chapter.to_string(),
+                            figures: Vec::new(),
+                        },
+                    ));
+                }
+            }
+        }
+        offset += line.len();
+    }
+    found
 }
 
 impl Labels {
@@ -195,6 +257,7 @@ impl Labels {
         let mut labels = Labels::default();
         book.for_each_chapter_mut(|ch| {
             let path = chapter_path(ch);
+            let mut qs = questions(&ch.content, &path);
             if let Ok(ds) = placeholders::directives(&ch.content) {
                 for d in ds.iter().filter(|d| d.kind == "figure") {
                     if let Some(id) = d.args.first() {
@@ -203,9 +266,15 @@ impl Labels {
                             .figures
                             .entry(id.clone())
                             .or_insert((n, path.clone()));
+                        if let Some((_, q)) =
+                            qs.iter_mut().rev().find(|(at, _)| *at < d.range.start)
+                        {
+                            q.figures.push(id.clone());
+                        }
                     }
                 }
             }
+            labels.questions.extend(qs.into_iter().map(|(_, q)| q));
             let prefix = ch
                 .number
                 .as_ref()
@@ -302,6 +371,30 @@ fn directive(
                 link_to(chapter, here)
             ))
         }
+        "questions" => {
+            let mut table = String::from("| Question | Answer | Figures |\n| --- | --- | --- |\n");
+            for q in &labels.questions {
+                let figures: Vec<String> = q
+                    .figures
+                    .iter()
+                    .filter_map(|id| labels.figures.get(id).map(|f| (id, f)))
+                    .map(|(id, (n, ch))| format!("[Figure {n}]({}#fig-{id})", link_to(ch, here)))
+                    .collect();
+                table.push_str(&format!(
+                    "| {} | [{}]({}#{}) | {} |\n",
+                    q.label(),
+                    q.title,
+                    link_to(&q.chapter, here),
+                    q.id,
+                    if figures.is_empty() {
+                        "–".to_string()
+                    } else {
+                        figures.join(", ")
+                    }
+                ));
+            }
+            Ok(table)
+        }
         other => bail!("unknown directive `{other}`"),
     }
 }
@@ -334,6 +427,13 @@ mod tests {
                     ("1.4".to_string(), "test.md".to_string()),
                 ),
             ]),
+            questions: questions("## a) First {#q-2-1-a}\n", "other.md")
+                .into_iter()
+                .map(|(_, mut q)| {
+                    q.figures.push("f1".into());
+                    q
+                })
+                .collect(),
         };
         let results = json!({"a": {"x": 0.000123, "s": "fine"}});
         process_chapter(&ch, Path::new("/nonexistent"), &results, &figures, &labels)
@@ -383,6 +483,15 @@ mod tests {
         );
         let err = run("{{eq nope}}").unwrap_err().to_string();
         assert!(err.contains("no equation is labelled `nope`"), "{err}");
+    }
+
+    #[test]
+    fn questions_table_links_answers_and_figures() {
+        let out = run("{{questions}}").unwrap();
+        assert!(
+            out.contains("| 2.1 a | [First](other.md#q-2-1-a) | [Figure 3](#fig-f1) |"),
+            "{out}"
+        );
     }
 
     #[test]

@@ -26,11 +26,17 @@ pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
     })?;
     stage("dmp", || dmp(out))?;
     stage("meta", || {
+        let student = crate::student::Student::from_file(Path::new("report.toml"))?.with_overrides(
+            args.name.as_deref(),
+            args.surname.as_deref(),
+            args.student_id.as_deref(),
+        );
         out.result(
             "meta",
             serde_json::json!({
                 "crate_version": env!("CARGO_PKG_VERSION"),
                 "promp_sample_seed": PROMP_SAMPLE_SEED,
+                "student": student.fields(),
             }),
         )
     })?;
