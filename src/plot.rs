@@ -158,6 +158,9 @@ const PALETTE: [RGBColor; 7] = [
     RGBColor(230, 159, 0),
     RGBColor(86, 180, 233),
 ];
+/// A closed interval `(low, high)` of one axis.
+type Range = (f64, f64);
+
 const FAINT: RGBColor = RGBColor(170, 170, 170);
 
 fn color(c: Option<usize>) -> RGBColor {
@@ -317,7 +320,7 @@ impl Figure {
     }
 
     /// Bounds of everything drawn, padded by 5 % vertically.
-    fn ranges(&self) -> Result<((f64, f64), (f64, f64)), PlotError> {
+    fn ranges(&self) -> Result<(Range, Range), PlotError> {
         let mut lo = f64::INFINITY;
         let mut hi = f64::NEG_INFINITY;
         let mut see = |v: f64| {

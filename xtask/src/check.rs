@@ -182,12 +182,11 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
                     problem(name, format!("<{tag}> refers to missing `{url}`"));
                     continue;
                 }
-                if !anchor.is_empty() {
-                    if let Some(ids) = page_ids.get(&target) {
-                        if !ids.contains(anchor) {
-                            problem(name, format!("link `{url}`: no anchor `#{anchor}`"));
-                        }
-                    }
+                if !anchor.is_empty()
+                    && let Some(ids) = page_ids.get(&target)
+                    && !ids.contains(anchor)
+                {
+                    problem(name, format!("link `{url}`: no anchor `#{anchor}`"));
                 }
             }
         }

@@ -230,20 +230,20 @@ fn questions(content: &str, chapter: &str) -> Vec<(usize, Question)> {
     let mut offset = 0;
     for line in content.split_inclusive('\n') {
         let trimmed = line.trim_end();
-        if trimmed.starts_with('#') {
-            if let Some((text, attr)) = trimmed.rsplit_once("{#") {
-                let id = attr.trim_end_matches('}').trim();
-                if id.starts_with("q-") {
-                    found.push((
-                        offset,
-                        Question {
-                            id: id.to_string(),
-                            title: heading_title(text),
-                            chapter: chapter.to_string(),
-                            figures: Vec::new(),
-                        },
-                    ));
-                }
+        if trimmed.starts_with('#')
+            && let Some((text, attr)) = trimmed.rsplit_once("{#")
+        {
+            let id = attr.trim_end_matches('}').trim();
+            if id.starts_with("q-") {
+                found.push((
+                    offset,
+                    Question {
+                        id: id.to_string(),
+                        title: heading_title(text),
+                        chapter: chapter.to_string(),
+                        figures: Vec::new(),
+                    },
+                ));
             }
         }
         offset += line.len();
