@@ -1,100 +1,11 @@
 //! End-to-end tests of `cargo xtask report`: reproducible output, and bad
 //! input that fails with a clear error while leaving the previous book intact.
-//!
-//! Each test builds a sandbox copy of the book (and the `src/` its chapters
-//! include code from) under the target directory, so the real book is never
-//! touched.
 
-use std::collections::BTreeMap;
+mod common;
+
+use common::{assert_success, book_state, report, sandbox};
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
-}
-
-fn copy_dir(from: &Path, to: &Path, skip: &[&str]) {
-    fs::create_dir_all(to).unwrap();
-    for entry in fs::read_dir(from).unwrap() {
-        let entry = entry.unwrap();
-        let name = entry.file_name();
-        if skip.iter().any(|s| name == *s) {
-            continue;
-        }
-        let target = to.join(&name);
-        if entry.file_type().unwrap().is_dir() {
-            copy_dir(&entry.path(), &target, skip);
-        } else {
-            fs::copy(entry.path(), target).unwrap();
-        }
-    }
-}
-
-/// A fresh copy of `book/`, `src/` and `data/` in `target/xtask-tests/NAME`.
-fn sandbox(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = fs::remove_dir_all(&dir);
-    let ws = workspace();
-    copy_dir(
-        &ws.join("book"),
-        &dir.join("book"),
-        &["build", "generated", ".stage"],
-    );
-    copy_dir(&ws.join("src"), &dir.join("src"), &[]);
-    copy_dir(&ws.join("data"), &dir.join("data"), &[]);
-    dir
-}
-
-fn report(sandbox: &Path, data: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .arg("report")
-        .arg("--book")
-        .arg(sandbox.join("book"))
-        .arg("--spinbot-data")
-        .arg(data)
-        .output()
-        .expect("xtask runs")
-}
-
-/// Every file below `dir` with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut files = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in fs::read_dir(&d).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else {
-                files.insert(
-                    path.strip_prefix(dir).unwrap().to_path_buf(),
-                    fs::read(&path).unwrap(),
-                );
-            }
-        }
-    }
-    files
-}
-
-fn book_state(sandbox: &Path) -> (BTreeMap<PathBuf, Vec<u8>>, BTreeMap<PathBuf, Vec<u8>>) {
-    (
-        snapshot(&sandbox.join("book/build")),
-        snapshot(&sandbox.join("book/src/generated")),
-    )
-}
-
-fn assert_success(out: &Output) {
-    assert!(
-        out.status.success(),
-        "report failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
+use std::path::Path;
 
 #[test]
 fn two_runs_give_byte_identical_files_and_book() {
