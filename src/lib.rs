@@ -12,6 +12,7 @@ pub mod model_learning;
 pub mod numpy;
 pub mod plot;
 pub mod promp;
+pub mod prose;
 pub mod spinbot_data;
 pub mod spinbot_sim;
 pub mod spline;

@@ -6,6 +6,7 @@
 
 use super::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant, range};
 use crate::imitation::Demonstration;
+use crate::prose::Sci;
 
 pub(super) fn stability_verdict(stability: &[StabilitySummary]) -> String {
     let nominal = &stability[0];
@@ -82,11 +83,11 @@ pub(super) fn reproduction_verdict(rep: &RolloutSummary, demo: &Demonstration) -
         "deviates visibly from the demonstration"
     };
     format!(
-        "The reproduction {quality}: the largest deviation is {:.2e} rad on joint {}, {:.2} % of that joint's range of motion, and the rollout ends {:.1e} rad from the goal.",
-        rep.max_error[j],
+        "The reproduction {quality}: the largest deviation is {} rad on joint {}, {:.2} % of that joint's range of motion, and the rollout ends {} rad from the goal.",
+        Sci(rep.max_error[j], 2),
         j + 1,
         100.0 * worst,
-        rep.final_distance
+        Sci(rep.final_distance, 1)
     )
 }
 
@@ -100,8 +101,9 @@ pub(super) fn goal_interpretation(variants: &[GoalVariant]) -> String {
         .iter()
         .map(|v| {
             format!(
-                "{:.1e} rad from {}",
-                v.summary.final_distance, v.summary.label
+                "{} rad from {}",
+                Sci(v.summary.final_distance, 1),
+                v.summary.label
             )
         })
         .collect();
@@ -114,8 +116,9 @@ pub(super) fn goal_interpretation(variants: &[GoalVariant]) -> String {
         for (v, r) in variants.iter().zip(&reached) {
             parts.push(if *r {
                 format!(
-                    "With {} the rollout settles at its goal (it ends {:.1e} rad from it).",
-                    v.summary.label, v.summary.final_distance
+                    "With {} the rollout settles at its goal (it ends {} rad from it).",
+                    v.summary.label,
+                    Sci(v.summary.final_distance, 1)
                 )
             } else {
                 format!(
@@ -138,14 +141,16 @@ pub(super) fn goal_interpretation(variants: &[GoalVariant]) -> String {
     let residual_bound = 10f64.powf(residual.max(f64::MIN_POSITIVE).log10().ceil());
     match (linear, shift_time) {
         (true, Some(ts)) => parts.push(format!(
-            "The learned shape is kept but not rescaled: each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (the two agree to rounding error, below {:.0e} rad), and that response is within 1 % of Δg after {ts:.2} s. So the forcing term still draws the demonstrated oscillation with its original amplitude, and the whole movement is shifted by Δg from about {ts:.1} s on; only the very beginning blends from the common start into the shifted path.",
-            residual_bound
+            "The learned shape is kept but not rescaled: each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (the two agree to rounding error, below {} rad), and that response is within 1 % of Δg after {ts:.2} s. So the forcing term still draws the demonstrated oscillation with its original amplitude, and the whole movement is shifted by Δg from about {ts:.1} s on; only the very beginning blends from the common start into the shifted path.",
+            Sci(residual_bound, 0)
         )),
         (true, None) => parts.push(format!(
-            "Each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (difference at most {residual:.1e} rad), but that response has not settled within the horizon."
+            "Each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (difference at most {} rad), but that response has not settled within the horizon.",
+            Sci(residual, 1)
         )),
         (false, _) => parts.push(format!(
-            "The rollouts are not the reproduction shifted by the spring–damper's step response (they differ by up to {residual:.2e} rad), so the goal change also altered the shape."
+            "The rollouts are not the reproduction shifted by the spring–damper's step response (they differ by up to {} rad), so the goal change also altered the shape.",
+            Sci(residual, 2)
         )),
     }
     parts.join(" ")
@@ -167,7 +172,8 @@ pub(super) fn tau_interpretation(
             format!("slows the phase down to {tau} of its speed")
         };
         parts.push(format!(
-            "τ = {tau} {speed}, and the rollout follows the reproduction's path at that pace: q_τ(t) and q_rep(τt) differ by at most {worst_scaling:.1e} rad RMS over the first {:.2} s.",
+            "τ = {tau} {speed}, and the rollout follows the reproduction's path at that pace: q_τ(t) and q_rep(τt) differ by at most {} rad RMS over the first {:.2} s.",
+            Sci(worst_scaling, 1),
             v.compared_until
         ));
         // The whole demonstrated path fits into the horizon only when τ t

@@ -1,0 +1,55 @@
+//! Numbers as the sentences of the report write them.
+//!
+//! The verdicts the library chooses from its results (Problem 2.1 e–f,
+//! 2.2 c–e, h–i) are plain text with numbers in them; [`Sci`] writes a
+//! number in scientific notation the way a reader expects, `3.49 × 10⁻³`,
+//! not as Rust's `3.49e-3`.
+
+use std::fmt;
+
+/// A number in scientific notation with `.1` decimals, for `format!`:
+/// `format!("{}", Sci(0.00349, 2))` is `3.49 × 10⁻³`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sci(pub f64, pub usize);
+
+impl fmt::Display for Sci {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let Sci(x, decimals) = *self;
+        let s = format!("{x:.decimals$e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.replace('-', "−");
+        if exponent == "0" {
+            return f.write_str(&mantissa);
+        }
+        let superscript: String = exponent
+            .chars()
+            .map(|c| match c {
+                '-' => '⁻',
+                '0' => '⁰',
+                '1' => '¹',
+                '2' => '²',
+                '3' => '³',
+                '4' => '⁴',
+                '5' => '⁵',
+                '6' => '⁶',
+                '7' => '⁷',
+                '8' => '⁸',
+                _ => '⁹',
+            })
+            .collect();
+        write!(f, "{mantissa} × 10{superscript}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Sci;
+
+    #[test]
+    fn writes_powers_of_ten_as_superscripts() {
+        assert_eq!(Sci(0.00349, 2).to_string(), "3.49 × 10⁻³");
+        assert_eq!(Sci(-2.5e12, 1).to_string(), "−2.5 × 10¹²");
+        assert_eq!(Sci(4.0, 0).to_string(), "4");
+        assert_eq!(Sci(1e-10, 0).to_string(), "1 × 10⁻¹⁰");
+    }
+}
