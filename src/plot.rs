@@ -356,6 +356,60 @@ impl Figure {
         Ok(((t0, t1), (lo - pad, hi + pad)))
     }
 
+    /// The corner of the plot where the legend hides the fewest drawn points.
+    fn legend_corner(&self, (t0, t1): Range, (y0, y1): Range) -> SeriesLabelPosition {
+        // The legend box covers roughly this share of the plot in each direction.
+        let (w, h) = (0.32 * (t1 - t0), 0.3 * (y1 - y0));
+        let corners = [
+            (SeriesLabelPosition::UpperRight, t1 - w, y1 - h),
+            (SeriesLabelPosition::UpperLeft, t0, y1 - h),
+            (SeriesLabelPosition::LowerRight, t1 - w, y0),
+            (SeriesLabelPosition::LowerLeft, t0, y0),
+        ];
+        let mut counts = [0usize; 4];
+        for layer in &self.layers {
+            let mut count = |t: f64, y: f64| {
+                for (i, (_, ct, cy)) in corners.iter().enumerate() {
+                    if (*ct..=*ct + w).contains(&t) && (*cy..=*cy + h).contains(&y) {
+                        counts[i] += 1;
+                    }
+                }
+            };
+            match layer {
+                Layer::Line { column, .. } => {
+                    if let Ok(values) = self.column(column) {
+                        self.t.iter().zip(values).for_each(|(&t, &y)| count(t, y));
+                    }
+                }
+                Layer::Band {
+                    center,
+                    half_width,
+                    k,
+                    ..
+                } => {
+                    if let (Ok(c), Ok(hw)) = (self.column(center), self.column(half_width)) {
+                        for ((&t, &m), &s) in self.t.iter().zip(c).zip(hw) {
+                            count(t, m + k * s);
+                            count(t, m - k * s);
+                            count(t, m);
+                        }
+                    }
+                }
+                Layer::Level { y, .. } => {
+                    self.t.iter().step_by(10).for_each(|&t| count(t, *y));
+                }
+                Layer::Marker { x, y, .. } => {
+                    // A marker must stay visible: weigh it heavily.
+                    for _ in 0..1000 {
+                        count(*x, *y);
+                    }
+                }
+            }
+        }
+        let best = (0..4).min_by_key(|&i| counts[i]).unwrap_or(0);
+        corners[best].0.clone()
+    }
+
     /// Draws the figure as an SVG document of 860 × 480 pixels.
     pub fn to_svg(&self) -> Result<String, PlotError> {
         self.validate()?;
@@ -481,7 +535,7 @@ impl Figure {
             }) {
                 chart
                     .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
+                    .position(self.legend_corner((t0, t1), (y0, y1)))
                     .background_style(WHITE.mix(0.85))
                     .border_style(RGBColor(200, 200, 200))
                     .label_font(("sans-serif", 14))
