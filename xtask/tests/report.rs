@@ -87,6 +87,15 @@ fn bad_data_files_fail_clearly_and_leave_the_book_untouched() {
         with_lines(&word),
         vec![format!(":{}:", header_len + 3), "1.0x".into()],
     ));
+    let mut infinite = lines.clone();
+    let mut tokens: Vec<String> = lines[10].split_whitespace().map(str::to_string).collect();
+    tokens[5] = "inf".into();
+    infinite[10] = tokens.join(" ");
+    cases.push((
+        "infinity",
+        with_lines(&infinite),
+        vec![format!(":{}:", header_len + 11), "inf".into()],
+    ));
     let mut tokens: Vec<String> = lines[7].split_whitespace().map(str::to_string).collect();
     tokens[0] = "NaN".into();
     lines[7] = tokens.join(" ");
