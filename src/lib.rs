@@ -8,6 +8,7 @@
 
 pub mod dmp;
 pub mod imitation;
+pub mod model_comparison;
 pub mod model_learning;
 pub mod numpy;
 pub mod plot;
@@ -20,6 +21,11 @@ pub mod spline;
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/model-learning.md")]
 pub struct ModelLearningChapter;
+
+/// Beyond 2.1 f–g, the model comparison; the chapter's code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/model-comparison.md")]
+pub struct ModelComparisonChapter;
 
 /// Problem 2.2 a–e, DMPs; the chapter's code blocks run as doctests.
 #[cfg(doctest)]

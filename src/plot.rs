@@ -97,6 +97,8 @@ pub enum Layer {
         label: Option<String>,
         style: Style,
     },
+    /// A dot at every value of a column (drawn over its line; no legend entry).
+    Points { column: String, color: usize },
     /// A single marked point (a via point, say).
     Marker {
         x: f64,
@@ -231,6 +233,16 @@ impl Figure {
         self
     }
 
+    /// Puts a dot on every value of an existing column (for a few discrete
+    /// points, such as one value per model).
+    pub fn points(mut self, column: &str, color: usize) -> Self {
+        self.layers.push(Layer::Points {
+            column: column.to_string(),
+            color,
+        });
+        self
+    }
+
     /// Marks the point `(x, y)`.
     pub fn marker(mut self, x: f64, y: f64, label: &str, color: usize) -> Self {
         self.layers.push(Layer::Marker {
@@ -279,7 +291,7 @@ impl Figure {
         }
         for layer in &self.layers {
             match layer {
-                Layer::Line { column, .. } => {
+                Layer::Line { column, .. } | Layer::Points { column, .. } => {
                     self.column(column)?;
                 }
                 Layer::Band {
@@ -326,7 +338,9 @@ impl Figure {
         };
         for layer in &self.layers {
             match layer {
-                Layer::Line { column, .. } => self.column(column)?.iter().for_each(|&v| see(v)),
+                Layer::Line { column, .. } | Layer::Points { column, .. } => {
+                    self.column(column)?.iter().for_each(|&v| see(v))
+                }
                 Layer::Band {
                     center,
                     half_width,
@@ -453,6 +467,18 @@ impl Figure {
                             });
                         }
                     }
+                    Layer::Points { column, color: c } => {
+                        let style = color(Some(*c)).filled();
+                        let values = self.column(column)?;
+                        chart
+                            .draw_series(
+                                self.t
+                                    .iter()
+                                    .zip(values)
+                                    .map(|(&x, &y)| Circle::new((x, y), 4, style)),
+                            )
+                            .map_err(|e| backend(&e))?;
+                    }
                     Layer::Marker {
                         x,
                         y,
@@ -471,6 +497,7 @@ impl Figure {
                 }
             }
             if self.layers.iter().any(|l| match l {
+                Layer::Points { .. } => false,
                 Layer::Line { label, .. }
                 | Layer::Band { label, .. }
                 | Layer::Level { label, .. }
@@ -503,6 +530,27 @@ mod tests {
             .data("std", vec![0.1; 50])
             .band("sine", "std", 2.0, "±2σ", 2)
             .level(0.5, "goal", Style::dashed(3))
+    }
+
+    #[test]
+    fn points_draw_a_dot_per_value() {
+        let t = vec![1.0, 2.0, 3.0];
+        let plain = Figure::new("p", "P", "x", "y", t.clone()).line(
+            "a",
+            vec![0.5, 0.2, 0.1],
+            "a",
+            Style::solid(0),
+        );
+        let dotted = plain.clone().points("a", 0);
+        let circles = |svg: &str| svg.matches("<circle").count();
+        assert_eq!(
+            circles(&dotted.to_svg().unwrap()) - circles(&plain.to_svg().unwrap()),
+            3
+        );
+        assert_eq!(
+            plain.points("b", 0).to_svg(),
+            Err(PlotError::UnknownColumn("b".into()))
+        );
     }
 
     #[test]

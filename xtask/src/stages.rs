@@ -24,6 +24,7 @@ pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
     stage("model learning", || {
         model_learning(out, &data, &args.spinbot_data)
     })?;
+    stage("model comparison", || model_comparison(out, &data))?;
     stage("dmp", || dmp(out))?;
     stage("meta", || {
         out.result(
@@ -70,6 +71,56 @@ fn model_learning(out: &mut Outputs, data: &SpinbotData, path: &Path) -> Result<
     out.result("spinbot", &report)?;
     out.section("spinbot")
         .insert("data_file".into(), path.display().to_string().into());
+    Ok(())
+}
+
+/// Beyond 2.1 f–g: cross-validated comparison of inverse models, and the
+/// forward model. Runs after `model_learning`, whose `spinbot` section it
+/// extends with `models`, `comparison` and `forward`.
+fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
+    let report = rlbook::model_comparison::report(data).context("comparing the Spinbot models")?;
+    let index: Vec<f64> = (1..=report.models.len()).map(|i| i as f64).collect();
+    let mut fig = Figure::new(
+        "spinbot-models",
+        "Cross-validated RMSE per joint relative to the signal's standard deviation (log10)",
+        "model (1 homework, 2 per joint, 3 friction, 4 consistent, 5 GP)",
+        "log10(CV RMSE / std(u_j)) [–]",
+        index,
+    );
+    for j in 0..3 {
+        let name = format!("u{}", j + 1);
+        let values = report
+            .models
+            .iter()
+            .map(|m| m.cv_nrmse[j].log10())
+            .collect();
+        fig = fig
+            .line(&name, values, &name, Style::solid(j))
+            .points(&name, j);
+    }
+    out.figure(&fig)?;
+    for s in &report.forward_series {
+        let fig = Figure::new(&s.figure, &s.title, "t [s]", &s.y_label, s.t.clone())
+            .line("measured", s.measured.clone(), "measured", Style::solid(0))
+            .line(
+                "predicted",
+                s.predicted.clone(),
+                "forward model, held-out fold",
+                Style::dashed(2),
+            );
+        out.figure(&fig)?;
+    }
+    out.file(
+        "spinbot-models.md",
+        rlbook::model_comparison::comparison_table(&report).into_bytes(),
+    );
+    let spinbot = out.section("spinbot");
+    spinbot.insert("models".into(), serde_json::to_value(&report.models)?);
+    spinbot.insert(
+        "comparison".into(),
+        serde_json::to_value(&report.comparison)?,
+    );
+    spinbot.insert("forward".into(), serde_json::to_value(&report.forward)?);
     Ok(())
 }
 

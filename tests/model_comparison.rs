@@ -1,0 +1,273 @@
+//! The model comparison: cross-validation of exactly representable data,
+//! the constrained fit's constraints and optimality, GP interpolation, the
+//! forward model's recovery of the simulator's constants, and the course
+//! file's friction model against the homework model.
+
+use nalgebra::DMatrix;
+use rlbook::model_comparison::{
+    FOLDS, GaussianProcess, GpHyper, InverseModel, comparison_table, consistent_fit,
+    cross_validate, fit_forward, report,
+};
+use rlbook::spinbot_data::{SpinbotData, SpinbotParameters};
+use rlbook::spinbot_sim::{SimConfig, inverse_dynamics, simulate_data};
+
+const COURSE_FILE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/reference/spinbotdata.txt"
+);
+
+/// The simulated trajectory with forces replaced by the exact inverse
+/// dynamics of `p` at the logged (q, q̇, q̈): data the linear models can
+/// represent without error.
+fn exact_data(p: &SpinbotParameters) -> SpinbotData {
+    let sim = simulate_data(&SimConfig::default()).unwrap();
+    let n = sim.len();
+    let mut u: [Vec<f64>; 3] = Default::default();
+    for k in 0..n {
+        let at = |s: &[Vec<f64>; 3]| [s[0][k], s[1][k], s[2][k]];
+        let f = inverse_dynamics(p, at(sim.q()), at(sim.qd()), at(sim.qdd()));
+        for j in 0..3 {
+            u[j].push(f[j]);
+        }
+    }
+    SpinbotData::new(
+        sim.q().clone(),
+        sim.qd().clone(),
+        sim.qdd().clone(),
+        u,
+        None,
+    )
+    .unwrap()
+}
+
+fn spread(x: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+#[test]
+fn cross_validation_of_exactly_representable_data_has_no_error() {
+    let p = SpinbotParameters {
+        m1: 2.0,
+        m2: 1.0,
+        g: 9.81,
+    };
+    let data = exact_data(&p);
+    for model in [
+        InverseModel::Homework,
+        InverseModel::PerJoint,
+        InverseModel::Friction,
+        InverseModel::Consistent,
+    ] {
+        let cv = cross_validate(model, &data, FOLDS).unwrap();
+        for j in 0..3 {
+            let relative = cv.rmse[j] / spread(&data.u()[j]);
+            assert!(
+                relative < 1e-9,
+                "{}: u{} relative CV RMSE {relative:e}",
+                model.name(),
+                j + 1
+            );
+        }
+    }
+    // A model that cannot represent the data has a clearly non-zero error:
+    // the check above can fail.
+    let wrong = exact_data(&SpinbotParameters {
+        m1: 2.0,
+        m2: 1.0,
+        g: -9.81,
+    });
+    let cv = cross_validate(InverseModel::Consistent, &wrong, FOLDS).unwrap();
+    assert!(cv.rmse[0] / spread(&wrong.u()[0]) > 1e-3);
+}
+
+#[test]
+fn constrained_fit_equals_the_unconstrained_one_when_that_is_feasible() {
+    let fit = consistent_fit(&simulate_data(&SimConfig::default()).unwrap()).unwrap();
+    assert_eq!(fit.active, [false; 3]);
+    for i in 0..3 {
+        let scale = fit.unconstrained_theta[i].abs();
+        assert!(
+            (fit.theta[i] - fit.unconstrained_theta[i]).abs() <= 1e-9 * scale,
+            "θ{}: {} vs {}",
+            i + 1,
+            fit.theta[i],
+            fit.unconstrained_theta[i]
+        );
+    }
+}
+
+#[test]
+fn constrained_fit_satisfies_its_constraints_and_is_optimal() {
+    // Exact data of a "robot" with m1 < 0: the unconstrained fit recovers it,
+    // so m1 ≥ 0 must bind.
+    let data = exact_data(&SpinbotParameters {
+        m1: -0.5,
+        m2: 1.0,
+        g: 9.81,
+    });
+    let fit = consistent_fit(&data).unwrap();
+    let free = fit.unconstrained_theta;
+    assert!(
+        (free[0] - free[1] - (-0.5)).abs() < 1e-9,
+        "unconstrained m1 = {}",
+        free[0] - free[1]
+    );
+    assert!(fit.m1 >= 0.0 && fit.m2 >= 0.0 && fit.g >= 0.0, "{fit:?}");
+    assert_eq!(fit.active, [true, false, false]);
+    assert_eq!(fit.m1, 0.0);
+    // No feasible neighbour fits better: the squared error at θ(p) for p ≥ 0.
+    let sse = |m1: f64, m2: f64, mg: f64| -> f64 {
+        let n = data.len();
+        (0..n)
+            .map(|k| {
+                let (q3, qd2, qd3) = (data.q()[2][k], data.qd()[1][k], data.qd()[2][k]);
+                let qdd = [data.qdd()[0][k], data.qdd()[1][k], data.qdd()[2][k]];
+                let u = [
+                    (m1 + m2) * qdd[0] + mg,
+                    m2 * (2.0 * qd3 * qd2 * q3 + q3 * q3 * qdd[1]),
+                    m2 * (qdd[2] - q3 * qd2 * qd2),
+                ];
+                (0..3).map(|j| (u[j] - data.u()[j][k]).powi(2)).sum::<f64>()
+            })
+            .sum()
+    };
+    let best = sse(fit.m1, fit.m2, fit.theta[2]);
+    for (dm1, dm2, dmg) in [
+        (1e-3, 0.0, 0.0),
+        (0.0, 1e-3, 0.0),
+        (0.0, -1e-3, 0.0),
+        (0.0, 0.0, 1e-2),
+        (0.0, 0.0, -1e-2),
+        (1e-3, -1e-3, 1e-2),
+    ] {
+        assert!(sse(fit.m1 + dm1, fit.m2 + dm2, fit.theta[2] + dmg) > best);
+    }
+}
+
+#[test]
+fn gaussian_process_interpolates_noise_free_training_data() {
+    let data = simulate_data(&SimConfig::default()).unwrap();
+    let n = data.len();
+    let x = DMatrix::from_fn(n, 9, |k, c| match c {
+        0..=2 => data.q()[c][k],
+        3..=5 => data.qd()[c - 3][k],
+        _ => data.qdd()[c - 6][k],
+    });
+    for j in 0..3 {
+        let y = &data.u()[j];
+        let gp = GaussianProcess::fit(
+            &x,
+            y,
+            GpHyper {
+                lengthscale: 1.0,
+                noise_ratio: 0.0,
+            },
+        )
+        .unwrap();
+        let worst = (0..n)
+            .map(|k| {
+                let row: Vec<f64> = x.row(k).iter().copied().collect();
+                (gp.predict(&row) - y[k]).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-5 * spread(y),
+            "u{}: worst training error {worst:e}",
+            j + 1
+        );
+        // With a large noise ratio it smooths instead: the check can fail.
+        let smooth = GaussianProcess::fit(
+            &x,
+            y,
+            GpHyper {
+                lengthscale: 1.0,
+                noise_ratio: 1.0,
+            },
+        )
+        .unwrap();
+        let row: Vec<f64> = x.row(0).iter().copied().collect();
+        assert!((smooth.predict(&row) - y[0]).abs() > 1e-3 * spread(y));
+    }
+}
+
+#[test]
+fn forward_model_recovers_the_simulated_constants() {
+    let config = SimConfig::default();
+    let data = simulate_data(&config).unwrap();
+    let all: Vec<usize> = (0..data.len()).collect();
+    let fit = fit_forward(&data, &all).unwrap();
+    let p = config.parameters;
+    for (got, truth, name) in [
+        (fit.m1, p.m1, "m1"),
+        (fit.m2, p.m2, "m2"),
+        (fit.g, p.g, "g"),
+    ] {
+        assert!(
+            (got - truth).abs() < 0.01 * truth,
+            "{name}: {got} vs the simulator's {truth}"
+        );
+    }
+    // On exact data (forces from the inverse dynamics) the recovery is exact.
+    let exact = exact_data(&p);
+    let fit = fit_forward(&exact, &all).unwrap();
+    assert!((fit.m1 - p.m1).abs() < 1e-9 && (fit.m2 - p.m2).abs() < 1e-9);
+    assert!((fit.g - p.g).abs() < 1e-9);
+}
+
+#[test]
+fn report_lists_the_homework_model_first_and_judges_every_joint() {
+    let data = simulate_data(&SimConfig::default()).unwrap();
+    let r = report(&data).unwrap();
+    assert_eq!(r.models.len(), 5);
+    assert_eq!(r.models[0].model, InverseModel::Homework);
+    let json = serde_json::to_value(&r.models).unwrap();
+    assert_eq!(json[0]["name"], "homework model");
+    assert_eq!(json[4]["cv_rmse"].as_array().unwrap().len(), 3);
+    for j in 0..3 {
+        let best = r.comparison.best[j];
+        assert!(
+            r.models
+                .iter()
+                .all(|m| m.cv_rmse[j] >= r.models[best].cv_rmse[j])
+        );
+        assert!(r.comparison.verdict.contains(["u₁", "u₂", "u₃"][j]));
+    }
+    // Cross-validated error is never below the training error of a least-squares model.
+    for m in &r.models[..3] {
+        for j in 0..3 {
+            assert!(m.cv_rmse[j] >= m.train_rmse[j], "{} u{}", m.name, j + 1);
+        }
+    }
+    let table = comparison_table(&r);
+    assert_eq!(table.lines().count(), 2 + 5);
+    assert_eq!(
+        table.matches("**").count(),
+        2 * 3,
+        "one bold cell per joint"
+    );
+    let rel = r.forward.truth_relative_error.unwrap();
+    assert!(rel.iter().all(|e| e.abs() < 0.01), "{rel:?}");
+    assert!(r.forward.cv_r2.iter().all(|&r2| r2 > 0.99));
+}
+
+#[test]
+fn on_the_course_file_friction_beats_the_homework_model_on_u2() {
+    let Ok(text) = std::fs::read_to_string(COURSE_FILE) else {
+        eprintln!("note: {COURSE_FILE} is absent; skipping the course-data comparison");
+        return;
+    };
+    let data = SpinbotData::parse(&text, COURSE_FILE).unwrap();
+    let homework = cross_validate(InverseModel::Homework, &data, FOLDS).unwrap();
+    let friction = cross_validate(InverseModel::Friction, &data, FOLDS).unwrap();
+    assert!(
+        friction.rmse[1] < 0.5 * homework.rmse[1],
+        "u2: friction {} vs homework {}",
+        friction.rmse[1],
+        homework.rmse[1]
+    );
+    // The homework model's m1 is negative on these data, so the constraint binds.
+    let fit = consistent_fit(&data).unwrap();
+    assert!(fit.active[0] && fit.m1 == 0.0 && fit.m2 > 0.0 && fit.g > 0.0);
+}
