@@ -543,21 +543,24 @@ impl GpData {
     /// `log p(y) = −½ n log(2π σ̂_f²) − Σ log L_ii − ½ n`.
     fn condition(&self, gram: &[f64], hyper: GpHyper) -> Result<GaussianProcess, ComparisonError> {
         let n = self.targets.len();
-        let mut l = gram.to_vec();
+        // The Gram matrix is symmetric, so row-major is column-major too.
+        let mut k = DMatrix::from_column_slice(n, n, gram);
         for i in 0..n {
-            l[i * n + i] += hyper.noise_ratio + GP_JITTER;
+            k[(i, i)] += hyper.noise_ratio + GP_JITTER;
         }
-        if !cholesky_in_place(&mut l, n) {
-            return Err(ComparisonError::NotPositiveDefinite {
-                lengthscale: hyper.lengthscale,
-                noise_ratio: hyper.noise_ratio,
-            });
-        }
-        let alpha = cholesky_solve(&l, n, &self.targets);
+        let chol = k.cholesky().ok_or(ComparisonError::NotPositiveDefinite {
+            lengthscale: hyper.lengthscale,
+            noise_ratio: hyper.noise_ratio,
+        })?;
+        let alpha: Vec<f64> = chol
+            .solve(&DVector::from_column_slice(&self.targets))
+            .iter()
+            .copied()
+            .collect();
         let nf = n as f64;
         let fit: f64 = self.targets.iter().zip(&alpha).map(|(a, b)| a * b).sum();
         let signal_variance = (fit / nf).max(f64::MIN_POSITIVE);
-        let log_det_half: f64 = (0..n).map(|i| l[i * n + i].ln()).sum();
+        let log_det_half: f64 = chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum();
         Ok(GaussianProcess {
             inputs: self.inputs.clone(),
             dims: self.dims,
@@ -654,56 +657,6 @@ fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
         d += (a[k] - b[k]) * (a[k] - b[k]);
     }
     d
-}
-
-/// Overwrites the lower triangle of the symmetric row-major `n × n` matrix
-/// `a` with its Cholesky factor L (`A = L Lᵀ`); false if A is not positive
-/// definite. Plain loops: nalgebra's generic Cholesky is several times
-/// slower in unoptimized builds, and the hyper-parameter search runs
-/// about a thousand of these.
-fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let (done, rest) = a.split_at_mut(j * n);
-        let row_j = &mut rest[..n];
-        for i in 0..j {
-            let row_i = &done[i * n..i * n + i];
-            let mut s = 0.0;
-            for k in 0..i {
-                s += row_i[k] * row_j[k];
-            }
-            row_j[i] = (row_j[i] - s) / done[i * n + i];
-        }
-        let mut d = row_j[j];
-        for &l in &row_j[..j] {
-            d -= l * l;
-        }
-        if d.is_nan() || d <= 0.0 {
-            return false;
-        }
-        row_j[j] = d.sqrt();
-    }
-    true
-}
-
-/// `x = (L Lᵀ)⁻¹ b` by forward and back substitution with the factor of
-/// [`cholesky_in_place`].
-fn cholesky_solve(l: &[f64], n: usize, b: &[f64]) -> Vec<f64> {
-    let mut x = b.to_vec();
-    for i in 0..n {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[i * n + k] * x[k];
-        }
-        x[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * x[k];
-        }
-        x[i] = s / l[i * n + i];
-    }
-    x
 }
 
 /// The GP's input for sample `k`: `[q1, q2, q3, q̇1, q̇2, q̇3, q̈1, q̈2, q̈3]`.

@@ -390,7 +390,7 @@ impl Figure {
                 }
             };
             match layer {
-                Layer::Line { column, .. } => {
+                Layer::Line { column, .. } | Layer::Points { column, .. } => {
                     if let Ok(values) = self.column(column) {
                         self.t.iter().zip(values).for_each(|(&t, &y)| count(t, y));
                     }
