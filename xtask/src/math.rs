@@ -37,18 +37,32 @@ pub fn render(latex: &str, display: bool) -> Result<String> {
     let mathml = mathml
         .replace('\n', " ")
         .replace("&amp;nbsp;", "\u{a0}")
-        .replace("&nbsp;", "\u{a0}");
+        .replace("&nbsp;", "\u{a0}")
+        // It also writes the relations `<` and `>` unescaped (`<mo><</mo>`),
+        // which breaks the HTML.
+        .replace("><</m", ">&lt;</m")
+        .replace(">></m", ">&gt;</m");
     Ok(protect_from_markdown(&mathml))
 }
 
-/// Replaces Markdown-significant ASCII characters outside tags by entities.
+/// Replaces Markdown-significant ASCII characters outside tags by entities,
+/// and puts a space between attributes where pulldown-latex 0.8 leaves
+/// none (`stretchy="true"minsize="1.2em"` for `\bigl(`).
 fn protect_from_markdown(html: &str) -> String {
     let mut out = String::with_capacity(html.len());
-    let mut in_tag = false;
+    let (mut in_tag, mut in_quote, mut after_quote) = (false, false, false);
     for c in html.chars() {
+        if in_tag && after_quote && c.is_ascii_alphabetic() {
+            out.push(' ');
+        }
+        after_quote = false;
         match c {
-            '<' => in_tag = true,
-            '>' => in_tag = false,
+            '<' if !in_quote => in_tag = true,
+            '>' if !in_quote => in_tag = false,
+            '"' if in_tag => {
+                after_quote = in_quote;
+                in_quote = !in_quote;
+            }
             _ => {}
         }
         if !in_tag && c != '>' && "\\*_[]`~'\"-|$#!".contains(c) {
@@ -140,6 +154,19 @@ mod tests {
         let m = render(r"a\ b", false).unwrap();
         assert!(!m.contains("nbsp;"), "{m}");
         assert!(m.contains('\u{a0}'), "{m}");
+    }
+
+    #[test]
+    fn attributes_are_separated() {
+        let m = render(r"\bigl( x \bigr)", false).unwrap();
+        assert!(!m.contains("\"minsize"), "{m}");
+        assert!(m.contains("\" minsize"), "{m}");
+    }
+
+    #[test]
+    fn relations_are_escaped() {
+        let m = render(r"0 < \tau > 1", false).unwrap();
+        assert!(m.contains("<mo>&lt;</mo>") && m.contains("<mo>&gt;</mo>"), "{m}");
     }
 
     #[test]
