@@ -19,6 +19,7 @@ use std::ops::Range;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
+use crate::model_learning::MeasuredVsPredicted;
 use crate::spinbot_data::{SpinbotData, SpinbotParameters};
 
 /// Number of cross-validation folds: 5 blocks of 20 samples (40 ms) for the
@@ -979,23 +980,6 @@ pub struct ForwardModel {
     pub verdict: String,
 }
 
-/// Figure data: measured and held-out predicted q̈ of one joint.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AccelerationSeries {
-    /// Figure id, `spinbot-forward-1` … `spinbot-forward-3`.
-    pub figure: String,
-    /// Figure title.
-    pub title: String,
-    /// Vertical axis label with unit.
-    pub y_label: String,
-    /// Sample times, s.
-    pub t: Vec<f64>,
-    /// Logged q̈_j.
-    pub measured: Vec<f64>,
-    /// Predicted by the forward model fitted without the sample's fold.
-    pub predicted: Vec<f64>,
-}
-
 /// Everything the chapter "Beyond the homework: better models of the
 /// Spinbot" needs. The stage stores `models` under `spinbot.models`,
 /// `comparison` under `spinbot.comparison` and `forward` under
@@ -1009,7 +993,7 @@ pub struct ComparisonReport {
     /// The forward model.
     pub forward: ForwardModel,
     /// Figures `spinbot-forward-1` … `-3`.
-    pub forward_series: [AccelerationSeries; 3],
+    pub forward_series: [MeasuredVsPredicted; 3],
 }
 
 const U_SYMBOLS: [&str; 3] = ["u₁", "u₂", "u₃"];
@@ -1110,7 +1094,7 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
 fn forward_model(
     data: &SpinbotData,
     folds: &[Range<usize>],
-) -> Result<(ForwardModel, [AccelerationSeries; 3]), ComparisonError> {
+) -> Result<(ForwardModel, [MeasuredVsPredicted; 3]), ComparisonError> {
     let n = data.len();
     let all: Vec<usize> = (0..n).collect();
     let predict_with = |fit: &ForwardFit, k: usize| {
@@ -1150,7 +1134,7 @@ fn forward_model(
         "Acceleration of q3: measured and predicted by the forward model (held-out folds)",
     ];
     const AXES: [&str; 3] = ["q̈1 [m/s²]", "q̈2 [rad/s²]", "q̈3 [m/s²]"];
-    let series = std::array::from_fn(|j| AccelerationSeries {
+    let series = std::array::from_fn(|j| MeasuredVsPredicted {
         figure: format!("spinbot-forward-{}", j + 1),
         title: TITLES[j].to_owned(),
         y_label: AXES[j].to_owned(),

@@ -209,10 +209,12 @@ pub fn least_squares(phi: &DMatrix<f64>, u: &DVector<f64>) -> Result<LeastSquare
     })
 }
 
-/// One figure's data: measured and predicted force or torque over time.
+/// One figure's data: a logged signal of one joint and a model's prediction
+/// of it over time (forces and torques here, accelerations for the forward
+/// model of the comparison chapter).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ForceSeries {
-    /// Figure id, `spinbot-u1` … `spinbot-u3`.
+pub struct MeasuredVsPredicted {
+    /// Figure id, e.g. `spinbot-u1`.
     pub figure: String,
     /// Figure title.
     pub title: String,
@@ -220,9 +222,9 @@ pub struct ForceSeries {
     pub y_label: String,
     /// Sample times, s.
     pub t: Vec<f64>,
-    /// Logged force/torque.
+    /// The logged signal.
     pub measured: Vec<f64>,
-    /// `φᵀ θ̂` at the logged state.
+    /// The model's prediction at the logged state (`φᵀ θ̂` for 2.1).
     pub predicted: Vec<f64>,
 }
 
@@ -311,7 +313,7 @@ pub struct SpinbotReport {
     /// The homework's features plus inertia and friction terms; null when not identifiable.
     pub extended: Option<ExtendedModel>,
     /// Figures `spinbot-u1` … `spinbot-u3`.
-    pub series: [ForceSeries; 3],
+    pub series: [MeasuredVsPredicted; 3],
 }
 
 const JOINT_SYMBOLS: [&str; 3] = ["u₁", "u₂", "u₃"];
@@ -456,7 +458,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     let truth_verdict = judge_truth(truth.as_ref(), &recovered, [m1_var, cov[(1, 1)], g_var]);
 
     let t = data.time();
-    let series = std::array::from_fn(|j| ForceSeries {
+    let series = std::array::from_fn(|j| MeasuredVsPredicted {
         figure: format!("spinbot-u{}", j + 1),
         title: JOINT_TITLES[j].to_owned(),
         y_label: JOINT_AXES[j].to_owned(),

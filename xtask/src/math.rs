@@ -166,7 +166,10 @@ mod tests {
     #[test]
     fn relations_are_escaped() {
         let m = render(r"0 < \tau > 1", false).unwrap();
-        assert!(m.contains("<mo>&lt;</mo>") && m.contains("<mo>&gt;</mo>"), "{m}");
+        assert!(
+            m.contains("<mo>&lt;</mo>") && m.contains("<mo>&gt;</mo>"),
+            "{m}"
+        );
     }
 
     #[test]

@@ -9,6 +9,7 @@ use crate::ReportArgs;
 use crate::outputs::Outputs;
 use crate::stage;
 use anyhow::{Context, Result};
+use rlbook::model_learning::MeasuredVsPredicted;
 use rlbook::numpy::RandomState;
 use rlbook::plot::{Figure, Style};
 use rlbook::promp::ProMpReport;
@@ -60,15 +61,7 @@ fn model_learning(out: &mut Outputs, data: &SpinbotData, path: &Path) -> Result<
     let report = rlbook::model_learning::homework(data)
         .with_context(|| format!("learning the model from {}", path.display()))?;
     for s in &report.series {
-        let fig = Figure::new(&s.figure, &s.title, "t [s]", &s.y_label, s.t.clone())
-            .line("measured", s.measured.clone(), "measured", Style::solid(0))
-            .line(
-                "predicted",
-                s.predicted.clone(),
-                "predicted by the model",
-                Style::dashed(2),
-            );
-        out.figure(&fig)?;
+        out.figure(&measured_vs_predicted(s, "predicted by the model"))?;
     }
     out.file(
         "spinbot-theta.md",
@@ -78,6 +71,13 @@ fn model_learning(out: &mut Outputs, data: &SpinbotData, path: &Path) -> Result<
     out.section("spinbot")
         .insert("data_file".into(), path.display().to_string().into());
     Ok(())
+}
+
+/// A logged signal (solid) and a model's prediction of it (dashed).
+fn measured_vs_predicted(s: &MeasuredVsPredicted, model: &str) -> Figure {
+    Figure::new(&s.figure, &s.title, "t [s]", &s.y_label, s.t.clone())
+        .line("measured", s.measured.clone(), "measured", Style::solid(0))
+        .line("predicted", s.predicted.clone(), model, Style::dashed(2))
 }
 
 /// Beyond 2.1 f–g: cross-validated comparison of inverse models, and the
@@ -106,15 +106,7 @@ fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
     }
     out.figure(&fig)?;
     for s in &report.forward_series {
-        let fig = Figure::new(&s.figure, &s.title, "t [s]", &s.y_label, s.t.clone())
-            .line("measured", s.measured.clone(), "measured", Style::solid(0))
-            .line(
-                "predicted",
-                s.predicted.clone(),
-                "forward model, held-out fold",
-                Style::dashed(2),
-            );
-        out.figure(&fig)?;
+        out.figure(&measured_vs_predicted(s, "forward model, held-out fold"))?;
     }
     out.file(
         "spinbot-models.md",
