@@ -10,6 +10,7 @@ pub mod dmp;
 pub mod imitation;
 pub mod model_learning;
 pub mod numpy;
+pub mod pendulum;
 pub mod plot;
 pub mod promp;
 pub mod spinbot_data;

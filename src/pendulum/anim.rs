@@ -1,0 +1,355 @@
+//! Pictures of the arm itself: a stick-figure strip and an animated SVG.
+//!
+//! Both are plain SVG written as strings (no plotting library needed: the
+//! arm is two lines and three circles). The animation uses SMIL
+//! `<animateTransform>`: link 1 rotates by `q1` about the shoulder and link 2,
+//! nested inside it, by `q2` about the elbow, so the drawing is the course's
+//! forward kinematics exactly (`q = 0` points up, SVG rotation is clockwise
+//! on screen like `x = l sin q`, `y = l cos q` with `y` up).
+
+use std::fmt::Write;
+
+use super::DoubleLink;
+
+/// Colour of the simulated arm (Okabe–Ito blue, as palette colour 1 of the plots).
+const ARM: &str = "#0072B2";
+/// Colour of the reference arm (the DMP rollout).
+const REFERENCE: &str = "#9a9a9a";
+/// Colour of the reference tip path.
+const TRACE: &str = "#D55E00";
+
+/// An arm pose at one instant: joint angles `[q1, q2]`, rad.
+type Pose = [f64; 2];
+
+/// How an arm is drawn: colour, stroke width in metres, dashed (the reference) or solid with joints.
+#[derive(Clone, Copy)]
+struct Pen {
+    colour: &'static str,
+    width: f64,
+    dashed: bool,
+}
+
+const ARM_PEN: Pen = Pen {
+    colour: ARM,
+    width: 0.08,
+    dashed: false,
+};
+const REFERENCE_PEN: Pen = Pen {
+    colour: REFERENCE,
+    width: 0.06,
+    dashed: true,
+};
+
+impl Pen {
+    /// The stroke attributes.
+    fn stroke(&self) -> String {
+        let (colour, width) = (self.colour, self.width);
+        let mut s =
+            format!("stroke=\"{colour}\" stroke-width=\"{width}\" stroke-linecap=\"round\"");
+        if self.dashed {
+            s += &format!(
+                " stroke-dasharray=\"{:.3} {:.3}\"",
+                2.0 * width,
+                1.5 * width
+            );
+        }
+        s
+    }
+
+    /// A joint marker at the local origin (none for the dashed reference).
+    fn joint(&self) -> String {
+        if self.dashed {
+            String::new()
+        } else {
+            format!(
+                "<circle r=\"{:.3}\" fill=\"{}\"/>",
+                1.2 * self.width,
+                self.colour
+            )
+        }
+    }
+}
+
+fn pose(q: &[Vec<f64>], k: usize) -> Pose {
+    [q[0][k], q[1][k]]
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The arm at `p` as an SVG polyline in metres (`y` down on screen).
+fn static_arm(out: &mut String, arm: &DoubleLink, p: Pose, pen: Pen) {
+    let [x1, x2] = arm.forward_kinematics(&nalgebra::Vector2::new(p[0], p[1]));
+    let _ = write!(
+        out,
+        "<polyline points=\"0,0 {:.4},{:.4} {:.4},{:.4}\" fill=\"none\" {} \
+         stroke-linejoin=\"round\"/>",
+        x1[0],
+        -x1[1],
+        x2[0],
+        -x2[1],
+        pen.stroke()
+    );
+    for x in [x1, x2] {
+        let _ = write!(
+            out,
+            "<g transform=\"translate({:.4},{:.4})\">{}</g>",
+            x[0],
+            -x[1],
+            pen.joint()
+        );
+    }
+}
+
+/// A strip of `n_frames` stick figures of the arm at evenly spaced samples,
+/// side by side, each labelled with its time: the simulated arm (solid) over
+/// the reference (dashed grey) when one is given. `q[j][k]` is joint `j` at
+/// `t[k]`. Returns the SVG document.
+pub fn strip_svg(
+    arm: &DoubleLink,
+    title: &str,
+    t: &[f64],
+    q: &[Vec<f64>],
+    q_ref: Option<&[Vec<f64>]>,
+    n_frames: usize,
+) -> String {
+    let n = t.len().min(q.first().map_or(0, Vec::len));
+    let n_frames = n_frames.clamp(1, n.max(1));
+    let reach = arm.length[0] + arm.length[1];
+    let scale = 25.0; // px per metre
+    let panel = 2.0 * reach * scale + 12.0;
+    let (top, label_h) = (30.0, 22.0);
+    let width = panel * n_frames as f64;
+    let height = top + panel + label_h + 22.0;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" \
+         viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"sans-serif\">\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\
+         <text x=\"{:.1}\" y=\"20\" font-size=\"15\" text-anchor=\"middle\">{}</text>",
+        width / 2.0,
+        escape(title)
+    );
+    if n == 0 {
+        s.push_str("</svg>");
+        return s;
+    }
+    for i in 0..n_frames {
+        let k = if n_frames == 1 {
+            0
+        } else {
+            i * (n - 1) / (n_frames - 1)
+        };
+        let cx = panel * (i as f64 + 0.5);
+        let cy = top + panel / 2.0;
+        let _ = write!(
+            s,
+            "<rect x=\"{:.1}\" y=\"{top}\" width=\"{:.1}\" height=\"{panel:.1}\" fill=\"none\" \
+             stroke=\"#dddddd\"/>",
+            panel * i as f64 + 2.0,
+            panel - 4.0
+        );
+        let _ = write!(
+            s,
+            "<g transform=\"translate({cx:.1},{cy:.1}) scale({scale})\">\
+             <line x1=\"-0.3\" y1=\"0\" x2=\"0.3\" y2=\"0\" stroke=\"#444444\" stroke-width=\"0.05\"/>"
+        );
+        if let Some(r) = q_ref.filter(|r| r.len() >= 2 && r[0].len() > k && r[1].len() > k) {
+            static_arm(&mut s, arm, pose(r, k), REFERENCE_PEN);
+        }
+        static_arm(&mut s, arm, pose(q, k), ARM_PEN);
+        let _ = write!(
+            s,
+            "<circle r=\"0.08\" fill=\"#444444\"/></g>\
+             <text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">t = {:.2} s</text>",
+            top + panel + 16.0,
+            t[k]
+        );
+    }
+    let legend_y = top + panel + label_h + 14.0;
+    let _ = write!(
+        s,
+        "<line x1=\"10\" y1=\"{y:.1}\" x2=\"34\" y2=\"{y:.1}\" stroke=\"{ARM}\" stroke-width=\"3\"/>\
+         <text x=\"40\" y=\"{ty:.1}\" font-size=\"12\">simulated arm</text>",
+        y = legend_y,
+        ty = legend_y + 4.0
+    );
+    if q_ref.is_some() {
+        let _ = write!(
+            s,
+            "<line x1=\"150\" y1=\"{y:.1}\" x2=\"174\" y2=\"{y:.1}\" stroke=\"{REFERENCE}\" \
+             stroke-width=\"2\" stroke-dasharray=\"5 4\"/>\
+             <text x=\"180\" y=\"{ty:.1}\" font-size=\"12\">DMP reference</text>",
+            y = legend_y,
+            ty = legend_y + 4.0
+        );
+    }
+    s.push_str("</svg>");
+    s
+}
+
+/// `values` of a rotation animation: angles in degrees, `;`-separated.
+fn degrees(q: &[f64], frames: &[usize]) -> String {
+    frames
+        .iter()
+        .map(|&k| format!("{:.2}", q[k].to_degrees()))
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+/// One animated arm: link 1 rotated by `q1`, link 2 nested and rotated by `q2`.
+fn animated_arm(
+    out: &mut String,
+    arm: &DoubleLink,
+    q: &[Vec<f64>],
+    frames: &[usize],
+    dur: f64,
+    pen: Pen,
+) {
+    let [l1, l2] = arm.length;
+    let anim = |values: String| {
+        format!(
+            "<animateTransform attributeName=\"transform\" type=\"rotate\" values=\"{values}\" \
+             dur=\"{dur:.3}s\" repeatCount=\"indefinite\"/>"
+        )
+    };
+    let (style, joint) = (pen.stroke(), pen.joint());
+    let _ = write!(
+        out,
+        "<g>{}<line x1=\"0\" y1=\"0\" x2=\"0\" y2=\"{:.4}\" {style}/>\
+         <g transform=\"translate(0,{:.4})\"><g>{}<line x1=\"0\" y1=\"0\" x2=\"0\" y2=\"{:.4}\" {style}/>\
+         <g transform=\"translate(0,{:.4})\">{joint}</g></g>{joint}</g></g>",
+        anim(degrees(&q[0], frames)),
+        -l1,
+        -l1,
+        anim(degrees(&q[1], frames)),
+        -l2,
+        -l2
+    );
+}
+
+/// An animated SVG of the arm following `q` (and the reference `q_ref`
+/// drawn dashed behind it, with the path of its tip), looping forever in
+/// real time. Frames are subsampled to about `fps` per second; a bar along
+/// the bottom shows the elapsed time. `t` must be uniformly spaced.
+pub fn animation_svg(
+    arm: &DoubleLink,
+    title: &str,
+    t: &[f64],
+    q: &[Vec<f64>],
+    q_ref: Option<&[Vec<f64>]>,
+    fps: f64,
+) -> String {
+    let n = t.len().min(q.first().map_or(0, Vec::len));
+    let n_q2 = q.get(1).map_or(0, Vec::len);
+    let n = n.min(n_q2);
+    let (size, scale) = (420.0, 95.0);
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{size}\" height=\"{h}\" \
+         viewBox=\"0 0 {size} {h}\" font-family=\"sans-serif\">\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\
+         <text x=\"{c}\" y=\"20\" font-size=\"14\" text-anchor=\"middle\">{}</text>",
+        escape(title),
+        h = size + 40.0,
+        c = size / 2.0
+    );
+    if n < 2 || fps.is_nan() || fps <= 0.0 {
+        s.push_str("</svg>");
+        return s;
+    }
+    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+    let every = ((1.0 / fps) / dt).round().max(1.0) as usize;
+    let mut frames: Vec<usize> = (0..n).step_by(every).collect();
+    if frames.last() != Some(&(n - 1)) {
+        frames.push(n - 1);
+    }
+    // The animation plays the sampled frames evenly spaced; this keeps it in
+    // real time when the last frame is closer than `every` to the one before.
+    let dur = dt * every as f64 * (frames.len() - 1) as f64;
+    let _ = write!(
+        s,
+        "<g transform=\"translate({c},{cy}) scale({scale})\">\
+         <line x1=\"-0.4\" y1=\"0\" x2=\"0.4\" y2=\"0\" stroke=\"#444444\" stroke-width=\"0.04\"/>",
+        c = size / 2.0,
+        cy = 30.0 + size / 2.0
+    );
+    let reference = q_ref.filter(|r| r.len() >= 2 && r[0].len() >= n && r[1].len() >= n);
+    if let Some(r) = reference {
+        let tip: Vec<String> = frames
+            .iter()
+            .map(|&k| {
+                let [_, x2] = arm.forward_kinematics(&nalgebra::Vector2::new(r[0][k], r[1][k]));
+                format!("{:.3},{:.3}", x2[0], -x2[1])
+            })
+            .collect();
+        let _ = write!(
+            s,
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"{TRACE}\" stroke-width=\"0.015\" \
+             opacity=\"0.6\"/>",
+            tip.join(" ")
+        );
+        animated_arm(&mut s, arm, r, &frames, dur, REFERENCE_PEN);
+    }
+    animated_arm(&mut s, arm, q, &frames, dur, ARM_PEN);
+    let _ = write!(
+        s,
+        "<circle r=\"0.07\" fill=\"#444444\"/></g>\
+         <rect x=\"10\" y=\"{y}\" width=\"{w}\" height=\"6\" fill=\"#eeeeee\"/>\
+         <rect x=\"10\" y=\"{y}\" width=\"0\" height=\"6\" fill=\"{ARM}\">\
+         <animate attributeName=\"width\" from=\"0\" to=\"{w}\" dur=\"{dur:.3}s\" \
+         repeatCount=\"indefinite\"/></rect>\
+         <text x=\"10\" y=\"{ty}\" font-size=\"12\" fill=\"{ARM}\">simulated arm</text>",
+        y = size + 16.0,
+        w = size - 20.0,
+        ty = size + 36.0
+    );
+    if reference.is_some() {
+        let _ = write!(
+            s,
+            "<text x=\"120\" y=\"{ty}\" font-size=\"12\" fill=\"#777777\">DMP reference (dashed)</text>\
+             <text x=\"280\" y=\"{ty}\" font-size=\"12\" fill=\"{TRACE}\">reference tip path</text>",
+            ty = size + 36.0
+        );
+    }
+    let _ = write!(
+        s,
+        "<text x=\"{x}\" y=\"{y}\" font-size=\"11\" text-anchor=\"end\" fill=\"#777777\">{:.2} s, looping</text>",
+        t[n - 1] - t[0],
+        x = size - 10.0,
+        y = size + 12.0
+    );
+    s.push_str("</svg>");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strip_has_one_arm_per_frame() {
+        let t: Vec<f64> = (0..100).map(|k| k as f64 * 0.01).collect();
+        let q = vec![t.iter().map(|x| -3.0 + x).collect(), vec![0.5; 100]];
+        let svg = strip_svg(&DoubleLink::COURSE, "a <b>", &t, &q, Some(&q), 10);
+        assert_eq!(svg.matches("<polyline").count(), 20);
+        assert!(svg.contains("a &lt;b&gt;"));
+        assert!(svg.contains("t = 0.99 s"));
+    }
+
+    #[test]
+    fn animation_is_subsampled_and_loops() {
+        let t: Vec<f64> = (0..1500).map(|k| 0.002 * (k + 1) as f64).collect();
+        let q = vec![vec![-3.0; 1500], vec![0.0; 1500]];
+        let svg = animation_svg(&DoubleLink::COURSE, "x", &t, &q, Some(&q), 50.0);
+        // Four rotations (two arms, two links) and the progress bar.
+        assert_eq!(svg.matches("repeatCount=\"indefinite\"").count(), 5);
+        let values = svg.split("values=\"").nth(1).unwrap();
+        let n_frames = values.split('"').next().unwrap().split(';').count();
+        // 1499 intervals of 2 ms every 10 samples: 150 frames, plus the last.
+        assert_eq!(n_frames, 151);
+        assert!(svg.len() < 20_000, "{}", svg.len());
+        assert!(svg.contains("dur=\"3.000s\""));
+    }
+}

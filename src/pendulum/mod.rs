@@ -1,0 +1,441 @@
+//! The double-link pendulum of Problem 2.2, simulated for real (project issue 6).
+//!
+//! The homework's DMP rollouts integrate the DMP's acceleration directly and
+//! never ask whether the arm could follow it. This module answers that: it
+//! models the course's `DoubleLink` environment as a rigid two-link arm
+//! ([`DoubleLink`], the equations `M(q) q̈ + C(q, q̇) q̇ + G(q) = τ − F q̇`),
+//! integrates it with classical Runge–Kutta ([`DoubleLink::rk4_step`]),
+//! tracks each DMP rollout with a computed-torque controller under the
+//! ±20 N m torque limit ([`control`]), and measures the result ([`homework`]).
+//! [`anim`] draws the arm as a stick-figure strip and as an animated SVG.
+//!
+//! Modelling assumption: each link is a uniform rod of mass `m` and length
+//! `l`, its centre of mass at `l/2`, with the course's inertia
+//! `I = m (l² + 0.0001) / 12` about that centre (a rod of small square
+//! cross-section). Angles follow the course's kinematics: `q1` is measured
+//! from the upward vertical (`q1 = −π` hangs down), `q2` relative to link 1.
+
+pub mod anim;
+pub mod control;
+mod report;
+
+use std::fmt;
+
+use nalgebra::{Matrix2, Vector2};
+
+pub use control::{ControlSettings, Gains, Tracking, track};
+pub use report::{PendulumReport, VARIANTS, VariantReport, energy_drift, homework};
+
+/// Everything that can be wrong with the input of this module.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PendulumError {
+    /// A scalar parameter is non-finite or outside its range.
+    InvalidParameter {
+        /// Which parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// Two things that must have the same length do not.
+    DimensionMismatch {
+        /// What was measured.
+        what: &'static str,
+        /// Required length.
+        expected: usize,
+        /// Actual length.
+        found: usize,
+    },
+    /// Input data contain NaN or infinity, or the simulation blew up.
+    NonFinite(&'static str),
+    /// The mass matrix is not positive definite (impossible for physical
+    /// parameters; reported rather than solved through).
+    SingularMassMatrix,
+    /// The DMP reference could not be computed.
+    Dmp(crate::dmp::DmpError),
+}
+
+impl fmt::Display for PendulumError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::InvalidParameter { name, value } => {
+                write!(f, "pendulum parameter `{name}` = {value} is not valid")
+            }
+            Self::DimensionMismatch {
+                what,
+                expected,
+                found,
+            } => write!(f, "{what}: expected length {expected}, found {found}"),
+            Self::NonFinite(what) => write!(f, "{what} contains NaN or infinity"),
+            Self::SingularMassMatrix => {
+                write!(f, "the pendulum's mass matrix is not positive definite")
+            }
+            Self::Dmp(e) => write!(f, "DMP reference: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for PendulumError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Dmp(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<crate::dmp::DmpError> for PendulumError {
+    fn from(e: crate::dmp::DmpError) -> Self {
+        Self::Dmp(e)
+    }
+}
+
+/// The state `[q1, q̇1, q2, q̇2]` in the course's order (rad, rad/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State {
+    /// Joint angles `q`, rad.
+    pub q: Vector2<f64>,
+    /// Joint velocities `q̇`, rad/s.
+    pub qd: Vector2<f64>,
+}
+
+impl State {
+    /// Hanging straight down at rest, `q = [−π, 0]`.
+    pub const HANGING: Self = Self {
+        q: Vector2::new(-std::f64::consts::PI, 0.0),
+        qd: Vector2::new(0.0, 0.0),
+    };
+
+    /// From the course's layout `[q1, qd1, q2, qd2]`.
+    pub fn from_course(s: [f64; 4]) -> Self {
+        Self {
+            q: Vector2::new(s[0], s[2]),
+            qd: Vector2::new(s[1], s[3]),
+        }
+    }
+
+    /// To the course's layout `[q1, qd1, q2, qd2]`.
+    pub fn to_course(&self) -> [f64; 4] {
+        [self.q[0], self.qd[0], self.q[1], self.qd[1]]
+    }
+
+    fn is_finite(&self) -> bool {
+        self.q.iter().chain(self.qd.iter()).all(|v| v.is_finite())
+    }
+}
+
+/// The course's `DoubleLink` environment as a rigid two-link arm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DoubleLink {
+    /// Link lengths `l_i`, m.
+    pub length: [f64; 2],
+    /// Link masses `m_i`, kg.
+    pub mass: [f64; 2],
+    /// Link inertias about their centres of mass, `I_i = m_i (l_i² + 0.0001)/12`, kg m².
+    pub inertia: [f64; 2],
+    /// Gravity, m/s².
+    pub gravity: f64,
+    /// Viscous friction `f_i`: joint `i` feels the torque `−f_i q̇_i`, N m s.
+    pub friction: [f64; 2],
+    /// Symmetric torque limit `|τ_i| ≤ τ_max,i`, N m.
+    pub torque_limit: [f64; 2],
+}
+
+impl DoubleLink {
+    /// The environment of the course's comparison script: `l = 1` m, `m = 1` kg,
+    /// `g = 9.81`, friction `[2.5, 2.5]`, limits ±20 N m.
+    pub const COURSE: Self = Self {
+        length: [1.0, 1.0],
+        mass: [1.0, 1.0],
+        inertia: [(1.0 + 0.0001) / 12.0, (1.0 + 0.0001) / 12.0],
+        gravity: 9.81,
+        friction: [2.5, 2.5],
+        torque_limit: [20.0, 20.0],
+    };
+
+    /// Integration step of the course's environment, s.
+    pub const STEP: f64 = 1e-4;
+
+    /// The same arm without friction (for energy checks).
+    pub fn frictionless(&self) -> Self {
+        Self {
+            friction: [0.0, 0.0],
+            ..*self
+        }
+    }
+
+    /// Distance of each centre of mass from its joint, `l_c,i = l_i / 2`, m.
+    fn com(&self) -> [f64; 2] {
+        [self.length[0] / 2.0, self.length[1] / 2.0]
+    }
+
+    /// The mass matrix
+    ///
+    /// `M11 = m1 lc1² + I1 + m2 (l1² + lc2² + 2 l1 lc2 cos q2) + I2`,
+    /// `M12 = M21 = m2 (lc2² + l1 lc2 cos q2) + I2`, `M22 = m2 lc2² + I2`.
+    pub fn mass_matrix(&self, q: &Vector2<f64>) -> Matrix2<f64> {
+        let ([m1, m2], [l1, _], [lc1, lc2], [i1, i2]) =
+            (self.mass, self.length, self.com(), self.inertia);
+        let c2 = q[1].cos();
+        let m22 = m2 * lc2 * lc2 + i2;
+        let m12 = m22 + m2 * l1 * lc2 * c2;
+        let m11 = m1 * lc1 * lc1 + i1 + m2 * (l1 * l1 + 2.0 * l1 * lc2 * c2) + m22;
+        Matrix2::new(m11, m12, m12, m22)
+    }
+
+    /// The Coriolis and centrifugal matrix, with `h = −m2 l1 lc2 sin q2`,
+    ///
+    /// `C = [[h q̇2, h (q̇1 + q̇2)], [−h q̇1, 0]]`,
+    ///
+    /// the Christoffel choice for which `Ṁ − 2C` is skew-symmetric.
+    pub fn coriolis_matrix(&self, q: &Vector2<f64>, qd: &Vector2<f64>) -> Matrix2<f64> {
+        let h = -self.mass[1] * self.length[0] * self.com()[1] * q[1].sin();
+        Matrix2::new(h * qd[1], h * (qd[0] + qd[1]), -h * qd[0], 0.0)
+    }
+
+    /// The gravity torques `G = ∂V/∂q` of the potential
+    /// `V = g [(m1 lc1 + m2 l1) cos q1 + m2 lc2 cos(q1 + q2)]` (height is `cos`):
+    ///
+    /// `G1 = −g [(m1 lc1 + m2 l1) sin q1 + m2 lc2 sin(q1 + q2)]`, `G2 = −g m2 lc2 sin(q1 + q2)`.
+    pub fn gravity_torque(&self, q: &Vector2<f64>) -> Vector2<f64> {
+        let ([m1, m2], [l1, _], [lc1, lc2], g) = (self.mass, self.length, self.com(), self.gravity);
+        let s12 = (q[0] + q[1]).sin();
+        let g2 = -g * m2 * lc2 * s12;
+        Vector2::new(-g * (m1 * lc1 + m2 * l1) * q[0].sin() + g2, g2)
+    }
+
+    /// The friction torques `−F q̇`, `F = diag(f1, f2)`.
+    pub fn friction_torque(&self, qd: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(-self.friction[0] * qd[0], -self.friction[1] * qd[1])
+    }
+
+    /// Clips a torque to the limits, `τ_i ∈ [−τ_max,i, τ_max,i]`.
+    pub fn clip(&self, tau: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(
+            tau[0].clamp(-self.torque_limit[0], self.torque_limit[0]),
+            tau[1].clamp(-self.torque_limit[1], self.torque_limit[1]),
+        )
+    }
+
+    /// Forward dynamics: `q̈ = M(q)⁻¹ (τ − F q̇ − C(q, q̇) q̇ − G(q))`, solved by
+    /// Cholesky (M is symmetric positive definite), never by an inverse.
+    /// `tau` is applied as given (clip it first if it should respect the limits).
+    pub fn acceleration(
+        &self,
+        state: &State,
+        tau: &Vector2<f64>,
+    ) -> Result<Vector2<f64>, PendulumError> {
+        let [a1, a2] = self.qdd(
+            [state.q[0], state.q[1]],
+            [state.qd[0], state.qd[1]],
+            [tau[0], tau[1]],
+        )?;
+        Ok(Vector2::new(a1, a2))
+    }
+
+    /// [`DoubleLink::acceleration`] on plain arrays: the simulation's inner
+    /// loop calls this four times per step, 30 000 steps per run, and the
+    /// crate is built unoptimized in development, so the 2 × 2 algebra is
+    /// written out (same formulas as [`DoubleLink::mass_matrix`],
+    /// [`DoubleLink::coriolis_matrix`], [`DoubleLink::gravity_torque`]; a unit
+    /// test checks they agree). Cholesky `M = L Lᵀ`, then `L y = b`, `Lᵀ q̈ = y`.
+    fn qdd(&self, q: [f64; 2], qd: [f64; 2], tau: [f64; 2]) -> Result<[f64; 2], PendulumError> {
+        let ([m1, m2], [l1, _], [lc1, lc2], [i1, i2]) =
+            (self.mass, self.length, self.com(), self.inertia);
+        let (s2, c2) = q[1].sin_cos();
+        let s12 = (q[0] + q[1]).sin();
+        let m22 = m2 * lc2 * lc2 + i2;
+        let m12 = m22 + m2 * l1 * lc2 * c2;
+        let m11 = m1 * lc1 * lc1 + i1 + m2 * (l1 * l1 + 2.0 * l1 * lc2 * c2) + m22;
+        let h = -m2 * l1 * lc2 * s2;
+        let g2 = -self.gravity * m2 * lc2 * s12;
+        let g1 = -self.gravity * (m1 * lc1 + m2 * l1) * q[0].sin() + g2;
+        let b1 = tau[0] - self.friction[0] * qd[0] - h * qd[1] * (2.0 * qd[0] + qd[1]) - g1;
+        let b2 = tau[1] - self.friction[1] * qd[1] + h * qd[0] * qd[0] - g2;
+        if m11.is_nan() || m11 <= 0.0 {
+            return Err(PendulumError::SingularMassMatrix);
+        }
+        let l11 = m11.sqrt();
+        let l21 = m12 / l11;
+        let d = m22 - l21 * l21;
+        if d.is_nan() || d <= 0.0 {
+            return Err(PendulumError::SingularMassMatrix);
+        }
+        let l22 = d.sqrt();
+        let y1 = b1 / l11;
+        let y2 = (b2 - l21 * y1) / l22;
+        let a2 = y2 / l22;
+        Ok([(y1 - l21 * a2) / l11, a2])
+    }
+
+    /// Inverse dynamics: `τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + F q̇`.
+    pub fn inverse_dynamics(&self, state: &State, qdd: &Vector2<f64>) -> Vector2<f64> {
+        self.mass_matrix(&state.q) * qdd
+            + self.coriolis_matrix(&state.q, &state.qd) * state.qd
+            + self.gravity_torque(&state.q)
+            - self.friction_torque(&state.qd)
+    }
+
+    /// Total mechanical energy `T + V`, J, with
+    /// `T = ½ q̇ᵀ M(q) q̇` and `V` as in [`DoubleLink::gravity_torque`].
+    pub fn energy(&self, state: &State) -> f64 {
+        let ([m1, m2], [l1, _], [lc1, lc2], g) = (self.mass, self.length, self.com(), self.gravity);
+        let kinetic = 0.5 * state.qd.dot(&(self.mass_matrix(&state.q) * state.qd));
+        let potential = g
+            * ((m1 * lc1 + m2 * l1) * state.q[0].cos()
+                + m2 * lc2 * (state.q[0] + state.q[1]).cos());
+        kinetic + potential
+    }
+
+    /// Positions of the elbow and the tip, the course's forward kinematics:
+    /// `x1 = l1 [sin q1, cos q1]`, `x2 = x1 + l2 [sin(q1 + q2), cos(q1 + q2)]` (m, `y` up).
+    pub fn forward_kinematics(&self, q: &Vector2<f64>) -> [[f64; 2]; 2] {
+        let [l1, l2] = self.length;
+        let x1 = [l1 * q[0].sin(), l1 * q[0].cos()];
+        let x2 = [
+            x1[0] + l2 * (q[0] + q[1]).sin(),
+            x1[1] + l2 * (q[0] + q[1]).cos(),
+        ];
+        [x1, x2]
+    }
+
+    // ANCHOR: rk4_step
+    /// One step of the classical fourth-order Runge–Kutta method for
+    /// `ẋ = f(x)`, `x = (q, q̇)`, `f = (q̇, q̈(q, q̇, τ))`, with `τ` held
+    /// constant over the step (zero-order hold):
+    ///
+    /// `k1 = f(x)`, `k2 = f(x + h/2 k1)`, `k3 = f(x + h/2 k2)`, `k4 = f(x + h k3)`,
+    /// `x ← x + h/6 (k1 + 2 k2 + 2 k3 + k4)`. Local error `O(h⁵)`, global `O(h⁴)`.
+    pub fn rk4_step(&self, x: &State, tau: &Vector2<f64>, h: f64) -> Result<State, PendulumError> {
+        let tau = [tau[0], tau[1]];
+        // x = [q1, q2, q̇1, q̇2]; f(x) = [q̇1, q̇2, q̈1, q̈2].
+        let f = |x: [f64; 4]| -> Result<[f64; 4], PendulumError> {
+            let [a1, a2] = self.qdd([x[0], x[1]], [x[2], x[3]], tau)?;
+            Ok([x[2], x[3], a1, a2])
+        };
+        let along = |x: [f64; 4], k: [f64; 4], a: f64| std::array::from_fn(|i| x[i] + a * k[i]);
+        let x0 = [x.q[0], x.q[1], x.qd[0], x.qd[1]];
+        let k1 = f(x0)?;
+        let k2 = f(along(x0, k1, h / 2.0))?;
+        let k3 = f(along(x0, k2, h / 2.0))?;
+        let k4 = f(along(x0, k3, h))?;
+        let x1: [f64; 4] =
+            std::array::from_fn(|i| x0[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]));
+        let next = State {
+            q: Vector2::new(x1[0], x1[1]),
+            qd: Vector2::new(x1[2], x1[3]),
+        };
+        if next.is_finite() {
+            Ok(next)
+        } else {
+            Err(PendulumError::NonFinite("the simulated state"))
+        }
+    }
+    // ANCHOR_END: rk4_step
+
+    /// Integrates `n` RK4 steps of length `h` under a constant torque.
+    pub fn simulate(
+        &self,
+        start: &State,
+        tau: &Vector2<f64>,
+        h: f64,
+        n: usize,
+    ) -> Result<State, PendulumError> {
+        positive("h", h)?;
+        if !start.is_finite() {
+            return Err(PendulumError::NonFinite("the start state"));
+        }
+        if !tau.iter().all(|v| v.is_finite()) {
+            return Err(PendulumError::NonFinite("the torque"));
+        }
+        (0..n).try_fold(*start, |s, _| self.rk4_step(&s, tau, h))
+    }
+}
+
+/// Checks that a parameter is finite and positive.
+fn positive(name: &'static str, value: f64) -> Result<(), PendulumError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(PendulumError::InvalidParameter { name, value })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mass_matrix_is_the_kinetic_energy_of_the_rods() {
+        // Stretched (q2 = 0) and moving with q̇2 = 0, the arm is one rigid body
+        // rotating about the shoulder: M11 = I1 + m1 lc1² + I2 + m2 (l1 + lc2)².
+        // Link 2 alone about the elbow: M22 = I2 + m2 lc2².
+        let arm = DoubleLink::COURSE;
+        let m = arm.mass_matrix(&Vector2::new(0.3, 0.0));
+        let i = arm.inertia[0];
+        assert!((m[(0, 0)] - (i + 0.25 + i + 2.25)).abs() < 1e-14);
+        assert!((m[(1, 1)] - (0.25 + i)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn m_dot_minus_two_c_is_skew_symmetric() {
+        let arm = DoubleLink::COURSE;
+        let (q, qd) = (Vector2::new(0.4, -1.1), Vector2::new(1.7, -2.3));
+        let eps = 1e-6;
+        let m_dot =
+            (arm.mass_matrix(&(q + qd * eps)) - arm.mass_matrix(&(q - qd * eps))) / (2.0 * eps);
+        let n = m_dot - arm.coriolis_matrix(&q, &qd) * 2.0;
+        assert!((n + n.transpose()).amax() < 1e-8, "{n}");
+    }
+
+    #[test]
+    fn inverse_and_forward_dynamics_agree() {
+        let arm = DoubleLink::COURSE;
+        let s = State::from_course([0.5, -1.0, 2.0, 3.0]);
+        let qdd = Vector2::new(4.0, -7.0);
+        let tau = arm.inverse_dynamics(&s, &qdd);
+        assert!((arm.acceleration(&s, &tau).unwrap() - qdd).amax() < 1e-12);
+        assert_eq!(s.to_course(), [0.5, -1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn written_out_dynamics_match_the_matrices() {
+        let arm = DoubleLink {
+            mass: [1.3, 0.7],
+            length: [0.9, 1.2],
+            friction: [0.4, 0.9],
+            ..DoubleLink::COURSE
+        };
+        let s = State::from_course([0.7, 1.9, -2.2, -0.6]);
+        let tau = Vector2::new(3.0, -5.0);
+        let rhs = tau + arm.friction_torque(&s.qd)
+            - arm.coriolis_matrix(&s.q, &s.qd) * s.qd
+            - arm.gravity_torque(&s.q);
+        let qdd = arm.mass_matrix(&s.q).lu().solve(&rhs).unwrap();
+        assert!((arm.acceleration(&s, &tau).unwrap() - qdd).amax() < 1e-12);
+    }
+
+    #[test]
+    fn kinematics_hangs_down_at_minus_pi() {
+        let [x1, x2] = DoubleLink::COURSE.forward_kinematics(&State::HANGING.q);
+        assert!(x1[0].abs() < 1e-15 && (x1[1] + 1.0).abs() < 1e-15);
+        assert!(x2[0].abs() < 1e-15 && (x2[1] + 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let arm = DoubleLink::COURSE;
+        let z = Vector2::zeros();
+        assert!(arm.simulate(&State::HANGING, &z, 0.0, 1).is_err());
+        let nan = State::from_course([f64::NAN, 0.0, 0.0, 0.0]);
+        assert!(arm.simulate(&nan, &z, 1e-3, 1).is_err());
+        let broken = DoubleLink {
+            mass: [-1.0, -1.0],
+            inertia: [-1.0, -1.0],
+            ..arm
+        };
+        assert_eq!(
+            broken.acceleration(&State::HANGING, &z),
+            Err(PendulumError::SingularMassMatrix)
+        );
+    }
+}

@@ -1,0 +1,198 @@
+//! The simulated double-link pendulum and the DMPs driving it (issue 6):
+//! the integrator's order, the equilibrium, the controller and the limits.
+
+use nalgebra::Vector2;
+use rlbook::dmp::{Dmp, DmpConfig, Rollout};
+use rlbook::imitation::single_demo;
+use rlbook::pendulum::{
+    ControlSettings, DoubleLink, Gains, PendulumError, State, energy_drift, homework, track,
+};
+
+/// A gentle reference the motors can follow, starting at rest: `q1 = −π + 0.2 (1 − cos(πt))`,
+/// `q2 = 0.3 (1 − cos(πt))`, with exact derivatives, on the DMP grid.
+fn gentle_reference(n: usize) -> Rollout {
+    let dt = 0.002;
+    let t: Vec<f64> = (0..n).map(|k| dt + k as f64 * dt).collect();
+    let w = std::f64::consts::PI;
+    let map = |f: &dyn Fn(f64) -> f64| t.iter().map(|&s| f(s - dt)).collect::<Vec<_>>();
+    Rollout {
+        dt,
+        z: vec![1.0; n],
+        q: vec![
+            map(&|s| -w + 0.2 * (1.0 - (w * s).cos())),
+            map(&|s| 0.3 * (1.0 - (w * s).cos())),
+        ],
+        qd: vec![
+            map(&|s| 0.2 * w * (w * s).sin()),
+            map(&|s| 0.3 * w * (w * s).sin()),
+        ],
+        qdd: vec![
+            map(&|s| 0.2 * w * w * (w * s).cos()),
+            map(&|s| 0.3 * w * w * (w * s).cos()),
+        ],
+        t,
+    }
+}
+
+fn worst_rmse(run: &rlbook::pendulum::Tracking) -> f64 {
+    (0..2)
+        .map(|j| {
+            let n = run.t.len() as f64;
+            let ss: f64 = run.q_ref[j]
+                .iter()
+                .zip(&run.q[j])
+                .map(|(r, q)| (r - q) * (r - q))
+                .sum();
+            (ss / n).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+fn settings(omega: f64, limit_torque: bool) -> ControlSettings {
+    ControlSettings {
+        gains: Gains::critically_damped(omega),
+        limit_torque,
+        ..ControlSettings::REPORT
+    }
+}
+
+#[test]
+fn energy_drift_has_the_order_of_rk4() {
+    let arm = DoubleLink::COURSE;
+    let start = State::from_course([-2.0, 1.0, 1.2, -2.0]);
+    let (h, duration) = (0.01, 2.0);
+    let coarse = energy_drift(&arm, &start, h, duration).unwrap();
+    let fine = energy_drift(&arm, &start, h / 2.0, duration).unwrap();
+    let order = (coarse / fine).log2();
+    assert!((3.5..4.7).contains(&order), "observed order {order}");
+    // At the environment's step the drift is at rounding level.
+    let sim = energy_drift(&arm, &start, DoubleLink::STEP, 0.5).unwrap();
+    assert!(sim < 1e-9, "drift {sim:e}");
+    // With friction the energy must fall: the check measures something real.
+    let mut s = start;
+    for _ in 0..2000 {
+        s = arm.rk4_step(&s, &Vector2::zeros(), 1e-3).unwrap();
+    }
+    assert!(arm.energy(&s) < arm.energy(&start) - 1.0);
+}
+
+#[test]
+fn hanging_is_a_stable_equilibrium() {
+    let arm = DoubleLink::COURSE;
+    let zero = Vector2::zeros();
+    let rest = arm
+        .simulate(&State::HANGING, &zero, DoubleLink::STEP, 10_000)
+        .unwrap();
+    assert!((rest.q - State::HANGING.q).amax() < 1e-12, "{:?}", rest);
+    assert!(rest.qd.amax() < 1e-12);
+    // Upright is an equilibrium too, but a perturbed hanging arm returns
+    // (friction), a perturbed upright one falls.
+    let nudge = State::from_course([-std::f64::consts::PI + 0.1, 0.0, -0.1, 0.0]);
+    let back = arm.simulate(&nudge, &zero, 1e-3, 10_000).unwrap();
+    assert!((back.q - State::HANGING.q).amax() < 1e-3, "{:?}", back);
+    let up = State::from_course([0.01, 0.0, 0.0, 0.0]);
+    let fallen = arm.simulate(&up, &zero, 1e-3, 3_000).unwrap();
+    assert!(fallen.q[0].abs() > 1.0);
+}
+
+#[test]
+fn computed_torque_tracks_a_feasible_reference_and_gains_shrink_the_error() {
+    let arm = DoubleLink::COURSE;
+    let reference = gentle_reference(1000);
+    let errors: Vec<f64> = [5.0, 20.0, 80.0]
+        .iter()
+        .map(|&w| {
+            let run = track(&arm, &reference, &settings(w, true)).unwrap();
+            // Within the motors' reach: the limit is never touched.
+            assert!(run.tau_demanded.iter().flatten().all(|t| t.abs() < 20.0));
+            worst_rmse(&run)
+        })
+        .collect();
+    assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
+    eprintln!("gentle reference, RMSE at ω = 5, 20, 80: {errors:?}");
+    assert!(errors[2] < 1e-4, "{errors:?}");
+}
+
+#[test]
+fn dmp_tracking_error_shrinks_with_the_gains_when_torque_is_unlimited() {
+    let arm = DoubleLink::COURSE;
+    let dmp = Dmp::imitate(&single_demo(), &DmpConfig::HOMEWORK).unwrap();
+    let reference = dmp.open_loop(1499).unwrap();
+    let low = track(&arm, &reference, &settings(10.0, false)).unwrap();
+    let high = track(&arm, &reference, &settings(40.0, false)).unwrap();
+    assert!(worst_rmse(&high) < 0.7 * worst_rmse(&low));
+}
+
+#[test]
+fn torque_limits_are_respected() {
+    let arm = DoubleLink::COURSE;
+    let dmp = Dmp::imitate(&single_demo(), &DmpConfig::HOMEWORK).unwrap();
+    let reference = dmp.open_loop(1499).unwrap();
+    let run = track(&arm, &reference, &ControlSettings::REPORT).unwrap();
+    assert!(run.tau_applied.iter().flatten().all(|t| t.abs() <= 20.0));
+    // The limit is active: the controller asks for more than the motors give.
+    assert!(run.tau_demanded.iter().flatten().any(|t| t.abs() > 20.0));
+    for j in 0..2 {
+        for (d, a) in run.tau_demanded[j].iter().zip(&run.tau_applied[j]) {
+            assert_eq!(*a, d.clamp(-20.0, 20.0));
+        }
+    }
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let arm = DoubleLink::COURSE;
+    let mut one_joint = gentle_reference(10);
+    one_joint.q.pop();
+    assert!(matches!(
+        track(&arm, &one_joint, &ControlSettings::REPORT),
+        Err(PendulumError::DimensionMismatch { .. })
+    ));
+    let odd_step = ControlSettings {
+        sim_step: 3e-4,
+        ..ControlSettings::REPORT
+    };
+    assert!(matches!(
+        track(&arm, &gentle_reference(10), &odd_step),
+        Err(PendulumError::InvalidParameter { .. })
+    ));
+    let mut nan = gentle_reference(10);
+    nan.qdd[1][4] = f64::NAN;
+    assert!(track(&arm, &nan, &ControlSettings::REPORT).is_err());
+}
+
+#[test]
+fn homework_report_is_consistent() {
+    let r = homework(&single_demo()).unwrap();
+    assert_eq!(r.variants.len(), 5);
+    assert!(r.hanging_acceleration < 1e-12);
+    assert!((3.5..4.7).contains(&r.energy.observed_order));
+    assert!(r.energy.drift_at_sim_step < 1e-9);
+    assert_eq!(r.control.substeps, 20);
+    assert_eq!(
+        r.n_limit_hit,
+        r.variants.iter().filter(|v| v.limit_hit).count()
+    );
+    for v in &r.variants {
+        assert_eq!(v.q.len(), 2);
+        assert_eq!(v.q[0].len(), r.t.len());
+        assert!(v.peak_applied_torque.iter().all(|&t| t <= 20.0));
+        assert!(v.saturated_fraction_any >= v.saturated_fraction[0].max(v.saturated_fraction[1]));
+        assert!(v.saturated_fraction_any <= 1.0);
+        assert_eq!(v.limit_hit, v.saturated_fraction_any > 0.0);
+        // The controller alone tracks; the limit is what breaks it.
+        assert!(v.unlimited_rmse[0] < 0.02 && v.unlimited_rmse[1] < 0.02);
+        assert!(!v.verdict.is_empty());
+        if v.limit_hit {
+            assert!(v.unlimited_peak_torque[0].max(v.unlimited_peak_torque[1]) > 20.0);
+        }
+    }
+    // The slow variant needs less torque than the plain one, the fast one more.
+    let peak = |i: usize| r.variants[i].unlimited_peak_torque[0];
+    assert!(peak(3) < peak(0) && peak(0) < peak(4));
+    let rows = &r.gain_study;
+    assert!(
+        rows.windows(2)
+            .all(|w| w[1].rmse_unlimited[1] < w[0].rmse_unlimited[1])
+    );
+}
