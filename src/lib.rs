@@ -32,6 +32,11 @@ pub struct DmpChapter;
 #[doc = include_str!("../book/src/promp.md")]
 pub struct PrompChapter;
 
+/// Issue 6, the DMPs on the simulated pendulum; the chapter's code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/pendulum.md")]
+pub struct PendulumChapter;
+
 /// The appendix on the demonstrations; its code blocks run as doctests.
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/demonstrations.md")]

@@ -173,9 +173,13 @@ fn homework_report_is_consistent() {
         r.n_limit_hit,
         r.variants.iter().filter(|v| v.limit_hit).count()
     );
-    for v in &r.variants {
-        assert_eq!(v.q.len(), 2);
-        assert_eq!(v.q[0].len(), r.t.len());
+    assert_eq!(r.series.len(), 5);
+    assert_eq!(r.n_samples, r.t.len());
+    for (v, s) in r.variants.iter().zip(&r.series) {
+        assert_eq!(v.name, s.name);
+        assert_eq!(s.q.len(), 2);
+        assert_eq!(s.q[0].len(), r.t.len());
+        assert!(s.tau_applied.iter().flatten().all(|t| t.abs() <= 20.0));
         assert!(v.peak_applied_torque.iter().all(|&t| t <= 20.0));
         assert!(v.saturated_fraction_any >= v.saturated_fraction[0].max(v.saturated_fraction[1]));
         assert!(v.saturated_fraction_any <= 1.0);

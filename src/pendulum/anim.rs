@@ -18,6 +18,9 @@ const REFERENCE: &str = "#9a9a9a";
 /// Colour of the reference tip path.
 const TRACE: &str = "#D55E00";
 
+/// Panels per row of the strip (the book shows figures at column width).
+pub const STRIP_ROW: usize = 5;
+
 /// An arm pose at one instant: joint angles `[q1, q2]`, rad.
 type Pose = [f64; 2];
 
@@ -105,7 +108,7 @@ fn static_arm(out: &mut String, arm: &DoubleLink, p: Pose, pen: Pen) {
 }
 
 /// A strip of `n_frames` stick figures of the arm at evenly spaced samples,
-/// side by side, each labelled with its time: the simulated arm (solid) over
+/// side by side in rows of at most [`STRIP_ROW`], each labelled with its time: the simulated arm (solid) over
 /// the reference (dashed grey) when one is given. `q[j][k]` is joint `j` at
 /// `t[k]`. Returns the SVG document.
 pub fn strip_svg(
@@ -119,11 +122,14 @@ pub fn strip_svg(
     let n = t.len().min(q.first().map_or(0, Vec::len));
     let n_frames = n_frames.clamp(1, n.max(1));
     let reach = arm.length[0] + arm.length[1];
-    let scale = 25.0; // px per metre
+    let per_row = n_frames.min(STRIP_ROW);
+    let rows = n_frames.div_ceil(per_row);
+    let scale = 40.0; // px per metre
     let panel = 2.0 * reach * scale + 12.0;
     let (top, label_h) = (30.0, 22.0);
-    let width = panel * n_frames as f64;
-    let height = top + panel + label_h + 22.0;
+    let row_h = panel + label_h;
+    let width = panel * per_row as f64;
+    let height = top + row_h * rows as f64 + 22.0;
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" \
          viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"sans-serif\">\
@@ -142,13 +148,16 @@ pub fn strip_svg(
         } else {
             i * (n - 1) / (n_frames - 1)
         };
-        let cx = panel * (i as f64 + 0.5);
-        let cy = top + panel / 2.0;
+        let (row, col) = (i / per_row, i % per_row);
+        let y0 = top + row_h * row as f64;
+        let cx = panel * (col as f64 + 0.5);
+        let cy = y0 + panel / 2.0;
         let _ = write!(
             s,
-            "<rect x=\"{:.1}\" y=\"{top}\" width=\"{:.1}\" height=\"{panel:.1}\" fill=\"none\" \
+            "<rect x=\"{:.1}\" y=\"{y0:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"none\" \
              stroke=\"#dddddd\"/>",
-            panel * i as f64 + 2.0,
+            panel * col as f64 + 2.0,
+            panel - 4.0,
             panel - 4.0
         );
         let _ = write!(
@@ -164,11 +173,11 @@ pub fn strip_svg(
             s,
             "<circle r=\"0.08\" fill=\"#444444\"/></g>\
              <text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">t = {:.2} s</text>",
-            top + panel + 16.0,
+            y0 + panel + 12.0,
             t[k]
         );
     }
-    let legend_y = top + panel + label_h + 14.0;
+    let legend_y = top + row_h * rows as f64 + 10.0;
     let _ = write!(
         s,
         "<line x1=\"10\" y1=\"{y:.1}\" x2=\"34\" y2=\"{y:.1}\" stroke=\"{ARM}\" stroke-width=\"3\"/>\
@@ -245,20 +254,18 @@ pub fn animation_svg(
     let n = t.len().min(q.first().map_or(0, Vec::len));
     let n_q2 = q.get(1).map_or(0, Vec::len);
     let n = n.min(n_q2);
-    let (size, scale) = (420.0, 95.0);
+    // Wide like the plots (the book shows figures at column width): the
+    // arm on the left, the legend on the right, a time bar underneath.
+    let (width, height, scale) = (860.0, 440.0, 90.0);
+    let (cx, cy) = (260.0, 225.0);
     let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{size}\" height=\"{h}\" \
-         viewBox=\"0 0 {size} {h}\" font-family=\"sans-serif\">\
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" \
+         viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\">\
          <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\
-         <text x=\"{c}\" y=\"20\" font-size=\"14\" text-anchor=\"middle\">{}</text>",
+         <text x=\"{c}\" y=\"22\" font-size=\"16\" text-anchor=\"middle\">{}</text>",
         escape(title),
-        h = size + 40.0,
-        c = size / 2.0
+        c = width / 2.0
     );
-    if n < 2 || fps.is_nan() || fps <= 0.0 {
-        s.push_str("</svg>");
-        return s;
-    }
     let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
     let every = ((1.0 / fps) / dt).round().max(1.0) as usize;
     let mut frames: Vec<usize> = (0..n).step_by(every).collect();
@@ -270,10 +277,8 @@ pub fn animation_svg(
     let dur = dt * every as f64 * (frames.len() - 1) as f64;
     let _ = write!(
         s,
-        "<g transform=\"translate({c},{cy}) scale({scale})\">\
-         <line x1=\"-0.4\" y1=\"0\" x2=\"0.4\" y2=\"0\" stroke=\"#444444\" stroke-width=\"0.04\"/>",
-        c = size / 2.0,
-        cy = 30.0 + size / 2.0
+        "<g transform=\"translate({cx},{cy}) scale({scale})\">\
+         <line x1=\"-0.4\" y1=\"0\" x2=\"0.4\" y2=\"0\" stroke=\"#444444\" stroke-width=\"0.04\"/>"
     );
     let reference = q_ref.filter(|r| r.len() >= 2 && r[0].len() >= n && r[1].len() >= n);
     if let Some(r) = reference {
@@ -287,39 +292,42 @@ pub fn animation_svg(
         let _ = write!(
             s,
             "<polyline points=\"{}\" fill=\"none\" stroke=\"{TRACE}\" stroke-width=\"0.015\" \
-             opacity=\"0.6\"/>",
+             opacity=\"0.5\"/>",
             tip.join(" ")
         );
         animated_arm(&mut s, arm, r, &frames, dur, REFERENCE_PEN);
     }
     animated_arm(&mut s, arm, q, &frames, dur, ARM_PEN);
+    let (lx, bar_y, bar_w) = (540.0, height - 24.0, width - 40.0);
     let _ = write!(
         s,
         "<circle r=\"0.07\" fill=\"#444444\"/></g>\
-         <rect x=\"10\" y=\"{y}\" width=\"{w}\" height=\"6\" fill=\"#eeeeee\"/>\
-         <rect x=\"10\" y=\"{y}\" width=\"0\" height=\"6\" fill=\"{ARM}\">\
-         <animate attributeName=\"width\" from=\"0\" to=\"{w}\" dur=\"{dur:.3}s\" \
+         <line x1=\"{lx}\" y1=\"120\" x2=\"{l2}\" y2=\"120\" stroke=\"{ARM}\" stroke-width=\"6\" \
+         stroke-linecap=\"round\"/>\
+         <text x=\"{tx}\" y=\"125\" font-size=\"15\">simulated arm</text>\
+         <rect x=\"20\" y=\"{bar_y}\" width=\"{bar_w}\" height=\"6\" fill=\"#eeeeee\"/>\
+         <rect x=\"20\" y=\"{bar_y}\" width=\"0\" height=\"6\" fill=\"{ARM}\">\
+         <animate attributeName=\"width\" from=\"0\" to=\"{bar_w}\" dur=\"{dur:.3}s\" \
          repeatCount=\"indefinite\"/></rect>\
-         <text x=\"10\" y=\"{ty}\" font-size=\"12\" fill=\"{ARM}\">simulated arm</text>",
-        y = size + 16.0,
-        w = size - 20.0,
-        ty = size + 36.0
+         <text x=\"{lx}\" y=\"{ty}\" font-size=\"13\" fill=\"#555555\">time: {:.2} s in real time, looping</text>",
+        t[n - 1] - t[0],
+        l2 = lx + 30.0,
+        tx = lx + 40.0,
+        ty = bar_y - 10.0
     );
     if reference.is_some() {
         let _ = write!(
             s,
-            "<text x=\"120\" y=\"{ty}\" font-size=\"12\" fill=\"#777777\">DMP reference (dashed)</text>\
-             <text x=\"280\" y=\"{ty}\" font-size=\"12\" fill=\"{TRACE}\">reference tip path</text>",
-            ty = size + 36.0
+            "<line x1=\"{lx}\" y1=\"155\" x2=\"{l2}\" y2=\"155\" stroke=\"{REFERENCE}\" \
+             stroke-width=\"4\" stroke-dasharray=\"8 6\"/>\
+             <text x=\"{tx}\" y=\"160\" font-size=\"15\">DMP reference</text>\
+             <line x1=\"{lx}\" y1=\"190\" x2=\"{l2}\" y2=\"190\" stroke=\"{TRACE}\" \
+             stroke-width=\"2\" opacity=\"0.6\"/>\
+             <text x=\"{tx}\" y=\"195\" font-size=\"15\">path of the reference tip</text>",
+            l2 = lx + 30.0,
+            tx = lx + 40.0
         );
     }
-    let _ = write!(
-        s,
-        "<text x=\"{x}\" y=\"{y}\" font-size=\"11\" text-anchor=\"end\" fill=\"#777777\">{:.2} s, looping</text>",
-        t[n - 1] - t[0],
-        x = size - 10.0,
-        y = size + 12.0
-    );
     s.push_str("</svg>");
     s
 }

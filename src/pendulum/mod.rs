@@ -24,7 +24,7 @@ use std::fmt;
 use nalgebra::{Matrix2, Vector2};
 
 pub use control::{ControlSettings, Gains, Tracking, track};
-pub use report::{PendulumReport, VARIANTS, VariantReport, energy_drift, homework};
+pub use report::{PendulumReport, VARIANTS, VariantReport, VariantSeries, energy_drift, homework};
 
 /// Everything that can be wrong with the input of this module.
 #[derive(Debug, Clone, PartialEq)]

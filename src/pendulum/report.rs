@@ -46,12 +46,17 @@ pub struct PendulumReport {
     pub gain_verdict: String,
     /// One entry per variant, in the order of [`VARIANTS`].
     pub variants: Vec<VariantReport>,
+    /// The time series of each variant, in the same order (kept out of
+    /// `results.json` by the xtask, as they are long).
+    pub series: Vec<VariantSeries>,
     /// How many variants hit the torque limit.
     pub n_limit_hit: usize,
     /// How many variants are tracked within 0.01 rad RMSE on both joints under the limit.
     pub n_tracked: usize,
     /// Overall sentence, chosen from the numbers.
     pub verdict: String,
+    /// Samples per run (the DMP grid's 1499).
+    pub n_samples: usize,
     /// Sample times of every series, s.
     pub t: Vec<f64>,
 }
@@ -155,6 +160,13 @@ pub struct VariantReport {
     pub unlimited_peak_torque: [f64; 2],
     /// Sentence judging this run, chosen from the numbers.
     pub verdict: String,
+}
+
+/// The time series of one variant (the figures' data), on [`PendulumReport::t`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VariantSeries {
+    /// The variant's [`VariantReport::name`].
+    pub name: String,
     /// Reference positions per joint (the DMP rollout), rad.
     pub q_ref: Vec<Vec<f64>>,
     /// Achieved positions per joint, with the limit, rad.
@@ -257,7 +269,7 @@ fn variant(
     (name, goal, tau): (&str, Option<[f64; 2]>, f64),
     n_steps: usize,
     settings: &ControlSettings,
-) -> Result<VariantReport, PendulumError> {
+) -> Result<(VariantReport, VariantSeries), PendulumError> {
     let mut dmp = trained.with_tau(tau)?;
     if let Some(g) = goal {
         dmp = dmp.with_goal(&g)?;
@@ -305,31 +317,51 @@ fn variant(
         unlimited_rmse: rmse(&unlimited),
         unlimited_peak_torque: per_joint(|j| max_abs(&unlimited.tau_applied[j])),
         verdict: String::new(),
+    };
+    v.verdict = variant_verdict(&v, arm.torque_limit[0].max(arm.torque_limit[1]));
+    let series = VariantSeries {
+        name: name.to_string(),
         q_ref: limited.q_ref,
         q: limited.q,
         tau_applied: limited.tau_applied,
         tau_demanded: limited.tau_demanded,
     };
-    v.verdict = variant_verdict(&v, arm.torque_limit[0].max(arm.torque_limit[1]));
-    Ok(v)
+    Ok((v, series))
 }
 
 fn gain_verdict(rows: &[GainStudyRow]) -> String {
     let worst = |r: [f64; 2]| r[0].max(r[1]);
-    let unlimited_falls = rows
-        .windows(2)
-        .all(|w| worst(w[1].rmse_unlimited) < worst(w[0].rmse_unlimited));
+    let falls = |joint: Option<usize>| {
+        let err = |r: &GainStudyRow| joint.map_or(worst(r.rmse_unlimited), |j| r.rmse_unlimited[j]);
+        rows.windows(2).all(|w| err(&w[1]) < err(&w[0]))
+    };
+    let (first, last) = (&rows[0], &rows[rows.len() - 1]);
+    let span = format!(
+        "from {:.1e} to {:.1e} rad between ω = {} and {} rad/s",
+        worst(first.rmse_unlimited),
+        worst(last.rmse_unlimited),
+        first.omega,
+        last.omega
+    );
+    let head = if falls(Some(0)) && falls(Some(1)) {
+        format!(
+            "Without the limit, every increase of the gains shrinks the tracking error of both \
+             joints (the worse joint's {span}), as the exactly linearized error dynamics promise."
+        )
+    } else if falls(None) {
+        format!(
+            "Without the limit, every increase of the gains shrinks the worse joint's error \
+             ({span}), though not every step helps both joints."
+        )
+    } else {
+        "Without the limit, higher gains do not always shrink the tracking error here, which \
+         points at the discretization (zero-order hold) rather than the model."
+            .to_string()
+    };
     let best_limited = rows
         .iter()
         .map(|r| worst(r.rmse_limited))
         .fold(f64::INFINITY, f64::min);
-    let head = if unlimited_falls {
-        "Without the limit, every increase of the gains shrinks the tracking error, as the \
-         exactly linearized error dynamics promise."
-    } else {
-        "Without the limit, higher gains do not always shrink the tracking error here, which \
-         points at the discretization (zero-order hold) rather than the model."
-    };
     let tail = if best_limited > 10.0 * TRACKED_RMSE {
         format!(
             " With the limit, no gain rescues the movement: the best RMSE is {best_limited:.2} \
@@ -351,10 +383,12 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
     let trained = Dmp::imitate(demo, &DmpConfig::HOMEWORK)?;
     let n_steps = demo.t.len();
 
-    let variants = VARIANTS
+    let (variants, series): (Vec<_>, Vec<_>) = VARIANTS
         .iter()
         .map(|&v| variant(&arm, &trained, v, n_steps, &settings))
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
     let plain_ref = trained.open_loop(n_steps)?;
     let gain_study = GAIN_STUDY_OMEGAS
         .iter()
@@ -389,9 +423,13 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
         (0, _) => format!(
             "None of the {} DMP variants is feasible on the real arm: the homework's rollouts \
              integrate accelerations no ±{:.0} N m motor can produce, and with the limit in \
-             place the arm lags and overshoots the reference.",
+             place the arm misses the references by up to {:.1} rad.",
             variants.len(),
-            arm.torque_limit[0]
+            arm.torque_limit[0],
+            variants
+                .iter()
+                .flat_map(|v| v.max_error)
+                .fold(0.0, f64::max)
         ),
         (n, hit) => format!(
             "{n} of the {} DMP variants are tracked within {TRACKED_RMSE} rad RMSE; {hit} run into \
@@ -429,7 +467,9 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
         n_limit_hit,
         n_tracked,
         verdict,
+        n_samples: plain_ref.t.len(),
         t: plain_ref.t,
         variants,
+        series,
     })
 }

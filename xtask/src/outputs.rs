@@ -98,6 +98,27 @@ impl Outputs {
         Ok(())
     }
 
+    /// Lists a figure whose SVG was drawn by other means (a stick-figure strip,
+    /// an animation): writes `svg` as `<id>.svg` and the columns of `data`
+    /// (its id and title name the figure; its layers are ignored) as `<id>.csv`.
+    pub fn svg_figure(&mut self, data: &Figure, svg: String) -> Result<()> {
+        data.validate()
+            .with_context(|| format!("figure `{}`", data.id))?;
+        let mut columns = vec!["t".to_string()];
+        columns.extend(data.columns.iter().map(|c| c.name.clone()));
+        let entry = FigureEntry {
+            id: data.id.clone(),
+            title: data.title.clone(),
+            svg: format!("{}.svg", data.id),
+            csv: format!("{}.csv", data.id),
+            columns,
+        };
+        self.file(&entry.svg, svg.into_bytes());
+        self.file(&entry.csv, data.to_csv().into_bytes());
+        self.figures.push(entry);
+        Ok(())
+    }
+
     /// Adds a file (a Markdown table, say) under `generated/`.
     pub fn file(&mut self, name: &str, bytes: Vec<u8>) {
         self.files.insert(name.to_string(), bytes);

@@ -35,6 +35,7 @@ pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
         )
     })?;
     stage("promp", || promp(out))?;
+    stage("pendulum", || pendulum(out))?;
     stage("demonstrations", || {
         out.result("imitation", rlbook::imitation::report())
     })?;
@@ -182,6 +183,86 @@ fn promp(out: &mut Outputs) -> Result<()> {
     out.figure(&fig)?;
 
     out.result("promp", &report)
+}
+
+/// Issue 6: the DMP variants tracked on the simulated double-link pendulum.
+fn pendulum(out: &mut Outputs) -> Result<()> {
+    use rlbook::pendulum::{DoubleLink, anim};
+    let report = rlbook::pendulum::homework(&rlbook::imitation::single_demo())?;
+    let t = &report.t;
+    for (joint, name) in [(0, "q1"), (1, "q2")] {
+        let mut fig = Figure::new(
+            &format!("pendulum-tracking-{name}"),
+            &format!(
+                "Joint {}: the simulated arm (solid) and its DMP reference (dashed, same colour), ±{} N m",
+                joint + 1,
+                report.arm.torque_limit[joint]
+            ),
+            "t [s]",
+            &format!("{name} [rad]"),
+            t.clone(),
+        );
+        for (i, (v, s)) in report.variants.iter().zip(&report.series).enumerate() {
+            let reference = format!("{}_ref", v.name);
+            fig = fig
+                .data(&reference, s.q_ref[joint].clone())
+                .draw(
+                    &reference,
+                    None,
+                    Style {
+                        width: 1,
+                        ..Style::dashed(i + 1)
+                    },
+                )
+                .line(&v.name, s.q[joint].clone(), &v.label, Style::solid(i + 1));
+        }
+        out.figure(&fig)?;
+    }
+    let (plain_label, plain) = (&report.variants[0].label, &report.series[0]);
+    let limit = report.arm.torque_limit[0];
+    let torques = Figure::new(
+        "pendulum-torques",
+        "Applied torques of the plain variant and the ±20 N m limit",
+        "t [s]",
+        "τ [N m]",
+        t.clone(),
+    )
+    .line(
+        "tau1",
+        plain.tau_applied[0].clone(),
+        "τ1 (shoulder)",
+        Style::solid(1),
+    )
+    .line(
+        "tau2",
+        plain.tau_applied[1].clone(),
+        "τ2 (elbow)",
+        Style::solid(2),
+    )
+    .level(limit, "+20 N m", Style::dashed(0))
+    .level(-limit, "−20 N m", Style::dashed(0));
+    out.figure(&torques)?;
+
+    let arm = DoubleLink::COURSE;
+    let angles = |id: &str, title: &str, v: &rlbook::pendulum::VariantSeries| {
+        Figure::new(id, title, "t [s]", "q [rad]", t.clone())
+            .data("q1", v.q[0].clone())
+            .data("q2", v.q[1].clone())
+            .data("q1_ref", v.q_ref[0].clone())
+            .data("q2_ref", v.q_ref[1].clone())
+    };
+    let frames = 10;
+    let every = (t[t.len() - 1] - t[0]) / (frames - 1) as f64;
+    let title = format!("The simulated arm (plain variant, {plain_label}) every {every:.2} s");
+    let strip = anim::strip_svg(&arm, &title, t, &plain.q, Some(&plain.q_ref), frames);
+    out.svg_figure(&angles("pendulum-strip", &title, plain), strip)?;
+    for (v, s) in report.variants.iter().zip(&report.series) {
+        let id = format!("pendulum-anim-{}", v.name);
+        let title = format!("Animation: {} on the simulated arm", v.label);
+        let svg = anim::animation_svg(&arm, &title, t, &s.q, Some(&s.q_ref), 50.0);
+        out.svg_figure(&angles(&id, &title, s), svg)?;
+    }
+    out.result("pendulum", &report)
 }
 
 /// Adds every demonstration as a faint line, one legend entry for all.
