@@ -11,6 +11,7 @@ pub mod imitation;
 pub mod model_comparison;
 pub mod model_learning;
 pub mod numpy;
+pub mod pendulum;
 pub mod plot;
 pub mod promp;
 pub mod prose;
@@ -37,6 +38,11 @@ pub struct DmpChapter;
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/promp.md")]
 pub struct PrompChapter;
+
+/// Issue 6, the DMPs on the simulated pendulum; the chapter's code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/pendulum.md")]
+pub struct PendulumChapter;
 
 /// The appendix on the demonstrations; its code blocks run as doctests.
 #[cfg(doctest)]
