@@ -224,47 +224,26 @@ impl DoubleLink {
         state: &State,
         tau: &Vector2<f64>,
     ) -> Result<Vector2<f64>, PendulumError> {
-        let [a1, a2] = self.qdd(
-            [state.q[0], state.q[1]],
-            [state.qd[0], state.qd[1]],
-            [tau[0], tau[1]],
-        )?;
-        Ok(Vector2::new(a1, a2))
+        // M q̈ = τ − C q̇ − G − F q̇, solved by Cholesky (M is symmetric positive definite).
+        let rhs = tau
+            - self.coriolis_matrix(&state.q, &state.qd) * state.qd
+            - self.gravity_torque(&state.q)
+            + self.friction_torque(&state.qd);
+        self.mass_matrix(&state.q)
+            .cholesky()
+            .map(|m| m.solve(&rhs))
+            .filter(|qdd| qdd.iter().all(|v| v.is_finite()))
+            .ok_or(PendulumError::SingularMassMatrix)
     }
 
-    /// [`DoubleLink::acceleration`] on plain arrays: the simulation's inner
-    /// loop calls this four times per step, 30 000 steps per run, and the
-    /// crate is built unoptimized in development, so the 2 × 2 algebra is
-    /// written out (same formulas as [`DoubleLink::mass_matrix`],
-    /// [`DoubleLink::coriolis_matrix`], [`DoubleLink::gravity_torque`]; a unit
-    /// test checks they agree). Cholesky `M = L Lᵀ`, then `L y = b`, `Lᵀ q̈ = y`.
+    /// [`DoubleLink::acceleration`] on plain arrays, for the integrator.
     fn qdd(&self, q: [f64; 2], qd: [f64; 2], tau: [f64; 2]) -> Result<[f64; 2], PendulumError> {
-        let ([m1, m2], [l1, _], [lc1, lc2], [i1, i2]) =
-            (self.mass, self.length, self.com(), self.inertia);
-        let (s2, c2) = q[1].sin_cos();
-        let s12 = (q[0] + q[1]).sin();
-        let m22 = m2 * lc2 * lc2 + i2;
-        let m12 = m22 + m2 * l1 * lc2 * c2;
-        let m11 = m1 * lc1 * lc1 + i1 + m2 * (l1 * l1 + 2.0 * l1 * lc2 * c2) + m22;
-        let h = -m2 * l1 * lc2 * s2;
-        let g2 = -self.gravity * m2 * lc2 * s12;
-        let g1 = -self.gravity * (m1 * lc1 + m2 * l1) * q[0].sin() + g2;
-        let b1 = tau[0] - self.friction[0] * qd[0] - h * qd[1] * (2.0 * qd[0] + qd[1]) - g1;
-        let b2 = tau[1] - self.friction[1] * qd[1] + h * qd[0] * qd[0] - g2;
-        if m11.is_nan() || m11 <= 0.0 {
-            return Err(PendulumError::SingularMassMatrix);
-        }
-        let l11 = m11.sqrt();
-        let l21 = m12 / l11;
-        let d = m22 - l21 * l21;
-        if d.is_nan() || d <= 0.0 {
-            return Err(PendulumError::SingularMassMatrix);
-        }
-        let l22 = d.sqrt();
-        let y1 = b1 / l11;
-        let y2 = (b2 - l21 * y1) / l22;
-        let a2 = y2 / l22;
-        Ok([(y1 - l21 * a2) / l11, a2])
+        let state = State {
+            q: Vector2::from(q),
+            qd: Vector2::from(qd),
+        };
+        let a = self.acceleration(&state, &Vector2::from(tau))?;
+        Ok([a[0], a[1]])
     }
 
     /// Inverse dynamics: `τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + F q̇`.
@@ -395,23 +374,6 @@ mod tests {
         let tau = arm.inverse_dynamics(&s, &qdd);
         assert!((arm.acceleration(&s, &tau).unwrap() - qdd).amax() < 1e-12);
         assert_eq!(s.to_course(), [0.5, -1.0, 2.0, 3.0]);
-    }
-
-    #[test]
-    fn written_out_dynamics_match_the_matrices() {
-        let arm = DoubleLink {
-            mass: [1.3, 0.7],
-            length: [0.9, 1.2],
-            friction: [0.4, 0.9],
-            ..DoubleLink::COURSE
-        };
-        let s = State::from_course([0.7, 1.9, -2.2, -0.6]);
-        let tau = Vector2::new(3.0, -5.0);
-        let rhs = tau + arm.friction_torque(&s.qd)
-            - arm.coriolis_matrix(&s.q, &s.qd) * s.qd
-            - arm.gravity_torque(&s.q);
-        let qdd = arm.mass_matrix(&s.q).lu().solve(&rhs).unwrap();
-        assert!((arm.acceleration(&s, &tau).unwrap() - qdd).amax() < 1e-12);
     }
 
     #[test]

@@ -6,6 +6,7 @@
 //! the frictionless arm and on the hanging equilibrium, runs a small gain
 //! study, and chooses the verdicts from the numbers.
 
+use crate::prose::Sci;
 use nalgebra::Vector2;
 use serde::Serialize;
 
@@ -242,23 +243,25 @@ fn variant_verdict(v: &VariantReport, limit: f64) -> String {
     if !v.limit_hit && worst < TRACKED_RMSE {
         format!(
             "Feasible: the torque stays within ±{limit:.0} N m (peak {needed:.1} N m) and the arm \
-             follows the DMP within {worst:.1e} rad RMSE."
+             follows the DMP within {} rad RMSE.",
+            Sci(worst, 1)
         )
     } else if worst < TRACKED_RMSE {
         format!(
             "Feasible but at the limit: the motors saturate for {:.0} % of the time, yet the arm \
-             stays within {worst:.1e} rad RMSE of the DMP.",
-            100.0 * v.saturated_fraction_any
+             stays within {} rad RMSE of the DMP.",
+            100.0 * v.saturated_fraction_any,
+            Sci(worst, 1)
         )
     } else {
         format!(
             "Not feasible: following this DMP takes up to {needed:.0} N m where the motors give \
              {limit:.0}; they saturate for {:.0} % of the time and the arm misses the reference \
              by up to {:.2} rad (RMSE {worst:.2} rad), while with unlimited torque the same \
-             controller tracks within {:.1e} rad.",
+             controller tracks within {} rad.",
             100.0 * v.saturated_fraction_any,
             v.max_error[0].max(v.max_error[1]),
-            v.unlimited_rmse[0].max(v.unlimited_rmse[1])
+            Sci(v.unlimited_rmse[0].max(v.unlimited_rmse[1]), 1)
         )
     }
 }
@@ -337,9 +340,9 @@ fn gain_verdict(rows: &[GainStudyRow]) -> String {
     };
     let (first, last) = (&rows[0], &rows[rows.len() - 1]);
     let span = format!(
-        "from {:.1e} to {:.1e} rad between ω = {} and {} rad/s",
-        worst(first.rmse_unlimited),
-        worst(last.rmse_unlimited),
+        "from {} to {} rad between ω = {} and {} rad/s",
+        Sci(worst(first.rmse_unlimited), 1),
+        Sci(worst(last.rmse_unlimited), 1),
         first.omega,
         last.omega
     );
@@ -368,7 +371,10 @@ fn gain_verdict(rows: &[GainStudyRow]) -> String {
              rad, so the motors, not the controller, set the error."
         )
     } else {
-        format!(" With the limit, high enough gains bring the RMSE down to {best_limited:.1e} rad.")
+        format!(
+            " With the limit, high enough gains bring the RMSE down to {} rad.",
+            Sci(best_limited, 1)
+        )
     };
     format!("{head}{tail}")
 }
