@@ -15,6 +15,7 @@ pub mod promp;
 pub mod spinbot_data;
 pub mod spinbot_sim;
 pub mod spline;
+pub mod streaming_ls;
 
 /// Problem 2.1, model learning; the chapter's code blocks run as doctests.
 #[cfg(doctest)]
