@@ -36,3 +36,8 @@ pub struct PrompChapter;
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/demonstrations.md")]
 pub struct DemonstrationsChapter;
+
+/// The appendix on how the cost grows; its code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/bench.md")]
+pub struct BenchChapter;

@@ -2,9 +2,12 @@
 //!
 //! `cargo xtask report` computes all results, writes figures, data and tables
 //! into `book/src/generated/`, and renders the book into `book/build/`.
+//! `cargo xtask bench` times the computations at growing sizes and writes
+//! `bench/bench.json`, which the report's appendix reads.
 //! `cargo xtask mdbook-preprocessor` is the same preprocessor for the mdBook
 //! CLI (`mdbook serve book`). See `--help` of each command.
 
+mod bench;
 mod book;
 mod math;
 mod outputs;
@@ -43,6 +46,11 @@ enum Command {
         #[command(subcommand)]
         supports: Option<Supports>,
     },
+    /// Time every stage at growing sizes and write bench/bench.json.
+    ///
+    /// Runs optimized: from a debug build (the `cargo xtask` alias) it re-runs
+    /// itself as `cargo run --release -p xtask -- bench`. Takes under two minutes.
+    Bench(bench::BenchArgs),
     /// Simulate the Spinbot and write the data file the project ships.
     SimulateSpinbot {
         /// Where to write the data file.
@@ -74,6 +82,7 @@ fn main() {
     let outcome = match cli.command {
         Command::Report(args) => in_workspace().and_then(|()| report(&args)),
         Command::MdbookPreprocessor { supports } => mdbook_preprocessor(supports),
+        Command::Bench(args) => in_workspace().and_then(|()| bench::run(&args)),
         Command::SimulateSpinbot { out } => in_workspace().and_then(|()| simulate_spinbot(&out)),
     };
     if let Err(e) = outcome {

@@ -38,6 +38,7 @@ pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
     stage("demonstrations", || {
         out.result("imitation", rlbook::imitation::report())
     })?;
+    stage("bench", || bench(out))?;
     Ok(())
 }
 
@@ -194,4 +195,23 @@ fn with_demos(mut fig: Figure, report: &ProMpReport) -> Figure {
             .draw(&name, label, Style::faint());
     }
     fig
+}
+
+/// Appendix "How the cost grows": reads the committed measurements of
+/// `cargo xtask bench` (never measures: the report stays quick and
+/// deterministic), fits the growth exponents, draws the log–log figures.
+fn bench(out: &mut Outputs) -> Result<()> {
+    let report = crate::bench::read_report(Path::new(crate::bench::BENCH_FILE))?;
+    for fig in crate::bench::figures(&report) {
+        out.figure(&fig)?;
+    }
+    out.file(
+        "bench-summary.md",
+        crate::bench::summary_table(&report).into_bytes(),
+    );
+    out.file(
+        "bench-table.md",
+        crate::bench::measurement_table(&report).into_bytes(),
+    );
+    out.result("bench", &report)
 }
