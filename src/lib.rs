@@ -18,6 +18,7 @@ pub mod prose;
 pub mod spinbot_data;
 pub mod spinbot_sim;
 pub mod spline;
+pub mod streaming_ls;
 
 /// Problem 2.1, model learning; the chapter's code blocks run as doctests.
 #[cfg(doctest)]
@@ -48,3 +49,8 @@ pub struct PendulumChapter;
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/demonstrations.md")]
 pub struct DemonstrationsChapter;
+
+/// The appendix on how the cost grows; its code blocks run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../book/src/bench.md")]
+pub struct BenchChapter;
