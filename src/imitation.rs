@@ -116,15 +116,18 @@ pub fn single_demo() -> Demonstration {
     let n = t.len();
     let q1 = spline_on(&x, -PI, &sine_part(&t, 2.0), 0.3, &t);
     let q2 = spline_on(&[0.0, DT, t[n - 2], t[n - 1]], 0.0, &[], -0.8, &t);
-    let q = vec![q1, q2];
-    let qd: Vec<Vec<f64>> = q.iter().map(|v| forward_difference(v, DT)).collect();
-    let qdd = qd.iter().map(|v| forward_difference(v, DT)).collect();
-    Demonstration {
-        dt: DT,
-        t,
-        q,
-        qd,
-        qdd,
+    Demonstration::from_positions(DT, t, vec![q1, q2])
+}
+
+impl Demonstration {
+    /// A demonstration from sampled positions, with the course's velocities
+    /// and accelerations: `qd = diff(q) / dt`, `qdd = diff(qd) / dt`, each
+    /// with its last value repeated.
+    #[must_use]
+    pub fn from_positions(dt: f64, t: Vec<f64>, q: Vec<Vec<f64>>) -> Demonstration {
+        let qd: Vec<Vec<f64>> = q.iter().map(|v| forward_difference(v, dt)).collect();
+        let qdd = qd.iter().map(|v| forward_difference(v, dt)).collect();
+        Demonstration { dt, t, q, qd, qdd }
     }
 }
 

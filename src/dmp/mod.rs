@@ -508,20 +508,7 @@ mod tests {
         let t: Vec<f64> = (0..n).map(|k| dt + k as f64 * dt).collect();
         let q1: Vec<f64> = t.iter().map(|&s| (2.0 * s).sin() - 1.0).collect();
         let q2: Vec<f64> = t.iter().map(|&s| 0.5 * s * s).collect();
-        let diff = |x: &[f64]| {
-            let mut d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
-            d.push(d[d.len() - 1]);
-            d
-        };
-        let (qd1, qd2) = (diff(&q1), diff(&q2));
-        let (qdd1, qdd2) = (diff(&qd1), diff(&qd2));
-        Demonstration {
-            dt,
-            t,
-            q: vec![q1, q2],
-            qd: vec![qd1, qd2],
-            qdd: vec![qdd1, qdd2],
-        }
+        Demonstration::from_positions(dt, t, vec![q1, q2])
     }
 
     #[test]

@@ -124,7 +124,7 @@ impl State {
 }
 
 /// The course's `DoubleLink` environment as a rigid two-link arm.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct DoubleLink {
     /// Link lengths `l_i`, m.
     pub length: [f64; 2],

@@ -65,18 +65,9 @@ pub struct PendulumReport {
 /// The environment's constants as simulated.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ArmConstants {
-    /// Link lengths, m.
-    pub length: [f64; 2],
-    /// Link masses, kg.
-    pub mass: [f64; 2],
-    /// Link inertias about the centre of mass, kg m².
-    pub inertia: [f64; 2],
-    /// Gravity, m/s².
-    pub gravity: f64,
-    /// Viscous friction, N m s.
-    pub friction: [f64; 2],
-    /// Torque limits, N m.
-    pub torque_limit: [f64; 2],
+    /// Lengths, masses, inertias, gravity, friction and torque limits.
+    #[serde(flatten)]
+    pub arm: DoubleLink,
     /// Static gravity torque at the shoulder with the arm stretched horizontally, N m.
     pub horizontal_gravity_torque: f64,
 }
@@ -449,12 +440,7 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
         arm.gravity * (arm.mass[0] * c[0] + arm.mass[1] * (arm.length[0] + c[1]));
     Ok(PendulumReport {
         arm: ArmConstants {
-            length: arm.length,
-            mass: arm.mass,
-            inertia: arm.inertia,
-            gravity: arm.gravity,
-            friction: arm.friction,
-            torque_limit: arm.torque_limit,
+            arm,
             horizontal_gravity_torque,
         },
         control: ControlSummary {

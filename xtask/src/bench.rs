@@ -653,20 +653,7 @@ fn smooth_demo(steps: usize) -> Demonstration {
         .map(|&s| -std::f64::consts::PI + 3.44 * ramp(s) + 0.5 * (4.0 * s).sin())
         .collect();
     let q2: Vec<f64> = t.iter().map(|&s| -0.8 * ramp(s)).collect();
-    let diff = |x: &[f64]| {
-        let mut d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
-        d.push(d[d.len() - 1]);
-        d
-    };
-    let (qd1, qd2) = (diff(&q1), diff(&q2));
-    let (qdd1, qdd2) = (diff(&qd1), diff(&qd2));
-    Demonstration {
-        dt,
-        t,
-        q: vec![q1, q2],
-        qd: vec![qd1, qd2],
-        qdd: vec![qdd1, qdd2],
-    }
+    Demonstration::from_positions(dt, t, vec![q1, q2])
 }
 
 /// Steps of the DMP basis sweep: well above the largest N, so that the

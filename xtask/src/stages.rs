@@ -246,7 +246,7 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
             &format!(
                 "Joint {}: the simulated arm (solid) and its DMP reference (dashed, same colour), ±{} N m",
                 joint + 1,
-                report.arm.torque_limit[joint]
+                report.arm.arm.torque_limit[joint]
             ),
             "t [s]",
             &format!("{name} [rad]"),
@@ -269,7 +269,7 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
         out.figure(&fig)?;
     }
     let (plain_label, plain) = (&report.variants[0].label, &report.series[0]);
-    let limit = report.arm.torque_limit[0];
+    let limit = report.arm.arm.torque_limit[0];
     let torques = Figure::new(
         "pendulum-torques",
         "Applied torques of the plain variant and the ±20 N m limit",
