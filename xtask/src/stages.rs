@@ -331,7 +331,13 @@ fn with_demos(mut fig: Figure, report: &ProMpReport) -> Figure {
 /// `cargo xtask bench` (never measures: the report stays quick and
 /// deterministic), fits the growth exponents, draws the log–log figures.
 fn bench(out: &mut Outputs) -> Result<()> {
-    let report = crate::bench::read_report(Path::new(crate::bench::BENCH_FILE))?;
+    let path = Path::new(crate::bench::BENCH_FILE);
+    let report = crate::bench::read_report(path)?;
+    if report.ran {
+        // The measurements ({stage, size, seconds, peak_bytes}, with the
+        // machine and date) are published beside the book's other data.
+        out.file("bench.json", std::fs::read(path)?);
+    }
     for fig in crate::bench::figures(&report) {
         out.figure(&fig)?;
     }
