@@ -118,11 +118,13 @@ fn in_workspace() -> Result<()> {
 pub fn stage<T>(name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
     let start = Instant::now();
     let value = f().with_context(|| format!("stage `{name}` failed"))?;
-    println!(
-        "{name:>24}  {:>8.1} ms",
-        start.elapsed().as_secs_f64() * 1e3
-    );
+    print_timing(name, start.elapsed());
     Ok(value)
+}
+
+/// The line a stage prints: its name and how long it took.
+pub fn print_timing(name: &str, elapsed: std::time::Duration) {
+    println!("{name:>24}  {:>8.1} ms", elapsed.as_secs_f64() * 1e3);
 }
 
 fn report(args: &ReportArgs) -> Result<()> {

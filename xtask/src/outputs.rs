@@ -124,6 +124,21 @@ impl Outputs {
         self.files.insert(name.to_string(), bytes);
     }
 
+    /// Adds everything another stage produced. Sections present in both
+    /// (`spinbot`, extended by the model comparison) are merged key by key.
+    pub fn merge(&mut self, other: Outputs) {
+        for (key, value) in other.results {
+            match (self.results.get_mut(&key), value) {
+                (Some(Value::Object(mine)), Value::Object(theirs)) => mine.extend(theirs),
+                (_, value) => {
+                    self.results.insert(key, value);
+                }
+            }
+        }
+        self.figures.extend(other.figures);
+        self.files.extend(other.files);
+    }
+
     /// The complete `results.json` value, figures included.
     pub fn results_json(&self) -> Result<Value> {
         let mut all = self.results.clone();
@@ -161,5 +176,21 @@ mod tests {
         assert!(r["x"]["inner"].get("phi").is_none());
         assert_eq!(r["x"]["inner"]["g"], json!(9.8));
         assert_eq!(r["figures"], json!([]));
+    }
+
+    #[test]
+    fn merging_joins_sections_and_keeps_order() {
+        let mut a = Outputs::default();
+        a.result("spinbot", json!({"g": 9.8})).unwrap();
+        a.file("a.md", b"a".to_vec());
+        let mut b = Outputs::default();
+        b.section("spinbot").insert("models".into(), json!([1]));
+        b.result("dmp", json!({"x": 1})).unwrap();
+        b.file("b.md", b"b".to_vec());
+        a.merge(b);
+        let r = a.results_json().unwrap();
+        assert_eq!(r["spinbot"], json!({"g": 9.8, "models": [1]}));
+        assert_eq!(r["dmp"]["x"], json!(1));
+        assert_eq!(a.into_files().unwrap().len(), 3);
     }
 }

@@ -19,35 +19,80 @@ use std::path::Path;
 /// Seed of the NumPy-compatible generator that draws the ProMP samples of 2.2 i.
 pub const PROMP_SAMPLE_SEED: u32 = 0;
 
-/// Runs every stage in book order.
+/// One stage: its name for the timing line, and what it computes.
+type Job<'a> = (
+    &'static str,
+    Box<dyn FnOnce(&mut Outputs) -> Result<()> + Send + 'a>,
+);
+
+/// Runs every stage. The stages are independent, so they run in parallel,
+/// each into its own [`Outputs`]; these are merged in book order, so the
+/// result does not depend on which thread finishes first.
 pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
     let data = stage("spinbot data", || read_spinbot(&args.spinbot_data))?;
-    stage("model learning", || {
-        model_learning(out, &data, &args.spinbot_data)
-    })?;
-    stage("model comparison", || model_comparison(out, &data))?;
-    stage("dmp", || dmp(out))?;
-    stage("meta", || {
-        let student = crate::student::Student::from_file(Path::new("report.toml"))?.with_overrides(
-            args.name.as_deref(),
-            args.surname.as_deref(),
-            args.student_id.as_deref(),
-        );
-        out.result(
+    let student = stage("student", || {
+        crate::student::Student::from_file(Path::new("report.toml"))
+    })?
+    .with_overrides(
+        args.name.as_deref(),
+        args.surname.as_deref(),
+        args.student_id.as_deref(),
+    );
+    let data = &data;
+    let jobs: Vec<Job> = vec![
+        (
+            "model learning",
+            Box::new(move |o| model_learning(o, data, &args.spinbot_data)),
+        ),
+        (
+            "model comparison",
+            Box::new(move |o| model_comparison(o, data)),
+        ),
+        ("dmp", Box::new(dmp)),
+        ("promp", Box::new(promp)),
+        ("pendulum", Box::new(pendulum)),
+        (
+            "demonstrations",
+            Box::new(|o| o.result("imitation", rlbook::imitation::report())),
+        ),
+        ("bench", Box::new(bench)),
+        (
             "meta",
-            serde_json::json!({
-                "crate_version": env!("CARGO_PKG_VERSION"),
-                "promp_sample_seed": PROMP_SAMPLE_SEED,
-                "student": student.fields(),
+            Box::new(move |o| {
+                o.result(
+                    "meta",
+                    serde_json::json!({
+                        "crate_version": env!("CARGO_PKG_VERSION"),
+                        "promp_sample_seed": PROMP_SAMPLE_SEED,
+                        "student": student.fields(),
+                    }),
+                )
             }),
-        )
-    })?;
-    stage("promp", || promp(out))?;
-    stage("pendulum", || pendulum(out))?;
-    stage("demonstrations", || {
-        out.result("imitation", rlbook::imitation::report())
-    })?;
-    stage("bench", || bench(out))?;
+        ),
+    ];
+    let finished: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = jobs
+            .into_iter()
+            .map(|(name, job)| {
+                let handle = scope.spawn(move || {
+                    let start = std::time::Instant::now();
+                    let mut own = Outputs::default();
+                    let result = job(&mut own);
+                    (result, own, start.elapsed())
+                });
+                (name, handle)
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|(name, h)| (name, h.join().expect("a stage panicked")))
+            .collect()
+    });
+    for (name, (result, own, elapsed)) in finished {
+        result.with_context(|| format!("stage `{name}` failed"))?;
+        crate::print_timing(name, elapsed);
+        out.merge(own);
+    }
     Ok(())
 }
 
