@@ -187,7 +187,7 @@ fn shipped_file_is_exactly_what_the_simulator_makes() {
     assert!(
         committed == fresh,
         "data/spinbotdata.txt is stale: regenerate it with \
-         `cargo run --example spinbot_data > data/spinbotdata.txt`"
+         `cargo xtask simulate-spinbot`"
     );
 }
 

@@ -172,7 +172,10 @@ fn mdbook_preprocessor(supports: Option<Supports>) -> Result<()> {
     Ok(())
 }
 
+/// Writes the simulated Spinbot data (the default configuration, fixed seed).
 fn simulate_spinbot(out: &Path) -> Result<()> {
-    let _ = out;
-    bail!("the Spinbot simulator is not wired in yet")
+    let text = rlbook::spinbot_sim::simulate(&rlbook::spinbot_sim::SimConfig::default())?;
+    std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
+    println!("wrote {}", out.display());
+    Ok(())
 }
