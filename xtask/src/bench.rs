@@ -1185,12 +1185,9 @@ pub fn figures(report: &BenchReport) -> Vec<Figure> {
         let mut fig = Figure::new(id, &title, &x_label, "log10(time / s) [–]", x.clone());
         for (i, sid) in ids.iter().enumerate() {
             let g = &report.stages[*sid];
-            let y: Vec<f64> = sizes
-                .iter()
-                .map(|n| {
-                    let k = g.sizes.iter().position(|m| m == n).unwrap_or(0);
-                    g.seconds[k].log10()
-                })
+            let y: Vec<f64> = at_sizes(g, &sizes, &g.seconds)
+                .into_iter()
+                .map(f64::log10)
                 .collect();
             if let (Some(&xl), Some(&yl)) = (x.last(), y.last()) {
                 let reference: Vec<f64> = x
@@ -1212,6 +1209,14 @@ pub fn figures(report: &BenchReport) -> Vec<Figure> {
     }
     figs.push(memory_figure(report));
     figs
+}
+
+/// A stage's `values` (one per size it measured) at each of `sizes`.
+fn at_sizes(g: &StageGrowth, sizes: &[f64], values: &[f64]) -> Vec<f64> {
+    sizes
+        .iter()
+        .map(|n| values[g.sizes.iter().position(|m| m == n).unwrap_or(0)])
+        .collect()
 }
 
 fn memory_figure(report: &BenchReport) -> Figure {
@@ -1239,12 +1244,9 @@ fn memory_figure(report: &BenchReport) -> Figure {
     for (i, sid) in ids.iter().enumerate() {
         let g = &report.stages[*sid];
         // A peak of 0 bytes is drawn at 1 B (log10 = 0).
-        let y: Vec<f64> = sizes
-            .iter()
-            .map(|n| {
-                let k = g.sizes.iter().position(|m| m == n).unwrap_or(0);
-                g.peak_bytes[k].max(1.0).log10()
-            })
+        let y: Vec<f64> = at_sizes(g, &sizes, &g.peak_bytes)
+            .into_iter()
+            .map(|b| b.max(1.0).log10())
             .collect();
         if !y.is_empty() {
             fig = fig.line(sid, y, sid, Style::solid(i + 1));

@@ -83,19 +83,7 @@ impl Outputs {
         let svg = figure
             .to_svg()
             .with_context(|| format!("figure `{}`", figure.id))?;
-        let mut columns = vec!["t".to_string()];
-        columns.extend(figure.columns.iter().map(|c| c.name.clone()));
-        let entry = FigureEntry {
-            id: figure.id.clone(),
-            title: figure.title.clone(),
-            svg: format!("{}.svg", figure.id),
-            csv: format!("{}.csv", figure.id),
-            columns,
-        };
-        self.file(&entry.svg, svg.into_bytes());
-        self.file(&entry.csv, figure.to_csv().into_bytes());
-        self.figures.push(entry);
-        Ok(())
+        self.svg_figure(figure, svg)
     }
 
     /// Lists a figure whose SVG was drawn by other means (a stick-figure strip,
