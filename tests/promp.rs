@@ -409,7 +409,11 @@ fn every_chapter_placeholder_resolves_in_the_report() {
     let mut n = 0;
     for piece in chapter.split("{{res ").skip(1) {
         let key = piece.split([' ', '}']).next().unwrap();
-        let path = key.strip_prefix("promp.").expect("key under promp.");
+        // Keys of other sections (the sample seed under `meta.`) are the
+        // xtask's; the report build checks those.
+        let Some(path) = key.strip_prefix("promp.") else {
+            continue;
+        };
         let mut v = &json;
         for part in path.split('.') {
             v = match part.parse::<usize>() {
