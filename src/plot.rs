@@ -165,6 +165,16 @@ type Range = (f64, f64);
 
 const FAINT: RGBColor = RGBColor(170, 170, 170);
 
+/// The two pieces of a legend's 20 px line sample: touching for a solid
+/// line, with a gap for a dashed one.
+fn legend_pieces(dashed: bool) -> [(i32, i32); 2] {
+    if dashed {
+        [(0, 8), (12, 20)]
+    } else {
+        [(0, 10), (10, 20)]
+    }
+}
+
 fn color(c: Option<usize>) -> RGBColor {
     c.map_or(FAINT, |i| PALETTE[i % PALETTE.len()])
 }
@@ -471,8 +481,11 @@ impl Figure {
                                 .map_err(|e| backend(&e))?
                         };
                         if let Some(label) = label {
+                            let [a, b] = legend_pieces(style.dashed);
                             anno.label(label).legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + 20, y)], shape)
+                                EmptyElement::at((x, y))
+                                    + PathElement::new(vec![(a.0, 0), (a.1, 0)], shape)
+                                    + PathElement::new(vec![(b.0, 0), (b.1, 0)], shape)
                             });
                         }
                     }
@@ -519,8 +532,11 @@ impl Figure {
                             ))
                             .map_err(|e| backend(&e))?;
                         if let Some(label) = label {
+                            let [a, b] = legend_pieces(true);
                             anno.label(label).legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + 20, y)], shape)
+                                EmptyElement::at((x, y))
+                                    + PathElement::new(vec![(a.0, 0), (a.1, 0)], shape)
+                                    + PathElement::new(vec![(b.0, 0), (b.1, 0)], shape)
                             });
                         }
                     }
