@@ -1,0 +1,493 @@
+//! Better models of the Spinbot, compared by cross-validation, and a forward
+//! model (beyond Problem 2.1 f and g).
+//!
+//! Problem 2.1 f asks how the homework's inverse dynamics model could be
+//! improved, 2.1 g names forward models. This module answers both with
+//! numbers. Five inverse models `u = f(q, q̇, q̈)` are scored by their k-fold
+//! cross-validated RMSE per joint on contiguous blocks of the trajectory:
+//! the homework's three shared parameters, one parameter set per joint,
+//! per-joint parameters plus viscous and Coulomb friction, the homework's
+//! model constrained to physical constants (m1 ≥ 0, m2 ≥ 0, g ≥ 0, solved by
+//! non-negative least squares on a reparametrization), and a Gaussian
+//! process that knows no physics. The forward model `q̈ = f(q, q̇, u)` is
+//! linear in the inverse masses and g and is scored the same way.
+//! [`report`] computes everything the chapter and its figures need.
+
+mod forward;
+mod gp;
+mod nnls;
+mod report;
+
+pub use forward::*;
+pub use gp::*;
+pub use nnls::*;
+pub use report::*;
+
+use std::fmt;
+use std::ops::Range;
+
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+use crate::model_learning::MeasuredVsPredicted;
+use crate::spinbot_data::{SpinbotData, SpinbotParameters};
+
+/// Number of cross-validation folds: 5 blocks of 20 samples (40 ms) for the
+/// homework's 100 samples. Fewer, longer blocks test prediction on parts of
+/// the trajectory the fit has not seen; more folds would leave each model
+/// more training data but make the held-out blocks only a few samples long.
+pub const FOLDS: usize = 5;
+
+/// Why a comparison cannot be computed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ComparisonError {
+    /// Fewer samples than folds, or fewer than two folds.
+    TooFewSamples {
+        /// Samples in the data.
+        samples: usize,
+        /// Folds asked for.
+        folds: usize,
+    },
+    /// A linear model's feature matrix is empty or has no non-zero singular value.
+    NoInformation {
+        /// The model's name.
+        model: &'static str,
+    },
+    /// A Gaussian-process Gram matrix was not positive definite even with jitter.
+    NotPositiveDefinite {
+        /// Lengthscale of the failed kernel.
+        lengthscale: f64,
+        /// Noise-to-signal variance ratio of the failed kernel.
+        noise_ratio: f64,
+    },
+    /// Inputs and targets of a regression have different lengths, or no rows.
+    Shape {
+        /// Rows of the inputs.
+        inputs: usize,
+        /// Length of the targets.
+        targets: usize,
+    },
+}
+
+impl fmt::Display for ComparisonError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::TooFewSamples { samples, folds } => write!(
+                f,
+                "cannot cross-validate {samples} samples in {folds} folds: need at least 2 folds \
+                 and one sample per fold"
+            ),
+            Self::NoInformation { model } => write!(
+                f,
+                "the {model} cannot be fitted: its feature matrix is empty or zero on the \
+                 training samples"
+            ),
+            Self::NotPositiveDefinite {
+                lengthscale,
+                noise_ratio,
+            } => write!(
+                f,
+                "the Gaussian process's Gram matrix (lengthscale {lengthscale}, noise ratio \
+                 {noise_ratio:e}) is not positive definite even with the jitter"
+            ),
+            Self::Shape { inputs, targets } => write!(
+                f,
+                "a regression got {inputs} input rows and {targets} targets; they must be equal \
+                 and non-zero"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ComparisonError {}
+
+/// The `k` contiguous folds of `0..n`: block `i` is
+/// `⌊i n / k⌋ .. ⌊(i + 1) n / k⌋`, so the blocks differ in length by at most one.
+///
+/// Contiguous rather than shuffled because the samples come from one
+/// trajectory at 500 Hz: neighbours are nearly the same state with nearly the
+/// same error. A shuffled fold would leave each held-out sample's neighbours
+/// in the training set, so a flexible model would score by interpolating
+/// between them, and the score would say nothing about new motions.
+pub fn contiguous_folds(n: usize, k: usize) -> Result<Vec<Range<usize>>, ComparisonError> {
+    if k < 2 || n < k {
+        return Err(ComparisonError::TooFewSamples {
+            samples: n,
+            folds: k,
+        });
+    }
+    Ok((0..k).map(|i| i * n / k..(i + 1) * n / k).collect())
+}
+
+/// The inverse-dynamics models compared, in the order of the table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InverseModel {
+    /// The homework's `θ = [m1 + m2, m2, (m1 + m2) g]`, shared by the joints.
+    Homework,
+    /// Each joint's equation with its own constants:
+    /// `u1 = a q̈1 + c`, `u2 = m2' (2 q̇3 q̇2 q3 + q3² q̈2)`, `u3 = m2'' (q̈3 − q3 q̇2²)`.
+    PerJoint,
+    /// [`InverseModel::PerJoint`] plus `b_j q̇_j + c_j sign(q̇_j)` on every joint.
+    Friction,
+    /// The homework's model with `m1 ≥ 0`, `m2 ≥ 0`, `(m1 + m2) g ≥ 0`.
+    Consistent,
+    /// A Gaussian process per joint on the nine inputs `(q, q̇, q̈)`.
+    GaussianProcess,
+}
+
+impl InverseModel {
+    /// Every model, the homework's first.
+    pub const ALL: [InverseModel; 5] = [
+        Self::Homework,
+        Self::PerJoint,
+        Self::Friction,
+        Self::Consistent,
+        Self::GaussianProcess,
+    ];
+
+    /// Short name for tables and sentences.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Homework => "homework model",
+            Self::PerJoint => "per-joint model",
+            Self::Friction => "friction model",
+            Self::Consistent => "physically consistent model",
+            Self::GaussianProcess => "Gaussian process",
+        }
+    }
+
+    /// Number of parameters (for the GP: hyper-parameters per joint).
+    pub fn parameters(self) -> usize {
+        match self {
+            Self::Homework | Self::Consistent => 3,
+            Self::PerJoint => 4,
+            Self::Friction => 10,
+            Self::GaussianProcess => 3,
+        }
+    }
+}
+
+/// The features of one sample for a linear model: row `j` multiplies θ to give `u_j`.
+///
+/// Parameter layout — homework and consistent: `[m1 + m2, m2, (m1 + m2) g]`;
+/// per joint: `[a1, c1, m2', m2'']`; friction: per joint then
+/// `[b1, b2, b3, c1, c2, c3]` (viscous, Coulomb).
+fn linear_rows(model: InverseModel, q: [f64; 3], qd: [f64; 3], qdd: [f64; 3]) -> [Vec<f64>; 3] {
+    let (q3, qd2, qd3) = (q[2], qd[1], qd[2]);
+    let f2 = 2.0 * qd3 * qd2 * q3 + q3 * q3 * qdd[1];
+    let f3 = qdd[2] - q3 * qd2 * qd2;
+    match model {
+        InverseModel::Homework | InverseModel::Consistent => [
+            vec![qdd[0], 0.0, 1.0],
+            vec![0.0, f2, 0.0],
+            vec![0.0, f3, 0.0],
+        ],
+        InverseModel::PerJoint | InverseModel::Friction => {
+            let mut rows = [
+                vec![qdd[0], 1.0, 0.0, 0.0],
+                vec![0.0, 0.0, f2, 0.0],
+                vec![0.0, 0.0, 0.0, f3],
+            ];
+            if model == InverseModel::Friction {
+                for (j, row) in rows.iter_mut().enumerate() {
+                    let mut friction = [0.0; 6];
+                    friction[j] = qd[j];
+                    friction[3 + j] = sign(qd[j]);
+                    row.extend(friction);
+                }
+            }
+            rows
+        }
+        InverseModel::GaussianProcess => unreachable!("the GP has no linear features"),
+    }
+}
+
+/// `sign(x)`, 0 at 0 (NumPy's `sign`): the direction Coulomb friction opposes.
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn sample(data: &SpinbotData, k: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let at = |s: &[Vec<f64>; 3]| [s[0][k], s[1][k], s[2][k]];
+    (at(data.q()), at(data.qd()), at(data.qdd()))
+}
+
+/// The stacked system `Φ θ ≈ U` of a linear model over the samples `rows`,
+/// rows grouped by joint.
+fn linear_system(
+    model: InverseModel,
+    data: &SpinbotData,
+    rows: &[usize],
+) -> (DMatrix<f64>, DVector<f64>) {
+    let n = rows.len();
+    let p = model.parameters();
+    let mut phi = DMatrix::zeros(3 * n, p);
+    let mut u = DVector::zeros(3 * n);
+    for (i, &k) in rows.iter().enumerate() {
+        let (q, qd, qdd) = sample(data, k);
+        for (j, row) in linear_rows(model, q, qd, qdd).iter().enumerate() {
+            phi.row_mut(j * n + i).copy_from_slice(row);
+            u[j * n + i] = data.u()[j][k];
+        }
+    }
+    (phi, u)
+}
+
+/// Divides every column of `a` by its norm (1 for a zero column) and returns the norms.
+///
+/// Friction columns are O(1), inertial ones O(100): equilibrating first makes
+/// the rank decision of the SVD and the tolerances of NNLS independent of units.
+fn equilibrate(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
+    let scale: Vec<f64> = a
+        .column_iter()
+        .map(|c| match c.norm() {
+            s if s > 0.0 => s,
+            _ => 1.0,
+        })
+        .collect();
+    let scaled = DMatrix::from_fn(a.nrows(), a.ncols(), |r, c| a[(r, c)] / scale[c]);
+    (scaled, scale)
+}
+
+/// Minimum-norm least squares by truncated SVD of the equilibrated `Φ`:
+/// `θ̂ = D⁻¹ V Σ⁺ Wᵀ U` for `Φ D⁻¹ = W Σ Vᵀ`. Returns θ̂ and whether a singular
+/// value was truncated (below `σ_max · max(m, p) · ε`, NumPy's rank tolerance).
+///
+/// Truncation happens in a training fold where a Coulomb feature `sign(q̇_j)`
+/// never changes sign and so equals the constant column: the fold cannot
+/// tell friction from gravity, and the minimum-norm solution splits them.
+fn min_norm_least_squares(
+    phi: &DMatrix<f64>,
+    u: &DVector<f64>,
+    model: &'static str,
+) -> Result<(DVector<f64>, bool), ComparisonError> {
+    let (m, p) = phi.shape();
+    if m == 0 || p == 0 || u.len() != m {
+        return Err(ComparisonError::NoInformation { model });
+    }
+    let (scaled, scale) = equilibrate(phi);
+    let svd = scaled.svd(true, true);
+    let sigma_max = svd.singular_values.max();
+    if sigma_max.is_nan() || sigma_max <= 0.0 {
+        return Err(ComparisonError::NoInformation { model });
+    }
+    let tolerance = sigma_max * m.max(p) as f64 * f64::EPSILON;
+    let truncated = svd
+        .singular_values
+        .iter()
+        .filter(|&&s| s > tolerance)
+        .count()
+        < p;
+    let z = svd
+        .solve(u, tolerance)
+        .map_err(|_| ComparisonError::NoInformation { model })?;
+    let theta = DVector::from_fn(p, |i, _| z[i] / scale[i]);
+    Ok((theta, truncated))
+}
+
+/// An inverse model fitted to some samples.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FittedInverse {
+    /// A linear model and its θ.
+    Linear {
+        /// Which model.
+        model: InverseModel,
+        /// θ̂ in the model's parameter layout.
+        theta: DVector<f64>,
+        /// The fit truncated a singular value (a direction the data do not excite).
+        rank_deficient: bool,
+    },
+    /// One Gaussian process per joint.
+    Gp(Box<[GaussianProcess; 3]>),
+}
+
+impl FittedInverse {
+    /// Predicted `[u1, u2, u3]` at `(q, q̇, q̈)`.
+    pub fn predict(&self, q: [f64; 3], qd: [f64; 3], qdd: [f64; 3]) -> [f64; 3] {
+        match self {
+            Self::Linear { model, theta, .. } => {
+                let rows = linear_rows(*model, q, qd, qdd);
+                std::array::from_fn(|j| rows[j].iter().zip(theta.iter()).map(|(a, b)| a * b).sum())
+            }
+            Self::Gp(gps) => {
+                let x = [
+                    q[0], q[1], q[2], qd[0], qd[1], qd[2], qdd[0], qdd[1], qdd[2],
+                ];
+                std::array::from_fn(|j| gps[j].predict(&x))
+            }
+        }
+    }
+}
+
+/// Fits `model` to the samples `rows` of `data`.
+pub fn fit_inverse(
+    model: InverseModel,
+    data: &SpinbotData,
+    rows: &[usize],
+) -> Result<FittedInverse, ComparisonError> {
+    if model == InverseModel::GaussianProcess {
+        let x = DMatrix::from_fn(rows.len(), 9, |r, c| gp_input(data, rows[r])[c]);
+        let mut gps = Vec::with_capacity(3);
+        for j in 0..3 {
+            let y: Vec<f64> = rows.iter().map(|&k| data.u()[j][k]).collect();
+            gps.push(GaussianProcess::fit_by_marginal_likelihood(&x, &y)?);
+        }
+        let gps: [GaussianProcess; 3] = gps.try_into().expect("three joints");
+        return Ok(FittedInverse::Gp(Box::new(gps)));
+    }
+    let (phi, u) = linear_system(model, data, rows);
+    let (theta, rank_deficient) = if model == InverseModel::Consistent {
+        (consistent_theta(&phi, &u)?.0, false)
+    } else {
+        min_norm_least_squares(&phi, &u, model.name())?
+    };
+    Ok(FittedInverse::Linear {
+        model,
+        theta,
+        rank_deficient,
+    })
+}
+
+/// Held-out predictions and scores of one model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrossValidation {
+    /// Per joint, the prediction of each sample by the fit without its fold.
+    pub predictions: [Vec<f64>; 3],
+    /// `sqrt(mean((u − û_cv)²))` per joint.
+    pub rmse: [f64; 3],
+    /// `1 − Σ (u − û_cv)² / Σ (u − ū)²` per joint (can be negative).
+    pub r2: [f64; 3],
+    /// Folds whose training fit truncated a singular value.
+    pub rank_deficient_folds: usize,
+}
+
+/// k-fold cross-validation of `model` on contiguous blocks ([`contiguous_folds`]).
+pub fn cross_validate(
+    model: InverseModel,
+    data: &SpinbotData,
+    folds: usize,
+) -> Result<CrossValidation, ComparisonError> {
+    let n = data.len();
+    let mut predictions: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
+    let mut rank_deficient_folds = 0;
+    for block in contiguous_folds(n, folds)? {
+        let train: Vec<usize> = (0..n).filter(|k| !block.contains(k)).collect();
+        let fit = fit_inverse(model, data, &train)?;
+        if let FittedInverse::Linear {
+            rank_deficient: true,
+            ..
+        } = fit
+        {
+            rank_deficient_folds += 1;
+        }
+        for k in block {
+            let (q, qd, qdd) = sample(data, k);
+            let u = fit.predict(q, qd, qdd);
+            for j in 0..3 {
+                predictions[j][k] = u[j];
+            }
+        }
+    }
+    let (rmse, r2) = scores(data.u(), &predictions);
+    Ok(CrossValidation {
+        predictions,
+        rmse,
+        r2,
+        rank_deficient_folds,
+    })
+}
+
+/// RMSE and R² per joint of `predicted` against `measured`.
+fn scores(measured: &[Vec<f64>; 3], predicted: &[Vec<f64>; 3]) -> ([f64; 3], [f64; 3]) {
+    let mut rmse = [0.0; 3];
+    let mut r2 = [0.0; 3];
+    for j in 0..3 {
+        let n = measured[j].len() as f64;
+        let sse: f64 = measured[j]
+            .iter()
+            .zip(&predicted[j])
+            .map(|(a, b)| (a - b).powi(2))
+            .sum();
+        let mean = measured[j].iter().sum::<f64>() / n;
+        let sst: f64 = measured[j].iter().map(|a| (a - mean).powi(2)).sum();
+        rmse[j] = (sse / n).sqrt();
+        r2[j] = if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN };
+    }
+    (rmse, r2)
+}
+
+/// Standard deviation per joint of a signal (population, over all samples).
+fn spread(signal: &[Vec<f64>; 3]) -> [f64; 3] {
+    std::array::from_fn(|j| {
+        let n = signal[j].len() as f64;
+        let mean = signal[j].iter().sum::<f64>() / n;
+        (signal[j].iter().map(|a| (a - mean).powi(2)).sum::<f64>() / n).sqrt()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folds_are_contiguous_and_cover_every_sample_once() {
+        let folds = contiguous_folds(103, 5).unwrap();
+        assert_eq!(folds.len(), 5);
+        assert_eq!(folds[0].start, 0);
+        assert_eq!(folds[4].end, 103);
+        for w in folds.windows(2) {
+            assert_eq!(w[0].end, w[1].start);
+        }
+        assert!(folds.iter().all(|b| b.len() == 20 || b.len() == 21));
+        assert!(contiguous_folds(3, 5).is_err());
+        assert!(contiguous_folds(10, 1).is_err());
+    }
+
+    #[test]
+    fn nnls_matches_a_hand_solved_problem() {
+        // min (x1 − 1)² + (x2 + 2)²: unconstrained (1, −2), constrained (1, 0).
+        let a = DMatrix::identity(2, 2);
+        let b = DVector::from_row_slice(&[1.0, -2.0]);
+        let s = nnls(&a, &b).unwrap();
+        assert!((s.x[0] - 1.0).abs() < 1e-14 && s.x[1] == 0.0, "{}", s.x);
+        assert_eq!(s.active, vec![false, true]);
+        // A coupled problem: the optimum on x2 = 0 is x1 = a₁ᵀb / a₁ᵀa₁.
+        let a = DMatrix::from_row_slice(3, 2, &[1.0, 1.0, 1.0, 2.0, 1.0, 3.0]);
+        let b = DVector::from_row_slice(&[3.0, 2.0, 1.0]);
+        let s = nnls(&a, &b).unwrap();
+        assert!((s.x[0] - 2.0).abs() < 1e-12 && s.x[1] == 0.0, "{}", s.x);
+    }
+
+    #[test]
+    fn forward_rows_invert_the_inverse_dynamics() {
+        let p = SpinbotParameters {
+            m1: 2.5,
+            m2: 0.7,
+            g: 9.81,
+        };
+        let (q, qd, qdd) = ([0.1, -0.4, 0.6], [0.3, 1.7, -0.2], [-2.0, 5.0, 0.8]);
+        let u = crate::spinbot_sim::inverse_dynamics(&p, q, qd, qdd);
+        let fit = ForwardFit {
+            psi: [1.0 / (p.m1 + p.m2), p.g, 1.0 / p.m2],
+            m1: p.m1,
+            m2: p.m2,
+            g: p.g,
+        };
+        let a = fit.predict(q, qd, u);
+        for j in 0..3 {
+            assert!(
+                (a[j] - qdd[j]).abs() < 1e-12,
+                "joint {j}: {} vs {}",
+                a[j],
+                qdd[j]
+            );
+        }
+    }
+}

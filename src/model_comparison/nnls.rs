@@ -1,0 +1,137 @@
+//! Non-negative least squares (Lawson–Hanson) and the physically consistent
+//! fit it makes possible: the homework model with m1, m2, g ≥ 0.
+
+use super::*;
+/// The solution of a non-negative least-squares problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Nnls {
+    /// `x̂ = argmin ‖A x − b‖² subject to x ≥ 0`.
+    pub x: DVector<f64>,
+    /// Per entry: the bound `x_i = 0` is active at the solution.
+    pub active: Vec<bool>,
+}
+
+/// Non-negative least squares `min ‖A x − b‖²` subject to `x ≥ 0`, by the
+/// Lawson–Hanson active-set method.
+///
+/// The passive set P holds the free variables. Each outer step frees the
+/// bound variable whose gradient `w = Aᵀ(b − A x)` points most into the
+/// feasible side, solves the unconstrained problem on P (truncated SVD), and
+/// steps back to the boundary when that solution leaves `x ≥ 0`. It stops
+/// when no bound variable has `w_i > 0`: these are the KKT conditions of the
+/// convex problem, so the result is its global minimum. If the unconstrained
+/// solution is feasible, every variable ends free and x̂ is that solution.
+/// Columns are equilibrated first (a positive scaling keeps `x ≥ 0`).
+pub fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<Nnls, ComparisonError> {
+    const MODEL: &str = "non-negative least-squares problem";
+    let (m, p) = a.shape();
+    if m == 0 || p == 0 || b.len() != m {
+        return Err(ComparisonError::Shape {
+            inputs: m,
+            targets: b.len(),
+        });
+    }
+    let (scaled, scale) = equilibrate(a);
+    // Gradient entries below this are rounding: the columns have unit norm,
+    // so |w_i| ≤ ‖b‖ and 1e-12 of it is far below any real descent direction.
+    let tol = 1e-12 * b.norm().max(f64::MIN_POSITIVE);
+    let mut x = DVector::<f64>::zeros(p);
+    let mut passive = vec![false; p];
+    let solve_passive = |passive: &[bool]| -> Result<DVector<f64>, ComparisonError> {
+        let cols: Vec<usize> = (0..p).filter(|&i| passive[i]).collect();
+        let sub = DMatrix::from_fn(m, cols.len(), |r, c| scaled[(r, cols[c])]);
+        let (z, _) = min_norm_least_squares(&sub, b, MODEL)?;
+        let mut s = DVector::zeros(p);
+        for (c, &i) in cols.iter().enumerate() {
+            s[i] = z[c];
+        }
+        Ok(s)
+    };
+    // Each outer step adds one variable; inner steps only remove. 3p outer
+    // steps is the customary cap, never reached on well-posed problems.
+    for _ in 0..3 * p {
+        let w = scaled.transpose() * (b - &scaled * &x);
+        let Some(j) = (0..p)
+            .filter(|&i| !passive[i] && w[i] > tol)
+            .max_by(|&i, &k| w[i].total_cmp(&w[k]))
+        else {
+            break;
+        };
+        passive[j] = true;
+        loop {
+            let s = solve_passive(&passive)?;
+            if (0..p).all(|i| !passive[i] || s[i] > 0.0) {
+                x = s;
+                break;
+            }
+            // Step from x towards s until the first passive variable hits 0.
+            let alpha = (0..p)
+                .filter(|&i| passive[i] && s[i] <= 0.0)
+                .map(|i| x[i] / (x[i] - s[i]))
+                .fold(1.0, f64::min);
+            x += (&s - &x) * alpha;
+            for i in 0..p {
+                if passive[i] && x[i] <= tol {
+                    passive[i] = false;
+                    x[i] = 0.0;
+                }
+            }
+        }
+    }
+    Ok(Nnls {
+        x: DVector::from_fn(p, |i, _| x[i] / scale[i]),
+        active: passive.iter().map(|&free| !free).collect(),
+    })
+}
+
+/// The homework's model fitted with physical constants, on all samples.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConsistentFit {
+    /// `θ = [m1 + m2, m2, (m1 + m2) g]` of the constrained fit.
+    pub theta: [f64; 3],
+    /// Point mass at joint 2, kg (≥ 0).
+    pub m1: f64,
+    /// Point mass at the end effector, kg (≥ 0).
+    pub m2: f64,
+    /// Gravity, m/s² (≥ 0; NaN if both masses are 0).
+    pub g: f64,
+    /// Which bounds are active, for `[m1, m2, (m1 + m2) g]`.
+    pub active: [bool; 3],
+    /// The unconstrained (homework) θ on the same samples, for comparison.
+    pub unconstrained_theta: [f64; 3],
+}
+
+/// `θ = T p` with `p = [m1, m2, (m1 + m2) g]`: `θ1 = p1 + p2`, `θ2 = p2`, `θ3 = p3`.
+///
+/// The physical constraints are linear in θ (`θ2 ≥ 0`, `θ1 − θ2 ≥ 0`,
+/// `θ3 ≥ 0`); in p they are plain bounds `p ≥ 0`, so `min ‖Φ T p − U‖²`,
+/// `p ≥ 0` is an NNLS problem. `g > 0` is strict: a minimum on the open set
+/// need not exist, so we solve on its closure `g ≥ 0` and report whether
+/// the bound is active (it would mean the data ask for g ≤ 0).
+const CONSISTENT_T: [[f64; 3]; 3] = [[1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// The physically consistent fit of `Φ θ ≈ U` (see [`CONSISTENT_T`]).
+pub(super) fn consistent_theta(
+    phi: &DMatrix<f64>,
+    u: &DVector<f64>,
+) -> Result<(DVector<f64>, [bool; 3]), ComparisonError> {
+    let t = DMatrix::from_fn(3, 3, |r, c| CONSISTENT_T[r][c]);
+    let sol = nnls(&(phi * &t), u)?;
+    Ok((&t * &sol.x, [sol.active[0], sol.active[1], sol.active[2]]))
+}
+
+/// Fits the homework's model subject to `m1 ≥ 0`, `m2 ≥ 0`, `(m1 + m2) g ≥ 0`.
+pub fn consistent_fit(data: &SpinbotData) -> Result<ConsistentFit, ComparisonError> {
+    let rows: Vec<usize> = (0..data.len()).collect();
+    let (phi, u) = linear_system(InverseModel::Homework, data, &rows);
+    let (theta, active) = consistent_theta(&phi, &u)?;
+    let (free, _) = min_norm_least_squares(&phi, &u, InverseModel::Homework.name())?;
+    Ok(ConsistentFit {
+        theta: [theta[0], theta[1], theta[2]],
+        m1: theta[0] - theta[1],
+        m2: theta[1],
+        g: theta[2] / theta[0],
+        active,
+        unconstrained_theta: [free[0], free[1], free[2]],
+    })
+}
