@@ -2,6 +2,7 @@
 //! the second kind of learned model Problem 2.1 g asks for.
 
 use super::*;
+
 /// The forward model's parameters `ψ = [1/(m1 + m2), g, 1/m2]`.
 pub const FORWARD_NAMES: [&str; 3] = ["1/(m1 + m2)", "g", "1/m2"];
 

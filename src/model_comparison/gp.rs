@@ -3,6 +3,7 @@
 //! physics.
 
 use super::*;
+
 /// Hyper-parameters of a Gaussian process on standardized inputs and targets.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GpHyper {

@@ -2,6 +2,7 @@
 //! fit it makes possible: the homework model with m1, m2, g ≥ 0.
 
 use super::*;
+
 /// The solution of a non-negative least-squares problem.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Nnls {

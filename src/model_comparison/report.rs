@@ -2,6 +2,7 @@
 //! verdicts chosen from the numbers, and the results table.
 
 use super::*;
+
 /// One row of the comparison table, an entry of `spinbot.models`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModelScore {
