@@ -131,8 +131,7 @@ fn report(args: &ReportArgs) -> Result<()> {
     let start = Instant::now();
     let mut out = outputs::Outputs::default();
     stages::run_all(args, &mut out)?;
-    let results = out.results_json()?;
-    let mut files = out.into_files()?;
+    let (results, mut files) = out.into_parts()?;
     book::add_math_assets(&mut files);
     let dirs = book::BookDirs::new(&args.book);
     let index = stage("book", || {

@@ -134,13 +134,15 @@ impl Outputs {
         Ok(Value::Object(all))
     }
 
-    /// Every file to write under `generated/`, `results.json` included.
-    pub fn into_files(self) -> Result<BTreeMap<String, Vec<u8>>> {
-        let mut json = serde_json::to_string_pretty(&self.results_json()?)?;
+    /// The `results.json` value and every file to write under `generated/`,
+    /// `results.json` included.
+    pub fn into_parts(self) -> Result<(Value, BTreeMap<String, Vec<u8>>)> {
+        let results = self.results_json()?;
+        let mut json = serde_json::to_string_pretty(&results)?;
         json.push('\n');
         let mut files = self.files;
         files.insert("results.json".into(), json.into_bytes());
-        Ok(files)
+        Ok((results, files))
     }
 }
 
@@ -179,6 +181,6 @@ mod tests {
         let r = a.results_json().unwrap();
         assert_eq!(r["spinbot"], json!({"g": 9.8, "models": [1]}));
         assert_eq!(r["dmp"]["x"], json!(1));
-        assert_eq!(a.into_files().unwrap().len(), 3);
+        assert_eq!(a.into_parts().unwrap().1.len(), 3);
     }
 }

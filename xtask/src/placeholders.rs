@@ -130,7 +130,7 @@ pub struct Directive {
 
 /// Finds our directives: `{{res ...}}`, `{{figure ...}}`, `{{fig ...}}`, `{{eq ...}}`,
 /// `{{questions}}` (not mdBook's `{{#...}}`).
-pub fn directives(text: &str) -> Result<Vec<Directive>> {
+pub fn directives(text: &str) -> Vec<Directive> {
     let mut found = Vec::new();
     let mut from = 0;
     while let Some(start) = text[from..].find("{{").map(|i| i + from) {
@@ -148,7 +148,7 @@ pub fn directives(text: &str) -> Result<Vec<Directive>> {
         }
         from = start + 2 + end + 2;
     }
-    Ok(found)
+    found
 }
 
 #[cfg(test)]
@@ -191,7 +191,7 @@ mod tests {
 
     #[test]
     fn finds_directives_but_not_mdbook_links() {
-        let d = directives("a {{res x.y .2}} b {{#include f.rs}} {{figure dmp-q1}}").unwrap();
+        let d = directives("a {{res x.y .2}} b {{#include f.rs}} {{figure dmp-q1}}");
         assert_eq!(d.len(), 2);
         assert_eq!(d[0].args, vec!["x.y", ".2"]);
         assert_eq!(d[1].kind, "figure");

@@ -63,8 +63,9 @@ impl Preprocessor for ReportPreprocessor {
         mut book: Book,
     ) -> mdbook_preprocessor::errors::Result<Book> {
         let src = ctx.root.join(&ctx.config.book.src);
+        let loaded;
         let results = match &self.results {
-            Some(r) => r.clone(),
+            Some(r) => r,
             None => {
                 let path = src.join(GENERATED).join("results.json");
                 let text = std::fs::read_to_string(&path).with_context(|| {
@@ -73,8 +74,9 @@ impl Preprocessor for ReportPreprocessor {
                         path.display()
                     )
                 })?;
-                serde_json::from_str(&text)
-                    .with_context(|| format!("{} is not valid JSON", path.display()))?
+                loaded = serde_json::from_str::<Value>(&text)
+                    .with_context(|| format!("{} is not valid JSON", path.display()))?;
+                &loaded
             }
         };
         let figures: Vec<FigureEntry> = match results.get("figures") {
@@ -91,7 +93,7 @@ impl Preprocessor for ReportPreprocessor {
             if error.is_some() {
                 return;
             }
-            match process_chapter(ch, &src, &results, &figures, &labels) {
+            match process_chapter(ch, &src, results, &figures, &labels) {
                 Ok(content) => ch.content = content,
                 Err(e) => error = Some(e),
             }
@@ -117,12 +119,14 @@ fn process_chapter(
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| ch.name.clone());
-    let original = ch
-        .source_path
-        .as_ref()
-        .and_then(|p| std::fs::read_to_string(src.join(p)).ok())
-        .unwrap_or_default();
+    // Errors name the line in the chapter's own file (before mdBook's
+    // includes shifted it); the file is read only when there is an error.
     let locate = |snippet: &str, offset: usize| -> String {
+        let original = ch
+            .source_path
+            .as_ref()
+            .and_then(|p| std::fs::read_to_string(src.join(p)).ok())
+            .unwrap_or_default();
         let line = original
             .lines()
             .position(|l| l.contains(snippet))
@@ -136,7 +140,7 @@ fn process_chapter(
     let in_math = |at: usize| math_spans.iter().any(|s| s.range.contains(&at));
     let mut out = String::with_capacity(text.len());
     let mut last = 0;
-    for d in placeholders::directives(text)? {
+    for d in placeholders::directives(text) {
         let snippet = &text[d.range.clone()];
         let replacement = directive(&d, results, figures, labels, &here, in_math(d.range.start))
             .map_err(|e| anyhow!("{}: `{}`: {e}", locate(snippet, d.range.start), snippet))?;
@@ -258,19 +262,18 @@ impl Labels {
         book.for_each_chapter_mut(|ch| {
             let path = chapter_path(ch);
             let mut qs = questions(&ch.content, &path);
-            if let Ok(ds) = placeholders::directives(&ch.content) {
-                for d in ds.iter().filter(|d| d.kind == "figure") {
-                    if let Some(id) = d.args.first() {
-                        let n = labels.figures.len() + 1;
-                        labels
-                            .figures
-                            .entry(id.clone())
-                            .or_insert((n, path.clone()));
-                        if let Some((_, q)) =
-                            qs.iter_mut().rev().find(|(at, _)| *at < d.range.start)
-                        {
-                            q.figures.push(id.clone());
-                        }
+            for d in placeholders::directives(&ch.content)
+                .iter()
+                .filter(|d| d.kind == "figure")
+            {
+                if let Some(id) = d.args.first() {
+                    let n = labels.figures.len() + 1;
+                    labels
+                        .figures
+                        .entry(id.clone())
+                        .or_insert((n, path.clone()));
+                    if let Some((_, q)) = qs.iter_mut().rev().find(|(at, _)| *at < d.range.start) {
+                        q.figures.push(id.clone());
                     }
                 }
             }

@@ -61,7 +61,15 @@ fn bad_data_files_fail_clearly_and_leave_the_book_untouched() {
         text.push('\n');
         text
     };
-    let mut lines: Vec<String> = data_lines.iter().map(|s| s.to_string()).collect();
+    let lines: Vec<String> = data_lines.iter().map(|s| s.to_string()).collect();
+    // The data rows with token `col` of row `row` replaced.
+    let with_token = |row: usize, col: usize, token: &str| {
+        let mut edited = lines.clone();
+        let mut tokens: Vec<&str> = lines[row].split_whitespace().collect();
+        tokens[col] = token;
+        edited[row] = tokens.join(" ");
+        edited
+    };
 
     let mut cases: Vec<(&str, String, Vec<String>)> = Vec::new();
     cases.push(("empty", String::new(), vec!["empty".into()]));
@@ -78,30 +86,19 @@ fn bad_data_files_fail_clearly_and_leave_the_book_untouched() {
         with_lines(&ragged),
         vec![format!(":{}:", header_len + 5)],
     ));
-    let mut word = lines.clone();
-    let mut tokens: Vec<String> = lines[2].split_whitespace().map(str::to_string).collect();
-    tokens[3] = "1.0x".into();
-    word[2] = tokens.join(" ");
     cases.push((
         "not-a-number",
-        with_lines(&word),
+        with_lines(&with_token(2, 3, "1.0x")),
         vec![format!(":{}:", header_len + 3), "1.0x".into()],
     ));
-    let mut infinite = lines.clone();
-    let mut tokens: Vec<String> = lines[10].split_whitespace().map(str::to_string).collect();
-    tokens[5] = "inf".into();
-    infinite[10] = tokens.join(" ");
     cases.push((
         "infinity",
-        with_lines(&infinite),
+        with_lines(&with_token(10, 5, "inf")),
         vec![format!(":{}:", header_len + 11), "inf".into()],
     ));
-    let mut tokens: Vec<String> = lines[7].split_whitespace().map(str::to_string).collect();
-    tokens[0] = "NaN".into();
-    lines[7] = tokens.join(" ");
     cases.push((
         "nan",
-        with_lines(&lines),
+        with_lines(&with_token(7, 0, "NaN")),
         vec![format!(":{}:1", header_len + 8), "NaN".into()],
     ));
 
