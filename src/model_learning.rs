@@ -8,6 +8,7 @@
 //! residuals' autocorrelation (2.1 f). [`homework`] computes everything the
 //! chapter and its figures need.
 
+use crate::prose::significant;
 use std::fmt;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
@@ -830,16 +831,6 @@ pub fn theta_table(report: &SpinbotReport) -> String {
         table.push('\n');
     }
     table
-}
-
-/// `x` rounded to `digits` significant digits, in plain decimal notation.
-fn significant(x: f64, digits: i32) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let magnitude = x.abs().log10().floor() as i32;
-    let decimals = (digits - 1 - magnitude).max(0) as usize;
-    format!("{x:.decimals$}")
 }
 
 #[cfg(test)]

@@ -3,7 +3,8 @@
 //! The verdicts the library chooses from its results (Problem 2.1 e–f,
 //! 2.2 c–e, h–i) are plain text with numbers in them; [`Sci`] writes a
 //! number in scientific notation the way a reader expects, `3.49 × 10⁻³`,
-//! not as Rust's `3.49e-3`.
+//! not as Rust's `3.49e-3`, and [`significant`] rounds to significant digits
+//! in plain decimal notation.
 
 use std::fmt;
 
@@ -39,6 +40,17 @@ impl fmt::Display for Sci {
             .collect();
         write!(f, "{mantissa} × 10{superscript}")
     }
+}
+
+/// `x` rounded to `digits` significant digits, in plain decimal notation
+/// (`significant(0.012345, 3)` is `0.0123`, `significant(1234.5, 3)` is `1234`).
+pub fn significant(x: f64, digits: i32) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let magnitude = x.abs().log10().floor() as i32;
+    let decimals = (digits - 1 - magnitude).max(0) as usize;
+    format!("{x:.decimals$}")
 }
 
 #[cfg(test)]

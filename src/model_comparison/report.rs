@@ -2,6 +2,7 @@
 //! verdicts chosen from the numbers, and the results table.
 
 use super::*;
+use crate::prose::significant;
 
 /// One row of the comparison table, an entry of `spinbot.models`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -281,7 +282,7 @@ fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
             "On {} the {} predicts held-out blocks best ({} {}",
             U_SYMBOLS[j],
             winner.name,
-            three(e),
+            significant(e, 3),
             U_UNITS[j]
         );
         if best[j] == 0 {
@@ -289,14 +290,14 @@ fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
         } else if homework <= e * (1.0 + TIE_TOLERANCE) {
             s.push_str(&format!(
                 ", hardly better than the homework model's {} {})",
-                three(homework),
+                significant(homework, 3),
                 U_UNITS[j]
             ));
         } else {
             s.push_str(&format!(
                 ", {} times smaller than the homework model's {} {})",
                 factor(homework / e),
-                three(homework),
+                significant(homework, 3),
                 U_UNITS[j]
             ));
         }
@@ -307,7 +308,7 @@ fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
                 s.push_str(&format!(
                     ", practically tied with the {} ({} {})",
                     r.name,
-                    three(r.cv_rmse[j]),
+                    significant(r.cv_rmse[j], 3),
                     U_UNITS[j]
                 ));
             }
@@ -359,9 +360,9 @@ fn judge_consistent(fit: &ConsistentFit, models: &[ModelScore]) -> String {
          u₁, u₂, u₃: physical consistency makes the constants meaningful but cannot repair a \
          model whose structure misses part of the physics.",
         active.join(" and "),
-        three(fit.m1),
-        three(fit.m2),
-        three(fit.g),
+        significant(fit.m1, 3),
+        significant(fit.m2, 3),
+        significant(fit.g, 3),
         change[0],
         change[1],
         change[2]
@@ -457,16 +458,6 @@ fn list(items: &[&str]) -> String {
     }
 }
 
-/// Three significant digits, plain decimal.
-fn three(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let magnitude = x.abs().log10().floor() as i32;
-    let decimals = (2 - magnitude).max(0) as usize;
-    format!("{x:.decimals$}")
-}
-
 /// A ratio as "1.3" or "12".
 fn factor(x: f64) -> String {
     if x < 10.0 {
@@ -487,7 +478,7 @@ pub fn comparison_table(report: &ComparisonReport) -> String {
     );
     for (i, m) in report.models.iter().enumerate() {
         let cell = |j: usize| {
-            let v = three(m.cv_rmse[j]);
+            let v = significant(m.cv_rmse[j], 3);
             if report.comparison.best[j] == i {
                 format!("**{v}**")
             } else {
@@ -516,9 +507,9 @@ mod tests {
 
     #[test]
     fn number_formats() {
-        assert_eq!(three(0.012345), "0.0123");
-        assert_eq!(three(12.345), "12.3");
-        assert_eq!(three(1234.5), "1234");
+        assert_eq!(significant(0.012345, 3), "0.0123");
+        assert_eq!(significant(12.345, 3), "12.3");
+        assert_eq!(significant(1234.5, 3), "1234");
         assert_eq!(factor(3.04159), "3.0");
         assert_eq!(factor(30.4159), "30");
     }
