@@ -22,24 +22,29 @@ impl fmt::Display for Sci {
         if exponent == "0" {
             return f.write_str(&mantissa);
         }
-        let superscript: String = exponent
-            .chars()
-            .map(|c| match c {
-                '-' => '⁻',
-                '0' => '⁰',
-                '1' => '¹',
-                '2' => '²',
-                '3' => '³',
-                '4' => '⁴',
-                '5' => '⁵',
-                '6' => '⁶',
-                '7' => '⁷',
-                '8' => '⁸',
-                _ => '⁹',
-            })
-            .collect();
+        let superscript = superscript(exponent.parse().unwrap_or(0));
         write!(f, "{mantissa} × 10{superscript}")
     }
+}
+
+/// An integer in Unicode superscript digits, with a true minus: `−3` is `⁻³`.
+pub fn superscript(n: i32) -> String {
+    n.to_string()
+        .chars()
+        .map(|c| match c {
+            '-' => '⁻',
+            '0' => '⁰',
+            '1' => '¹',
+            '2' => '²',
+            '3' => '³',
+            '4' => '⁴',
+            '5' => '⁵',
+            '6' => '⁶',
+            '7' => '⁷',
+            '8' => '⁸',
+            _ => '⁹',
+        })
+        .collect()
 }
 
 /// `x` rounded to `digits` significant digits, in plain decimal notation

@@ -11,13 +11,19 @@ use crate::stage;
 use anyhow::{Context, Result};
 use rlbook::model_learning::MeasuredVsPredicted;
 use rlbook::numpy::RandomState;
-use rlbook::plot::{Figure, Style};
+use rlbook::plot::{Corner, Figure, Style};
 use rlbook::promp::ProMpReport;
 use rlbook::spinbot_data::SpinbotData;
 use std::path::Path;
 
 /// Seed of the NumPy-compatible generator that draws the ProMP samples of 2.2 i.
 pub const PROMP_SAMPLE_SEED: u32 = 0;
+
+/// Half-width of the magnified window around the via point of 2.2 i, s and
+/// rad: wide enough to show the samples converge on the via point, narrow
+/// enough that its ±σ error bar (σ = √0.0002 ≈ 0.014 rad) is plainly visible.
+const VIA_INSET_SECONDS: f64 = 0.04;
+const VIA_INSET_RAD: f64 = 0.08;
 
 /// One stage: its name for the timing line, and what it computes.
 type Job<'a> = (
@@ -139,7 +145,8 @@ fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
         "model (1 homework, 2 per joint, 3 friction, 4 consistent, 5 GP)",
         "log10(CV RMSE / std(u_j)) [–]",
         index,
-    );
+    )
+    .x_name("model");
     for j in 0..3 {
         let name = format!("u{}", j + 1);
         let values = report
@@ -172,28 +179,49 @@ fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
 /// Problem 2.2 a–e: DMP training, reproduction, goal and τ variants.
 fn dmp(out: &mut Outputs) -> Result<()> {
     use rlbook::dmp::LineKind;
+    use rlbook::plot::Panel;
     let demo = rlbook::imitation::single_demo();
     let report = rlbook::dmp::homework(&demo)?;
     for f in &report.figures {
         let mut fig = Figure::new(&f.id, &f.title, &f.x_label, &f.y_label, f.t.clone());
-        let mut rollouts = 1;
-        let mut goals = 1;
+        let mut panel: Option<Panel> = None;
+        let mut rollouts = 0;
         for line in &f.lines {
-            let style = match line.kind {
-                LineKind::Demonstration => Style::solid(0),
+            match line.kind {
+                LineKind::Demonstration => {
+                    fig = fig.line(
+                        &line.name,
+                        line.values.clone(),
+                        &line.label,
+                        Style::solid(0),
+                    );
+                }
                 LineKind::Rollout => {
                     rollouts += 1;
-                    Style::dashed(rollouts - 1)
+                    let style = Style::dashed(rollouts);
+                    fig = fig.line(&line.name, line.values.clone(), &line.label, style);
                 }
                 LineKind::Goal => {
-                    goals += 1;
-                    Style {
-                        width: 1,
-                        ..Style::dashed(goals - 1)
-                    }
+                    fig = fig.line(
+                        &line.name,
+                        line.values.clone(),
+                        &line.label,
+                        Style::reference(),
+                    );
                 }
-            };
-            fig = fig.line(&line.name, line.values.clone(), &line.label, style);
+                LineKind::Error => {
+                    fig = fig.data(&line.name, line.values.clone());
+                    let unit = f.y_label.rsplit_once(' ').map_or("", |(_, u)| u);
+                    panel = Some(
+                        Panel::new(&format!("error {unit}"))
+                            .level(0.0, None, Style::reference())
+                            .draw(&line.name, Some(&line.label), Style::solid(2)),
+                    );
+                }
+            }
+        }
+        if let Some(panel) = panel {
+            fig = fig.panel(panel);
         }
         out.figure(&fig)?;
     }
@@ -267,14 +295,24 @@ fn promp(out: &mut Outputs) -> Result<()> {
     for (i, s) in c.samples.iter().enumerate() {
         let name = format!("sample_{}", i + 1);
         let label = (i == 0).then_some("samples (conditioned)");
-        fig = fig
-            .data(&name, s.clone())
-            .draw(&name, label, Style::faint());
+        fig = fig.data(&name, s.clone()).draw(
+            &name,
+            label,
+            Style {
+                width: 1,
+                ..Style::solid(3)
+            },
+        );
     }
     fig = fig
         .draw("prior_mean", Some("prior mean"), Style::dashed(1))
         .draw("cond_mean", Some("conditioned mean"), Style::solid(2))
-        .marker(c.t, c.y_star, "via point y*", 0);
+        .marker_with_error(c.t, c.y_star, c.var.sqrt(), "via point y* ± σ", 0)
+        .inset(
+            (c.t - VIA_INSET_SECONDS, c.t + VIA_INSET_SECONDS),
+            (c.y_star - VIA_INSET_RAD, c.y_star + VIA_INSET_RAD),
+            Corner::LowerRight,
+        );
     out.figure(&fig)?;
 
     out.result("promp", &report)
@@ -334,8 +372,8 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
         "τ2 (elbow)",
         Style::solid(2),
     )
-    .level(limit, "+20 N m", Style::dashed(0))
-    .level(-limit, "−20 N m", Style::dashed(0));
+    .level(limit, "torque limit", Style::reference())
+    .level(-limit, "torque limit", Style::reference());
     out.figure(&torques)?;
 
     let arm = DoubleLink::COURSE;

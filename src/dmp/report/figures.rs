@@ -1,5 +1,7 @@
-//! The series of the DMP figures `dmp-q1/2`, `dmp-goal-q1/2` and
-//! `dmp-tau-q1/2` (Problem 2.2 c–e), one CSV-like table per figure.
+//! The series of the DMP figures `dmp-q1/2` (with the reproduction's error
+//! under it), `dmp-goal-q1/2` and `dmp-tau-q1/2` (Problem 2.2 c–e, the
+//! latter with the reproduction at τ = 1 beside the new τ), one CSV-like
+//! table per figure.
 
 use super::{FigureData, GOAL_VARIANTS, Line, LineKind, TAU_VARIANTS};
 use crate::dmp::{Dmp, Rollout};
@@ -50,6 +52,16 @@ pub(super) fn figures(
                     LineKind::Rollout,
                     reproduction.q[j].clone(),
                 ),
+                line(
+                    "error".into(),
+                    "reproduction − demonstration".into(),
+                    LineKind::Error,
+                    reproduction.q[j]
+                        .iter()
+                        .zip(&demo.q[j])
+                        .map(|(r, d)| r - d)
+                        .collect(),
+                ),
             ],
         ));
     }
@@ -66,7 +78,7 @@ pub(super) fn figures(
         for goal in GOAL_VARIANTS {
             lines.push(line(
                 format!("goal_g_{}_{}", goal[0], goal[1]),
-                format!("goal of g = [{}, {}]", goal[0], goal[1]),
+                "goals".into(),
                 LineKind::Goal,
                 vec![goal[j]; n],
             ));
@@ -79,7 +91,15 @@ pub(super) fn figures(
         ));
     }
     for j in 0..dof {
-        let mut lines = vec![demo_line(j)];
+        let mut lines = vec![
+            demo_line(j),
+            line(
+                format!("rollout_tau_{}", dmp.tau()),
+                format!("τ = {} (reproduction)", dmp.tau()),
+                LineKind::Rollout,
+                reproduction.q[j].clone(),
+            ),
+        ];
         for (tau, run) in TAU_VARIANTS.iter().zip(tau_runs) {
             lines.push(line(
                 format!("rollout_tau_{tau}"),

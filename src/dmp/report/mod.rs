@@ -207,6 +207,8 @@ pub enum LineKind {
     Rollout,
     /// A constant goal (horizontal line).
     Goal,
+    /// A deviation from the demonstration (drawn in a panel of its own).
+    Error,
 }
 
 /// One line of a figure: a CSV column.
