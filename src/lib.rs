@@ -6,6 +6,7 @@
 //! Movement Primitives (Problem 2.2 f–i). The crate does no I/O beyond parsing
 //! text it is handed; the `xtask` binary runs it and writes the book.
 
+pub mod answers;
 pub mod dmp;
 pub mod imitation;
 pub mod model_comparison;

@@ -11,7 +11,7 @@
 //! The caption belongs to the page, not to the image: the SVG carries no
 //! title. The legend sits in a band below the axes, so it never hides data.
 //! Sizes are chosen for reading: the SVG is [`WIDTH`] pixels wide with text of
-//! [`TEXT_PX`] pixels, so on a phone (about 360 px of column) the smallest
+//! [`TEXT_PX`] pixels, so on a phone (about 340 px of column) the smallest
 //! text is still 9 px, and in print it fits the A4 column at its natural size.
 //! Rendering is pure (SVG into a `String`) and needs no system fonts.
 
@@ -22,7 +22,7 @@ use plotters::series::DashedLineSeries;
 use std::fmt;
 
 /// Width of every figure's SVG, px.
-pub const WIDTH: u32 = 600;
+pub const WIDTH: u32 = 560;
 /// Height of a figure's main axes area (tick labels and axis titles
 /// included, legend excluded), px.
 pub const AXES_HEIGHT: u32 = 340;
@@ -1030,16 +1030,7 @@ fn scaled_label(label: &str, exponent: i32) -> String {
 
 /// A tick label: fixed decimals, a true minus sign, and never "−0".
 fn tick(v: f64, decimals: usize) -> String {
-    let text = format!("{v:.decimals$}");
-    let is_zero = text
-        .trim_start_matches('-')
-        .chars()
-        .all(|c| matches!(c, '0' | '.'));
-    if is_zero {
-        text.trim_start_matches('-').to_string()
-    } else {
-        text.replace('-', "\u{2212}")
-    }
+    crate::prose::fixed(v, decimals)
 }
 
 /// The points of a series to draw: all of them when there are few, else per

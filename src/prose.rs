@@ -27,6 +27,21 @@ impl fmt::Display for Sci {
     }
 }
 
+/// `x` with `decimals` decimals, a true minus sign (U+2212), and never
+/// "−0": the way the report's sentences write a measured number.
+pub fn fixed(x: f64, decimals: usize) -> String {
+    let text = format!("{x:.decimals$}");
+    let zero = text
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| matches!(c, '0' | '.'));
+    if zero {
+        text.trim_start_matches('-').to_string()
+    } else {
+        text.replace('-', "\u{2212}")
+    }
+}
+
 /// An integer in Unicode superscript digits, with a true minus: `−3` is `⁻³`.
 pub fn superscript(n: i32) -> String {
     n.to_string()
@@ -61,6 +76,13 @@ pub fn significant(x: f64, digits: i32) -> String {
 #[cfg(test)]
 mod tests {
     use super::Sci;
+
+    #[test]
+    fn fixed_decimals_with_a_true_minus() {
+        assert_eq!(super::fixed(-12.5, 2), "\u{2212}12.50");
+        assert_eq!(super::fixed(-0.0004, 2), "0.00");
+        assert_eq!(super::fixed(0.997, 3), "0.997");
+    }
 
     #[test]
     fn writes_powers_of_ten_as_superscripts() {

@@ -330,7 +330,10 @@ fn chapter_placeholders_resolve() {
     for piece in chapter.split("{{res ").skip(1) {
         let inner = &piece[..piece.find("}}").expect("closed placeholder")];
         let key = inner.split_whitespace().next().unwrap();
-        let path = key.strip_prefix("dmp.").expect("key under dmp");
+        // Other sections' keys (the answers) are resolved by the report build.
+        let Some(path) = key.strip_prefix("dmp.") else {
+            continue;
+        };
         let mut node = &json;
         for part in path.split('.') {
             node = match part.parse::<usize>() {

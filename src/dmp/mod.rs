@@ -23,8 +23,8 @@ use crate::imitation::Demonstration;
 pub use basis::{DmpBasis, phase};
 pub use report::{
     DmpParameters, DmpReport, FigureData, GOAL_VARIANTS, GoalVariant, Line, LineKind,
-    RolloutSummary, SETTLE_FRACTION, StabilitySummary, TAU_VARIANTS, TauVariant, TrainingSummary,
-    homework, settle_time,
+    RolloutSummary, SETTLE_FRACTION, SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant,
+    TrainingSummary, homework, settle_time,
 };
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 

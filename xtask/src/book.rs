@@ -68,8 +68,30 @@ pub fn add_math_assets(files: &mut BTreeMap<String, Vec<u8>>) {
     }
 }
 
-/// The PDF's name in the build directory.
-pub const PDF: &str = "report.pdf";
+/// The part of `SUMMARY.md` whose chapters the submission holds, after the
+/// chapters before any part (the title page).
+pub const SUBMISSION_PART: &str = "The homework";
+
+/// Which book to build.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// Every chapter.
+    Full,
+    /// The title page and the homework's chapters, for the submission PDF,
+    /// with the submission stylesheet (no equation checks).
+    Submission,
+}
+
+/// The stylesheet only the submission loads.
+const SUBMISSION_CSS: &str = "theme/submission.css";
+
+/// What a run with PDFs needs to know.
+pub struct PdfJob {
+    /// The PDFs' author (the student).
+    pub author: String,
+    /// How long one Chromium run may take.
+    pub timeout: std::time::Duration,
+}
 
 /// Paths of the book.
 pub struct BookDirs {
@@ -87,7 +109,7 @@ impl BookDirs {
     pub fn build(&self) -> PathBuf {
         self.root.join("build")
     }
-    fn stage(&self) -> PathBuf {
+    pub(crate) fn stage(&self) -> PathBuf {
         self.root.join(".stage")
     }
 }
@@ -99,7 +121,7 @@ pub fn write_and_build(
     dirs: &BookDirs,
     files: &BTreeMap<String, Vec<u8>>,
     results: Value,
-    pdf: bool,
+    pdf: Option<&PdfJob>,
 ) -> Result<PathBuf> {
     let stage = dirs.stage();
     if stage.exists() {
@@ -123,13 +145,11 @@ pub fn write_and_build(
 
     // mdBook resolves a relative build directory against the book's root.
     let new_build = std::path::absolute(stage.join("build.new"))?;
-    let built = build(&dirs.root, &new_build, results).and_then(|()| {
+    let built = build(&dirs.root, &new_build, results.clone(), Variant::Full).and_then(|_| {
         let problems = crate::check::book(&new_build)?;
         if problems.is_empty() {
-            if pdf {
-                crate::stage("pdf", || {
-                    crate::pdf::print(&new_build, &new_build.join(PDF))
-                })?;
+            if let Some(job) = pdf {
+                print_pdfs(dirs, &new_build, results, job)?;
             }
             return Ok(());
         }
@@ -164,15 +184,97 @@ pub fn write_and_build(
     }
 }
 
-/// Builds the book at `root` into `build_dir` with our preprocessor in-process.
-fn build(root: &Path, build_dir: &Path, results: Value) -> Result<()> {
+/// Prints the submission (from a book of the homework's chapters built
+/// beside the new build, then removed) and the whole book into `new_build`.
+fn print_pdfs(dirs: &BookDirs, new_build: &Path, results: Value, job: &PdfJob) -> Result<()> {
+    let start = std::time::Instant::now();
+    let submission = std::path::absolute(dirs.stage().join("submission"))?;
+    let title = build(&dirs.root, &submission, results, Variant::Submission)?;
+    let info = |subject: &str| crate::pdf::Info {
+        title: title.clone(),
+        author: job.author.clone(),
+        subject: subject.to_string(),
+    };
+    let problems = crate::check::book(&submission)?;
+    if !problems.is_empty() {
+        let list: Vec<String> = problems.iter().map(|p| format!("  {p}")).collect();
+        anyhow::bail!(
+            "the submission has {} problem(s):\n{}",
+            problems.len(),
+            list.join("\n")
+        );
+    }
+    let pages = crate::pdf::print(
+        &submission.join("print.html"),
+        &new_build.join(crate::pdf::SUBMISSION_PDF),
+        &info(crate::pdf::SUBMISSION_SUBJECT),
+        job.timeout,
+    )?;
+    fs::remove_dir_all(&submission)
+        .with_context(|| format!("removing {}", submission.display()))?;
+    let book_pages = crate::pdf::print(
+        &new_build.join("print.html"),
+        &new_build.join(crate::pdf::BOOK_PDF),
+        &info(crate::pdf::BOOK_SUBJECT),
+        job.timeout,
+    )?;
+    println!(
+        "{:>24}  {:>8.1} ms  {} ({pages} pages), {} ({book_pages} pages)",
+        "pdf",
+        start.elapsed().as_secs_f64() * 1e3,
+        crate::pdf::SUBMISSION_PDF,
+        crate::pdf::BOOK_PDF
+    );
+    Ok(())
+}
+
+/// Builds the book at `root` into `build_dir` with our preprocessor
+/// in-process; returns the book's title.
+fn build(root: &Path, build_dir: &Path, results: Value, variant: Variant) -> Result<String> {
     let mut book =
         MDBook::load(root).with_context(|| format!("loading the book {}", root.display()))?;
     book.config.build.build_dir = build_dir.to_path_buf();
+    if variant == Variant::Submission {
+        keep_submission_chapters(&mut book.book)?;
+        let mut css: Vec<String> = book
+            .config
+            .get("output.html.additional-css")
+            .map_err(|e| anyhow::anyhow!("{e:#}"))?
+            .unwrap_or_default();
+        css.push(SUBMISSION_CSS.to_string());
+        book.config
+            .set("output.html.additional-css", css)
+            .map_err(|e| anyhow::anyhow!("{e:#}"))?;
+        book.config
+            .set("output.html.search.enable", false)
+            .map_err(|e| anyhow::anyhow!("{e:#}"))?;
+    }
     book.with_preprocessor(ReportPreprocessor::with_results(results));
     book.build().map_err(|e| {
         // mdBook's error chain says where; keep all of it.
         anyhow::anyhow!("{e:#}")
     })?;
+    Ok(book.config.book.title.clone().unwrap_or_default())
+}
+
+/// Keeps the chapters before the first part and those of [`SUBMISSION_PART`].
+fn keep_submission_chapters(book: &mut mdbook_preprocessor::book::Book) -> Result<()> {
+    use mdbook_preprocessor::book::BookItem;
+    let mut part: Option<String> = None;
+    let mut found = false;
+    book.items.retain(|item| {
+        if let BookItem::PartTitle(title) = item {
+            part = Some(title.clone());
+            found |= title == SUBMISSION_PART;
+        }
+        match &part {
+            None => true,
+            Some(title) => title == SUBMISSION_PART,
+        }
+    });
+    anyhow::ensure!(
+        found,
+        "SUMMARY.md has no part `# {SUBMISSION_PART}`: the submission's chapters are unknown"
+    );
     Ok(())
 }

@@ -159,6 +159,9 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
         if prose.matches('$').count() > 0 {
             problem(name, "a `$` is left in the prose (unrendered TeX?)".into());
         }
+        for message in answer_boxes(body) {
+            problem(name, message);
+        }
         let dir = Path::new(name).parent().unwrap_or(Path::new(""));
         for attr in ["src", "href"] {
             for (tag, url) in attributes(html, attr) {
@@ -222,6 +225,74 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
     Ok(problems)
 }
 
+/// Most words an answer box may hold: the result, the number and the
+/// verdict in one to three sentences (formulas count as one word each).
+pub const ANSWER_WORDS: usize = 90;
+
+/// The words of an HTML fragment's text: tags removed, each `<math>` one word.
+fn words(html: &str) -> usize {
+    let mut text = String::with_capacity(html.len());
+    let mut rest = html;
+    while let Some(start) = rest.find("<math") {
+        text.push_str(&rest[..start]);
+        text.push_str(" formula ");
+        rest = rest[start..]
+            .find("</math>")
+            .map_or("", |end| &rest[start + end + "</math>".len()..]);
+    }
+    text.push_str(rest);
+    let mut plain = String::with_capacity(text.len());
+    let mut in_tag = false;
+    for c in text.chars() {
+        match c {
+            '<' => in_tag = true,
+            '>' => {
+                in_tag = false;
+                plain.push(' ');
+            }
+            c if !in_tag => plain.push(c),
+            _ => {}
+        }
+    }
+    plain
+        .split_whitespace()
+        .filter(|w| w.chars().any(char::is_alphanumeric))
+        .count()
+}
+
+/// Every homework question (a heading with an id `q-…`) must open with its
+/// answer box (`<div class="answer">`) of at most [`ANSWER_WORDS`] words.
+fn answer_boxes(body: &str) -> Vec<String> {
+    let mut problems = Vec::new();
+    for (at, _) in body.match_indices(" id=\"q-") {
+        let Some(tag_start) = body[..at].rfind('<') else {
+            continue;
+        };
+        if !body[tag_start..].starts_with("<h") {
+            continue;
+        }
+        let id_start = at + " id=\"".len();
+        let id = &body[id_start..id_start + body[id_start..].find('"').unwrap_or(0)];
+        let after_heading = body[at..]
+            .find("</h")
+            .and_then(|i| body[at + i..].find('>').map(|j| at + i + j + 1))
+            .unwrap_or(body.len());
+        let next = body[after_heading..].trim_start();
+        if !next.starts_with("<div class=\"answer\">") {
+            problems.push(format!("question `{id}` does not open with its answer box"));
+            continue;
+        }
+        let end = next.find("</div>").unwrap_or(next.len());
+        let n = words(&next[..end]);
+        if n > ANSWER_WORDS {
+            problems.push(format!(
+                "the answer box of `{id}` has {n} words, more than {ANSWER_WORDS}"
+            ));
+        }
+    }
+    problems
+}
+
 /// `a/b/../c` → `a/c`, as a forward-slash string.
 fn normalize(path: &Path) -> String {
     let mut parts: Vec<String> = Vec::new();
@@ -240,6 +311,30 @@ fn normalize(path: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn questions_open_with_a_short_answer() {
+        let good = r##"<h2 id="q-2-1-a"><a href="#q-2-1-a">a) Q</a></h2>
+<div class="answer"><p>Yes: <math><mi>x</mi><mo>=</mo><mn>1</mn></math>, it is.</p></div>"##;
+        assert_eq!(answer_boxes(good), Vec::<String>::new());
+        assert_eq!(words("<p>Yes: <math><mi>x</mi></math>, it is.</p>"), 4);
+        let missing = r#"<h2 id="q-2-1-b">b) Q</h2><p>Text first.</p>"#;
+        assert_eq!(
+            answer_boxes(missing),
+            vec!["question `q-2-1-b` does not open with its answer box".to_string()]
+        );
+        let long = format!(
+            r#"<h2 id="q-2-2-c">c)</h2><div class="answer"><p>{}</p></div>"#,
+            "word ".repeat(ANSWER_WORDS + 1)
+        );
+        assert!(
+            answer_boxes(&long)[0].contains("91 words"),
+            "{:?}",
+            answer_boxes(&long)
+        );
+        // Other ids are not questions.
+        assert!(answer_boxes(r#"<h2 id="results">R</h2><p>x</p>"#).is_empty());
+    }
 
     #[test]
     fn finds_raw_tex_missing_files_and_outside_resources() {

@@ -87,9 +87,15 @@ pub struct ReportArgs {
     /// The student's ID number on the title page (default: `report.toml`, else blank).
     #[arg(long)]
     pub student_id: Option<String>,
-    /// Also print the book to book/build/report.pdf with headless Chromium.
+    /// Also print the submission (book/build/report.pdf: title page and
+    /// Problems 2.1 and 2.2) and the whole book (book/build/book.pdf) with
+    /// headless Chromium. `[pdf] enabled = true` in report.toml does the same
+    /// on every run.
     #[arg(long)]
     pub pdf: bool,
+    /// How long one Chromium run may take, in seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = pdf::DEFAULT_TIMEOUT_SECONDS)]
+    pub chromium_timeout: u64,
 }
 
 fn main() {
@@ -130,15 +136,37 @@ pub fn print_timing(name: &str, elapsed: std::time::Duration) {
 fn report(args: &ReportArgs) -> Result<()> {
     let start = Instant::now();
     let mut out = outputs::Outputs::default();
-    stages::run_all(args, &mut out)?;
+    let settings = stage("settings", || {
+        student::Settings::from_file(Path::new(student::REPORT_TOML))
+    })?;
+    let student = settings.student.clone().with_overrides(
+        args.name.as_deref(),
+        args.surname.as_deref(),
+        args.student_id.as_deref(),
+    );
+    stages::run_all(args, &student, &mut out)?;
     let (results, mut files) = out.into_parts()?;
     book::add_math_assets(&mut files);
     let dirs = book::BookDirs::new(&args.book);
+    let pdf = (args.pdf || settings.pdf.enabled).then(|| book::PdfJob {
+        author: student.author(),
+        timeout: std::time::Duration::from_secs(args.chromium_timeout),
+    });
+    let had_pdf = [pdf::SUBMISSION_PDF, pdf::BOOK_PDF]
+        .iter()
+        .any(|name| dirs.build().join(name).exists());
     let index = stage("book", || {
-        book::write_and_build(&dirs, &files, results, args.pdf)
+        book::write_and_build(&dirs, &files, results, pdf.as_ref())
     })?;
-    if args.pdf {
-        println!("{:>24}  {}", "pdf", dirs.build().join(book::PDF).display());
+    if pdf.is_none() && had_pdf {
+        println!(
+            "{:>24}  removed {} and {}: a PDF would no longer match the book (pass --pdf, or set \
+             `[pdf] enabled = true` in {})",
+            "pdf",
+            pdf::SUBMISSION_PDF,
+            pdf::BOOK_PDF,
+            student::REPORT_TOML
+        );
     }
     println!(
         "{:>24}  {:>8.1} ms",

@@ -15,7 +15,7 @@ use anyhow::{Context as _, Result, anyhow, bail};
 use mdbook_preprocessor::book::{Book, Chapter};
 use mdbook_preprocessor::{Preprocessor, PreprocessorContext};
 use serde_json::Value;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// The preprocessor's name in `book.toml` (`[preprocessor.report]`).
@@ -87,6 +87,13 @@ impl Preprocessor for ReportPreprocessor {
             figures.into_iter().map(|f| (f.id.clone(), f)).collect();
 
         let labels = Labels::collect(&mut book);
+        let chapters: BTreeSet<String> = book
+            .iter()
+            .filter_map(|item| match item {
+                mdbook_preprocessor::book::BookItem::Chapter(ch) => Some(chapter_path(ch)),
+                _ => None,
+            })
+            .collect();
 
         let mut error = None;
         book.for_each_chapter_mut(|ch| {
@@ -94,7 +101,7 @@ impl Preprocessor for ReportPreprocessor {
                 return;
             }
             match process_chapter(ch, &src, results, &figures, &labels) {
-                Ok(content) => ch.content = content,
+                Ok(content) => ch.content = unlink_absent_chapters(&content, &chapters),
                 Err(e) => error = Some(e),
             }
         });
@@ -191,6 +198,8 @@ struct Labels {
     figures: BTreeMap<String, (usize, String)>,
     /// Equation label → (number such as `2.3`, chapter path).
     equations: BTreeMap<String, (String, String)>,
+    /// Table id → (number, chapter path).
+    tables: BTreeMap<String, (usize, String)>,
     /// The homework's questions in reading order: headings with an id `q-…`.
     questions: Vec<Question>,
 }
@@ -206,6 +215,8 @@ struct Question {
     chapter: String,
     /// Ids of the figures shown under it, up to the next question.
     figures: Vec<String>,
+    /// Ids of the tables shown under it, up to the next question.
+    tables: Vec<String>,
 }
 
 impl Question {
@@ -246,6 +257,7 @@ fn questions(content: &str, chapter: &str) -> Vec<(usize, Question)> {
                         title: heading_title(text),
                         chapter: chapter.to_string(),
                         figures: Vec::new(),
+                        tables: Vec::new(),
                     },
                 ));
             }
@@ -256,7 +268,7 @@ fn questions(content: &str, chapter: &str) -> Vec<(usize, Question)> {
 }
 
 impl Labels {
-    /// Numbers figures through the book and equations per chapter, in reading order.
+    /// Numbers figures and tables through the book and equations per chapter, in reading order.
     fn collect(book: &mut Book) -> Labels {
         let mut labels = Labels::default();
         book.for_each_chapter_mut(|ch| {
@@ -264,16 +276,22 @@ impl Labels {
             let mut qs = questions(&ch.content, &path);
             for d in placeholders::directives(&ch.content)
                 .iter()
-                .filter(|d| d.kind == "figure")
+                .filter(|d| d.kind == "figure" || d.kind == "table")
             {
                 if let Some(id) = d.args.first() {
-                    let n = labels.figures.len() + 1;
-                    labels
-                        .figures
-                        .entry(id.clone())
-                        .or_insert((n, path.clone()));
+                    let (numbers, is_figure) = if d.kind == "figure" {
+                        (&mut labels.figures, true)
+                    } else {
+                        (&mut labels.tables, false)
+                    };
+                    let n = numbers.len() + 1;
+                    numbers.entry(id.clone()).or_insert((n, path.clone()));
                     if let Some((_, q)) = qs.iter_mut().rev().find(|(at, _)| *at < d.range.start) {
-                        q.figures.push(id.clone());
+                        if is_figure {
+                            q.figures.push(id.clone());
+                        } else {
+                            q.tables.push(id.clone());
+                        }
                     }
                 }
             }
@@ -297,6 +315,35 @@ impl Labels {
         });
         labels
     }
+}
+
+/// Links to chapters the book does not hold (the submission leaves the
+/// chapters beyond the homework out) become their plain text, so no link
+/// leads nowhere.
+fn unlink_absent_chapters(markdown: &str, chapters: &BTreeSet<String>) -> String {
+    use pulldown_cmark::{Event, Options, Parser, Tag};
+    let mut out = String::with_capacity(markdown.len());
+    let mut last = 0;
+    let parser = Parser::new_ext(markdown, Options::all()).into_offset_iter();
+    for (event, range) in parser {
+        let Event::Start(Tag::Link { dest_url, .. }) = event else {
+            continue;
+        };
+        let target = dest_url.split('#').next().unwrap_or("");
+        let is_chapter = target.ends_with(".md") && !target.contains("://");
+        if !is_chapter || chapters.contains(target) || range.start < last {
+            continue;
+        }
+        let link = &markdown[range.clone()];
+        let Some(text_end) = link.find("](") else {
+            continue;
+        };
+        out.push_str(&markdown[last..range.start]);
+        out.push_str(&link[1..text_end]);
+        last = range.end;
+    }
+    out.push_str(&markdown[last..]);
+    out
 }
 
 /// The chapter's source path as mdBook links it (`dmp.md`).
@@ -361,6 +408,34 @@ fn directive(
                 )
             })
         }
+        "table" => {
+            let Some((id, caption)) = d.args.split_first() else {
+                bail!("expected {{{{table ID caption}}}}");
+            };
+            if caption.is_empty() {
+                bail!("table `{id}` has no caption");
+            }
+            let (n, _) = labels
+                .tables
+                .get(id)
+                .ok_or_else(|| anyhow!("table `{id}` was not numbered"))?;
+            // A caption over the table: an HTML block holding a Markdown
+            // paragraph, so the caption's mathematics is rendered too.
+            Ok(format!(
+                "<div class=\"table-caption\" id=\"tab-{id}\">\n\n**Table {n}.** {}\n\n</div>\n",
+                caption.join(" ")
+            ))
+        }
+        "tab" => {
+            let [id] = d.args.as_slice() else {
+                bail!("expected one table id");
+            };
+            let (n, chapter) = labels
+                .tables
+                .get(id)
+                .ok_or_else(|| anyhow!("table `{id}` is referenced but never shown"))?;
+            Ok(format!("[Table {n}]({}#tab-{id})", link_to(chapter, here)))
+        }
         "eq" => {
             let [label] = d.args.as_slice() else {
                 bail!("expected one equation label");
@@ -375,14 +450,20 @@ fn directive(
             ))
         }
         "questions" => {
-            let mut table = String::from("| Question | Answer | Figures |\n| --- | --- | --- |\n");
+            let mut table =
+                String::from("| Question | Answer | Figures and tables |\n| --- | --- | --- |\n");
             for q in &labels.questions {
-                let figures: Vec<String> = q
+                let figures = q
                     .figures
                     .iter()
                     .filter_map(|id| labels.figures.get(id).map(|f| (id, f)))
-                    .map(|(id, (n, ch))| format!("[Figure {n}]({}#fig-{id})", link_to(ch, here)))
-                    .collect();
+                    .map(|(id, (n, ch))| format!("[Figure {n}]({}#fig-{id})", link_to(ch, here)));
+                let tables = q
+                    .tables
+                    .iter()
+                    .filter_map(|id| labels.tables.get(id).map(|t| (id, t)))
+                    .map(|(id, (n, ch))| format!("[Table {n}]({}#tab-{id})", link_to(ch, here)));
+                let figures: Vec<String> = figures.chain(tables).collect();
                 table.push_str(&format!(
                     "| {} | [{}]({}#{}) | {} |\n",
                     q.label(),
@@ -430,6 +511,7 @@ mod tests {
                     ("1.4".to_string(), "test.md".to_string()),
                 ),
             ]),
+            tables: BTreeMap::from([("t1".to_string(), (2, "other.md".to_string()))]),
             questions: questions("## a) First {#q-2-1-a}\n", "other.md")
                 .into_iter()
                 .map(|(_, mut q)| {
@@ -489,11 +571,40 @@ mod tests {
     }
 
     #[test]
+    fn tables_are_numbered_captioned_and_referenced() {
+        let out =
+            run("See {{tab t1}}.\n\n{{table t1 Learned $x$ values.}}\n| a |\n| - |\n").unwrap();
+        assert!(out.contains("See [Table 2](other.md#tab-t1)."), "{out}");
+        assert!(
+            out.contains(
+                "<div class=\"table-caption\" id=\"tab-t1\">\n\n**Table 2.** Learned <math"
+            ),
+            "{out}"
+        );
+        assert!(out.contains("</div>\n\n| a |"), "{out}");
+        let err = run("{{tab nope}}").unwrap_err().to_string();
+        assert!(err.contains("table `nope`"), "{err}");
+        let err = run("{{table t1}}").unwrap_err().to_string();
+        assert!(err.contains("no caption"), "{err}");
+    }
+
+    #[test]
     fn questions_table_links_answers_and_figures() {
         let out = run("{{questions}}").unwrap();
         assert!(
             out.contains("| 2.1 a | [First](other.md#q-2-1-a) | [Figure 3](#fig-f1) |"),
             "{out}"
+        );
+    }
+
+    #[test]
+    fn links_to_absent_chapters_become_text() {
+        let chapters = BTreeSet::from(["dmp.md".to_string()]);
+        let md = "See [the DMPs](dmp.md#q-2-2-c), [the pendulum](pendulum.md) and \
+                  [a site](https://example.org/x.md).";
+        assert_eq!(
+            unlink_absent_chapters(md, &chapters),
+            "See [the DMPs](dmp.md#q-2-2-c), the pendulum and [a site](https://example.org/x.md)."
         );
     }
 

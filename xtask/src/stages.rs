@@ -8,6 +8,7 @@
 use crate::ReportArgs;
 use crate::outputs::Outputs;
 use crate::stage;
+use crate::student::Student;
 use anyhow::{Context, Result};
 use rlbook::model_learning::MeasuredVsPredicted;
 use rlbook::numpy::RandomState;
@@ -34,16 +35,8 @@ type Job<'a> = (
 /// Runs every stage. The stages are independent, so they run in parallel,
 /// each into its own [`Outputs`]; these are merged in book order, so the
 /// result does not depend on which thread finishes first.
-pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
+pub fn run_all(args: &ReportArgs, student: &Student, out: &mut Outputs) -> Result<()> {
     let data = stage("spinbot data", || read_spinbot(&args.spinbot_data))?;
-    let student = stage("student", || {
-        crate::student::Student::from_file(Path::new("report.toml"))
-    })?
-    .with_overrides(
-        args.name.as_deref(),
-        args.surname.as_deref(),
-        args.student_id.as_deref(),
-    );
     let data = &data;
     let jobs: Vec<Job> = vec![
         (
@@ -123,7 +116,7 @@ fn model_learning(out: &mut Outputs, data: &SpinbotData, path: &Path) -> Result<
     out.result("spinbot", &report)?;
     out.section("spinbot")
         .insert("data_file".into(), path.display().to_string().into());
-    Ok(())
+    answers(out, rlbook::answers::model_learning(&report))
 }
 
 /// A logged signal (solid) and a model's prediction of it (dashed).
@@ -225,6 +218,7 @@ fn dmp(out: &mut Outputs) -> Result<()> {
         }
         out.figure(&fig)?;
     }
+    answers(out, rlbook::answers::dmp(&report))?;
     out.result("dmp", &report)
 }
 
@@ -315,7 +309,18 @@ fn promp(out: &mut Outputs) -> Result<()> {
         );
     out.figure(&fig)?;
 
+    answers(out, rlbook::answers::promp(&report))?;
     out.result("promp", &report)
+}
+
+/// Adds a chapter's answer sentences to the `answers` section (each stage
+/// adds its own questions' keys; the sections merge).
+fn answers(out: &mut Outputs, answers: impl serde::Serialize) -> Result<()> {
+    let serde_json::Value::Object(map) = serde_json::to_value(answers)? else {
+        anyhow::bail!("answers serialize to an object");
+    };
+    out.section("answers").extend(map);
+    Ok(())
 }
 
 /// Issue 6: the DMP variants tracked on the simulated double-link pendulum.

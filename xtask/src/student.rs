@@ -1,4 +1,5 @@
-//! Who hands the report in: the title page's name, surname and ID number.
+//! `report.toml`: who hands the report in (the title page's name, surname
+//! and ID number) and whether every run prints the PDFs.
 //!
 //! The homework asks for them on the first page. They come from
 //! `report.toml` in the workspace root, overridden by command-line options;
@@ -20,24 +21,57 @@ pub struct Student {
     pub id: String,
 }
 
-#[derive(Deserialize)]
+/// The report's settings file, in the workspace root.
+pub const REPORT_TOML: &str = "report.toml";
+
+/// `report.toml`: who hands the report in, and whether every run prints the PDFs.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ReportToml {
+pub struct Settings {
+    /// `[student]`: the title page's fields.
     #[serde(default)]
-    student: Student,
+    pub student: Student,
+    /// `[pdf]`.
+    #[serde(default)]
+    pub pdf: PdfSettings,
 }
 
-impl Student {
-    /// Reads `[student]` of the file, if it exists; a malformed file is an error.
-    pub fn from_file(path: &Path) -> Result<Student> {
+/// `[pdf]` of `report.toml`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PdfSettings {
+    /// Print the PDFs on every run, as `--pdf` does.
+    #[serde(default)]
+    pub enabled: bool,
+}
+
+impl Settings {
+    /// Reads the file, if it exists; a malformed file is an error naming it.
+    pub fn from_file(path: &Path) -> Result<Settings> {
         if !path.exists() {
-            return Ok(Student::default());
+            return Ok(Settings::default());
         }
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let parsed: ReportToml =
-            toml::from_str(&text).with_context(|| format!("{} is not valid", path.display()))?;
-        Ok(parsed.student)
+        toml::from_str(&text).with_context(|| format!("{} is not valid", path.display()))
+    }
+}
+
+impl Student {
+    /// The PDFs' author: `Name Surname, ID`, or a request to fill it in.
+    pub fn author(&self) -> String {
+        let name = [self.name.trim(), self.surname.trim()]
+            .iter()
+            .filter(|s| !s.is_empty())
+            .copied()
+            .collect::<Vec<_>>()
+            .join(" ");
+        match (name.is_empty(), self.id.trim()) {
+            (true, "") => format!("(no name: fill in [student] of {REPORT_TOML})"),
+            (true, id) => id.to_string(),
+            (false, "") => name,
+            (false, id) => format!("{name}, {id}"),
+        }
     }
 
     /// Replaces the values given on the command line.
@@ -94,18 +128,26 @@ mod tests {
     }
 
     #[test]
+    fn the_author_is_name_surname_and_id() {
+        let s = Student::default().with_overrides(Some("Ada"), Some("Lovelace"), Some("1815"));
+        assert_eq!(s.author(), "Ada Lovelace, 1815");
+        assert!(Student::default().author().contains(REPORT_TOML));
+    }
+
+    #[test]
     fn reads_the_file_and_rejects_unknown_keys() {
         let dir = std::env::temp_dir().join(format!("xtask-student-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("report.toml");
-        std::fs::write(&p, "[student]\nname = \"Grace\"\n").unwrap();
-        assert_eq!(Student::from_file(&p).unwrap().name, "Grace");
+        std::fs::write(&p, "[student]\nname = \"Grace\"\n[pdf]\nenabled = true\n").unwrap();
+        assert_eq!(Settings::from_file(&p).unwrap().student.name, "Grace");
+        assert!(Settings::from_file(&p).unwrap().pdf.enabled);
         std::fs::write(&p, "[student]\nnmae = \"Grace\"\n").unwrap();
-        let err = format!("{:#}", Student::from_file(&p).unwrap_err());
+        let err = format!("{:#}", Settings::from_file(&p).unwrap_err());
         assert!(err.contains("report.toml") && err.contains("nmae"), "{err}");
         assert_eq!(
-            Student::from_file(&dir.join("absent.toml")).unwrap(),
-            Student::default()
+            Settings::from_file(&dir.join("absent.toml")).unwrap(),
+            Settings::default()
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -52,6 +52,39 @@ pub struct DmpReport {
     pub tau_interpretation: String,
     /// The series of every figure, in chapter order.
     pub figures: Vec<FigureData>,
+    /// What the sheet's basis layout would have done instead of the code's.
+    pub sheet: SheetLayout,
+}
+
+/// The homework sheet puts the DMP centres "equally distributed in the
+/// phase z"; the course's code (and this book) spaces them equally in time,
+/// `c_i = exp(−α_z T i/(N − 1))`. Counting where the centres fall shows why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SheetLayout {
+    /// Centres in the first half of the horizon with the code's layout.
+    pub time_spaced_first_half: usize,
+    /// Centres in the first half with centres equally spaced in `z` between
+    /// the phase at the horizon and 1.
+    pub phase_spaced_first_half: usize,
+    /// Standard deviation of the code's Gaussian `exp(−h (z − c)²)` in units
+    /// of the spacing of its centres, `√0.65`: the sheet writes the same
+    /// Gaussian as `exp(−0.5 (z − c)² / h)`, with `h` the variance.
+    pub width_over_spacing: f64,
+}
+
+/// Where the centres fall under the code's and the sheet's layouts.
+fn sheet_layout(dmp: &Dmp, duration: f64) -> SheetLayout {
+    let half = (-dmp.alpha_z() * duration / 2.0).exp();
+    let centres = dmp.basis().centres();
+    let n = centres.len();
+    let (z_end, z_start) = (centres[n - 1], centres[0]);
+    let phase_spaced = (0..n).map(|i| z_start + (z_end - z_start) * i as f64 / (n - 1) as f64);
+    let spacing = centres[0] - centres[1];
+    SheetLayout {
+        time_spaced_first_half: centres.iter().filter(|&&c| c > half).count(),
+        phase_spaced_first_half: phase_spaced.filter(|&c| c > half).count(),
+        width_over_spacing: (0.5 / dmp.basis().widths()[0]).sqrt() / spacing,
+    }
 }
 
 /// Parameters of the trained DMP.
@@ -332,6 +365,7 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
         tau_variants,
         reproduction,
         figures,
+        sheet: sheet_layout(&dmp, duration),
     })
 }
 

@@ -1,0 +1,358 @@
+//! The short answers that open every homework question (2.1 a–g, 2.2 a–i).
+//!
+//! A grader reads the answer box first: the result, its number and its
+//! verdict in one to three sentences. The chapters write the parts that do
+//! not depend on the data (the definitions, the formulas) and take from here
+//! the sentences that judge a result, chosen from the numbers of the
+//! reports of [`crate::model_learning`], [`crate::dmp`] and [`crate::promp`].
+//! The sentences are Markdown with `$…$` for symbols, so they are typeset
+//! like the chapters; minus signs are U+2212.
+
+use serde::Serialize;
+
+use crate::dmp::{Damping, DmpReport};
+use crate::model_learning::SpinbotReport;
+use crate::promp::ProMpReport;
+use crate::prose::fixed;
+
+/// The judging sentences of Problem 2.1's answer boxes (results keys
+/// `answers.q_2_1_…`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelLearningAnswers {
+    /// 2.1 b: whether the residuals show the dependence between samples.
+    pub q_2_1_b: String,
+    /// 2.1 e: whether the recovered constants are plausible.
+    pub q_2_1_e: String,
+    /// 2.1 f: whether the accuracy is acceptable, and how to improve it.
+    pub q_2_1_f: String,
+}
+
+/// The judging sentences of Problem 2.2 a–e's answer boxes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DmpAnswers {
+    /// 2.2 b: how the spring–damper approaches the goal.
+    pub q_2_2_b: String,
+    /// 2.2 d: what a new goal does to the movement.
+    pub q_2_2_d: String,
+    /// 2.2 e: what τ does to the movement.
+    pub q_2_2_e: String,
+}
+
+/// The judging sentences of Problem 2.2 f–i's answer boxes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProMpAnswers {
+    /// 2.2 h: what fewer basis functions cost.
+    pub q_2_2_h: String,
+    /// 2.2 i: what conditioning does.
+    pub q_2_2_i: String,
+}
+
+/// The joints' symbols in sentences.
+const U: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
+
+/// "a", "a and b", "a, b and c".
+fn list(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    }
+}
+
+/// The answers of Problem 2.1 from its report.
+pub fn model_learning(spinbot: &SpinbotReport) -> ModelLearningAnswers {
+    ModelLearningAnswers {
+        q_2_1_b: dependence(spinbot),
+        q_2_1_e: plausibility(spinbot),
+        q_2_1_f: accuracy(spinbot),
+    }
+}
+
+/// The answers of Problem 2.2 a–e from its report.
+pub fn dmp(dmp: &DmpReport) -> DmpAnswers {
+    DmpAnswers {
+        q_2_2_b: damping(dmp),
+        q_2_2_d: goals(dmp),
+        q_2_2_e: tau(dmp),
+    }
+}
+
+/// The answers of Problem 2.2 f–i from its report.
+pub fn promp(promp: &ProMpReport) -> ProMpAnswers {
+    ProMpAnswers {
+        q_2_2_h: fewer_basis_functions(promp),
+        q_2_2_i: conditioning(promp),
+    }
+}
+
+fn dependence(s: &SpinbotReport) -> String {
+    let rho: Vec<String> = s
+        .residual_autocorrelation
+        .iter()
+        .map(|r| fixed(*r, 2))
+        .collect();
+    let correlated: Vec<String> = (0..3)
+        .filter(|&j| s.residual_autocorrelation[j].abs() > s.autocorrelation_threshold)
+        .map(|j| U[j].to_string())
+        .collect();
+    let bound = fixed(s.autocorrelation_threshold, 2);
+    if correlated.is_empty() {
+        format!(
+            "On these data the residuals happen to look independent: their lag-1 \
+             autocorrelations, {}, stay within ±{bound}.",
+            list(&rho)
+        )
+    } else {
+        format!(
+            "The residuals show it: their lag-1 autocorrelations are {} for $u_1, u_2, u_3$, \
+             beyond the ±{bound} of independent samples on {}.",
+            list(&rho),
+            list(&correlated)
+        )
+    }
+}
+
+fn plausibility(s: &SpinbotReport) -> String {
+    let mut problems = Vec::new();
+    if s.m1 <= 0.0 || s.m1.is_nan() {
+        problems.push("$m_1$ is not positive".to_string());
+    }
+    if s.m2 <= 0.0 || s.m2.is_nan() {
+        problems.push("$m_2$ is not positive".to_string());
+    }
+    if !s.gravity_plausible {
+        problems.push(format!(
+            "$g$ is more than {} % from Earth's {} m/s²",
+            fixed(s.g_tolerance_percent, 0),
+            fixed(s.g_reference, 2)
+        ));
+    }
+    if !s.m2_consistent {
+        problems.push("the $u_2$ and $u_3$ equations disagree on $m_2$".to_string());
+    }
+    if problems.is_empty() {
+        "The model is physically plausible: both masses are positive, the two equations that \
+         carry $m_2$ agree on it, and $g$ matches Earth's gravity."
+            .to_string()
+    } else {
+        format!(
+            "The model is not physically plausible: {}. The numbers fit the data but cannot be \
+             the robot's constants.",
+            list(&problems)
+        )
+    }
+}
+
+fn accuracy(s: &SpinbotReport) -> String {
+    let r2: Vec<String> = s.r2.iter().map(|r| fixed(*r, 3)).collect();
+    let threshold = fixed(s.r2_threshold, 2);
+    let verdict = if s.accuracy_acceptable {
+        format!(
+            "The accuracy is acceptable: $R^2$ is {} for $u_1, u_2, u_3$, at least {threshold} on \
+             every joint.",
+            list(&r2)
+        )
+    } else {
+        let poor: Vec<String> = (0..3)
+            .filter(|&j| s.r2[j] < s.r2_threshold || s.r2[j].is_nan())
+            .map(|j| U[j].to_string())
+            .collect();
+        format!(
+            "The accuracy is not acceptable: $R^2$ is {} for $u_1, u_2, u_3$, below {threshold} \
+             on {}.",
+            list(&r2),
+            list(&poor)
+        )
+    };
+    let better = match &s.extended {
+        Some(e) if e.improves.iter().any(|&b| b) => {
+            let gains: Vec<String> = (0..3)
+                .filter(|&j| e.improves[j])
+                .map(|j| format!("{} to {}", U[j], fixed(e.r2[j], 3)))
+                .collect();
+            format!(
+                " Adding the missing physics as features (a rotational inertia of joint 2 and \
+                 joint friction, still linear) raises $R^2$ of {}.",
+                list(&gains)
+            )
+        }
+        _ if s.accuracy_acceptable => " Longer, more exciting trajectories would shrink the \
+             parameters' uncertainty further."
+            .to_string(),
+        _ => " Filtering the differentiated accelerations and weighting each equation by its \
+             noise would help; richer features do not."
+            .to_string(),
+    };
+    verdict + &better
+}
+
+fn damping(d: &DmpReport) -> String {
+    let nominal = &d.stability[0];
+    let l = nominal.eigenvalues[0];
+    match nominal.damping {
+        Damping::Critical => format!(
+            "With $\\alpha$ = {}, $\\beta$ = {} the spring–damper is critically damped, a double \
+             eigenvalue $\\lambda$ = {} s⁻¹ at $\\tau$ = {}: the fastest approach to $g$ without \
+             overshoot.",
+            fixed(d.parameters.alpha, 0),
+            fixed(d.parameters.beta, 2),
+            fixed(l.re, 2),
+            fixed(nominal.tau, 0)
+        ),
+        Damping::Underdamped => format!(
+            "With these gains it is underdamped ($\\zeta$ = {}): it converges to $g$ but \
+             overshoots.",
+            fixed(nominal.damping_ratio, 3)
+        ),
+        Damping::Overdamped => format!(
+            "With these gains it is overdamped ($\\zeta$ = {}): it creeps to $g$ without \
+             overshoot.",
+            fixed(nominal.damping_ratio, 3)
+        ),
+    }
+}
+
+fn goals(d: &DmpReport) -> String {
+    let reached = d
+        .goal_variants
+        .iter()
+        .all(|v| v.summary.settle_time.iter().all(Option::is_some));
+    let worst = d
+        .goal_variants
+        .iter()
+        .map(|v| v.summary.final_distance)
+        .fold(0.0, f64::max);
+    let shift_time = d
+        .goal_variants
+        .iter()
+        .flat_map(|v| v.shift_settle_time.iter().copied())
+        .try_fold(0.0, |m: f64, t| t.map(|t| m.max(t)));
+    let linear = d
+        .goal_variants
+        .iter()
+        .all(|v| v.superposition_residual <= 1e-9);
+    let ends = if reached {
+        format!(
+            "Both rollouts end at their new goals (within {} rad).",
+            crate::prose::Sci(worst, 1)
+        )
+    } else {
+        "Not every rollout reaches its new goal within the horizon.".to_string()
+    };
+    let shape = match (linear, shift_time) {
+        (true, Some(ts)) => format!(
+            " The learned shape is kept, not rescaled: each rollout is the reproduction plus a \
+             smooth step of the spring–damper towards the new goal, within 1 % of it after {} s.",
+            fixed(ts, 2)
+        ),
+        (true, None) => " Each rollout is the reproduction plus the spring–damper's step towards \
+             the new goal, which has not settled within the horizon."
+            .to_string(),
+        (false, _) => " The goal change also altered the learned shape.".to_string(),
+    };
+    ends + &shape
+}
+
+fn tau(d: &DmpReport) -> String {
+    let rep = &d.reproduction;
+    let mut parts = Vec::new();
+    for v in &d.tau_variants {
+        let tau = v.summary.tau;
+        let acc = v.acceleration_ratio.iter().copied().fold(0.0, f64::max);
+        let pace = if tau > 1.0 {
+            format!("$\\tau$ = {tau} plays the movement {tau} times faster")
+        } else {
+            format!("$\\tau$ = {tau} plays it at {tau} of the speed")
+        };
+        let end = if v.summary.settle_time.iter().all(Option::is_some) {
+            let times: Vec<String> = v
+                .summary
+                .settle_time
+                .iter()
+                .zip(&rep.settle_time)
+                .map(|(s, r)| match (s, r) {
+                    (Some(s), Some(r)) => {
+                        format!("{} s instead of {} s", fixed(*s, 2), fixed(*r, 2))
+                    }
+                    _ => String::new(),
+                })
+                .collect();
+            format!("it settles after {}", list(&times))
+        } else if v.compared_until >= d.parameters.duration - 0.5 * d.parameters.dt {
+            format!(
+                "it has not finished when the horizon ends, {} rad from the goal",
+                fixed(v.summary.final_distance, 2)
+            )
+        } else {
+            format!(
+                "it traces the whole path but ends {} rad from the goal, where the phase has run \
+                 past its trained range",
+                fixed(v.summary.final_distance, 2)
+            )
+        };
+        parts.push(format!(
+            "{pace}: {end}; its peak acceleration is {} times the reproduction's.",
+            fixed(acc, 2)
+        ));
+    }
+    parts.join(" ")
+}
+
+fn fewer_basis_functions(p: &ProMpReport) -> String {
+    let fits = [&p.n30, &p.n20, &p.n10];
+    let rmse: Vec<String> = fits
+        .iter()
+        .map(|f| crate::prose::Sci(f.rmse, 1).to_string())
+        .collect();
+    let sizes: Vec<String> = fits.iter().map(|f| f.n_basis.to_string()).collect();
+    let monotone = fits.windows(2).all(|w| w[0].rmse <= w[1].rmse);
+    let head = format!(
+        "{} basis functions fit worse: the RMSE is {} rad for $N$ = {}.",
+        if monotone {
+            "Fewer"
+        } else {
+            "Fewer (not steadily)"
+        },
+        list(&rmse),
+        list(&sizes)
+    );
+    let coarse: Vec<String> = fits
+        .iter()
+        .filter(|f| f.centre_spacing >= p.demo_half_period)
+        .map(|f| format!("$N$ = {}", f.n_basis))
+        .collect();
+    if coarse.is_empty() {
+        head + " Every basis is still fine enough for the demonstrations' oscillation."
+    } else {
+        head + &format!(
+            " With {} the centres are farther apart than the demonstrations' turning points \
+             ({} s), so the mean flattens the movement and the band misstates the spread.",
+            list(&coarse),
+            fixed(p.demo_half_period, 3)
+        )
+    }
+}
+
+fn conditioning(p: &ProMpReport) -> String {
+    let c = &p.conditioning;
+    let samples = if c.samples_max_dev_at_via <= 3.0 * c.cond_std_at_via {
+        format!(
+            "all {} samples pass within {} rad of it",
+            c.n_samples,
+            fixed(c.samples_max_dev_at_via, 3)
+        )
+    } else {
+        format!(
+            "some of the {} samples miss it by more than three standard deviations",
+            c.n_samples
+        )
+    };
+    let far = if c.min_std_ratio_far < 0.9 || c.std_ratio_at_start < 0.9 {
+        "and since the weights are correlated the band narrows far from the via point too"
+    } else {
+        "and far from it the band keeps its prior width"
+    };
+    format!(
+        "At the via point the distribution narrows to the observation's uncertainty, {samples}, {far}."
+    )
+}
