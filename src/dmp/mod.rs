@@ -231,13 +231,13 @@ impl Dmp {
         })
     }
 
-    // ANCHOR: dmp_train
     /// Learns the forcing term from a demonstration (the course's `dmpTrain`).
     ///
     /// The goal is the last demonstrated position. Solving Eq. (1) for the
     /// forcing term gives one target per sample and joint,
     /// `f = q̈/τ² − α(β(g − q) − q̇/τ)`, and the weights solve `Ψ w = f` in the
     /// least-squares sense, per joint.
+    // ANCHOR: dmp_train
     pub fn imitate(demo: &Demonstration, config: &DmpConfig) -> Result<Self, DmpError> {
         let n = check_demo(demo)?;
         let goal: Vec<f64> = demo.q.iter().map(|qj| qj[n - 1]).collect();
@@ -344,10 +344,10 @@ impl Dmp {
         self.weights.tr_mul(&self.basis.psi(z)).as_slice().to_vec()
     }
 
-    // ANCHOR: dmp_ctl
     /// The DMP controller of Eq. (1) (the course's `dmpCtl`), per joint:
     ///
     /// `q̈ = τ² (α (β (g − q) − q̇/τ) + f_w(z))`.
+    // ANCHOR: dmp_ctl
     pub fn acceleration(&self, z: f64, q: &[f64], qd: &[f64]) -> Result<Vec<f64>, DmpError> {
         same_len("q", self.n_dof(), q.len())?;
         same_len("qd", self.n_dof(), qd.len())?;
@@ -376,13 +376,13 @@ impl Dmp {
         }
     }
 
-    // ANCHOR: dmp_rollout
     /// The course's rollout: `n_steps` samples from position `y0` at rest,
     /// explicit Euler with the position stepped by the *old* velocity,
     ///
     /// `q̇_{k+1} = q̇_k + Δt q̈_k`, `q_{k+1} = q_k + Δt q̇_k`,
     ///
     /// with `q̈_k` the controller at phase `z_k`.
+    // ANCHOR: dmp_rollout
     pub fn rollout(&self, y0: &[f64], n_steps: usize) -> Result<Rollout, DmpError> {
         same_len("y0", self.n_dof(), y0.len())?;
         finite("y0", y0)?;

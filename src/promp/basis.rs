@@ -107,8 +107,8 @@ impl ProMpBasis {
     }
 }
 
-// ANCHOR: basis
 /// One row of the basis: `φ_j(t) = exp(-(t - c_j)² / (2b²)) / Σ_i exp(-(t - c_i)² / (2b²))`.
+// ANCHOR: basis
 fn normalized_rbf(t: f64, centres: &[f64], b: f64) -> DVector<f64> {
     let mut row = DVector::from_iterator(
         centres.len(),

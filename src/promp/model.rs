@@ -37,13 +37,13 @@ pub struct ProMp {
     basis: ProMpBasis,
 }
 
-// ANCHOR: fit_weights
 /// Least-squares weights for every demonstration: column `i` minimizes `‖Φ w_i − y_i‖²`.
 ///
 /// Solved by Householder QR of `Φ` (`Φ = QR`, `w = R⁻¹ Qᵀ y`), never through
 /// the normal equations: for N = 30, `cond(ΦᵀΦ) ≈ 4e11`, so forming `ΦᵀΦ`
 /// would lose about 11 of 16 digits, while QR works with `cond(Φ) ≈ 6e5`.
 /// One factorization serves all demonstrations.
+// ANCHOR: fit_weights
 pub fn fit_weights(basis: &ProMpBasis, demos: &DemoSet) -> Result<DMatrix<f64>, ProMpError> {
     check_demos(basis, demos)?;
     let (n_t, n) = basis.phi().shape();
@@ -84,13 +84,13 @@ impl ProMp {
         Self::from_weights(basis, &weights)
     }
 
-    // ANCHOR: fit_gaussian
     /// The Gaussian (sample mean, sample covariance with ddof = 1) over the
     /// columns of `weights`.
     ///
     /// # Errors
     /// Fewer than two columns, a row count other than the basis size, or
     /// non-finite weights.
+    // ANCHOR: fit_gaussian
     pub fn from_weights(basis: ProMpBasis, weights: &DMatrix<f64>) -> Result<Self, ProMpError> {
         let (n, m) = weights.shape();
         if n != basis.len() {
@@ -232,7 +232,6 @@ impl ProMp {
         Ok((phi.dot(&self.mean), var.max(0.0).sqrt()))
     }
 
-    // ANCHOR: condition
     /// Condition on passing through `y*` at `at` with observation variance `Σ_y*`:
     ///
     /// `K = Σ_w φ / (Σ_y* + φᵀ Σ_w φ)`, `μ' = μ_w + K (y* − φᵀ μ_w)`,
@@ -245,6 +244,7 @@ impl ProMp {
     /// # Errors
     /// An index off the grid, non-finite `y*` or time, a negative or
     /// non-finite variance, or `Σ_y* + φᵀ Σ_w φ = 0`.
+    // ANCHOR: condition
     pub fn condition_position(&self, at: At, y_star: f64, var: f64) -> Result<Self, ProMpError> {
         if !y_star.is_finite() {
             return Err(ProMpError::NonFinite("via-point position"));
@@ -269,7 +269,6 @@ impl ProMp {
     }
     // ANCHOR_END: condition
 
-    // ANCHOR: sample
     /// `k` weight vectors drawn from `N(μ_w, Σ_w)`: `w = μ_w + V Λ^½ z` with
     /// `Σ_w = V Λ Vᵀ` and `z` from `normal` (sample `i` takes draws
     /// `iN … iN + N − 1`).
@@ -284,6 +283,7 @@ impl ProMp {
     /// `N ε λ_max` (either sign: they are not resolved) are set to 0, which
     /// changes nothing real. This is NumPy's `multivariate_normal` (an SVD)
     /// made safe for semi-definite input.
+    // ANCHOR: sample
     pub fn sample(&self, k: usize, normal: &mut dyn FnMut() -> f64) -> Vec<DVector<f64>> {
         let n = self.mean.len();
         let eig = SymmetricEigen::new(self.cov.clone());
