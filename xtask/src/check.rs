@@ -162,6 +162,9 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
         for message in answer_boxes(body) {
             problem(name, message);
         }
+        for message in uncaptioned_tables(body) {
+            problem(name, message);
+        }
         let dir = Path::new(name).parent().unwrap_or(Path::new(""));
         for attr in ["src", "href"] {
             for (tag, url) in attributes(html, attr) {
@@ -293,6 +296,37 @@ fn answer_boxes(body: &str) -> Vec<String> {
     problems
 }
 
+/// Every table but the title page's form carries a numbered caption
+/// (`{{table ID caption}}`, rendered as `<div class="table-caption">` right
+/// before it).
+fn uncaptioned_tables(body: &str) -> Vec<String> {
+    let mut problems = Vec::new();
+    let mut previous_table = 0;
+    for (at, _) in body.match_indices("<table") {
+        let before = &body[previous_table..at];
+        previous_table = at;
+        let captioned = before.contains("class=\"table-caption\"");
+        let title_page = before
+            .rfind("class=\"title-page\"")
+            .is_some_and(|open| !before[open..].contains("</div>"));
+        if !captioned && !title_page {
+            let row = &body[at..];
+            let first_cell = row
+                .find("<th>")
+                .or_else(|| row.find("<th "))
+                .and_then(|i| row[i..].find('>').map(|j| i + j + 1))
+                .map_or("", |start| {
+                    &row[start..start + row[start..].find('<').unwrap_or(0)]
+                });
+            problems.push(format!(
+                "a table (first header `{}`) has no caption: put `{{{{table ID caption}}}}` before it",
+                first_cell.trim()
+            ));
+        }
+    }
+    problems
+}
+
 /// `a/b/../c` → `a/c`, as a forward-slash string.
 fn normalize(path: &Path) -> String {
     let mut parts: Vec<String> = Vec::new();
@@ -311,6 +345,21 @@ fn normalize(path: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tables_need_captions_except_the_title_form() {
+        let captioned = r#"<div class="table-caption" id="tab-a"><p>Table 1.</p></div>
+<div class="table-wrapper"><table><thead><tr><th>x</th></tr></thead></table></div>"#;
+        assert!(uncaptioned_tables(captioned).is_empty());
+        let form = r#"<div class="title-page"><p>Hi</p><div class="table-wrapper"><table><tr><th>Name</th></tr></table></div></div>"#;
+        assert!(uncaptioned_tables(form).is_empty());
+        let two = format!(
+            "{captioned}<p>text</p><div class=\"table-wrapper\"><table><thead><tr><th>joint</th></tr></thead></table></div>"
+        );
+        let found = uncaptioned_tables(&two);
+        assert_eq!(found.len(), 1);
+        assert!(found[0].contains("`joint`"), "{found:?}");
+    }
 
     #[test]
     fn questions_open_with_a_short_answer() {
