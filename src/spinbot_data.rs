@@ -18,12 +18,18 @@
 //! * Optional ground truth, written by our simulator (the course's file has
 //!   none): one comment line starting with `# truth` followed by `key=value`
 //!   pairs, for example
-//!   `# truth m1=2 m2=1 g=9.81 noise_q=1e-5 noise_qd=1e-4 noise_u=0.05`.
-//!   `m1` and `m2` (kg) and `g` (m/s²) are required; the standard deviations
-//!   of the additive Gaussian sensor noise on positions (`noise_q`, m or rad),
-//!   velocities (`noise_qd`, m/s or rad/s) and forces/torques (`noise_u`, N or
-//!   N m) are optional. Other keys, repeated keys and a second `# truth` line
-//!   are errors.
+//!   `# truth m1=0.3 m2=1.2 g=9.81 I2=0.3 b1=4 fc1=2 noise_u=0.1`.
+//!   `m1` and `m2` (kg) and `g` (m/s²) are required. The effects of the
+//!   simulated robot that the homework's model leaves out are optional: `I2`,
+//!   a rotational inertia about joint 2 that does not move with q3 (kg m²);
+//!   viscous friction `b1`, `b2`, `b3` (N s/m, N m s/rad, N s/m) and Coulomb
+//!   friction `fc1`, `fc2`, `fc3` (N, N m, N) per joint. An absent effect is
+//!   one the robot does not have. The standard deviations of the additive
+//!   Gaussian sensor noise on positions (`noise_q`, m or rad), velocities
+//!   (`noise_qd`, m/s or rad/s) and forces/torques (`noise_u`, N or N m) are
+//!   optional too. Masses, `I2` and `g` must be positive, friction and noise
+//!   not negative. Other keys, repeated keys and a second `# truth` line are
+//!   errors; an error names the column of the offending pair.
 
 use std::fmt;
 
@@ -47,10 +53,22 @@ pub struct SpinbotParameters {
 }
 
 /// Ground truth a simulated data file declares in its `# truth` header.
+///
+/// The effects beyond the homework's model (`inertia2`, `viscous`, `coulomb`)
+/// are `None` when the file does not declare them: the robot has no such
+/// effect (files written before these keys existed declare none).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Truth {
     /// The constants the data were simulated with.
     pub parameters: SpinbotParameters,
+    /// Rotational inertia about joint 2 that does not move with q3 (the
+    /// link's own, the motor's), kg m² (key `I2`).
+    pub inertia2: Option<f64>,
+    /// Viscous friction coefficient per joint, N s/m, N m s/rad, N s/m
+    /// (keys `b1`, `b2`, `b3`).
+    pub viscous: [Option<f64>; 3],
+    /// Coulomb friction force/torque per joint, N, N m, N (keys `fc1`, `fc2`, `fc3`).
+    pub coulomb: [Option<f64>; 3],
     /// Standard deviation of the noise on logged positions, m or rad.
     pub noise_q: Option<f64>,
     /// Standard deviation of the noise on logged velocities, m/s or rad/s.
@@ -59,16 +77,72 @@ pub struct Truth {
     pub noise_u: Option<f64>,
 }
 
+/// What a `# truth` value must satisfy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Bound {
+    /// Strictly positive: masses, an inertia, gravity.
+    Positive,
+    /// Zero or positive: friction coefficients, noise levels.
+    NonNegative,
+}
+
+/// The `# truth` keys in header order, what each is (for error messages) and its bound.
+const TRUTH_KEYS: [(&str, &str, Bound); 13] = [
+    ("m1", "a mass", Bound::Positive),
+    ("m2", "a mass", Bound::Positive),
+    ("g", "gravity", Bound::Positive),
+    ("I2", "an inertia", Bound::Positive),
+    ("b1", "a friction coefficient", Bound::NonNegative),
+    ("b2", "a friction coefficient", Bound::NonNegative),
+    ("b3", "a friction coefficient", Bound::NonNegative),
+    ("fc1", "a friction force", Bound::NonNegative),
+    ("fc2", "a friction torque", Bound::NonNegative),
+    ("fc3", "a friction force", Bound::NonNegative),
+    ("noise_q", "a noise level", Bound::NonNegative),
+    ("noise_qd", "a noise level", Bound::NonNegative),
+    ("noise_u", "a noise level", Bound::NonNegative),
+];
+
 impl Truth {
+    /// The constants only, no effect beyond the homework's model, no noise declared.
+    pub fn of(parameters: SpinbotParameters) -> Self {
+        Self {
+            parameters,
+            inertia2: None,
+            viscous: [None; 3],
+            coulomb: [None; 3],
+            noise_q: None,
+            noise_qd: None,
+            noise_u: None,
+        }
+    }
+
+    /// The values in [`TRUTH_KEYS`] order.
+    fn values(&self) -> [Option<f64>; 13] {
+        let p = &self.parameters;
+        let [b1, b2, b3] = self.viscous;
+        let [c1, c2, c3] = self.coulomb;
+        [
+            Some(p.m1),
+            Some(p.m2),
+            Some(p.g),
+            self.inertia2,
+            b1,
+            b2,
+            b3,
+            c1,
+            c2,
+            c3,
+            self.noise_q,
+            self.noise_qd,
+            self.noise_u,
+        ]
+    }
+
     /// The `# truth …` header line (without newline) that [`SpinbotData::parse`] reads back.
     pub fn header_line(&self) -> String {
-        let p = &self.parameters;
-        let mut line = format!("# truth m1={} m2={} g={}", p.m1, p.m2, p.g);
-        for (key, value) in [
-            ("noise_q", self.noise_q),
-            ("noise_qd", self.noise_qd),
-            ("noise_u", self.noise_u),
-        ] {
+        let mut line = "# truth".to_owned();
+        for ((key, _, _), value) in TRUTH_KEYS.iter().zip(self.values()) {
             if let Some(v) = value {
                 line.push_str(&format!(" {key}={v}"));
             }
@@ -260,7 +334,8 @@ impl SpinbotData {
                             DataErrorKind::BadTruthHeader { reason },
                         ));
                     }
-                    let parsed = parse_truth(pairs).map_err(|reason| {
+                    let parsed = parse_truth(pairs).map_err(|(at, reason)| {
+                        let column = at.map_or(column, |c| char_column(line, pairs) + c - 1);
                         error(line_no, column, DataErrorKind::BadTruthHeader { reason })
                     })?;
                     truth = Some(parsed);
@@ -515,33 +590,60 @@ fn truth_pairs(comment: &str) -> Option<&str> {
     (rest.is_empty() || rest.starts_with(char::is_whitespace)).then_some(rest)
 }
 
-fn parse_truth(pairs: &str) -> Result<Truth, String> {
-    let mut values: [Option<f64>; 6] = [None; 6];
-    const KEYS: [&str; 6] = ["m1", "m2", "g", "noise_q", "noise_qd", "noise_u"];
-    for pair in pairs.split_whitespace() {
+/// Parses the `key=value` pairs of a `# truth` line. An error carries the
+/// 1-based column within `pairs` of the offending pair (`None`: the line as a
+/// whole, e.g. a missing key) and the reason.
+fn parse_truth(pairs: &str) -> Result<Truth, (Option<usize>, String)> {
+    let mut values: [Option<f64>; 13] = [None; 13];
+    for token in tokens(pairs) {
+        let pair = token.text;
+        let at = |reason: String| (Some(token.column), reason);
         let (key, value) = pair
             .split_once('=')
-            .ok_or_else(|| format!("`{pair}` is not key=value"))?;
-        let slot = KEYS
+            .ok_or_else(|| at(format!("`{pair}` is not key=value")))?;
+        let known = || {
+            let names: Vec<&str> = TRUTH_KEYS.iter().map(|k| k.0).collect();
+            names.join(", ")
+        };
+        let slot = TRUTH_KEYS
             .iter()
-            .position(|k| *k == key)
-            .ok_or_else(|| format!("unknown key `{key}` (known: {})", KEYS.join(", ")))?;
+            .position(|k| k.0 == key)
+            .ok_or_else(|| at(format!("unknown key `{key}` (known: {})", known())))?;
         if values[slot].is_some() {
-            return Err(format!("`{key}` given twice"));
+            return Err(at(format!("`{key}` given twice")));
         }
-        let number = parse_number(value).map_err(|e| format!("{key}: {e}"))?;
+        let number = parse_number(value).map_err(|e| at(format!("{key}: {e}")))?;
+        let (_, what, bound) = TRUTH_KEYS[slot];
+        match bound {
+            Bound::Positive if number <= 0.0 => {
+                return Err(at(format!(
+                    "`{pair}`: {key} is {what} and must be positive"
+                )));
+            }
+            Bound::NonNegative if number < 0.0 => {
+                return Err(at(format!(
+                    "`{pair}`: {key} is {what} and cannot be negative"
+                )));
+            }
+            _ => {}
+        }
         values[slot] = Some(number);
     }
-    let required = |slot: usize| values[slot].ok_or_else(|| format!("`{}` is missing", KEYS[slot]));
+    let required = |slot: usize| {
+        values[slot].ok_or_else(|| (None, format!("`{}` is missing", TRUTH_KEYS[slot].0)))
+    };
     Ok(Truth {
         parameters: SpinbotParameters {
             m1: required(0)?,
             m2: required(1)?,
             g: required(2)?,
         },
-        noise_q: values[3],
-        noise_qd: values[4],
-        noise_u: values[5],
+        inertia2: values[3],
+        viscous: [values[4], values[5], values[6]],
+        coulomb: [values[7], values[8], values[9]],
+        noise_q: values[10],
+        noise_qd: values[11],
+        noise_u: values[12],
     })
 }
 
@@ -600,14 +702,15 @@ mod tests {
     #[test]
     fn text_round_trip_is_exact() {
         let truth = Truth {
-            parameters: SpinbotParameters {
+            inertia2: Some(0.25),
+            coulomb: [None, Some(0.5), None],
+            noise_q: Some(1e-5),
+            noise_u: Some(0.05),
+            ..Truth::of(SpinbotParameters {
                 m1: 2.0,
                 m2: 0.75,
                 g: 9.81,
-            },
-            noise_q: Some(1e-5),
-            noise_qd: None,
-            noise_u: Some(0.05),
+            })
         };
         let s = |x: f64| vec![x, -x / 3.0, x * 1e-7, f64::MIN_POSITIVE];
         let data = SpinbotData::new(
@@ -620,9 +723,95 @@ mod tests {
         .unwrap();
         let text = data.to_text(&["made by a test"]);
         assert!(text.starts_with(
-            "# made by a test\n# truth m1=2 m2=0.75 g=9.81 noise_q=0.00001 noise_u=0.05\n"
+            "# made by a test\n# truth m1=2 m2=0.75 g=9.81 I2=0.25 fc2=0.5 noise_q=0.00001 \
+             noise_u=0.05\n"
         ));
         assert_eq!(SpinbotData::parse(&text, "t").unwrap(), data);
+    }
+
+    #[test]
+    fn truth_values_out_of_range_name_file_line_column_and_key() {
+        let body = matrix(2);
+        let error = |header: &str| {
+            SpinbotData::parse(&format!("{header}\n{body}"), "t.txt")
+                .unwrap_err()
+                .to_string()
+        };
+        let cases = [
+            (
+                "# truth m1=-0.5 m2=1 g=9.81",
+                9,
+                "`m1=-0.5`: m1 is a mass and must be positive",
+            ),
+            (
+                "# truth m1=1 m2=0 g=9.81",
+                14,
+                "`m2=0`: m2 is a mass and must be positive",
+            ),
+            (
+                "# truth m1=1 m2=1 g=-9.81",
+                19,
+                "`g=-9.81`: g is gravity and must be positive",
+            ),
+            (
+                "# truth m1=1 m2=1 g=9.81 I2=0",
+                26,
+                "`I2=0`: I2 is an inertia and must be positive",
+            ),
+            (
+                "# truth m1=1 m2=1 g=9.81 b2=-1e-3",
+                26,
+                "`b2=-1e-3`: b2 is a friction coefficient and cannot be negative",
+            ),
+            (
+                "# truth m1=1 m2=1 g=9.81  fc3=-2",
+                27,
+                "`fc3=-2`: fc3 is a friction force and cannot be negative",
+            ),
+            (
+                "# truth m1=1 m2=1 g=9.81 noise_u=-0.1",
+                26,
+                "`noise_u=-0.1`: noise_u is a noise level and cannot be negative",
+            ),
+        ];
+        for (header, column, reason) in cases {
+            assert_eq!(
+                error(header),
+                format!("t.txt:1:{column}: bad `# truth` header: {reason}"),
+                "{header}"
+            );
+        }
+        // Zero friction and zero noise are allowed; absent effects stay None.
+        let text = format!("# truth m1=1 m2=1 g=9.81 b1=0 fc2=0 noise_q=0\n{body}");
+        let truth = *SpinbotData::parse(&text, "t.txt").unwrap().truth().unwrap();
+        assert_eq!(truth.viscous, [Some(0.0), None, None]);
+        assert_eq!(truth.coulomb, [None, Some(0.0), None]);
+        assert_eq!((truth.inertia2, truth.noise_q), (None, Some(0.0)));
+    }
+
+    #[test]
+    fn truth_lines_without_the_new_keys_still_parse() {
+        // The header of the files written before the effects existed.
+        let header = "# truth m1=2 m2=1 g=9.81 noise_q=0.0001 noise_qd=0.001 noise_u=0.1";
+        let text = format!("{header}\n{}", matrix(2));
+        let truth = *SpinbotData::parse(&text, "old.txt")
+            .unwrap()
+            .truth()
+            .unwrap();
+        assert_eq!(
+            truth,
+            Truth {
+                noise_q: Some(1e-4),
+                noise_qd: Some(1e-3),
+                noise_u: Some(0.1),
+                ..Truth::of(SpinbotParameters {
+                    m1: 2.0,
+                    m2: 1.0,
+                    g: 9.81
+                })
+            }
+        );
+        assert_eq!(truth.header_line(), header);
     }
 
     #[test]

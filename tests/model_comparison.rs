@@ -84,7 +84,8 @@ fn cross_validation_of_exactly_representable_data_has_no_error() {
 
 #[test]
 fn constrained_fit_equals_the_unconstrained_one_when_that_is_feasible() {
-    let fit = consistent_fit(&simulate_data(&SimConfig::default()).unwrap()).unwrap();
+    // The homework's robot: its unconstrained fit has positive constants.
+    let fit = consistent_fit(&simulate_data(&SimConfig::ideal()).unwrap()).unwrap();
     assert_eq!(fit.active, [false; 3]);
     for i in 0..3 {
         let scale = fit.unconstrained_theta[i].abs();
@@ -194,7 +195,8 @@ fn gaussian_process_interpolates_noise_free_training_data() {
 
 #[test]
 fn forward_model_recovers_the_simulated_constants() {
-    let config = SimConfig::default();
+    // The homework's robot: the forward model has no terms for friction or I2.
+    let config = SimConfig::ideal();
     let data = simulate_data(&config).unwrap();
     let all: Vec<usize> = (0..data.len()).collect();
     let fit = fit_forward(&data, &all).unwrap();
@@ -218,7 +220,7 @@ fn forward_model_recovers_the_simulated_constants() {
 
 #[test]
 fn report_lists_the_homework_model_first_and_judges_every_joint() {
-    let data = simulate_data(&SimConfig::default()).unwrap();
+    let data = simulate_data(&SimConfig::ideal()).unwrap();
     let r = report(&data).unwrap();
     assert_eq!(r.models.len(), 5);
     assert_eq!(r.models[0].model, InverseModel::Homework);

@@ -431,11 +431,19 @@ fn judge_forward(cv_r2: &[f64; 3], fit: &ForwardFit, truth_error: Option<[f64; 3
     });
     if let Some(e) = truth_error {
         let worst = e.iter().fold(0.0_f64, |w, x| w.max(x.abs()));
-        s.push_str(&format!(
-            " The data were simulated, and the forward model recovers m₁, m₂ and g to within \
-             {:.1} % of the truth.",
-            100.0 * worst
-        ));
+        s.push_str(&if worst <= crate::model_learning::G_RELATIVE_TOLERANCE {
+            format!(
+                " The data were simulated, and the forward model recovers m₁, m₂ and g to \
+                 within {:.1} % of the truth.",
+                100.0 * worst
+            )
+        } else {
+            format!(
+                " The data were simulated, and the forward model misses the true m₁, m₂ and g \
+                 by up to {:.0} %: the robot's effects that its features lack bias it.",
+                100.0 * worst
+            )
+        });
     }
     s
 }
