@@ -10,11 +10,15 @@
 
 use crate::prose::significant;
 use std::fmt;
+use std::ops::Range;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::Serialize;
 
 use crate::spinbot_data::{SAMPLE_PERIOD, SpinbotData, SpinbotParameters};
+
+mod truth;
+pub use truth::{OmittedEffect, TruthExplanation};
 
 /// Number of learned parameters p.
 pub const PARAMETERS: usize = 3;
@@ -137,8 +141,8 @@ impl fmt::Display for ModelError {
             ),
             Self::Shape { phi, u } => write!(
                 f,
-                "Φ is {}×{} and U has {u} rows; least squares needs Φ of size m×{PARAMETERS} \
-                 and U of size m",
+                "Φ is {}×{} and U has {u} rows; least squares needs Φ of size m×p with \
+                 m ≥ p ≥ 1 and U of size m",
                 phi.0, phi.1
             ),
         }
@@ -159,14 +163,108 @@ pub struct LeastSquaresFit {
     /// Singular values of Φ, largest first.
     pub singular_values: DVector<f64>,
     /// `σ̂² (ΦᵀΦ)⁻¹` with `σ̂² = ‖U − Φ θ̂‖² / (m − p)`: the covariance of θ̂
-    /// if the residuals were independent with equal variance.
+    /// if every row's residual had the same variance (one equation, one
+    /// unit). For stacked equations of different units and noise use
+    /// [`LeastSquaresFit::grouped_covariance`].
+    pub covariance: DMatrix<f64>,
+    /// `W` of the thin SVD `Φ = W S Vᵀ` (m × p), columns in `s`'s order.
+    w: DMatrix<f64>,
+    /// `S` of the SVD, in nalgebra's order.
+    s: DVector<f64>,
+    /// `Vᵀ` of the SVD (p × p).
+    v_t: DMatrix<f64>,
+}
+
+/// The covariance of θ̂ when groups of rows have their own residual variance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupedCovariance {
+    /// `σ̂_g²` per group, in the squared unit of its rows.
+    pub variance: Vec<f64>,
+    /// Degrees of freedom `n_g − tr H_gg` behind each `σ̂_g²`.
+    pub dof: Vec<f64>,
+    /// `(ΦᵀΦ)⁻¹ Φᵀ Σ Φ (ΦᵀΦ)⁻¹` with `Σ` diagonal, `σ̂_g²` on group g's rows.
     pub covariance: DMatrix<f64>,
 }
 
+impl GroupedCovariance {
+    /// Standard errors: square roots of the covariance's diagonal.
+    pub fn std_errors(&self) -> Vec<f64> {
+        self.covariance
+            .diagonal()
+            .iter()
+            .map(|v| v.sqrt())
+            .collect()
+    }
+}
+
+impl LeastSquaresFit {
+    /// The least-squares coefficients `Φ⁺ b = V S⁻¹ Wᵀ b` of another
+    /// right-hand side `b` (length m) with the same Φ. Least squares is
+    /// linear in the right-hand side, so the coefficients of a sum are the
+    /// sum of the coefficients: `θ̂` splits exactly into the parts that each
+    /// part of `U` contributes.
+    pub fn coefficients_of(&self, b: &DVector<f64>) -> DVector<f64> {
+        let scaled = (self.w.transpose() * b).component_div(&self.s);
+        self.v_t.transpose() * scaled
+    }
+
+    /// Covariance of θ̂ when the rows fall into groups (the equations of
+    /// different joints: u1 in N, u2 in N m, u3 in N) whose residuals have
+    /// each their own variance:
+    ///
+    /// `Cov θ̂ = (ΦᵀΦ)⁻¹ Φᵀ Σ Φ (ΦᵀΦ)⁻¹ = V S⁻¹ (Wᵀ Σ W) S⁻¹ Vᵀ`,
+    ///
+    /// `Σ` diagonal with `σ̂_g² = ‖r_g‖² / (n_g − tr H_gg)` on group g's rows,
+    /// computed from the SVD without inverting anything. `groups` should
+    /// partition `0..m`; rows outside every group count as exact.
+    ///
+    /// The degrees of freedom: with `H = Φ Φ⁺ = W Wᵀ` the hat matrix and
+    /// `r = (I − H) ε`, `E ‖r_g‖² = σ_g² (n_g − tr H_gg) + Σ_l (σ_l² − σ_g²)
+    /// tr(H_gl H_lg)`. The correction `n_g − tr H_gg` (the leverages
+    /// `h_ii = ‖W_i‖²` of the group's rows subtracted from its row count) is
+    /// the per-group analogue of `m − p`: the groups' degrees of freedom sum
+    /// to `m − p`, and `σ̂_g²` is unbiased when the groups' variances are equal
+    /// or when no parameter is shared between groups (`H_gl = 0`). Where a
+    /// parameter is shared (m2 by u2 and u3) the leak
+    /// `Σ_{l≠g} tr(H_gl H_lg) = tr H_gg − tr H_gg²` is at most the group's
+    /// share of the p parameters, against its `n_g` rows: a relative bias of
+    /// order `p / n_g` times the variances' ratio. A group with less than one
+    /// degree of freedom left is given one, as `m − p` is for the whole system.
+    pub fn grouped_covariance(&self, groups: &[Range<usize>]) -> GroupedCovariance {
+        let leverage = |i: usize| self.w.row(i).norm_squared();
+        let mut weight = DVector::zeros(self.residual.len());
+        let mut variance = Vec::with_capacity(groups.len());
+        let mut dof = Vec::with_capacity(groups.len());
+        for group in groups {
+            let rows = group.clone();
+            let left = (rows.len() as f64 - rows.clone().map(leverage).sum::<f64>()).max(1.0);
+            let sigma2 = rows.clone().map(|i| self.residual[i].powi(2)).sum::<f64>() / left;
+            for i in rows {
+                weight[i] = sigma2;
+            }
+            variance.push(sigma2);
+            dof.push(left);
+        }
+        // Wᵀ Σ W, then V S⁻¹ (Wᵀ Σ W) S⁻¹ Vᵀ.
+        let sigma_w = DMatrix::from_fn(self.w.nrows(), self.w.ncols(), |i, c| {
+            weight[i] * self.w[(i, c)]
+        });
+        let middle = self.w.transpose() * sigma_w;
+        let v_s = DMatrix::from_fn(self.v_t.ncols(), self.v_t.nrows(), |r, c| {
+            self.v_t[(c, r)] / self.s[c]
+        });
+        GroupedCovariance {
+            variance,
+            dof,
+            covariance: &v_s * middle * v_s.transpose(),
+        }
+    }
+}
+
 /// Solves `Φ θ ≈ U` (Φ of size m × p, m ≥ p) in the least-squares sense by
-/// the SVD `Φ = W Σ Vᵀ`:
+/// the SVD `Φ = W S Vᵀ`:
 ///
-/// `θ̂ = V Σ⁻¹ Wᵀ U`, `Cov θ̂ = σ̂² V Σ⁻² Vᵀ`.
+/// `θ̂ = V S⁻¹ Wᵀ U`, `Cov θ̂ = σ̂² V S⁻² Vᵀ` (one residual variance for all rows).
 ///
 /// The SVD never forms ΦᵀΦ (whose condition number is the square of Φ's) and
 /// shows rank deficiency directly; singular values at or below
@@ -193,13 +291,14 @@ pub fn least_squares(phi: &DMatrix<f64>, u: &DVector<f64>) -> Result<LeastSquare
     if !full_rank {
         return Err(not_identifiable());
     }
-    let (Ok(theta), Some(v_t)) = (svd.solve(u, tolerance), svd.v_t.as_ref()) else {
+    let (Ok(theta), Some(w), Some(v_t)) = (svd.solve(u, tolerance), svd.u, svd.v_t) else {
         return Err(not_identifiable());
     };
     let prediction = phi * &theta;
     let residual = u - &prediction;
     let sigma2 = residual.norm_squared() / (rows - p).max(1) as f64;
-    let v_t_scaled = DMatrix::from_fn(p, p, |i, c| v_t[(i, c)] / svd.singular_values[i].powi(2));
+    let s = svd.singular_values;
+    let v_t_scaled = DMatrix::from_fn(p, p, |i, c| v_t[(i, c)] / s[i].powi(2));
     let covariance = v_t.transpose() * v_t_scaled * sigma2;
     Ok(LeastSquaresFit {
         theta,
@@ -207,7 +306,16 @@ pub fn least_squares(phi: &DMatrix<f64>, u: &DVector<f64>) -> Result<LeastSquare
         residual,
         singular_values: DVector::from_vec(sigma),
         covariance,
+        w,
+        s,
+        v_t,
     })
+}
+
+/// The row ranges of the three joints' equations in a stacked system of `n`
+/// samples per joint (rows grouped by joint, as [`stacked_system`] builds them).
+pub fn joint_rows(n: usize) -> [Range<usize>; 3] {
+    std::array::from_fn(|j| j * n..(j + 1) * n)
 }
 
 /// One figure's data: a logged signal of one joint and a model's prediction
@@ -248,10 +356,13 @@ pub struct SpinbotReport {
     pub theta: [f64; PARAMETERS],
     /// Names of θ's entries ([`THETA_NAMES`]).
     pub theta_names: [&'static str; PARAMETERS],
-    /// Standard errors of θ̂ (square roots of the covariance's diagonal).
+    /// Standard errors of θ̂: square roots of the diagonal of its covariance
+    /// with one residual variance per equation
+    /// ([`LeastSquaresFit::grouped_covariance`]).
     pub theta_std_error: [f64; PARAMETERS],
-    /// Residual standard deviation σ̂ over all 3n equations.
-    pub residual_std: f64,
+    /// Residual standard deviation σ̂_j of each joint's equation, [N, N m, N]
+    /// (degrees of freedom n − tr H_jj).
+    pub residual_std: [f64; 3],
     /// Condition number σ_max / σ_min of Φ.
     pub condition_number: f64,
     /// Recovered gravity g = θ3 / θ1, m/s².
@@ -260,9 +371,10 @@ pub struct SpinbotReport {
     pub m1: f64,
     /// Recovered m2 = θ2, kg.
     pub m2: f64,
-    /// Standard error of g (first-order propagation), m/s².
+    /// Standard error of g (first-order propagation of the per-equation
+    /// covariance of θ̂), m/s².
     pub g_std_error: f64,
-    /// Standard error of m1, kg.
+    /// Standard error of m1 (from the same covariance), kg.
     pub m1_std_error: f64,
     /// Standard error of m2, kg.
     pub m2_std_error: f64,
@@ -294,6 +406,12 @@ pub struct SpinbotReport {
     pub truth_relative_error: Option<[f64; 3]>,
     /// Sentence comparing with the ground truth; empty without truth.
     pub truth_verdict: String,
+    /// The errors of m1, m2, g split by the effects the file's truth
+    /// declares beyond the homework's model; null without truth.
+    pub explanation: Option<TruthExplanation>,
+    /// Sentences explaining the homework model's errors from the truth, or
+    /// saying that the file declares none.
+    pub explanation_verdict: String,
     /// Root-mean-square error per joint, [N, N m, N].
     pub rmse: [f64; 3],
     /// Coefficient of determination per joint (NaN, serialized null, for a constant signal).
@@ -325,24 +443,57 @@ const JOINT_TITLES: [&str; 3] = [
 ];
 const JOINT_AXES: [&str; 3] = ["u1 [N]", "u2 [N m]", "u3 [N]"];
 
+/// Number of parameters of the extended model.
+pub const EXTENDED_PARAMETERS: usize = 10;
+
 /// Names of the extended model's parameters: the homework's θ, a rotational
-/// inertia I2 about joint 2 that does not move with q3 (link, motor), and a
-/// viscous friction coefficient per joint.
-pub const EXTENDED_NAMES: [&str; 7] = ["m1 + m2", "m2", "(m1 + m2) g", "I2", "b1", "b2", "b3"];
+/// inertia I2 about joint 2 that does not move with q3 (link, motor), a
+/// viscous friction coefficient per joint and a Coulomb friction force or
+/// torque per joint.
+pub const EXTENDED_NAMES: [&str; EXTENDED_PARAMETERS] = [
+    "m1 + m2",
+    "m2",
+    "(m1 + m2) g",
+    "I2",
+    "b1",
+    "b2",
+    "b3",
+    "fc1",
+    "fc2",
+    "fc3",
+];
+
+/// `sign(x)`, 0 at 0 (NumPy's `sign`): the direction Coulomb friction opposes.
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
 
 /// The stacked system of the extended model (2.1 f, "how would you improve
-/// it"): Φ of [`stacked_system`] with four more columns,
+/// it"): Φ of [`stacked_system`] with seven more columns,
 ///
-/// `u1 = θ1 q̈1 + θ3 + b1 q̇1`, `u2 = θ2 (2 q̇3 q̇2 q3 + q3² q̈2) + I2 q̈2 + b2 q̇2`,
-/// `u3 = θ2 (q̈3 − q3 q̇2²) + b3 q̇3`, rows grouped by joint as before.
+/// `u1 = θ1 q̈1 + θ3 + b1 q̇1 + fc1 sign(q̇1)`,
+/// `u2 = θ2 (2 q̇3 q̇2 q3 + q3² q̈2) + I2 q̈2 + b2 q̇2 + fc2 sign(q̇2)`,
+/// `u3 = θ2 (q̈3 − q3 q̇2²) + b3 q̇3 + fc3 sign(q̇3)`, rows grouped by joint as before.
+///
+/// Coulomb friction on joint 1 is told apart from gravity only where q̇1
+/// changes sign: while it keeps one sign, `fc1 sign(q̇1)` is a constant force
+/// like `(m1 + m2) g`.
 pub fn extended_system(data: &SpinbotData) -> (DMatrix<f64>, DVector<f64>) {
     let n = data.len();
     let (basic, u) = stacked_system(data);
-    let mut phi = basic.resize_horizontally(EXTENDED_NAMES.len(), 0.0);
+    let mut phi = basic.resize_horizontally(EXTENDED_PARAMETERS, 0.0);
     for k in 0..n {
         phi[(n + k, 3)] = data.qdd()[1][k];
         for j in 0..3 {
-            phi[(j * n + k, 4 + j)] = data.qd()[j][k];
+            let qd = data.qd()[j][k];
+            phi[(j * n + k, 4 + j)] = qd;
+            phi[(j * n + k, 7 + j)] = sign(qd);
         }
     }
     (phi, u)
@@ -351,11 +502,13 @@ pub fn extended_system(data: &SpinbotData) -> (DMatrix<f64>, DVector<f64>) {
 /// The extended model's fit, to show what richer features buy.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ExtendedModel {
+    /// Number of parameters, [`EXTENDED_PARAMETERS`].
+    pub parameters: usize,
     /// [`EXTENDED_NAMES`].
-    pub theta_names: [&'static str; 7],
-    /// Learned parameters (kg, kg, N, kg m², N s/m, N m s, N s/m).
+    pub theta_names: [&'static str; EXTENDED_PARAMETERS],
+    /// Learned parameters (kg, kg, N, kg m², N s/m, N m s/rad, N s/m, N, N m, N).
     pub theta: Vec<f64>,
-    /// Their standard errors.
+    /// Their standard errors, with one residual variance per equation.
     pub theta_std_error: Vec<f64>,
     /// RMSE per joint.
     pub rmse: [f64; 3],
@@ -369,6 +522,20 @@ pub struct ExtendedModel {
     pub m2: f64,
     /// g = θ3 / θ1 of the extended model, m/s².
     pub g: f64,
+    /// Standard error of m1 (first-order propagation, as for the homework's model), kg.
+    pub m1_std_error: f64,
+    /// Standard error of m2, kg.
+    pub m2_std_error: f64,
+    /// Standard error of g, m/s².
+    pub g_std_error: f64,
+    /// The true parameters (an effect the file does not declare is 0); null without truth.
+    pub truth: Option<Vec<f64>>,
+    /// `(θ̂ − θ) / θ` per parameter, null where θ = 0; null without truth.
+    pub truth_relative_error: Option<Vec<Option<f64>>>,
+    /// `(θ̂ − θ) / se` per parameter; null without truth.
+    pub truth_deviation: Option<Vec<f64>>,
+    /// Sentence comparing with the truth; empty without truth.
+    pub truth_verdict: String,
     /// Both masses positive and g within tolerance.
     pub plausible: bool,
     /// Per joint: the extended model at least halves the unexplained variance 1 − R².
@@ -400,6 +567,23 @@ fn fit_one(f: &[f64], u: &[f64]) -> (f64, f64) {
     (theta, (sse / dof / ff).sqrt())
 }
 
+/// m1, m2 and g of θ = [m1 + m2, m2, (m1 + m2) g] and their standard errors,
+/// propagated to first order (delta method) from the covariance of θ̂:
+/// `Var m1 = Var θ1 + Var θ2 − 2 Cov(θ1, θ2)`, `Var g = ∇gᵀ Cov ∇g` with
+/// `∇g = [−θ3/θ1², 0, 1/θ1]`.
+fn constants_with_std_errors(
+    theta: &Vector3<f64>,
+    cov: &Matrix3<f64>,
+) -> (SpinbotParameters, [f64; 3]) {
+    let m1_var = cov[(0, 0)] + cov[(1, 1)] - 2.0 * cov[(0, 1)];
+    let dg = Vector3::new(-theta[2] / theta[0].powi(2), 0.0, 1.0 / theta[0]);
+    let g_var = (dg.transpose() * cov * dg)[0];
+    (
+        parameters_of(theta),
+        [m1_var.sqrt(), cov[(1, 1)].sqrt(), g_var.sqrt()],
+    )
+}
+
 /// Solves Problem 2.1 d–f on `data`: θ̂, the masses and g, the verdicts, the
 /// extended model and the figure series.
 pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
@@ -407,13 +591,13 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     let (phi, u) = stacked_system(data);
     let fit = least_squares(&phi, &u)?;
     let theta = Vector3::from_iterator(fit.theta.iter().copied());
-    let cov = Matrix3::from_iterator(fit.covariance.iter().copied());
-    let recovered = parameters_of(&theta);
+    // u1 [N], u2 [N m] and u3 [N] have their own units and noise: one
+    // residual variance per equation.
+    let grouped = fit.grouped_covariance(&joint_rows(n));
+    let cov = Matrix3::from_iterator(grouped.covariance.iter().copied());
 
-    // First-order (delta-method) propagation of Cov θ̂ to m1 = θ1 − θ2 and g = θ3/θ1.
-    let m1_var = cov[(0, 0)] + cov[(1, 1)] - 2.0 * cov[(0, 1)];
-    let dg = Vector3::new(-theta[2] / theta[0].powi(2), 0.0, 1.0 / theta[0]);
-    let g_var = (dg.transpose() * cov * dg)[0];
+    let (recovered, recovered_se) = constants_with_std_errors(&theta, &cov);
+    let [m1_se, m2_se, g_se] = recovered_se;
 
     // m2 appears in two equations: fitted separately they must agree if the
     // model's structure is right.
@@ -427,12 +611,8 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     let g_band = G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
     let gravity_plausible = (recovered.g - STANDARD_GRAVITY).abs() <= g_band;
     let model_plausible = masses_plausible && gravity_plausible && m2_consistent;
-    let plausibility_verdict = judge_plausibility(
-        &recovered,
-        gravity_plausible,
-        m2_consistent,
-        g_var.sqrt() > g_band,
-    );
+    let plausibility_verdict =
+        judge_plausibility(&recovered, gravity_plausible, m2_consistent, g_se > g_band);
 
     let [rmse, r2, rho] = joint_metrics(data.u(), &fit.residual);
     let autocorrelation_threshold = 2.0 / (n as f64).sqrt();
@@ -440,6 +620,17 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     let kinds = rho.map(|r| classify(r, autocorrelation_threshold));
 
     let extended = extended_model(data, &r2, autocorrelation_threshold, model_plausible);
+    let explanation = data.truth().map(|t| {
+        let learned = truth::Learned {
+            phi: &phi,
+            fit: &fit,
+            constants: recovered,
+            std_error: recovered_se,
+            m2_single: [m2_from_u2, m2_from_u3],
+        };
+        truth::explain(t, data, &learned)
+    });
+    let explanation_verdict = truth::judge_explanation(explanation.as_ref());
     let accuracy_verdict = judge_accuracy(&r2, &kinds, accuracy_acceptable);
     let improvement = suggest_improvement(
         &kinds,
@@ -456,7 +647,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
             (recovered.g - t.g) / t.g,
         ]
     });
-    let truth_verdict = judge_truth(truth.as_ref(), &recovered, [m1_var, cov[(1, 1)], g_var]);
+    let truth_verdict = judge_truth(truth.as_ref(), &recovered, recovered_se);
 
     let t = data.time();
     let series = std::array::from_fn(|j| MeasuredVsPredicted {
@@ -477,14 +668,14 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
         theta: theta.into(),
         theta_names: THETA_NAMES,
         theta_std_error: std::array::from_fn(|i| cov[(i, i)].sqrt()),
-        residual_std: (fit.residual.norm_squared() / (u.len() - PARAMETERS) as f64).sqrt(),
+        residual_std: std::array::from_fn(|j| grouped.variance[j].sqrt()),
         condition_number: fit.singular_values[0] / fit.singular_values[PARAMETERS - 1],
         g: recovered.g,
         m1: recovered.m1,
         m2: recovered.m2,
-        g_std_error: g_var.sqrt(),
-        m1_std_error: m1_var.sqrt(),
-        m2_std_error: cov[(1, 1)].sqrt(),
+        g_std_error: g_se,
+        m1_std_error: m1_se,
+        m2_std_error: m2_se,
         m2_from_u2,
         m2_from_u2_std_error: m2_from_u2_se,
         m2_from_u3,
@@ -499,6 +690,8 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
         truth,
         truth_relative_error,
         truth_verdict,
+        explanation,
+        explanation_verdict,
         rmse,
         r2,
         residual_autocorrelation: rho,
@@ -512,7 +705,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     })
 }
 
-/// Fits the extended model; `None` when the data do not identify its seven
+/// Fits the extended model; `None` when the data do not identify its ten
 /// parameters.
 fn extended_model(
     data: &SpinbotData,
@@ -544,7 +737,12 @@ fn extended_model(
             " The residuals of {still_structured} are still positively correlated in time."
         ));
     }
-    let recovered = parameters_of(&Vector3::new(fit.theta[0], fit.theta[1], fit.theta[2]));
+    let grouped = fit.grouped_covariance(&joint_rows(data.len()));
+    let theta_std_error = grouped.std_errors();
+    let (recovered, recovered_se) = constants_with_std_errors(
+        &Vector3::new(fit.theta[0], fit.theta[1], fit.theta[2]),
+        &grouped.covariance.fixed_view::<3, 3>(0, 0).into_owned(),
+    );
     let plausible = recovered.m1 > 0.0
         && recovered.m2 > 0.0
         && (recovered.g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
@@ -556,14 +754,28 @@ fn extended_model(
         (true, false) => " With them, though, the recovered constants are no longer plausible.",
         _ => "",
     });
+    let theta: Vec<f64> = fit.theta.iter().copied().collect();
+    let check = data
+        .truth()
+        .map(|t| truth::check_extended(t, &theta, &theta_std_error));
     Some(ExtendedModel {
         m1: recovered.m1,
         m2: recovered.m2,
         g: recovered.g,
+        m1_std_error: recovered_se[0],
+        m2_std_error: recovered_se[1],
+        g_std_error: recovered_se[2],
         plausible,
+        parameters: EXTENDED_PARAMETERS,
         theta_names: EXTENDED_NAMES,
-        theta: fit.theta.iter().copied().collect(),
-        theta_std_error: fit.covariance.diagonal().iter().map(|v| v.sqrt()).collect(),
+        truth_verdict: check
+            .as_ref()
+            .map_or_else(String::new, |c| c.verdict.clone()),
+        truth: check.as_ref().map(|c| c.truth.clone()),
+        truth_relative_error: check.as_ref().map(|c| c.relative_error.clone()),
+        truth_deviation: check.map(|c| c.deviation),
+        theta,
+        theta_std_error,
         rmse,
         r2,
         residual_autocorrelation: rho,
@@ -578,10 +790,18 @@ fn joint_list(pick: impl Fn(usize) -> bool) -> String {
         .filter(|&j| pick(j))
         .map(|j| JOINT_SYMBOLS[j])
         .collect();
-    match picked.as_slice() {
+    and_list(&picked)
+}
+
+/// "a", "a and b", "a, b and c".
+fn and_list<S: AsRef<str>>(items: &[S]) -> String {
+    match items {
         [] => String::new(),
-        [one] => (*one).to_owned(),
-        [init @ .., last] => format!("{} and {}", init.join(", "), last),
+        [one] => one.as_ref().to_owned(),
+        [init @ .., last] => {
+            let init: Vec<&str> = init.iter().map(AsRef::as_ref).collect();
+            format!("{} and {}", init.join(", "), last.as_ref())
+        }
     }
 }
 
@@ -661,15 +881,15 @@ fn judge_plausibility(
     verdict
 }
 
-fn judge_truth(truth: Option<&SpinbotParameters>, p: &SpinbotParameters, var: [f64; 3]) -> String {
+fn judge_truth(truth: Option<&SpinbotParameters>, p: &SpinbotParameters, se: [f64; 3]) -> String {
     let Some(t) = truth else {
         return String::new();
     };
     // Deviation from the truth in standard errors.
     let z = [
-        (p.m1 - t.m1) / var[0].sqrt(),
-        (p.m2 - t.m2) / var[1].sqrt(),
-        (p.g - t.g) / var[2].sqrt(),
+        (p.m1 - t.m1) / se[0],
+        (p.m2 - t.m2) / se[1],
+        (p.g - t.g) / se[2],
     ];
     if z.iter().all(|z| z.abs() <= 3.0) {
         "The data were simulated, so the true constants are known: every recovered value lies \
@@ -764,8 +984,9 @@ fn suggest_improvement(
     if !better.is_empty() {
         advice.push(format!(
             "Add the missing physics as features: a rotational inertia I₂ q̈₂ about joint 2 \
-             (link and motor, independent of q₃) and viscous friction bⱼ q̇ⱼ on every joint keep \
-             the problem linear in 7 parameters and remove most of the error of {better}; what \
+             (link and motor, independent of q₃) and viscous and Coulomb friction \
+             $b_j\\dot q_j + f_{{cj}}\\operatorname{{sign}}\\dot q_j$ on every joint keep the problem linear in \
+             {EXTENDED_PARAMETERS} parameters and remove most of the error of {better}; what \
              remains can be learned by a non-parametric regressor (Gaussian process, LWPR) on \
              the residual."
         ));
@@ -833,6 +1054,17 @@ pub fn theta_table(report: &SpinbotReport) -> String {
     table
 }
 
+/// The split of the homework model's errors by the truth's effects as a
+/// markdown table (the section after 2.1 f): the lead writes it to
+/// `generated/spinbot-bias.md`. Empty when the data declare no truth.
+pub fn bias_table(report: &SpinbotReport) -> String {
+    truth::bias_table(
+        report.explanation.as_ref(),
+        [report.m1_std_error, report.m2_std_error, report.g_std_error],
+        [report.m2_from_u2_std_error, report.m2_from_u3_std_error],
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -876,6 +1108,26 @@ mod tests {
         assert!((fit.theta - theta).norm() < 1e-12);
         assert!(fit.residual.norm() < 1e-12);
         assert!(fit.singular_values[0] >= fit.singular_values[2]);
+    }
+
+    #[test]
+    fn grouped_covariance_of_one_group_is_the_pooled_one() {
+        let phi = DMatrix::from_fn(40, 3, |r, c| {
+            ((r * 7 + c * 13) % 11) as f64 - 5.0 + c as f64
+        });
+        let u = DVector::from_fn(40, |r, _| ((r * 5) % 9) as f64 - 4.0);
+        let fit = least_squares(&phi, &u).unwrap();
+        let one = fit.grouped_covariance(&[Range { start: 0, end: 40 }]);
+        assert!((one.dof[0] - 37.0).abs() < 1e-12, "{:?}", one.dof);
+        let scale = fit.covariance.amax();
+        assert!((&one.covariance - &fit.covariance).amax() < 1e-12 * scale);
+        // Two groups: their degrees of freedom sum to m − p.
+        let two = fit.grouped_covariance(&[0..15, 15..40]);
+        assert!((two.dof.iter().sum::<f64>() - 37.0).abs() < 1e-12);
+        // The coefficients of U are θ̂; of a column of Φ, a unit vector.
+        assert!((fit.coefficients_of(&u) - &fit.theta).amax() < 1e-12);
+        let unit = fit.coefficients_of(&phi.column(1).into_owned());
+        assert!((unit - DVector::from_row_slice(&[0.0, 1.0, 0.0])).amax() < 1e-12);
     }
 
     #[test]

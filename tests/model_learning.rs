@@ -1,25 +1,41 @@
-//! Problem 2.1: least squares on the course's data against an independent
-//! computation, recovery of the simulator's truth from the shipped data,
-//! and every parser error's message.
+//! Problem 2.1: least squares against independent computations, the
+//! standard errors against per-block closed forms and a Monte-Carlo over
+//! noise draws, the shipped simulation's failure of the homework model and
+//! its explanation from the truth, the extended model's recovery of the
+//! truth, and every parser error's message. Tests that need the course's
+//! file are ignored by default (`cargo test -- --ignored` runs them).
 
+use nalgebra::DVector;
 use rlbook::model_learning::{
-    G_RELATIVE_TOLERANCE, ModelError, R2_ACCEPTABLE, STANDARD_GRAVITY, homework, theta_table,
+    EXTENDED_NAMES, G_RELATIVE_TOLERANCE, ModelError, R2_ACCEPTABLE, STANDARD_GRAVITY,
+    SpinbotReport, bias_table, homework, joint_rows, least_squares, stacked_system, theta_table,
 };
+use rlbook::numpy::RandomState;
 use rlbook::spinbot_data::SpinbotData;
-use rlbook::spinbot_sim::{SimConfig, simulate};
+use rlbook::spinbot_sim::{SimConfig, Unmodelled, simulate, simulate_data};
 
+/// Where the course's file is unless `RLBOOK_COURSE_DATA` names another path.
 const COURSE_FILE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../shared/reference/spinbotdata.txt"
 );
 const SHIPPED_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/spinbotdata.txt");
 
-fn course_data() -> Option<SpinbotData> {
-    let Ok(text) = std::fs::read_to_string(COURSE_FILE) else {
-        eprintln!("note: {COURSE_FILE} is absent; skipping the comparison with the course's data");
-        return None;
+/// The course's file, from `RLBOOK_COURSE_DATA` or [`COURSE_FILE`]. The
+/// tests that call it are `#[ignore]`d: run with `--ignored`, they fail when
+/// the file cannot be read.
+fn course_data() -> SpinbotData {
+    let (path, source) = match std::env::var("RLBOOK_COURSE_DATA") {
+        Ok(path) => (path, "RLBOOK_COURSE_DATA"),
+        Err(_) => (COURSE_FILE.to_owned(), "the default path"),
     };
-    Some(SpinbotData::parse(&text, COURSE_FILE).expect("the course's file parses"))
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "cannot read the course's spinbotdata.txt at {path} ({source}): {e}; set \
+             RLBOOK_COURSE_DATA to its path"
+        )
+    });
+    SpinbotData::parse(&text, &path).expect("the course's file parses")
 }
 
 fn shipped_data() -> SpinbotData {
@@ -31,27 +47,6 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len() as f64
 }
 
-/// θ by per-block closed forms, without Φ, SVD or nalgebra: θ1, θ3 are the
-/// slope and intercept of the simple regression of u1 on q̈1 (only the u1
-/// block holds them); θ2 is the one-parameter fit of u2 and u3 on their
-/// features together.
-fn closed_form_theta(d: &SpinbotData) -> [f64; 3] {
-    let (q, qd, qdd, u) = (d.q(), d.qd(), d.qdd(), d.u());
-    let (a, b) = (&qdd[0], &u[0]);
-    let (ma, mb) = (mean(a), mean(b));
-    let sab: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let saa: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
-    let slope = sab / saa;
-    let (mut fu, mut ff) = (0.0, 0.0);
-    for k in 0..d.len() {
-        let f2 = 2.0 * qd[2][k] * qd[1][k] * q[2][k] + q[2][k] * q[2][k] * qdd[1][k];
-        let f3 = qdd[2][k] - q[2][k] * qd[1][k] * qd[1][k];
-        fu += f2 * u[1][k] + f3 * u[2][k];
-        ff += f2 * f2 + f3 * f3;
-    }
-    [slope, fu / ff, mb - slope * ma]
-}
-
 fn assert_relative(actual: f64, expected: f64, tolerance: f64, what: &str) {
     let relative = (actual - expected).abs() / expected.abs();
     assert!(
@@ -60,14 +55,225 @@ fn assert_relative(actual: f64, expected: f64, tolerance: f64, what: &str) {
     );
 }
 
-#[test]
-fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
-    let Some(data) = course_data() else { return };
-    let report = homework(&data).unwrap();
-    let expected = closed_form_theta(&data);
-    for (i, (learned, independent)) in report.theta.iter().zip(expected).enumerate() {
-        assert_relative(*learned, independent, 1e-9, &format!("θ{}", i + 1));
+/// The homework's features of sample k: (q̈1, f2, f3) with
+/// `f2 = 2 q̇3 q̇2 q3 + q3² q̈2`, `f3 = q̈3 − q3 q̇2²`.
+fn features(d: &SpinbotData, k: usize) -> [f64; 3] {
+    let (q, qd, qdd) = (d.q(), d.qd(), d.qdd());
+    [
+        qdd[0][k],
+        2.0 * qd[2][k] * qd[1][k] * q[2][k] + q[2][k] * q[2][k] * qdd[1][k],
+        qdd[2][k] - q[2][k] * qd[1][k] * qd[1][k],
+    ]
+}
+
+/// θ̂, its standard errors and those of m1, m2, g, by per-block closed forms
+/// written without Φ, SVD or nalgebra.
+///
+/// The u1 block alone holds θ1 and θ3: the simple regression of u1 on q̈1,
+/// with `Cov = σ1² (XᵀX)⁻¹` for `X = [q̈1, 1]` written out for 2 × 2 and
+/// `σ1² = SSE1 / (n − 2)`. θ2 is the one-parameter fit of u2 and u3 on f2 and
+/// f3 together, `θ2 = (Σ f2 u2 + Σ f3 u3) / (S2 + S3)` with `S_j = Σ f_j²`;
+/// each block's leverages sum to `S_j / (S2 + S3)`, so
+/// `σ_j² = SSE_j / (n − S_j / (S2 + S3))` and the sandwich gives
+/// `Var θ2 = (σ2² S2 + σ3² S3) / (S2 + S3)²`, uncorrelated with θ1 and θ3.
+struct ClosedForm {
+    theta: [f64; 3],
+    theta_se: [f64; 3],
+    sigma: [f64; 3],
+    /// Standard errors of m1, m2, g (delta method).
+    constants_se: [f64; 3],
+}
+
+fn closed_form(d: &SpinbotData) -> ClosedForm {
+    let n = d.len();
+    let u = d.u();
+    let f: Vec<[f64; 3]> = (0..n).map(|k| features(d, k)).collect();
+    let a: Vec<f64> = f.iter().map(|x| x[0]).collect();
+    let (ma, mb) = (mean(&a), mean(&u[0]));
+    let sab: f64 = a.iter().zip(&u[0]).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let saa: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let slope = sab / saa;
+    let intercept = mb - slope * ma;
+    let (s2, s3): (f64, f64) = (
+        f.iter().map(|x| x[1] * x[1]).sum(),
+        f.iter().map(|x| x[2] * x[2]).sum(),
+    );
+    let fu: f64 = (0..n).map(|k| f[k][1] * u[1][k] + f[k][2] * u[2][k]).sum();
+    let theta2 = fu / (s2 + s3);
+    let sse = |j: usize, predict: &dyn Fn(usize) -> f64| -> f64 {
+        (0..n).map(|k| (u[j][k] - predict(k)).powi(2)).sum()
+    };
+    let sigma2 = [
+        sse(0, &|k| slope * f[k][0] + intercept) / (n as f64 - 2.0),
+        sse(1, &|k| theta2 * f[k][1]) / (n as f64 - s2 / (s2 + s3)),
+        sse(2, &|k| theta2 * f[k][2]) / (n as f64 - s3 / (s2 + s3)),
+    ];
+    // (XᵀX)⁻¹ for X = [q̈1, 1]: [[n, −Σa], [−Σa, Σa²]] / (n Σa² − (Σa)²) = … / (n saa).
+    let var1 = sigma2[0] * n as f64 / (n as f64 * saa);
+    let sum_a: f64 = a.iter().sum();
+    let sum_aa: f64 = a.iter().map(|x| x * x).sum();
+    let var3 = sigma2[0] * sum_aa / (n as f64 * saa);
+    let cov13 = -sigma2[0] * sum_a / (n as f64 * saa);
+    let var2 = (sigma2[1] * s2 + sigma2[2] * s3) / (s2 + s3).powi(2);
+    // g = θ3/θ1: ∂g/∂θ1 = −θ3/θ1², ∂g/∂θ3 = 1/θ1.
+    let (d1, d3) = (-intercept / slope.powi(2), 1.0 / slope);
+    let var_g = d1 * d1 * var1 + 2.0 * d1 * d3 * cov13 + d3 * d3 * var3;
+    ClosedForm {
+        theta: [slope, theta2, intercept],
+        theta_se: [var1.sqrt(), var2.sqrt(), var3.sqrt()],
+        sigma: sigma2.map(f64::sqrt),
+        constants_se: [(var1 + var2).sqrt(), var2.sqrt(), var_g.sqrt()],
     }
+}
+
+/// The report's θ̂ and standard errors agree with [`closed_form`].
+fn assert_matches_closed_form(report: &SpinbotReport, data: &SpinbotData) {
+    let c = closed_form(data);
+    for i in 0..3 {
+        assert_relative(report.theta[i], c.theta[i], 1e-9, &format!("θ{}", i + 1));
+        assert_relative(
+            report.theta_std_error[i],
+            c.theta_se[i],
+            1e-9,
+            &format!("se θ{}", i + 1),
+        );
+        assert_relative(report.residual_std[i], c.sigma[i], 1e-9, "σ_j");
+    }
+    let reported = [report.m1_std_error, report.m2_std_error, report.g_std_error];
+    for (i, name) in ["m1", "m2", "g"].iter().enumerate() {
+        assert_relative(reported[i], c.constants_se[i], 1e-9, &format!("se {name}"));
+    }
+}
+
+#[test]
+fn shipped_standard_errors_match_per_block_closed_forms() {
+    let data = shipped_data();
+    assert_matches_closed_form(&homework(&data).unwrap(), &data);
+}
+
+#[test]
+#[ignore = "needs the course's spinbotdata.txt: RLBOOK_COURSE_DATA or ../shared/reference/"]
+fn course_standard_errors_match_per_block_closed_forms_and_g_is_well_determined() {
+    let data = course_data();
+    let report = homework(&data).unwrap();
+    assert_matches_closed_form(&report, &data);
+    // One variance per equation: u1's residual (0.23 N) alone sets the
+    // error of g, about 0.10 m/s², not the 3.6 m/s² a variance pooled with
+    // u2's 12 N m would give.
+    assert!(
+        (0.09..0.12).contains(&report.g_std_error),
+        "{}",
+        report.g_std_error
+    );
+    assert!(!report.plausibility_verdict.contains("poorly determined"));
+}
+
+/// Monte-Carlo check of the per-equation covariance: on the shipped
+/// trajectory's features, forces `u = Φ θ + ε` with independent noise of a
+/// different standard deviation per equation. Over 2000 draws the standard
+/// deviation of θ̂ must match the mean reported standard error within 5 %
+/// (the Monte-Carlo error of a standard deviation from 2000 draws is 1.6 %),
+/// while the pooled σ̂² (ΦᵀΦ)⁻¹ misses θ1's by far more.
+#[test]
+fn standard_errors_match_a_monte_carlo_over_noise_draws() {
+    let data = shipped_data();
+    let n = data.len();
+    let (phi, _) = stacked_system(&data);
+    let theta = DVector::from_row_slice(&[1.6, 1.2, 15.7]);
+    let exact = &phi * &theta;
+    let sigma = [0.1, 2.0, 0.5];
+    let mut rng = RandomState::new(11);
+    let draws = 2000;
+    let (mut sum, mut sum_sq) = (DVector::zeros(3), DVector::zeros(3));
+    let (mut se_grouped, mut se_pooled) = (DVector::zeros(3), DVector::zeros(3));
+    for _ in 0..draws {
+        let u = DVector::from_fn(3 * n, |r, _| {
+            exact[r] + sigma[r / n] * rng.standard_normal()
+        });
+        let fit = least_squares(&phi, &u).unwrap();
+        sum += &fit.theta;
+        sum_sq += fit.theta.component_mul(&fit.theta);
+        let grouped = fit.grouped_covariance(&joint_rows(n));
+        se_grouped += DVector::from_vec(grouped.std_errors());
+        se_pooled += fit.covariance.diagonal().map(f64::sqrt);
+        // σ̂_j estimates each equation's noise.
+        for (variance, sigma) in grouped.variance.iter().zip(sigma) {
+            assert!((variance.sqrt() / sigma - 1.0).abs() < 0.35);
+        }
+    }
+    let draws = draws as f64;
+    for i in 0..3 {
+        let mean = sum[i] / draws;
+        let empirical = (sum_sq[i] / draws - mean * mean).sqrt() * (draws / (draws - 1.0)).sqrt();
+        let reported = se_grouped[i] / draws;
+        assert!(
+            (reported / empirical - 1.0).abs() < 0.05,
+            "θ{}: reported {reported} vs Monte-Carlo {empirical}",
+            i + 1
+        );
+        if i == 0 {
+            let pooled = se_pooled[i] / draws;
+            assert!(pooled > 3.0 * empirical, "pooled {pooled} vs {empirical}");
+        }
+    }
+}
+
+/// The shipped robot has the effects the homework's model lacks, and the
+/// model fails on it as on the course's file: m1 negative, u2 and u3
+/// disagreeing on m2, u2 and u3 badly predicted (R² of u2 negative), u1 well,
+/// g still within the tolerance, every residual correlated in time.
+#[test]
+fn shipped_data_show_the_failure_of_the_course_file() {
+    let r = homework(&shipped_data()).unwrap();
+    assert!(
+        r.m1 < -3.0 * r.m1_std_error,
+        "m1 = {} ± {}",
+        r.m1,
+        r.m1_std_error
+    );
+    assert!(!r.masses_plausible && !r.m2_consistent && !r.model_plausible);
+    assert!(r.gravity_plausible, "g = {}", r.g);
+    assert!(r.m2_from_u2 > 2.0 * r.m2_from_u3);
+    assert!(!r.accuracy_acceptable);
+    assert!(r.r2[0] > R2_ACCEPTABLE && r.r2[1] < 0.0 && r.r2[2] < R2_ACCEPTABLE);
+    assert!(
+        r.residual_autocorrelation
+            .iter()
+            .all(|&rho| rho > r.autocorrelation_threshold),
+        "{:?}",
+        r.residual_autocorrelation
+    );
+    assert!(r.truth_verdict.contains("more than three standard errors"));
+}
+
+/// The results keys a grader reads agree between the shipped simulation and
+/// the course's recording.
+#[test]
+#[ignore = "needs the course's spinbotdata.txt: RLBOOK_COURSE_DATA or ../shared/reference/"]
+fn verdicts_agree_between_shipped_and_course_data() {
+    let (shipped, course) = (
+        homework(&shipped_data()).unwrap(),
+        homework(&course_data()).unwrap(),
+    );
+    let verdicts = |r: &SpinbotReport| {
+        (
+            r.masses_plausible,
+            r.model_plausible,
+            r.accuracy_acceptable,
+            r.gravity_plausible,
+            r.m2_consistent,
+            r.r2.map(|r2| r2 >= R2_ACCEPTABLE),
+        )
+    };
+    assert_eq!(verdicts(&shipped), verdicts(&course));
+    assert_eq!(shipped.accuracy_verdict, course.accuracy_verdict);
+}
+
+#[test]
+#[ignore = "needs the course's spinbotdata.txt: RLBOOK_COURSE_DATA or ../shared/reference/"]
+fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
+    let data = course_data();
+    let report = homework(&data).unwrap();
     assert_eq!(
         (
             report.samples,
@@ -77,9 +283,10 @@ fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
         ),
         (100, 300, 3, 300)
     );
-    assert_relative(report.m2, expected[1], 1e-9, "m2");
-    assert_relative(report.m1, expected[0] - expected[1], 1e-8, "m1");
-    assert_relative(report.g, expected[2] / expected[0], 1e-9, "g");
+    let c = closed_form(&data);
+    assert_relative(report.m2, c.theta[1], 1e-9, "m2");
+    assert_relative(report.m1, c.theta[0] - c.theta[1], 1e-8, "m1");
+    assert_relative(report.g, c.theta[2] / c.theta[0], 1e-9, "g");
 
     // Per-joint RMSE and R² recomputed from the series the figures plot.
     for j in 0..3 {
@@ -133,22 +340,64 @@ fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
     assert!((extended.m2 - report.m2_from_u3).abs() < 0.01);
     assert!(extended.verdict.contains("become physically plausible"));
     assert!(!theta_table(&report).contains("true value"));
+    // Without truth nothing is explained, and the section says so.
+    assert!(report.explanation.is_none() && bias_table(&report).is_empty());
+    assert!(
+        report
+            .explanation_verdict
+            .contains("declares no ground truth")
+    );
+    assert!(extended.truth.is_none() && extended.truth_verdict.is_empty());
 }
 
-/// The shipped file was simulated with m1 = 2 kg, m2 = 1 kg, g = 9.81 m/s².
-/// Noise on u (0.1 N) and on the differenced accelerations (≈ 0.7 m/s²)
-/// gives standard errors of 0.4 % (m1), 0.25 % (m2) and 0.5 % (g); pairing
-/// each force with the mean acceleration of the following 2 ms (the forward
-/// difference) while the state is taken at the sample adds a bias of about
-/// 0.25 % on the masses. So every value must lie within 3 standard errors
-/// and within 1 % of the truth.
+/// The extended model recovers the shipped robot's parameters. Measured
+/// relative errors: 0.008 % (m1 + m2), 0.008 % (m2), 0.07 % ((m1 + m2) g),
+/// 0.08 % (I2), 3.3–3.8 % (viscous), 4.4–11 % (Coulomb); every one within
+/// 0.92 standard errors. Bounds with margin: 0.5 % for the inertial
+/// parameters, 1 % for m1 and g, 25 % for the friction, and 3 standard
+/// errors for all.
 #[test]
-fn shipped_data_recover_the_simulators_truth() {
+fn extended_model_recovers_the_shipped_robots_parameters() {
     let data = shipped_data();
-    let truth = data
-        .truth()
-        .expect("the shipped file declares its truth")
-        .parameters;
+    let truth = *data.truth().expect("the shipped file declares its truth");
+    let report = homework(&data).unwrap();
+    let e = report.extended.as_ref().expect("identifiable");
+    let p = truth.parameters;
+    let expected = [
+        p.m1 + p.m2,
+        p.m2,
+        (p.m1 + p.m2) * p.g,
+        truth.inertia2.unwrap(),
+        truth.viscous[0].unwrap(),
+        truth.viscous[1].unwrap(),
+        truth.viscous[2].unwrap(),
+        truth.coulomb[0].unwrap(),
+        truth.coulomb[1].unwrap(),
+        truth.coulomb[2].unwrap(),
+    ];
+    assert_eq!(e.theta.len(), EXTENDED_NAMES.len());
+    for (i, name) in EXTENDED_NAMES.iter().enumerate() {
+        let bound = if i < 4 { 0.005 } else { 0.25 };
+        assert_relative(e.theta[i], expected[i], bound, name);
+        let z = (e.theta[i] - expected[i]) / e.theta_std_error[i];
+        assert!(z.abs() <= 3.0, "{name}: {} standard errors off", z);
+        assert!((e.truth_deviation.as_ref().unwrap()[i] - z).abs() < 1e-12);
+    }
+    assert_relative(e.m1, p.m1, 0.01, "m1");
+    assert_relative(e.g, p.g, 0.01, "g");
+    assert!((e.m1 - p.m1).abs() <= 3.0 * e.m1_std_error);
+    assert!((e.g - p.g).abs() <= 3.0 * e.g_std_error);
+    assert!(e.plausible && e.truth_verdict.contains("recovers all 10 parameters"));
+}
+
+/// The homework's own robot ([`SimConfig::ideal`]): the homework's model is
+/// right, so its constants lie within 3 standard errors and 1 % of the truth
+/// (noise on u and on the differenced accelerations; the forward difference
+/// pairs each force with the mean acceleration of the following 2 ms).
+#[test]
+fn homework_model_recovers_the_ideal_robot() {
+    let data = simulate_data(&SimConfig::ideal()).unwrap();
+    let truth = data.truth().unwrap().parameters;
     let report = homework(&data).unwrap();
     let checks = [
         ("m1", report.m1, report.m1_std_error, truth.m1),
@@ -162,21 +411,109 @@ fn shipped_data_recover_the_simulators_truth() {
         );
         assert_relative(value, true_value, 0.01, name);
     }
-    assert!(
-        report.model_plausible && report.accuracy_acceptable,
-        "{report:?}"
-    );
+    assert!(report.model_plausible && report.accuracy_acceptable);
     assert!(
         report
             .truth_verdict
             .contains("within three standard errors")
     );
-    assert_eq!(report.truth, Some(truth));
     let table = theta_table(&report);
     assert!(
         table.contains("true value") && table.lines().count() == 5,
         "{table}"
     );
+    // No declared effect: nothing to split, and the sentence says so.
+    let x = report.explanation.as_ref().unwrap();
+    assert!(x.effects.is_empty());
+    assert!(
+        report
+            .explanation_verdict
+            .contains("no effect beyond the homework's model")
+    );
+}
+
+/// The explanation splits the homework model's errors exactly, and each
+/// effect's share agrees with an independent computation: the homework's
+/// model fitted to a simulation with only that effect on, minus its fit to
+/// the ideal robot (same seed, so the same noise). Their trajectories differ
+/// slightly (the controller reacts to the effect), so they agree to a
+/// quarter of a standard error (measured: 0.16 at most, for I2 on m2).
+#[test]
+fn explanation_splits_the_errors_by_effect() {
+    let full = SimConfig::default();
+    let report = homework(&simulate_data(&full).unwrap()).unwrap();
+    let x = report.explanation.as_ref().unwrap();
+    let se = [report.m1_std_error, report.m2_std_error, report.g_std_error];
+    assert_eq!(x.effects.len(), 7);
+    for i in 0..3 {
+        let sum: f64 = x.effects.iter().map(|e| e.bias[i]).sum::<f64>() + x.rest[i];
+        assert!((sum - x.error[i]).abs() < 1e-12, "constant {i}");
+        assert!(
+            x.rest_in_std_errors[i].abs() < 3.0,
+            "rest {i}: {:?}",
+            x.rest
+        );
+    }
+    let ideal = homework(&simulate_data(&SimConfig::ideal()).unwrap()).unwrap();
+    for e in &x.effects {
+        let j = e.joint - 1;
+        let mut only = Unmodelled::NONE;
+        match e.key {
+            "I2" => only.inertia2 = full.unmodelled.inertia2,
+            k if k.starts_with('b') => only.viscous[j] = full.unmodelled.viscous[j],
+            _ => only.coulomb[j] = full.unmodelled.coulomb[j],
+        }
+        let config = SimConfig {
+            unmodelled: only,
+            ..full.clone()
+        };
+        let r = homework(&simulate_data(&config).unwrap()).unwrap();
+        let alone = [r.m1 - ideal.m1, r.m2 - ideal.m2, r.g - ideal.g];
+        for i in 0..3 {
+            assert!(
+                (e.bias[i] - alone[i]).abs() < 0.25 * se[i],
+                "{} on constant {i}: {} vs {}",
+                e.key,
+                e.bias[i],
+                alone[i]
+            );
+        }
+    }
+    // I2 is the cause of m1 < 0: it biases m2 up (through u2 only) and m1 down.
+    let i2 = &x.effects[0];
+    assert_eq!(i2.key, "I2");
+    assert!(i2.bias[1] > 0.5 * x.error[1] && -i2.bias[1] < report.m1 + 0.0);
+    assert!(i2.m2_single_bias[0] > 2.0 && i2.m2_single_bias[1] == 0.0);
+    let verdict = &report.explanation_verdict;
+    assert!(verdict.contains("The largest error of $m_2$ comes from the rotational inertia"));
+    assert!(verdict.contains("which is why it comes out negative"));
+    assert!(verdict.contains("within three standard errors"));
+    let table = bias_table(&report);
+    assert_eq!(table.lines().count(), 2 + 7 + 4, "{table}");
+}
+
+/// A file without a `# truth` line gets no explanation, only the sentence
+/// that says so, and the shipped file must not be mistaken for one.
+#[test]
+fn data_without_truth_are_not_explained() {
+    let d = shipped_data();
+    let bare = SpinbotData::new(
+        d.q().clone(),
+        d.qd().clone(),
+        d.qdd().clone(),
+        d.u().clone(),
+        None,
+    )
+    .unwrap();
+    let report = homework(&bare).unwrap();
+    assert!(report.explanation.is_none() && bias_table(&report).is_empty());
+    assert!(
+        report
+            .explanation_verdict
+            .contains("declares no ground truth")
+    );
+    assert!(report.extended.unwrap().truth_verdict.is_empty());
+    assert!(homework(&d).unwrap().explanation.is_some());
 }
 
 #[test]
@@ -305,33 +642,51 @@ fn truth_header_errors_and_round_trip() {
     );
 
     let cases = [
+        // A missing key is the line's problem: the column of its `#`.
         (
             "# truth m1=2 g=9.81",
+            3,
             "bad `# truth` header: `m2` is missing",
         ),
+        // Every other problem points at its pair.
         (
             "# truth m1=2 m2=1 g=9.81 mass=3",
-            "bad `# truth` header: unknown key `mass` (known: m1, m2, g, noise_q, noise_qd, noise_u)",
+            28,
+            "bad `# truth` header: unknown key `mass` (known: m1, m2, g, I2, b1, b2, b3, fc1, \
+             fc2, fc3, noise_q, noise_qd, noise_u)",
         ),
         (
             "# truth m1=2 m1=3 m2=1 g=9.81",
+            16,
             "bad `# truth` header: `m1` given twice",
         ),
         (
             "# truth m1=2 m2 g=9.81",
+            16,
             "bad `# truth` header: `m2` is not key=value",
         ),
         (
             "# truth m1=two m2=1 g=9.81",
+            11,
             "bad `# truth` header: m1: `two` is not a number",
         ),
+        (
+            "# truth m1=2 m2=1 g=9.81 I2=-0.2",
+            28,
+            "bad `# truth` header: `I2=-0.2`: I2 is an inertia and must be positive",
+        ),
+        (
+            "# truth m1=2 m2=1 g=9.81 fc2=-1",
+            28,
+            "bad `# truth` header: `fc2=-1`: fc2 is a friction torque and cannot be negative",
+        ),
     ];
-    for (header, message) in cases {
+    for (header, column, message) in cases {
         assert_eq!(
             SpinbotData::parse(&with(&format!("  {header}")), "t.txt")
                 .unwrap_err()
                 .to_string(),
-            format!("t.txt:2:3: {message}")
+            format!("t.txt:2:{column}: {message}")
         );
     }
     let twice = format!("# truth m1=2 m2=1 g=9.81\n# truth m1=2 m2=1 g=9.81\n{body}");

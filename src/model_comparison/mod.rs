@@ -29,7 +29,7 @@ use std::ops::Range;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use crate::model_learning::MeasuredVsPredicted;
+use crate::model_learning::{MeasuredVsPredicted, sign};
 use crate::spinbot_data::{SpinbotData, SpinbotParameters};
 
 /// Number of cross-validation folds: 5 blocks of 20 samples (40 ms) for the
@@ -200,17 +200,6 @@ fn linear_rows(model: InverseModel, q: [f64; 3], qd: [f64; 3], qdd: [f64; 3]) ->
             rows
         }
         InverseModel::GaussianProcess => unreachable!("the GP has no linear features"),
-    }
-}
-
-/// `sign(x)`, 0 at 0 (NumPy's `sign`): the direction Coulomb friction opposes.
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 

@@ -114,6 +114,10 @@ fn model_learning(out: &mut Outputs, data: &SpinbotData, path: &Path) -> Result<
         "spinbot-theta.md",
         rlbook::model_learning::theta_table(&report).into_bytes(),
     );
+    out.file(
+        "spinbot-bias.md",
+        rlbook::model_learning::bias_table(&report).into_bytes(),
+    );
     out.result("spinbot", &report)?;
     out.section("spinbot")
         .insert("data_file".into(), path.display().to_string().into());
