@@ -86,8 +86,11 @@ enum Bound {
     NonNegative,
 }
 
+/// Number of `# truth` keys.
+const TRUTH_KEY_COUNT: usize = 13;
+
 /// The `# truth` keys in header order, what each is (for error messages) and its bound.
-const TRUTH_KEYS: [(&str, &str, Bound); 13] = [
+const TRUTH_KEYS: [(&str, &str, Bound); TRUTH_KEY_COUNT] = [
     ("m1", "a mass", Bound::Positive),
     ("m2", "a mass", Bound::Positive),
     ("g", "gravity", Bound::Positive),
@@ -117,8 +120,24 @@ impl Truth {
         }
     }
 
+    /// The value of a `# truth` key (`m1`, `I2`, `fc3`, …); `None` when the
+    /// file does not declare it or the key does not exist.
+    pub fn value(&self, key: &str) -> Option<f64> {
+        let slot = TRUTH_KEYS.iter().position(|k| k.0 == key)?;
+        self.values()[slot]
+    }
+
+    /// The first value no robot can have (the bounds [`SpinbotData::parse`]
+    /// checks), as `key=value: reason`; `None` when every value is physical.
+    pub fn problem(&self) -> Option<String> {
+        self.values().iter().enumerate().find_map(|(slot, value)| {
+            let value = (*value)?;
+            out_of_bounds(slot, value).map(|why| format!("{}={value}: {why}", TRUTH_KEYS[slot].0))
+        })
+    }
+
     /// The values in [`TRUTH_KEYS`] order.
-    fn values(&self) -> [Option<f64>; 13] {
+    fn values(&self) -> [Option<f64>; TRUTH_KEY_COUNT] {
         let p = &self.parameters;
         let [b1, b2, b3] = self.viscous;
         let [c1, c2, c3] = self.coulomb;
@@ -590,11 +609,25 @@ fn truth_pairs(comment: &str) -> Option<&str> {
     (rest.is_empty() || rest.starts_with(char::is_whitespace)).then_some(rest)
 }
 
+/// Why `value` cannot be that of the key in `slot` of [`TRUTH_KEYS`], if it cannot.
+fn out_of_bounds(slot: usize, value: f64) -> Option<String> {
+    let (key, what, bound) = TRUTH_KEYS[slot];
+    match bound {
+        Bound::Positive if value.is_nan() || value <= 0.0 => {
+            Some(format!("{key} is {what} and must be positive"))
+        }
+        Bound::NonNegative if value.is_nan() || value < 0.0 => {
+            Some(format!("{key} is {what} and cannot be negative"))
+        }
+        _ => None,
+    }
+}
+
 /// Parses the `key=value` pairs of a `# truth` line. An error carries the
 /// 1-based column within `pairs` of the offending pair (`None`: the line as a
 /// whole, e.g. a missing key) and the reason.
 fn parse_truth(pairs: &str) -> Result<Truth, (Option<usize>, String)> {
-    let mut values: [Option<f64>; 13] = [None; 13];
+    let mut values = [None; TRUTH_KEY_COUNT];
     for token in tokens(pairs) {
         let pair = token.text;
         let at = |reason: String| (Some(token.column), reason);
@@ -613,19 +646,8 @@ fn parse_truth(pairs: &str) -> Result<Truth, (Option<usize>, String)> {
             return Err(at(format!("`{key}` given twice")));
         }
         let number = parse_number(value).map_err(|e| at(format!("{key}: {e}")))?;
-        let (_, what, bound) = TRUTH_KEYS[slot];
-        match bound {
-            Bound::Positive if number <= 0.0 => {
-                return Err(at(format!(
-                    "`{pair}`: {key} is {what} and must be positive"
-                )));
-            }
-            Bound::NonNegative if number < 0.0 => {
-                return Err(at(format!(
-                    "`{pair}`: {key} is {what} and cannot be negative"
-                )));
-            }
-            _ => {}
+        if let Some(problem) = out_of_bounds(slot, number) {
+            return Err(at(format!("`{pair}`: {problem}")));
         }
         values[slot] = Some(number);
     }
@@ -787,6 +809,17 @@ mod tests {
         assert_eq!(truth.viscous, [Some(0.0), None, None]);
         assert_eq!(truth.coulomb, [None, Some(0.0), None]);
         assert_eq!((truth.inertia2, truth.noise_q), (None, Some(0.0)));
+        assert_eq!((truth.value("fc2"), truth.value("I2")), (Some(0.0), None));
+        assert_eq!((truth.value("m2"), truth.value("mass")), (Some(1.0), None));
+        assert_eq!(truth.problem(), None);
+        let negative = Truth {
+            coulomb: [None, None, Some(-1.5)],
+            ..truth
+        };
+        assert_eq!(
+            negative.problem().as_deref(),
+            Some("fc3=-1.5: fc3 is a friction force and cannot be negative")
+        );
     }
 
     #[test]

@@ -331,8 +331,8 @@ fn rk4_step(p: &SpinbotParameters, e: &Unmodelled, [q, qd]: State, u: [f64; 3], 
 pub enum SimError {
     /// `samples` or `substeps` is zero.
     NothingToSimulate,
-    /// A constant no robot can have (a mass, gravity or the Coulomb band not
-    /// positive; an inertia, friction or noise negative).
+    /// A constant no robot can have (a mass, gravity, the inertia or the
+    /// Coulomb band not positive; friction or noise negative).
     Unphysical {
         /// Which constant, with its value.
         problem: String,
@@ -380,26 +380,14 @@ impl SimConfig {
         }
     }
 
-    /// The first constant that no robot can have, as `name = value`.
+    /// The first constant that no robot can have: one its `# truth` header
+    /// could not declare, or a Coulomb band that is not positive.
     fn unphysical(&self) -> Option<String> {
-        let (p, e, noise) = (&self.parameters, &self.unmodelled, &self.noise);
-        let positive = [("m1", p.m1), ("m2", p.m2), ("g", p.g)]
-            .into_iter()
-            .chain([("coulomb_velocity", e.coulomb_velocity)])
-            .find(|(_, v)| v.is_nan() || *v <= 0.0);
-        let non_negative = [("I2", e.inertia2)]
-            .into_iter()
-            .chain(["b1", "b2", "b3"].into_iter().zip(e.viscous))
-            .chain(["fc1", "fc2", "fc3"].into_iter().zip(e.coulomb))
-            .chain([
-                ("noise_q", noise.q),
-                ("noise_qd", noise.qd),
-                ("noise_u", noise.u),
-            ])
-            .find(|(_, v)| v.is_nan() || *v < 0.0);
-        positive
-            .map(|(name, v)| format!("{name} = {v} must be positive"))
-            .or_else(|| non_negative.map(|(name, v)| format!("{name} = {v} cannot be negative")))
+        let v_c = self.unmodelled.coulomb_velocity;
+        self.truth().problem().or_else(|| {
+            (v_c.is_nan() || v_c <= 0.0)
+                .then(|| format!("coulomb_velocity={v_c}: the Coulomb band must be positive"))
+        })
     }
 }
 
@@ -567,13 +555,14 @@ mod tests {
         negative.unmodelled.viscous[1] = -0.3;
         assert_eq!(
             simulate(&negative).unwrap_err().to_string(),
-            "cannot simulate this robot: b2 = -0.3 cannot be negative"
+            "cannot simulate this robot: b2=-0.3: b2 is a friction coefficient and cannot be \
+             negative"
         );
         let mut massless = SimConfig::default();
         massless.parameters.m2 = 0.0;
         assert_eq!(
             simulate(&massless).unwrap_err().to_string(),
-            "cannot simulate this robot: m2 = 0 must be positive"
+            "cannot simulate this robot: m2=0: m2 is a mass and must be positive"
         );
     }
 

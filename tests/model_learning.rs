@@ -430,6 +430,12 @@ fn homework_model_recovers_the_ideal_robot() {
             .explanation_verdict
             .contains("no effect beyond the homework's model")
     );
+    let e = report.extended.as_ref().unwrap();
+    assert!(
+        e.truth_verdict.contains("which this robot does not have"),
+        "{}",
+        e.truth_verdict
+    );
 }
 
 /// The explanation splits the homework model's errors exactly, and each

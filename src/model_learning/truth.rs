@@ -163,25 +163,14 @@ const EFFECTS: [(&str, usize, Kind, &str, &str, &str); 7] = [
 /// The units of u1, u2, u3.
 const FORCE_UNITS: [&str; 3] = ["N", "N m", "N"];
 
+/// The extended model's inertial parameters (the homework's θ and I2), in TeX.
+const INERTIAL_TEX: [&str; 4] = ["m_1 + m_2", "m_2", "(m_1 + m_2)\\,g", "I_2"];
+
 /// The feature that multiplies m2 in u2 and in u3, in TeX.
 const M2_FEATURES: [&str; 2] = [
     "2\\dot q_3\\dot q_2 q_3 + q_3^2\\ddot q_2",
     "\\ddot q_3 - q_3\\dot q_2^2",
 ];
-
-/// The declared value of an effect, `None` when the file does not declare it.
-fn declared(truth: &Truth, key: &str) -> Option<f64> {
-    match key {
-        "I2" => truth.inertia2,
-        "b1" => truth.viscous[0],
-        "b2" => truth.viscous[1],
-        "b3" => truth.viscous[2],
-        "fc1" => truth.coulomb[0],
-        "fc2" => truth.coulomb[1],
-        "fc3" => truth.coulomb[2],
-        _ => None,
-    }
-}
 
 /// The true parameters of the extended model ([`super::EXTENDED_NAMES`]);
 /// an effect the file does not declare is zero.
@@ -190,7 +179,7 @@ pub(super) fn extended_truth(truth: &Truth) -> [f64; EXTENDED_PARAMETERS] {
     let mut values = [0.0; EXTENDED_PARAMETERS];
     values[..3].copy_from_slice(theta.as_slice());
     for (slot, (key, ..)) in EFFECTS.iter().enumerate() {
-        values[3 + slot] = declared(truth, key).unwrap_or(0.0);
+        values[3 + slot] = truth.value(key).unwrap_or(0.0);
     }
     values
 }
@@ -226,7 +215,7 @@ pub(super) fn explain(
     let m2_features = [column(1), column(2)];
     let mut effects = Vec::new();
     for &(key, joint, kind, name, term, unit) in &EFFECTS {
-        let Some(value) = declared(truth, key) else {
+        let Some(value) = truth.value(key) else {
             continue;
         };
         let term_values: Vec<f64> = (0..n)
@@ -488,17 +477,36 @@ pub(super) fn check_extended(truth: &Truth, theta: &[f64], se: &[f64]) -> Extend
         .map(|(name, _)| *name)
         .collect();
     let verdict = if far.is_empty() {
-        format!(
+        // The inertial parameters (the homework's θ and I2) and the friction
+        // the robot has, with their worst relative errors.
+        let present: Vec<usize> = (0..values.len()).filter(|&i| values[i] != 0.0).collect();
+        let inertial: Vec<String> = present
+            .iter()
+            .filter(|&&i| i < INERTIAL_TEX.len())
+            .map(|&i| format!("${}$", INERTIAL_TEX[i]))
+            .collect();
+        let has_friction = present.iter().any(|&i| i >= INERTIAL_TEX.len());
+        let mut v = format!(
             "The data were simulated, so the extended model can be checked against the truth: \
              it recovers all {} parameters within {} standard errors of their true values, the \
-             inertial ones ($m_1 + m_2$, $m_2$, $(m_1 + m_2)\\,g$, $I_2$) within {} % and the \
-             friction within {} %. With the missing physics as features, least squares finds \
-             the robot's constants.",
+             inertial ones ({}) within {} %",
             values.len(),
             significant(worst_z.max(0.1), 2),
-            significant(100.0 * worst_relative(0..4), 2),
-            significant(100.0 * worst_relative(4..values.len()), 2),
-        )
+            and_list(&inertial),
+            significant(100.0 * worst_relative(0..INERTIAL_TEX.len()), 2),
+        );
+        v.push_str(&if has_friction {
+            format!(
+                " and the friction within {} %.",
+                significant(100.0 * worst_relative(INERTIAL_TEX.len()..values.len()), 2)
+            )
+        } else {
+            "; the friction terms, which this robot does not have, come out near zero.".to_owned()
+        });
+        v.push_str(
+            " With the missing physics as features, least squares finds the robot's constants.",
+        );
+        v
     } else {
         format!(
             "The data were simulated, so the extended model can be checked against the truth: \
