@@ -130,17 +130,43 @@ fn plausibility(s: &SpinbotReport) -> String {
     if !s.m2_consistent {
         problems.push("the $u_2$ and $u_3$ equations disagree on $m_2$".to_string());
     }
-    if problems.is_empty() {
+    let verdict = if problems.is_empty() {
         "The model is physically plausible: both masses are positive, the two equations that \
          carry $m_2$ agree on it, and $g$ matches Earth's gravity."
             .to_string()
     } else {
         format!(
-            "The model is not physically plausible: {}. The numbers fit the data but cannot be \
-             the robot's constants.",
+            "The model is not physically plausible: {}.",
             list(&problems)
         )
-    }
+    };
+    verdict + &truth_cause(s)
+}
+
+/// On data whose robot is known: the omitted effect that moves the masses
+/// most, and by how much.
+fn truth_cause(s: &SpinbotReport) -> String {
+    let Some(explanation) = &s.explanation else {
+        return String::new();
+    };
+    let Some(main) = explanation
+        .effects
+        .iter()
+        .max_by(|a, b| a.bias[1].abs().total_cmp(&b.bias[1].abs()))
+    else {
+        return String::new();
+    };
+    let signed = |x: f64| {
+        let sign = if x >= 0.0 { "+" } else { "" };
+        format!("{sign}{}", fixed(x, 2))
+    };
+    format!(
+        " The simulation's known robot traces this to {}, which alone moves $m_2$ by {} kg and \
+         $m_1$ by {} kg.",
+        main.name,
+        signed(main.bias[1]),
+        signed(main.bias[0])
+    )
 }
 
 fn accuracy(s: &SpinbotReport) -> String {
