@@ -5,7 +5,8 @@ use nalgebra::Vector2;
 use rlbook::dmp::{Dmp, DmpConfig, Rollout};
 use rlbook::imitation::single_demo;
 use rlbook::pendulum::{
-    ControlSettings, DoubleLink, Gains, PendulumError, State, energy_drift, homework, track,
+    ControlSettings, DoubleLink, Gains, PendulumError, REPORT_STEP, State, energy_drift, homework,
+    track,
 };
 
 /// A gentle reference the motors can follow, starting at rest: `q1 = −π + 0.2 (1 − cos(πt))`,
@@ -168,7 +169,17 @@ fn homework_report_is_consistent() {
     assert!(r.hanging_acceleration < 1e-12);
     assert!((3.5..4.7).contains(&r.energy.observed_order));
     assert!(r.energy.drift_at_sim_step < 1e-9);
-    assert_eq!(r.control.substeps, 20);
+    assert_eq!(
+        r.control.substeps,
+        (r.control.control_dt / REPORT_STEP).round() as usize
+    );
+    // The report's step moves the arm by far less than anything shown.
+    assert!(
+        r.step_check.max_position_difference < 1e-5,
+        "{:?}",
+        r.step_check
+    );
+    assert!(r.energy.drift_at_report_step < 1e-6);
     assert_eq!(
         r.n_limit_hit,
         r.variants.iter().filter(|v| v.limit_hit).count()
@@ -199,4 +210,44 @@ fn homework_report_is_consistent() {
         rows.windows(2)
             .all(|w| w[1].rmse_unlimited[1] < w[0].rmse_unlimited[1])
     );
+}
+
+#[test]
+fn slowed_variants_stay_within_the_limit_and_are_tracked() {
+    let r = homework(&single_demo()).unwrap();
+    assert_eq!(r.feasible.len(), r.variants.len());
+    let limit = DoubleLink::COURSE.torque_limit;
+    let plain = &r.feasible[0];
+    for (f, v) in r.feasible.iter().zip(&r.variants) {
+        assert_eq!(f.name, v.name);
+        if !f.feasible {
+            // Only gravity can make a path infeasible at every speed.
+            assert!(f.gravity_peak_torque[0] > limit[0] * 0.95, "{f:?}");
+            continue;
+        }
+        let tau = f.tau.unwrap();
+        // Slower than the homework ran it, and within the limits by simulation.
+        assert!(tau < v.tau, "{} at τ = {tau}", f.name);
+        assert!(f.peak_torque[0] <= limit[0] && f.peak_torque[1] <= limit[1]);
+        // The feed-forward profile predicts the simulated peak within 1 %.
+        for ((p, s), l) in f.predicted_peak_torque.iter().zip(f.peak_torque).zip(limit) {
+            assert!((p - s).abs() < 0.01 * l, "{}: {p} vs {s}", f.name);
+        }
+        // Gravity does not slow down: it stays below the peak.
+        assert!(f.gravity_peak_torque[0] <= f.peak_torque[0]);
+        assert!(f.rmse[0].max(f.rmse[1]) < 1e-3, "{f:?}");
+        // Long enough to finish: the arm has settled at the goal before the end.
+        assert!(f.settle_time.iter().all(|s| *s < f.horizon), "{f:?}");
+        let expected = v.tau / tau;
+        assert!((f.slowdown.unwrap() - expected).abs() < 1e-12);
+        let dt = r.control.control_dt;
+        assert!((f.horizon - f.horizon_samples as f64 * dt).abs() < 1e-9);
+        assert!(f.horizon >= r.n_samples as f64 * dt / tau);
+    }
+    // The τ variants replay the plain path: same feasible τ.
+    for f in &r.feasible[3..] {
+        assert_eq!(f.path_of, "plain");
+        assert_eq!(f.tau, plain.tau);
+    }
+    assert!(r.feasible_series.is_some() == plain.feasible);
 }

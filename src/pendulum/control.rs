@@ -44,16 +44,31 @@ pub struct ControlSettings {
 
 impl ControlSettings {
     /// The settings of the report: `ω = 20` rad/s (`K_P = 400`, `K_D = 40`),
-    /// RK4 at 1e-4 s, torques clipped to ±20 N m.
+    /// RK4 at [`REPORT_STEP`], torques clipped to ±20 N m.
     pub const REPORT: Self = Self {
         gains: Gains {
             kp: 400.0,
             kd: 40.0,
         },
-        sim_step: DoubleLink::STEP,
+        sim_step: REPORT_STEP,
         limit_torque: true,
     };
+
+    /// [`ControlSettings::REPORT`] at the environment's own step
+    /// [`DoubleLink::STEP`], the reference the report's step is measured against.
+    pub const REFERENCE: Self = Self {
+        sim_step: DoubleLink::STEP,
+        ..Self::REPORT
+    };
 }
+
+/// Integration step of the report's simulations, s: the DMP's 2 ms control
+/// period, twenty times the environment's 1e-4 s. The torque is held
+/// over each control period, so within it the dynamics are smooth and RK4's
+/// error is `O(h⁴)`: the report measures how far the plain variant's arm
+/// moves from its path at 1e-4 s (`pendulum.step_check`), and the test
+/// suite bounds it.
+pub const REPORT_STEP: f64 = 2e-3;
 
 /// What happened during one tracking run; sample `k` is at `t[k]`.
 #[derive(Debug, Clone, PartialEq)]

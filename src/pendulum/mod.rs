@@ -17,14 +17,18 @@
 
 pub mod anim;
 pub mod control;
+pub mod feasible;
 mod report;
 
 use std::fmt;
 
 use nalgebra::{Matrix2, Vector2};
 
-pub use control::{ControlSettings, Gains, Tracking, track};
-pub use report::{PendulumReport, VARIANTS, VariantReport, VariantSeries, energy_drift, homework};
+pub use control::{ControlSettings, Gains, REPORT_STEP, Tracking, track};
+pub use report::{
+    FeasibleRun, FeasibleSeries, PendulumReport, StepCheck, VARIANTS, VariantReport, VariantSeries,
+    energy_drift, feasible_table, homework,
+};
 
 /// Everything that can be wrong with the input of this module.
 #[derive(Debug, Clone, PartialEq)]
@@ -236,14 +240,49 @@ impl DoubleLink {
             .ok_or(PendulumError::SingularMassMatrix)
     }
 
-    /// [`DoubleLink::acceleration`] on plain arrays, for the integrator.
+    /// [`DoubleLink::acceleration`] on plain arrays, for the integrator: the
+    /// same equations with each sine and cosine evaluated once and the 2 × 2
+    /// system `M q̈ = b` solved by its closed-form Cholesky factor
+    /// `M = L Lᵀ`, `L = [[a, 0], [c, d]]`, `a = √M11`, `c = M12 / a`,
+    /// `d = √(M22 − c²)` (the integrator calls it four times per step, so it
+    /// avoids the general matrix code).
     fn qdd(&self, q: [f64; 2], qd: [f64; 2], tau: [f64; 2]) -> Result<[f64; 2], PendulumError> {
-        let state = State {
-            q: Vector2::from(q),
-            qd: Vector2::from(qd),
-        };
-        let a = self.acceleration(&state, &Vector2::from(tau))?;
-        Ok([a[0], a[1]])
+        let ([m1, m2], [l1, _], [lc1, lc2], [i1, i2], g) = (
+            self.mass,
+            self.length,
+            self.com(),
+            self.inertia,
+            self.gravity,
+        );
+        let (s2, c2) = q[1].sin_cos();
+        let s1 = q[0].sin();
+        let s12 = (q[0] + q[1]).sin();
+        let m22 = m2 * lc2 * lc2 + i2;
+        let m12 = m22 + m2 * l1 * lc2 * c2;
+        let m11 = m1 * lc1 * lc1 + i1 + m2 * (l1 * l1 + 2.0 * l1 * lc2 * c2) + m22;
+        // C q̇ with h = −m2 l1 lc2 sin q2 (see `coriolis_matrix`).
+        let h = -m2 * l1 * lc2 * s2;
+        let cqd = [
+            h * qd[1] * qd[0] + h * (qd[0] + qd[1]) * qd[1],
+            -h * qd[0] * qd[0],
+        ];
+        let g2 = -g * m2 * lc2 * s12;
+        let grav = [-g * (m1 * lc1 + m2 * l1) * s1 + g2, g2];
+        let b: [f64; 2] =
+            std::array::from_fn(|j| tau[j] - cqd[j] - grav[j] - self.friction[j] * qd[j]);
+        let a = m11.sqrt();
+        let c = m12 / a;
+        let d = (m22 - c * c).sqrt();
+        // Forward substitution L y = b, then back substitution Lᵀ q̈ = y.
+        let y0 = b[0] / a;
+        let y1 = (b[1] - c * y0) / d;
+        let qdd1 = y1 / d;
+        let qdd0 = (y0 - c * qdd1) / a;
+        if qdd0.is_finite() && qdd1.is_finite() && m11 > 0.0 && m22 - c * c > 0.0 {
+            Ok([qdd0, qdd1])
+        } else {
+            Err(PendulumError::SingularMassMatrix)
+        }
     }
 
     /// Inverse dynamics: `τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + F q̇`.
@@ -374,6 +413,24 @@ mod tests {
         let tau = arm.inverse_dynamics(&s, &qdd);
         assert!((arm.acceleration(&s, &tau).unwrap() - qdd).amax() < 1e-12);
         assert_eq!(s.to_course(), [0.5, -1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn the_integrators_closed_form_agrees_with_the_matrix_equations() {
+        let arm = DoubleLink::COURSE;
+        let mut rng = crate::numpy::RandomState::new(4);
+        for _ in 0..100 {
+            let mut z = || 3.0 * rng.standard_normal();
+            let (q, qd, tau) = ([z(), z()], [z(), z()], [z(), z()]);
+            let fast = arm.qdd(q, qd, tau).unwrap();
+            let state = State {
+                q: Vector2::from(q),
+                qd: Vector2::from(qd),
+            };
+            let slow = arm.acceleration(&state, &Vector2::from(tau)).unwrap();
+            let scale = 1.0 + slow.amax();
+            assert!((Vector2::from(fast) - slow).amax() < 1e-12 * scale);
+        }
     }
 
     #[test]

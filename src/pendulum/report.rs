@@ -11,6 +11,7 @@ use nalgebra::Vector2;
 use serde::Serialize;
 
 use super::control::{ControlSettings, Gains, Tracking, track};
+use super::feasible::{SETTLE_SECONDS, TorqueProfile, feasible_tau};
 use super::{DoubleLink, PendulumError, State};
 use crate::dmp::{Dmp, DmpConfig, GOAL_VARIANTS, TAU_VARIANTS};
 use crate::imitation::Demonstration;
@@ -45,6 +46,18 @@ pub struct PendulumReport {
     pub gain_study: Vec<GainStudyRow>,
     /// Sentence on the gain study, chosen from its numbers.
     pub gain_verdict: String,
+    /// The report's integration step against the environment's.
+    pub step_check: StepCheck,
+    /// Per variant, the slowest-needed `τ` at which the arm follows it
+    /// within the torque limits, verified by simulation.
+    pub feasible: Vec<FeasibleRun>,
+    /// Sentence on the feasible scalings, chosen from their numbers.
+    pub feasible_verdict: String,
+    /// Time simulated after each slowed horizon `T/τ`, s ([`SETTLE_SECONDS`]).
+    pub feasible_settle_seconds: f64,
+    /// The time series of the plain variant's feasible run (the figure's
+    /// data; long, so kept out of `results.json`).
+    pub feasible_series: Option<FeasibleSeries>,
     /// One entry per variant, in the order of [`VARIANTS`].
     pub variants: Vec<VariantReport>,
     /// The time series of each variant, in the same order (kept out of
@@ -108,6 +121,83 @@ pub struct EnergyCheck {
     pub observed_order: f64,
     /// Drift at the environment's step 1e-4 s, J.
     pub drift_at_sim_step: f64,
+    /// Drift at the report's step ([`super::REPORT_STEP`]), J.
+    pub drift_at_report_step: f64,
+}
+
+/// How far the report's integration step moves the arm from the
+/// environment's: the plain variant under the torque limit, simulated at both.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepCheck {
+    /// The environment's step, s.
+    pub reference_step: f64,
+    /// The report's step, s.
+    pub step: f64,
+    /// How many times fewer steps the report takes.
+    pub speedup: f64,
+    /// `max_k |q_k(step) − q_k(reference)|` over both joints, rad.
+    pub max_position_difference: f64,
+    /// The same for the applied torque, N m.
+    pub max_torque_difference: f64,
+    /// Difference of the tracking RMSE of the worse joint, rad.
+    pub rmse_difference: f64,
+}
+
+/// One DMP variant slowed down until the arm can follow it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FeasibleRun {
+    /// The variant's name ([`VARIANTS`]).
+    pub name: String,
+    /// Its legend text.
+    pub label: String,
+    /// Its own `τ` in the homework.
+    pub variant_tau: f64,
+    /// Whether any `τ` makes it feasible (false: gravity alone exceeds the limit).
+    pub feasible: bool,
+    /// The largest `τ` at which it stays within the limits (verified by
+    /// simulation), or null.
+    pub tau: Option<f64>,
+    /// `variant_tau / tau`: how many times slower than the homework runs it.
+    pub slowdown: Option<f64>,
+    /// Rollout horizon, s: `T / τ` plus [`SETTLE_SECONDS`].
+    pub horizon: f64,
+    /// Rollout samples.
+    pub horizon_samples: usize,
+    /// The feed-forward profile's peak per joint at `tau`, N m.
+    pub predicted_peak_torque: [f64; 2],
+    /// Peak torque per joint of the unlimited computed-torque run at `tau`, N m.
+    pub peak_torque: [f64; 2],
+    /// Peak torque per joint at `τ = 1` from the profile (what the demonstration's speed needs), N m.
+    pub peak_torque_at_unit_tau: [f64; 2],
+    /// The gravity part's peak per joint, N m (does not fall with `τ`).
+    pub gravity_peak_torque: [f64; 2],
+    /// Tracking RMSE per joint at `tau`, rad (the limit never acts: the
+    /// unlimited run stays within it, so it is the limited run too).
+    pub rmse: [f64; 2],
+    /// Per joint, seconds after which the arm stays within 1 % of the
+    /// start-to-goal distance of the goal ([`crate::dmp::settle_time`]);
+    /// NaN (null) if it has not settled by the end of the horizon.
+    pub settle_time: [f64; 2],
+    /// Simulations run to verify `tau` (each after the first took the
+    /// previous run's overshoot off the limit).
+    pub verification_runs: usize,
+    /// The variant whose path this is (`slow` and `fast` replay `plain`'s).
+    pub path_of: String,
+}
+
+/// The figure data of a feasible run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FeasibleSeries {
+    /// The variant's name.
+    pub name: String,
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Reference positions per joint, rad.
+    pub q_ref: Vec<Vec<f64>>,
+    /// Achieved positions per joint (limited run), rad.
+    pub q: Vec<Vec<f64>>,
+    /// Applied torques per joint (limited run), N m.
+    pub tau_applied: Vec<Vec<f64>>,
 }
 
 /// One row of the gain study (plain variant).
@@ -223,6 +313,7 @@ fn energy_check(arm: &DoubleLink) -> Result<EnergyCheck, PendulumError> {
         coarse_drift,
         observed_order: (coarse_drift[0] / coarse_drift[1]).log2(),
         drift_at_sim_step: energy_drift(arm, &s, DoubleLink::STEP, duration)?,
+        drift_at_report_step: energy_drift(arm, &s, super::REPORT_STEP, duration)?,
     })
 }
 
@@ -370,42 +461,351 @@ fn gain_verdict(rows: &[GainStudyRow]) -> String {
     format!("{head}{tail}")
 }
 
-/// Drives every DMP variant of Problem 2.2 c–e on the simulated arm.
+/// Fastest `τ` the feasibility search tries: the homework's fastest variant.
+const FEASIBLE_TAU_MAX: f64 = TAU_VARIANTS[1];
+
+/// Verification runs per path: a run whose torque overshoots the limit
+/// (the feedback's share, which the profile does not see) takes the
+/// overshoot off the limit and searches `τ` again.
+const MAX_VERIFICATION_RUNS: usize = 4;
+
+/// Largest of `|v|` over a run's samples, per joint.
+fn peak_per_joint(v: &[Vec<f64>]) -> [f64; 2] {
+    per_joint(|j| max_abs(&v[j]))
+}
+
+/// Keeps every `stride`-th sample of each series and the last one.
+fn every(v: &[f64], stride: usize) -> Vec<f64> {
+    let mut out: Vec<f64> = v.iter().step_by(stride).copied().collect();
+    if !(v.len() - 1).is_multiple_of(stride) {
+        out.extend(v.last());
+    }
+    out
+}
+
+/// Most samples a feasible run's figure series keeps: slowed runs last
+/// minutes, and the figure shows their shape, not each 2 ms sample.
+pub const FEASIBLE_FIGURE_SAMPLES: usize = 2000;
+
+/// The path of a goal (`None`: the demonstrated one), slowed until the arm
+/// follows it within the limits, and the run's series (thinned to at most
+/// [`FEASIBLE_FIGURE_SAMPLES`]; `None` if no `τ` is feasible).
+fn feasible_path(
+    arm: &DoubleLink,
+    trained: &Dmp,
+    goal: Option<[f64; 2]>,
+    n_steps: usize,
+    settings: &ControlSettings,
+) -> Result<(FeasibleRun, Option<FeasibleSeries>), PendulumError> {
+    let mut dmp = trained.with_tau(1.0)?;
+    if let Some(g) = goal {
+        dmp = dmp.with_goal(&g)?;
+    }
+    let dt = dmp.dt();
+    let unit = dmp.open_loop(n_steps)?;
+    let settle_samples = (SETTLE_SECONDS / dt).round() as usize;
+    let profile = TorqueProfile::of(arm, &unit);
+    let limit = arm.torque_limit;
+    let mut run = FeasibleRun {
+        name: String::new(),
+        label: String::new(),
+        variant_tau: 1.0,
+        feasible: false,
+        tau: None,
+        slowdown: None,
+        horizon: 0.0,
+        horizon_samples: 0,
+        predicted_peak_torque: [0.0; 2],
+        peak_torque: [0.0; 2],
+        peak_torque_at_unit_tau: profile.peak(1.0),
+        gravity_peak_torque: profile.peak(0.0),
+        rmse: [f64::NAN; 2],
+        settle_time: [f64::NAN; 2],
+        verification_runs: 0,
+        path_of: String::new(),
+    };
+    let mut allowed = limit;
+    for attempt in 1..=MAX_VERIFICATION_RUNS {
+        let Ok(tau) = feasible_tau(&profile, &allowed, FEASIBLE_TAU_MAX) else {
+            break;
+        };
+        let samples = (n_steps as f64 / tau).ceil() as usize + settle_samples;
+        let reference = dmp.with_tau(tau)?.open_loop(samples)?;
+        // Unlimited: if it never exceeds the limit, clipping would never
+        // act, so it is also the limited run.
+        let tracked = track(
+            arm,
+            &reference,
+            &ControlSettings {
+                limit_torque: false,
+                ..*settings
+            },
+        )?;
+        let peak = peak_per_joint(&tracked.tau_applied);
+        run.verification_runs = attempt;
+        run.peak_torque = peak;
+        run.predicted_peak_torque = profile.peak(tau);
+        if peak[0] > limit[0] || peak[1] > limit[1] {
+            for j in 0..2 {
+                allowed[j] -= (peak[j] - limit[j]).max(0.0);
+            }
+            continue;
+        }
+        let n = tracked.t.len();
+        run.feasible = true;
+        run.tau = Some(tau);
+        run.horizon = samples as f64 * dt;
+        run.horizon_samples = samples;
+        run.rmse = rmse(&tracked);
+        run.settle_time = per_joint(|j| {
+            crate::dmp::settle_time(&tracked.t, &tracked.q[j], dmp.start()[j], dmp.goal()[j])
+                .unwrap_or(f64::NAN)
+        });
+        let stride = n.div_ceil(FEASIBLE_FIGURE_SAMPLES);
+        let thin = |v: &[Vec<f64>]| v.iter().map(|x| every(x, stride)).collect();
+        let series = FeasibleSeries {
+            name: String::new(),
+            t: every(&tracked.t, stride),
+            q_ref: thin(&tracked.q_ref),
+            q: thin(&tracked.q),
+            tau_applied: thin(&tracked.tau_applied),
+        };
+        return Ok((run, Some(series)));
+    }
+    Ok((run, None))
+}
+
+/// The feasible run of every variant: the goal variants' paths are slowed
+/// on their own; `slow` and `fast` replay the plain path, so they share its
+/// run and differ only in how much slower than their own `τ` it is.
+fn feasible_runs(
+    variants: &[VariantReport],
+    paths: Vec<(Option<[f64; 2]>, FeasibleRun, Option<FeasibleSeries>)>,
+) -> (Vec<FeasibleRun>, Option<FeasibleSeries>) {
+    let mut plain_series = None;
+    let runs = VARIANTS
+        .iter()
+        .zip(variants)
+        .map(|(&(name, goal, tau), v)| {
+            let (path_name, run, series) = paths
+                .iter()
+                .find(|(g, _, _)| *g == goal)
+                .map(|(g, r, s)| {
+                    let owner = VARIANTS
+                        .iter()
+                        .find(|(_, vg, vt)| vg == g && *vt == 1.0)
+                        .map_or(name, |o| o.0);
+                    (owner, r, s)
+                })
+                .expect("every goal has a path");
+            if name == VARIANTS[0].0 {
+                plain_series = series.as_ref().map(|s| FeasibleSeries {
+                    name: name.to_string(),
+                    ..s.clone()
+                });
+            }
+            FeasibleRun {
+                name: name.to_string(),
+                label: v.label.clone(),
+                variant_tau: tau,
+                slowdown: run.tau.map(|t| tau / t),
+                path_of: path_name.to_string(),
+                ..run.clone()
+            }
+        })
+        .collect();
+    (runs, plain_series)
+}
+
+fn feasible_verdict(runs: &[FeasibleRun], limit: f64) -> String {
+    let own: Vec<&FeasibleRun> = runs.iter().filter(|r| r.path_of == r.name).collect();
+    let failed: Vec<&str> = own
+        .iter()
+        .filter(|r| !r.feasible)
+        .map(|r| r.label.as_str())
+        .collect();
+    let ok: Vec<&FeasibleRun> = own.iter().copied().filter(|r| r.feasible).collect();
+    let mut s = String::new();
+    if !ok.is_empty() {
+        let taus: Vec<f64> = ok.iter().filter_map(|r| r.tau).collect();
+        let (lo, hi) = (
+            taus.iter().copied().fold(f64::INFINITY, f64::min),
+            taus.iter().copied().fold(0.0, f64::max),
+        );
+        let need = ok
+            .iter()
+            .map(|r| r.peak_torque_at_unit_tau[0].max(r.peak_torque_at_unit_tau[1]))
+            .fold(0.0, f64::max);
+        let gravity = ok
+            .iter()
+            .map(|r| r.gravity_peak_torque[0].max(r.gravity_peak_torque[1]))
+            .fold(0.0, f64::max);
+        let worst_rmse = ok
+            .iter()
+            .map(|r| r.rmse[0].max(r.rmse[1]))
+            .fold(0.0, f64::max);
+        let range = if hi - lo < 0.005 {
+            format!("$\\tau$ = {lo:.3}")
+        } else {
+            format!("$\\tau$ between {lo:.3} and {hi:.3}")
+        };
+        s.push_str(&format!(
+            "Slowed to {range}, {} the simulated arm: at the demonstration's speed the path \
+             needs up to {need:.0} N m, and since inertial and Coriolis torques fall with \
+             $\\tau^2$ they fit the ±{limit:.0} N m beside gravity, which does not fall and \
+             takes up to {gravity:.1} N m of it. Under the limit the arm then tracks each of \
+             them within {} rad RMSE.",
+            if ok.len() == 1 {
+                format!("the {} path can be followed by", ok[0].label)
+            } else {
+                format!("all {} paths can be followed by", ok.len())
+            },
+            Sci(worst_rmse, 1)
+        ));
+    }
+    if !failed.is_empty() {
+        s.push_str(&format!(
+            " No slowing makes {} feasible: gravity alone along the path exceeds the limit.",
+            failed.join(" or ")
+        ));
+    }
+    let tau_variants: Vec<String> = runs
+        .iter()
+        .filter(|r| r.path_of != r.name)
+        .filter_map(|r| {
+            r.slowdown.map(|f| {
+                format!(
+                    "$\\tau$ = {} would have to run {} times slower",
+                    r.variant_tau,
+                    if f < 10.0 {
+                        format!("{f:.1}")
+                    } else {
+                        format!("{f:.0}")
+                    }
+                )
+            })
+        })
+        .collect();
+    if !tau_variants.is_empty() {
+        s.push_str(&format!(
+            " The homework's {}.",
+            tau_variants.join(" and the homework's ")
+        ));
+    }
+    s.trim_start().to_string()
+}
+
+/// Resumes a panic of a worker thread in the caller (a panic is a bug, not
+/// an input error: the stage reports it with its message).
+fn joined<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+}
+
+/// How far the report's step moves the plain variant's limited run from the
+/// environment's step.
+fn step_check(
+    arm: &DoubleLink,
+    reference: &crate::dmp::Rollout,
+    coarse: &Tracking,
+) -> Result<StepCheck, PendulumError> {
+    let fine = track(arm, reference, &ControlSettings::REFERENCE)?;
+    let max_diff = |a: &[Vec<f64>], b: &[Vec<f64>]| {
+        a.iter()
+            .zip(b)
+            .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()))
+            .fold(0.0, f64::max)
+    };
+    let worst = |r: [f64; 2]| r[0].max(r[1]);
+    Ok(StepCheck {
+        reference_step: ControlSettings::REFERENCE.sim_step,
+        step: ControlSettings::REPORT.sim_step,
+        speedup: ControlSettings::REPORT.sim_step / ControlSettings::REFERENCE.sim_step,
+        max_position_difference: max_diff(&coarse.q, &fine.q),
+        max_torque_difference: max_diff(&coarse.tau_applied, &fine.tau_applied),
+        rmse_difference: (worst(rmse(coarse)) - worst(rmse(&fine))).abs(),
+    })
+}
+
+/// Drives every DMP variant of Problem 2.2 c–e on the simulated arm, and
+/// slows each down until the arm can follow it.
 ///
 /// `demo` is the single demonstration (`imitation::single_demo()`); the DMP
-/// is trained on it with the homework's configuration.
+/// is trained on it with the homework's configuration. The simulations are
+/// independent and run on their own threads.
 pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
     let arm = DoubleLink::COURSE;
     let settings = ControlSettings::REPORT;
     let trained = Dmp::imitate(demo, &DmpConfig::HOMEWORK)?;
     let n_steps = demo.t.len();
+    let plain_ref = trained.open_loop(n_steps)?;
+    let (arm, trained, plain_ref) = (&arm, &trained, &plain_ref);
 
-    let (variants, series): (Vec<_>, Vec<_>) = VARIANTS
-        .iter()
-        .map(|&v| variant(&arm, &trained, v, n_steps, &settings))
+    let (variant_runs, gain_study, path_runs, energy, step) = std::thread::scope(|scope| {
+        let variants: Vec<_> = VARIANTS
+            .iter()
+            .map(|&v| scope.spawn(move || variant(arm, trained, v, n_steps, &settings)))
+            .collect();
+        let gains: Vec<_> = GAIN_STUDY_OMEGAS
+            .iter()
+            .map(|&omega| {
+                scope.spawn(move || {
+                    let gains = Gains::critically_damped(omega);
+                    let run = |limit_torque| {
+                        let s = ControlSettings {
+                            gains,
+                            limit_torque,
+                            ..settings
+                        };
+                        track(arm, plain_ref, &s).map(|r| rmse(&r))
+                    };
+                    Ok(GainStudyRow {
+                        omega,
+                        rmse_unlimited: run(false)?,
+                        rmse_limited: run(true)?,
+                    })
+                })
+            })
+            .collect();
+        let goals: Vec<Option<[f64; 2]>> = VARIANTS
+            .iter()
+            .filter(|v| v.2 == 1.0)
+            .map(|v| v.1)
+            .collect();
+        let paths: Vec<_> = goals
+            .into_iter()
+            .map(|goal| {
+                scope.spawn(move || {
+                    feasible_path(arm, trained, goal, n_steps, &settings).map(|(r, s)| (goal, r, s))
+                })
+            })
+            .collect();
+        let energy = scope.spawn(|| energy_check(arm));
+        let step = scope.spawn(move || {
+            let coarse = track(arm, plain_ref, &settings)?;
+            step_check(arm, plain_ref, &coarse)
+        });
+        (
+            variants.into_iter().map(joined).collect::<Vec<_>>(),
+            gains
+                .into_iter()
+                .map(joined)
+                .collect::<Result<Vec<_>, PendulumError>>(),
+            paths.into_iter().map(joined).collect::<Vec<_>>(),
+            joined(energy),
+            joined(step),
+        )
+    });
+    let (variants, series): (Vec<_>, Vec<_>) = variant_runs
+        .into_iter()
         .collect::<Result<Vec<_>, _>>()?
         .into_iter()
         .unzip();
-    let plain_ref = trained.open_loop(n_steps)?;
-    let gain_study = GAIN_STUDY_OMEGAS
-        .iter()
-        .map(|&omega| {
-            let gains = Gains::critically_damped(omega);
-            let run = |limit_torque| {
-                let s = ControlSettings {
-                    gains,
-                    limit_torque,
-                    ..settings
-                };
-                track(&arm, &plain_ref, &s).map(|r| rmse(&r))
-            };
-            Ok(GainStudyRow {
-                omega,
-                rmse_unlimited: run(false)?,
-                rmse_limited: run(true)?,
-            })
-        })
-        .collect::<Result<Vec<_>, PendulumError>>()?;
+    let gain_study = gain_study?;
+    let paths = path_runs.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let (feasible, feasible_series) = feasible_runs(&variants, paths);
+    let arm = *arm;
+    let limit = arm.torque_limit[0].max(arm.torque_limit[1]);
+    let feasible_verdict = feasible_verdict(&feasible, limit);
 
     let hanging = arm.acceleration(&State::HANGING, &Vector2::zeros())?;
     let n_limit_hit = variants.iter().filter(|v| v.limit_hit).count();
@@ -452,16 +852,55 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
             integrator: "classical Runge–Kutta (RK4)".to_string(),
             order: 4,
         },
-        energy: energy_check(&arm)?,
+        energy: energy?,
         hanging_acceleration: hanging.amax(),
         gain_verdict: gain_verdict(&gain_study),
         gain_study,
+        step_check: step?,
+        feasible,
+        feasible_verdict,
+        feasible_settle_seconds: SETTLE_SECONDS,
+        feasible_series,
         n_limit_hit,
         n_tracked,
         verdict,
         n_samples: plain_ref.t.len(),
-        t: plain_ref.t,
+        t: plain_ref.t.clone(),
         variants,
         series,
     })
+}
+
+/// The feasible runs as a Markdown table (the stage writes it to
+/// `generated/pendulum-feasible.md`): per variant its `τ`, the feasible `τ`,
+/// how many times slower that is, the horizon, the peak torques and the
+/// tracking error under the limit.
+pub fn feasible_table(report: &PendulumReport) -> String {
+    let mut t = String::from(
+        "| variant | its $\\tau$ | feasible $\\tau$ | times slower | horizon [s] \
+         | peak torque $\\tau_1$, $\\tau_2$ [N m] | RMSE $q_1$, $q_2$ [rad] |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+    );
+    for r in &report.feasible {
+        let (tau, slower) = match (r.tau, r.slowdown) {
+            (Some(t), Some(s)) => (format!("{t:.3}"), format!("{s:.1}")),
+            _ => ("none".to_string(), "–".to_string()),
+        };
+        let path = if r.path_of == r.name {
+            String::new()
+        } else {
+            format!(" (path of {})", r.path_of)
+        };
+        t.push_str(&format!(
+            "| {}{path} | {} | {tau} | {slower} | {:.1} | {:.1}, {:.1} | {}, {} |\n",
+            r.label,
+            r.variant_tau,
+            r.horizon,
+            r.peak_torque[0],
+            r.peak_torque[1],
+            Sci(r.rmse[0], 1),
+            Sci(r.rmse[1], 1),
+        ));
+    }
+    t
 }

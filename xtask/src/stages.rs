@@ -338,6 +338,72 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
     .level(-limit, "−20 N m", Style::dashed(0));
     out.figure(&torques)?;
 
+    if let Some(f) = &report.feasible_series {
+        let run = report
+            .feasible
+            .iter()
+            .find(|r| r.name == f.name)
+            .context("the feasible series has a run")?;
+        let tau = run.tau.map_or("–".to_string(), |t| format!("{t:.3}"));
+        let mut fig = Figure::new(
+            "pendulum-feasible",
+            &format!(
+                "The {} slowed to τ = {tau}: the simulated arm (solid) and its DMP reference \
+                 (dashed), torques limited to ±{limit} N m",
+                run.label
+            ),
+            "t [s]",
+            "q [rad]",
+            f.t.clone(),
+        );
+        for (j, name) in ["q1", "q2"].iter().enumerate() {
+            let reference = format!("{name}_ref");
+            fig = fig
+                .data(&reference, f.q_ref[j].clone())
+                .draw(
+                    &reference,
+                    Some(&format!("{name} reference")),
+                    Style::dashed(j + 1),
+                )
+                .line(
+                    name,
+                    f.q[j].clone(),
+                    &format!("{name} arm"),
+                    Style::solid(j + 1),
+                );
+        }
+        out.figure(&fig)?;
+        let torques = Figure::new(
+            "pendulum-feasible-torques",
+            &format!(
+                "Applied torques of the {} at τ = {tau} and the limits",
+                run.label
+            ),
+            "t [s]",
+            "τ [N m]",
+            f.t.clone(),
+        )
+        .line(
+            "tau1",
+            f.tau_applied[0].clone(),
+            "τ1 (shoulder)",
+            Style::solid(1),
+        )
+        .line(
+            "tau2",
+            f.tau_applied[1].clone(),
+            "τ2 (elbow)",
+            Style::solid(2),
+        )
+        .level(limit, &format!("+{limit} N m"), Style::dashed(0))
+        .level(-limit, &format!("−{limit} N m"), Style::dashed(0));
+        out.figure(&torques)?;
+    }
+    out.file(
+        "pendulum-feasible.md",
+        rlbook::pendulum::feasible_table(&report).into_bytes(),
+    );
+
     let arm = DoubleLink::COURSE;
     let angles = |id: &str, title: &str, v: &rlbook::pendulum::VariantSeries| {
         Figure::new(id, title, "t [s]", "q [rad]", t.clone())
