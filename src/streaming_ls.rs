@@ -161,6 +161,12 @@ impl StreamingLeastSquares {
         &self.r
     }
 
+    /// The rotated right-hand side `c = (Qᵀ U)[..p]`, so that
+    /// `‖Φ θ − U‖² = ‖R θ − c‖² + RSS` for every θ.
+    pub fn c(&self) -> &DVector<f64> {
+        &self.c
+    }
+
     // ANCHOR: givens_update
     /// Adds the row `φᵀ θ ≈ u`.
     ///

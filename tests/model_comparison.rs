@@ -5,8 +5,8 @@
 
 use nalgebra::DMatrix;
 use rlbook::model_comparison::{
-    FOLDS, GaussianProcess, GpHyper, InverseModel, comparison_table, consistent_fit,
-    cross_validate, fit_forward, report,
+    FOLDS, GaussianProcess, GpHyper, InverseModel, TIE_TOLERANCE, comparison_table, consistent_fit,
+    cross_validate, fit_forward, random_folds, report,
 };
 use rlbook::spinbot_data::{SpinbotData, SpinbotParameters};
 use rlbook::spinbot_sim::{SimConfig, inverse_dynamics, simulate_data};
@@ -157,15 +157,12 @@ fn gaussian_process_interpolates_noise_free_training_data() {
     });
     for j in 0..3 {
         let y = &data.u()[j];
-        let gp = GaussianProcess::fit(
-            &x,
-            y,
-            GpHyper {
-                lengthscale: 1.0,
-                noise_ratio: 0.0,
-            },
-        )
-        .unwrap();
+        let hyper = |noise_variance| GpHyper {
+            lengthscales: vec![1.0; 9],
+            signal_variance: 1.0,
+            noise_variance,
+        };
+        let gp = GaussianProcess::fit(&x, y, hyper(1e-12), n).unwrap();
         let worst = (0..n)
             .map(|k| {
                 let row: Vec<f64> = x.row(k).iter().copied().collect();
@@ -178,15 +175,7 @@ fn gaussian_process_interpolates_noise_free_training_data() {
             j + 1
         );
         // With a large noise ratio it smooths instead: the check can fail.
-        let smooth = GaussianProcess::fit(
-            &x,
-            y,
-            GpHyper {
-                lengthscale: 1.0,
-                noise_ratio: 1.0,
-            },
-        )
-        .unwrap();
+        let smooth = GaussianProcess::fit(&x, y, hyper(1.0), n).unwrap();
         let row: Vec<f64> = x.row(0).iter().copied().collect();
         assert!((smooth.predict(&row) - y[0]).abs() > 1e-3 * spread(y));
     }
@@ -220,11 +209,15 @@ fn forward_model_recovers_the_simulated_constants() {
 fn report_lists_the_homework_model_first_and_judges_every_joint() {
     let data = simulate_data(&SimConfig::default()).unwrap();
     let r = report(&data).unwrap();
-    assert_eq!(r.models.len(), 5);
+    assert_eq!(r.models.len(), InverseModel::ALL.len());
     assert_eq!(r.models[0].model, InverseModel::Homework);
     let json = serde_json::to_value(&r.models).unwrap();
     assert_eq!(json[0]["name"], "homework model");
-    assert_eq!(json[4]["cv_rmse"].as_array().unwrap().len(), 3);
+    let semi = &json[5];
+    assert_eq!(semi["name"], "semi-parametric model");
+    assert_eq!(semi["cv_rmse"].as_array().unwrap().len(), 3);
+    assert_eq!(semi["cv_rmse_random"].as_array().unwrap().len(), 3);
+    assert!(!r.comparison.semi_parametric_verdict.is_empty());
     for j in 0..3 {
         let best = r.comparison.best[j];
         assert!(
@@ -241,11 +234,11 @@ fn report_lists_the_homework_model_first_and_judges_every_joint() {
         }
     }
     let table = comparison_table(&r);
-    assert_eq!(table.lines().count(), 2 + 5);
+    assert_eq!(table.lines().count(), 2 + InverseModel::ALL.len());
     assert_eq!(
         table.matches("**").count(),
-        2 * 3,
-        "one bold cell per joint"
+        2 * 6,
+        "one bold cell per joint and fold kind"
     );
     let rel = r.forward.truth_relative_error.unwrap();
     assert!(rel.iter().all(|e| e.abs() < 0.01), "{rel:?}");
@@ -270,4 +263,71 @@ fn on_the_course_file_friction_beats_the_homework_model_on_u2() {
     // The homework model's m1 is negative on these data, so the constraint binds.
     let fit = consistent_fit(&data).unwrap();
     assert!(fit.active[0] && fit.m1 == 0.0 && fit.m2 > 0.0 && fit.g > 0.0);
+}
+
+#[test]
+fn random_folds_partition_the_samples_and_are_not_blocks() {
+    let f = random_folds(103, FOLDS).unwrap();
+    let mut all: Vec<usize> = f.iter().flatten().copied().collect();
+    all.sort_unstable();
+    assert_eq!(all, (0..103).collect::<Vec<_>>());
+    // A shuffled fold is not one contiguous run of samples.
+    assert!(
+        f.iter()
+            .all(|fold| fold[fold.len() - 1] - fold[0] + 1 > fold.len())
+    );
+    assert_eq!(f, random_folds(103, FOLDS).unwrap(), "seeded");
+}
+
+#[test]
+fn on_data_of_the_homework_model_the_semi_parametric_model_adds_nothing_on_blocks() {
+    // Forces of exactly the homework's physics plus white noise: no
+    // systematic residual exists, so the GP on the friction model's residuals cannot improve the
+    // held-out blocks by more than the tie tolerance, and the verdict says why.
+    let p = SpinbotParameters {
+        m1: 2.0,
+        m2: 1.0,
+        g: 9.81,
+    };
+    let exact = exact_data(&p);
+    let mut rng = rlbook::numpy::RandomState::new(3);
+    let u: [Vec<f64>; 3] = std::array::from_fn(|j| {
+        exact.u()[j]
+            .iter()
+            .map(|v| v + 0.1 * rng.standard_normal())
+            .collect()
+    });
+    let data = SpinbotData::new(
+        exact.q().clone(),
+        exact.qd().clone(),
+        exact.qdd().clone(),
+        u,
+        None,
+    )
+    .unwrap();
+    let r = report(&data).unwrap();
+    let semi = &r.models[5];
+    let best_parametric = |j: usize| {
+        r.models
+            .iter()
+            .filter(|m| m.model.is_parametric())
+            .map(|m| m.cv_rmse[j])
+            .fold(f64::INFINITY, f64::min)
+    };
+    for j in 0..3 {
+        assert!(
+            semi.cv_rmse[j] > best_parametric(j) / (1.0 + TIE_TOLERANCE),
+            "u{}: {} vs {}",
+            j + 1,
+            semi.cv_rmse[j],
+            best_parametric(j)
+        );
+    }
+    assert!(
+        r.comparison
+            .semi_parametric_verdict
+            .contains("does not beat every parametric model"),
+        "{}",
+        r.comparison.semi_parametric_verdict
+    );
 }

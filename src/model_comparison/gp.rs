@@ -1,52 +1,328 @@
-//! Gaussian-process regression with an RBF kernel, its hyper-parameters
-//! chosen by marginal likelihood: the model of the comparison that knows no
-//! physics.
+//! Gaussian-process regression with an ARD squared-exponential kernel, its
+//! hyper-parameters fitted by maximizing the log marginal likelihood with
+//! L-BFGS (`argmin`) on analytic gradients: the comparison's model that
+//! knows no physics, and the residual part of the semi-parametric model.
+//!
+//! The cost is bounded whatever the number of samples `n`: the
+//! hyper-parameters are fitted on a subset of at most [`GP_HYPER_SUBSET`]
+//! samples and the posterior is conditioned on at most [`GP_SUBSET`]
+//! (subsets of data, evenly spaced along the samples' order, which is the
+//! trajectory's time). Below those sizes the GP is exact.
+
+use std::cell::RefCell;
+
+use argmin::core::{CostFunction, Executor, Gradient, State};
+use argmin::solver::linesearch::MoreThuenteLineSearch;
+use argmin::solver::quasinewton::LBFGS;
 
 use super::*;
 
-/// Hyper-parameters of a Gaussian process on standardized inputs and targets.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct GpHyper {
-    /// RBF lengthscale ℓ, in standard deviations of the inputs.
-    pub lengthscale: f64,
-    /// Noise-to-signal variance ratio `r = σ_n² / σ_f²`.
-    pub noise_ratio: f64,
-}
-
-/// Added to the diagonal of the unit-variance Gram matrix before Cholesky.
+/// Most training samples the posterior is conditioned on (a subset of data).
 ///
-/// The RBF Gram matrix of 80 nearby points has eigenvalues down to rounding
-/// (1e-16): without a floor, Cholesky fails or amplifies rounding. 1e-10 of
-/// the signal variance is far below the smallest noise ratio on the grid
-/// (1e-8) and changes an interpolant only at the 1e-10 level.
-pub const GP_JITTER: f64 = 1e-10;
+/// At 500 Hz neighbouring samples are nearly the same state, so a subset
+/// spaced evenly along the trajectory keeps its coverage of the state space
+/// and loses little; an exact GP on all `n` samples would cost `O(n³)`. 400
+/// samples are 0.8 s of the 500 Hz log, four times the homework's 100, and
+/// one Cholesky factorization of their Gram matrix costs about 2 · 10⁷ flops.
+pub const GP_SUBSET: usize = 400;
 
-/// Lengthscales tried by [`GaussianProcess::fit_by_marginal_likelihood`]:
-/// `2^i` for i = −1..=8, 0.5 to 256 standard deviations. Nine standardized
-/// inputs put typical pairs about √18 ≈ 4 apart, so the grid spans "each
-/// sample on its own" to "almost a quadratic polynomial".
-pub fn lengthscale_grid() -> Vec<f64> {
-    (-1..=8).map(|i| 2f64.powi(i)).collect()
+/// Most samples the marginal likelihood is maximized on (a subset of the
+/// conditioning subset). Each L-BFGS iteration costs `O(s³)` for `s` samples
+/// (a Cholesky factorization and the inverse the gradient needs), and the
+/// report fits 66 of them (two GP models, three joints, eleven fits each);
+/// 40 samples, every second sample of a homework-sized fold, keep that
+/// within a few hundredths of a second. At 500 Hz a sample adds little to
+/// its neighbour's information about the lengthscales.
+pub const GP_HYPER_SUBSET: usize = 40;
+
+/// L-BFGS iterations per hyper-parameter fit: the optimizer stops earlier
+/// when the gradient or the change of the cost is below its tolerance.
+pub const GP_MAX_ITERATIONS: u64 = 25;
+
+/// L-BFGS stops when the gradient of `−log p / n` is below this norm...
+const GRADIENT_TOLERANCE: f64 = 1e-4;
+/// ...or when an iteration improves `log p / n` by less than this: 10⁻⁵
+/// nats per sample, far below any difference that would change a prediction.
+const COST_TOLERANCE: f64 = 1e-5;
+
+/// L-BFGS history length (pairs of steps and gradient changes kept).
+const LBFGS_MEMORY: usize = 7;
+
+/// Floor of the noise variance, in units of the signal variance `σ_f²`,
+/// added to the fitted one: it keeps `K + σ_n² I` positive definite
+/// wherever the optimizer steps (the RBF Gram matrix of nearby samples has
+/// eigenvalues down to rounding, so its condition number stays below 10⁶),
+/// and 10⁻⁶ of the signal's variance is far below any sensor noise of the logs.
+pub const GP_NOISE_FLOOR: f64 = 1e-6;
+
+/// Bound of every log-hyper-parameter: the optimizer works on `φ` with
+/// `θ = L tanh(φ / L)`, smooth and nearly the identity for `|θ| ≪ L`, so
+/// no step can overflow `exp` or leave the Gram matrix numerically
+/// singular. `e^{±10}` spans lengthscales from 5 · 10⁻⁵ to 2 · 10⁴
+/// standard deviations, wider than any input's relevance can ask.
+const LOG_LIMIT: f64 = 10.0;
+
+/// Starting log-hyper-parameters: lengthscale 2 (standard deviations of
+/// the standardized inputs), signal variance 1 (the standardized target's),
+/// noise variance 10⁻² of it.
+const START_LOG_LENGTHSCALE: f64 = std::f64::consts::LN_2;
+const START_LOG_NOISE: f64 = -4.605_170_185_988_091; // ln 0.01
+
+/// Hyper-parameters of a Gaussian process on standardized inputs and targets.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GpHyper {
+    /// One lengthscale `ℓ_d` per input, in standard deviations of that input.
+    pub lengthscales: Vec<f64>,
+    /// Signal variance `σ_f²` (the standardized target's variance is 1).
+    pub signal_variance: f64,
+    /// Noise variance `σ_n²` (including [`GP_NOISE_FLOOR`] `σ_f²`).
+    pub noise_variance: f64,
 }
 
-/// Noise ratios tried: `10^(−i)` for i = 0..=8 (the smallest still 100
-/// times the jitter).
-pub fn noise_ratio_grid() -> Vec<f64> {
-    (0..=8).map(|i| 10f64.powi(-i)).collect()
+impl GpHyper {
+    /// From log-parameters `[ln ℓ_1 … ln ℓ_D, ln σ_f², ln(σ_n² − floor σ_f²)]`.
+    fn from_log(p: &[f64]) -> Self {
+        let d = p.len() - 2;
+        let signal_variance = p[d].exp();
+        Self {
+            lengthscales: p[..d].iter().map(|v| v.exp()).collect(),
+            signal_variance,
+            noise_variance: GP_NOISE_FLOOR * signal_variance + p[d + 1].exp(),
+        }
+    }
 }
 
-/// Gaussian-process regression with an RBF kernel,
-/// `k(x, x') = σ_f² exp(−‖x − x'‖² / (2ℓ²))`, and Gaussian noise σ_n².
+/// Standardized inputs (row-major `n × d`) and targets.
+struct Standardized {
+    inputs: Vec<f64>,
+    targets: Vec<f64>,
+    dims: usize,
+}
+
+impl Standardized {
+    fn len(&self) -> usize {
+        self.targets.len()
+    }
+
+    fn row(&self, i: usize) -> &[f64] {
+        &self.inputs[i * self.dims..(i + 1) * self.dims]
+    }
+
+    /// The rows `idx`.
+    fn subset(&self, idx: &[usize]) -> Self {
+        Self {
+            inputs: idx.iter().flat_map(|&i| self.row(i).to_vec()).collect(),
+            targets: idx.iter().map(|&i| self.targets[i]).collect(),
+            dims: self.dims,
+        }
+    }
+}
+
+/// `m` indices spread evenly over `0..n` (all of them if `m ≥ n`).
+pub fn evenly_spaced(n: usize, m: usize) -> Vec<usize> {
+    if m >= n {
+        return (0..n).collect();
+    }
+    (0..m).map(|i| i * n / m).collect()
+}
+
+/// The Gram matrix `K_ij = σ_f² exp(−½ Σ_d (x_id − x_jd)² / ℓ_d²)` plus `σ_n² I`.
+fn gram(data: &Standardized, hyper: &GpHyper) -> DMatrix<f64> {
+    let n = data.len();
+    let inv: Vec<f64> = hyper.lengthscales.iter().map(|l| 0.5 / (l * l)).collect();
+    let mut k = DMatrix::zeros(n, n);
+    for i in 0..n {
+        for j in 0..i {
+            let v =
+                hyper.signal_variance * (-scaled_distance(data.row(i), data.row(j), &inv)).exp();
+            k[(i, j)] = v;
+            k[(j, i)] = v;
+        }
+        k[(i, i)] = hyper.signal_variance + hyper.noise_variance;
+    }
+    k
+}
+
+/// `Σ_d w_d (a_d − b_d)²`.
+fn scaled_distance(a: &[f64], b: &[f64], w: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for d in 0..a.len() {
+        let e = a[d] - b[d];
+        s += w[d] * e * e;
+    }
+    s
+}
+
+/// The log marginal likelihood of standardized data and its gradient with
+/// respect to the log-parameters ([`GpHyper`]'s layout):
+///
+/// `log p(y) = −½ yᵀ α − Σ_i log L_ii − ½ n log 2π`, `K = L Lᵀ`, `α = K⁻¹ y`,
+///
+/// `∂ log p / ∂θ_j = ½ tr((α αᵀ − K⁻¹) ∂K/∂θ_j)`, where for `θ = ln ℓ_d`
+/// `∂K_ik/∂θ = K_ik^f (x_id − x_kd)² / ℓ_d²` (the noise-free part), for
+/// `θ = ln σ_f²` it is `K^f`, and for the noise `e^θ I`.
+fn log_marginal_likelihood(data: &Standardized, log_hyper: &[f64]) -> Option<(f64, Vec<f64>)> {
+    let hyper = GpHyper::from_log(log_hyper);
+    let n = data.len();
+    let d = data.dims;
+    let k = gram(data, &hyper);
+    let chol = k.clone().cholesky()?;
+    let y = DVector::from_column_slice(&data.targets);
+    let alpha = chol.solve(&y);
+    let log_det_half: f64 = chol.l_dirty().diagonal().iter().map(|v| v.ln()).sum();
+    let lml = -0.5 * y.dot(&alpha) - log_det_half - 0.5 * n as f64 * std::f64::consts::TAU.ln();
+    let k_inv = chol.inverse();
+    let inv: Vec<f64> = hyper.lengthscales.iter().map(|l| 1.0 / (l * l)).collect();
+    let mut grad = vec![0.0; d + 2];
+    let mut trace_signal = 0.0;
+    for i in 0..n {
+        for j in 0..i {
+            // W = α αᵀ − K⁻¹, symmetric: each off-diagonal pair counts twice.
+            let w = 2.0 * (alpha[i] * alpha[j] - k_inv[(i, j)]);
+            let kf = k[(i, j)];
+            let (a, b) = (data.row(i), data.row(j));
+            for c in 0..d {
+                let e = a[c] - b[c];
+                grad[c] += w * kf * e * e * inv[c];
+            }
+            trace_signal += w * kf;
+        }
+        let w = alpha[i] * alpha[i] - k_inv[(i, i)];
+        trace_signal += w * hyper.signal_variance * (1.0 + GP_NOISE_FLOOR);
+        grad[d + 1] += w;
+    }
+    for g in grad.iter_mut().take(d) {
+        *g *= 0.5;
+    }
+    grad[d] = 0.5 * trace_signal;
+    grad[d + 1] *= 0.5 * log_hyper[d + 1].exp();
+    lml.is_finite().then_some((lml, grad))
+}
+
+/// A point `φ`, `−log p / n` there and its gradient.
+type Evaluation = (Vec<f64>, f64, Vec<f64>);
+
+/// `θ = L tanh(φ / L)` ([`LOG_LIMIT`]) and `dθ/dφ`.
+fn bounded(phi: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    phi.iter()
+        .map(|p| {
+            let t = (p / LOG_LIMIT).tanh();
+            (LOG_LIMIT * t, 1.0 - t * t)
+        })
+        .unzip()
+}
+
+/// The `φ` of a `θ` inside the bounds.
+fn unbounded(theta: &[f64]) -> Vec<f64> {
+    theta
+        .iter()
+        .map(|t| LOG_LIMIT * (t / LOG_LIMIT).clamp(-0.999, 0.999).atanh())
+        .collect()
+}
+
+/// `−log p(y) / n` for argmin, as a function of the unbounded `φ`,
+/// evaluated once per point for cost and gradient. Dividing by the sample
+/// count keeps the first quasi-Newton step, `−∇`, of order one.
+struct NegativeLml<'a> {
+    data: &'a Standardized,
+    last: RefCell<Option<Evaluation>>,
+}
+
+impl NegativeLml<'_> {
+    fn evaluate(&self, p: &[f64]) -> Result<(f64, Vec<f64>), argmin::core::Error> {
+        if let Some((q, f, g)) = self.last.borrow().as_ref()
+            && q.as_slice() == p
+        {
+            return Ok((*f, g.clone()));
+        }
+        let (theta, slope) = bounded(p);
+        let (lml, grad) = log_marginal_likelihood(self.data, &theta)
+            .ok_or_else(|| argmin::core::Error::msg("the Gram matrix is not positive definite"))?;
+        let n = self.data.len() as f64;
+        let out = (
+            -lml / n,
+            grad.iter()
+                .zip(&slope)
+                .map(|(g, s)| -g * s / n)
+                .collect::<Vec<f64>>(),
+        );
+        *self.last.borrow_mut() = Some((p.to_vec(), out.0, out.1.clone()));
+        Ok(out)
+    }
+}
+
+impl CostFunction for NegativeLml<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
+        Ok(self.evaluate(p)?.0)
+    }
+}
+
+impl Gradient for NegativeLml<'_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+    fn gradient(&self, p: &Self::Param) -> Result<Vec<f64>, argmin::core::Error> {
+        Ok(self.evaluate(p)?.1)
+    }
+}
+
+/// The result of maximizing the marginal likelihood.
+#[derive(Debug, Clone, PartialEq)]
+struct Optimum {
+    log_hyper: Vec<f64>,
+    lml: f64,
+    iterations: u64,
+}
+
+/// Maximizes the log marginal likelihood of `data` from the log-parameters
+/// `start` by L-BFGS with a Moré–Thuente line search, at most
+/// [`GP_MAX_ITERATIONS`] iterations.
+fn maximize(data: &Standardized, start: Vec<f64>) -> Option<Optimum> {
+    let problem = NegativeLml {
+        data,
+        last: RefCell::new(None),
+    };
+    let n = data.len() as f64;
+    let start = unbounded(&start);
+    let initial = problem.evaluate(&start).ok()?.0;
+    let solver = LBFGS::new(MoreThuenteLineSearch::new(), LBFGS_MEMORY)
+        .with_tolerance_grad(GRADIENT_TOLERANCE)
+        .ok()?
+        .with_tolerance_cost(COST_TOLERANCE)
+        .ok()?;
+    let run = Executor::new(problem, solver)
+        .configure(|s| s.param(start.clone()).max_iters(GP_MAX_ITERATIONS))
+        .run();
+    match run {
+        Ok(result) => {
+            let state = result.state();
+            let best = state.get_best_param()?.clone();
+            let cost = state.get_best_cost();
+            Some(Optimum {
+                lml: -cost * n,
+                log_hyper: bounded(&best).0,
+                iterations: state.get_iter(),
+            })
+        }
+        // A failed line search leaves the start, which was evaluated.
+        Err(_) => Some(Optimum {
+            log_hyper: bounded(&start).0,
+            lml: -initial * n,
+            iterations: 0,
+        }),
+    }
+}
+
+/// Gaussian-process regression with an ARD squared-exponential kernel,
+/// `k(x, x') = σ_f² exp(−½ Σ_d (x_d − x'_d)² / ℓ_d²)`, and Gaussian noise σ_n².
 ///
 /// Inputs are standardized per dimension and targets to zero mean and unit
-/// variance with the training statistics. For given ℓ and `r = σ_n²/σ_f²`
-/// the signal variance that maximizes the marginal likelihood is
-/// `σ̂_f² = yᵀ (K + r I)⁻¹ y / n` (K the unit-variance Gram matrix), so only
-/// (ℓ, r) are searched. The posterior mean is `m(x) = k(x, X) (K + r I)⁻¹ y`,
-/// independent of σ_f².
+/// variance with the training statistics. The posterior mean is
+/// `m(x) = k(x, X_s) (K_ss + σ_n² I)⁻¹ y_s` on the conditioning subset `s`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaussianProcess {
-    /// Standardized training inputs, row-major `n × d`.
+    /// Standardized conditioning inputs, row-major `m × d`.
     inputs: Vec<f64>,
     dims: usize,
     alpha: Vec<f64>,
@@ -54,162 +330,159 @@ pub struct GaussianProcess {
     input_scale: Vec<f64>,
     target_mean: f64,
     target_scale: f64,
+    /// `0.5 / ℓ_d²`, for predictions.
+    half_inverse_square: Vec<f64>,
     /// The hyper-parameters used.
     pub hyper: GpHyper,
-    /// `σ̂_f²` of the standardized targets.
-    pub signal_variance: f64,
-    /// Log marginal likelihood of the standardized targets at (ℓ, r, σ̂_f²).
+    /// Log marginal likelihood of the standardized hyper-parameter subset.
     pub log_marginal_likelihood: f64,
+    /// Samples the posterior is conditioned on.
+    pub subset: usize,
+    /// Samples the hyper-parameters were fitted on (0 if given).
+    pub hyper_subset: usize,
+    /// L-BFGS iterations of the fit (0 if given).
+    pub iterations: u64,
 }
 
-/// Standardized training data and their pairwise squared distances, shared
-/// by every grid point of a hyper-parameter search.
-struct GpData {
-    inputs: Vec<f64>,
-    dims: usize,
-    targets: Vec<f64>,
-    squared_distances: Vec<f64>,
+fn standardize(x: &DMatrix<f64>, y: &[f64]) -> Result<(Standardized, Scaling), ComparisonError> {
+    let (n, dims) = x.shape();
+    if n == 0 || y.len() != n {
+        return Err(ComparisonError::Shape {
+            inputs: n,
+            targets: y.len(),
+        });
+    }
+    let (input_mean, input_scale) =
+        mean_and_scale(x.column_iter().map(|c| c.iter().copied().collect()));
+    let inputs: Vec<f64> = (0..n * dims)
+        .map(|i| (x[(i / dims, i % dims)] - input_mean[i % dims]) / input_scale[i % dims])
+        .collect();
+    let (target_mean, target_scale) = mean_and_scale(std::iter::once(y.to_vec()));
+    let targets = y
+        .iter()
+        .map(|v| (v - target_mean[0]) / target_scale[0])
+        .collect();
+    Ok((
+        Standardized {
+            inputs,
+            targets,
+            dims,
+        },
+        Scaling {
+            input_mean,
+            input_scale,
+            target_mean: target_mean[0],
+            target_scale: target_scale[0],
+        },
+    ))
+}
+
+struct Scaling {
     input_mean: Vec<f64>,
     input_scale: Vec<f64>,
     target_mean: f64,
     target_scale: f64,
 }
 
-impl GpData {
-    fn new(x: &DMatrix<f64>, y: &[f64]) -> Result<Self, ComparisonError> {
-        let (n, dims) = x.shape();
-        if n == 0 || y.len() != n {
+impl GaussianProcess {
+    /// Conditions the GP with hyper-parameters `hyper` (for standardized
+    /// data) on inputs `x` (one row per sample) and targets `y`, using at
+    /// most `subset` samples spaced evenly over the rows.
+    pub fn fit(
+        x: &DMatrix<f64>,
+        y: &[f64],
+        hyper: GpHyper,
+        subset: usize,
+    ) -> Result<Self, ComparisonError> {
+        let (data, scaling) = standardize(x, y)?;
+        if hyper.lengthscales.len() != data.dims {
             return Err(ComparisonError::Shape {
-                inputs: n,
-                targets: y.len(),
+                inputs: data.dims,
+                targets: hyper.lengthscales.len(),
             });
         }
-        let (input_mean, input_scale) =
-            mean_and_scale(x.column_iter().map(|c| c.iter().copied().collect()));
-        let inputs: Vec<f64> = (0..n * dims)
-            .map(|i| (x[(i / dims, i % dims)] - input_mean[i % dims]) / input_scale[i % dims])
-            .collect();
-        let (target_mean, target_scale) = mean_and_scale(std::iter::once(y.to_vec()));
-        let targets = y
-            .iter()
-            .map(|v| (v - target_mean[0]) / target_scale[0])
-            .collect();
-        let mut squared_distances = vec![0.0; n * n];
-        for i in 0..n {
-            for j in 0..i {
-                let d = squared_distance(
-                    &inputs[i * dims..(i + 1) * dims],
-                    &inputs[j * dims..(j + 1) * dims],
-                );
-                squared_distances[i * n + j] = d;
-                squared_distances[j * n + i] = d;
-            }
-        }
-        Ok(Self {
-            inputs,
-            dims,
-            targets,
-            squared_distances,
-            input_mean,
-            input_scale,
-            target_mean: target_mean[0],
-            target_scale: target_scale[0],
-        })
+        Self::condition(&data, scaling, hyper, subset, 0, 0, f64::NAN)
     }
 
-    /// The unit-variance Gram matrix `K_ij = exp(−d_ij² / (2ℓ²))`, row-major.
-    fn gram(&self, lengthscale: f64) -> Vec<f64> {
-        let two_l2 = 2.0 * lengthscale * lengthscale;
-        self.squared_distances
-            .iter()
-            .map(|d| (-d / two_l2).exp())
-            .collect()
-    }
-
-    /// The GP for `hyper`, given the Gram matrix of its lengthscale.
-    ///
-    /// With `K̃ = K + (r + jitter) I = L Lᵀ` and `α = K̃⁻¹ y`:
-    /// `log p(y) = −½ n log(2π σ̂_f²) − Σ log L_ii − ½ n`.
-    fn condition(&self, gram: &[f64], hyper: GpHyper) -> Result<GaussianProcess, ComparisonError> {
-        let n = self.targets.len();
-        // The Gram matrix is symmetric, so row-major is column-major too.
-        let mut k = DMatrix::from_column_slice(n, n, gram);
-        for i in 0..n {
-            k[(i, i)] += hyper.noise_ratio + GP_JITTER;
-        }
-        let chol = k.cholesky().ok_or(ComparisonError::NotPositiveDefinite {
-            lengthscale: hyper.lengthscale,
-            noise_ratio: hyper.noise_ratio,
-        })?;
-        let alpha: Vec<f64> = chol
-            .solve(&DVector::from_column_slice(&self.targets))
+    fn condition(
+        data: &Standardized,
+        scaling: Scaling,
+        hyper: GpHyper,
+        subset: usize,
+        hyper_subset: usize,
+        iterations: u64,
+        lml: f64,
+    ) -> Result<Self, ComparisonError> {
+        let cond = data.subset(&evenly_spaced(data.len(), subset));
+        let chol = gram(&cond, &hyper)
+            .cholesky()
+            .ok_or(ComparisonError::NotPositiveDefinite {
+                noise_variance: hyper.noise_variance,
+            })?;
+        let alpha = chol
+            .solve(&DVector::from_column_slice(&cond.targets))
             .iter()
             .copied()
             .collect();
-        let nf = n as f64;
-        let fit: f64 = self.targets.iter().zip(&alpha).map(|(a, b)| a * b).sum();
-        let signal_variance = (fit / nf).max(f64::MIN_POSITIVE);
-        let log_det_half: f64 = chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum();
-        Ok(GaussianProcess {
-            inputs: self.inputs.clone(),
-            dims: self.dims,
+        Ok(Self {
+            subset: cond.len(),
+            inputs: cond.inputs,
+            dims: cond.dims,
             alpha,
-            input_mean: self.input_mean.clone(),
-            input_scale: self.input_scale.clone(),
-            target_mean: self.target_mean,
-            target_scale: self.target_scale,
+            input_mean: scaling.input_mean,
+            input_scale: scaling.input_scale,
+            target_mean: scaling.target_mean,
+            target_scale: scaling.target_scale,
+            half_inverse_square: hyper.lengthscales.iter().map(|l| 0.5 / (l * l)).collect(),
             hyper,
-            signal_variance,
-            log_marginal_likelihood: -0.5 * nf * (std::f64::consts::TAU * signal_variance).ln()
-                - log_det_half
-                - 0.5 * nf,
+            log_marginal_likelihood: lml,
+            hyper_subset,
+            iterations,
         })
     }
-}
 
-impl GaussianProcess {
-    /// Conditions the GP with hyper-parameters `hyper` on inputs `x` (one row
-    /// per sample) and targets `y`.
-    pub fn fit(x: &DMatrix<f64>, y: &[f64], hyper: GpHyper) -> Result<Self, ComparisonError> {
-        let data = GpData::new(x, y)?;
-        data.condition(&data.gram(hyper.lengthscale), hyper)
-    }
-
-    /// The GP whose (ℓ, r) on [`lengthscale_grid`] × [`noise_ratio_grid`]
-    /// maximize the log marginal likelihood of the training data. A grid
-    /// point whose Cholesky fails is skipped; it is an error only if all fail.
+    /// The GP whose hyper-parameters maximize the log marginal likelihood of
+    /// (an evenly spaced subset of at most [`GP_HYPER_SUBSET`] of) the
+    /// training data, conditioned on at most [`GP_SUBSET`] samples.
     pub fn fit_by_marginal_likelihood(
         x: &DMatrix<f64>,
         y: &[f64],
     ) -> Result<Self, ComparisonError> {
-        let data = GpData::new(x, y)?;
-        let mut best: Option<Self> = None;
-        let mut last_error = None;
-        for &lengthscale in &lengthscale_grid() {
-            let gram = data.gram(lengthscale);
-            for &noise_ratio in &noise_ratio_grid() {
-                let hyper = GpHyper {
-                    lengthscale,
-                    noise_ratio,
-                };
-                match data.condition(&gram, hyper) {
-                    Ok(gp) => {
-                        if best
-                            .as_ref()
-                            .is_none_or(|b| gp.log_marginal_likelihood > b.log_marginal_likelihood)
-                        {
-                            best = Some(gp);
-                        }
-                    }
-                    Err(e) => last_error = Some(e),
-                }
-            }
-        }
-        match (best, last_error) {
-            (Some(gp), _) => Ok(gp),
-            (None, Some(e)) => Err(e),
-            (None, None) => unreachable!("the grids are not empty"),
-        }
+        Self::fit_with_subsets(x, y, GP_SUBSET, GP_HYPER_SUBSET)
+    }
+
+    /// [`Self::fit_by_marginal_likelihood`] with other subset sizes.
+    pub fn fit_with_subsets(
+        x: &DMatrix<f64>,
+        y: &[f64],
+        subset: usize,
+        hyper_subset: usize,
+    ) -> Result<Self, ComparisonError> {
+        let (data, scaling) = standardize(x, y)?;
+        let cond_idx = evenly_spaced(data.len(), subset);
+        let cond = data.subset(&cond_idx);
+        let fit_data = cond.subset(&evenly_spaced(cond.len(), hyper_subset));
+        let mut start = vec![START_LOG_LENGTHSCALE; data.dims];
+        start.push(0.0);
+        start.push(START_LOG_NOISE);
+        let best = maximize(&fit_data, start).ok_or(ComparisonError::NotPositiveDefinite {
+            noise_variance: START_LOG_NOISE.exp(),
+        })?;
+        Self::condition(
+            &cond,
+            scaling,
+            GpHyper::from_log(&best.log_hyper),
+            usize::MAX,
+            fit_data.len(),
+            best.iterations,
+            best.lml,
+        )
+    }
+
+    /// Standard deviation of the training targets (the unit of the
+    /// standardized targets the hyper-parameters refer to).
+    pub fn target_scale(&self) -> f64 {
+        self.target_scale
     }
 
     /// Posterior mean at `x` (raw input, one value per dimension).
@@ -217,14 +490,13 @@ impl GaussianProcess {
         let z: Vec<f64> = (0..self.dims)
             .map(|c| (x[c] - self.input_mean[c]) / self.input_scale[c])
             .collect();
-        let two_l2 = 2.0 * self.hyper.lengthscale.powi(2);
         let mean: f64 = self
             .inputs
             .chunks_exact(self.dims)
             .zip(&self.alpha)
-            .map(|(xi, a)| a * (-squared_distance(xi, &z) / two_l2).exp())
+            .map(|(xi, a)| a * (-scaled_distance(xi, &z, &self.half_inverse_square)).exp())
             .sum();
-        self.target_mean + self.target_scale * mean
+        self.target_mean + self.target_scale * self.hyper.signal_variance * mean
     }
 }
 
@@ -240,18 +512,79 @@ fn mean_and_scale(series: impl Iterator<Item = Vec<f64>>) -> (Vec<f64>, Vec<f64>
         .unzip()
 }
 
-fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
-    let mut d = 0.0;
-    for k in 0..a.len() {
-        d += (a[k] - b[k]) * (a[k] - b[k]);
-    }
-    d
-}
-
 /// The GP's input for sample `k`: `[q1, q2, q3, q̇1, q̇2, q̇3, q̈1, q̈2, q̈3]`.
 pub(super) fn gp_input(data: &SpinbotData, k: usize) -> [f64; 9] {
     let (q, qd, qdd) = sample(data, k);
     [
         q[0], q[1], q[2], qd[0], qd[1], qd[2], qdd[0], qdd[1], qdd[2],
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn toy(n: usize) -> Standardized {
+        let inputs: Vec<f64> = (0..n * 2)
+            .map(|i| ((i * 7 % 13) as f64 * 0.37).sin())
+            .collect();
+        let targets = (0..n)
+            .map(|i| (3.0 * inputs[2 * i]).cos() + 0.1 * inputs[2 * i + 1])
+            .collect();
+        Standardized {
+            inputs,
+            targets,
+            dims: 2,
+        }
+    }
+
+    #[test]
+    fn gradient_matches_central_differences() {
+        let data = toy(30);
+        let p = vec![-0.3, 0.8, 0.2, -3.0];
+        let (_, grad) = log_marginal_likelihood(&data, &p).unwrap();
+        for j in 0..p.len() {
+            let h = 1e-5;
+            let mut up = p.clone();
+            up[j] += h;
+            let mut down = p.clone();
+            down[j] -= h;
+            let fd = (log_marginal_likelihood(&data, &up).unwrap().0
+                - log_marginal_likelihood(&data, &down).unwrap().0)
+                / (2.0 * h);
+            assert!(
+                (fd - grad[j]).abs() < 1e-5 * (1.0 + fd.abs()),
+                "θ_{j}: analytic {} vs {fd}",
+                grad[j]
+            );
+        }
+    }
+
+    #[test]
+    fn optimizer_raises_the_likelihood_and_finds_the_irrelevant_input() {
+        let data = toy(60);
+        let start = vec![
+            START_LOG_LENGTHSCALE,
+            START_LOG_LENGTHSCALE,
+            0.0,
+            START_LOG_NOISE,
+        ];
+        let before = log_marginal_likelihood(&data, &start).unwrap().0;
+        let best = maximize(&data, start).unwrap();
+        assert!(best.lml > before + 1.0, "{} vs {before}", best.lml);
+        assert!(best.iterations <= GP_MAX_ITERATIONS);
+        // The target varies fast along input 0 and barely along input 1.
+        let h = GpHyper::from_log(&best.log_hyper);
+        assert!(h.lengthscales[1] > 2.0 * h.lengthscales[0], "{h:?}");
+    }
+
+    #[test]
+    fn evenly_spaced_subsets_are_distinct_and_cover_the_range() {
+        assert_eq!(evenly_spaced(5, 10), vec![0, 1, 2, 3, 4]);
+        let s = evenly_spaced(1000, 7);
+        assert_eq!(s.len(), 7);
+        assert!(s.windows(2).all(|w| w[1] > w[0]));
+        assert_eq!(s[0], 0);
+        assert!(s[6] + 1000 / 7 >= 999);
+    }
 }

@@ -3,14 +3,18 @@
 //!
 //! Problem 2.1 f asks how the homework's inverse dynamics model could be
 //! improved, 2.1 g names forward models. This module answers both with
-//! numbers. Five inverse models `u = f(q, q̇, q̈)` are scored by their k-fold
-//! cross-validated RMSE per joint on contiguous blocks of the trajectory:
-//! the homework's three shared parameters, one parameter set per joint,
-//! per-joint parameters plus viscous and Coulomb friction, the homework's
-//! model constrained to physical constants (m1 ≥ 0, m2 ≥ 0, g ≥ 0, solved by
-//! non-negative least squares on a reparametrization), and a Gaussian
-//! process that knows no physics. The forward model `q̈ = f(q, q̇, u)` is
-//! linear in the inverse masses and g and is scored the same way.
+//! numbers. Six inverse models `u = f(q, q̇, q̈)` are scored by their k-fold
+//! cross-validated RMSE per joint, on contiguous blocks of the trajectory
+//! and on random folds: the homework's three shared parameters, one
+//! parameter set per joint, per-joint parameters plus link inertia and
+//! viscous and Coulomb friction, the homework's model constrained to
+//! physical constants (m1 ≥ 0, m2 ≥ 0, g ≥ 0, solved by non-negative least
+//! squares on a reparametrization), a Gaussian process that knows no
+//! physics, and the semi-parametric model: the friction model as the mean
+//! plus a Gaussian process on its residuals. The linear models are fitted by
+//! streaming QR ([`crate::streaming_ls`]), so their memory does not grow with
+//! the samples. The forward model `q̈ = f(q, q̇, u)` is linear in the inverse
+//! masses and g and is scored the same way.
 //! [`report`] computes everything the chapter and its figures need.
 
 mod forward;
@@ -31,12 +35,17 @@ use serde::Serialize;
 
 use crate::model_learning::MeasuredVsPredicted;
 use crate::spinbot_data::{SpinbotData, SpinbotParameters};
+use crate::streaming_ls::StreamingLeastSquares;
 
 /// Number of cross-validation folds: 5 blocks of 20 samples (40 ms) for the
 /// homework's 100 samples. Fewer, longer blocks test prediction on parts of
 /// the trajectory the fit has not seen; more folds would leave each model
 /// more training data but make the held-out blocks only a few samples long.
 pub const FOLDS: usize = 5;
+
+/// Seed of the NumPy-compatible generator that shuffles the samples into
+/// the random folds.
+pub const RANDOM_FOLD_SEED: u32 = 12;
 
 /// Why a comparison cannot be computed.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,12 +62,11 @@ pub enum ComparisonError {
         /// The model's name.
         model: &'static str,
     },
-    /// A Gaussian-process Gram matrix was not positive definite even with jitter.
+    /// A Gaussian-process Gram matrix was not positive definite even with
+    /// the noise floor.
     NotPositiveDefinite {
-        /// Lengthscale of the failed kernel.
-        lengthscale: f64,
-        /// Noise-to-signal variance ratio of the failed kernel.
-        noise_ratio: f64,
+        /// Noise variance of the failed kernel (standardized units).
+        noise_variance: f64,
     },
     /// Inputs and targets of a regression have different lengths, or no rows.
     Shape {
@@ -82,13 +90,10 @@ impl fmt::Display for ComparisonError {
                 "the {model} cannot be fitted: its feature matrix is empty or zero on the \
                  training samples"
             ),
-            Self::NotPositiveDefinite {
-                lengthscale,
-                noise_ratio,
-            } => write!(
+            Self::NotPositiveDefinite { noise_variance } => write!(
                 f,
-                "the Gaussian process's Gram matrix (lengthscale {lengthscale}, noise ratio \
-                 {noise_ratio:e}) is not positive definite even with the jitter"
+                "the Gaussian process's Gram matrix (noise variance {noise_variance:e}) is not \
+                 positive definite"
             ),
             Self::Shape { inputs, targets } => write!(
                 f,
@@ -119,6 +124,51 @@ pub fn contiguous_folds(n: usize, k: usize) -> Result<Vec<Range<usize>>, Compari
     Ok((0..k).map(|i| i * n / k..(i + 1) * n / k).collect())
 }
 
+/// How the samples are split into held-out folds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FoldKind {
+    /// Contiguous blocks of the trajectory ([`contiguous_folds`]):
+    /// extrapolation along the motion.
+    Blocks,
+    /// A random partition ([`random_folds`]): interpolation between neighbours.
+    Random,
+}
+
+/// The `k` folds of `0..n` after shuffling with [`RANDOM_FOLD_SEED`]: fold
+/// `i` holds the samples at shuffled positions `⌊i n / k⌋ .. ⌊(i + 1) n / k⌋`,
+/// sorted. Each held-out sample then has its neighbours in the training
+/// set, so the score measures interpolation between nearby states.
+pub fn random_folds(n: usize, k: usize) -> Result<Vec<Vec<usize>>, ComparisonError> {
+    let blocks = contiguous_folds(n, k)?;
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut rng = crate::numpy::RandomState::new(RANDOM_FOLD_SEED);
+    // Fisher–Yates with uniform draws from the generator.
+    for i in (1..n).rev() {
+        let j = ((rng.random_sample() * (i + 1) as f64) as usize).min(i);
+        order.swap(i, j);
+    }
+    Ok(blocks
+        .into_iter()
+        .map(|b| {
+            let mut f: Vec<usize> = order[b].to_vec();
+            f.sort_unstable();
+            f
+        })
+        .collect())
+}
+
+/// The held-out index sets of a fold kind.
+pub fn folds(kind: FoldKind, n: usize, k: usize) -> Result<Vec<Vec<usize>>, ComparisonError> {
+    match kind {
+        FoldKind::Blocks => Ok(contiguous_folds(n, k)?
+            .into_iter()
+            .map(|b| b.collect())
+            .collect()),
+        FoldKind::Random => random_folds(n, k),
+    }
+}
+
 /// The inverse-dynamics models compared, in the order of the table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -128,22 +178,34 @@ pub enum InverseModel {
     /// Each joint's equation with its own constants:
     /// `u1 = a q̈1 + c`, `u2 = m2' (2 q̇3 q̇2 q3 + q3² q̈2)`, `u3 = m2'' (q̈3 − q3 q̇2²)`.
     PerJoint,
-    /// [`InverseModel::PerJoint`] plus `b_j q̇_j + c_j sign(q̇_j)` on every joint.
+    /// [`InverseModel::PerJoint`] plus the rotational inertia `I q̈2` of
+    /// joint 2's link and `b_j q̇_j + c_j sign(q̇_j)` on every joint.
     Friction,
     /// The homework's model with `m1 ≥ 0`, `m2 ≥ 0`, `(m1 + m2) g ≥ 0`.
     Consistent,
     /// A Gaussian process per joint on the nine inputs `(q, q̇, q̈)`.
     GaussianProcess,
+    /// The friction model as the mean plus a Gaussian process on its residuals.
+    SemiParametric,
 }
+
+/// Parameters of the friction model: per joint (4), link inertia (1),
+/// viscous (3) and Coulomb (3).
+const FRICTION_PARAMETERS: usize = 11;
+
+/// Hyper-parameters of a GP on the nine inputs: nine lengthscales, signal
+/// and noise variance.
+const GP_PARAMETERS: usize = 11;
 
 impl InverseModel {
     /// Every model, the homework's first.
-    pub const ALL: [InverseModel; 5] = [
+    pub const ALL: [InverseModel; 6] = [
         Self::Homework,
         Self::PerJoint,
         Self::Friction,
         Self::Consistent,
         Self::GaussianProcess,
+        Self::SemiParametric,
     ];
 
     /// Short name for tables and sentences.
@@ -154,25 +216,33 @@ impl InverseModel {
             Self::Friction => "friction model",
             Self::Consistent => "physically consistent model",
             Self::GaussianProcess => "Gaussian process",
+            Self::SemiParametric => "semi-parametric model",
         }
     }
 
-    /// Number of parameters (for the GP: hyper-parameters per joint).
+    /// Number of parameters per joint's fit (GPs: hyper-parameters per
+    /// joint; semi-parametric: the friction model's plus the GP's).
     pub fn parameters(self) -> usize {
         match self {
             Self::Homework | Self::Consistent => 3,
             Self::PerJoint => 4,
-            Self::Friction => 10,
-            Self::GaussianProcess => 3,
+            Self::Friction => FRICTION_PARAMETERS,
+            Self::GaussianProcess => GP_PARAMETERS,
+            Self::SemiParametric => FRICTION_PARAMETERS + GP_PARAMETERS,
         }
+    }
+
+    /// Whether the model is linear in its parameters (fitted by least squares).
+    pub fn is_parametric(self) -> bool {
+        !matches!(self, Self::GaussianProcess | Self::SemiParametric)
     }
 }
 
 /// The features of one sample for a linear model: row `j` multiplies θ to give `u_j`.
 ///
 /// Parameter layout — homework and consistent: `[m1 + m2, m2, (m1 + m2) g]`;
-/// per joint: `[a1, c1, m2', m2'']`; friction: per joint then
-/// `[b1, b2, b3, c1, c2, c3]` (viscous, Coulomb).
+/// per joint: `[a1, c1, m2', m2'']`; friction: per joint, then the link
+/// inertia `I`, then `[b1, b2, b3, c1, c2, c3]` (viscous, Coulomb).
 fn linear_rows(model: InverseModel, q: [f64; 3], qd: [f64; 3], qdd: [f64; 3]) -> [Vec<f64>; 3] {
     let (q3, qd2, qd3) = (q[2], qd[1], qd[2]);
     let f2 = 2.0 * qd3 * qd2 * q3 + q3 * q3 * qdd[1];
@@ -183,23 +253,34 @@ fn linear_rows(model: InverseModel, q: [f64; 3], qd: [f64; 3], qdd: [f64; 3]) ->
             vec![0.0, f2, 0.0],
             vec![0.0, f3, 0.0],
         ],
-        InverseModel::PerJoint | InverseModel::Friction => {
+        InverseModel::PerJoint | InverseModel::Friction | InverseModel::SemiParametric => {
             let mut rows = [
                 vec![qdd[0], 1.0, 0.0, 0.0],
                 vec![0.0, 0.0, f2, 0.0],
                 vec![0.0, 0.0, 0.0, f3],
             ];
-            if model == InverseModel::Friction {
+            if model != InverseModel::PerJoint {
                 for (j, row) in rows.iter_mut().enumerate() {
-                    let mut friction = [0.0; 6];
-                    friction[j] = qd[j];
-                    friction[3 + j] = sign(qd[j]);
-                    row.extend(friction);
+                    let mut extra = [0.0; 7];
+                    if j == 1 {
+                        extra[0] = qdd[1];
+                    }
+                    extra[1 + j] = qd[j];
+                    extra[4 + j] = sign(qd[j]);
+                    row.extend(extra);
                 }
             }
             rows
         }
         InverseModel::GaussianProcess => unreachable!("the GP has no linear features"),
+    }
+}
+
+/// Number of columns of [`linear_rows`].
+fn linear_columns(model: InverseModel) -> usize {
+    match model {
+        InverseModel::SemiParametric => FRICTION_PARAMETERS,
+        m => m.parameters(),
     }
 }
 
@@ -220,24 +301,26 @@ fn sample(data: &SpinbotData, k: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
 }
 
 /// The stacked system `Φ θ ≈ U` of a linear model over the samples `rows`,
-/// rows grouped by joint.
-fn linear_system(
+/// reduced as it streams by ([`StreamingLeastSquares`]): only the
+/// triangular factor `R` of `Φ = Q R` and `c = Qᵀ U` are kept, `O(p²)`
+/// numbers whatever the number of samples, and `‖Φ θ − U‖² = ‖R θ − c‖² + RSS`
+/// for every θ, so every least-squares problem on `Φ` is one on `R`.
+fn reduced_system(
     model: InverseModel,
     data: &SpinbotData,
     rows: &[usize],
-) -> (DMatrix<f64>, DVector<f64>) {
-    let n = rows.len();
-    let p = model.parameters();
-    let mut phi = DMatrix::zeros(3 * n, p);
-    let mut u = DVector::zeros(3 * n);
-    for (i, &k) in rows.iter().enumerate() {
+) -> Result<StreamingLeastSquares, ComparisonError> {
+    let no_information = |_| ComparisonError::NoInformation {
+        model: model.name(),
+    };
+    let mut ls = StreamingLeastSquares::new(linear_columns(model)).map_err(no_information)?;
+    for &k in rows {
         let (q, qd, qdd) = sample(data, k);
         for (j, row) in linear_rows(model, q, qd, qdd).iter().enumerate() {
-            phi.row_mut(j * n + i).copy_from_slice(row);
-            u[j * n + i] = data.u()[j][k];
+            ls.push_row(row, data.u()[j][k]).map_err(no_information)?;
         }
     }
-    (phi, u)
+    Ok(ls)
 }
 
 /// Divides every column of `a` by its norm (1 for a zero column) and returns the norms.
@@ -258,14 +341,17 @@ fn equilibrate(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
 
 /// Minimum-norm least squares by truncated SVD of the equilibrated `Φ`:
 /// `θ̂ = D⁻¹ V Σ⁺ Wᵀ U` for `Φ D⁻¹ = W Σ Vᵀ`. Returns θ̂ and whether a singular
-/// value was truncated (below `σ_max · max(m, p) · ε`, NumPy's rank tolerance).
+/// value was truncated (below `σ_max · max(m, p) · ε`, NumPy's rank tolerance,
+/// with `m` the rows of the original system: `rows` if `phi` is a reduced
+/// factor `R`, whose singular values and column norms are those of `Φ`).
 ///
 /// Truncation happens in a training fold where a Coulomb feature `sign(q̇_j)`
 /// never changes sign and so equals the constant column: the fold cannot
 /// tell friction from gravity, and the minimum-norm solution splits them.
-fn min_norm_least_squares(
+fn reduced_min_norm(
     phi: &DMatrix<f64>,
     u: &DVector<f64>,
+    rows: usize,
     model: &'static str,
 ) -> Result<(DVector<f64>, bool), ComparisonError> {
     let (m, p) = phi.shape();
@@ -278,7 +364,7 @@ fn min_norm_least_squares(
     if sigma_max.is_nan() || sigma_max <= 0.0 {
         return Err(ComparisonError::NoInformation { model });
     }
-    let tolerance = sigma_max * m.max(p) as f64 * f64::EPSILON;
+    let tolerance = sigma_max * rows.max(m).max(p) as f64 * f64::EPSILON;
     let truncated = svd
         .singular_values
         .iter()
@@ -290,6 +376,15 @@ fn min_norm_least_squares(
         .map_err(|_| ComparisonError::NoInformation { model })?;
     let theta = DVector::from_fn(p, |i, _| z[i] / scale[i]);
     Ok((theta, truncated))
+}
+
+/// [`reduced_min_norm`] of a full system `Φ θ ≈ U`.
+fn min_norm_least_squares(
+    phi: &DMatrix<f64>,
+    u: &DVector<f64>,
+    model: &'static str,
+) -> Result<(DVector<f64>, bool), ComparisonError> {
+    reduced_min_norm(phi, u, phi.nrows(), model)
 }
 
 /// An inverse model fitted to some samples.
@@ -304,8 +399,14 @@ pub enum FittedInverse {
         /// The fit truncated a singular value (a direction the data do not excite).
         rank_deficient: bool,
     },
-    /// One Gaussian process per joint.
-    Gp(Box<[GaussianProcess; 3]>),
+    /// One Gaussian process per joint, on top of a linear mean (the
+    /// semi-parametric model) or of none.
+    Gp {
+        /// The mean: a fitted linear model, or `None` for the plain GP.
+        mean: Option<Box<FittedInverse>>,
+        /// One GP per joint, on the targets less the mean.
+        gps: Box<[GaussianProcess; 3]>,
+    },
 }
 
 impl FittedInverse {
@@ -316,14 +417,74 @@ impl FittedInverse {
                 let rows = linear_rows(*model, q, qd, qdd);
                 std::array::from_fn(|j| rows[j].iter().zip(theta.iter()).map(|(a, b)| a * b).sum())
             }
-            Self::Gp(gps) => {
+            Self::Gp { mean, gps } => {
                 let x = [
                     q[0], q[1], q[2], qd[0], qd[1], qd[2], qdd[0], qdd[1], qdd[2],
                 ];
-                std::array::from_fn(|j| gps[j].predict(&x))
+                let base = mean.as_ref().map_or([0.0; 3], |m| m.predict(q, qd, qdd));
+                std::array::from_fn(|j| base[j] + gps[j].predict(&x))
             }
         }
     }
+
+    /// Whether a linear fit (or the semi-parametric model's mean) was rank deficient.
+    pub fn rank_deficient(&self) -> bool {
+        match self {
+            Self::Linear { rank_deficient, .. } => *rank_deficient,
+            Self::Gp { mean, .. } => mean.as_ref().is_some_and(|m| m.rank_deficient()),
+        }
+    }
+}
+
+/// Fits the linear `model` to the samples `rows` of `data` by streaming QR.
+fn fit_linear(
+    model: InverseModel,
+    data: &SpinbotData,
+    rows: &[usize],
+) -> Result<FittedInverse, ComparisonError> {
+    let reduced = reduced_system(model, data, rows)?;
+    let (r, c) = (reduced.r().clone(), reduced.c().clone());
+    let (theta, rank_deficient) = if model == InverseModel::Consistent {
+        (consistent_theta(&r, &c)?.0, false)
+    } else {
+        reduced_min_norm(&r, &c, reduced.rows(), model.name())?
+    };
+    Ok(FittedInverse::Linear {
+        model,
+        theta,
+        rank_deficient,
+    })
+}
+
+/// Fits a GP per joint to the targets less `mean`'s predictions.
+fn fit_gps(
+    data: &SpinbotData,
+    rows: &[usize],
+    mean: Option<FittedInverse>,
+) -> Result<FittedInverse, ComparisonError> {
+    let x = DMatrix::from_fn(rows.len(), 9, |r, c| gp_input(data, rows[r])[c]);
+    let base: Vec<[f64; 3]> = rows
+        .iter()
+        .map(|&k| {
+            let (q, qd, qdd) = sample(data, k);
+            mean.as_ref().map_or([0.0; 3], |m| m.predict(q, qd, qdd))
+        })
+        .collect();
+    let gps: Vec<GaussianProcess> = (0..3)
+        .map(|j| {
+            let y: Vec<f64> = rows
+                .iter()
+                .zip(&base)
+                .map(|(&k, b)| data.u()[j][k] - b[j])
+                .collect();
+            GaussianProcess::fit_by_marginal_likelihood(&x, &y)
+        })
+        .collect::<Result<_, _>>()?;
+    let gps: [GaussianProcess; 3] = gps.try_into().expect("three joints");
+    Ok(FittedInverse::Gp {
+        mean: mean.map(Box::new),
+        gps: Box::new(gps),
+    })
 }
 
 /// Fits `model` to the samples `rows` of `data`.
@@ -332,27 +493,14 @@ pub fn fit_inverse(
     data: &SpinbotData,
     rows: &[usize],
 ) -> Result<FittedInverse, ComparisonError> {
-    if model == InverseModel::GaussianProcess {
-        let x = DMatrix::from_fn(rows.len(), 9, |r, c| gp_input(data, rows[r])[c]);
-        let mut gps = Vec::with_capacity(3);
-        for j in 0..3 {
-            let y: Vec<f64> = rows.iter().map(|&k| data.u()[j][k]).collect();
-            gps.push(GaussianProcess::fit_by_marginal_likelihood(&x, &y)?);
+    match model {
+        InverseModel::GaussianProcess => fit_gps(data, rows, None),
+        InverseModel::SemiParametric => {
+            let mean = fit_linear(InverseModel::Friction, data, rows)?;
+            fit_gps(data, rows, Some(mean))
         }
-        let gps: [GaussianProcess; 3] = gps.try_into().expect("three joints");
-        return Ok(FittedInverse::Gp(Box::new(gps)));
+        linear => fit_linear(linear, data, rows),
     }
-    let (phi, u) = linear_system(model, data, rows);
-    let (theta, rank_deficient) = if model == InverseModel::Consistent {
-        (consistent_theta(&phi, &u)?.0, false)
-    } else {
-        min_norm_least_squares(&phi, &u, model.name())?
-    };
-    Ok(FittedInverse::Linear {
-        model,
-        theta,
-        rank_deficient,
-    })
 }
 
 /// Held-out predictions and scores of one model.
@@ -374,24 +522,34 @@ pub fn cross_validate(
     data: &SpinbotData,
     folds: usize,
 ) -> Result<CrossValidation, ComparisonError> {
+    cross_validate_on(model, data, FoldKind::Blocks, folds)
+}
+
+/// k-fold cross-validation of `model` on folds of the given kind.
+pub fn cross_validate_on(
+    model: InverseModel,
+    data: &SpinbotData,
+    kind: FoldKind,
+    k: usize,
+) -> Result<CrossValidation, ComparisonError> {
     let n = data.len();
+    let held_out = folds(kind, n, k)?;
     let mut predictions: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
     let mut rank_deficient_folds = 0;
-    for block in contiguous_folds(n, folds)? {
-        let train: Vec<usize> = (0..n).filter(|k| !block.contains(k)).collect();
+    let mut in_fold = vec![false; n];
+    for fold in &held_out {
+        in_fold.iter_mut().for_each(|f| *f = false);
+        fold.iter().for_each(|&i| in_fold[i] = true);
+        let train: Vec<usize> = (0..n).filter(|&i| !in_fold[i]).collect();
         let fit = fit_inverse(model, data, &train)?;
-        if let FittedInverse::Linear {
-            rank_deficient: true,
-            ..
-        } = fit
-        {
+        if fit.rank_deficient() {
             rank_deficient_folds += 1;
         }
-        for k in block {
-            let (q, qd, qdd) = sample(data, k);
+        for &i in fold {
+            let (q, qd, qdd) = sample(data, i);
             let u = fit.predict(q, qd, qdd);
             for j in 0..3 {
-                predictions[j][k] = u[j];
+                predictions[j][i] = u[j];
             }
         }
     }

@@ -111,7 +111,8 @@ pub struct ConsistentFit {
 /// the bound is active (it would mean the data ask for g ≤ 0).
 const CONSISTENT_T: [[f64; 3]; 3] = [[1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
-/// The physically consistent fit of `Φ θ ≈ U` (see [`CONSISTENT_T`]).
+/// The physically consistent fit of `Φ θ ≈ U` (see [`CONSISTENT_T`]); `Φ`
+/// may be the reduced factor `R` of a streamed system with `c` for `U`.
 pub(super) fn consistent_theta(
     phi: &DMatrix<f64>,
     u: &DVector<f64>,
@@ -124,9 +125,10 @@ pub(super) fn consistent_theta(
 /// Fits the homework's model subject to `m1 ≥ 0`, `m2 ≥ 0`, `(m1 + m2) g ≥ 0`.
 pub fn consistent_fit(data: &SpinbotData) -> Result<ConsistentFit, ComparisonError> {
     let rows: Vec<usize> = (0..data.len()).collect();
-    let (phi, u) = linear_system(InverseModel::Homework, data, &rows);
-    let (theta, active) = consistent_theta(&phi, &u)?;
-    let (free, _) = min_norm_least_squares(&phi, &u, InverseModel::Homework.name())?;
+    let reduced = reduced_system(InverseModel::Homework, data, &rows)?;
+    let (r, c) = (reduced.r(), reduced.c());
+    let (theta, active) = consistent_theta(r, c)?;
+    let (free, _) = reduced_min_norm(r, c, reduced.rows(), InverseModel::Homework.name())?;
     Ok(ConsistentFit {
         theta: [theta[0], theta[1], theta[2]],
         m1: theta[0] - theta[1],

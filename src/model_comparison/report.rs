@@ -19,35 +19,65 @@ pub struct ModelScore {
     pub cv_nrmse: [f64; 3],
     /// Cross-validated R² per joint.
     pub cv_r2: [f64; 3],
+    /// Cross-validated RMSE per joint on random folds ([`random_folds`]).
+    pub cv_rmse_random: [f64; 3],
+    /// `cv_rmse_random` divided by the standard deviation of each u_j.
+    pub cv_nrmse_random: [f64; 3],
+    /// Cross-validated R² per joint on random folds.
+    pub cv_r2_random: [f64; 3],
     /// RMSE per joint of the fit on all samples, evaluated on them.
     pub train_rmse: [f64; 3],
     /// Folds whose training fit was rank deficient (0 for the GP).
     pub rank_deficient_folds: usize,
 }
 
-/// Hyper-parameters the GP chose on all samples, per joint.
+/// Hyper-parameters the Gaussian processes chose on all samples, and their approximation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GpChoice {
-    /// Lengthscale per joint, standard deviations of the inputs.
-    pub lengthscale: [f64; 3],
-    /// Noise ratio σ_n²/σ_f² per joint.
+    /// Names of the nine inputs, in the order of the lengthscales.
+    pub inputs: [&'static str; 9],
+    /// Per joint, the plain GP's nine lengthscales (standard deviations of each input).
+    pub lengthscales: [Vec<f64>; 3],
+    /// Per joint, the plain GP's noise ratio σ_n²/σ_f².
     pub noise_ratio: [f64; 3],
-    /// Smallest and largest lengthscale of the grid.
-    pub lengthscale_range: [f64; 2],
-    /// Smallest and largest noise ratio of the grid.
-    pub noise_ratio_range: [f64; 2],
-    /// Jitter [`GP_JITTER`] added to the unit-variance Gram matrix.
-    pub jitter: f64,
-    /// Per joint: a chosen value lies on the edge of its grid, so the
-    /// marginal likelihood might rise further outside it.
-    pub at_grid_edge: [bool; 3],
+    /// Per joint, the lengthscales of the semi-parametric model's residual GP.
+    pub residual_lengthscales: [Vec<f64>; 3],
+    /// Per joint, the residual GP's noise ratio σ_n²/σ_f².
+    pub residual_noise_ratio: [f64; 3],
+    /// Per joint, the residual GP's signal standard deviation σ_f, in the
+    /// units of u_j: how large a systematic residual it found.
+    pub residual_signal_std: [f64; 3],
+    /// Per joint, the input with the shortest residual lengthscale (the
+    /// one the residual depends on most).
+    pub residual_main_input: [&'static str; 3],
+    /// Largest number of L-BFGS iterations any fit may take.
+    pub max_iterations: u64,
+    /// Most L-BFGS iterations a fit on all samples took.
+    pub iterations: u64,
+    /// Samples the posterior is conditioned on at most ([`GP_SUBSET`]).
+    pub subset: usize,
+    /// Samples the hyper-parameters are fitted on at most ([`GP_HYPER_SUBSET`]).
+    pub hyper_subset: usize,
+    /// Noise-variance floor ([`GP_NOISE_FLOOR`]), standardized units.
+    pub noise_floor: f64,
+    /// Whether every fit of this data set is exact (all training samples
+    /// used for both the hyper-parameters and the posterior).
+    pub exact: bool,
+    /// Per joint, RMS change of the semi-parametric model's predictions at
+    /// all samples when the conditioning subset is halved, divided by the
+    /// standard deviation of u_j (null when the fit is exact).
+    pub halving_change: Option<[f64; 3]>,
+    /// Sentence on the approximation, chosen from the numbers.
+    pub approximation_verdict: String,
 }
 
 /// Summary of the comparison, under `spinbot.comparison`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ComparisonSummary {
-    /// Number of folds k.
+    /// Number of folds k (blocks and random alike).
     pub folds: usize,
+    /// Seed of the random folds' shuffle.
+    pub random_fold_seed: u32,
     /// Samples per fold (the shortest fold).
     pub fold_samples: usize,
     /// Duration of the shortest fold, s.
@@ -64,6 +94,12 @@ pub struct ComparisonSummary {
     pub consistent_verdict: String,
     /// Sentence on the Gaussian process against the physical models.
     pub gp_verdict: String,
+    /// Sentences on the semi-parametric model against the parametric ones.
+    pub semi_parametric_verdict: String,
+    /// Sentence on blocked against random folds.
+    pub fold_verdict: String,
+    /// Per joint, the index into `models` of the lowest random-fold CV RMSE.
+    pub best_random: [usize; 3],
     /// The constrained fit on all samples.
     pub consistent: ConsistentFit,
     /// The GP's hyper-parameters on all samples.
@@ -114,43 +150,116 @@ const U_UNITS: [&str; 3] = ["N", "N m", "N"];
 /// correlated samples, a few percent is within the scatter of the estimate.
 pub const TIE_TOLERANCE: f64 = 0.05;
 
+/// Names of the GP's inputs, in [`gp_input`]'s order.
+const GP_INPUT_NAMES: [&str; 9] = ["q₁", "q₂", "q₃", "q̇₁", "q̇₂", "q̇₃", "q̈₁", "q̈₂", "q̈₃"];
+
+/// One model's scores: its cross-validations on both fold kinds and its
+/// fit on all samples.
+struct Scored {
+    blocks: CrossValidation,
+    random: CrossValidation,
+    fit: FittedInverse,
+}
+
+fn score(model: InverseModel, data: &SpinbotData) -> Result<Scored, ComparisonError> {
+    let all: Vec<usize> = (0..data.len()).collect();
+    Ok(Scored {
+        blocks: cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?,
+        random: cross_validate_on(model, data, FoldKind::Random, FOLDS)?,
+        fit: fit_inverse(model, data, &all)?,
+    })
+}
+
+/// Resumes a worker's panic in the caller (a panic is a bug, not bad input).
+fn joined<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+}
+
 /// Compares the inverse models and scores the forward model on `data`.
+///
+/// The models are independent, so each is scored on its own thread; the
+/// Gaussian processes, which cost the most, split their work per fold kind.
 pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
     let n = data.len();
     let all: Vec<usize> = (0..n).collect();
     let folds = contiguous_folds(n, FOLDS)?;
     let u_spread = spread(data.u());
 
+    let (scored, forward) = std::thread::scope(|scope| {
+        let jobs: Vec<_> = InverseModel::ALL
+            .iter()
+            .map(|&model| {
+                if model.is_parametric() {
+                    let h = scope.spawn(move || score(model, data));
+                    (h, None, None)
+                } else {
+                    let fit = scope.spawn(move || {
+                        let all: Vec<usize> = (0..data.len()).collect();
+                        let fit = fit_inverse(model, data, &all)?;
+                        let blocks = cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?;
+                        Ok(Scored {
+                            random: blocks.clone(),
+                            blocks,
+                            fit,
+                        })
+                    });
+                    let random = scope
+                        .spawn(move || cross_validate_on(model, data, FoldKind::Random, FOLDS));
+                    (fit, Some(random), Some(()))
+                }
+            })
+            .collect();
+        let forward = scope.spawn(|| forward_model(data, &folds));
+        let scored: Vec<Result<Scored, ComparisonError>> = jobs
+            .into_iter()
+            .map(|(h, random, _)| {
+                let mut s = joined(h)?;
+                if let Some(r) = random {
+                    s.random = joined(r)?;
+                }
+                Ok(s)
+            })
+            .collect();
+        (scored, joined(forward))
+    });
+    let scored = scored.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let (forward, forward_series) = forward?;
+
     let mut models = Vec::new();
-    for model in InverseModel::ALL {
-        let cv = cross_validate(model, data, FOLDS)?;
-        let fit = fit_inverse(model, data, &all)?;
+    for (model, s) in InverseModel::ALL.iter().zip(&scored) {
         let train: [Vec<f64>; 3] = std::array::from_fn(|j| {
             all.iter()
                 .map(|&k| {
                     let (q, qd, qdd) = sample(data, k);
-                    fit.predict(q, qd, qdd)[j]
+                    s.fit.predict(q, qd, qdd)[j]
                 })
                 .collect()
         });
         let (train_rmse, _) = scores(data.u(), &train);
         models.push(ModelScore {
-            model,
+            model: *model,
             name: model.name(),
             parameters: model.parameters(),
-            cv_rmse: cv.rmse,
-            cv_nrmse: std::array::from_fn(|j| cv.rmse[j] / u_spread[j]),
-            cv_r2: cv.r2,
+            cv_rmse: s.blocks.rmse,
+            cv_nrmse: std::array::from_fn(|j| s.blocks.rmse[j] / u_spread[j]),
+            cv_r2: s.blocks.r2,
+            cv_rmse_random: s.random.rmse,
+            cv_nrmse_random: std::array::from_fn(|j| s.random.rmse[j] / u_spread[j]),
+            cv_r2_random: s.random.r2,
             train_rmse,
-            rank_deficient_folds: cv.rank_deficient_folds,
+            rank_deficient_folds: s.blocks.rank_deficient_folds,
         });
     }
 
-    let best: [usize; 3] = std::array::from_fn(|j| {
-        (0..models.len())
-            .min_by(|&a, &b| models[a].cv_rmse[j].total_cmp(&models[b].cv_rmse[j]))
-            .unwrap_or(0)
-    });
+    let lowest = |key: fn(&ModelScore) -> [f64; 3]| -> [usize; 3] {
+        std::array::from_fn(|j| {
+            (0..models.len())
+                .min_by(|&a, &b| key(&models[a])[j].total_cmp(&key(&models[b])[j]))
+                .unwrap_or(0)
+        })
+    };
+    let best = lowest(|m| m.cv_rmse);
+    let best_random = lowest(|m| m.cv_rmse_random);
     let improvement_factor =
         std::array::from_fn(|j| models[0].cv_rmse[j] / models[best[j]].cv_rmse[j]);
     let verdict = judge_winners(&models, &best);
@@ -158,48 +267,158 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
     let consistent = consistent_fit(data)?;
     let consistent_verdict = judge_consistent(&consistent, &models);
     let gp_verdict = judge_gp(&models);
+    let semi_parametric_verdict = judge_semi_parametric(&models);
+    let fold_verdict = judge_folds(&models);
 
-    let x = DMatrix::from_fn(n, 9, |r, c| gp_input(data, r)[c]);
-    let mut gp_hyper = Vec::new();
-    for j in 0..3 {
-        gp_hyper.push(GaussianProcess::fit_by_marginal_likelihood(&x, &data.u()[j])?.hyper);
-    }
-    let (ls, nr) = (lengthscale_grid(), noise_ratio_grid());
-    let gp = GpChoice {
-        lengthscale: std::array::from_fn(|j| gp_hyper[j].lengthscale),
-        noise_ratio: std::array::from_fn(|j| gp_hyper[j].noise_ratio),
-        lengthscale_range: [ls[0], ls[ls.len() - 1]],
-        noise_ratio_range: [nr[nr.len() - 1], nr[0]],
-        jitter: GP_JITTER,
-        at_grid_edge: std::array::from_fn(|j| {
-            let h = gp_hyper[j];
-            [ls[0], ls[ls.len() - 1]].contains(&h.lengthscale)
-                || [nr[0], nr[nr.len() - 1]].contains(&h.noise_ratio)
-        }),
-    };
+    let index_of = |m: InverseModel| InverseModel::ALL.iter().position(|&x| x == m).unwrap_or(0);
+    let gp = gp_choice(
+        data,
+        &scored[index_of(InverseModel::GaussianProcess)].fit,
+        &scored[index_of(InverseModel::SemiParametric)].fit,
+        &u_spread,
+    )?;
 
     let fold_samples = folds.iter().map(|b| b.len()).min().unwrap_or(0);
     let comparison = ComparisonSummary {
         folds: FOLDS,
+        random_fold_seed: RANDOM_FOLD_SEED,
         fold_samples,
         fold_seconds: fold_samples as f64 * crate::spinbot_data::SAMPLE_PERIOD,
         best,
         best_name: best.map(|b| models[b].name),
+        best_random,
         improvement_factor,
         verdict,
         consistent_verdict,
         gp_verdict,
+        semi_parametric_verdict,
+        fold_verdict,
         consistent,
         gp,
     };
 
-    let (forward, forward_series) = forward_model(data, &folds)?;
     Ok(ComparisonReport {
         models,
         comparison,
         forward,
         forward_series,
     })
+}
+
+/// The GPs' hyper-parameters on all samples and the size of their approximation.
+fn gp_choice(
+    data: &SpinbotData,
+    plain: &FittedInverse,
+    semi: &FittedInverse,
+    u_spread: &[f64; 3],
+) -> Result<GpChoice, ComparisonError> {
+    let gps = |f: &FittedInverse| match f {
+        FittedInverse::Gp { gps, .. } => Some(gps.clone()),
+        FittedInverse::Linear { .. } => None,
+    };
+    let (Some(plain_gps), Some(semi_gps)) = (gps(plain), gps(semi)) else {
+        unreachable!("the GP models are fitted as GPs")
+    };
+    let n = data.len();
+    let exact = n <= GP_HYPER_SUBSET.min(GP_SUBSET);
+    let ratio = |g: &GaussianProcess| g.hyper.noise_variance / g.hyper.signal_variance;
+    let iterations = plain_gps
+        .iter()
+        .chain(semi_gps.iter())
+        .map(|g| g.iterations)
+        .max()
+        .unwrap_or(0);
+    let halving_change = if n <= GP_SUBSET {
+        None
+    } else {
+        // The semi-parametric fit conditioned on half the subset, same hyper-parameters.
+        let all: Vec<usize> = (0..n).collect();
+        let FittedInverse::Gp {
+            mean: Some(mean), ..
+        } = semi
+        else {
+            unreachable!("the semi-parametric model has a mean")
+        };
+        let x = DMatrix::from_fn(n, 9, |r, c| gp_input(data, r)[c]);
+        let mut change = [0.0; 3];
+        for j in 0..3 {
+            let y: Vec<f64> = all
+                .iter()
+                .map(|&k| {
+                    let (q, qd, qdd) = sample(data, k);
+                    data.u()[j][k] - mean.predict(q, qd, qdd)[j]
+                })
+                .collect();
+            let half =
+                GaussianProcess::fit(&x, &y, semi_gps[j].hyper.clone(), semi_gps[j].subset / 2)?;
+            let ss: f64 = all
+                .iter()
+                .map(|&k| {
+                    let xk = gp_input(data, k);
+                    (semi_gps[j].predict(&xk) - half.predict(&xk)).powi(2)
+                })
+                .sum();
+            change[j] = (ss / n as f64).sqrt() / u_spread[j];
+        }
+        Some(change)
+    };
+    let approximation_verdict = judge_approximation(n, exact, halving_change);
+    Ok(GpChoice {
+        inputs: GP_INPUT_NAMES,
+        lengthscales: std::array::from_fn(|j| plain_gps[j].hyper.lengthscales.clone()),
+        noise_ratio: std::array::from_fn(|j| ratio(&plain_gps[j])),
+        residual_lengthscales: std::array::from_fn(|j| semi_gps[j].hyper.lengthscales.clone()),
+        residual_noise_ratio: std::array::from_fn(|j| ratio(&semi_gps[j])),
+        residual_signal_std: std::array::from_fn(|j| {
+            semi_gps[j].hyper.signal_variance.sqrt() * semi_gps[j].target_scale()
+        }),
+        residual_main_input: std::array::from_fn(|j| {
+            let l = &semi_gps[j].hyper.lengthscales;
+            let i = (0..l.len())
+                .min_by(|&a, &b| l[a].total_cmp(&l[b]))
+                .unwrap_or(0);
+            GP_INPUT_NAMES[i]
+        }),
+        max_iterations: GP_MAX_ITERATIONS,
+        iterations,
+        subset: GP_SUBSET,
+        hyper_subset: GP_HYPER_SUBSET,
+        noise_floor: GP_NOISE_FLOOR,
+        exact,
+        halving_change,
+        approximation_verdict,
+    })
+}
+
+fn judge_approximation(n: usize, exact: bool, halving: Option<[f64; 3]>) -> String {
+    if exact {
+        return format!(
+            "With {n} samples every training set fits both subsets, so these Gaussian \
+             processes are exact: no sample is left out of either the likelihood or the \
+             posterior."
+        );
+    }
+    let mut s = format!(
+        "With {n} samples the hyper-parameters are fitted on {} and the posterior is \
+         conditioned on {} samples spaced evenly along the trajectory.",
+        GP_HYPER_SUBSET.min(n),
+        GP_SUBSET.min(n)
+    );
+    if let Some(h) = halving {
+        let worst = h.iter().copied().fold(0.0, f64::max);
+        s.push_str(&format!(
+            " Halving the posterior's subset moves the semi-parametric predictions by at most \
+             {:.2} % of the signal's standard deviation, {}.",
+            100.0 * worst,
+            if worst < 0.01 {
+                "so the neighbouring samples it leaves out add almost nothing"
+            } else {
+                "so the samples it leaves out still carry information: the approximation \
+                 costs accuracy here"
+            }
+        ));
+    }
+    s
 }
 
 fn forward_model(
@@ -370,8 +589,13 @@ fn judge_consistent(fit: &ConsistentFit, models: &[ModelScore]) -> String {
 }
 
 fn judge_gp(models: &[ModelScore]) -> String {
-    let gp = &models[4];
-    let physical = &models[..4];
+    let Some(gp) = models
+        .iter()
+        .find(|m| m.model == InverseModel::GaussianProcess)
+    else {
+        return String::new();
+    };
+    let physical: Vec<&ModelScore> = models.iter().filter(|m| m.model.is_parametric()).collect();
     let beats: Vec<&str> = (0..3)
         .filter(|&j| physical.iter().all(|m| gp.cv_rmse[j] < m.cv_rmse[j]))
         .map(|j| U_SYMBOLS[j])
@@ -396,6 +620,189 @@ fn judge_gp(models: &[ModelScore]) -> String {
         );
     }
     s
+}
+
+/// How one score compares with another: clearly lower, within the tie, or higher.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Outcome {
+    Wins,
+    Ties,
+    Loses,
+}
+
+fn outcome(mine: f64, theirs: f64) -> Outcome {
+    if mine * (1.0 + TIE_TOLERANCE) < theirs {
+        Outcome::Wins
+    } else if mine <= theirs * (1.0 + TIE_TOLERANCE) {
+        Outcome::Ties
+    } else {
+        Outcome::Loses
+    }
+}
+
+/// The semi-parametric model against the best parametric model of each
+/// joint, on both fold kinds, and the reason the numbers give when it does
+/// not win on the held-out blocks.
+fn judge_semi_parametric(models: &[ModelScore]) -> String {
+    let (Some(semi), Some(mean)) = (
+        models
+            .iter()
+            .find(|m| m.model == InverseModel::SemiParametric),
+        models.iter().find(|m| m.model == InverseModel::Friction),
+    ) else {
+        return String::new();
+    };
+    let parametric: Vec<&ModelScore> = models.iter().filter(|m| m.model.is_parametric()).collect();
+    let best_of = |j: usize, key: fn(&ModelScore) -> [f64; 3]| {
+        parametric
+            .iter()
+            .copied()
+            .min_by(|a, b| key(a)[j].total_cmp(&key(b)[j]))
+            .expect("there are parametric models")
+    };
+    let mut blocks = [Outcome::Ties; 3];
+    let mut random = [Outcome::Ties; 3];
+    for j in 0..3 {
+        blocks[j] = outcome(semi.cv_rmse[j], best_of(j, |m| m.cv_rmse).cv_rmse[j]);
+        random[j] = outcome(
+            semi.cv_rmse_random[j],
+            best_of(j, |m| m.cv_rmse_random).cv_rmse_random[j],
+        );
+    }
+    let joints = |o: &[Outcome; 3], want: Outcome| -> Vec<&str> {
+        (0..3)
+            .filter(|&j| o[j] == want)
+            .map(|j| U_SYMBOLS[j])
+            .collect()
+    };
+    let number = |j: usize, v: f64| format!("{} {}", significant(v, 3), U_UNITS[j]);
+    let pairs = |js: &[&str], key: fn(&ModelScore) -> [f64; 3]| -> String {
+        let items: Vec<String> = js
+            .iter()
+            .map(|name| {
+                let j = U_SYMBOLS.iter().position(|s| s == name).unwrap_or(0);
+                let b = best_of(j, key);
+                format!(
+                    "{} on {name} against the {}'s {}",
+                    number(j, key(semi)[j]),
+                    b.name,
+                    number(j, key(b)[j])
+                )
+            })
+            .collect();
+        items.join(", ")
+    };
+    let won = joints(&blocks, Outcome::Wins);
+    let mut s = if won.len() == 3 {
+        format!(
+            "The semi-parametric model beats every parametric model on held-out blocks of \
+             every joint ({}): the friction model's residuals hold a systematic effect that \
+             carries over to stretches of the motion the fit has not seen, and the Gaussian \
+             process learns it.",
+            pairs(&won, |m| m.cv_rmse)
+        )
+    } else {
+        let mut parts = Vec::new();
+        if !won.is_empty() {
+            parts.push(format!("beats them on {}", pairs(&won, |m| m.cv_rmse)));
+        }
+        let tied = joints(&blocks, Outcome::Ties);
+        if !tied.is_empty() {
+            parts.push(format!("ties on {}", list(&tied)));
+        }
+        let lost = joints(&blocks, Outcome::Loses);
+        if !lost.is_empty() {
+            parts.push(format!("loses on {}", pairs(&lost, |m| m.cv_rmse)));
+        }
+        format!(
+            "On held-out blocks the semi-parametric model does not beat every parametric \
+             model: against the best of them per joint it {}.",
+            parts.join("; it ")
+        )
+    };
+    // Why not, joint by joint, from the friction model's own numbers.
+    let noise_like: Vec<&str> = (0..3)
+        .filter(|&j| blocks[j] != Outcome::Wins)
+        .filter(|&j| mean.cv_rmse[j] <= mean.train_rmse[j] * (1.0 + 2.0 * TIE_TOLERANCE))
+        .map(|j| U_SYMBOLS[j])
+        .collect();
+    if !noise_like.is_empty() {
+        let ratios: Vec<String> = noise_like
+            .iter()
+            .map(|name| {
+                let j = U_SYMBOLS.iter().position(|s| s == name).unwrap_or(0);
+                format!("{:.2}", mean.cv_rmse[j] / mean.train_rmse[j])
+            })
+            .collect();
+        s.push_str(&format!(
+            " On {} the friction model predicts held-out blocks almost as well as its own \
+             training samples (ratios {} of held-out to training RMSE): what it leaves is \
+             noise, which no model of the state can predict, so a Gaussian process on the \
+             residuals has nothing to learn there.",
+            list(&noise_like),
+            ratios.join(", ")
+        ));
+    }
+    let inherited: Vec<&str> = (0..3)
+        .filter(|&j| blocks[j] == Outcome::Loses)
+        .filter(|&j| outcome(semi.cv_rmse[j], mean.cv_rmse[j]) != Outcome::Wins)
+        .filter(|&j| {
+            outcome(mean.cv_rmse[j], best_of(j, |m| m.cv_rmse).cv_rmse[j]) == Outcome::Loses
+        })
+        .map(|j| U_SYMBOLS[j])
+        .collect();
+    if !inherited.is_empty() {
+        s.push_str(&format!(
+            " On {} it inherits the error of its mean: the friction model itself predicts \
+             held-out blocks there worse than a simpler parametric model, and a Gaussian process \
+             on its residuals cannot repair an extrapolation error of the mean it has never \
+             seen in training.",
+            list(&inherited)
+        ));
+    }
+    let local: Vec<&str> = (0..3)
+        .filter(|&j| blocks[j] != Outcome::Wins && random[j] == Outcome::Wins)
+        .map(|j| U_SYMBOLS[j])
+        .collect();
+    if !local.is_empty() {
+        s.push_str(&format!(
+            " On random folds it does win on {} ({}): the residual has structure that the \
+             Gaussian process learns from neighbouring samples but that does not carry over \
+             to a stretch of the motion it has not seen, so it interpolates but cannot \
+             extrapolate.",
+            list(&local),
+            pairs(&local, |m| m.cv_rmse_random)
+        ));
+    }
+    s
+}
+
+/// Blocked against random folds: how much easier interpolation is.
+fn judge_folds(models: &[ModelScore]) -> String {
+    let ratio = |m: &ModelScore| -> f64 {
+        (0..3)
+            .map(|j| m.cv_rmse[j] / m.cv_rmse_random[j])
+            .fold(0.0, f64::max)
+    };
+    let (flexible, rigid): (Vec<&ModelScore>, Vec<&ModelScore>) =
+        models.iter().partition(|m| !m.model.is_parametric());
+    let top = |ms: &[&ModelScore]| ms.iter().map(|m| ratio(m)).fold(0.0, f64::max);
+    let (r_flex, r_rigid) = (top(&flexible), top(&rigid));
+    format!(
+        "Random folds flatter the flexible models most: the Gaussian processes' held-out \
+         error on blocks is up to {} times their error on random folds, the parametric \
+         models' up to {} times. {}",
+        factor(r_flex),
+        factor(r_rigid),
+        if r_flex > r_rigid * (1.0 + TIE_TOLERANCE) {
+            "A model with few physical parameters extrapolates along the trajectory about as \
+             well as it interpolates between neighbours; a flexible one interpolates far \
+             better than it extrapolates."
+        } else {
+            "Here the flexible models extrapolate about as well as the parametric ones, \
+             relative to how they interpolate."
+        }
+    )
 }
 
 fn judge_forward(cv_r2: &[f64; 3], fit: &ForwardFit, truth_error: Option<[f64; 3]>) -> String {
@@ -467,36 +874,76 @@ fn factor(x: f64) -> String {
     }
 }
 
-/// The comparison as a markdown table: per model the CV RMSE and CV R² per
-/// joint, the best of each joint in bold. The stage writes it to
-/// `generated/spinbot-models.md`.
+/// The comparison as Markdown tables: per model the cross-validated RMSE
+/// per joint on contiguous blocks and on random folds, the best of each
+/// column in bold (the stage writes it to `generated/spinbot-models.md`).
 pub fn comparison_table(report: &ComparisonReport) -> String {
-    let mut t = String::from(
-        "| # | model | parameters | CV RMSE $u_1$ [N] | CV RMSE $u_2$ [N m] | CV RMSE $u_3$ [N] \
-         | CV $R^2$ $u_1$ | CV $R^2$ $u_2$ | CV $R^2$ $u_3$ |\n\
-         | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
-    );
+    score_table(
+        report,
+        "CV RMSE",
+        ["[N]", "[N m]", "[N]"],
+        |m| m.cv_rmse,
+        |m| m.cv_rmse_random,
+        |v| significant(v, 3),
+        true,
+    )
+}
+
+/// The cross-validated R² of both fold kinds, same layout
+/// (`generated/spinbot-models-r2.md`).
+pub fn r2_table(report: &ComparisonReport) -> String {
+    score_table(
+        report,
+        "CV $R^2$",
+        ["", "", ""],
+        |m| m.cv_r2,
+        |m| m.cv_r2_random,
+        |v| format!("{v:.3}").replace('-', "−"),
+        false,
+    )
+}
+
+fn score_table(
+    report: &ComparisonReport,
+    what: &str,
+    units: [&str; 3],
+    blocks: fn(&ModelScore) -> [f64; 3],
+    random: fn(&ModelScore) -> [f64; 3],
+    show: fn(f64) -> String,
+    lowest_best: bool,
+) -> String {
+    let mut t = String::from("| # | model | parameters |");
+    for kind in ["blocks", "random"] {
+        for (j, unit) in units.iter().enumerate() {
+            t.push_str(&format!(" {what} $u_{}$ {unit} {kind} |", j + 1).replace("  ", " "));
+        }
+    }
+    t.push_str("\n| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    let best = |key: fn(&ModelScore) -> [f64; 3], j: usize| {
+        (0..report.models.len())
+            .min_by(|&a, &b| {
+                let (x, y) = (key(&report.models[a])[j], key(&report.models[b])[j]);
+                if lowest_best {
+                    x.total_cmp(&y)
+                } else {
+                    y.total_cmp(&x)
+                }
+            })
+            .unwrap_or(0)
+    };
     for (i, m) in report.models.iter().enumerate() {
-        let cell = |j: usize| {
-            let v = significant(m.cv_rmse[j], 3);
-            if report.comparison.best[j] == i {
-                format!("**{v}**")
-            } else {
-                v
+        t.push_str(&format!("| {} | {} | {} |", i + 1, m.name, m.parameters));
+        for key in [blocks, random] {
+            for j in 0..3 {
+                let v = show(key(m)[j]);
+                if best(key, j) == i {
+                    t.push_str(&format!(" **{v}** |"));
+                } else {
+                    t.push_str(&format!(" {v} |"));
+                }
             }
-        };
-        t.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} |\n",
-            i + 1,
-            m.name,
-            m.parameters,
-            cell(0),
-            cell(1),
-            cell(2),
-            m.cv_r2[0],
-            m.cv_r2[1],
-            m.cv_r2[2]
-        ));
+        }
+        t.push('\n');
     }
     t
 }

@@ -136,7 +136,7 @@ fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
     let mut fig = Figure::new(
         "spinbot-models",
         "Cross-validated RMSE per joint relative to the signal's standard deviation (log10)",
-        "model (1 homework, 2 per joint, 3 friction, 4 consistent, 5 GP)",
+        "model (1 homework, 2 per joint, 3 friction, 4 consistent, 5 GP, 6 semi-parametric)",
         "log10(CV RMSE / std(u_j)) [–]",
         index,
     );
@@ -158,6 +158,10 @@ fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
     out.file(
         "spinbot-models.md",
         rlbook::model_comparison::comparison_table(&report).into_bytes(),
+    );
+    out.file(
+        "spinbot-models-r2.md",
+        rlbook::model_comparison::r2_table(&report).into_bytes(),
     );
     let spinbot = out.section("spinbot");
     spinbot.insert("models".into(), serde_json::to_value(&report.models)?);
