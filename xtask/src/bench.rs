@@ -28,7 +28,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::collections::BTreeMap;
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicIsize, Ordering};
 use std::time::Instant;
 
 /// Where `cargo xtask bench` writes and the report reads the measurements.
@@ -41,24 +41,41 @@ pub const BENCH_COMMAND: &str = "cargo run --release -p xtask -- bench";
 // Heap accounting
 // ---------------------------------------------------------------------------
 
-/// Heap bytes currently allocated through [`CountingAllocator`].
-static CURRENT: AtomicUsize = AtomicUsize::new(0);
+/// Heap bytes currently allocated through [`CountingAllocator`] since
+/// counting was switched on (signed: a block allocated before and freed
+/// after takes it below zero, which only shifts the baseline).
+static CURRENT: AtomicIsize = AtomicIsize::new(0);
 /// Largest value of [`CURRENT`] since the last [`reset_peak`].
-static PEAK: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicIsize = AtomicIsize::new(0);
+/// Whether allocations are counted: only while the bench runs. The report
+/// shares this binary, and counting costs every allocation of its eight
+/// stage threads two contended atomic operations.
+static COUNTING: AtomicBool = AtomicBool::new(false);
 
 /// The system allocator, counting the bytes in use and their peak.
 ///
-/// Relaxed atomics suffice: the bench is single-threaded, and the counters
-/// are only read between measured calls.
+/// Relaxed atomics suffice: the counters are only read between measured
+/// calls, after the threads that allocated have been joined.
 pub struct CountingAllocator;
 
 fn grown(bytes: usize) {
-    let now = CURRENT.fetch_add(bytes, Ordering::Relaxed) + bytes;
-    PEAK.fetch_max(now, Ordering::Relaxed);
+    if COUNTING.load(Ordering::Relaxed) {
+        let now = CURRENT.fetch_add(bytes as isize, Ordering::Relaxed) + bytes as isize;
+        if now > PEAK.load(Ordering::Relaxed) {
+            PEAK.fetch_max(now, Ordering::Relaxed);
+        }
+    }
 }
 
 fn shrunk(bytes: usize) {
-    CURRENT.fetch_sub(bytes, Ordering::Relaxed);
+    if COUNTING.load(Ordering::Relaxed) {
+        CURRENT.fetch_sub(bytes as isize, Ordering::Relaxed);
+    }
+}
+
+/// Switches counting on (for the rest of the process).
+fn start_counting() {
+    COUNTING.store(true, Ordering::Relaxed);
 }
 
 // SAFETY: every call is forwarded unchanged to `System`, which upholds the
@@ -107,15 +124,16 @@ static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 /// Starts a memory measurement: the peak is set to the bytes in use now,
 /// which are returned as the baseline.
-fn reset_peak() -> usize {
+fn reset_peak() -> isize {
+    start_counting();
     let now = CURRENT.load(Ordering::Relaxed);
     PEAK.store(now, Ordering::Relaxed);
     now
 }
 
 /// Peak heap above `baseline` since the matching [`reset_peak`].
-fn peak_above(baseline: usize) -> usize {
-    PEAK.load(Ordering::Relaxed).saturating_sub(baseline)
+fn peak_above(baseline: isize) -> usize {
+    (PEAK.load(Ordering::Relaxed) - baseline).max(0) as usize
 }
 
 // ---------------------------------------------------------------------------
@@ -142,7 +160,7 @@ pub struct StageInfo {
 }
 
 /// The stages, in the order of the appendix's table.
-pub const STAGES: [StageInfo; 6] = [
+pub const STAGES: [StageInfo; 7] = [
     StageInfo {
         id: "ls-batch",
         what: "batch least squares (stack Φ of 3n × 3, SVD)",
@@ -199,6 +217,17 @@ pub const STAGES: [StageInfo; 6] = [
         theory_exponent: 0.0,
         below: "",
     },
+    StageInfo {
+        id: "report",
+        what: "the whole report (every stage, the figures and the book) on n simulated \
+               Spinbot samples",
+        size_name: "samples n",
+        symbol: "n",
+        theory: r"O(n)",
+        theory_exponent: 1.0,
+        below: "the stages that do not depend on n (DMPs, ProMPs, the pendulum, the book) \
+                dominate at small n",
+    },
 ];
 
 /// The stage with this id.
@@ -208,7 +237,7 @@ pub fn stage_info(id: &str) -> Option<&'static StageInfo> {
 
 /// The figures: id, title, x label, the stages drawn. Stages of one figure
 /// share their sizes (they are measured together), so they share the x axis.
-const FIGURES: [(&str, &str, &[&str]); 4] = [
+const FIGURES: [(&str, &str, &[&str]); 5] = [
     (
         "bench-ls",
         "Least squares: time against samples (log–log)",
@@ -228,6 +257,11 @@ const FIGURES: [(&str, &str, &[&str]); 4] = [
         "bench-promp",
         "ProMP: time against demonstrations (log–log)",
         &["promp-fit", "promp-condition"],
+    ),
+    (
+        "bench-report",
+        "The whole report: time against Spinbot samples (log–log)",
+        &["report"],
     ),
 ];
 
@@ -311,7 +345,7 @@ pub struct BenchArgs {
     #[arg(long, value_name = "PATH", default_value = BENCH_FILE)]
     pub out: PathBuf,
     /// Time budget of the whole run in seconds; sizes that would not fit are skipped.
-    #[arg(long, value_name = "SECONDS", default_value_t = 90.0)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 240.0)]
     pub budget: f64,
     /// Run even though this binary is unoptimized, instead of re-running
     /// with `cargo run --release` (timings are then not representative).
@@ -342,11 +376,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     let start = Instant::now();
     let mut bench = Bench::new(args.budget);
-    // Shares of the budget; the largest sizes of each sweep dominate.
-    least_squares_sweep(&mut bench, 0.18)?;
-    dmp_basis_sweep(&mut bench, 0.22)?;
-    dmp_steps_sweep(&mut bench, 0.35)?;
-    promp_sweep(&mut bench, 0.20)?;
+    // Shares of the budget; the largest sizes of each sweep dominate, and
+    // the whole report at 10⁵ samples takes the most.
+    least_squares_sweep(&mut bench, 0.07)?;
+    dmp_basis_sweep(&mut bench, 0.08)?;
+    dmp_steps_sweep(&mut bench, 0.13)?;
+    promp_sweep(&mut bench, 0.075)?;
+    report_sweep(&mut bench, 0.62)?;
     let file = BenchFile {
         date: utc_date(),
         machine: machine(),
@@ -737,6 +773,71 @@ fn promp_sweep(bench: &mut Bench, share: f64) -> Result<()> {
     Ok(())
 }
 
+/// Where the whole-report sweep keeps its data files and its copy of the book.
+const REPORT_BENCH_DIR: &str = "target/bench-report";
+
+/// The whole report (`cargo xtask report`, book included) on simulated
+/// Spinbot logs of growing length: the simulator's default experiment run
+/// for `n` samples. The book is built from a copy of `book/` beside a link
+/// to `src/` (the chapters include library code by relative path), so the
+/// real book is never touched.
+fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
+    let mut sweep = bench.sweep(&["report"], share)?;
+    let root = Path::new(REPORT_BENCH_DIR);
+    let book = root.join("book");
+    if book.exists() {
+        std::fs::remove_dir_all(&book).with_context(|| format!("removing {}", book.display()))?;
+    }
+    copy_dir(Path::new("book"), &book, &["build", ".stage", "generated"])?;
+    let src_link = root.join("src");
+    if !src_link.exists() {
+        std::os::unix::fs::symlink(std::fs::canonicalize("src")?, &src_link)
+            .with_context(|| format!("linking {}", src_link.display()))?;
+    }
+    for n in [100, 1_000, 10_000, 100_000] {
+        if !bench.fits(&mut sweep, n) {
+            continue;
+        }
+        let config = rlbook::spinbot_sim::SimConfig {
+            samples: n as usize,
+            ..Default::default()
+        };
+        let data = root.join(format!("spinbot-{n}.txt"));
+        std::fs::write(&data, rlbook::spinbot_sim::simulate(&config)?)
+            .with_context(|| format!("writing {}", data.display()))?;
+        let args = crate::ReportArgs {
+            spinbot_data: data,
+            book: book.clone(),
+            name: None,
+            surname: None,
+            student_id: None,
+            pdf: false,
+        };
+        bench.measure(&mut sweep, "report", n, || crate::report(&args))?;
+    }
+    Ok(())
+}
+
+/// Copies the directory `from` to `to`, leaving out the entries named in `skip`.
+fn copy_dir(from: &Path, to: &Path, skip: &[&str]) -> Result<()> {
+    std::fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
+    for entry in std::fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
+        let entry = entry?;
+        let name = entry.file_name();
+        if skip.iter().any(|s| name == *s) {
+            continue;
+        }
+        let target = to.join(&name);
+        if entry.file_type()?.is_dir() {
+            copy_dir(&entry.path(), &target, skip)?;
+        } else {
+            std::fs::copy(entry.path(), &target)
+                .with_context(|| format!("copying {}", entry.path().display()))?;
+        }
+    }
+    Ok(())
+}
+
 /// Today's UTC date from the system clock (civil-from-days, proleptic Gregorian).
 fn utc_date() -> String {
     let secs = std::time::SystemTime::now()
@@ -807,6 +908,8 @@ pub struct BenchReport {
     pub memory_verdict: String,
     /// Sizes the budget left out, as a sentence (empty if none).
     pub skipped: String,
+    /// The whole report's time and peak heap at the long-log sizes, as a sentence.
+    pub report_verdict: String,
 }
 
 /// One stage's measurements and growth.
@@ -869,6 +972,7 @@ fn not_run(path: &Path) -> BenchReport {
         stages,
         memory_verdict: "Not measured yet.".into(),
         skipped: String::new(),
+        report_verdict: "Not measured yet.".into(),
     }
 }
 
@@ -927,12 +1031,14 @@ pub fn analyse(file: &BenchFile) -> Result<BenchReport> {
     );
     let skipped = skipped_sentence(&file.skipped);
     let memory_verdict = memory_verdict(&stages);
+    let report_verdict = report_verdict(&stages);
     Ok(BenchReport {
         ran: true,
         status,
         stages,
         memory_verdict,
         skipped,
+        report_verdict,
     })
 }
 
@@ -1089,6 +1195,33 @@ fn memory_verdict(stages: &BTreeMap<String, StageGrowth>) -> String {
         _ => String::new(),
     };
     stream_part + &batch_part
+}
+
+/// Longest whole-report times the long logs may take: (samples, seconds).
+pub const REPORT_TARGETS: [(f64, f64); 2] = [(1e4, 10.0), (1e5, 60.0)];
+
+fn report_verdict(stages: &BTreeMap<String, StageGrowth>) -> String {
+    let Some(r) = stages.get("report") else {
+        return "Not measured.".into();
+    };
+    let parts: Vec<String> = REPORT_TARGETS
+        .iter()
+        .map(|&(n, limit)| match r.sizes.iter().position(|&m| m == n) {
+            Some(i) => format!(
+                "at n = {} it takes {} with a peak heap of {} ({} the target of {limit:.0} s)",
+                count(n),
+                duration(r.seconds[i]),
+                bytes(r.peak_bytes[i]),
+                if r.seconds[i] <= limit {
+                    "within"
+                } else {
+                    "**over**"
+                }
+            ),
+            None => format!("n = {} was not measured", count(n)),
+        })
+        .collect();
+    format!("The whole report on long logs: {}.", parts.join("; "))
 }
 
 fn skipped_sentence(skipped: &[Skipped]) -> String {
