@@ -21,10 +21,12 @@ use super::*;
 ///
 /// At 500 Hz neighbouring samples are nearly the same state, so a subset
 /// spaced evenly along the trajectory keeps its coverage of the state space
-/// and loses little; an exact GP on all `n` samples would cost `O(n³)`. 400
-/// samples are 0.8 s of the 500 Hz log, four times the homework's 100, and
-/// one Cholesky factorization of their Gram matrix costs about 2 · 10⁷ flops.
-pub const GP_SUBSET: usize = 400;
+/// and loses little; an exact GP on all `n` samples would cost `O(n³)`. 200
+/// samples are 0.4 s of the 500 Hz log, twice the homework's 100; one
+/// Cholesky factorization of their Gram matrix costs about 3 · 10⁶ flops,
+/// and each prediction 200 kernel evaluations, which at 10⁵ samples is what
+/// the cross-validation spends most of its time on.
+pub const GP_SUBSET: usize = 200;
 
 /// Most samples the marginal likelihood is maximized on (a subset of the
 /// conditioning subset). Each L-BFGS iteration costs `O(s³)` for `s` samples

@@ -59,6 +59,10 @@ enum Command {
         /// Where to write the data file.
         #[arg(long, default_value = "data/spinbotdata.txt")]
         out: PathBuf,
+        /// Samples to log (default: the experiment's own, 100); more make a
+        /// long log of the same motion for the long-log runs of the appendix.
+        #[arg(long)]
+        samples: Option<usize>,
     },
 }
 
@@ -98,7 +102,9 @@ fn main() {
         Command::Report(args) => in_workspace().and_then(|()| report(&args)),
         Command::MdbookPreprocessor { supports } => mdbook_preprocessor(supports),
         Command::Bench(args) => in_workspace().and_then(|()| bench::run(&args)),
-        Command::SimulateSpinbot { out } => in_workspace().and_then(|()| simulate_spinbot(&out)),
+        Command::SimulateSpinbot { out, samples } => {
+            in_workspace().and_then(|()| simulate_spinbot(&out, samples))
+        }
     };
     if let Err(e) = outcome {
         eprintln!("error: {e:#}");
@@ -171,9 +177,14 @@ fn mdbook_preprocessor(supports: Option<Supports>) -> Result<()> {
     Ok(())
 }
 
-/// Writes the simulated Spinbot data (the default configuration, fixed seed).
-fn simulate_spinbot(out: &Path) -> Result<()> {
-    let text = rlbook::spinbot_sim::simulate(&rlbook::spinbot_sim::SimConfig::default())?;
+/// Writes the simulated Spinbot data (the default configuration, fixed seed,
+/// optionally another number of samples).
+fn simulate_spinbot(out: &Path, samples: Option<usize>) -> Result<()> {
+    let mut config = rlbook::spinbot_sim::SimConfig::default();
+    if let Some(n) = samples {
+        config.samples = n;
+    }
+    let text = rlbook::spinbot_sim::simulate(&config)?;
     std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
     println!("wrote {}", out.display());
     Ok(())
