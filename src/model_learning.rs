@@ -435,7 +435,7 @@ pub struct SpinbotReport {
     pub series: [MeasuredVsPredicted; 3],
 }
 
-const JOINT_SYMBOLS: [&str; 3] = ["u₁", "u₂", "u₃"];
+const JOINT_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
 const JOINT_TITLES: [&str; 3] = [
     "Force u1 on the linear axis q1",
     "Torque u2 on the rotational axis q2",
@@ -840,23 +840,23 @@ fn judge_plausibility(
 ) -> String {
     let mut problems = Vec::new();
     if p.m1 <= 0.0 || p.m1.is_nan() {
-        problems.push("m₁ = θ₁ − θ₂ comes out negative");
+        problems.push("$m_1 = \\theta_1 - \\theta_2$ comes out negative");
     }
     if p.m2 <= 0.0 || p.m2.is_nan() {
-        problems.push("m₂ = θ₂ comes out negative");
+        problems.push("$m_2 = \\theta_2$ comes out negative");
     }
     if !gravity {
-        problems.push("g = θ₃/θ₁ is far from Earth's gravity");
+        problems.push("$g = \\theta_3/\\theta_1$ is far from Earth's gravity");
     }
     if !m2_consistent {
         problems.push(
-            "the u₂ and u₃ equations, fitted alone, disagree on m₂ by more than three standard \
+            "the $u_2$ and $u_3$ equations, fitted alone, disagree on $m_2$ by more than three standard \
              errors",
         );
     }
     let mut verdict = if problems.is_empty() {
-        "Yes: the masses follow from θ (m₂ = θ₂, m₁ = θ₁ − θ₂, g = θ₃/θ₁), both are positive, \
-         the two equations that carry m₂ agree on it, and g matches Earth's gravity within the \
+        "Yes: the masses follow from $\\theta$ ($m_2 = \\theta_2$, $m_1 = \\theta_1 - \\theta_2$, $g = \\theta_3/\\theta_1$), both are positive, \
+         the two equations that carry $m_2$ agree on it, and $g$ matches Earth's gravity within the \
          tolerance, so the learned inverse dynamics are physically plausible."
             .to_owned()
     } else {
@@ -867,15 +867,15 @@ fn judge_plausibility(
             format!("{}, and {last}", problems.join(", "))
         };
         format!(
-            "Algebraically yes (m₂ = θ₂, m₁ = θ₁ − θ₂, g = θ₃/θ₁), physically no: {listed}. \
+            "Algebraically yes ($m_2 = \\theta_2$, $m_1 = \\theta_1 - \\theta_2$, $g = \\theta_3/\\theta_1$), physically no: {listed}. \
              The learned numbers fit the data but cannot be the robot's constants, so the \
              model's structure does not match the robot that produced the data."
         )
     };
     if g_uncertain {
         verdict.push_str(
-            " Moreover g is poorly determined: its standard error exceeds the tolerance, since \
-             only the variation of q̈₁ separates (m₁ + m₂) q̈₁ from (m₁ + m₂) g.",
+            " Moreover $g$ is poorly determined: its standard error exceeds the tolerance, since \
+             only the variation of $\\ddot q_1$ separates $(m_1 + m_2)\\ddot q_1$ from $(m_1 + m_2) g$.",
         );
     }
     verdict
@@ -974,7 +974,7 @@ fn suggest_improvement(
     let mut advice: Vec<String> = Vec::new();
     if !m2_consistent {
         advice.push(
-            "Since u₂ and u₃ disagree on m₂, the equations do not describe this robot: fix the \
+            "Since $u_2$ and $u_3$ disagree on $m_2$, the equations do not describe this robot: fix the \
              structure first."
                 .to_owned(),
         );
@@ -983,8 +983,8 @@ fn suggest_improvement(
     let better = joint_list(|j| improves[j]);
     if !better.is_empty() {
         advice.push(format!(
-            "Add the missing physics as features: a rotational inertia I₂ q̈₂ about joint 2 \
-             (link and motor, independent of q₃) and viscous and Coulomb friction \
+            "Add the missing physics as features: a rotational inertia $I_2 \\ddot q_2$ about joint 2 \
+             (link and motor, independent of $q_3$) and viscous and Coulomb friction \
              $b_j\\dot q_j + f_{{cj}}\\operatorname{{sign}}\\dot q_j$ on every joint keep the problem linear in \
              {EXTENDED_PARAMETERS} parameters and remove most of the error of {better}; what \
              remains can be learned by a non-parametric regressor (Gaussian process, LWPR) on \
@@ -1004,14 +1004,14 @@ fn suggest_improvement(
     if !differenced.is_empty() {
         advice.push(format!(
             "For {differenced}, low-pass filter the differentiated accelerations (or estimate \
-             q̈ with a smoothing filter) and weight each equation by its noise (weighted least \
+             $\\ddot q$ with a smoothing filter) and weight each equation by its noise (weighted least \
              squares)."
         ));
     }
     if advice.is_empty() {
         advice.push(if acceptable {
             "Nothing in the residuals asks for new features; longer and more exciting \
-             trajectories (larger, more varied q̈₁ and q̇₂) would shrink the parameters' \
+             trajectories (larger, more varied $\\ddot q_1$ and $\\dot q_2$) would shrink the parameters' \
              uncertainty further."
                 .to_owned()
         } else {

@@ -42,6 +42,33 @@ pub fn fixed(x: f64, decimals: usize) -> String {
     }
 }
 
+/// `x` as short as it round-trips, with a true minus sign: `−0.8`, `0.25`, `3`.
+pub fn shortest(x: f64) -> String {
+    let text = format!("{x}");
+    if x == 0.0 {
+        "0".to_string()
+    } else {
+        text.replace('-', "\u{2212}")
+    }
+}
+
+/// A vector written `[0.3, −0.8]`.
+pub fn vector(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|x| shortest(*x)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// `x` with `decimals` decimals and its sign always written, `+0.057` or
+/// `−0.302` (zero without a sign).
+pub fn signed(x: f64, decimals: usize) -> String {
+    let text = fixed(x, decimals);
+    if text.starts_with('\u{2212}') || text.trim_start_matches(['0', '.']).is_empty() {
+        text
+    } else {
+        format!("+{text}")
+    }
+}
+
 /// An integer in Unicode superscript digits, with a true minus: `−3` is `⁻³`.
 pub fn superscript(n: i32) -> String {
     n.to_string()
@@ -82,6 +109,11 @@ mod tests {
         assert_eq!(super::fixed(-12.5, 2), "\u{2212}12.50");
         assert_eq!(super::fixed(-0.0004, 2), "0.00");
         assert_eq!(super::fixed(0.997, 3), "0.997");
+        assert_eq!(super::signed(0.0567, 3), "+0.057");
+        assert_eq!(super::vector(&[0.3, -0.8]), "[0.3, \u{2212}0.8]");
+        assert_eq!(super::shortest(-0.0), "0");
+        assert_eq!(super::signed(-0.3025, 2), "\u{2212}0.30");
+        assert_eq!(super::signed(-0.0001, 2), "0.00");
     }
 
     #[test]

@@ -330,7 +330,7 @@ fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
     assert!(
         report
             .plausibility_verdict
-            .contains("m₁ = θ₁ − θ₂ comes out negative")
+            .contains("$m_1 = \\theta_1 - \\theta_2$ comes out negative")
     );
     assert!(report.truth.is_none() && report.truth_verdict.is_empty());
     // With joint-2 inertia and friction features the constants become

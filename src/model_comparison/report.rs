@@ -2,7 +2,7 @@
 //! verdicts chosen from the numbers, and the results table.
 
 use super::*;
-use crate::prose::significant;
+use crate::prose::{signed, significant};
 
 /// One row of the comparison table, an entry of `spinbot.models`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -143,7 +143,7 @@ pub struct ComparisonReport {
     pub forward_series: [MeasuredVsPredicted; 3],
 }
 
-const U_SYMBOLS: [&str; 3] = ["u₁", "u₂", "u₃"];
+const U_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
 const U_UNITS: [&str; 3] = ["N", "N m", "N"];
 
 /// Two CV errors within this relative distance count as a tie: with 100
@@ -151,7 +151,17 @@ const U_UNITS: [&str; 3] = ["N", "N m", "N"];
 pub const TIE_TOLERANCE: f64 = 0.05;
 
 /// Names of the GP's inputs, in [`gp_input`]'s order.
-const GP_INPUT_NAMES: [&str; 9] = ["q₁", "q₂", "q₃", "q̇₁", "q̇₂", "q̇₃", "q̈₁", "q̈₂", "q̈₃"];
+const GP_INPUT_NAMES: [&str; 9] = [
+    "$q_1$",
+    "$q_2$",
+    "$q_3$",
+    "$\\dot q_1$",
+    "$\\dot q_2$",
+    "$\\dot q_3$",
+    "$\\ddot q_1$",
+    "$\\ddot q_2$",
+    "$\\ddot q_3$",
+];
 
 /// One model's scores: its cross-validations on both fold kinds and its
 /// fit on all samples.
@@ -463,7 +473,7 @@ fn forward_model(
         "Acceleration of q2: measured and predicted by the forward model (held-out folds)",
         "Acceleration of q3: measured and predicted by the forward model (held-out folds)",
     ];
-    const AXES: [&str; 3] = ["q̈1 [m/s²]", "q̈2 [rad/s²]", "q̈3 [m/s²]"];
+    const AXES: [&str; 3] = ["q̈₁ [m/s²]", "q̈₂ [rad/s²]", "q̈₃ [m/s²]"];
     let series = std::array::from_fn(|j| MeasuredVsPredicted {
         figure: format!("spinbot-forward-{}", j + 1),
         title: TITLES[j].to_owned(),
@@ -542,7 +552,7 @@ fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
             count_word(m.rank_deficient_folds),
             m.name,
             if m.model == InverseModel::Friction {
-                ": where a joint velocity keeps one sign, its Coulomb feature sign(q̇) is a \
+                ": where a joint velocity keeps one sign, its Coulomb feature $\\operatorname{sign}(\\dot q_j)$ is a \
                  constant, indistinguishable from gravity"
             } else {
                 ""
@@ -553,7 +563,7 @@ fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
 }
 
 fn judge_consistent(fit: &ConsistentFit, models: &[ModelScore]) -> String {
-    const BOUNDS: [&str; 3] = ["m₁ ≥ 0", "m₂ ≥ 0", "(m₁ + m₂) g ≥ 0"];
+    const BOUNDS: [&str; 3] = ["$m_1 \\ge 0$", "$m_2 \\ge 0$", "$(m_1 + m_2) g \\ge 0$"];
     let active: Vec<&str> = (0..3)
         .filter(|&i| fit.active[i])
         .map(|i| BOUNDS[i])
@@ -568,15 +578,15 @@ fn judge_consistent(fit: &ConsistentFit, models: &[ModelScore]) -> String {
     let change: Vec<String> = (0..3)
         .map(|j| {
             format!(
-                "{:+.0} %",
-                100.0 * (bound.cv_rmse[j] / free.cv_rmse[j] - 1.0)
+                "{} %",
+                signed(100.0 * (bound.cv_rmse[j] / free.cv_rmse[j] - 1.0), 0)
             )
         })
         .collect();
     format!(
         "The unconstrained fit violates {}; the constrained fit holds it at the bound \
-         (m₁ = {}, m₂ = {} kg, g = {} m/s²). This changes the CV RMSE by {}, {} and {} on \
-         u₁, u₂, u₃: physical consistency makes the constants meaningful but cannot repair a \
+         ($m_1$ = {}, $m_2$ = {} kg, $g$ = {} m/s²). This changes the CV RMSE by {}, {} and {} on \
+         $u_1, u_2, u_3$: physical consistency makes the constants meaningful but cannot repair a \
          model whose structure misses part of the physics.",
         active.join(" and "),
         significant(fit.m1, 3),
@@ -808,11 +818,11 @@ fn judge_folds(models: &[ModelScore]) -> String {
 fn judge_forward(cv_r2: &[f64; 3], fit: &ForwardFit, truth_error: Option<[f64; 3]>) -> String {
     let good: Vec<&str> = (0..3)
         .filter(|&j| cv_r2[j] >= crate::model_learning::R2_ACCEPTABLE)
-        .map(|j| ["q̈₁", "q̈₂", "q̈₃"][j])
+        .map(|j| ["$\\ddot q_1$", "$\\ddot q_2$", "$\\ddot q_3$"][j])
         .collect();
     let poor: Vec<&str> = (0..3)
         .filter(|&j| cv_r2[j].is_nan() || cv_r2[j] < crate::model_learning::R2_ACCEPTABLE)
-        .map(|j| ["q̈₁", "q̈₂", "q̈₃"][j])
+        .map(|j| ["$\\ddot q_1$", "$\\ddot q_2$", "$\\ddot q_3$"][j])
         .collect();
     let mut s = if poor.is_empty() {
         format!(
@@ -840,13 +850,13 @@ fn judge_forward(cv_r2: &[f64; 3], fit: &ForwardFit, truth_error: Option<[f64; 3
         let worst = e.iter().fold(0.0_f64, |w, x| w.max(x.abs()));
         s.push_str(&if worst <= crate::model_learning::G_RELATIVE_TOLERANCE {
             format!(
-                " The data were simulated, and the forward model recovers m₁, m₂ and g to \
+                " The data were simulated, and the forward model recovers $m_1$, $m_2$ and $g$ to \
                  within {:.1} % of the truth.",
                 100.0 * worst
             )
         } else {
             format!(
-                " The data were simulated, and the forward model misses the true m₁, m₂ and g \
+                " The data were simulated, and the forward model misses the true $m_1$, $m_2$ and $g$ \
                  by up to {:.0} %: the robot's effects that its features lack bias it.",
                 100.0 * worst
             )

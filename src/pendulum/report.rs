@@ -360,7 +360,7 @@ fn variant(
         dmp = dmp.with_goal(&g)?;
     }
     let label = match (goal, tau) {
-        (Some(g), _) => format!("g = [{}, {}]", g[0], g[1]),
+        (Some(g), _) => format!("g = {}", crate::prose::vector(&g)),
         (None, t) if t != 1.0 => format!("τ = {t}"),
         _ => "demonstrated goal, τ = 1".to_string(),
     };
@@ -422,7 +422,7 @@ fn gain_verdict(rows: &[GainStudyRow]) -> String {
     };
     let (first, last) = (&rows[0], &rows[rows.len() - 1]);
     let span = format!(
-        "from {} to {} rad between ω = {} and {} rad/s",
+        "from {} to {} rad between $\\omega$ = {} and {} rad/s",
         Sci(worst(first.rmse_unlimited), 1),
         Sci(worst(last.rmse_unlimited), 1),
         first.omega,

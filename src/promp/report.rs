@@ -338,7 +338,7 @@ fn h_analysis(fits: &[&FitSummary], half_period: f64, spread_max: f64) -> String
     let fine: Vec<String> = fits
         .iter()
         .filter(|f| f.centre_spacing < half_period)
-        .map(|f| format!("N = {}", f.n_basis))
+        .map(|f| format!("$N$ = {}", f.n_basis))
         .collect();
     let monotone = fits.windows(2).all(|w| w[0].rmse <= w[1].rmse);
     let mut s = String::new();
@@ -370,7 +370,7 @@ fn h_analysis(fits: &[&FitSummary], half_period: f64, spread_max: f64) -> String
             } else {
                 format!("{}; and {last}", rest.join("; "))
             };
-            s.push_str(&format!("With N = {}, {joined}. ", f.n_basis));
+            s.push_str(&format!("With $N$ = {}, {joined}. ", f.n_basis));
         }
     }
     s.trim_end().to_string()

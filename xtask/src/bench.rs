@@ -1013,7 +1013,7 @@ pub fn analyse(file: &BenchFile) -> Result<BenchReport> {
         )
     };
     let status = format!(
-        "Measured on {} with `{}` on {} ({}, {} logical CPUs, {} {}); the whole run took \
+        "Measured on {} with `{}` on {} ({}, {} logical CPUs, `{}` `{}`); the whole run took \
          {:.0} s of a {:.0} s budget, with a load average of {} at its start.{profile}",
         file.date,
         file.command,

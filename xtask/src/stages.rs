@@ -136,10 +136,20 @@ fn measured_vs_predicted(s: &MeasuredVsPredicted, model: &str) -> Figure {
 fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
     let report = rlbook::model_comparison::report(data).context("comparing the Spinbot models")?;
     let index: Vec<f64> = (1..=report.models.len()).map(|i| i as f64).collect();
+    let numbered: Vec<String> = report
+        .models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| format!("{} {}", i + 1, m.name))
+        .collect();
     let mut fig = Figure::new(
         "spinbot-models",
-        "Cross-validated RMSE per joint relative to the signal's standard deviation (log10)",
-        "model (1 homework, 2 per joint, 3 friction, 4 consistent, 5 GP, 6 semi-parametric)",
+        &format!(
+            "Cross-validated RMSE on held-out blocks per joint, relative to the signal's \
+             standard deviation (log10); models {}",
+            numbered.join(", ")
+        ),
+        "model (numbered as in the tables)",
         "log10(CV RMSE / std(u_j)) [–]",
         index,
     )
@@ -368,7 +378,7 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
     let limit = report.arm.arm.torque_limit[0];
     let torques = Figure::new(
         "pendulum-torques",
-        "Applied torques of the plain variant and the ±20 N m limit",
+        "Applied torques of the plain variant and the torque limits",
         "t [s]",
         "τ [N m]",
         t.clone(),
@@ -446,8 +456,8 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
             "τ2 (elbow)",
             Style::solid(2),
         )
-        .level(limit, &format!("+{limit} N m"), Style::dashed(0))
-        .level(-limit, &format!("−{limit} N m"), Style::dashed(0));
+        .level(limit, "torque limit", Style::reference())
+        .level(-limit, "torque limit", Style::reference());
         out.figure(&torques)?;
     }
     out.file(

@@ -6,6 +6,7 @@
 use super::{FigureData, GOAL_VARIANTS, Line, LineKind, TAU_VARIANTS};
 use crate::dmp::{Dmp, Rollout};
 use crate::imitation::Demonstration;
+use crate::prose::vector;
 
 pub(super) fn figures(
     demo: &Demonstration,
@@ -70,7 +71,7 @@ pub(super) fn figures(
         for (goal, run) in GOAL_VARIANTS.iter().zip(goal_runs) {
             lines.push(line(
                 format!("rollout_g_{}_{}", goal[0], goal[1]),
-                format!("g = [{}, {}]", goal[0], goal[1]),
+                format!("g = {}", vector(goal)),
                 LineKind::Rollout,
                 run.q[j].clone(),
             ));

@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use super::{COURSE_START, Damping, Dmp, DmpConfig, DmpError, Eigenvalue, Rollout, SpringDamper};
 use crate::imitation::Demonstration;
+use crate::prose::vector;
 
 mod figures;
 mod verdicts;
@@ -289,11 +290,7 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
     let roll = |d: &Dmp| d.rollout(&COURSE_START, n);
 
     let reproduction_run = roll(&dmp)?;
-    let label = format!(
-        "demonstrated goal g = [{}, {}]",
-        dmp.goal()[0],
-        dmp.goal()[1]
-    );
+    let label = format!("demonstrated goal g = {}", vector(dmp.goal()));
     let reproduction = summarize("reproduction", &label, &dmp, &reproduction_run, demo);
 
     let mut goal_runs = Vec::new();
@@ -302,7 +299,7 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
         let variant = dmp.with_goal(&goal)?;
         let run = roll(&variant)?;
         let name = format!("g_{}_{}", goal[0], goal[1]);
-        let label = format!("g = [{}, {}]", goal[0], goal[1]);
+        let label = format!("g = {}", vector(&goal));
         let summary = summarize(&name, &label, &variant, &run, demo);
         goal_variants.push(goal_variant(summary, &dmp, &run, &reproduction_run)?);
         goal_runs.push(run);

@@ -6,7 +6,7 @@
 
 use super::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant, range};
 use crate::imitation::Demonstration;
-use crate::prose::Sci;
+use crate::prose::{Sci, fixed, signed};
 
 pub(super) fn stability_verdict(stability: &[StabilitySummary]) -> String {
     let nominal = &stability[0];
@@ -22,19 +22,23 @@ pub(super) fn stability_verdict(stability: &[StabilitySummary]) -> String {
     } else {
         let kind = match nominal.damping {
             Damping::Critical => format!(
-                "critically damped (ζ = {:.3}): both eigenvalues coincide at λ = {:.2} s⁻¹ for τ = {}, the fastest approach to g without overshoot",
-                nominal.damping_ratio, l.re, nominal.tau
+                "critically damped ($\\zeta$ = {}): both eigenvalues coincide at $\\lambda$ = {} s⁻¹ for $\\tau$ = {}, the fastest approach to $g$ without overshoot",
+                fixed(nominal.damping_ratio, 3),
+                fixed(l.re, 2),
+                nominal.tau
             ),
             Damping::Underdamped => format!(
-                "underdamped (ζ = {:.3}): the eigenvalues λ = {:.2} ± {:.2}i s⁻¹ (τ = {}) have negative real parts, so the joint converges to g but overshoots and oscillates about it",
-                nominal.damping_ratio,
-                l.re,
-                l.im.abs(),
+                "underdamped ($\\zeta$ = {}): the eigenvalues $\\lambda$ = {} ± {}i s⁻¹ ($\\tau$ = {}) have negative real parts, so the joint converges to $g$ but overshoots and oscillates about it",
+                fixed(nominal.damping_ratio, 3),
+                fixed(l.re, 2),
+                fixed(l.im.abs(), 2),
                 nominal.tau
             ),
             Damping::Overdamped => format!(
-                "overdamped (ζ = {:.3}): both eigenvalues are real and negative (slowest λ = {:.2} s⁻¹ for τ = {}), so the joint creeps to g without overshoot",
-                nominal.damping_ratio, l.re, nominal.tau
+                "overdamped ($\\zeta$ = {}): both eigenvalues are real and negative (slowest $\\lambda$ = {} s⁻¹ for $\\tau$ = {}), so the joint creeps to $g$ without overshoot",
+                fixed(nominal.damping_ratio, 3),
+                fixed(l.re, 2),
+                nominal.tau
             ),
         };
         format!(
@@ -44,7 +48,7 @@ pub(super) fn stability_verdict(stability: &[StabilitySummary]) -> String {
     };
     if same_damping && all_stable {
         text.push_str(
-            " Changing τ scales both eigenvalues by τ but leaves the damping ratio unchanged.",
+            " Changing $\\tau$ scales both eigenvalues by $\\tau$ but leaves the damping ratio unchanged.",
         );
     }
     let worst = stability
@@ -57,7 +61,7 @@ pub(super) fn stability_verdict(stability: &[StabilitySummary]) -> String {
         ));
     } else {
         text.push_str(&format!(
-            " The Euler rollout with this Δt is not: its spectral radius reaches {worst:.4} ≥ 1."
+            " The Euler rollout with this $\\Delta t$ is not: its spectral radius reaches {worst:.4} ≥ 1."
         ));
     }
     text
@@ -141,11 +145,11 @@ pub(super) fn goal_interpretation(variants: &[GoalVariant]) -> String {
     let residual_bound = 10f64.powf(residual.max(f64::MIN_POSITIVE).log10().ceil());
     match (linear, shift_time) {
         (true, Some(ts)) => parts.push(format!(
-            "The learned shape is kept but not rescaled: each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (the two agree to rounding error, below {} rad), and that response is within 1 % of Δg after {ts:.2} s. So the forcing term still draws the demonstrated oscillation with its original amplitude, and the whole movement is shifted by Δg from about {ts:.1} s on; only the very beginning blends from the common start into the shifted path.",
+            "The learned shape is kept but not rescaled: each rollout is the plain reproduction plus the spring–damper's response to the goal step $\\Delta g$ (the two agree to rounding error, below {} rad), and that response is within 1 % of $\\Delta g$ after {ts:.2} s. So the forcing term still draws the demonstrated oscillation with its original amplitude, and the whole movement is shifted by $\\Delta g$ from about {ts:.1} s on; only the very beginning blends from the common start into the shifted path.",
             Sci(residual_bound, 0)
         )),
         (true, None) => parts.push(format!(
-            "Each rollout is the plain reproduction plus the spring–damper's response to the goal step Δg (difference at most {} rad), but that response has not settled within the horizon.",
+            "Each rollout is the plain reproduction plus the spring–damper's response to the goal step $\\Delta g$ (difference at most {} rad), but that response has not settled within the horizon.",
             Sci(residual, 1)
         )),
         (false, _) => parts.push(format!(
@@ -172,7 +176,7 @@ pub(super) fn tau_interpretation(
             format!("slows the phase down to {tau} of its speed")
         };
         parts.push(format!(
-            "τ = {tau} {speed}, and the rollout follows the reproduction's path at that pace: q_τ(t) and q_rep(τt) differ by at most {} rad RMS over the first {:.2} s.",
+            "$\\tau$ = {tau} {speed}, and the rollout follows the reproduction's path at that pace: $q_\\tau(t)$ and $q_{{\\text{{rep}}}}(\\tau t)$ differ by at most {} rad RMS over the first {:.2} s.",
             Sci(worst_scaling, 1),
             v.compared_until
         ));
@@ -181,7 +185,7 @@ pub(super) fn tau_interpretation(
         let finished_path = v.compared_until < duration - 0.5 * dt;
         if finished_path {
             parts.push(format!(
-                "It has traced the whole demonstrated path after {:.2} s (T/τ = {:.2} s).",
+                "It has traced the whole demonstrated path after {:.2} s ($T/\\tau$ = {:.2} s).",
                 v.compared_until,
                 duration / tau
             ));
@@ -191,7 +195,7 @@ pub(super) fn tau_interpretation(
             let joint = j + 1;
             match (settle, rep.settle_time[j]) {
                 (Some(s), Some(r)) => parts.push(format!(
-                    "Joint {joint} is within 1 % of its goal after {s:.2} s instead of {r:.2} s (ratio {:.2}; 1/τ = {:.2}).",
+                    "Joint {joint} is within 1 % of its goal after {s:.2} s instead of {r:.2} s (ratio {:.2}; $1/\\tau$ = {:.2}).",
                     s / r,
                     1.0 / tau
                 )),
@@ -199,17 +203,17 @@ pub(super) fn tau_interpretation(
                     "Joint {joint} is within 1 % of its goal after {s:.2} s."
                 )),
                 (None, _) if finished_path => parts.push(format!(
-                    "Joint {joint} does not come to rest at its goal: after {:.2} s the phase falls below the smallest value seen in training ({:.4}), where f_w = ψᵀw is only an extrapolation of the fit; at the end (z = {:.3}) f_w = {:.2} rad/s² still holds the joint near g + f_w/(αβ), {:+.3} rad from the goal, and it ends {:+.3} rad from it.",
+                    "Joint {joint} does not come to rest at its goal: after {:.2} s the phase falls below the smallest value seen in training ({:.4}), where $f_w = \\psi^\\top w$ is only an extrapolation of the fit; at the end ($z$ = {:.3}) $f_w$ = {} rad/s² still holds the joint near $g + f_w/(\\alpha\\beta)$, {} rad from the goal, and it ends {} rad from it.",
                     v.compared_until,
                     rep.final_phase,
                     v.summary.final_phase,
-                    v.summary.final_forcing[j],
-                    v.summary.forcing_offset[j],
-                    v.summary.final_error[j]
+                    fixed(v.summary.final_forcing[j], 2),
+                    signed(v.summary.forcing_offset[j], 3),
+                    signed(v.summary.final_error[j], 3)
                 )),
                 (None, _) => unfinished.push(format!(
-                    "joint {joint} {:+.2} rad",
-                    v.summary.final_error[j]
+                    "joint {joint} {} rad",
+                    signed(v.summary.final_error[j], 2)
                 )),
             }
         }
@@ -223,7 +227,7 @@ pub(super) fn tau_interpretation(
         }
         let acc = v.acceleration_ratio.iter().copied().fold(0.0, f64::max);
         parts.push(format!(
-            "Its peak acceleration is {acc:.2} times the reproduction's (τ² = {:.2}).",
+            "Its peak acceleration is {acc:.2} times the reproduction's ($\\tau^2$ = {:.2}).",
             tau * tau
         ));
     }
