@@ -437,11 +437,11 @@ pub struct SpinbotReport {
 
 const JOINT_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
 const JOINT_TITLES: [&str; 3] = [
-    "Force u1 on the linear axis q1",
-    "Torque u2 on the rotational axis q2",
-    "Force u3 on the linear axis q3",
+    "Force u₁ on the linear axis q₁",
+    "Torque u₂ on the rotational axis q₂",
+    "Force u₃ on the linear axis q₃",
 ];
-const JOINT_AXES: [&str; 3] = ["u1 [N]", "u2 [N m]", "u3 [N]"];
+const JOINT_AXES: [&str; 3] = ["u₁ [N]", "u₂ [N m]", "u₃ [N]"];
 
 /// Number of parameters of the extended model.
 pub const EXTENDED_PARAMETERS: usize = 10;

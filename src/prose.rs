@@ -69,6 +69,14 @@ pub fn signed(x: f64, decimals: usize) -> String {
     }
 }
 
+/// A non-negative integer in Unicode subscript digits: `12` is `₁₂`.
+pub fn subscript(n: usize) -> String {
+    n.to_string()
+        .chars()
+        .map(|c| char::from_u32(0x2080 + c.to_digit(10).unwrap_or(0)).unwrap_or(c))
+        .collect()
+}
+
 /// An integer in Unicode superscript digits, with a true minus: `−3` is `⁻³`.
 pub fn superscript(n: i32) -> String {
     n.to_string()
@@ -112,6 +120,7 @@ mod tests {
         assert_eq!(super::signed(0.0567, 3), "+0.057");
         assert_eq!(super::vector(&[0.3, -0.8]), "[0.3, \u{2212}0.8]");
         assert_eq!(super::shortest(-0.0), "0");
+        assert_eq!(super::subscript(12), "₁₂");
         assert_eq!(super::signed(-0.3025, 2), "\u{2212}0.30");
         assert_eq!(super::signed(-0.0001, 2), "0.00");
     }

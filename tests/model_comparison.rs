@@ -227,7 +227,11 @@ fn report_lists_the_homework_model_first_and_judges_every_joint() {
                 .iter()
                 .all(|m| m.cv_rmse[j] >= r.models[best].cv_rmse[j])
         );
-        assert!(r.comparison.verdict.contains(["$u_1$", "$u_2$", "$u_3$"][j]));
+        assert!(
+            r.comparison
+                .verdict
+                .contains(["$u_1$", "$u_2$", "$u_3$"][j])
+        );
     }
     // Cross-validated error is never below the training error of a least-squares model.
     for m in &r.models[..3] {

@@ -1302,7 +1302,7 @@ pub fn figures(report: &BenchReport) -> Vec<Figure> {
     for (id, title, ids) in FIGURES {
         let first = &report.stages[ids[0]];
         let symbol = stage_info(ids[0]).map_or("n", |s| s.symbol);
-        let x_label = format!("log10({}) [–]", first.size_name);
+        let x_label = format!("log₁₀({}) [–]", first.size_name);
         // Sizes every stage of the figure has (they are measured together).
         let sizes: Vec<f64> = first
             .sizes
@@ -1316,7 +1316,7 @@ pub fn figures(report: &BenchReport) -> Vec<Figure> {
             title.to_string()
         };
         let x: Vec<f64> = sizes.iter().map(|n| n.log10()).collect();
-        let mut fig = Figure::new(id, &title, &x_label, "log10(time / s) [–]", x.clone());
+        let mut fig = Figure::new(id, &title, &x_label, "log₁₀(time / s) [–]", x.clone());
         for (i, sid) in ids.iter().enumerate() {
             let g = &report.stages[*sid];
             let y: Vec<f64> = at_sizes(g, &sizes, &g.seconds)
@@ -1371,8 +1371,8 @@ fn memory_figure(report: &BenchReport) -> Figure {
     let mut fig = Figure::new(
         MEMORY_FIGURE,
         title,
-        "log10(samples n) [–]",
-        "log10(peak heap / B) [–]",
+        "log₁₀(samples n) [–]",
+        "log₁₀(peak heap / B) [–]",
         x,
     );
     for (i, sid) in ids.iter().enumerate() {

@@ -150,7 +150,7 @@ fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
             numbered.join(", ")
         ),
         "model (numbered as in the tables)",
-        "log10(CV RMSE / std(u_j)) [–]",
+        "log₁₀(CV RMSE / std(uⱼ)) [–]",
         index,
     )
     .x_name("model");
@@ -254,7 +254,7 @@ fn promp(out: &mut Outputs) -> Result<()> {
             report.basis.n, report.bandwidth
         ),
         "t [s]",
-        "φ_j(t) [–]",
+        "φⱼ(t) [–]",
         t.clone(),
     );
     for (j, phi) in report.basis.phi.iter().enumerate() {
@@ -355,7 +355,7 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
                 report.arm.arm.torque_limit[joint]
             ),
             "t [s]",
-            &format!("{name} [rad]"),
+            &format!("q{} [rad]", rlbook::prose::subscript(joint + 1)),
             t.clone(),
         );
         for (i, (v, s)) in report.variants.iter().zip(&report.series).enumerate() {

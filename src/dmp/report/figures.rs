@@ -35,7 +35,7 @@ pub(super) fn figures(
         id,
         title,
         x_label: "t [s]".into(),
-        y_label: format!("q{} [rad]", j + 1),
+        y_label: format!("q{} [rad]", crate::prose::subscript(j + 1)),
         t: demo.t.clone(),
         lines,
     };
