@@ -8,6 +8,7 @@
 
 pub mod dmp;
 pub mod imitation;
+pub mod linalg;
 pub mod model_comparison;
 pub mod model_learning;
 pub mod numpy;

@@ -121,6 +121,10 @@ pub enum ModelError {
         /// Length of U.
         u: usize,
     },
+    /// A logged value is too large to compute with.
+    TooLarge(crate::spinbot_data::TooLarge),
+    /// The SVD of Φ failed (a non-finite entry, or no convergence).
+    Numerics(crate::linalg::LinalgError),
 }
 
 impl fmt::Display for ModelError {
@@ -141,6 +145,8 @@ impl fmt::Display for ModelError {
                  and U of size m",
                 phi.0, phi.1
             ),
+            Self::TooLarge(e) => write!(f, "{e}"),
+            Self::Numerics(e) => write!(f, "{e}"),
         }
     }
 }
@@ -180,7 +186,9 @@ pub fn least_squares(phi: &DMatrix<f64>, u: &DVector<f64>) -> Result<LeastSquare
             u: u.len(),
         });
     }
-    let svd = phi.clone().svd(true, true);
+    crate::linalg::check_finite(u, "the force vector U").map_err(ModelError::Numerics)?;
+    let svd = crate::linalg::svd(phi.clone(), true, true, "the feature matrix Φ")
+        .map_err(ModelError::Numerics)?;
     let mut sigma: Vec<f64> = svd.singular_values.iter().copied().collect();
     // nalgebra does not promise an order; sort largest first for reporting.
     sigma.sort_by(|a, b| b.total_cmp(a));
@@ -403,6 +411,7 @@ fn fit_one(f: &[f64], u: &[f64]) -> (f64, f64) {
 /// Solves Problem 2.1 d–f on `data`: θ̂, the masses and g, the verdicts, the
 /// extended model and the figure series.
 pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
+    data.check_magnitudes().map_err(ModelError::TooLarge)?;
     let n = data.len();
     let (phi, u) = stacked_system(data);
     let fit = least_squares(&phi, &u)?;

@@ -58,6 +58,9 @@ pub fn promp_time_grid() -> Vec<f64> {
     arange(DT, 3.0, DT)
 }
 
+/// Rejected pairs after which [`RandomState::standard_normal`] gives up.
+pub const GAUSS_ATTEMPTS: usize = 1000;
+
 /// NumPy's legacy generator `numpy.random.RandomState`, for the two draws
 /// the course makes.
 #[derive(Debug, Clone)]
@@ -92,6 +95,10 @@ impl RandomState {
 
     /// `standard_normal()` / one value of `randn`: NumPy's legacy `gauss`.
     ///
+    /// # Panics
+    /// After [`GAUSS_ATTEMPTS`] rejected pairs in a row, which a working
+    /// generator never produces.
+    ///
     /// Polar (Marsaglia) method: draw `x1, x2` uniform in (-1, 1) until
     /// `0 < r2 = x1² + x2² < 1`, set `f = sqrt(-2 ln r2 / r2)`, return
     /// `f * x2` and keep `f * x1` for the next call.
@@ -99,7 +106,9 @@ impl RandomState {
         if let Some(g) = self.cached_gauss.take() {
             return g;
         }
-        loop {
+        // A pair is accepted with probability π/4; 1000 rejections in a row
+        // (probability 10⁻⁶⁷²) would mean the generator itself is broken.
+        for _ in 0..GAUSS_ATTEMPTS {
             let x1 = 2.0 * self.random_sample() - 1.0;
             let x2 = 2.0 * self.random_sample() - 1.0;
             let r2 = x1 * x1 + x2 * x2;
@@ -109,6 +118,7 @@ impl RandomState {
                 return f * x2;
             }
         }
+        panic!("the Mersenne Twister gave {GAUSS_ATTEMPTS} points outside the unit disc in a row")
     }
 }
 

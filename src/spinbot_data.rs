@@ -13,8 +13,14 @@
 //!   Numbers may use scientific notation (`9.5e-03`) or Fortran's
 //!   (`9.5D-03`, or `9.5-103` for three-digit exponents); NaN and infinity
 //!   are rejected.
+//! * Lines end with LF, CR LF or a lone CR (old Mac files). Values are
+//!   separated by ASCII whitespace only: any other character, visible or not
+//!   (a no-break space, a byte order mark), makes its token an error that
+//!   names the character.
 //! * Blank lines are ignored; a line whose first non-blank character is `#`
 //!   is a comment.
+//! * The text must be UTF-8 ([`SpinbotData::parse_bytes`] names the line and
+//!   column of the first byte that is not).
 //! * Optional ground truth, written by our simulator (the course's file has
 //!   none): one comment line starting with `# truth` followed by `key=value`
 //!   pairs, for example
@@ -44,6 +50,30 @@ pub struct SpinbotParameters {
     pub m2: f64,
     /// Gravitational acceleration along the linear axis q1, m/s².
     pub g: f64,
+}
+
+/// The largest magnitude a logged value may have for the models to compute with it.
+///
+/// The models' features multiply up to three values (`q3² q̈2`) and least
+/// squares sums the squares of features and forces: (10⁵⁰)⁶ = 10³⁰⁰, times
+/// the 3n equations of millions of samples, stays below f64's 1.8 × 10³⁰⁸.
+/// No physical Spinbot signal in SI units comes near it.
+pub const MAX_MAGNITUDE: f64 = 1e50;
+
+/// A logged value beyond [`MAX_MAGNITUDE`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "{row} = {value:e} at sample {sample} is too large to compute with: the models multiply \
+     up to three values and square the products, so every value must stay within \
+     ±{MAX_MAGNITUDE:e}"
+)]
+pub struct TooLarge {
+    /// The row's name ([`ROW_NAMES`]).
+    pub row: &'static str,
+    /// The sample, counted from 1 (the value's column in its row).
+    pub sample: usize,
+    /// The value.
+    pub value: f64,
 }
 
 /// Ground truth a simulated data file declares in its `# truth` header.
@@ -106,8 +136,18 @@ pub struct DataError {
 /// The problems [`SpinbotData::parse`] recognizes.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DataErrorKind {
-    /// No data rows at all (the file is empty or holds only comments).
-    Empty,
+    /// The bytes are not UTF-8; `byte` is the first that is not.
+    InvalidUtf8 {
+        /// The offending byte.
+        byte: u8,
+    },
+    /// No data rows at all: `lines` lines, every one blank or a comment.
+    Empty {
+        /// Lines in the text.
+        lines: usize,
+        /// How many of them are comments.
+        comments: usize,
+    },
     /// The file holds `found` data rows instead of 12.
     WrongRowCount { found: usize },
     /// Data row `row` (0-based) has `found` values, but the first row has `expected`.
@@ -133,7 +173,16 @@ pub enum DataErrorKind {
 impl fmt::Display for DataErrorKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Empty => write!(f, "no data: the file is empty or holds only comments"),
+            Self::InvalidUtf8 { byte } => write!(
+                f,
+                "byte 0x{byte:02X} is not UTF-8: the file must be UTF-8 (or ASCII) text"
+            ),
+            Self::Empty { lines: 0, .. } => write!(f, "no data: the file is empty"),
+            Self::Empty { lines, comments } => write!(
+                f,
+                "no data: the file's {lines} line(s) are all blank or comments ({comments} \
+                 comment line(s))"
+            ),
             Self::WrongRowCount { found } => write!(
                 f,
                 "expected 12 rows (q1..q3, qd1..qd3, qdd1..qdd3, u1..u3), found {found}"
@@ -148,11 +197,15 @@ impl fmt::Display for DataErrorKind {
                 row + 1,
                 ROW_NAMES[*row]
             ),
-            Self::NotANumber { token } => write!(f, "`{token}` is not a number"),
+            Self::NotANumber { token } => {
+                let (quoted, note) = quote_token(token);
+                write!(f, "{quoted} is not a number{note}")
+            }
             Self::NotFinite { token } => {
+                let (quoted, note) = quote_token(token);
                 write!(
                     f,
-                    "`{token}` is NaN or infinite; every value must be finite"
+                    "{quoted} is NaN or infinite; every value must be finite{note}"
                 )
             }
             Self::BadTruthHeader { reason } => write!(f, "bad `# truth` header: {reason}"),
@@ -210,7 +263,11 @@ impl SpinbotData {
         };
         let expected = data.q[0].len();
         if expected == 0 {
-            return Err(error(1, DataErrorKind::Empty));
+            let kind = DataErrorKind::Empty {
+                lines: 0,
+                comments: 0,
+            };
+            return Err(error(1, kind));
         }
         for (row, series) in data.rows().enumerate() {
             if series.len() != expected {
@@ -229,6 +286,29 @@ impl SpinbotData {
         Ok(data)
     }
 
+    /// Parses the bytes of a data file: [`parse`](Self::parse) after checking
+    /// that they are UTF-8 (an error names the line and column of the first
+    /// byte that is not).
+    pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Self, DataError> {
+        match std::str::from_utf8(bytes) {
+            Ok(text) => Self::parse(text, file),
+            Err(e) => {
+                let valid =
+                    std::str::from_utf8(&bytes[..e.valid_up_to()]).expect("valid up to here");
+                let starts = line_starts(valid);
+                let last = *starts.last().expect("one line at least");
+                Err(DataError {
+                    file: file.to_owned(),
+                    line: starts.len(),
+                    column: valid[last..].chars().count() + 1,
+                    kind: DataErrorKind::InvalidUtf8 {
+                        byte: bytes[e.valid_up_to()],
+                    },
+                })
+            }
+        }
+    }
+
     /// Parses the 12-row text format described in the [module docs](self).
     ///
     /// `file` only names the text in error messages.
@@ -242,14 +322,16 @@ impl SpinbotData {
         let mut rows: Vec<Vec<f64>> = Vec::with_capacity(12);
         let mut truth = None;
         let mut line_count = 0;
-        for (index, line) in text.lines().enumerate() {
+        let mut comments = 0;
+        for (index, line) in lines(text).enumerate() {
             let line_no = index + 1;
             line_count = line_no;
-            let trimmed = line.trim_start();
+            let trimmed = line.trim_start_matches(is_separator);
             if trimmed.is_empty() {
                 continue;
             }
             if let Some(comment) = trimmed.strip_prefix('#') {
+                comments += 1;
                 if let Some(pairs) = truth_pairs(comment) {
                     let column = char_column(line, trimmed);
                     if truth.is_some() {
@@ -308,7 +390,14 @@ impl SpinbotData {
             rows.push(values);
         }
         match rows.len() {
-            0 => Err(error(line_count.max(1), 1, DataErrorKind::Empty)),
+            0 => Err(error(
+                line_count.max(1),
+                1,
+                DataErrorKind::Empty {
+                    lines: line_count,
+                    comments,
+                },
+            )),
             12 => {
                 let mut rows = rows.into_iter();
                 let mut next3 = || std::array::from_fn(|_| rows.next().unwrap_or_default());
@@ -394,6 +483,20 @@ impl SpinbotData {
         self.truth.as_ref()
     }
 
+    /// The first value, in file order, whose magnitude exceeds [`MAX_MAGNITUDE`].
+    pub fn check_magnitudes(&self) -> Result<(), TooLarge> {
+        for (series, row) in self.rows().zip(ROW_NAMES) {
+            if let Some(k) = series.iter().position(|v| v.abs() > MAX_MAGNITUDE) {
+                return Err(TooLarge {
+                    row,
+                    sample: k + 1,
+                    value: series[k],
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// The twelve series in file order.
     fn rows(&self) -> impl Iterator<Item = &Vec<f64>> {
         self.q
@@ -410,11 +513,120 @@ struct Token<'a> {
     column: usize,
 }
 
+/// Values are separated by ASCII whitespace only (see the module docs).
+fn is_separator(c: char) -> bool {
+    c.is_ascii_whitespace()
+}
+
+/// The lines of `text`, each ended by LF, CR LF or a lone CR (not included).
+fn lines(text: &str) -> impl Iterator<Item = &str> {
+    let mut rest = Some(text);
+    std::iter::from_fn(move || {
+        let current = rest?;
+        match current.find(['\n', '\r']) {
+            Some(i) => {
+                let after = if current[i..].starts_with("\r\n") {
+                    i + 2
+                } else {
+                    i + 1
+                };
+                rest = Some(&current[after..]);
+                Some(&current[..i])
+            }
+            None => {
+                rest = None;
+                (!current.is_empty()).then_some(current)
+            }
+        }
+    })
+}
+
+/// Byte offsets where the lines of `text` start (as [`lines`] splits them):
+/// always at least one.
+fn line_starts(text: &str) -> Vec<usize> {
+    let mut starts = vec![0];
+    let bytes = text.as_bytes();
+    for (i, &b) in bytes.iter().enumerate() {
+        let ends_line = b == b'\n' || (b == b'\r' && bytes.get(i + 1) != Some(&b'\n'));
+        if ends_line {
+            starts.push(i + 1);
+        }
+    }
+    starts
+}
+
+/// Tokens longer than this many characters are shown cut in messages.
+pub const TOKEN_SHOWN: usize = 40;
+
+/// A token as an error message shows it: in backticks, cut after
+/// [`TOKEN_SHOWN`] characters (with its length), every invisible character
+/// written as `[U+XXXX]`; and a note naming those characters (empty if none).
+fn quote_token(token: &str) -> (String, String) {
+    let count = token.chars().count();
+    let mut shown = String::new();
+    let mut named: Vec<char> = Vec::new();
+    for c in token.chars().take(TOKEN_SHOWN) {
+        if invisible(c) {
+            shown.push_str(&format!("[U+{:04X}]", c as u32));
+            if !named.contains(&c) {
+                named.push(c);
+            }
+        } else {
+            shown.push(c);
+        }
+    }
+    let quoted = if count > TOKEN_SHOWN {
+        format!("`{shown}…` ({count} characters, the first {TOKEN_SHOWN} shown)")
+    } else {
+        format!("`{shown}`")
+    };
+    let note = if named.is_empty() {
+        String::new()
+    } else {
+        let names: Vec<String> = named
+            .iter()
+            .map(|&c| format!("U+{:04X} is {}", c as u32, character_name(c)))
+            .collect();
+        format!("; it holds invisible characters: {}", names.join("; "))
+    };
+    (quoted, note)
+}
+
+/// [`quote_token`] with its note, for messages that end with the token.
+fn quoted(token: &str) -> String {
+    let (quoted, note) = quote_token(token);
+    quoted + &note
+}
+
+/// A character a reader cannot see in a message: controls, non-ASCII
+/// spaces and format characters such as the byte order mark.
+fn invisible(c: char) -> bool {
+    c.is_control()
+        || (c.is_whitespace() && !c.is_ascii())
+        || matches!(c, '\u{200B}'..='\u{200F}' | '\u{2060}'..='\u{2064}' | '\u{FEFF}' | '\u{00AD}')
+}
+
+/// The name of an invisible character, with a hint where one helps.
+fn character_name(c: char) -> &'static str {
+    match c {
+        '\u{0}' => "NUL, a zero byte",
+        '\t' => "a tab",
+        '\r' => "a carriage return (CR)",
+        '\u{A0}' => "a no-break space (copied from a web page or word processor?)",
+        '\u{AD}' => "a soft hyphen",
+        '\u{200B}' => "a zero-width space",
+        '\u{FEFF}' => "a byte order mark (BOM): save the file as UTF-8 without BOM",
+        c if c.is_control() => "a control character",
+        c if c.is_whitespace() => "a non-ASCII space",
+        _ => "an invisible formatting character",
+    }
+}
+
 fn tokens(line: &str) -> Vec<Token<'_>> {
     let mut out = Vec::new();
     let mut open: Option<(usize, usize)> = None; // (byte offset, column) of the current token
     for (index, (byte, c)) in line.char_indices().enumerate() {
-        match (c.is_whitespace(), open) {
+        match (is_separator(c), open) {
             (false, None) => open = Some((byte, index + 1)),
             (true, Some((start, column))) => {
                 out.push(Token {
@@ -442,10 +654,10 @@ fn char_column(line: &str, suffix: &str) -> usize {
 
 /// Number of data rows after line `index` (for the row-count message).
 fn count_rows_after(text: &str, index: usize) -> usize {
-    text.lines()
+    lines(text)
         .skip(index + 1)
         .filter(|l| {
-            let t = l.trim_start();
+            let t = l.trim_start_matches(is_separator);
             !t.is_empty() && !t.starts_with('#')
         })
         .count()
@@ -521,13 +733,13 @@ fn parse_truth(pairs: &str) -> Result<Truth, String> {
     for pair in pairs.split_whitespace() {
         let (key, value) = pair
             .split_once('=')
-            .ok_or_else(|| format!("`{pair}` is not key=value"))?;
+            .ok_or_else(|| format!("{} is not key=value", quoted(pair)))?;
         let slot = KEYS
             .iter()
             .position(|k| *k == key)
-            .ok_or_else(|| format!("unknown key `{key}` (known: {})", KEYS.join(", ")))?;
+            .ok_or_else(|| format!("unknown key {} (known: {})", quoted(key), KEYS.join(", ")))?;
         if values[slot].is_some() {
-            return Err(format!("`{key}` given twice"));
+            return Err(format!("{} given twice", quoted(key)));
         }
         let number = parse_number(value).map_err(|e| format!("{key}: {e}"))?;
         values[slot] = Some(number);
@@ -630,6 +842,101 @@ mod tests {
         assert_eq!(c_scientific(0.0095172117), "9.5172117000000001e-03");
         assert_eq!(c_scientific(-1.5e100), "-1.4999999999999999e+100");
         assert_eq!(c_scientific(0.0), "0.0000000000000000e+00");
+    }
+
+    fn error(text: &str) -> String {
+        SpinbotData::parse(text, "m.txt").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn lone_carriage_returns_end_lines() {
+        let crlf = matrix(2).replace('\n', "\r\n");
+        let cr = format!("# an old Mac file\r{}", matrix(2).replace('\n', "\r"));
+        let lf = SpinbotData::parse(&matrix(2), "m.txt").unwrap();
+        assert_eq!(SpinbotData::parse(&crlf, "m.txt").unwrap(), lf);
+        assert_eq!(SpinbotData::parse(&cr, "m.txt").unwrap(), lf);
+        assert_eq!(
+            error("\r\r\r"),
+            "m.txt:3:1: no data: the file's 3 line(s) are all blank or comments (0 comment line(s))"
+        );
+        let bad = format!("{}x 1\r", matrix(2).replace('\n', "\r"));
+        assert!(error(&bad).starts_with("m.txt:13:1: "), "{}", error(&bad));
+    }
+
+    #[test]
+    fn invalid_utf8_names_line_and_column_of_the_first_bad_byte() {
+        let mut bytes = b"# caf\xc3\xa9\n1 2\n3 4".to_vec();
+        bytes.extend_from_slice(b"\xff5\n");
+        let e = SpinbotData::parse_bytes(&bytes, "m.txt").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "m.txt:3:4: byte 0xFF is not UTF-8: the file must be UTF-8 (or ASCII) text"
+        );
+        let latin1 = b"# caf\xe9\n";
+        let e = SpinbotData::parse_bytes(latin1, "m.txt").unwrap_err();
+        assert_eq!((e.line, e.column), (1, 6));
+        assert_eq!(
+            SpinbotData::parse_bytes(matrix(1).as_bytes(), "m.txt").unwrap(),
+            SpinbotData::parse(&matrix(1), "m.txt").unwrap()
+        );
+    }
+
+    #[test]
+    fn invisible_characters_are_named_and_long_tokens_cut() {
+        let with_first = |token: &str| {
+            let mut text = matrix(2);
+            text.replace_range(0..text.find(' ').unwrap(), token);
+            error(&text)
+        };
+        for (token, shown, name) in [
+            (
+                "\u{feff}0.5e-1",
+                "`[U+FEFF]0.5e-1`",
+                "U+FEFF is a byte order mark",
+            ),
+            ("0.5\u{0}", "`0.5[U+0000]`", "U+0000 is NUL"),
+            ("0.5\u{a0}1", "`0.5[U+00A0]1`", "U+00A0 is a no-break space"),
+            (
+                "0.5\u{200b}",
+                "`0.5[U+200B]`",
+                "U+200B is a zero-width space",
+            ),
+        ] {
+            let e = with_first(token);
+            assert!(
+                e.starts_with(&format!("m.txt:1:1: {shown} is not a number")) && e.contains(name),
+                "{e}"
+            );
+        }
+        let long = "9".repeat(100_000) + "x";
+        let e = with_first(&long);
+        assert!(e.len() < 200, "{e}");
+        assert!(
+            e.contains(&format!(
+                "`{}…` (100001 characters",
+                "9".repeat(TOKEN_SHOWN)
+            )),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn values_too_large_to_compute_with_are_named() {
+        let mut lines: Vec<String> = matrix(3).lines().map(str::to_string).collect();
+        lines[11] = "1 2 -3e300".to_string();
+        let text = lines.join("\n");
+        let data = SpinbotData::parse(&text, "m.txt").unwrap();
+        assert_eq!(
+            data.check_magnitudes().unwrap_err().to_string(),
+            "u3 = -3e300 at sample 3 is too large to compute with: the models multiply up to \
+             three values and square the products, so every value must stay within ±1e50"
+        );
+        assert!(
+            SpinbotData::parse(&matrix(3), "m.txt")
+                .unwrap()
+                .check_magnitudes()
+                .is_ok()
+        );
     }
 
     #[test]

@@ -6,7 +6,7 @@
 use nalgebra::DMatrix;
 use rlbook::model_comparison::{
     FOLDS, GaussianProcess, GpHyper, InverseModel, comparison_table, consistent_fit,
-    cross_validate, fit_forward, report,
+    cross_validate, fit_forward, forward_model, report,
 };
 use rlbook::spinbot_data::{SpinbotData, SpinbotParameters};
 use rlbook::spinbot_sim::{SimConfig, inverse_dynamics, simulate_data};
@@ -247,9 +247,39 @@ fn report_lists_the_homework_model_first_and_judges_every_joint() {
         2 * 3,
         "one bold cell per joint"
     );
-    let rel = r.forward.truth_relative_error.unwrap();
+    let (forward, series) = forward_model(&data).unwrap();
+    let rel = forward.truth_relative_error.unwrap();
     assert!(rel.iter().all(|e| e.abs() < 0.01), "{rel:?}");
-    assert!(r.forward.cv_r2.iter().all(|&r2| r2 > 0.99));
+    assert!(forward.cv_r2.iter().all(|&r2| r2 > 0.99));
+    assert_eq!(series[2].figure, "spinbot-forward-3");
+}
+
+#[test]
+fn the_forward_model_names_a_sample_where_q3_squared_is_zero() {
+    let data = simulate_data(&SimConfig::default()).unwrap();
+    for (q3, says) in [
+        (0.0, "q3 is 0 at sample 37"),
+        (-0.0, "q3 is 0 at sample 37"),
+        (1e-200, "q3 = 1e-200 at sample 37"),
+    ] {
+        let mut q = data.q().clone();
+        q[2][36] = q3;
+        let bad = SpinbotData::new(
+            q,
+            data.qd().clone(),
+            data.qdd().clone(),
+            data.u().clone(),
+            None,
+        )
+        .unwrap();
+        let e = forward_model(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains(says) && e.ends_with("the forward model divides by q3²"),
+            "{e}"
+        );
+        // The inverse models multiply by q3 and still run.
+        assert!(report(&bad).is_ok());
+    }
 }
 
 #[test]

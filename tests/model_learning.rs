@@ -230,13 +230,10 @@ fn parse_error(text: &str) -> String {
 
 #[test]
 fn parser_errors_name_file_line_column_and_problem() {
-    assert_eq!(
-        parse_error(""),
-        "bad.txt:1:1: no data: the file is empty or holds only comments"
-    );
+    assert_eq!(parse_error(""), "bad.txt:1:1: no data: the file is empty");
     assert_eq!(
         parse_error("# only\n\n# comments\n"),
-        "bad.txt:3:1: no data: the file is empty or holds only comments"
+        "bad.txt:3:1: no data: the file's 3 line(s) are all blank or comments (2 comment line(s))"
     );
 
     let eleven = rows()[..11].join("\n");
@@ -342,7 +339,8 @@ fn truth_header_errors_and_round_trip() {
 }
 
 /// Every `{{res spinbot.…}}` placeholder of the chapter names a field of the
-/// serialized report (except `data_file`, which the xtask adds).
+/// serialized report (except `data_file` and `data_source_sentence`, which
+/// the xtask adds).
 #[test]
 fn chapter_placeholders_resolve_in_the_report() {
     let chapter_path = concat!(env!("CARGO_MANIFEST_DIR"), "/book/src/model-learning.md");
@@ -351,7 +349,7 @@ fn chapter_placeholders_resolve_in_the_report() {
     let mut count = 0;
     for piece in chapter.split("{{res spinbot.").skip(1) {
         let key = piece.split(['}', ' ']).next().unwrap();
-        if key == "data_file" {
+        if ["data_file", "data_source_sentence"].contains(&key) {
             continue;
         }
         let mut node = &json;

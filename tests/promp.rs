@@ -248,7 +248,7 @@ fn sampling_works_on_a_singular_covariance() {
     let mean = DVector::from_element(4, 1.0);
     let p = ProMp::new(basis, mean.clone(), cov).unwrap();
     let mut rs = RandomState::new(3);
-    let samples = p.sample(200, &mut || rs.standard_normal());
+    let samples = p.sample(200, &mut || rs.standard_normal()).unwrap();
     assert_eq!(samples.len(), 200);
     let mut spread: f64 = 0.0;
     for w in &samples {
@@ -266,7 +266,9 @@ fn sampling_works_on_a_singular_covariance() {
     let cond = prior
         .condition_position(At::Index(1150), 3.0, 2e-4)
         .unwrap();
-    let trajectories = cond.sample_trajectories(10, &mut || rs.standard_normal());
+    let trajectories = cond
+        .sample_trajectories(10, &mut || rs.standard_normal())
+        .unwrap();
     assert!(trajectories.iter().flatten().all(|y| y.is_finite()));
 }
 
@@ -279,7 +281,7 @@ fn sample_moments_approach_the_target() {
     let p = ProMp::new(basis, mean.clone(), cov.clone()).unwrap();
     let mut rs = RandomState::new(42);
     let n = 40_000;
-    let samples = p.sample(n, &mut || rs.standard_normal());
+    let samples = p.sample(n, &mut || rs.standard_normal()).unwrap();
     let m = samples.iter().fold(DVector::zeros(3), |a, w| a + w) / n as f64;
     let c = samples.iter().fold(DMatrix::zeros(3, 3), |a, w| {
         a + (w - &m) * (w - &m).transpose()

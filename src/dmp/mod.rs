@@ -63,6 +63,8 @@ pub enum DmpError {
         /// Smallest over largest |diagonal of R| of its QR factorization.
         ratio: f64,
     },
+    /// A decomposition failed (a non-finite entry, or no convergence).
+    Numerics(crate::linalg::LinalgError),
 }
 
 impl fmt::Display for DmpError {
@@ -88,6 +90,7 @@ impl fmt::Display for DmpError {
                 f,
                 "the DMP feature matrix is rank deficient (min/max |R_ii| = {ratio:e})"
             ),
+            Self::Numerics(e) => write!(f, "{e}"),
         }
     }
 }
@@ -442,6 +445,9 @@ fn least_squares(a: DMatrix<f64>, b: DMatrix<f64>) -> Result<DMatrix<f64>, DmpEr
         });
     }
     let rows = a.nrows();
+    // Householder QR does not iterate, but NaN would pass through it silently.
+    crate::linalg::check_finite(&a, "the DMP feature matrix Ψ").map_err(DmpError::Numerics)?;
+    crate::linalg::check_finite(&b, "the DMP forcing targets").map_err(DmpError::Numerics)?;
     let qr = a.qr();
     let r = qr.r();
     let diag = r.diagonal().abs();

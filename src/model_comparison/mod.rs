@@ -29,6 +29,7 @@ use std::ops::Range;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
+use crate::linalg::LinalgError;
 use crate::model_learning::MeasuredVsPredicted;
 use crate::spinbot_data::{SpinbotData, SpinbotParameters};
 
@@ -67,6 +68,37 @@ pub enum ComparisonError {
         /// Length of the targets.
         targets: usize,
     },
+    /// A logged value is too large to compute with.
+    TooLarge(crate::spinbot_data::TooLarge),
+    /// A decomposition of a model's matrix failed.
+    Numerics {
+        /// The model's name.
+        model: &'static str,
+        /// What went wrong.
+        error: LinalgError,
+    },
+    /// The forward model divides by `q3²`, which is 0 at this sample.
+    DividesByZero {
+        /// The sample, counted from 1 (the value's column in the data file's rows).
+        sample: usize,
+        /// Its `q3`, 0 or so small that `q3²` underflows.
+        q3: f64,
+    },
+    /// A force or torque is the same at every sample: errors relative to its
+    /// spread, and R², are undefined.
+    ConstantSignal {
+        /// `u1`, `u2` or `u3`.
+        signal: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A model's features or targets overflow at a sample.
+    NonFiniteFeature {
+        /// The model's name.
+        model: &'static str,
+        /// The sample, counted from 1.
+        sample: usize,
+    },
 }
 
 impl fmt::Display for ComparisonError {
@@ -94,6 +126,31 @@ impl fmt::Display for ComparisonError {
                 f,
                 "a regression got {inputs} input rows and {targets} targets; they must be equal \
                  and non-zero"
+            ),
+            Self::TooLarge(e) => write!(f, "{e}"),
+            Self::Numerics { model, error } => write!(f, "the {model} cannot be fitted: {error}"),
+            Self::DividesByZero { sample, q3 } => {
+                let t = (sample - 1) as f64 * crate::spinbot_data::SAMPLE_PERIOD;
+                if *q3 == 0.0 {
+                    write!(f, "q3 is 0 at sample {sample} (t = {t:.3} s)")?;
+                } else {
+                    write!(
+                        f,
+                        "q3 = {q3:e} at sample {sample} (t = {t:.3} s) is so small that q3² is \
+                         0 in f64"
+                    )?;
+                }
+                write!(f, ": the forward model divides by q3²")
+            }
+            Self::ConstantSignal { signal, value } => write!(
+                f,
+                "{signal} is {value} at every sample: the comparison scores errors relative to \
+                 each signal's spread, which is 0"
+            ),
+            Self::NonFiniteFeature { model, sample } => write!(
+                f,
+                "the {model}'s features are not finite at sample {sample}: products of the \
+                 data's values there exceed the range of f64"
             ),
         }
     }
@@ -221,11 +278,13 @@ fn sample(data: &SpinbotData, k: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
 
 /// The stacked system `Φ θ ≈ U` of a linear model over the samples `rows`,
 /// rows grouped by joint.
+///
+/// A sample whose features are not finite (their products overflow) is an error.
 fn linear_system(
     model: InverseModel,
     data: &SpinbotData,
     rows: &[usize],
-) -> (DMatrix<f64>, DVector<f64>) {
+) -> Result<(DMatrix<f64>, DVector<f64>), ComparisonError> {
     let n = rows.len();
     let p = model.parameters();
     let mut phi = DMatrix::zeros(3 * n, p);
@@ -233,11 +292,17 @@ fn linear_system(
     for (i, &k) in rows.iter().enumerate() {
         let (q, qd, qdd) = sample(data, k);
         for (j, row) in linear_rows(model, q, qd, qdd).iter().enumerate() {
+            if !row.iter().all(|v| v.is_finite()) {
+                return Err(ComparisonError::NonFiniteFeature {
+                    model: model.name(),
+                    sample: k + 1,
+                });
+            }
             phi.row_mut(j * n + i).copy_from_slice(row);
             u[j * n + i] = data.u()[j][k];
         }
     }
-    (phi, u)
+    Ok((phi, u))
 }
 
 /// Divides every column of `a` by its norm (1 for a zero column) and returns the norms.
@@ -273,9 +338,10 @@ fn min_norm_least_squares(
         return Err(ComparisonError::NoInformation { model });
     }
     let (scaled, scale) = equilibrate(phi);
-    let svd = scaled.svd(true, true);
+    let svd = crate::linalg::svd(scaled, true, true, "its equilibrated feature matrix")
+        .map_err(|error| ComparisonError::Numerics { model, error })?;
     let sigma_max = svd.singular_values.max();
-    if sigma_max.is_nan() || sigma_max <= 0.0 {
+    if sigma_max <= 0.0 {
         return Err(ComparisonError::NoInformation { model });
     }
     let tolerance = sigma_max * m.max(p) as f64 * f64::EPSILON;
@@ -342,7 +408,7 @@ pub fn fit_inverse(
         let gps: [GaussianProcess; 3] = gps.try_into().expect("three joints");
         return Ok(FittedInverse::Gp(Box::new(gps)));
     }
-    let (phi, u) = linear_system(model, data, rows);
+    let (phi, u) = linear_system(model, data, rows)?;
     let (theta, rank_deficient) = if model == InverseModel::Consistent {
         (consistent_theta(&phi, &u)?.0, false)
     } else {

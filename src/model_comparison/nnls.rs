@@ -59,7 +59,22 @@ pub fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<Nnls, ComparisonError>
             break;
         };
         passive[j] = true;
+        // Every inner step but the last returns at least one passive variable
+        // to its bound, so p + 1 steps always suffice; only NaN in the
+        // solution could go on.
+        let mut inner = 0;
         loop {
+            inner += 1;
+            if inner > p + 1 {
+                return Err(ComparisonError::Numerics {
+                    model: MODEL,
+                    error: LinalgError::NoConvergence {
+                        what: "its passive set",
+                        decomposition: "Lawson–Hanson inner iteration",
+                        iterations: p + 1,
+                    },
+                });
+            }
             let s = solve_passive(&passive)?;
             if (0..p).all(|i| !passive[i] || s[i] > 0.0) {
                 x = s;
@@ -124,7 +139,7 @@ pub(super) fn consistent_theta(
 /// Fits the homework's model subject to `m1 ≥ 0`, `m2 ≥ 0`, `(m1 + m2) g ≥ 0`.
 pub fn consistent_fit(data: &SpinbotData) -> Result<ConsistentFit, ComparisonError> {
     let rows: Vec<usize> = (0..data.len()).collect();
-    let (phi, u) = linear_system(InverseModel::Homework, data, &rows);
+    let (phi, u) = linear_system(InverseModel::Homework, data, &rows)?;
     let (theta, active) = consistent_theta(&phi, &u)?;
     let (free, _) = min_norm_least_squares(&phi, &u, InverseModel::Homework.name())?;
     Ok(ConsistentFit {

@@ -91,20 +91,17 @@ pub struct ForwardModel {
     pub verdict: String,
 }
 
-/// Everything the chapter "Beyond the homework: better models of the
-/// Spinbot" needs. The stage stores `models` under `spinbot.models`,
-/// `comparison` under `spinbot.comparison` and `forward` under
-/// `spinbot.forward`; `forward_series` feeds the figures only.
+/// The inverse models' part of the chapter "Beyond the homework: better
+/// models of the Spinbot". The stage stores `models` under `spinbot.models`
+/// and `comparison` under `spinbot.comparison`; the forward model
+/// ([`forward_model`]) is computed on its own, so that data it cannot use
+/// (q3 = 0) leave this part standing.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ComparisonReport {
     /// One entry per [`InverseModel::ALL`], the homework's first.
     pub models: Vec<ModelScore>,
     /// Folds, winners, verdicts, the constrained fit and the GP's choice.
     pub comparison: ComparisonSummary,
-    /// The forward model.
-    pub forward: ForwardModel,
-    /// Figures `spinbot-forward-1` … `-3`.
-    pub forward_series: [MeasuredVsPredicted; 3],
 }
 
 const U_SYMBOLS: [&str; 3] = ["u₁", "u₂", "u₃"];
@@ -114,12 +111,19 @@ const U_UNITS: [&str; 3] = ["N", "N m", "N"];
 /// correlated samples, a few percent is within the scatter of the estimate.
 pub const TIE_TOLERANCE: f64 = 0.05;
 
-/// Compares the inverse models and scores the forward model on `data`.
+/// Compares the inverse models on `data`.
 pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
+    data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
     let n = data.len();
     let all: Vec<usize> = (0..n).collect();
     let folds = contiguous_folds(n, FOLDS)?;
     let u_spread = spread(data.u());
+    if let Some(j) = (0..3).find(|&j| u_spread[j] == 0.0) {
+        return Err(ComparisonError::ConstantSignal {
+            signal: ["u1", "u2", "u3"][j],
+            value: data.u()[j][0],
+        });
+    }
 
     let mut models = Vec::new();
     for model in InverseModel::ALL {
@@ -193,27 +197,24 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
         gp,
     };
 
-    let (forward, forward_series) = forward_model(data, &folds)?;
-    Ok(ComparisonReport {
-        models,
-        comparison,
-        forward,
-        forward_series,
-    })
+    Ok(ComparisonReport { models, comparison })
 }
 
-fn forward_model(
+/// Fits and cross-validates the forward model on `data` (same folds as
+/// [`report`]); also returns the series of figures `spinbot-forward-1` … `-3`.
+pub fn forward_model(
     data: &SpinbotData,
-    folds: &[Range<usize>],
 ) -> Result<(ForwardModel, [MeasuredVsPredicted; 3]), ComparisonError> {
+    data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
     let n = data.len();
+    let folds = contiguous_folds(n, FOLDS)?;
     let all: Vec<usize> = (0..n).collect();
     let predict_with = |fit: &ForwardFit, k: usize| {
         let (q, qd, _) = sample(data, k);
         fit.predict(q, qd, [data.u()[0][k], data.u()[1][k], data.u()[2][k]])
     };
     let mut held_out: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
-    for block in folds {
+    for block in &folds {
         let train: Vec<usize> = all.iter().copied().filter(|k| !block.contains(k)).collect();
         let fit = fit_forward(data, &train)?;
         for k in block.clone() {

@@ -81,6 +81,8 @@ pub enum ProMpError {
     /// Conditioning with zero observation variance where the prior variance
     /// is also zero: `Σ_y* + φᵀΣφ = 0`, the update is 0/0.
     DegenerateConditioning,
+    /// A decomposition failed (a non-finite entry, or no convergence).
+    Numerics(crate::linalg::LinalgError),
 }
 
 impl fmt::Display for ProMpError {
@@ -137,6 +139,7 @@ impl fmt::Display for ProMpError {
                 f,
                 "cannot condition on an exact observation where the prior variance is zero"
             ),
+            Self::Numerics(e) => write!(f, "{e}"),
         }
     }
 }

@@ -6,7 +6,7 @@
 //! applies Gaussian conditioning on a via point and [`ProMp::sample`] draws
 //! weight vectors (i).
 
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DMatrix, DVector};
 
 use super::{ProMpBasis, ProMpError};
 use crate::imitation::DemoSet;
@@ -54,6 +54,9 @@ pub fn fit_weights(basis: &ProMpBasis, demos: &DemoSet) -> Result<DMatrix<f64>, 
         });
     }
     let y = DMatrix::from_fn(n_t, demos.q.len(), |k, i| demos.q[i][k]);
+    // Householder QR does not iterate, but NaN would pass through it silently.
+    crate::linalg::check_finite(basis.phi(), "the ProMP basis matrix Φ")
+        .map_err(ProMpError::Numerics)?;
     let qr = basis.phi().clone().qr();
     let r = qr.r();
     // Without pivoting QR is not rank revealing in general, but a zero (to
@@ -150,7 +153,8 @@ impl ProMp {
             return Err(ProMpError::NotSymmetric);
         }
         let cov = symmetrized(cov);
-        let eig = SymmetricEigen::new(cov.clone());
+        let eig = crate::linalg::symmetric_eigen(cov.clone(), "the weight covariance Σ_w")
+            .map_err(ProMpError::Numerics)?;
         let min = eig.eigenvalues.min();
         if min < -COVARIANCE_TOLERANCE * eig.eigenvalues.amax() {
             return Err(ProMpError::NotPositiveSemidefinite {
@@ -280,33 +284,43 @@ impl ProMp {
     /// round-off: the homework's conditioned `Σ'` has one of −3e-9 beside a
     /// largest of 2e7. A Cholesky factorization would fail there or need a
     /// jitter that adds variance where there is none. The symmetric
-    /// eigendecomposition never fails; eigenvalues below its round-off level
-    /// `N ε λ_max` (either sign: they are not resolved) are set to 0, which
-    /// changes nothing real. This is NumPy's `multivariate_normal` (an SVD)
-    /// made safe for semi-definite input.
-    pub fn sample(&self, k: usize, normal: &mut dyn FnMut() -> f64) -> Vec<DVector<f64>> {
+    /// eigendecomposition does not need definiteness; eigenvalues below its
+    /// round-off level `N ε λ_max` (either sign: they are not resolved) are
+    /// set to 0, which changes nothing real. This is NumPy's
+    /// `multivariate_normal` (an SVD) made safe for semi-definite input.
+    pub fn sample(
+        &self,
+        k: usize,
+        normal: &mut dyn FnMut() -> f64,
+    ) -> Result<Vec<DVector<f64>>, ProMpError> {
         let n = self.mean.len();
-        let eig = SymmetricEigen::new(self.cov.clone());
+        let eig = crate::linalg::symmetric_eigen(self.cov.clone(), "the weight covariance Σ_w")
+            .map_err(ProMpError::Numerics)?;
         let floor = n as f64 * f64::EPSILON * eig.eigenvalues.amax();
         let sqrt_lambda = eig
             .eigenvalues
             .map(|l| if l > floor { l.sqrt() } else { 0.0 });
         let factor = eig.eigenvectors * DMatrix::from_diagonal(&sqrt_lambda);
-        (0..k)
+        Ok((0..k)
             .map(|_| {
                 let z = DVector::from_fn(n, |_, _| normal());
                 &self.mean + &factor * z
             })
-            .collect()
+            .collect())
     }
     // ANCHOR_END: sample
 
     /// The trajectories `Φ w` of `k` sampled weight vectors.
-    pub fn sample_trajectories(&self, k: usize, normal: &mut dyn FnMut() -> f64) -> Vec<Vec<f64>> {
-        self.sample(k, normal)
+    pub fn sample_trajectories(
+        &self,
+        k: usize,
+        normal: &mut dyn FnMut() -> f64,
+    ) -> Result<Vec<Vec<f64>>, ProMpError> {
+        Ok(self
+            .sample(k, normal)?
             .iter()
             .map(|w| (self.basis.phi() * w).as_slice().to_vec())
-            .collect()
+            .collect())
     }
 }
 

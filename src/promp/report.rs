@@ -254,7 +254,8 @@ fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
     }
     let rmse = (total_sq / (n_t * demos.q.len()) as f64).sqrt();
 
-    let sv = basis.phi().clone().svd(false, false).singular_values;
+    let sv = crate::linalg::singular_values(basis.phi().clone(), "the ProMP basis matrix Φ")
+        .map_err(ProMpError::Numerics)?;
     let cond_normal_matrix = (sv.max() / sv.min()).powi(2);
     let centre_spacing = basis
         .centres()
@@ -403,8 +404,10 @@ fn conditioning_summary(
             |a, b| if b.0 < a.0 { b } else { a },
         );
 
-    let eig = cond.cov().clone().symmetric_eigenvalues();
-    let samples = cond.sample_trajectories(N_SAMPLES, normal);
+    let eig = crate::linalg::symmetric_eigen(cond.cov().clone(), "the conditioned covariance")
+        .map_err(ProMpError::Numerics)?
+        .eigenvalues;
+    let samples = cond.sample_trajectories(N_SAMPLES, normal)?;
     let samples_max_dev_at_via = samples
         .iter()
         .map(|s| (s[VIA_INDEX] - VIA_POSITION).abs())

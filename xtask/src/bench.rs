@@ -307,9 +307,9 @@ pub struct Skipped {
 /// Options of `cargo xtask bench`.
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    /// Where to write the measurements.
-    #[arg(long, value_name = "PATH", default_value = BENCH_FILE)]
-    pub out: PathBuf,
+    /// Where to write the measurements [default: bench/bench.json in the workspace].
+    #[arg(long, value_name = "PATH")]
+    pub out: Option<PathBuf>,
     /// Time budget of the whole run in seconds; sizes that would not fit are skipped.
     #[arg(long, value_name = "SECONDS", default_value_t = 90.0)]
     pub budget: f64,
@@ -358,15 +358,19 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     };
     let mut json = serde_json::to_string_pretty(&file)?;
     json.push('\n');
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(BENCH_FILE));
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    std::fs::write(&args.out, json).with_context(|| format!("writing {}", args.out.display()))?;
+    std::fs::write(&out, json).with_context(|| format!("writing {}", out.display()))?;
     println!(
         "{:>24}  {:>8.1} s  → {}",
         "total",
         file.total_seconds,
-        args.out.display()
+        out.display()
     );
     Ok(())
 }
@@ -377,8 +381,11 @@ fn rerun_optimized(args: &BenchArgs) -> Result<()> {
     eprintln!("xtask is unoptimized; running `{BENCH_COMMAND}` (the first build takes a while)");
     let status = std::process::Command::new(cargo)
         .args(["run", "--release", "--quiet", "-p", "xtask", "--", "bench"])
-        .arg("--out")
-        .arg(&args.out)
+        .args(
+            args.out
+                .iter()
+                .flat_map(|out| [std::ffi::OsStr::new("--out"), out.as_os_str()]),
+        )
         .arg("--budget")
         .arg(args.budget.to_string())
         .status()

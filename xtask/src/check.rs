@@ -4,8 +4,13 @@
 //! A page must not show raw TeX or unfilled `{{...}}` directives, every local
 //! link and every `#anchor` must resolve, every image, script, stylesheet and
 //! font must come from the book itself (it reads offline, nothing is loaded
-//! from the network).
+//! from the network). No script may run that the book did not put there
+//! itself: the chapters' content holds none (no `<script>`, `<iframe>`,
+//! `<object>` or `<embed>`, no `on…` event attribute, no `javascript:` URL),
+//! and the scripts around it are mdBook's own, recognized by their file
+//! names.
 
+use anyhow::{Context, Result};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -24,13 +29,18 @@ impl std::fmt::Display for Problem {
     }
 }
 
+fn read(path: &Path) -> Result<String> {
+    fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
+}
+
 /// Every file below `dir`, relative paths, sorted.
-fn files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+fn files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
-        for entry in fs::read_dir(&d)? {
-            let path = entry?.path();
+        let listing = || format!("listing {}", d.display());
+        for entry in fs::read_dir(&d).with_context(listing)? {
+            let path = entry.with_context(listing)?.path();
             if path.is_dir() {
                 stack.push(path);
             } else {
@@ -44,12 +54,16 @@ fn files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
 
 /// Removes the elements `<tag ...>...</tag>` (code, preformatted text, MathML).
 fn without(html: &str, tag: &str) -> String {
-    let (open, close) = (format!("<{tag}"), format!("</{tag}>"));
+    without_between(html, &format!("<{tag}"), &format!("</{tag}>"))
+}
+
+/// Removes everything from each `open` to the next `close`, both included.
+fn without_between(html: &str, open: &str, close: &str) -> String {
     let mut out = String::with_capacity(html.len());
     let mut rest = html;
-    while let Some(start) = rest.find(&open) {
+    while let Some(start) = rest.find(open) {
         out.push_str(&rest[..start]);
-        match rest[start..].find(&close) {
+        match rest[start..].find(close) {
             Some(end) => rest = &rest[start + end + close.len()..],
             None => return out,
         }
@@ -97,12 +111,103 @@ fn math_text(html: &str) -> String {
     text
 }
 
+/// mdBook's own scripts, by file name without the content hash mdBook adds
+/// (`book-609e4cb8.js`): the only scripts a page may load.
+const MDBOOK_SCRIPTS: [&str; 7] = [
+    "book",
+    "clipboard",
+    "highlight",
+    "toc",
+    "elasticlunr",
+    "mark",
+    "searcher",
+];
+
+/// Whether `src` is one of [`MDBOOK_SCRIPTS`] at the book's root, as mdBook
+/// writes it: `NAME.js`, `NAME.min.js`, or either with `-HASH` before `.js`.
+fn is_mdbook_script(src: &str) -> bool {
+    let name = src.trim_start_matches("./");
+    let Some(stem) = name.strip_suffix(".js") else {
+        return false;
+    };
+    let stem = stem.strip_suffix(".min").unwrap_or(stem);
+    let base = match stem.rsplit_once('-') {
+        Some((base, hash)) if !hash.is_empty() && hash.chars().all(|c| c.is_ascii_hexdigit()) => {
+            base
+        }
+        _ => stem,
+    };
+    let base = base.strip_suffix(".min").unwrap_or(base);
+    !name.contains('/') && MDBOOK_SCRIPTS.contains(&base)
+}
+
+/// The tags of `html` (`<name attr=…>`, closing tags and comments excluded),
+/// each as its lower-cased name and its text between `<` and `>`.
+fn tags(html: &str) -> Vec<(String, &str)> {
+    let mut found = Vec::new();
+    let mut rest = html;
+    while let Some(start) = rest.find('<') {
+        let after = &rest[start + 1..];
+        let Some(end) = after.find('>') else { break };
+        let inner = &after[..end];
+        if inner.starts_with(|c: char| c.is_ascii_alphabetic()) {
+            let name = inner
+                .split(|c: char| c.is_whitespace() || c == '/')
+                .next()
+                .unwrap_or("")
+                .to_ascii_lowercase();
+            found.push((name, inner));
+        }
+        rest = &after[end..];
+    }
+    found
+}
+
+/// Problems with scripts on one page (see the module docs).
+fn script_problems(html: &str) -> Vec<String> {
+    let mut problems = Vec::new();
+    let (before, main, after) = match (html.find("<main>"), html.find("</main>")) {
+        (Some(a), Some(b)) if a < b => (&html[..a], &html[a..b], &html[b..]),
+        _ => (html, "", ""),
+    };
+    for (name, inner) in tags(main) {
+        if matches!(name.as_str(), "script" | "iframe" | "object" | "embed") {
+            problems.push(format!(
+                "the content holds a <{name}> the book did not put there"
+            ));
+        }
+        let lower = inner.to_ascii_lowercase();
+        let attrs = lower.split_whitespace().skip(1);
+        for attr in attrs {
+            let key = attr.split('=').next().unwrap_or("");
+            if key.starts_with("on") && key.len() > 2 {
+                problems.push(format!("<{name}> has the event handler `{key}`"));
+            }
+            if attr.contains("javascript:") {
+                problems.push(format!("<{name}> has a `javascript:` URL"));
+            }
+        }
+    }
+    for (_, src) in attributes(before, "src")
+        .into_iter()
+        .chain(attributes(after, "src"))
+        .filter(|(tag, _)| *tag == "script")
+    {
+        if !is_mdbook_script(src) {
+            problems.push(format!(
+                "<script> loads `{src}`, which is not one of mdBook's scripts"
+            ));
+        }
+    }
+    problems
+}
+
 fn is_external(url: &str) -> bool {
     url.starts_with("http:") || url.starts_with("https:") || url.starts_with("//")
 }
 
 /// Checks the book built in `build`; an empty list means all is well.
-pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
+pub fn book(build: &Path) -> Result<Vec<Problem>> {
     let all = files(build)?;
     let existing: BTreeSet<String> = all
         .iter()
@@ -113,10 +218,7 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
         .iter()
         .filter(|p| p.extension().is_some_and(|e| e == "html"))
     {
-        pages.insert(
-            p.to_string_lossy().into_owned(),
-            fs::read_to_string(build.join(p))?,
-        );
+        pages.insert(p.to_string_lossy().into_owned(), read(&build.join(p))?);
     }
     let ids = |html: &str| -> BTreeSet<String> {
         attributes(html, "id")
@@ -139,9 +241,15 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
             continue;
         }
         let body = html.split_once("<main>").map_or(html.as_str(), |(_, b)| b);
-        let prose = without(
-            &without(&without(&without(body, "pre"), "code"), "math"),
-            "script",
+        // Outside text (a name, a path) may hold `$` or `{{` as written.
+        let verbatim = format!("<span class=\"{}\">", crate::escape::VERBATIM_CLASS);
+        let prose = without_between(
+            &without(
+                &without(&without(&without(body, "pre"), "code"), "math"),
+                "script",
+            ),
+            &verbatim,
+            "</span>",
         );
         for marker in ["{{", "}}", "$$", "\\frac", "\\begin", "\\mathbf", "\\alpha"] {
             if prose.contains(marker) {
@@ -152,6 +260,9 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
             if body.contains(bad) {
                 problem(name, format!("a formula did not render (`{bad}`)"));
             }
+        }
+        for p in script_problems(html) {
+            problem(name, p);
         }
         if math_text(body).contains('\\') {
             problem(name, "a formula shows a raw `\\` command".into());
@@ -192,7 +303,7 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
         }
     }
     for css in existing.iter().filter(|f| f.ends_with(".css")) {
-        let text = fs::read_to_string(build.join(css))?;
+        let text = read(&build.join(css))?;
         // `@namespace` names a namespace; it loads nothing.
         let text: String = text
             .lines()
@@ -275,5 +386,34 @@ mod tests {
             );
         }
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn only_mdbooks_own_scripts_may_run() {
+        let page = |head: &str, main: &str| {
+            format!("<html><head>{head}</head><body><main>{main}</main></body></html>")
+        };
+        let mdbook = r#"<script src="book-609e4cb8.js"></script><script src="clipboard-1626706a.min.js"></script><script>const path_to_root = "";</script>"#;
+        assert_eq!(
+            script_problems(&page(mdbook, "<p>fine &lt;script&gt;</p>")),
+            Vec::<String>::new()
+        );
+        for (main, says) in [
+            ("<p><script>alert(1)</script></p>", "<script>"),
+            ("<p><SCRIPT SRC=x.js></SCRIPT></p>", "<script>"),
+            (r#"<img src="a.svg" onerror="alert(1)">"#, "`onerror`"),
+            (r#"<a href="javascript:alert(1)">x</a>"#, "`javascript:`"),
+            ("<iframe src=x></iframe>", "<iframe>"),
+        ] {
+            let problems = script_problems(&page(mdbook, main));
+            assert!(
+                problems.iter().any(|p| p.contains(says)),
+                "{main}: {problems:?}"
+            );
+        }
+        let foreign = script_problems(&page(r#"<script src="generated/evil.js"></script>"#, ""));
+        assert!(foreign[0].contains("generated/evil.js"), "{foreign:?}");
+        assert!(is_mdbook_script("toc-446ff925.js") && is_mdbook_script("highlight.js"));
+        assert!(!is_mdbook_script("tocx-446ff925.js") && !is_mdbook_script("a/book.js"));
     }
 }

@@ -10,8 +10,12 @@
 mod bench;
 mod book;
 mod check;
+mod config;
+mod escape;
+mod lock;
 mod math;
 mod outputs;
+mod panics;
 mod pdf;
 mod placeholders;
 mod preprocess;
@@ -39,7 +43,9 @@ enum Command {
     /// Compute every result, write figures and tables into the book, and build it.
     ///
     /// On success the book is in book/build/ (index.html, print.html). On any
-    /// error nothing is written: the previous book stays as it was.
+    /// error nothing is written: the previous book stays as it was. One run
+    /// at a time per book: a second run waits for the first (see --no-wait).
+    /// Relative paths are taken from the directory the command runs in.
     Report(ReportArgs),
     /// The book's preprocessor, as the mdBook CLI runs it (declared in book/book.toml).
     ///
@@ -56,9 +62,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Simulate the Spinbot and write the data file the project ships.
     SimulateSpinbot {
-        /// Where to write the data file.
-        #[arg(long, default_value = "data/spinbotdata.txt")]
-        out: PathBuf,
+        /// Where to write the data file [default: data/spinbotdata.txt in the workspace].
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -72,12 +78,13 @@ enum Supports {
 #[derive(clap::Args)]
 pub struct ReportArgs {
     /// The Spinbot data file for Problem 2.1 (12 rows × samples; the course's
-    /// own file is ../shared/reference/spinbotdata.txt).
-    #[arg(long, value_name = "PATH", default_value = "data/spinbotdata.txt")]
-    pub spinbot_data: PathBuf,
-    /// The book's directory.
-    #[arg(long, value_name = "DIR", default_value = "book")]
-    pub book: PathBuf,
+    /// own file is ../shared/reference/spinbotdata.txt) [default: `[data]
+    /// spinbot` of report.toml, else data/spinbotdata.txt in the workspace].
+    #[arg(long, value_name = "PATH")]
+    pub spinbot_data: Option<PathBuf>,
+    /// The book's directory, which must exist [default: book/ in the workspace].
+    #[arg(long, value_name = "DIR")]
+    pub book: Option<PathBuf>,
     /// The student's name on the title page (default: `report.toml`, else blank).
     #[arg(long)]
     pub name: Option<String>,
@@ -90,15 +97,37 @@ pub struct ReportArgs {
     /// Also print the book to book/build/report.pdf with headless Chromium.
     #[arg(long)]
     pub pdf: bool,
+    /// Fail at once when another run is building the same book, instead of
+    /// waiting for it.
+    #[arg(long)]
+    pub no_wait: bool,
 }
 
 fn main() {
     let cli = Cli::parse();
+    if matches!(cli.command, Command::Report(_))
+        && let Err(e) = book::handle_interrupts()
+    {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
     let outcome = match cli.command {
-        Command::Report(args) => in_workspace().and_then(|()| report(&args)),
+        Command::Report(args) => workspace_root().and_then(|root| report(&root, &args)),
         Command::MdbookPreprocessor { supports } => mdbook_preprocessor(supports),
-        Command::Bench(args) => in_workspace().and_then(|()| bench::run(&args)),
-        Command::SimulateSpinbot { out } => in_workspace().and_then(|()| simulate_spinbot(&out)),
+        Command::Bench(mut args) => workspace_root().and_then(|root| {
+            // The bench runs in the workspace; an --out given relative to the
+            // caller's directory must keep meaning that place.
+            if let Some(out) = &mut args.out {
+                *out = std::path::absolute(&*out)
+                    .with_context(|| format!("resolving {}", out.display()))?;
+            }
+            std::env::set_current_dir(&root)
+                .with_context(|| format!("entering {}", root.display()))?;
+            bench::run(&args)
+        }),
+        Command::SimulateSpinbot { out } => workspace_root().and_then(|root| {
+            simulate_spinbot(&out.unwrap_or_else(|| root.join(stages::SHIPPED_SPINBOT_DATA)))
+        }),
     };
     if let Err(e) = outcome {
         eprintln!("error: {e:#}");
@@ -106,12 +135,29 @@ fn main() {
     }
 }
 
-/// Runs from the workspace root, so relative paths mean the same everywhere.
-fn in_workspace() -> Result<()> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .context("xtask lives inside the workspace")?;
-    std::env::set_current_dir(root).with_context(|| format!("entering {}", root.display()))
+/// The workspace root: the nearest directory at or above the current
+/// directory, else above this executable, with a `Cargo.toml` declaring a
+/// `[workspace]` and an `xtask/` directory. Found at run time, so that a
+/// copied or moved checkout works on itself.
+fn workspace_root() -> Result<PathBuf> {
+    let is_root = |dir: &Path| {
+        dir.join("xtask").is_dir()
+            && std::fs::read_to_string(dir.join("Cargo.toml"))
+                .is_ok_and(|t| t.lines().any(|l| l.trim() == "[workspace]"))
+    };
+    let cwd = std::env::current_dir().context("reading the current directory")?;
+    let exe = std::env::current_exe().context("locating this executable")?;
+    for start in [cwd.as_path(), exe.as_path()] {
+        if let Some(root) = start.ancestors().find(|d| is_root(d)) {
+            return Ok(root.to_path_buf());
+        }
+    }
+    bail!(
+        "cannot find the rlbook workspace: no directory above {} or {} holds a Cargo.toml \
+         with [workspace] and an xtask/ directory",
+        cwd.display(),
+        exe.display()
+    )
 }
 
 /// Times one stage and prints a line for it.
@@ -127,14 +173,46 @@ pub fn print_timing(name: &str, elapsed: std::time::Duration) {
     println!("{name:>24}  {:>8.1} ms", elapsed.as_secs_f64() * 1e3);
 }
 
-fn report(args: &ReportArgs) -> Result<()> {
+fn report(root: &Path, args: &ReportArgs) -> Result<()> {
     let start = Instant::now();
+    let book_dir = match &args.book {
+        Some(dir) => dir.clone(),
+        None => root.join("book"),
+    };
+    if !book_dir.is_dir() {
+        bail!(
+            "the book directory {} does not exist (--book names an existing mdBook \
+             directory, with book.toml)",
+            book_dir.display()
+        );
+    }
+    let dirs = book::BookDirs::new(&book_dir);
+    let wait = if args.no_wait {
+        lock::Wait::No
+    } else {
+        lock::Wait::Yes
+    };
+    let _lock = lock::BookLock::acquire(&dirs.root, wait)?;
+    match book::recover_now(&dirs)? {
+        book::Recovery::Nothing => {}
+        book::Recovery::RolledBack => eprintln!(
+            "note: an earlier run on {} was interrupted; its book is rolled back to the one \
+             before it",
+            dirs.root.display()
+        ),
+        book::Recovery::Completed => eprintln!(
+            "note: an earlier run on {} was interrupted after publishing; its leftovers are \
+             removed",
+            dirs.root.display()
+        ),
+    }
+    let config = config::Config::from_file(&root.join(config::REPORT_TOML))?;
+    let inputs = stages::Inputs::resolve(root, args, &config);
     let mut out = outputs::Outputs::default();
-    stages::run_all(args, &mut out)?;
+    stages::run_all(&inputs, &mut out)?;
     let (results, mut files) = out.into_parts()?;
     book::add_math_assets(&mut files);
-    let dirs = book::BookDirs::new(&args.book);
-    let index = stage("book", || {
+    let (index, run) = stage("book", || {
         book::write_and_build(&dirs, &files, results, args.pdf)
     })?;
     if args.pdf {
@@ -145,6 +223,7 @@ fn report(args: &ReportArgs) -> Result<()> {
         "total",
         start.elapsed().as_secs_f64() * 1e3
     );
+    println!("{:>24}  {run}", "run");
     println!(
         "open {}",
         std::fs::canonicalize(&index).unwrap_or(index).display()

@@ -44,6 +44,56 @@ fn drop_series(v: &mut Value) {
     }
 }
 
+/// `value` as JSON without its time series, or an error naming the first
+/// non-finite number in it (its dotted key below `key`).
+fn checked_value(key: &str, value: &impl Serialize) -> Result<Value> {
+    if let Some((path, x)) = first_non_finite(value) {
+        let path = if path.is_empty() {
+            key.to_string()
+        } else {
+            format!("{key}.{path}")
+        };
+        anyhow::bail!(
+            "the result `{path}` is {x}, not a finite number: the computation broke down on \
+             these data"
+        );
+    }
+    let mut value = serde_json::to_value(value).with_context(|| format!("serializing `{key}`"))?;
+    drop_series(&mut value);
+    Ok(value)
+}
+
+/// The dotted path and value of the first NaN or infinite `f64` in `value`.
+///
+/// JSON has no NaN and writes it as `null`, like a missing value; TOML keeps
+/// NaN and infinity as numbers, so `value` is serialized to a TOML value
+/// tree (which leaves out `None` fields) and searched. A value TOML cannot
+/// represent (a bare number or list, `None` inside a list) is not searched;
+/// the stages' results are structs of numbers, strings, lists, optional
+/// fields and unit enums, which it represents.
+fn first_non_finite(value: &impl Serialize) -> Option<(String, f64)> {
+    fn walk(v: &toml::Value, path: &mut Vec<String>) -> Option<(String, f64)> {
+        match v {
+            toml::Value::Float(x) if !x.is_finite() => Some((path.join("."), *x)),
+            toml::Value::Array(items) => items.iter().enumerate().find_map(|(i, item)| {
+                path.push(i.to_string());
+                let found = walk(item, path);
+                path.pop();
+                found
+            }),
+            toml::Value::Table(table) => table.iter().find_map(|(k, item)| {
+                path.push(k.clone());
+                let found = walk(item, path);
+                path.pop();
+                found
+            }),
+            _ => None,
+        }
+    }
+    let tree = toml::Value::try_from(value).ok()?;
+    walk(&tree, &mut Vec::new())
+}
+
 /// The results, figures and files of one run.
 #[derive(Default)]
 pub struct Outputs {
@@ -58,12 +108,35 @@ impl Outputs {
     /// Fields that hold a time series (more than [`SERIES_LEN`] numbers) are
     /// left out: they are the data of figures and live in the figures' CSV
     /// files, which keeps `results.json` small enough to read.
+    ///
+    /// A NaN or infinite number anywhere in `value` is an error naming its
+    /// key: JSON would silently write it as `null`.
     pub fn result(&mut self, key: &str, value: impl Serialize) -> Result<()> {
-        let mut value =
-            serde_json::to_value(value).with_context(|| format!("serializing `{key}`"))?;
-        drop_series(&mut value);
+        let value = checked_value(key, &value)?;
         self.results.insert(key.to_string(), value);
         Ok(())
+    }
+
+    /// Puts a serializable value under `field` of the section `key`, checked
+    /// as [`Outputs::result`] checks.
+    pub fn section_field(&mut self, key: &str, field: &str, value: impl Serialize) -> Result<()> {
+        let value = checked_value(&format!("{key}.{field}"), &value)?;
+        self.section(key).insert(field.to_string(), value);
+        Ok(())
+    }
+
+    /// Marks the result at the dotted `key` as not computed, with the reason
+    /// the book shows (see [`crate::placeholders::UNAVAILABLE`]).
+    pub fn mark_unavailable(&mut self, key: &str, reason: &str) {
+        let marker = serde_json::json!({ crate::placeholders::UNAVAILABLE: reason });
+        match key.split_once('.') {
+            Some((section, field)) => {
+                self.section(section).insert(field.to_string(), marker);
+            }
+            None => {
+                self.results.insert(key.to_string(), marker);
+            }
+        }
     }
 
     /// Mutable access to a section of `results.json` (created empty if needed).
@@ -166,6 +239,65 @@ mod tests {
         assert!(r["x"]["inner"].get("phi").is_none());
         assert_eq!(r["x"]["inner"]["g"], json!(9.8));
         assert_eq!(r["figures"], json!([]));
+    }
+
+    #[test]
+    fn a_non_finite_number_is_an_error_naming_its_key() {
+        #[derive(Serialize)]
+        struct Inner {
+            r2: [f64; 3],
+            truth: Option<f64>,
+        }
+        #[derive(Serialize)]
+        enum Kind {
+            Homework,
+        }
+        #[derive(Serialize)]
+        struct Report {
+            kind: Kind,
+            fits: Vec<Inner>,
+        }
+        let mut out = Outputs::default();
+        let fine = Report {
+            kind: Kind::Homework,
+            fits: vec![Inner {
+                r2: [0.5, 1.0, 0.0],
+                truth: None,
+            }],
+        };
+        out.result("x", &fine).unwrap();
+        let broken = Report {
+            kind: Kind::Homework,
+            fits: vec![
+                Inner {
+                    r2: [0.5, 1.0, 0.0],
+                    truth: Some(2.0),
+                },
+                Inner {
+                    r2: [0.5, f64::NAN, 0.0],
+                    truth: None,
+                },
+            ],
+        };
+        let err = out.result("spinbot", &broken).unwrap_err().to_string();
+        assert!(err.contains("`spinbot.fits.1.r2.1` is NaN"), "{err}");
+        let err = out
+            .section_field("spinbot", "forward", f64::INFINITY)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`spinbot.forward` is inf"), "{err}");
+    }
+
+    #[test]
+    fn unavailable_results_carry_their_reason() {
+        let mut out = Outputs::default();
+        out.result("spinbot", json!({"g": 9.8})).unwrap();
+        out.mark_unavailable("spinbot.forward", "q3 is 0");
+        out.mark_unavailable("pendulum", "no arm");
+        let r = out.results_json().unwrap();
+        assert_eq!(r["spinbot"]["forward"]["unavailable"], "q3 is 0");
+        assert_eq!(r["spinbot"]["g"], json!(9.8));
+        assert_eq!(r["pendulum"]["unavailable"], "no arm");
     }
 
     #[test]

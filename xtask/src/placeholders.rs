@@ -3,8 +3,17 @@
 //! Every number a chapter states comes from `results.json` through a
 //! placeholder, so prose cannot drift from the results. KEY is a dotted path
 //! (`spinbot.rmse.0`); FMT is `.N` (N decimals), `eN` (scientific, N
-//! decimals) or `sN` (N significant digits). A string value is inserted
-//! verbatim: that is how the code chooses the sentences that judge a result.
+//! decimals) or `sN` (N significant digits) for numbers. A string value
+//! without FMT is inserted verbatim: that is how the code chooses the
+//! sentences that judge a result. Text that comes from outside the book (a
+//! path, a name) takes a FMT that says where it lands, and is escaped for
+//! it: `code` (a code span), `text` (prose or a table cell), `field` (a
+//! title-page field: the text, or a blank to fill in by hand when empty).
+//!
+//! A stage that could not run leaves `{"unavailable": REASON}` where its
+//! results would be; looking up a key below it is an error that gives the
+//! reason (a chapter shows the reason instead with `{{needs KEY}}`, see the
+//! preprocessor).
 
 use anyhow::{Result, anyhow, bail};
 use serde_json::Value;
@@ -20,20 +29,41 @@ pub enum Format {
     Scientific(usize),
     /// This many significant digits, scientific only when very large or small.
     Significant(usize),
+    /// Outside text as a code span.
+    Code,
+    /// Outside text as literal prose (also safe in a table cell).
+    Text,
+    /// Outside text as a title-page field: [`Format::Text`], or a blank to
+    /// fill in by hand when the text is empty.
+    Field,
 }
 
+/// What an empty [`Format::Field`] shows: a line to write on (styled in
+/// `theme/report.css`).
+pub const BLANK_FIELD: &str = "<span class=\"blank-field\"></span>";
+
+/// The key under which a stage that could not run states why.
+pub const UNAVAILABLE: &str = "unavailable";
+
 impl Format {
-    /// Parses `.N`, `eN` or `sN`.
+    /// Parses `.N`, `eN`, `sN`, `code`, `text` or `field`.
     pub fn parse(spec: &str) -> Result<Format> {
+        const FORMATS: &str = ".N, eN, sN, code, text, field";
         let digits = |s: &str| {
             s.parse::<usize>()
-                .map_err(|_| anyhow!("format `{spec}` is not one of .N, eN, sN"))
+                .map_err(|_| anyhow!("format `{spec}` is not one of {FORMATS}"))
         };
+        match spec {
+            "code" => return Ok(Format::Code),
+            "text" => return Ok(Format::Text),
+            "field" => return Ok(Format::Field),
+            _ => {}
+        }
         match spec.split_at_checked(1) {
             Some((".", n)) => Ok(Format::Decimals(digits(n)?)),
             Some(("e", n)) => Ok(Format::Scientific(digits(n)?)),
             Some(("s", n)) if digits(n)? > 0 => Ok(Format::Significant(digits(n)?)),
-            _ => bail!("format `{spec}` is not one of .N, eN, sN (N ≥ 1 for sN)"),
+            _ => bail!("format `{spec}` is not one of {FORMATS} (N ≥ 1 for sN)"),
         }
     }
 }
@@ -45,24 +75,73 @@ pub enum Context {
     Math,
 }
 
-/// Looks a dotted path up in the results.
-pub fn lookup<'a>(results: &'a Value, key: &str) -> Result<&'a Value> {
+/// Why a stage's results are missing: the reason it stored under
+/// [`UNAVAILABLE`], if `value` is such a marker.
+pub fn unavailable(value: &Value) -> Option<&str> {
+    value.get(UNAVAILABLE).and_then(Value::as_str)
+}
+
+/// The reason a stage gave for not computing `key` (or a section above
+/// it), `None` when `key` was computed; an error when it names nothing.
+pub fn unavailable_reason(results: &Value, key: &str) -> Result<Option<String>> {
     let mut v = results;
     for part in key.split('.') {
+        if let Some(reason) = unavailable(v) {
+            return Ok(Some(reason.to_string()));
+        }
+        v = v
+            .get(part)
+            .ok_or_else(|| anyhow!("results.json has no value `{key}` (no `{part}`)"))?;
+    }
+    Ok(unavailable(v).map(str::to_string))
+}
+
+/// Looks a dotted path up in the results.
+///
+/// Below a stage's [`UNAVAILABLE`] marker the error gives the marker's reason.
+pub fn lookup<'a>(results: &'a Value, key: &str) -> Result<&'a Value> {
+    let mut v = results;
+    let mut walked = Vec::new();
+    for part in key.split('.') {
+        if let Some(reason) = unavailable(v) {
+            bail!(
+                "`{}` could not be computed for this build: {reason} (a chapter shows this \
+                 reason in place of its results with {{{{needs {}}}}})",
+                walked.join("."),
+                walked.join(".")
+            );
+        }
         v = match v {
             Value::Object(map) => map.get(part),
             Value::Array(items) => part.parse::<usize>().ok().and_then(|i| items.get(i)),
             _ => None,
         }
         .ok_or_else(|| anyhow!("results.json has no value `{key}` (no `{part}`)"))?;
+        walked.push(part);
+    }
+    if let Some(reason) = unavailable(v) {
+        bail!("`{key}` could not be computed for this build: {reason}");
     }
     Ok(v)
 }
 
 /// Writes a result value as text for the given context.
 pub fn render(value: &Value, format: Format, context: Context) -> Result<String> {
+    let outside = matches!(format, Format::Code | Format::Text | Format::Field);
+    if outside && context == Context::Math {
+        bail!(
+            "text from outside the book (format `code`, `text`, `field`) cannot stand in a formula"
+        );
+    }
     match value {
-        Value::String(s) => Ok(s.clone()),
+        Value::String(s) => Ok(match format {
+            Format::Code => crate::escape::code_span(s),
+            Format::Text => crate::escape::text(s),
+            Format::Field if s.trim().is_empty() => BLANK_FIELD.to_string(),
+            Format::Field => crate::escape::text(s),
+            _ => s.clone(),
+        }),
+        _ if outside => bail!("the formats `code`, `text` and `field` are for strings"),
         Value::Bool(b) => Ok(if *b { "yes" } else { "no" }.to_string()),
         Value::Number(n) => {
             let x = n
@@ -70,7 +149,9 @@ pub fn render(value: &Value, format: Format, context: Context) -> Result<String>
                 .ok_or_else(|| anyhow!("number {n} is not representable"))?;
             Ok(number(x, format, context))
         }
-        Value::Null => bail!("the value is null (not computed for this data)"),
+        Value::Null => {
+            bail!("the value is null: NaN, infinite, or not defined for this build's data")
+        }
         Value::Array(_) | Value::Object(_) => {
             bail!("the value is a list or a table, not a single number or text")
         }
@@ -80,7 +161,7 @@ pub fn render(value: &Value, format: Format, context: Context) -> Result<String>
 /// Formats one number; a negative number gets a true minus sign in prose.
 pub fn number(x: f64, format: Format, context: Context) -> String {
     let (mantissa, exponent) = match format {
-        Format::Shortest => (format!("{x}"), None),
+        Format::Shortest | Format::Code | Format::Text | Format::Field => (format!("{x}"), None),
         Format::Decimals(d) => (format!("{x:.d$}"), None),
         Format::Scientific(d) => scientific(x, d),
         Format::Significant(s) => {
@@ -129,7 +210,7 @@ pub struct Directive {
 }
 
 /// Finds our directives: `{{res ...}}`, `{{figure ...}}`, `{{fig ...}}`, `{{eq ...}}`,
-/// `{{questions}}` (not mdBook's `{{#...}}`).
+/// `{{questions}}`, `{{needs ...}}` (not mdBook's `{{#...}}`).
 pub fn directives(text: &str) -> Vec<Directive> {
     let mut found = Vec::new();
     let mut from = 0;
@@ -139,7 +220,10 @@ pub fn directives(text: &str) -> Vec<Directive> {
         let inner = rest[..end].trim();
         let mut words = inner.split_whitespace();
         let kind = words.next().unwrap_or("");
-        if matches!(kind, "res" | "figure" | "fig" | "eq" | "questions") {
+        if matches!(
+            kind,
+            "res" | "figure" | "fig" | "eq" | "questions" | "needs"
+        ) {
             found.push(Directive {
                 range: start..start + 2 + end + 2,
                 kind: kind.to_string(),
@@ -180,6 +264,26 @@ mod tests {
         let err = lookup(&r, "spinbot.r2").unwrap_err().to_string();
         assert!(err.contains("spinbot.r2"), "{err}");
         assert!(render(&json!([1]), Format::Shortest, Context::Prose).is_err());
+    }
+
+    #[test]
+    fn outside_text_is_escaped_for_its_place() {
+        let p = Context::Prose;
+        let path = json!("a`b`<i>.txt");
+        assert_eq!(render(&path, Format::Code, p).unwrap(), "``a`b`<i>.txt``");
+        let name = render(&json!("$x$ | {{y}}"), Format::Text, p).unwrap();
+        assert!(
+            !name.contains('$') && !name.contains('|') && !name.contains("{{"),
+            "{name}"
+        );
+        assert_eq!(render(&json!("  "), Format::Field, p).unwrap(), BLANK_FIELD);
+        assert_eq!(
+            render(&json!("Ada"), Format::Field, p).unwrap(),
+            render(&json!("Ada"), Format::Text, p).unwrap()
+        );
+        assert!(render(&json!("x"), Format::Code, Context::Math).is_err());
+        assert!(render(&json!(1.5), Format::Text, p).is_err());
+        assert_eq!(Format::parse("code").unwrap(), Format::Code);
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! The book's preprocessor: results into prose, figures into pages, LaTeX into MathML.
 //!
 //! It runs after mdBook's `links` preprocessor (so included files are already
-//! in place) and does three things to every chapter: fills `{{res ...}}`
+//! in place). First it replaces every part of a chapter guarded by
+//! `{{needs KEY}}` whose results could not be computed by a notice giving
+//! the reason (see [`apply_guards`]). Then it does three things to every chapter: fills `{{res ...}}`
 //! placeholders from `results.json`, turns `{{figure ID}}` into a numbered
 //! figure and `{{fig ID}}` into a "Figure N" link, numbers display equations
 //! that carry `\label{NAME}` (referenced as `{{eq NAME}}`), and renders `$...$` and
@@ -23,6 +25,9 @@ pub const NAME: &str = "report";
 
 /// Where the generated files live, relative to the book's `src`.
 pub const GENERATED: &str = "generated";
+
+/// The results key naming the Spinbot data file of the build.
+pub const DATA_FILE_KEY: &str = "spinbot.data_file";
 
 /// Our preprocessor, holding the results when run in-process.
 pub struct ReportPreprocessor {
@@ -86,6 +91,19 @@ impl Preprocessor for ReportPreprocessor {
         let figures: BTreeMap<String, FigureEntry> =
             figures.into_iter().map(|f| (f.id.clone(), f)).collect();
 
+        let mut error = None;
+        book.for_each_chapter_mut(|ch| {
+            if error.is_some() {
+                return;
+            }
+            match apply_guards(&ch.content, results) {
+                Ok(content) => ch.content = content,
+                Err(e) => error = Some(e.context(format!("chapter `{}`", ch.name))),
+            }
+        });
+        if let Some(e) = error {
+            return Err(e);
+        }
         let labels = Labels::collect(&mut book);
 
         let mut error = None;
@@ -103,6 +121,77 @@ impl Preprocessor for ReportPreprocessor {
             None => Ok(book),
         }
     }
+}
+
+/// Shown where a chapter's results would be when they could not be computed.
+const UNAVAILABLE_NOTICE: &str = "Not computed for this build's data:";
+
+/// Handles `{{needs KEY}}`, which guards the rest of its section: from the
+/// directive to the next heading of the same or a higher level than the
+/// heading above it (to the end of the chapter if none is above it).
+///
+/// When the stage behind KEY could not run (it stored
+/// `{"unavailable": REASON}` there), the guarded part is replaced by a notice
+/// with the reason, so its placeholders, figures and equations never reach
+/// the later passes (and figures are numbered without them). Otherwise the
+/// directive is removed and the part stays. A guard inside a removed part
+/// goes with it. A KEY that is not in the results at all is an error.
+pub fn apply_guards(content: &str, results: &Value) -> Result<String> {
+    use pulldown_cmark::{Event, Parser, Tag};
+    let headings: Vec<(usize, usize)> = Parser::new(content)
+        .into_offset_iter()
+        .filter_map(|(event, range)| match event {
+            Event::Start(Tag::Heading { level, .. }) => Some((range.start, level as usize)),
+            _ => None,
+        })
+        .collect();
+    let mut out = String::with_capacity(content.len());
+    let mut last = 0;
+    for d in placeholders::directives(content) {
+        if d.kind != "needs" || d.range.start < last {
+            continue;
+        }
+        let [key] = d.args.as_slice() else {
+            bail!(
+                "`{}`: expected {{{{needs KEY}}}}",
+                &content[d.range.clone()]
+            );
+        };
+        let reason = placeholders::unavailable_reason(results, key)
+            .with_context(|| format!("`{{{{needs {key}}}}}`"))?;
+        out.push_str(&content[last..d.range.start]);
+        match reason {
+            None => last = d.range.end,
+            Some(reason) => {
+                let level = headings
+                    .iter()
+                    .rev()
+                    .find(|(at, _)| *at < d.range.start)
+                    .map_or(0, |&(_, level)| level);
+                let end = headings
+                    .iter()
+                    .find(|&&(at, l)| at > d.range.start && level > 0 && l <= level)
+                    .map_or(content.len(), |&(at, _)| at);
+                out.push_str(&format!(
+                    "<div class=\"unavailable\">\n\n**{UNAVAILABLE_NOTICE}** {}\n\n</div>\n\n",
+                    crate::escape::text(&sentence(&reason))
+                ));
+                last = end;
+            }
+        }
+    }
+    out.push_str(&content[last..]);
+    Ok(out)
+}
+
+/// `reason` ended with a full stop (it follows the notice's colon, and may
+/// start with a symbol such as q3, so its first letter stays as it is).
+fn sentence(reason: &str) -> String {
+    let mut s = reason.trim().to_string();
+    if !s.ends_with(['.', '!', '?']) {
+        s.push('.');
+    }
+    s
 }
 
 /// Processes one chapter; errors name the chapter's file and line.
@@ -143,7 +232,19 @@ fn process_chapter(
     for d in placeholders::directives(text) {
         let snippet = &text[d.range.clone()];
         let replacement = directive(&d, results, figures, labels, &here, in_math(d.range.start))
-            .map_err(|e| anyhow!("{}: `{}`: {e}", locate(snippet, d.range.start), snippet))?;
+            .map_err(|e| {
+                let data = placeholders::lookup(results, DATA_FILE_KEY)
+                    .ok()
+                    .and_then(Value::as_str)
+                    .filter(|_| d.kind == "res")
+                    .map(|file| format!(" (this build's Spinbot data: {file})"))
+                    .unwrap_or_default();
+                anyhow!(
+                    "{}: `{}`: {e}{data}",
+                    locate(snippet, d.range.start),
+                    snippet
+                )
+            })?;
         out.push_str(&text[last..d.range.start]);
         out.push_str(&replacement);
         last = d.range.end;
@@ -398,6 +499,7 @@ fn directive(
             }
             Ok(table)
         }
+        "needs" => Ok(String::new()),
         other => bail!("unknown directive `{other}`"),
     }
 }
@@ -494,6 +596,44 @@ mod tests {
         assert!(
             out.contains("| 2.1 a | [First](other.md#q-2-1-a) | [Figure 3](#fig-f1) |"),
             "{out}"
+        );
+    }
+
+    #[test]
+    fn a_guard_replaces_its_section_by_the_reason_when_the_results_are_missing() {
+        let chapter = concat!(
+            "# Title\n\nIntro.\n\n{{needs a.forward}}\n\nm = {{res a.forward.m}}\n\n",
+            "```rust\n# not a heading\n```\n\n### Sub\n\n{{figure f9}}\n\n",
+            "# Next\n\nKept {{res a.x}}.\n"
+        );
+        let missing = json!({"a": {"x": 1, "forward": {"unavailable": "q3 is 0 at sample 37"}}});
+        let out = apply_guards(chapter, &missing).unwrap();
+        assert!(
+            out.starts_with("# Title\n\nIntro.\n\n<div class=\"unavailable\">"),
+            "{out}"
+        );
+        assert!(out.contains("q3 is 0 at sample 37&#46;</span>"), "{out}");
+        assert!(
+            !out.contains("{{res a.forward.m}}") && !out.contains("f9"),
+            "{out}"
+        );
+        assert!(out.ends_with("# Next\n\nKept {{res a.x}}.\n"), "{out}");
+        let present = json!({"a": {"x": 1, "forward": {"m": 2}}});
+        let out = apply_guards(chapter, &present).unwrap();
+        assert_eq!(out, chapter.replace("{{needs a.forward}}", ""));
+        let err = apply_guards("{{needs a.nope}}", &present).unwrap_err();
+        assert!(format!("{err:#}").contains("a.nope"), "{err:#}");
+    }
+
+    #[test]
+    fn a_placeholder_below_a_missing_result_gives_the_reason() {
+        let results = json!({"a": {"forward": {"unavailable": "q3 is 0"}}});
+        let err = placeholders::lookup(&results, "a.forward.fit.m1")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("`a.forward` could not be computed for this build: q3 is 0"),
+            "{err}"
         );
     }
 

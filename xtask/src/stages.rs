@@ -4,109 +4,287 @@
 //! under its key of `results.json`, and adds its figures and tables. The
 //! long time series behind the figures go into the figures' CSV files only
 //! (see [`Outputs::result`]).
+//!
+//! A stage of the homework that fails (an error or a panic) fails the run.
+//! A stage beyond the homework that fails leaves `{"unavailable": REASON}`
+//! under each of its keys instead of results, and its chapter shows the
+//! reason (`{{needs KEY}}`, see the preprocessor): the homework's answers
+//! never wait on it.
 
-use crate::ReportArgs;
+use crate::config::Config;
 use crate::outputs::Outputs;
-use crate::stage;
-use anyhow::{Context, Result};
+use crate::student::Student;
+use crate::{ReportArgs, stage};
+use anyhow::{Context, Result, anyhow};
 use rlbook::model_learning::MeasuredVsPredicted;
 use rlbook::numpy::RandomState;
 use rlbook::plot::{Figure, Style};
 use rlbook::promp::ProMpReport;
 use rlbook::spinbot_data::SpinbotData;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Seed of the NumPy-compatible generator that draws the ProMP samples of 2.2 i.
 pub const PROMP_SAMPLE_SEED: u32 = 0;
 
-/// One stage: its name for the timing line, and what it computes.
-type Job<'a> = (
-    &'static str,
-    Box<dyn FnOnce(&mut Outputs) -> Result<()> + Send + 'a>,
-);
+/// The Spinbot data file the project ships, relative to the workspace root.
+pub const SHIPPED_SPINBOT_DATA: &str = "data/spinbotdata.txt";
+
+/// What a report run computes from, resolved before any stage runs.
+pub struct Inputs {
+    /// The workspace root (for the bench measurements).
+    pub root: PathBuf,
+    /// The Spinbot data file, as it is opened.
+    pub spinbot_path: PathBuf,
+    /// The same file as the book names it: as given on the command line or
+    /// in `report.toml`, or relative to the workspace root for the default.
+    pub spinbot_display: String,
+    /// The shipped data file, to tell whether this build uses it.
+    pub shipped_spinbot: PathBuf,
+    /// Who hands the report in.
+    pub student: Student,
+}
+
+impl Inputs {
+    /// `--spinbot-data` (relative to the caller's directory), else
+    /// `[data] spinbot` of `report.toml` (relative to that file), else the
+    /// shipped file; the student from `report.toml` and the options.
+    pub fn resolve(root: &Path, args: &ReportArgs, config: &Config) -> Inputs {
+        let shipped_spinbot = root.join(SHIPPED_SPINBOT_DATA);
+        let (spinbot_path, spinbot_display) = match (&args.spinbot_data, config.spinbot_data()) {
+            (Some(given), _) => (given.clone(), given.display().to_string()),
+            (None, Some((resolved, written))) => (resolved, written.display().to_string()),
+            (None, None) => (shipped_spinbot.clone(), SHIPPED_SPINBOT_DATA.to_string()),
+        };
+        Inputs {
+            root: root.to_path_buf(),
+            spinbot_path,
+            spinbot_display,
+            shipped_spinbot,
+            student: config.student.clone().with_overrides(
+                args.name.as_deref(),
+                args.surname.as_deref(),
+                args.student_id.as_deref(),
+            ),
+        }
+    }
+}
+
+/// Test hook: the stage of this name panics (see [`crate::panics`]).
+const PANIC_HOOK: &str = "RLBOOK_TEST_PANIC_IN_STAGE";
+
+/// Whether the book can do without a stage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Need {
+    /// It answers the homework: the run fails without it.
+    Homework,
+    /// A chapter beyond the homework: without it, these result keys (dotted)
+    /// hold the reason, and the chapter shows it.
+    Beyond(&'static [&'static str]),
+}
+
+/// What a stage computes, into its own [`Outputs`].
+type Run<'a> = Box<dyn FnOnce(&mut Outputs) -> Result<()> + Send + 'a>;
+
+/// One stage: its name for the timing line, whether the book needs it, and
+/// what it computes.
+struct Job<'a> {
+    name: &'static str,
+    need: Need,
+    run: Run<'a>,
+}
+
+impl<'a> Job<'a> {
+    fn new(
+        name: &'static str,
+        need: Need,
+        run: impl FnOnce(&mut Outputs) -> Result<()> + Send + 'a,
+    ) -> Self {
+        Job {
+            name,
+            need,
+            run: Box::new(run),
+        }
+    }
+}
 
 /// Runs every stage. The stages are independent, so they run in parallel,
 /// each into its own [`Outputs`]; these are merged in book order, so the
 /// result does not depend on which thread finishes first.
-pub fn run_all(args: &ReportArgs, out: &mut Outputs) -> Result<()> {
-    let data = stage("spinbot data", || read_spinbot(&args.spinbot_data))?;
-    let student = stage("student", || {
-        crate::student::Student::from_file(Path::new("report.toml"))
-    })?
-    .with_overrides(
-        args.name.as_deref(),
-        args.surname.as_deref(),
-        args.student_id.as_deref(),
-    );
-    let data = &data;
-    let jobs: Vec<Job> = vec![
-        (
-            "model learning",
-            Box::new(move |o| model_learning(o, data, &args.spinbot_data)),
-        ),
-        (
+pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
+    let path = &inputs.spinbot_path;
+    let (data, bytes) = stage("spinbot data", || read_spinbot(path))?;
+    let source = DataSource::new(inputs, &data, &bytes);
+    let (data, source) = (&data, &source);
+    let student = &inputs.student;
+    let bench_file = inputs.root.join(crate::bench::BENCH_FILE);
+    let bench_file = &bench_file;
+    let jobs = vec![
+        Job::new("model learning", Need::Homework, move |o| {
+            model_learning(o, data, source)
+        }),
+        Job::new(
             "model comparison",
-            Box::new(move |o| model_comparison(o, data)),
+            Need::Beyond(&["spinbot.models", "spinbot.comparison"]),
+            move |o| model_comparison(o, data, source),
         ),
-        ("dmp", Box::new(dmp)),
-        ("promp", Box::new(promp)),
-        ("pendulum", Box::new(pendulum)),
-        (
-            "demonstrations",
-            Box::new(|o| o.result("imitation", rlbook::imitation::report())),
+        Job::new(
+            "forward model",
+            Need::Beyond(&["spinbot.forward"]),
+            move |o| forward_model(o, data, source),
         ),
-        ("bench", Box::new(bench)),
-        (
-            "meta",
-            Box::new(move |o| {
-                o.result(
-                    "meta",
-                    serde_json::json!({
-                        "crate_version": env!("CARGO_PKG_VERSION"),
-                        "promp_sample_seed": PROMP_SAMPLE_SEED,
-                        "student": student.fields(),
-                    }),
-                )
-            }),
-        ),
+        Job::new("dmp", Need::Homework, dmp),
+        Job::new("promp", Need::Homework, promp),
+        Job::new("pendulum", Need::Beyond(&["pendulum"]), pendulum),
+        Job::new("demonstrations", Need::Beyond(&["imitation"]), |o| {
+            o.result("imitation", rlbook::imitation::report())
+        }),
+        Job::new("bench", Need::Beyond(&["bench"]), move |o| {
+            bench(o, bench_file)
+        }),
+        Job::new("meta", Need::Homework, move |o| {
+            o.result(
+                "meta",
+                serde_json::json!({
+                    "crate_version": env!("CARGO_PKG_VERSION"),
+                    "promp_sample_seed": PROMP_SAMPLE_SEED,
+                    "student": student,
+                }),
+            )
+        }),
     ];
+    crate::panics::capture_in_this_process();
     let finished: Vec<_> = std::thread::scope(|scope| {
         let handles: Vec<_> = jobs
             .into_iter()
-            .map(|(name, job)| {
+            .map(|job| {
+                let (name, need, run) = (job.name, job.need, job.run);
                 let handle = scope.spawn(move || {
                     let start = std::time::Instant::now();
                     let mut own = Outputs::default();
-                    let result = job(&mut own);
+                    let result = crate::panics::catching(|| {
+                        // Test hook: a stage that panics, as a bug would make it.
+                        if std::env::var(PANIC_HOOK).is_ok_and(|stage| stage == name) {
+                            panic!("{PANIC_HOOK}={name}");
+                        }
+                        run(&mut own)
+                    });
                     (result, own, start.elapsed())
                 });
-                (name, handle)
+                (name, need, handle)
             })
             .collect();
         handles
             .into_iter()
-            .map(|(name, h)| (name, h.join().expect("a stage panicked")))
+            .map(|(name, need, h)| {
+                // `catching` leaves no panic to propagate; a failed join
+                // would be a panic in the bookkeeping around it.
+                let joined = h.join().unwrap_or_else(|_| {
+                    (
+                        Err(anyhow!("panicked")),
+                        Outputs::default(),
+                        Default::default(),
+                    )
+                });
+                (name, need, joined)
+            })
             .collect()
     });
-    for (name, (result, own, elapsed)) in finished {
-        result.with_context(|| format!("stage `{name}` failed"))?;
-        crate::print_timing(name, elapsed);
-        out.merge(own);
+    let mut failed = None;
+    let mut notes = Vec::new();
+    for (name, need, (result, own, elapsed)) in finished {
+        match (result, need) {
+            (Ok(()), _) => {
+                crate::print_timing(name, elapsed);
+                out.merge(own);
+            }
+            (Err(e), Need::Homework) => {
+                failed.get_or_insert(e.context(format!("stage `{name}` failed")));
+            }
+            (Err(e), Need::Beyond(keys)) => {
+                let reason = format!("{e:#}");
+                for key in keys {
+                    out.mark_unavailable(key, &reason);
+                }
+                notes.push(format!(
+                    "note: stage `{name}` could not run, its chapter says why: {reason}"
+                ));
+            }
+        }
     }
-    Ok(())
+    match failed {
+        Some(e) => Err(e),
+        None => {
+            notes.iter().for_each(|n| eprintln!("{n}"));
+            Ok(())
+        }
+    }
 }
 
 /// Reads and parses the Spinbot data; errors name the file, line and column.
-fn read_spinbot(path: &Path) -> Result<SpinbotData> {
-    let text = std::fs::read_to_string(path)
+/// Returns the bytes too, to compare them with the shipped file.
+fn read_spinbot(path: &Path) -> Result<(SpinbotData, Vec<u8>)> {
+    let bytes = std::fs::read(path)
         .with_context(|| format!("cannot read the Spinbot data file {}", path.display()))?;
-    Ok(SpinbotData::parse(&text, &path.display().to_string())?)
+    let data = SpinbotData::parse_bytes(&bytes, &path.display().to_string())?;
+    Ok((data, bytes))
+}
+
+/// Which data file this build uses, as the book says it.
+#[derive(Debug, Clone, serde::Serialize)]
+struct DataSource {
+    /// The file as the user named it (`spinbot.data_file`).
+    data_file: String,
+    /// It is byte for byte the simulation the project ships.
+    data_is_shipped: bool,
+    /// The sentence that says so, Markdown.
+    data_source_sentence: String,
+}
+
+impl DataSource {
+    fn new(inputs: &Inputs, data: &SpinbotData, bytes: &[u8]) -> DataSource {
+        let data_is_shipped = std::fs::read(&inputs.shipped_spinbot).is_ok_and(|s| s == bytes);
+        let file = crate::escape::code_span(&inputs.spinbot_display);
+        let data_source_sentence = if data_is_shipped {
+            format!(
+                "This build uses the project's simulated Spinbot data, {file}, not a recording \
+                 of the real robot: its answers to Problem 2.1 describe the simulation. Name \
+                 another file in `report.toml` (`[data] spinbot = \"…\"`) or with \
+                 `--spinbot-data` to answer on it."
+            )
+        } else if data.truth().is_some() {
+            format!(
+                "This build uses the Spinbot data file {file}, a simulation whose header states \
+                 the true constants (not the one the project ships)."
+            )
+        } else {
+            format!(
+                "This build uses the Spinbot data file {file}, not the simulation the project \
+                 ships."
+            )
+        };
+        DataSource {
+            data_file: inputs.spinbot_display.clone(),
+            data_is_shipped,
+            data_source_sentence,
+        }
+    }
+
+    /// Adds the three keys to the `spinbot` section.
+    fn add_to(&self, out: &mut Outputs) -> Result<()> {
+        out.section_field("spinbot", "data_file", &self.data_file)?;
+        out.section_field("spinbot", "data_is_shipped", self.data_is_shipped)?;
+        out.section_field(
+            "spinbot",
+            "data_source_sentence",
+            &self.data_source_sentence,
+        )
+    }
 }
 
 /// Problem 2.1: least-squares inverse dynamics, one figure per joint, θ table.
-fn model_learning(out: &mut Outputs, data: &SpinbotData, path: &Path) -> Result<()> {
+fn model_learning(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> Result<()> {
     let report = rlbook::model_learning::homework(data)
-        .with_context(|| format!("learning the model from {}", path.display()))?;
+        .with_context(|| format!("learning the model from {}", source.data_file))?;
     for s in &report.series {
         out.figure(&measured_vs_predicted(s, "predicted by the model"))?;
     }
@@ -115,9 +293,7 @@ fn model_learning(out: &mut Outputs, data: &SpinbotData, path: &Path) -> Result<
         rlbook::model_learning::theta_table(&report).into_bytes(),
     );
     out.result("spinbot", &report)?;
-    out.section("spinbot")
-        .insert("data_file".into(), path.display().to_string().into());
-    Ok(())
+    source.add_to(out)
 }
 
 /// A logged signal (solid) and a model's prediction of it (dashed).
@@ -127,11 +303,11 @@ fn measured_vs_predicted(s: &MeasuredVsPredicted, model: &str) -> Figure {
         .line("predicted", s.predicted.clone(), model, Style::dashed(2))
 }
 
-/// Beyond 2.1 f–g: cross-validated comparison of inverse models, and the
-/// forward model. Runs after `model_learning`, whose `spinbot` section it
-/// extends with `models`, `comparison` and `forward`.
-fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
-    let report = rlbook::model_comparison::report(data).context("comparing the Spinbot models")?;
+/// Beyond 2.1 f: cross-validated comparison of inverse models. Extends the
+/// `spinbot` section of `model_learning` with `models` and `comparison`.
+fn model_comparison(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> Result<()> {
+    let report = rlbook::model_comparison::report(data)
+        .with_context(|| format!("comparing the Spinbot models on {}", source.data_file))?;
     let index: Vec<f64> = (1..=report.models.len()).map(|i| i as f64).collect();
     let mut fig = Figure::new(
         "spinbot-models",
@@ -152,21 +328,22 @@ fn model_comparison(out: &mut Outputs, data: &SpinbotData) -> Result<()> {
             .points(&name, j);
     }
     out.figure(&fig)?;
-    for s in &report.forward_series {
-        out.figure(&measured_vs_predicted(s, "forward model, held-out fold"))?;
-    }
     out.file(
         "spinbot-models.md",
         rlbook::model_comparison::comparison_table(&report).into_bytes(),
     );
-    let spinbot = out.section("spinbot");
-    spinbot.insert("models".into(), serde_json::to_value(&report.models)?);
-    spinbot.insert(
-        "comparison".into(),
-        serde_json::to_value(&report.comparison)?,
-    );
-    spinbot.insert("forward".into(), serde_json::to_value(&report.forward)?);
-    Ok(())
+    out.section_field("spinbot", "models", &report.models)?;
+    out.section_field("spinbot", "comparison", &report.comparison)
+}
+
+/// Beyond 2.1 g: the forward model, under `spinbot.forward`.
+fn forward_model(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> Result<()> {
+    let (forward, series) = rlbook::model_comparison::forward_model(data)
+        .with_context(|| format!("the forward model on {}", source.data_file))?;
+    for s in &series {
+        out.figure(&measured_vs_predicted(s, "forward model, held-out fold"))?;
+    }
+    out.section_field("spinbot", "forward", &forward)
 }
 
 /// Problem 2.2 a–e: DMP training, reproduction, goal and τ variants.
@@ -375,13 +552,15 @@ fn with_demos(mut fig: Figure, report: &ProMpReport) -> Figure {
 /// Appendix "How the cost grows": reads the committed measurements of
 /// `cargo xtask bench` (never measures: the report stays quick and
 /// deterministic), fits the growth exponents, draws the log–log figures.
-fn bench(out: &mut Outputs) -> Result<()> {
-    let path = Path::new(crate::bench::BENCH_FILE);
+fn bench(out: &mut Outputs, path: &Path) -> Result<()> {
     let report = crate::bench::read_report(path)?;
     if report.ran {
         // The measurements ({stage, size, seconds, peak_bytes}, with the
         // machine and date) are published beside the book's other data.
-        out.file("bench.json", std::fs::read(path)?);
+        out.file(
+            "bench.json",
+            std::fs::read(path).with_context(|| format!("reading {}", path.display()))?,
+        );
     }
     for fig in crate::bench::figures(&report) {
         out.figure(&fig)?;

@@ -1,12 +1,13 @@
 //! Who hands the report in: the title page's name, surname and ID number.
 //!
 //! The homework asks for them on the first page. They come from
-//! `report.toml` in the workspace root, overridden by command-line options;
-//! a missing value stays a blank field, never a made-up or someone else's name.
+//! `[student]` of `report.toml` ([`crate::config`]), overridden by
+//! command-line options; a missing value stays a blank field, never a
+//! made-up or someone else's name. The values are kept as written: the
+//! title page escapes them (`{{res meta.student.name field}}`), so a name
+//! may hold any text.
 
-use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// The student's details; empty strings are blanks.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
@@ -20,26 +21,7 @@ pub struct Student {
     pub id: String,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ReportToml {
-    #[serde(default)]
-    student: Student,
-}
-
 impl Student {
-    /// Reads `[student]` of the file, if it exists; a malformed file is an error.
-    pub fn from_file(path: &Path) -> Result<Student> {
-        if !path.exists() {
-            return Ok(Student::default());
-        }
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let parsed: ReportToml =
-            toml::from_str(&text).with_context(|| format!("{} is not valid", path.display()))?;
-        Ok(parsed.student)
-    }
-
     /// Replaces the values given on the command line.
     pub fn with_overrides(
         mut self,
@@ -58,24 +40,6 @@ impl Student {
         }
         self
     }
-
-    /// The title page's fields: the value, HTML-escaped, or a blank to fill in.
-    pub fn fields(&self) -> serde_json::Value {
-        let show = |v: &str| {
-            if v.trim().is_empty() {
-                "<span class=\"blank-field\"></span>".to_string()
-            } else {
-                v.replace('&', "&amp;")
-                    .replace('<', "&lt;")
-                    .replace('>', "&gt;")
-            }
-        };
-        serde_json::json!({
-            "name": show(&self.name),
-            "surname": show(&self.surname),
-            "id": show(&self.id),
-        })
-    }
 }
 
 #[cfg(test)]
@@ -83,30 +47,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn missing_values_are_blank_fields_and_options_override() {
-        let s = Student::default().with_overrides(Some("Ada"), None, Some(" 123 "));
-        let f = s.fields();
-        assert_eq!(f["name"], "Ada");
-        assert_eq!(f["id"], "123");
-        assert!(f["surname"].as_str().unwrap().contains("blank-field"));
-        let s = Student::default().with_overrides(Some("<b>"), None, None);
-        assert_eq!(s.fields()["name"], "&lt;b&gt;");
-    }
-
-    #[test]
-    fn reads_the_file_and_rejects_unknown_keys() {
-        let dir = std::env::temp_dir().join(format!("xtask-student-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("report.toml");
-        std::fs::write(&p, "[student]\nname = \"Grace\"\n").unwrap();
-        assert_eq!(Student::from_file(&p).unwrap().name, "Grace");
-        std::fs::write(&p, "[student]\nnmae = \"Grace\"\n").unwrap();
-        let err = format!("{:#}", Student::from_file(&p).unwrap_err());
-        assert!(err.contains("report.toml") && err.contains("nmae"), "{err}");
-        assert_eq!(
-            Student::from_file(&dir.join("absent.toml")).unwrap(),
-            Student::default()
-        );
-        std::fs::remove_dir_all(&dir).unwrap();
+    fn options_override_and_values_stay_as_written() {
+        let s = Student::default().with_overrides(Some("<b>|$x$ {{"), None, Some(" 123 "));
+        assert_eq!(s.name, "<b>|$x$ {{");
+        assert_eq!(s.surname, "");
+        assert_eq!(s.id, "123");
+        let json = serde_json::to_value(&s).unwrap();
+        assert_eq!(json["name"], "<b>|$x$ {{");
     }
 }

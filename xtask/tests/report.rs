@@ -1,9 +1,10 @@
-//! End-to-end tests of `cargo xtask report`: reproducible output, and bad
-//! input that fails with a clear error while leaving the previous book intact.
+//! End-to-end tests of `cargo xtask report`: reproducible output (apart
+//! from each run's id), and bad input that fails with a clear error while
+//! leaving the previous book intact.
 
 mod common;
 
-use common::{assert_success, book_state, report, sandbox};
+use common::{assert_success, book_content, book_state, report, sandbox};
 use std::fs;
 use std::path::Path;
 
@@ -18,12 +19,12 @@ fn two_runs_give_byte_identical_files_and_book() {
         stdout.contains("book/build/index.html"),
         "last line names the book: {stdout}"
     );
-    let before = book_state(&sb);
+    let before = book_content(&sb);
     assert!(before.0.contains_key(Path::new("index.html")));
     assert!(before.0.contains_key(Path::new("print.html")));
     assert!(before.1.contains_key(Path::new("results.json")));
     assert_success(&report(&sb, &data));
-    let after = book_state(&sb);
+    let after = book_content(&sb);
     assert_eq!(
         before.0.keys().collect::<Vec<_>>(),
         after.0.keys().collect::<Vec<_>>()

@@ -513,7 +513,8 @@ fn training_summary(dmp: &Dmp, demo: &Demonstration) -> Result<TrainingSummary, 
     let psi = dmp.basis().psi_matrix(&dmp.phase(demo.t.len()));
     let targets = dmp.forcing_targets(demo)?;
     let residual = &psi * dmp.weights() - &targets;
-    let sv = psi.singular_values();
+    let sv = crate::linalg::singular_values(psi.clone(), "the DMP feature matrix Ψ")
+        .map_err(DmpError::Numerics)?;
     let psi_condition = sv.max() / sv.min();
     let column_rms = |m: &DMatrix<f64>| {
         m.column_iter()

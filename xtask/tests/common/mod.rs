@@ -6,7 +6,15 @@
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// Longest a report run may take in a test before it counts as hung
+/// (a warm run takes about a second; the machine may be busy).
+pub const RUN_LIMIT: Duration = Duration::from_secs(120);
+
+/// The file holding a run's id in `generated/` and in `build/`.
+pub const RUN_ID_FILE: &str = ".run-id";
 
 pub fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -40,7 +48,7 @@ pub fn sandbox(name: &str) -> PathBuf {
     copy_dir(
         &ws.join("book"),
         &dir.join("book"),
-        &["build", "generated", ".stage"],
+        &["build", "generated", ".stage", ".lock"],
     );
     copy_dir(&ws.join("src"), &dir.join("src"), &[]);
     copy_dir(&ws.join("data"), &dir.join("data"), &[]);
@@ -53,15 +61,81 @@ pub fn report(sandbox: &Path, data: &Path) -> Output {
 
 /// `cargo xtask report` on the sandbox with extra arguments.
 pub fn report_with(sandbox: &Path, data: &Path, extra: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .arg("report")
-        .arg("--book")
-        .arg(sandbox.join("book"))
-        .arg("--spinbot-data")
-        .arg(data)
-        .args(extra)
-        .output()
-        .expect("xtask runs")
+    let mut args: Vec<&std::ffi::OsStr> = vec!["report".as_ref(), "--book".as_ref()];
+    let book = sandbox.join("book");
+    args.push(book.as_os_str());
+    args.push("--spinbot-data".as_ref());
+    args.push(data.as_os_str());
+    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
+    run(Command::new(env!("CARGO_BIN_EXE_xtask")).args(args))
+}
+
+/// Runs `command` to its end with captured output; a run longer than
+/// [`RUN_LIMIT`] is killed and fails the test as a hang.
+pub fn run(command: &mut Command) -> Output {
+    let child = command
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("xtask runs");
+    wait_bounded(child)
+}
+
+/// Waits for `child` at most [`RUN_LIMIT`], collecting its output.
+pub fn wait_bounded(mut child: std::process::Child) -> Output {
+    let start = Instant::now();
+    loop {
+        if child.try_wait().expect("waiting works").is_some() {
+            return child.wait_with_output().expect("output is collected");
+        }
+        if start.elapsed() > RUN_LIMIT {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("output is collected");
+            panic!(
+                "the run hung ({} s):\n{}\n{}",
+                RUN_LIMIT.as_secs(),
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The run id in `book/build/` and `book/src/generated/` after checking
+/// that both are there, from the same run, and that no staging is left.
+pub fn consistent_pair(sandbox: &Path) -> String {
+    let book = sandbox.join("book");
+    let build = fs::read_to_string(book.join("build").join(RUN_ID_FILE))
+        .unwrap_or_else(|e| panic!("book/build/{RUN_ID_FILE}: {e}"));
+    let generated = fs::read_to_string(book.join("src/generated").join(RUN_ID_FILE))
+        .unwrap_or_else(|e| panic!("book/src/generated/{RUN_ID_FILE}: {e}"));
+    assert_eq!(
+        build, generated,
+        "build/ and generated/ come from different runs"
+    );
+    assert!(!book.join(".stage").exists(), "book/.stage is left behind");
+    // mdBook copies generated/ into the build: the copy is the same run's.
+    assert_eq!(
+        fs::read(book.join("build/generated/results.json")).unwrap(),
+        fs::read(book.join("src/generated/results.json")).unwrap(),
+        "the built book shows other results than generated/ holds"
+    );
+    build.trim().to_string()
+}
+
+/// The run id a successful run reports on its `run` line.
+pub fn reported_run(out: &Output) -> Option<String> {
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("run").map(|id| id.trim().to_string()))
+        .filter(|id| !id.is_empty())
+}
+
+/// Standard error as text.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 /// Every file below `dir` with its bytes.
@@ -89,6 +163,15 @@ pub fn book_state(sandbox: &Path) -> (BTreeMap<PathBuf, Vec<u8>>, BTreeMap<PathB
         snapshot(&sandbox.join("book/build")),
         snapshot(&sandbox.join("book/src/generated")),
     )
+}
+
+/// [`book_state`] without the run ids, which differ between runs by design.
+pub fn book_content(sandbox: &Path) -> (BTreeMap<PathBuf, Vec<u8>>, BTreeMap<PathBuf, Vec<u8>>) {
+    let (mut build, mut generated) = book_state(sandbox);
+    for files in [&mut build, &mut generated] {
+        files.retain(|path, _| path.file_name().is_none_or(|n| n != RUN_ID_FILE));
+    }
+    (build, generated)
 }
 
 pub fn assert_success(out: &Output) {

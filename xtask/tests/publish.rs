@@ -1,0 +1,287 @@
+//! End-to-end tests of publishing: one run at a time per book, and
+//! `book/build` with `book/src/generated` always from one and the same run,
+//! whether runs overlap, fail in any step, are killed after any step, or
+//! are interrupted with Ctrl-C.
+
+mod common;
+
+use common::{
+    assert_success, book_state, consistent_pair, report_with, reported_run, run, sandbox, stderr,
+    wait_bounded,
+};
+use fs4::fs_std::FileExt;
+use std::fs;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
+
+/// Steps of a publish (see the module docs of `xtask/src/book.rs`).
+const STEPS: usize = 10;
+/// The last step before the journal says `committed`.
+const LAST_UNCOMMITTED: usize = 7;
+
+fn xtask(sb: &Path, data: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
+    c.args(["report", "--book"])
+        .arg(sb.join("book"))
+        .arg("--spinbot-data")
+        .arg(data)
+        .args(extra)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// A data file the parser rejects at once: a run on it fails before it
+/// computes anything (but after it has repaired the book).
+fn bad_data(sb: &Path) -> std::path::PathBuf {
+    let path = sb.join("bad.txt");
+    fs::write(&path, "not a data file\n").unwrap();
+    path
+}
+
+#[test]
+fn a_second_run_waits_for_the_lock_or_fails_fast_naming_the_holder() {
+    let sb = sandbox("lock");
+    let data = sb.join("data/spinbotdata.txt");
+    let lock_path = sb.join("book/.lock");
+    let lock = fs::OpenOptions::new()
+        .create(true)
+        .truncate(true)
+        .write(true)
+        .open(&lock_path)
+        .unwrap();
+    assert!(lock.try_lock_exclusive().unwrap());
+    fs::write(&lock_path, format!("{}\n", std::process::id())).unwrap();
+    let holder = format!("process {}", std::process::id());
+
+    let out = report_with(&sb, &data, &["--no-wait"]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains(&holder) && err.contains(".lock"), "{err}");
+    assert!(!sb.join("book/build").exists(), "the book was touched");
+
+    let waiting = xtask(&sb, &data, &[]).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(
+        !sb.join("book/build").exists(),
+        "the second run did not wait"
+    );
+    FileExt::unlock(&lock).unwrap();
+    let out = wait_bounded(waiting);
+    assert_success(&out);
+    assert!(stderr(&out).contains(&format!("waiting for another report run ({holder})")));
+    consistent_pair(&sb);
+}
+
+/// Two runs at once, 20 times; in half of the rounds one of them is given
+/// data it must reject. Every run's outcome is what it reports: a success
+/// names its run id, and the book afterwards is the later success's.
+#[test]
+fn two_runs_at_once_never_mix_their_books() {
+    let sb = sandbox("concurrent");
+    let good = sb.join("data/spinbotdata.txt");
+    let bad = bad_data(&sb);
+    assert_success(&report_with(&sb, &good, &[]));
+    let mut published = consistent_pair(&sb);
+    const ROUNDS: usize = 20;
+    for round in 0..ROUNDS {
+        let second = if round % 2 == 0 { &good } else { &bad };
+        let name_a = format!("A{round}");
+        let name_b = format!("B{round}");
+        let a = xtask(&sb, &good, &["--name", &name_a]).spawn().unwrap();
+        let b = xtask(&sb, second, &["--name", &name_b]).spawn().unwrap();
+        let (a, b) = (wait_bounded(a), wait_bounded(b));
+        for (out, data) in [(&a, &good), (&b, second)] {
+            let err = stderr(out);
+            if data == &bad {
+                assert_eq!(out.status.code(), Some(1), "round {round}: {err}");
+                assert!(err.contains("bad.txt:1:1"), "round {round}: {err}");
+                assert!(reported_run(out).is_none());
+            } else {
+                assert_success(out);
+                assert!(reported_run(out).is_some(), "round {round}: no run id");
+            }
+        }
+        let now = consistent_pair(&sb);
+        // The lock orders the runs: the one that waited went second.
+        let waited = |o: &Output| stderr(o).contains("waiting for another report run");
+        let last_success = match (reported_run(&a), reported_run(&b)) {
+            (Some(ra), Some(rb)) => {
+                assert!(!(waited(&a) && waited(&b)), "round {round}: both waited");
+                if waited(&a) {
+                    ra
+                } else if waited(&b) {
+                    rb
+                } else {
+                    now.clone()
+                }
+            }
+            (Some(r), None) | (None, Some(r)) => r,
+            (None, None) => published.clone(),
+        };
+        assert_eq!(
+            now, last_success,
+            "round {round}: the book is not the last success's"
+        );
+        let results = fs::read_to_string(sb.join("book/src/generated/results.json")).unwrap();
+        let intro = fs::read_to_string(sb.join("book/build/introduction.html")).unwrap();
+        let name = if results.contains(&format!("\"{name_a}\"")) {
+            &name_a
+        } else {
+            &name_b
+        };
+        assert!(
+            intro.contains(name.as_str()),
+            "round {round}: the title page shows another run's name"
+        );
+        published = now;
+    }
+}
+
+/// Kills a run right after each step of its publish; the next run, even one
+/// that fails at once on bad data, restores a pair from one run: the one
+/// before the killed run when it had not committed, the killed run's when
+/// it had. Then every step fails once, as a refused rename would: the error
+/// names the step and the book stays as it was.
+#[test]
+fn a_kill_or_a_failure_at_any_step_leaves_a_consistent_pair() {
+    let sb = sandbox("kill");
+    let good = sb.join("data/spinbotdata.txt");
+    let bad = bad_data(&sb);
+    assert_success(&report_with(&sb, &good, &[]));
+    for k in 1..=STEPS {
+        let before = consistent_pair(&sb);
+        let before_state = book_state(&sb);
+        let killed = run(xtask(&sb, &good, &["--name", &format!("killed after {k}")])
+            .env("RLBOOK_TEST_STOP_AFTER_STEP", k.to_string()));
+        assert!(
+            !killed.status.success(),
+            "step {k}: the run was not stopped"
+        );
+        assert!(stderr(&killed).contains(&format!("RLBOOK_TEST_STOP_AFTER_STEP={k}")));
+        // The next run repairs the book before it fails on its own input.
+        let next = report_with(&sb, &bad, &[]);
+        assert_eq!(next.status.code(), Some(1), "step {k}: {}", stderr(&next));
+        // After the last step there is nothing left to repair.
+        assert_eq!(
+            stderr(&next).contains("was interrupted"),
+            k < STEPS,
+            "step {k}: {}",
+            stderr(&next)
+        );
+        let after = consistent_pair(&sb);
+        if k <= LAST_UNCOMMITTED {
+            assert_eq!(after, before, "step {k}: not rolled back");
+            assert!(
+                book_state(&sb) == before_state,
+                "step {k}: the old book changed"
+            );
+        } else {
+            assert_ne!(after, before, "step {k}: a committed run was rolled back");
+            let intro = fs::read_to_string(sb.join("book/build/introduction.html")).unwrap();
+            assert!(intro.contains(&format!("killed after {k}")), "step {k}");
+        }
+    }
+    for k in 1..=LAST_UNCOMMITTED + 1 {
+        let before = book_state(&sb);
+        let out =
+            run(xtask(&sb, &good, &["--name", "failing"])
+                .env("RLBOOK_TEST_FAIL_STEP", k.to_string()));
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "step {k}: {err}");
+        assert!(err.contains(&format!("step {k} failed")), "step {k}: {err}");
+        assert!(book_state(&sb) == before, "step {k}: not rolled back");
+        consistent_pair(&sb);
+    }
+}
+
+/// Ctrl-C (SIGINT) between any two steps: the handler rolls back (or, once
+/// committed, completes) by itself and exits with 130.
+#[test]
+fn ctrl_c_between_any_two_steps_cleans_up() {
+    let sb = sandbox("ctrl-c");
+    let good = sb.join("data/spinbotdata.txt");
+    assert_success(&report_with(&sb, &good, &[]));
+    for k in 1..STEPS {
+        let before = consistent_pair(&sb);
+        let child = xtask(&sb, &good, &["--name", &format!("interrupted after {k}")])
+            .env("RLBOOK_TEST_PAUSE_AFTER_STEP", k.to_string())
+            .spawn()
+            .unwrap();
+        // Step 1 creates the journal; the pause after step k is 3 s.
+        let journal = sb.join("book/.stage/journal");
+        let start = std::time::Instant::now();
+        while !journal.exists() {
+            assert!(start.elapsed() < common::RUN_LIMIT, "step {k}: no journal");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        std::thread::sleep(Duration::from_millis(500));
+        Command::new("kill")
+            .args(["-INT".to_string(), child.id().to_string()])
+            .status()
+            .unwrap();
+        let out = wait_bounded(child);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(130), "step {k}: {err}");
+        assert!(
+            err.contains(&format!("PAUSE_AFTER_STEP={k}")),
+            "step {k}: {err}"
+        );
+        let after = consistent_pair(&sb);
+        if k <= LAST_UNCOMMITTED {
+            assert_eq!(after, before, "step {k}: not rolled back: {err}");
+            assert!(
+                err.contains("the book is as it was before this run"),
+                "{err}"
+            );
+        } else {
+            assert_ne!(after, before, "step {k}: the committed run was undone");
+        }
+    }
+}
+
+/// Real kills at arbitrary moments (SIGKILL, which no handler sees) and
+/// Ctrl-C (SIGINT, handled: it rolls back and exits with 130).
+#[test]
+fn signals_at_arbitrary_moments_leave_a_consistent_pair() {
+    let sb = sandbox("signals");
+    let good = sb.join("data/spinbotdata.txt");
+    let bad = bad_data(&sb);
+    assert_success(&report_with(&sb, &good, &[]));
+    // A run takes about a second; these spread over it.
+    const DELAYS_MS: [u64; 4] = [150, 500, 800, 1100];
+    for (i, delay) in DELAYS_MS.iter().enumerate() {
+        for signal in ["KILL", "INT"] {
+            let child = xtask(&sb, &good, &["--name", &format!("{signal} {i}")])
+                .spawn()
+                .unwrap();
+            std::thread::sleep(Duration::from_millis(*delay));
+            let _ = Command::new("kill")
+                .args([format!("-{signal}"), child.id().to_string()])
+                .status();
+            let out = wait_bounded(child);
+            if signal == "INT" {
+                // Exit 0 (done before the signal), 130 (handled), or killed by
+                // SIGINT before the handler was installed (nothing written).
+                use std::os::unix::process::ExitStatusExt;
+                assert!(
+                    out.status.success()
+                        || out.status.code() == Some(130)
+                        || out.status.signal() == Some(2),
+                    "{signal} after {delay} ms: {:?} {}",
+                    out.status,
+                    stderr(&out)
+                );
+                if !out.status.success() {
+                    // The handler cleaned up itself.
+                    consistent_pair(&sb);
+                }
+            }
+            let next = report_with(&sb, &bad, &[]);
+            assert_eq!(next.status.code(), Some(1), "{}", stderr(&next));
+            consistent_pair(&sb);
+        }
+    }
+}

@@ -1,0 +1,444 @@
+//! End-to-end tests of hostile input: data the models cannot use, values
+//! that overflow, text that would inject markup, paths as users type them,
+//! and messages that point at the problem. Each failure names the file and
+//! the cause, exits non-zero and leaves the book untouched; a chapter beyond
+//! the homework that cannot run says so in the built book instead.
+
+mod common;
+
+use common::{
+    assert_success, book_state, consistent_pair, report, report_with, run, sandbox, stderr,
+};
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The shipped data file: header lines and the twelve rows of tokens.
+fn shipped(sb: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = fs::read_to_string(sb.join("data/spinbotdata.txt")).unwrap();
+    let header = text
+        .lines()
+        .filter(|l| l.starts_with('#'))
+        .map(str::to_string)
+        .collect();
+    let rows = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(str::to_string).collect())
+        .collect();
+    (header, rows)
+}
+
+/// Writes a data file from header lines and rows.
+fn write_data(path: &Path, header: &[String], rows: &[Vec<String>]) {
+    let mut text = header.join("\n");
+    text.push('\n');
+    for row in rows {
+        text.push_str(&row.join(" "));
+        text.push('\n');
+    }
+    fs::write(path, text).unwrap();
+}
+
+/// Row indices of the data file.
+const Q3: usize = 2;
+const Q1: usize = 0;
+const U1: usize = 9;
+
+#[test]
+fn the_forward_model_degrades_on_q3_zero_and_the_homework_is_built() {
+    let sb = sandbox("q3-zero");
+    let (header, rows) = shipped(&sb);
+    for token in ["0", "-0", "1e-400"] {
+        let mut edited = rows.clone();
+        edited[Q3][36] = token.to_string();
+        let path = sb.join(format!("q3-{token}.txt"));
+        write_data(&path, &header, &edited);
+        let out = report(&sb, &path);
+        assert_success(&out);
+        let err = stderr(&out);
+        assert!(
+            err.contains(&format!("q3-{token}.txt"))
+                && err.contains(
+                    "q3 is 0 at sample 37 (t = 0.072 s): the forward model divides by q3²"
+                ),
+            "{token}: {err}"
+        );
+        consistent_pair(&sb);
+        let chapter = fs::read_to_string(sb.join("book/build/model-comparison.html")).unwrap();
+        assert!(
+            chapter.contains("Not computed for this build")
+                && chapter.contains("q3 is 0 at sample 37"),
+            "{token}: the chapter does not say why"
+        );
+        // The inverse models still run, and the homework's answers are there.
+        assert!(chapter.contains("fig-spinbot-models"), "{token}");
+        assert!(!chapter.contains("fig-spinbot-forward-1"), "{token}");
+        let homework = fs::read_to_string(sb.join("book/build/model-learning.html")).unwrap();
+        assert!(homework.contains("fig-spinbot-u1"), "{token}");
+        let results: serde_json::Value =
+            serde_json::from_slice(&fs::read(sb.join("book/src/generated/results.json")).unwrap())
+                .unwrap();
+        let reason = results["spinbot"]["forward"]["unavailable"]
+            .as_str()
+            .unwrap();
+        assert!(reason.contains("q3 is 0 at sample 37"), "{reason}");
+        assert!(results["spinbot"]["theta"].is_array());
+    }
+}
+
+#[test]
+fn data_beyond_what_f64_can_compute_with_fail_clearly() {
+    let sb = sandbox("numerics");
+    assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));
+    let before = book_state(&sb);
+    let (header, rows) = shipped(&sb);
+    let scaled = |factor: f64| -> Vec<Vec<String>> {
+        rows.iter()
+            .map(|r| {
+                r.iter()
+                    .map(|t| format!("{:e}", t.parse::<f64>().unwrap() * factor))
+                    .collect()
+            })
+            .collect()
+    };
+    let mut big_u1 = rows.clone();
+    big_u1[U1][5] = "1e300".to_string();
+    let mut big_q1 = rows.clone();
+    big_q1[Q1][3] = "-1e300".to_string();
+    let zeros: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| vec!["0".to_string(); r.len()])
+        .collect();
+    type Case<'a> = (&'a str, Vec<Vec<String>>, &'a [&'a str]);
+    let cases: [Case; 5] = [
+        ("big-u1", big_u1, &["u1 = 1e300 at sample 6 is too large"]),
+        ("big-q1", big_q1, &["q1 = -1e300 at sample 4 is too large"]),
+        ("zeros", zeros, &["θ is not identifiable"]),
+        (
+            "scaled-up",
+            scaled(1e150),
+            &["at sample 1 is too large", "±1e50"],
+        ),
+        ("scaled-down", scaled(1e-300), &["θ is not identifiable"]),
+    ];
+    for (name, edited, expected) in cases {
+        let path = sb.join(format!("{name}.txt"));
+        write_data(&path, &header, &edited);
+        let out = report(&sb, &path);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{name}: {err}");
+        assert!(
+            err.contains(&format!("{name}.txt")),
+            "{name}: names the file: {err}"
+        );
+        assert!(
+            err.contains("stage `model learning` failed"),
+            "{name}: {err}"
+        );
+        for e in expected {
+            assert!(err.contains(e), "{name}: should say `{e}`: {err}");
+        }
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        assert!(before == book_state(&sb), "{name}: the book changed");
+        assert!(
+            !sb.join("book/.stage").exists(),
+            "{name}: .stage left behind"
+        );
+    }
+}
+
+#[test]
+fn a_panic_names_its_stage_and_message() {
+    let sb = sandbox("panic");
+    let data = sb.join("data/spinbotdata.txt");
+    let hook = |stage: &str| {
+        run(Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(["report", "--book"])
+            .arg(sb.join("book"))
+            .arg("--spinbot-data")
+            .arg(&data)
+            .env("RLBOOK_TEST_PANIC_IN_STAGE", stage))
+    };
+    let out = hook("dmp");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("stage `dmp` failed: an internal error stopped the computation (a panic): RLBOOK_TEST_PANIC_IN_STAGE=dmp (at xtask/src/stages.rs:"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("thread '"),
+        "the panic is reported once: {err}"
+    );
+    assert!(!sb.join("book/build").exists());
+    // Beyond the homework a panic degrades the chapter.
+    let out = hook("pendulum");
+    assert_success(&out);
+    let chapter = fs::read_to_string(sb.join("book/build/pendulum.html")).unwrap();
+    assert!(
+        chapter.contains("RLBOOK_TEST_PANIC_IN_STAGE=pendulum"),
+        "{chapter}"
+    );
+    consistent_pair(&sb);
+}
+
+#[test]
+fn messages_point_at_the_byte_the_character_and_the_path() {
+    let sb = sandbox("messages");
+    assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));
+    let before = book_state(&sb);
+    let (header, rows) = shipped(&sb);
+    let line_of_row = |row: usize| header.len() + row + 1;
+    let with_first_token = |row: usize, token: &str| {
+        let mut edited = rows.clone();
+        edited[row][0] = token.to_string();
+        edited
+    };
+    let write = |name: &str, rows: &[Vec<String>]| {
+        let path = sb.join(name);
+        write_data(&path, &header, rows);
+        path
+    };
+    let mut cases: Vec<(PathBuf, Vec<String>)> = vec![
+        (
+            write("bom.txt", &with_first_token(3, "\u{feff}1.0")),
+            vec![
+                format!("bom.txt:{}:1:", line_of_row(3)),
+                "[U+FEFF]1.0".into(),
+                "byte order mark".into(),
+            ],
+        ),
+        (
+            write("nul.txt", &with_first_token(4, "1.0\u{0}")),
+            vec!["[U+0000]".into(), "NUL".into()],
+        ),
+        (
+            write("nbsp.txt", &with_first_token(5, "1.0\u{a0}2.0")),
+            vec!["[U+00A0]".into(), "no-break space".into()],
+        ),
+        (
+            write("long.txt", &with_first_token(6, &"7".repeat(100_000))),
+            vec!["(100000 characters, the first 40 shown)".into()],
+        ),
+    ];
+    let mut bytes = fs::read(sb.join("data/spinbotdata.txt")).unwrap();
+    let at = bytes.iter().position(|&b| b == b'\n').unwrap() + 4;
+    bytes[at] = 0xFF;
+    let latin = sb.join("latin.txt");
+    fs::write(&latin, &bytes).unwrap();
+    cases.push((latin, vec!["latin.txt:2:4: byte 0xFF is not UTF-8".into()]));
+    let dir = sb.join("a-directory.txt");
+    fs::create_dir_all(&dir).unwrap();
+    cases.push((dir, vec!["a-directory.txt".into()]));
+
+    for (path, expected) in cases {
+        let out = report(&sb, &path);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{}: {err}", path.display());
+        for e in expected {
+            assert!(
+                err.contains(&e),
+                "{}: should say `{e}`: {err}",
+                path.display()
+            );
+        }
+        assert!(
+            err.len() < 2000,
+            "{}: the message is {} bytes",
+            path.display(),
+            err.len()
+        );
+        assert!(
+            before == book_state(&sb),
+            "{}: the book changed",
+            path.display()
+        );
+    }
+
+    // A file with old-Mac line ends (lone CR) is read as the same data.
+    let cr = sb.join("cr.txt");
+    let text = fs::read_to_string(sb.join("data/spinbotdata.txt")).unwrap();
+    fs::write(&cr, text.replace('\n', "\r")).unwrap();
+    assert_success(&report(&sb, &cr));
+    let results = fs::read_to_string(sb.join("book/src/generated/results.json")).unwrap();
+    assert!(
+        results.contains("\"samples\": 100"),
+        "CR-only data give 100 samples"
+    );
+}
+
+#[test]
+fn a_missing_book_directory_is_an_error_and_is_not_created() {
+    let sb = sandbox("no-book");
+    let missing = sb.join("nonexistent");
+    let out = run(Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["report", "--book"])
+        .arg(&missing)
+        .arg("--spinbot-data")
+        .arg(sb.join("data/spinbotdata.txt")));
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("nonexistent") && err.contains("does not exist"),
+        "{err}"
+    );
+    assert!(!missing.exists(), "--book created the directory");
+}
+
+/// Text that is Markdown, HTML, TeX and a directive at once.
+const HOSTILE: &str = "Ada | Lovelace\n# Injected heading `x` $x^2$ {{res meta.crate_version}} <script>alert(1)</script> & ' \"";
+
+#[test]
+fn names_and_paths_are_shown_as_written_and_never_run() {
+    let sb = sandbox("inject");
+    // A path with backticks and a script: a directory "`<script>alert(1)<"
+    // holding "script>`.txt".
+    let dir = sb.join("`<script>alert(1)<");
+    fs::create_dir_all(&dir).unwrap();
+    let data = dir.join("script>`.txt");
+    fs::copy(sb.join("data/spinbotdata.txt"), &data).unwrap();
+    let out = report_with(
+        &sb,
+        &data,
+        &["--name", HOSTILE, "--surname", "$", "--student-id", "{{"],
+    );
+    assert_success(&out);
+    consistent_pair(&sb);
+    for page in [
+        "index.html",
+        "introduction.html",
+        "model-learning.html",
+        "model-comparison.html",
+        "print.html",
+    ] {
+        let html = fs::read_to_string(sb.join("book/build").join(page)).unwrap();
+        assert!(
+            !html.contains("<script>alert"),
+            "{page} runs the injected script"
+        );
+        assert!(
+            !html.contains("<h1 id=\"injected"),
+            "{page} has the injected heading"
+        );
+        assert!(
+            html.contains("&lt;script&gt;alert(1)&lt;/script&gt;"),
+            "{page} does not show the text"
+        );
+    }
+    let title = fs::read_to_string(sb.join("book/build/introduction.html")).unwrap();
+    let row = title
+        .lines()
+        .skip_while(|l| !l.contains("<tbody>"))
+        .take_while(|l| !l.contains("</tbody>"))
+        .collect::<String>();
+    assert_eq!(
+        row.matches("<td").count(),
+        3,
+        "the name shifted the cells: {row}"
+    );
+    assert!(
+        row.contains("Ada | Lovelace<br># Injected heading"),
+        "{row}"
+    );
+    assert!(
+        row.contains("$x^2$ {{res meta.crate_version}}"),
+        "shown as written: {row}"
+    );
+    // The same name from report.toml: `report.toml` is read from the workspace
+    // root, so a sandboxed workspace is needed (see the path tests).
+}
+
+/// A minimal copy of the workspace (what `cargo xtask report` reads), so a
+/// test can run it from its own root.
+fn fake_workspace(name: &str) -> PathBuf {
+    let sb = sandbox(name);
+    fs::write(
+        sb.join("Cargo.toml"),
+        "[workspace]\nmembers = [\"xtask\"]\n",
+    )
+    .unwrap();
+    fs::create_dir_all(sb.join("xtask")).unwrap();
+    common::copy_dir(&common::workspace().join("bench"), &sb.join("bench"), &[]);
+    sb
+}
+
+fn xtask_in(dir: &Path, args: &[&str]) -> std::process::Output {
+    run(Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .current_dir(dir)
+        .arg("report")
+        .args(args))
+}
+
+fn results(ws: &Path) -> serde_json::Value {
+    serde_json::from_slice(&fs::read(ws.join("book/src/generated/results.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn paths_mean_what_the_user_means() {
+    let ws = fake_workspace("paths");
+    // From the workspace itself, with no options: its own book, its own data.
+    assert_success(&xtask_in(&ws, &[]));
+    let on_shipped = results(&ws);
+    assert_eq!(on_shipped["spinbot"]["data_file"], "data/spinbotdata.txt");
+    assert_eq!(on_shipped["spinbot"]["data_is_shipped"], true);
+    let intro = fs::read_to_string(ws.join("book/build/introduction.html")).unwrap();
+    assert!(
+        intro.contains("the project’s simulated Spinbot data"),
+        "{intro}"
+    );
+
+    // A relative --spinbot-data is taken from the caller's directory, not the
+    // workspace root: tests/data/spinbotdata.txt here is other data.
+    let (header, mut rows) = shipped(&ws);
+    rows[U1][0] = "12.5".to_string();
+    let tests = ws.join("tests");
+    fs::create_dir_all(tests.join("data")).unwrap();
+    write_data(&tests.join("data/spinbotdata.txt"), &header, &rows);
+    assert_success(&xtask_in(
+        &tests,
+        &["--spinbot-data", "data/spinbotdata.txt"],
+    ));
+    let other = results(&ws);
+    assert_eq!(other["spinbot"]["data_is_shipped"], false);
+    assert_ne!(
+        other["spinbot"]["theta"], on_shipped["spinbot"]["theta"],
+        "read the root's file"
+    );
+    let sentence = other["spinbot"]["data_source_sentence"].as_str().unwrap();
+    assert!(
+        sentence.contains("`data/spinbotdata.txt`") && sentence.contains("not the"),
+        "{sentence}"
+    );
+
+    // report.toml names the data relative to itself; the option overrides it.
+    fs::create_dir_all(ws.join("inputs")).unwrap();
+    fs::copy(
+        tests.join("data/spinbotdata.txt"),
+        ws.join("inputs/mine.txt"),
+    )
+    .unwrap();
+    fs::write(
+        ws.join("report.toml"),
+        format!("[student]\nname = {HOSTILE:?}\n[data]\nspinbot = \"inputs/mine.txt\"\n"),
+    )
+    .unwrap();
+    assert_success(&xtask_in(&tests, &[]));
+    let configured = results(&ws);
+    assert_eq!(configured["spinbot"]["data_file"], "inputs/mine.txt");
+    assert_eq!(configured["spinbot"]["theta"], other["spinbot"]["theta"]);
+    assert_eq!(configured["meta"]["student"]["name"], HOSTILE);
+    let chapter = fs::read_to_string(ws.join("book/build/model-learning.html")).unwrap();
+    assert!(
+        chapter.contains("<code>inputs/mine.txt</code>"),
+        "2.1 names the file"
+    );
+    assert_success(&xtask_in(&ws, &["--spinbot-data", "data/spinbotdata.txt"]));
+    assert_eq!(results(&ws)["spinbot"]["data_is_shipped"], true);
+
+    // A bad report.toml is an error naming it.
+    fs::write(ws.join("report.toml"), "[data]\nspinbot = 3\n").unwrap();
+    let out = xtask_in(&ws, &[]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("report.toml"), "{}", stderr(&out));
+}
