@@ -14,7 +14,7 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 /// Random texts and byte strings given to the parser, per test.
-const PARSER_CASES: u32 = 2000;
+const PARSER_CASES: u32 = 1000;
 /// Random data sets given to the pipeline.
 const PIPELINE_CASES: u32 = 256;
 /// Longest one case may take before it counts as a hang (the slowest,

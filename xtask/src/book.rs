@@ -206,7 +206,7 @@ pub fn handle_interrupts() -> Result<()> {
     ctrlc::set_handler(|| {
         let active = publishing();
         let message = match active.as_ref() {
-            None => "interrupted: nothing was written".to_string(),
+            None => "interrupted: this run published nothing".to_string(),
             Some(root) => match recover(&BookDirs::new(root)) {
                 Ok(Recovery::RolledBack) | Ok(Recovery::Nothing) => {
                     "interrupted: the book is as it was before this run".to_string()
@@ -251,7 +251,28 @@ pub fn recover(dirs: &BookDirs) -> Result<Recovery> {
             restore(&dirs.generated(), &dirs.generated_old(), j.had_generated)?;
             Recovery::RolledBack
         }
-        None => Recovery::RolledBack,
+        None => {
+            // Step 1 writes the journal before anything is moved, so without
+            // one nothing was; old copies here mean the journal was lost and
+            // they may be the only ones.
+            let old: Vec<PathBuf> = [dirs.generated_old(), dirs.build_old()]
+                .into_iter()
+                .filter(|d| d.exists())
+                .collect();
+            if !old.is_empty() {
+                let list: Vec<String> = old.iter().map(|d| d.display().to_string()).collect();
+                anyhow::bail!(
+                    "{} has no readable journal but holds {}: move them back to {} and {} \
+                     by hand (or delete them), then remove {}",
+                    stage.display(),
+                    list.join(" and "),
+                    dirs.generated().display(),
+                    dirs.build().display(),
+                    stage.display()
+                );
+            }
+            Recovery::RolledBack
+        }
     };
     remove_dir(&stage)?;
     Ok(outcome)
@@ -592,6 +613,15 @@ mod tests {
         recover(&dirs).unwrap();
         assert_eq!(ids(&dirs), ("old".into(), "old".into()));
         assert_eq!(Journal::parse(&journal.to_text()), Some(journal));
+        // A lost journal beside old copies: they are kept, and named.
+        let dirs = published(&root, "new");
+        fs::create_dir_all(dirs.generated_old()).unwrap();
+        let err = format!("{:#}", recover(&dirs).unwrap_err());
+        assert!(
+            err.contains("generated.old") && err.contains("by hand"),
+            "{err}"
+        );
+        assert!(dirs.generated_old().exists());
         fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -626,6 +626,27 @@ mod tests {
     }
 
     #[test]
+    fn a_failing_placeholder_names_the_builds_data() {
+        let ch = Chapter::new("C", "x {{res spinbot.r2}}".to_string(), "c.md", vec![]);
+        let results = json!({"spinbot": {"r2": null, "data_file": "data/x.txt"}});
+        let labels = Labels::default();
+        let err = process_chapter(
+            &ch,
+            Path::new("/nonexistent"),
+            &results,
+            &BTreeMap::new(),
+            &labels,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("the value is null")
+                && err.contains("this build's Spinbot data: data/x.txt"),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn a_placeholder_below_a_missing_result_gives_the_reason() {
         let results = json!({"a": {"forward": {"unavailable": "q3 is 0"}}});
         let err = placeholders::lookup(&results, "a.forward.fit.m1")
