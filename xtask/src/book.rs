@@ -49,6 +49,7 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The math stylesheet and fonts shipped in the `pulldown-latex` crate.
 const MATH_ASSETS: [(&str, &[u8]); 5] = [
@@ -190,29 +191,48 @@ impl Journal {
     }
 }
 
-/// The book directory of the publish in progress, for the interrupt
-/// handler. Every step runs while holding it, so the handler never rolls
-/// back half a step (nor races mdBook writing into `.stage/`); a Ctrl-C
-/// during the book's build takes effect when the build is done.
-static PUBLISHING: Mutex<Option<PathBuf>> = Mutex::new(None);
+/// What this process has done to the book, for the interrupt handler.
+#[derive(Debug, Clone, PartialEq)]
+enum Publishing {
+    /// Nothing published (yet, or a failed publish was rolled back).
+    Idle,
+    /// A publish of the book at this directory is under way.
+    Active(PathBuf),
+    /// The new book is published.
+    Done,
+}
+
+/// The state of the publish, for the interrupt handler. Every step runs
+/// while holding it, so the handler never rolls back half a step (nor races
+/// mdBook writing into `.stage/`); a Ctrl-C during the book's build takes
+/// effect when the build is done.
+static PUBLISHING: Mutex<Publishing> = Mutex::new(Publishing::Idle);
+
+/// Set by the interrupt handler before it waits for [`PUBLISHING`]: the
+/// publishing thread then takes no further step and leaves the lock to it.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// Exit status after Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
 pub const INTERRUPTED_STATUS: i32 = 130;
 
 /// Installs the Ctrl-C / SIGTERM handler: it rolls back a publish in
-/// progress (or, if it had committed, finishes it) and exits with
-/// [`INTERRUPTED_STATUS`].
+/// progress (or, if it had committed, finishes it), says which, and exits
+/// with [`INTERRUPTED_STATUS`].
 pub fn handle_interrupts() -> Result<()> {
     ctrlc::set_handler(|| {
-        let active = publishing();
-        let message = match active.as_ref() {
-            None => "interrupted: this run published nothing".to_string(),
-            Some(root) => match recover(&BookDirs::new(root)) {
+        INTERRUPTED.store(true, Ordering::SeqCst);
+        let state = PUBLISHING.lock().unwrap_or_else(|e| e.into_inner());
+        let message = match &*state {
+            Publishing::Idle => "interrupted: this run published nothing".to_string(),
+            Publishing::Done => {
+                "interrupted after the new book was published: it stays".to_string()
+            }
+            Publishing::Active(root) => match recover(&BookDirs::new(root)) {
                 Ok(Recovery::RolledBack) | Ok(Recovery::Nothing) => {
                     "interrupted: the book is as it was before this run".to_string()
                 }
                 Ok(Recovery::Completed) => {
-                    "interrupted after the new book was in place: it stays".to_string()
+                    "interrupted after the new book was published: it stays".to_string()
                 }
                 Err(e) => format!("interrupted, and restoring the book failed: {e:#}"),
             },
@@ -373,37 +393,43 @@ pub fn write_and_build(
         had_build: dirs.build().exists(),
         committed: false,
     };
-    *publishing() = Some(dirs.root.clone());
+    *publishing() = Publishing::Active(dirs.root.clone());
     let published = publish(dirs, files, results, pdf, &journal);
-    let mut active = publishing();
-    let outcome = match published {
+    match published {
         Ok(()) => {
-            drop(active);
             let finished = finish(dirs);
-            active = publishing();
+            *publishing() = Publishing::Done;
             finished.map(|()| (dirs.build().join("index.html"), journal.run.clone()))
         }
-        Err(e) => match recover(dirs) {
-            Ok(_) => Err(e),
-            Err(undo) => Err(e.context(format!(
-                "and restoring the previous book failed too: {undo:#}; the next run retries"
-            ))),
-        },
-    };
-    *active = None;
-    outcome
+        Err(e) => {
+            let mut state = publishing();
+            let undone = recover(dirs);
+            *state = Publishing::Idle;
+            match undone {
+                Ok(_) => Err(e),
+                Err(undo) => Err(e.context(format!(
+                    "and restoring the previous book failed too: {undo:#}; the next run retries"
+                ))),
+            }
+        }
+    }
 }
 
 /// [`recover`], safe from the interrupt handler: a Ctrl-C during it waits
 /// until it is done.
 pub fn recover_now(dirs: &BookDirs) -> Result<Recovery> {
-    let _active = publishing();
+    let _state = publishing();
     recover(dirs)
 }
 
-/// The interrupt lock (see [`PUBLISHING`]); a thread that panicked holding
-/// it left nothing half done that the lock protects, so poisoning is ignored.
-fn publishing() -> std::sync::MutexGuard<'static, Option<PathBuf>> {
+/// The interrupt lock (see [`PUBLISHING`]), for the publishing thread:
+/// once the handler has asked for it, this thread waits for the handler to
+/// end the process instead. A thread that panicked holding the lock left
+/// nothing half done that it protects, so poisoning is ignored.
+fn publishing() -> std::sync::MutexGuard<'static, Publishing> {
+    while INTERRUPTED.load(Ordering::SeqCst) {
+        std::thread::park();
+    }
     PUBLISHING.lock().unwrap_or_else(|e| e.into_inner())
 }
 
@@ -588,6 +614,19 @@ mod tests {
             assert_eq!(recover(&dirs).unwrap(), Recovery::Nothing, "idempotent");
             fs::remove_dir_all(&root).unwrap();
         }
+    }
+
+    #[test]
+    fn a_refused_rename_names_both_paths() {
+        let from = std::env::temp_dir().join("xtask-absent-source");
+        let err = format!(
+            "{:#}",
+            rename(&from, Path::new("/nonexistent/target")).unwrap_err()
+        );
+        assert!(
+            err.contains("xtask-absent-source") && err.contains("/nonexistent/target"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -249,39 +249,64 @@ fn signals_at_arbitrary_moments_leave_a_consistent_pair() {
     let sb = sandbox("signals");
     let good = sb.join("data/spinbotdata.txt");
     let bad = bad_data(&sb);
+    let start = std::time::Instant::now();
     assert_success(&report_with(&sb, &good, &[]));
-    // A run takes about a second; these spread over it.
-    const DELAYS_MS: [u64; 4] = [150, 500, 800, 1100];
-    for (i, delay) in DELAYS_MS.iter().enumerate() {
+    let duration = start.elapsed();
+    // Moments spread over a run as long as this one, the last ones in the
+    // publish at its end.
+    const AT: [f64; 8] = [0.2, 0.5, 0.7, 0.8, 0.9, 1.0, 1.1, 1.3];
+    let mut outcomes = std::collections::BTreeMap::<String, usize>::new();
+    for (i, at) in AT.iter().enumerate() {
         for signal in ["KILL", "INT"] {
+            let before = consistent_pair(&sb);
             let child = xtask(&sb, &good, &["--name", &format!("{signal} {i}")])
                 .spawn()
                 .unwrap();
-            std::thread::sleep(Duration::from_millis(*delay));
+            std::thread::sleep(duration.mul_f64(*at));
             let _ = Command::new("kill")
                 .args([format!("-{signal}"), child.id().to_string()])
                 .status();
             let out = wait_bounded(child);
+            let err = stderr(&out);
             if signal == "INT" {
-                // Exit 0 (done before the signal), 130 (handled), or killed by
-                // SIGINT before the handler was installed (nothing written).
+                // Exit 0 (done before the signal), or 130 with what the
+                // handler did, which must be what the book shows; or killed
+                // by SIGINT before the handler was installed (nothing written).
                 use std::os::unix::process::ExitStatusExt;
-                assert!(
-                    out.status.success()
-                        || out.status.code() == Some(130)
-                        || out.status.signal() == Some(2),
-                    "{signal} after {delay} ms: {:?} {}",
-                    out.status,
-                    stderr(&out)
-                );
-                if !out.status.success() {
-                    // The handler cleaned up itself.
-                    consistent_pair(&sb);
-                }
+                let said = err.lines().last().unwrap_or("").to_string();
+                let now = consistent_pair(&sb);
+                let outcome = match out.status.code() {
+                    Some(0) => {
+                        assert_eq!(Some(now.clone()), reported_run(&out));
+                        "finished"
+                    }
+                    Some(130)
+                        if said.contains("published nothing") || said.contains("as it was") =>
+                    {
+                        assert_eq!(now, before, "{said}");
+                        "rolled back"
+                    }
+                    Some(130) if said.contains("it stays") => {
+                        assert_ne!(now, before, "{said}");
+                        "published"
+                    }
+                    _ if out.status.signal() == Some(2) => {
+                        assert_eq!(now, before);
+                        "killed before the handler"
+                    }
+                    _ => panic!("INT at {at} of a run: {:?} {err}", out.status),
+                };
+                *outcomes.entry(format!("INT {outcome}")).or_default() += 1;
             }
             let next = report_with(&sb, &bad, &[]);
             assert_eq!(next.status.code(), Some(1), "{}", stderr(&next));
+            if stderr(&next).contains("was interrupted") {
+                *outcomes
+                    .entry(format!("{signal} left a publish to repair"))
+                    .or_default() += 1;
+            }
             consistent_pair(&sb);
         }
     }
+    eprintln!("outcomes: {outcomes:?}");
 }

@@ -172,15 +172,22 @@ fn a_panic_names_its_stage_and_message() {
         "the panic is reported once: {err}"
     );
     assert!(!sb.join("book/build").exists());
-    // Beyond the homework a panic degrades the chapter.
-    let out = hook("pendulum");
-    assert_success(&out);
-    let chapter = fs::read_to_string(sb.join("book/build/pendulum.html")).unwrap();
-    assert!(
-        chapter.contains("RLBOOK_TEST_PANIC_IN_STAGE=pendulum"),
-        "{chapter}"
-    );
-    consistent_pair(&sb);
+    // Beyond the homework a panic degrades the chapter, whichever it is.
+    for (stage, page) in [
+        ("model comparison", "model-comparison.html"),
+        ("forward model", "model-comparison.html"),
+        ("pendulum", "pendulum.html"),
+        ("demonstrations", "demonstrations.html"),
+        ("bench", "bench.html"),
+    ] {
+        let out = hook(stage);
+        assert_success(&out);
+        let chapter = fs::read_to_string(sb.join("book/build").join(page)).unwrap();
+        let said = format!("RLBOOK_TEST_PANIC_IN_STAGE={stage}");
+        assert!(chapter.contains(&said), "{stage}: {page} does not say why");
+        assert!(stderr(&out).contains(&said), "{stage}: {}", stderr(&out));
+        consistent_pair(&sb);
+    }
 }
 
 #[test]
