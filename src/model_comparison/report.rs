@@ -120,7 +120,8 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
     let u_spread = spread(data.u());
     if let Some(j) = (0..3).find(|&j| u_spread[j] == 0.0) {
         return Err(ComparisonError::ConstantSignal {
-            signal: ["u1", "u2", "u3"][j],
+            // u1, u2, u3 are the last three rows.
+            signal: crate::spinbot_data::ROW_NAMES[9 + j],
             value: data.u()[j][0],
         });
     }

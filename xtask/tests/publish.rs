@@ -105,22 +105,17 @@ fn two_runs_at_once_never_mix_their_books() {
             }
         }
         let now = consistent_pair(&sb);
-        // The lock orders the runs: the one that waited went second.
+        // The lock orders the runs: at most one waited, and the book is the
+        // later success's (a run id starts with the time its publish began).
         let waited = |o: &Output| stderr(o).contains("waiting for another report run");
-        let last_success = match (reported_run(&a), reported_run(&b)) {
-            (Some(ra), Some(rb)) => {
-                assert!(!(waited(&a) && waited(&b)), "round {round}: both waited");
-                if waited(&a) {
-                    ra
-                } else if waited(&b) {
-                    rb
-                } else {
-                    now.clone()
-                }
-            }
-            (Some(r), None) | (None, Some(r)) => r,
-            (None, None) => published.clone(),
-        };
+        assert!(!(waited(&a) && waited(&b)), "round {round}: both waited");
+        let started =
+            |id: &String| u128::from_str_radix(id.split('-').next().unwrap(), 16).unwrap();
+        let last_success = [reported_run(&a), reported_run(&b)]
+            .into_iter()
+            .flatten()
+            .max_by_key(started)
+            .unwrap_or_else(|| published.clone());
         assert_eq!(
             now, last_success,
             "round {round}: the book is not the last success's"
