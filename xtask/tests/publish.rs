@@ -201,29 +201,43 @@ fn ctrl_c_between_any_two_steps_cleans_up() {
     assert_success(&report_with(&sb, &good, &[]));
     for k in 1..STEPS {
         let before = consistent_pair(&sb);
-        let child = xtask(&sb, &good, &["--name", &format!("interrupted after {k}")])
+        let mut child = xtask(&sb, &good, &["--name", &format!("interrupted after {k}")])
             .env("RLBOOK_TEST_PAUSE_AFTER_STEP", k.to_string())
             .spawn()
             .unwrap();
-        // Step 1 creates the journal; the pause after step k is 3 s.
-        let journal = sb.join("book/.stage/journal");
-        let start = std::time::Instant::now();
-        while !journal.exists() {
-            assert!(start.elapsed() < common::RUN_LIMIT, "step {k}: no journal");
-            std::thread::sleep(Duration::from_millis(10));
+        // Read standard error as it comes, to signal once the run says it
+        // pauses after step k (for 3 s).
+        let stderr_pipe = child.stderr.take().unwrap();
+        let (lines, received) = std::sync::mpsc::channel();
+        let reader = std::thread::spawn(move || {
+            use std::io::BufRead;
+            for line in std::io::BufReader::new(stderr_pipe).lines() {
+                let Ok(line) = line else { break };
+                if lines.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let pausing = format!("RLBOOK_TEST_PAUSE_AFTER_STEP={k}: pausing");
+        let mut err = String::new();
+        loop {
+            let line = received
+                .recv_timeout(common::RUN_LIMIT)
+                .unwrap_or_else(|_| panic!("step {k}: no pause: {err}"));
+            err.push_str(&line);
+            err.push('\n');
+            if line == pausing {
+                break;
+            }
         }
-        std::thread::sleep(Duration::from_millis(500));
         Command::new("kill")
             .args(["-INT".to_string(), child.id().to_string()])
             .status()
             .unwrap();
         let out = wait_bounded(child);
-        let err = stderr(&out);
+        reader.join().unwrap();
+        err.extend(received.try_iter().map(|l| l + "\n"));
         assert_eq!(out.status.code(), Some(130), "step {k}: {err}");
-        assert!(
-            err.contains(&format!("PAUSE_AFTER_STEP={k}")),
-            "step {k}: {err}"
-        );
         let after = consistent_pair(&sb);
         if k <= LAST_UNCOMMITTED {
             assert_eq!(after, before, "step {k}: not rolled back: {err}");
