@@ -33,6 +33,7 @@ use std::ops::Range;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
+use crate::linalg::LinalgError;
 use crate::model_learning::{MeasuredVsPredicted, sign};
 use crate::spinbot_data::{SpinbotData, SpinbotParameters};
 use crate::streaming_ls::StreamingLeastSquares;
@@ -75,6 +76,37 @@ pub enum ComparisonError {
         /// Length of the targets.
         targets: usize,
     },
+    /// A logged value is too large to compute with.
+    TooLarge(crate::spinbot_data::TooLarge),
+    /// A decomposition of a model's matrix failed.
+    Numerics {
+        /// The model's name.
+        model: &'static str,
+        /// What went wrong.
+        error: LinalgError,
+    },
+    /// The forward model divides by `q3²`, which is 0 at this sample.
+    DividesByZero {
+        /// The sample, counted from 1 (the value's column in the data file's rows).
+        sample: usize,
+        /// Its `q3`, 0 or so small that `q3²` underflows.
+        q3: f64,
+    },
+    /// A force or torque is the same at every sample: errors relative to its
+    /// spread, and R², are undefined.
+    ConstantSignal {
+        /// `u1`, `u2` or `u3`.
+        signal: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A model's features or targets overflow at a sample.
+    NonFiniteFeature {
+        /// The model's name.
+        model: &'static str,
+        /// The sample, counted from 1.
+        sample: usize,
+    },
 }
 
 impl fmt::Display for ComparisonError {
@@ -99,6 +131,31 @@ impl fmt::Display for ComparisonError {
                 f,
                 "a regression got {inputs} input rows and {targets} targets; they must be equal \
                  and non-zero"
+            ),
+            Self::TooLarge(e) => write!(f, "{e}"),
+            Self::Numerics { model, error } => write!(f, "the {model} cannot be fitted: {error}"),
+            Self::DividesByZero { sample, q3 } => {
+                let t = (sample - 1) as f64 * crate::spinbot_data::SAMPLE_PERIOD;
+                if *q3 == 0.0 {
+                    write!(f, "q3 is 0 at sample {sample} (t = {t:.3} s)")?;
+                } else {
+                    write!(
+                        f,
+                        "q3 = {q3:e} at sample {sample} (t = {t:.3} s) is so small that q3² is \
+                         0 in f64"
+                    )?;
+                }
+                write!(f, ": the forward model divides by q3²")
+            }
+            Self::ConstantSignal { signal, value } => write!(
+                f,
+                "{signal} is {value} at every sample: the comparison scores errors relative to \
+                 each signal's spread, which is 0"
+            ),
+            Self::NonFiniteFeature { model, sample } => write!(
+                f,
+                "the {model}'s features are not finite at sample {sample}: products of the \
+                 data's values there exceed the range of f64"
             ),
         }
     }
@@ -294,6 +351,8 @@ fn sample(data: &SpinbotData, k: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
 /// triangular factor `R` of `Φ = Q R` and `c = Qᵀ U` are kept, `O(p²)`
 /// numbers whatever the number of samples, and `‖Φ θ − U‖² = ‖R θ − c‖² + RSS`
 /// for every θ, so every least-squares problem on `Φ` is one on `R`.
+///
+/// A sample whose features are not finite (their products overflow) is an error.
 fn reduced_system(
     model: InverseModel,
     data: &SpinbotData,
@@ -306,6 +365,12 @@ fn reduced_system(
     for &k in rows {
         let (q, qd, qdd) = sample(data, k);
         for (j, row) in linear_rows(model, q, qd, qdd).iter().enumerate() {
+            if !row.iter().all(|v| v.is_finite()) {
+                return Err(ComparisonError::NonFiniteFeature {
+                    model: model.name(),
+                    sample: k + 1,
+                });
+            }
             ls.push_row(row, data.u()[j][k]).map_err(no_information)?;
         }
     }
@@ -348,9 +413,10 @@ fn reduced_min_norm(
         return Err(ComparisonError::NoInformation { model });
     }
     let (scaled, scale) = equilibrate(phi);
-    let svd = scaled.svd(true, true);
+    let svd = crate::linalg::svd(scaled, true, true, "its equilibrated feature matrix")
+        .map_err(|error| ComparisonError::Numerics { model, error })?;
     let sigma_max = svd.singular_values.max();
-    if sigma_max.is_nan() || sigma_max <= 0.0 {
+    if sigma_max <= 0.0 {
         return Err(ComparisonError::NoInformation { model });
     }
     let tolerance = sigma_max * rows.max(m).max(p) as f64 * f64::EPSILON;

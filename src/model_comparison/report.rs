@@ -127,20 +127,17 @@ pub struct ForwardModel {
     pub verdict: String,
 }
 
-/// Everything the chapter "Beyond the homework: better models of the
-/// Spinbot" needs. The stage stores `models` under `spinbot.models`,
-/// `comparison` under `spinbot.comparison` and `forward` under
-/// `spinbot.forward`; `forward_series` feeds the figures only.
+/// The inverse models' part of the chapter "Beyond the homework: better
+/// models of the Spinbot". The stage stores `models` under `spinbot.models`
+/// and `comparison` under `spinbot.comparison`; the forward model
+/// ([`forward_model`]) is computed on its own, so that data it cannot use
+/// (q3 = 0) leave this part standing.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ComparisonReport {
     /// One entry per [`InverseModel::ALL`], the homework's first.
     pub models: Vec<ModelScore>,
     /// Folds, winners, verdicts, the constrained fit and the GP's choice.
     pub comparison: ComparisonSummary,
-    /// The forward model.
-    pub forward: ForwardModel,
-    /// Figures `spinbot-forward-1` … `-3`.
-    pub forward_series: [MeasuredVsPredicted; 3],
 }
 
 const U_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
@@ -185,17 +182,25 @@ fn joined<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
     h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
 }
 
-/// Compares the inverse models and scores the forward model on `data`.
+/// Compares the inverse models on `data` (the forward model is [`forward_model`]).
 ///
 /// The models are independent, so each is scored on its own thread; the
 /// Gaussian processes, which cost the most, split their work per fold kind.
 pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
+    data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
     let n = data.len();
     let all: Vec<usize> = (0..n).collect();
     let folds = contiguous_folds(n, FOLDS)?;
     let u_spread = spread(data.u());
+    if let Some(j) = (0..3).find(|&j| u_spread[j] == 0.0) {
+        return Err(ComparisonError::ConstantSignal {
+            // u1, u2, u3 are the last three rows.
+            signal: crate::spinbot_data::ROW_NAMES[9 + j],
+            value: data.u()[j][0],
+        });
+    }
 
-    let (scored, forward) = std::thread::scope(|scope| {
+    let scored = std::thread::scope(|scope| {
         let jobs: Vec<_> = InverseModel::ALL
             .iter()
             .map(|&model| {
@@ -219,9 +224,7 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
                 }
             })
             .collect();
-        let forward = scope.spawn(|| forward_model(data, &folds));
-        let scored: Vec<Result<Scored, ComparisonError>> = jobs
-            .into_iter()
+        jobs.into_iter()
             .map(|(h, random, _)| {
                 let mut s = joined(h)?;
                 if let Some(r) = random {
@@ -229,11 +232,9 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
                 }
                 Ok(s)
             })
-            .collect();
-        (scored, joined(forward))
+            .collect::<Vec<Result<Scored, ComparisonError>>>()
     });
     let scored = scored.into_iter().collect::<Result<Vec<_>, _>>()?;
-    let (forward, forward_series) = forward?;
 
     let mut models = Vec::new();
     for (model, s) in InverseModel::ALL.iter().zip(&scored) {
@@ -307,12 +308,7 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
         gp,
     };
 
-    Ok(ComparisonReport {
-        models,
-        comparison,
-        forward,
-        forward_series,
-    })
+    Ok(ComparisonReport { models, comparison })
 }
 
 /// The GPs' hyper-parameters on all samples and the size of their approximation.
@@ -431,18 +427,21 @@ fn judge_approximation(n: usize, exact: bool, halving: Option<[f64; 3]>) -> Stri
     s
 }
 
-fn forward_model(
+/// Fits and cross-validates the forward model on `data` (the same blocks as
+/// [`report`]); also returns the series of figures `spinbot-forward-1` … `-3`.
+pub fn forward_model(
     data: &SpinbotData,
-    folds: &[Range<usize>],
 ) -> Result<(ForwardModel, [MeasuredVsPredicted; 3]), ComparisonError> {
+    data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
     let n = data.len();
+    let folds = contiguous_folds(n, FOLDS)?;
     let all: Vec<usize> = (0..n).collect();
     let predict_with = |fit: &ForwardFit, k: usize| {
         let (q, qd, _) = sample(data, k);
         fit.predict(q, qd, [data.u()[0][k], data.u()[1][k], data.u()[2][k]])
     };
     let mut held_out: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
-    for block in folds {
+    for block in &folds {
         let train: Vec<usize> = all.iter().copied().filter(|k| !block.contains(k)).collect();
         let fit = fit_forward(data, &train)?;
         for k in block.clone() {

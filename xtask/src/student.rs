@@ -2,12 +2,14 @@
 //! and ID number) and whether every run prints the PDFs.
 //!
 //! The homework asks for them on the first page. They come from
-//! `report.toml` in the workspace root, overridden by command-line options;
-//! a missing value stays a blank field, never a made-up or someone else's name.
+//! `[student]` of `report.toml` ([`crate::config`]), overridden by
+//! command-line options; a missing value stays a blank field, never a
+//! made-up or someone else's name. The values are kept as written: the
+//! title page escapes them (`{{res meta.student.name field}}`), so a name
+//! may hold any text.
 
-use anyhow::{Context, Result};
+use crate::config::REPORT_TOML;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// The student's details; empty strings are blanks.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
@@ -19,42 +21,6 @@ pub struct Student {
     pub surname: String,
     #[serde(default)]
     pub id: String,
-}
-
-/// The report's settings file, in the workspace root.
-pub const REPORT_TOML: &str = "report.toml";
-
-/// `report.toml`: who hands the report in, and whether every run prints the PDFs.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Settings {
-    /// `[student]`: the title page's fields.
-    #[serde(default)]
-    pub student: Student,
-    /// `[pdf]`.
-    #[serde(default)]
-    pub pdf: PdfSettings,
-}
-
-/// `[pdf]` of `report.toml`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PdfSettings {
-    /// Print the PDFs on every run, as `--pdf` does.
-    #[serde(default)]
-    pub enabled: bool,
-}
-
-impl Settings {
-    /// Reads the file, if it exists; a malformed file is an error naming it.
-    pub fn from_file(path: &Path) -> Result<Settings> {
-        if !path.exists() {
-            return Ok(Settings::default());
-        }
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        toml::from_str(&text).with_context(|| format!("{} is not valid", path.display()))
-    }
 }
 
 impl Student {
@@ -92,40 +58,11 @@ impl Student {
         }
         self
     }
-
-    /// The title page's fields: the value, HTML-escaped, or a blank to fill in.
-    pub fn fields(&self) -> serde_json::Value {
-        let show = |v: &str| {
-            if v.trim().is_empty() {
-                "<span class=\"blank-field\"></span>".to_string()
-            } else {
-                v.replace('&', "&amp;")
-                    .replace('<', "&lt;")
-                    .replace('>', "&gt;")
-            }
-        };
-        serde_json::json!({
-            "name": show(&self.name),
-            "surname": show(&self.surname),
-            "id": show(&self.id),
-        })
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn missing_values_are_blank_fields_and_options_override() {
-        let s = Student::default().with_overrides(Some("Ada"), None, Some(" 123 "));
-        let f = s.fields();
-        assert_eq!(f["name"], "Ada");
-        assert_eq!(f["id"], "123");
-        assert!(f["surname"].as_str().unwrap().contains("blank-field"));
-        let s = Student::default().with_overrides(Some("<b>"), None, None);
-        assert_eq!(s.fields()["name"], "&lt;b&gt;");
-    }
 
     #[test]
     fn the_author_is_name_surname_and_id() {
@@ -135,20 +72,12 @@ mod tests {
     }
 
     #[test]
-    fn reads_the_file_and_rejects_unknown_keys() {
-        let dir = std::env::temp_dir().join(format!("xtask-student-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("report.toml");
-        std::fs::write(&p, "[student]\nname = \"Grace\"\n[pdf]\nenabled = true\n").unwrap();
-        assert_eq!(Settings::from_file(&p).unwrap().student.name, "Grace");
-        assert!(Settings::from_file(&p).unwrap().pdf.enabled);
-        std::fs::write(&p, "[student]\nnmae = \"Grace\"\n").unwrap();
-        let err = format!("{:#}", Settings::from_file(&p).unwrap_err());
-        assert!(err.contains("report.toml") && err.contains("nmae"), "{err}");
-        assert_eq!(
-            Settings::from_file(&dir.join("absent.toml")).unwrap(),
-            Settings::default()
-        );
-        std::fs::remove_dir_all(&dir).unwrap();
+    fn options_override_and_values_stay_as_written() {
+        let s = Student::default().with_overrides(Some("<b>|$x$ {{"), None, Some(" 123 "));
+        assert_eq!(s.name, "<b>|$x$ {{");
+        assert_eq!(s.surname, "");
+        assert_eq!(s.id, "123");
+        let json = serde_json::to_value(&s).unwrap();
+        assert_eq!(json["name"], "<b>|$x$ {{");
     }
 }
