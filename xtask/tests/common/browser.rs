@@ -1,0 +1,194 @@
+//! Headless Chromium for the browser tests: a test page loads a page of the
+//! built book in an iframe, a checking script looks at it and writes what it
+//! finds into the test page, and Chromium's `--dump-dom` hands that back.
+//!
+//! Chromium is `/usr/bin/chromium` (or `chromium` on the `PATH`); `.ci/run`
+//! installs it. Without it the tests fail and say so.
+
+use std::fs;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// How long one Chromium run may take before the test fails.
+const TIMEOUT: Duration = Duration::from_secs(60);
+
+/// How much virtual time Chromium gives the page's scripts, in milliseconds.
+const VIRTUAL_TIME_MS: u32 = 5000;
+
+/// The id of the element the checking script writes its findings into.
+const FINDINGS: &str = "findings";
+
+/// The Chromium to run: `/usr/bin/chromium`, else `chromium` on the `PATH`.
+fn chromium() -> PathBuf {
+    let installed = Path::new("/usr/bin/chromium");
+    if installed.is_file() {
+        return installed.to_path_buf();
+    }
+    std::env::var_os("PATH")
+        .and_then(|p| {
+            std::env::split_paths(&p)
+                .map(|d| d.join("chromium"))
+                .find(|c| c.is_file())
+        })
+        .unwrap_or_else(|| {
+            panic!(
+                "this browser test needs Chromium, and neither /usr/bin/chromium nor `chromium` \
+                 on the PATH exists; install it (Debian: `apt-get install chromium`; .ci/run does)"
+            )
+        })
+}
+
+/// Opens `page` in headless Chromium, lets its scripts run, and returns the
+/// page's DOM as Chromium serializes it.
+pub fn dom_after_script(page: &Path) -> String {
+    let page = fs::canonicalize(page)
+        .unwrap_or_else(|e| panic!("the test page {} is missing: {e}", page.display()));
+    let profile = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "chromium-profile-{}-{}",
+        std::process::id(),
+        page.file_stem().unwrap_or_default().to_string_lossy()
+    ));
+    let _ = fs::remove_dir_all(&profile);
+    fs::create_dir_all(&profile).unwrap();
+    let mut child = Command::new(chromium())
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--allow-file-access-from-files",
+            "--dump-dom",
+        ])
+        .arg(format!("--virtual-time-budget={VIRTUAL_TIME_MS}"))
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg(format!("file://{}", page.display()))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("Chromium starts");
+    // Read both pipes while waiting, so a chatty Chromium cannot block.
+    let mut stdout = child.stdout.take().expect("piped");
+    let mut stderr = child.stderr.take().expect("piped");
+    let out = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = stdout.read_to_string(&mut s);
+        s
+    });
+    let err = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = stderr.read_to_string(&mut s);
+        s
+    });
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("waiting for Chromium") {
+            break status;
+        }
+        if start.elapsed() > TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "Chromium did not finish {} within {TIMEOUT:?}",
+                page.display()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let (dom, log) = (out.join().unwrap(), err.join().unwrap());
+    let _ = fs::remove_dir_all(&profile);
+    assert!(
+        status.success(),
+        "Chromium failed on {} ({status}):\n{log}",
+        page.display()
+    );
+    dom
+}
+
+/// Writes a test page `name` into `dir` that shows `target` (a file of the
+/// built book) in an iframe of the given size and, once it has loaded, runs
+/// `check`: the body of a JavaScript `async function (win, doc, report)`,
+/// where `win` and `doc` are the iframe's window and document and
+/// `report(line)` adds a line to the findings. The check may also call
+/// `await sleep(ms)` and `await until(() => condition, ms)`. Returns the
+/// page's path.
+///
+/// An exception in `check` is reported as a finding `error: …`.
+pub fn iframe_page(
+    dir: &Path,
+    name: &str,
+    target: &Path,
+    (width, height): (u32, u32),
+    check: &str,
+) -> PathBuf {
+    let target = fs::canonicalize(target)
+        .unwrap_or_else(|e| panic!("the book page {} is missing: {e}", target.display()));
+    let html = format!(
+        r#"<!doctype html>
+<html><head><meta charset="utf-8"><title>browser test</title></head>
+<body style="margin:0">
+<iframe id="under-test" src="file://{target}" width="{width}" height="{height}" style="border:0"></iframe>
+<pre id="{FINDINGS}"></pre>
+<script>
+const findings = document.getElementById("{FINDINGS}");
+const report = line => {{ findings.textContent += line + "\n"; }};
+const sleep = ms => new Promise(resolve => setTimeout(resolve, ms));
+// Waits until `test()` is true, polling every 50 ms, at most `ms`.
+const until = async (test, ms) => {{
+  for (let waited = 0; !test(); waited += 50) {{
+    if (waited >= ms) throw new Error("timed out waiting for " + test);
+    await sleep(50);
+  }}
+}};
+const check = async function (win, doc, report) {{
+{check}
+}};
+document.getElementById("under-test").addEventListener("load", async event => {{
+  const frame = event.target;
+  try {{
+    await check(frame.contentWindow, frame.contentDocument, report);
+  }} catch (e) {{
+    report("error: " + e);
+  }}
+  report("done");
+}});
+</script>
+</body></html>
+"#,
+        target = target.display(),
+    );
+    fs::create_dir_all(dir).unwrap();
+    let path = dir.join(name);
+    fs::write(&path, html).unwrap();
+    path
+}
+
+/// The lines the checking script of an [`iframe_page`] reported, read from
+/// the DOM Chromium dumped. Fails when the script never finished.
+pub fn findings(dom: &str) -> Vec<String> {
+    let open = format!("<pre id=\"{FINDINGS}\">");
+    let text = dom
+        .split_once(&open)
+        .and_then(|(_, rest)| rest.split_once("</pre>"))
+        .map(|(text, _)| text)
+        .unwrap_or_else(|| panic!("the test page has no findings element:\n{dom}"));
+    let lines: Vec<String> = text
+        .lines()
+        .map(|l| {
+            l.replace("&lt;", "<")
+                .replace("&gt;", ">")
+                .replace("&quot;", "\"")
+                .replace("&amp;", "&")
+        })
+        .collect();
+    assert!(
+        lines.last().is_some_and(|l| l == "done"),
+        "the checking script did not finish (virtual time ran out?); it reported {lines:?}"
+    );
+    lines[..lines.len() - 1].to_vec()
+}
