@@ -4,7 +4,9 @@
 //! A page must not show raw TeX or unfilled `{{...}}` directives, every local
 //! link and every `#anchor` must resolve, every image, script, stylesheet and
 //! font must come from the book itself (it reads offline, nothing is loaded
-//! from the network).
+//! from the network). Every formula must be well-formed MathML (scripts,
+//! fractions and roots with the right number of children), and the prose must
+//! not write mathematics as plain text with underscores (`q_tau`).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
@@ -159,6 +161,15 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
         if prose.matches('$').count() > 0 {
             problem(name, "a `$` is left in the prose (unrendered TeX?)".into());
         }
+        for message in mathml_problems(body) {
+            problem(name, message);
+        }
+        for snippet in pseudo_math(body) {
+            problem(
+                name,
+                format!("pseudo-math `{snippet}` in the prose: write it as $…$ TeX"),
+            );
+        }
         let dir = Path::new(name).parent().unwrap_or(Path::new(""));
         for attr in ["src", "href"] {
             for (tag, url) in attributes(html, attr) {
@@ -222,6 +233,227 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
     Ok(problems)
 }
 
+/// One piece of an HTML text: a start tag, an end tag or the text between.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Token<'a> {
+    /// `<name ...>`, or `<name .../>` when `empty`.
+    Start {
+        name: &'a str,
+        empty: bool,
+    },
+    /// `</name>`
+    End(&'a str),
+    Text(&'a str),
+}
+
+/// Splits HTML into tags and text. Comments, doctypes and processing
+/// instructions are skipped; a `>` inside a quoted attribute value does not
+/// end its tag.
+fn tokens(html: &str) -> Vec<Token<'_>> {
+    let mut out = Vec::new();
+    let mut rest = html;
+    while !rest.is_empty() {
+        let Some(open) = rest.find('<') else {
+            out.push(Token::Text(rest));
+            break;
+        };
+        if open > 0 {
+            out.push(Token::Text(&rest[..open]));
+        }
+        rest = &rest[open..];
+        if let Some(comment) = rest.strip_prefix("<!--") {
+            rest = comment.find("-->").map_or("", |end| &comment[end + 3..]);
+            continue;
+        }
+        let mut quote = None;
+        let end = rest.char_indices().skip(1).find_map(|(i, c)| {
+            match (quote, c) {
+                (None, '"' | '\'') => quote = Some(c),
+                (Some(q), c) if c == q => quote = None,
+                (None, '>') => return Some(i),
+                _ => {}
+            }
+            None
+        });
+        let Some(end) = end else {
+            // An unterminated `<` is text.
+            out.push(Token::Text(rest));
+            break;
+        };
+        let inner = &rest[1..end];
+        rest = &rest[end + 1..];
+        if let Some(name) = inner.strip_prefix('/') {
+            out.push(Token::End(name.trim()));
+        } else if !inner.starts_with(['!', '?']) {
+            let name = inner
+                .split(|c: char| c.is_whitespace() || c == '/')
+                .next()
+                .unwrap_or("");
+            out.push(Token::Start {
+                name,
+                empty: inner.ends_with('/'),
+            });
+        }
+    }
+    out
+}
+
+/// How many children a MathML element must have, where that is fixed.
+fn mathml_arity(name: &str) -> Option<usize> {
+    match name {
+        "msub" | "msup" | "munder" | "mover" | "mfrac" | "mroot" => Some(2),
+        "msubsup" | "munderover" => Some(3),
+        _ => None,
+    }
+}
+
+/// MathML elements that hold text; all others hold only elements.
+fn is_mathml_token(name: &str) -> bool {
+    matches!(
+        name,
+        "mi" | "mn" | "mo" | "mtext" | "ms" | "annotation" | "annotation-xml"
+    )
+}
+
+/// Problems of the `<math>` elements in `html`: elements with the wrong
+/// number of children, text outside token elements, tags that do not nest.
+fn mathml_problems(html: &str) -> Vec<String> {
+    /// An open element and the children it has so far.
+    struct Open<'a> {
+        name: &'a str,
+        children: usize,
+    }
+    let mut problems = Vec::new();
+    // The open elements of the current formula; empty outside `<math>`.
+    let mut stack: Vec<Open> = Vec::new();
+    // Where the current formula starts, to quote it in a message.
+    let mut formula: Vec<Token> = Vec::new();
+    let mut bad: Vec<String> = Vec::new();
+    for token in tokens(html) {
+        if stack.is_empty() && !matches!(token, Token::Start { name: "math", .. }) {
+            continue;
+        }
+        formula.push(token);
+        match token {
+            Token::Start { name, empty } => {
+                if let Some(parent) = stack.last_mut() {
+                    parent.children += 1;
+                }
+                if !empty {
+                    stack.push(Open { name, children: 0 });
+                } else if let Some(n) = mathml_arity(name) {
+                    bad.push(format!("<{name}/> has no children, not {n}"));
+                }
+            }
+            Token::End(name) => {
+                if !stack.iter().any(|open| open.name == name) {
+                    bad.push(format!("</{name}> closes nothing"));
+                    continue;
+                }
+                // Elements left open are closed with the one that ends here.
+                let mut open = stack.pop().expect("an open element");
+                while open.name != name {
+                    bad.push(format!("<{}> is closed by </{name}>", open.name));
+                    open = stack.pop().expect("`name` is open");
+                }
+                if let Some(n) = mathml_arity(name)
+                    && open.children != n
+                {
+                    bad.push(format!("<{name}> has {} children, not {n}", open.children));
+                }
+            }
+            Token::Text(text) => {
+                if let Some(open) = stack.last()
+                    && !is_mathml_token(open.name)
+                    && !text.trim().is_empty()
+                {
+                    bad.push(format!(
+                        "text `{}` directly in <{}>",
+                        text.trim(),
+                        open.name
+                    ));
+                }
+            }
+        }
+        if stack.is_empty() {
+            if !bad.is_empty() {
+                problems.push(format!(
+                    "invalid MathML in the formula `{}`: {}",
+                    formula_text(&formula),
+                    bad.join("; ")
+                ));
+            }
+            formula.clear();
+            bad.clear();
+        }
+    }
+    if !stack.is_empty() {
+        problems.push(format!(
+            "the formula `{}` is never closed",
+            formula_text(&formula)
+        ));
+    }
+    problems
+}
+
+/// The text of a formula's tokens, space-separated, for messages.
+fn formula_text(tokens: &[Token]) -> String {
+    let words: Vec<&str> = tokens
+        .iter()
+        .filter_map(|t| match t {
+            Token::Text(text) if !text.trim().is_empty() => Some(text.trim()),
+            _ => None,
+        })
+        .collect();
+    words.join(" ")
+}
+
+/// The visible prose of a page: its text outside code, preformatted text,
+/// formulas, scripts and styles, with the entities of `_` decoded.
+fn prose_text(html: &str) -> String {
+    const SKIPPED: [&str; 5] = ["pre", "code", "math", "script", "style"];
+    let mut text = String::new();
+    let mut skipping: Vec<&str> = Vec::new();
+    for token in tokens(html) {
+        match token {
+            Token::Start { name, empty: false } if SKIPPED.contains(&name) => skipping.push(name),
+            Token::End(name) if skipping.last() == Some(&name) => {
+                skipping.pop();
+            }
+            Token::Start { .. } | Token::End(_) => text.push(' '),
+            Token::Text(t) if skipping.is_empty() => text.push_str(t),
+            Token::Text(_) => {}
+        }
+    }
+    text.replace("&#95;", "_").replace("&lowbar;", "_")
+}
+
+/// Snippets of prose that write mathematics with an underscore between a
+/// letter and a letter or digit (`q_tau`, `u_1`), as the page shows them.
+fn pseudo_math(html: &str) -> Vec<String> {
+    let text = prose_text(html);
+    let mut found: Vec<String> = Vec::new();
+    let chars: Vec<char> = text.chars().collect();
+    for (i, pair) in chars.windows(3).enumerate() {
+        if pair[1] == '_' && pair[0].is_alphabetic() && pair[2].is_alphanumeric() {
+            let is_word = |c: &char| !c.is_whitespace();
+            let start = chars[..=i]
+                .iter()
+                .rposition(|c| !is_word(c))
+                .map_or(0, |p| p + 1);
+            let end = chars[i..]
+                .iter()
+                .position(|c| !is_word(c))
+                .map_or(chars.len(), |p| p + i);
+            let word: String = chars[start..end].iter().collect();
+            if !found.contains(&word) {
+                found.push(word);
+            }
+        }
+    }
+    found
+}
+
 /// `a/b/../c` → `a/c`, as a forward-slash string.
 fn normalize(path: &Path) -> String {
     let mut parts: Vec<String> = Vec::new();
@@ -274,6 +506,104 @@ mod tests {
                 "{expected}: {text:?}"
             );
         }
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn tokens_split_tags_and_text() {
+        let t = tokens(r#"<p class="a>b">x<!-- <i> --><br/>y</p>"#);
+        assert_eq!(
+            t,
+            vec![
+                Token::Start {
+                    name: "p",
+                    empty: false
+                },
+                Token::Text("x"),
+                Token::Start {
+                    name: "br",
+                    empty: true
+                },
+                Token::Text("y"),
+                Token::End("p"),
+            ]
+        );
+    }
+
+    #[test]
+    fn mathml_with_wrong_children_is_rejected() {
+        let good = "<p><math><msub><mi>x</mi><mi>i</mi></msub><mfrac><mn>1</mn><mrow><mi>a</mi><mi>b</mi></mrow></mfrac>\
+                    <msubsup><mi>x</mi><mi>i</mi><mn>2</mn></msubsup><mspace width=\"1em\" /></math></p>";
+        assert_eq!(mathml_problems(good), Vec::<String>::new());
+
+        // `z\max_i |w_i|` as pulldown-latex 0.8 wrote it.
+        let maxi = "<math><mi>z</mi><msub><mspace width=\"0.1667em\" /><mi>max</mi><mi>i</mi></msub></math>";
+        let problems = mathml_problems(maxi);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert!(
+            problems[0].contains("`z max i`")
+                && problems[0].contains("<msub> has 3 children, not 2"),
+            "{problems:?}"
+        );
+        for (bad, expected) in [
+            (
+                "<math><mfrac><mn>1</mn></mfrac></math>",
+                "<mfrac> has 1 children, not 2",
+            ),
+            (
+                "<math><munderover><mo>∑</mo><mi>i</mi></munderover></math>",
+                "<munderover> has 2 children, not 3",
+            ),
+            ("<math><mroot/></math>", "<mroot/> has no children"),
+            (
+                "<math><mrow>x<mi>y</mi></mrow></math>",
+                "text `x` directly in <mrow>",
+            ),
+            (
+                "<math><mrow><mi>y</mi></math>",
+                "<mrow> is closed by </math>",
+            ),
+            ("<math><mi>y</mi></mo></math>", "</mo> closes nothing"),
+            ("<math><mi>y</mi>", "never closed"),
+        ] {
+            let problems = mathml_problems(bad);
+            assert!(
+                problems.iter().any(|p| p.contains(expected)),
+                "{bad}: {problems:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn pseudo_math_in_prose_is_found_but_not_in_code_math_or_attributes() {
+        let html = r#"<p>where q_tau(t) and f_1 = 2 hold, <code>q_rep</code>
+            <math><msub><mi>q</mi><mi>τ</mi></msub><mi>a_b</mi></math>
+            <a href="model_learning.html" id="x_y">link</a>, snake_case&#95;x, f_w/(αβ).</p>
+            <pre>u_j</pre> 1_000 and _emphasis_ stay."#;
+        assert_eq!(
+            pseudo_math(html),
+            vec!["q_tau(t)", "f_1", "snake_case_x,", "f_w/(αβ)."]
+        );
+    }
+
+    #[test]
+    fn the_book_check_names_page_and_text() {
+        let dir = std::env::temp_dir().join(format!("xtask-check-math-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        fs::write(
+            dir.join("dmp.html"),
+            "<main><p>Here f_w = ψᵀw, <math><msub><mi>a</mi></msub></math>.</p></main>",
+        )
+        .unwrap();
+        let text: Vec<String> = book(&dir).unwrap().iter().map(|p| p.to_string()).collect();
+        assert_eq!(
+            text,
+            vec![
+                "dmp.html: invalid MathML in the formula `a`: <msub> has 1 children, not 2",
+                "dmp.html: pseudo-math `f_w` in the prose: write it as $…$ TeX",
+            ]
+        );
         fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -42,7 +42,47 @@ pub fn render(latex: &str, display: bool) -> Result<String> {
         // which breaks the HTML.
         .replace("><</m", ">&lt;</m")
         .replace(">></m", ">&gt;</m");
+    let mathml = space_like_tex(&hoist_script_spaces(&mathml));
     Ok(protect_from_markdown(&mathml))
+}
+
+/// Elements whose first child is their base.
+const SCRIPTS: [&str; 6] = ["msub", "msup", "msubsup", "munder", "mover", "munderover"];
+
+/// Moves a space out of a script element's base: pulldown-latex 0.8 writes
+/// the thin space before an operator name with a script (`z\max_i`,
+/// `a\log_2 x`) as the script element's first child,
+/// `<msub><mspace …/><mi>max</mi><mi>i</mi></msub>`, which gives `<msub>`
+/// three children, and browsers then show "maxi". The space belongs before it.
+fn hoist_script_spaces(mathml: &str) -> String {
+    let mut out = mathml.to_string();
+    for tag in SCRIPTS {
+        let open = format!("<{tag}><mspace ");
+        while let Some(start) = out.find(&open) {
+            let space_start = start + tag.len() + 2;
+            let Some(len) = out[space_start..].find("/>") else {
+                break;
+            };
+            let space = out[space_start..space_start + len + 2].to_string();
+            out.replace_range(start..space_start + len + 2, &format!("{space}<{tag}>"));
+        }
+    }
+    out
+}
+
+/// Spaces `/` and `.` as TeX does: they are ordinary symbols there, but
+/// MathML's operator dictionary puts space around an `<mo>/</mo>` and before
+/// an `<mo>.</mo>`, so "2/√n" would read "2 / √n" and a formula's closing
+/// period would stand apart.
+fn space_like_tex(mathml: &str) -> String {
+    let mut out = mathml.to_string();
+    for symbol in ["/", "."] {
+        out = out.replace(
+            &format!("<mo>{symbol}</mo>"),
+            &format!("<mo lspace=\"0em\" rspace=\"0em\">{symbol}</mo>"),
+        );
+    }
+    out
 }
 
 /// Replaces Markdown-significant ASCII characters outside tags by entities,
@@ -168,6 +208,35 @@ mod tests {
         let m = render(r"0 < \tau > 1", false).unwrap();
         assert!(
             m.contains("<mo>&lt;</mo>") && m.contains("<mo>&gt;</mo>"),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn operator_names_with_scripts_keep_two_children() {
+        for (latex, display, tag) in [
+            (r"z\max_i |w_i|", false, "msub"),
+            (r"z \max_i |w_i|", true, "munder"),
+            (r"a\sin^2 x", false, "msup"),
+        ] {
+            let m = render(latex, display).unwrap();
+            assert!(
+                m.contains(&format!("<mspace width=\"0.1667em\" /><{tag}><mi>")),
+                "{m}"
+            );
+            assert!(!m.contains(&format!("<{tag}><mspace")), "{m}");
+        }
+    }
+
+    #[test]
+    fn slash_and_period_are_not_spaced() {
+        let m = render(r"2/\sqrt{n}.", false).unwrap();
+        assert!(
+            m.contains("<mn>2</mn><mo lspace=\"0em\" rspace=\"0em\">/</mo><msqrt>"),
+            "{m}"
+        );
+        assert!(
+            m.ends_with("<mo lspace=\"0em\" rspace=\"0em\">.</mo></math>"),
             "{m}"
         );
     }

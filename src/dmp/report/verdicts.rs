@@ -172,7 +172,7 @@ pub(super) fn tau_interpretation(
             format!("slows the phase down to {tau} of its speed")
         };
         parts.push(format!(
-            "τ = {tau} {speed}, and the rollout follows the reproduction's path at that pace: q_τ(t) and q_rep(τt) differ by at most {} rad RMS over the first {:.2} s.",
+            r"τ = {tau} {speed}, and the rollout follows the reproduction's path at that pace: $q_\tau(t)$ and $q_{{\mathrm{{rep}}}}(\tau t)$ differ by at most {} rad RMS over the first {:.2} s.",
             Sci(worst_scaling, 1),
             v.compared_until
         ));
@@ -199,7 +199,7 @@ pub(super) fn tau_interpretation(
                     "Joint {joint} is within 1 % of its goal after {s:.2} s."
                 )),
                 (None, _) if finished_path => parts.push(format!(
-                    "Joint {joint} does not come to rest at its goal: after {:.2} s the phase falls below the smallest value seen in training ({:.4}), where f_w = ψᵀw is only an extrapolation of the fit; at the end (z = {:.3}) f_w = {:.2} rad/s² still holds the joint near g + f_w/(αβ), {:+.3} rad from the goal, and it ends {:+.3} rad from it.",
+                    r"Joint {joint} does not come to rest at its goal: after {:.2} s the phase falls below the smallest value seen in training ({:.4}), where $f_w = \psi^\top w$ is only an extrapolation of the fit; at the end (z = {:.3}) $f_w$ = {:.2} rad/s² still holds the joint near $g + f_w/(\alpha\beta)$, {:+.3} rad from the goal, and it ends {:+.3} rad from it.",
                     v.compared_until,
                     rep.final_phase,
                     v.summary.final_phase,
