@@ -66,8 +66,11 @@ pub fn report_with(sandbox: &Path, data: &Path, extra: &[&str]) -> Output {
         .expect("xtask runs")
 }
 
+/// Files by their path relative to a directory, with their bytes.
+pub type Snapshot = BTreeMap<PathBuf, Vec<u8>>;
+
 /// Every file below `dir` with its bytes.
-pub fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+pub fn snapshot(dir: &Path) -> Snapshot {
     let mut files = BTreeMap::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
