@@ -446,12 +446,23 @@ fn pseudo_math(html: &str) -> Vec<String> {
                 .position(|c| !is_word(c))
                 .map_or(chars.len(), |p| p + i);
             let word: String = chars[start..end].iter().collect();
-            if !found.contains(&word) {
+            if !is_identifier(&word) && !found.contains(&word) {
                 found.push(word);
             }
         }
     }
     found
+}
+
+/// A URL or a DOI (`10.1162/NECO_a_00393`), whose underscores are its own.
+fn is_identifier(word: &str) -> bool {
+    let word = word.trim_start_matches(|c: char| !c.is_alphanumeric());
+    let doi = word.strip_prefix("10.").is_some_and(|rest| {
+        rest.split_once('/').is_some_and(|(registrant, _)| {
+            !registrant.is_empty() && registrant.bytes().all(|b| b.is_ascii_digit())
+        })
+    });
+    doi || word.contains("://")
 }
 
 /// `a/b/../c` → `a/c`, as a forward-slash string.
@@ -579,7 +590,8 @@ mod tests {
         let html = r#"<p>where q_tau(t) and f_1 = 2 hold, <code>q_rep</code>
             <math><msub><mi>q</mi><mi>τ</mi></msub><mi>a_b</mi></math>
             <a href="model_learning.html" id="x_y">link</a>, snake_case&#95;x, f_w/(αβ).</p>
-            <pre>u_j</pre> 1_000 and _emphasis_ stay."#;
+            <pre>u_j</pre> 1_000 and _emphasis_ stay, doi: 10.1162/NECO_a_00393,
+            (https://example.org/a_b)."#;
         assert_eq!(
             pseudo_math(html),
             vec!["q_tau(t)", "f_1", "snake_case_x,", "f_w/(αβ)."]

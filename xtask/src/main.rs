@@ -10,6 +10,7 @@
 mod bench;
 mod book;
 mod check;
+mod cite;
 mod math;
 mod outputs;
 mod pdf;

@@ -129,7 +129,7 @@ pub struct Directive {
 }
 
 /// Finds our directives: `{{res ...}}`, `{{figure ...}}`, `{{fig ...}}`, `{{eq ...}}`,
-/// `{{questions}}` (not mdBook's `{{#...}}`).
+/// `{{questions}}`, `{{cite ...}}`, `{{bibliography}}` (not mdBook's `{{#...}}`).
 pub fn directives(text: &str) -> Vec<Directive> {
     let mut found = Vec::new();
     let mut from = 0;
@@ -139,7 +139,10 @@ pub fn directives(text: &str) -> Vec<Directive> {
         let inner = rest[..end].trim();
         let mut words = inner.split_whitespace();
         let kind = words.next().unwrap_or("");
-        if matches!(kind, "res" | "figure" | "fig" | "eq" | "questions") {
+        if matches!(
+            kind,
+            "res" | "figure" | "fig" | "eq" | "questions" | "cite" | "bibliography"
+        ) {
             found.push(Directive {
                 range: start..start + 2 + end + 2,
                 kind: kind.to_string(),

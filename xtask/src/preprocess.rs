@@ -4,11 +4,13 @@
 //! in place) and does three things to every chapter: fills `{{res ...}}`
 //! placeholders from `results.json`, turns `{{figure ID}}` into a numbered
 //! figure and `{{fig ID}}` into a "Figure N" link, numbers display equations
-//! that carry `\label{NAME}` (referenced as `{{eq NAME}}`), and renders `$...$` and
-//! `$$...$$` to MathML. `cargo xtask report` registers it in-process; the
+//! that carry `\label{NAME}` (referenced as `{{eq NAME}}`), turns `{{cite KEY}}`
+//! into a numbered link to the References chapter, which `{{bibliography}}`
+//! fills (see `cite`), and renders `$...$` and `$$...$$` to MathML. `cargo xtask report` registers it in-process; the
 //! mdBook CLI (`mdbook serve book`) runs the same code as
 //! `cargo xtask mdbook-preprocessor`, declared in `book/book.toml`.
 
+use crate::cite::{self, Bibliography};
 use crate::math;
 use crate::placeholders::{self, Context, Directive, Format};
 use anyhow::{Context as _, Result, anyhow, bail};
@@ -86,7 +88,8 @@ impl Preprocessor for ReportPreprocessor {
         let figures: BTreeMap<String, FigureEntry> =
             figures.into_iter().map(|f| (f.id.clone(), f)).collect();
 
-        let labels = Labels::collect(&mut book);
+        let mut labels = Labels::collect(&mut book);
+        labels.bibliography = bibliography(&src, &labels)?;
 
         let mut error = None;
         book.for_each_chapter_mut(|ch| {
@@ -193,6 +196,30 @@ struct Labels {
     equations: BTreeMap<String, (String, String)>,
     /// The homework's questions in reading order: headings with an id `q-…`.
     questions: Vec<Question>,
+    /// Cited keys, each once, in the order the book first cites them.
+    cited: Vec<String>,
+    /// The chapter holding `{{bibliography}}`, the citations' link target.
+    references_chapter: Option<String>,
+    /// The cited entries, numbered and formatted.
+    bibliography: Bibliography,
+}
+
+/// Reads the book's BibTeX file and formats the cited entries. Without
+/// citations and without a References chapter the file is not needed.
+fn bibliography(src: &Path, labels: &Labels) -> Result<Bibliography> {
+    if labels.cited.is_empty() && labels.references_chapter.is_none() {
+        return Ok(Bibliography::default());
+    }
+    if labels.references_chapter.is_none() {
+        bail!(
+            "the book cites `{}` but no chapter has `{{{{bibliography}}}}` to list the references",
+            labels.cited.join("`, `")
+        );
+    }
+    let path = src.join(cite::BIB_FILE);
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read the bibliography {}", path.display()))?;
+    Bibliography::build(&text, &path.display().to_string(), &labels.cited)
 }
 
 /// A heading that answers one homework question, e.g. `## a) … {#q-2-1-a}`.
@@ -278,6 +305,21 @@ impl Labels {
                 }
             }
             labels.questions.extend(qs.into_iter().map(|(_, q)| q));
+            for d in placeholders::directives(&ch.content) {
+                match d.kind.as_str() {
+                    "cite" => {
+                        for key in cite::keys(&d.args) {
+                            if !labels.cited.contains(&key) {
+                                labels.cited.push(key);
+                            }
+                        }
+                    }
+                    "bibliography" if labels.references_chapter.is_none() => {
+                        labels.references_chapter = Some(path.clone());
+                    }
+                    _ => {}
+                }
+            }
             let prefix = ch
                 .number
                 .as_ref()
@@ -398,6 +440,42 @@ fn directive(
             }
             Ok(table)
         }
+        "cite" => {
+            let keys = cite::keys(&d.args);
+            if keys.is_empty() {
+                bail!("expected {{{{cite KEY}}}} or {{{{cite KEY1,KEY2}}}}");
+            }
+            if in_math {
+                bail!("a citation cannot stand inside a formula");
+            }
+            let chapter = labels
+                .references_chapter
+                .as_deref()
+                .ok_or_else(|| anyhow!("no chapter has `{{{{bibliography}}}}`"))?;
+            let links: Result<Vec<String>> = keys
+                .iter()
+                .map(|key| {
+                    let label = labels.bibliography.label(key)?;
+                    // `[1]` as the text of a Markdown link.
+                    let text = label.replace('[', "\\[").replace(']', "\\]");
+                    Ok(format!(
+                        "[{text}]({}#{})",
+                        link_to(chapter, here),
+                        cite::anchor(key)
+                    ))
+                })
+                .collect();
+            Ok(links?.join(", "))
+        }
+        "bibliography" => {
+            if !d.args.is_empty() {
+                bail!("`{{{{bibliography}}}}` takes no arguments");
+            }
+            if labels.references_chapter.as_deref() != Some(here) {
+                bail!("only one chapter may hold `{{{{bibliography}}}}`");
+            }
+            Ok(labels.bibliography.html())
+        }
         other => bail!("unknown directive `{other}`"),
     }
 }
@@ -437,6 +515,14 @@ mod tests {
                     q
                 })
                 .collect(),
+            cited: vec!["book2006".to_string()],
+            references_chapter: Some("references.md".to_string()),
+            bibliography: Bibliography::build(
+                "@book{book2006, author = {Doe, Jane}, title = {A Book}, publisher = {P}, year = {2006}}",
+                "test.bib",
+                &["book2006".to_string()],
+            )
+            .unwrap(),
         };
         let results = json!({"a": {"x": 0.000123, "s": "fine"}});
         process_chapter(&ch, Path::new("/nonexistent"), &results, &figures, &labels)
@@ -495,6 +581,22 @@ mod tests {
             out.contains("| 2.1 a | [First](other.md#q-2-1-a) | [Figure 3](#fig-f1) |"),
             "{out}"
         );
+    }
+
+    #[test]
+    fn citations_link_to_their_entry_and_unknown_keys_name_chapter_and_line() {
+        let out = run("As shown {{cite book2006}}.").unwrap();
+        assert_eq!(out, r"As shown [\[1\]](references.md#ref-book2006).");
+        let out = run("{{cite book2006, book2006}}").unwrap();
+        assert_eq!(
+            out,
+            r"[\[1\]](references.md#ref-book2006), [\[1\]](references.md#ref-book2006)"
+        );
+        let err = run("one\ntwo {{cite nope}}\n").unwrap_err().to_string();
+        assert!(err.contains("chapter `Test chapter` (test.md:2)"), "{err}");
+        assert!(err.contains("has no entry `nope`"), "{err}");
+        let err = run("{{bibliography}}").unwrap_err().to_string();
+        assert!(err.contains("only one chapter"), "{err}");
     }
 
     #[test]
