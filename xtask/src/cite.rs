@@ -8,7 +8,7 @@
 
 use anyhow::{Result, anyhow, bail};
 use hayagriva::archive::{ArchivedStyle, locales};
-use hayagriva::citationberg::{FontStyle, FontWeight, Style, VerticalAlign};
+use hayagriva::citationberg::{FontStyle, FontWeight, Locale, LocaleCode, Style, VerticalAlign};
 use hayagriva::{
     BibliographyDriver, BibliographyRequest, CitationItem, CitationRequest, ElemChild,
     ElemChildren, Formatting, Library,
@@ -71,7 +71,7 @@ impl Bibliography {
         let Style::Independent(style) = STYLE.get() else {
             bail!("the citation style {STYLE:?} is not an independent CSL style");
         };
-        let locales = locales();
+        let locales = english();
         let mut driver = BibliographyDriver::new();
         for entry in &entries {
             driver.citation(CitationRequest::from_items(
@@ -133,6 +133,21 @@ impl Bibliography {
         out.push_str("</div>\n");
         out
     }
+}
+
+/// The US English locale of the style archive. Only it is parsed: all
+/// sixty would cost about a tenth of a second per build. Blobs are
+/// candidates when their bytes name `en-US`, and a candidate counts only if
+/// it parses as that locale; without one, every locale is loaded.
+fn english() -> Vec<Locale> {
+    let wanted = LocaleCode::en_us();
+    let name = wanted.0.as_bytes();
+    hayagriva::archive::LOCALES
+        .iter()
+        .filter(|bytes| bytes.windows(name.len()).any(|w| w == name))
+        .filter_map(|bytes| ciborium::from_reader::<Locale, _>(*bytes).ok())
+        .find(|locale| locale.lang.as_ref() == Some(&wanted))
+        .map_or_else(locales, |locale| vec![locale])
 }
 
 /// Parses BibTeX; errors name the file and line.
@@ -284,6 +299,13 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("refs.bib:6: unexpected end of file"), "{err}");
+    }
+
+    #[test]
+    fn the_english_locale_is_found_alone() {
+        let found = english();
+        assert_eq!(found.len(), 1);
+        assert_eq!(found[0].lang, Some(LocaleCode::en_us()));
     }
 
     #[test]
