@@ -4,8 +4,9 @@
 //! into `book/src/generated/`, and renders the book into `book/build/`.
 //! `cargo xtask bench` times the computations at growing sizes and writes
 //! `bench/bench.json`, which the report's appendix reads.
-//! `cargo xtask mdbook-preprocessor` is the same preprocessor for the mdBook
-//! CLI (`mdbook serve book`). See `--help` of each command.
+//! `cargo xtask report --watch` serves the book and rebuilds it on every
+//! change. `cargo xtask mdbook-preprocessor` is the same preprocessor for the
+//! mdBook CLI (`mdbook build book`). See `--help` of each command.
 
 mod bench;
 mod book;
@@ -18,6 +19,7 @@ mod placeholders;
 mod preprocess;
 mod stages;
 mod student;
+mod watch;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
@@ -27,6 +29,7 @@ use std::time::Instant;
 #[derive(Parser)]
 #[command(
     name = "cargo xtask",
+    bin_name = "cargo xtask",
     about = "Builds the Robot Learning homework 2 report",
     version
 )]
@@ -40,7 +43,8 @@ enum Command {
     /// Compute every result, write figures and tables into the book, and build it.
     ///
     /// On success the book is in book/build/ (index.html, print.html). On any
-    /// error nothing is written: the previous book stays as it was.
+    /// error nothing is written: the previous book stays as it was. With
+    /// --watch it then serves the book and rebuilds it whenever an input changes.
     Report(ReportArgs),
     /// The book's preprocessor, as the mdBook CLI runs it (declared in book/book.toml).
     ///
@@ -72,8 +76,9 @@ enum Supports {
 /// Options of `cargo xtask report`.
 #[derive(clap::Args)]
 pub struct ReportArgs {
-    /// The Spinbot data file for Problem 2.1 (12 rows × samples; the course's
-    /// own file is ../shared/reference/spinbotdata.txt).
+    /// The Spinbot data file for Problem 2.1 (12 rows × samples). The default
+    /// is the project's simulated data; pass the course's own file to build
+    /// the report on it.
     #[arg(long, value_name = "PATH", default_value = "data/spinbotdata.txt")]
     pub spinbot_data: PathBuf,
     /// The book's directory.
@@ -91,11 +96,20 @@ pub struct ReportArgs {
     /// Also print the book to book/build/report.pdf with headless Chromium.
     #[arg(long)]
     pub pdf: bool,
+    /// After building, serve the book at http://127.0.0.1:PORT/ and rebuild it
+    /// whenever the library, the data, report.toml or the book's sources
+    /// change; open pages reload, and show the error of a failed rebuild.
+    #[arg(long)]
+    pub watch: bool,
+    /// The port of --watch.
+    #[arg(long, default_value_t = 3000, requires = "watch")]
+    pub port: u16,
 }
 
 fn main() {
     let cli = Cli::parse();
     let outcome = match cli.command {
+        Command::Report(args) if args.watch => in_workspace().and_then(|()| watch::run(&args)),
         Command::Report(args) => in_workspace().and_then(|()| report(&args)),
         Command::MdbookPreprocessor { supports } => mdbook_preprocessor(supports),
         Command::Bench(args) => in_workspace().and_then(|()| bench::run(&args)),
@@ -138,18 +152,17 @@ fn report(args: &ReportArgs) -> Result<()> {
     let index = stage("book", || {
         book::write_and_build(&dirs, &files, results, args.pdf)
     })?;
+    print_timing("total", start.elapsed());
+    let open = |path: PathBuf| {
+        println!(
+            "open {}",
+            std::fs::canonicalize(&path).unwrap_or(path).display()
+        )
+    };
+    open(index);
     if args.pdf {
-        println!("{:>24}  {}", "pdf", dirs.build().join(book::PDF).display());
+        open(dirs.build().join(book::PDF));
     }
-    println!(
-        "{:>24}  {:>8.1} ms",
-        "total",
-        start.elapsed().as_secs_f64() * 1e3
-    );
-    println!(
-        "open {}",
-        std::fs::canonicalize(&index).unwrap_or(index).display()
-    );
     Ok(())
 }
 

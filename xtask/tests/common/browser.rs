@@ -17,6 +17,9 @@ const TIMEOUT: Duration = Duration::from_secs(60);
 /// How much virtual time Chromium gives the page's scripts, in milliseconds.
 const VIRTUAL_TIME_MS: u32 = 5000;
 
+/// Numbers the Chromium profiles of one test process (tests run in parallel).
+static PROFILES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
 /// The id of the element the checking script writes its findings into.
 const FINDINGS: &str = "findings";
 
@@ -45,10 +48,15 @@ fn chromium() -> PathBuf {
 pub fn dom_after_script(page: &Path) -> String {
     let page = fs::canonicalize(page)
         .unwrap_or_else(|e| panic!("the test page {} is missing: {e}", page.display()));
+    dom_after_script_at(&format!("file://{}", page.display()))
+}
+
+/// [`dom_after_script`] for a page given by its URL (`http://…`, `file://…`).
+pub fn dom_after_script_at(url: &str) -> String {
     let profile = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
         "chromium-profile-{}-{}",
         std::process::id(),
-        page.file_stem().unwrap_or_default().to_string_lossy()
+        PROFILES.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
     ));
     let _ = fs::remove_dir_all(&profile);
     fs::create_dir_all(&profile).unwrap();
@@ -67,7 +75,7 @@ pub fn dom_after_script(page: &Path) -> String {
         ])
         .arg(format!("--virtual-time-budget={VIRTUAL_TIME_MS}"))
         .arg(format!("--user-data-dir={}", profile.display()))
-        .arg(format!("file://{}", page.display()))
+        .arg(url)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -93,10 +101,7 @@ pub fn dom_after_script(page: &Path) -> String {
         if start.elapsed() > TIMEOUT {
             let _ = child.kill();
             let _ = child.wait();
-            panic!(
-                "Chromium did not finish {} within {TIMEOUT:?}",
-                page.display()
-            );
+            panic!("Chromium did not finish {url} within {TIMEOUT:?}");
         }
         std::thread::sleep(Duration::from_millis(50));
     };
@@ -104,8 +109,7 @@ pub fn dom_after_script(page: &Path) -> String {
     let _ = fs::remove_dir_all(&profile);
     assert!(
         status.success(),
-        "Chromium failed on {} ({status}):\n{log}",
-        page.display()
+        "Chromium failed on {url} ({status}):\n{log}"
     );
     dom
 }
