@@ -6,6 +6,12 @@
 //! nested inside it, by `q2` about the elbow, so the drawing is the course's
 //! forward kinematics exactly (`q = 0` points up, SVG rotation is clockwise
 //! on screen like `x = l sin q`, `y = l cos q` with `y` up).
+//!
+//! An animation carries its own pause button and a small script behind it
+//! (a page cannot reach into an SVG it shows, so the SVG controls itself when
+//! embedded as an `<object>`); when the reader asks for reduced motion it
+//! starts paused at its first frame. [`animation`] pairs it with a strip of
+//! frames, which print shows instead.
 
 use std::fmt::Write;
 
@@ -20,6 +26,15 @@ const TRACE: &str = "#D55E00";
 
 /// Panels per row of the strip (the book shows figures at column width).
 pub const STRIP_ROW: usize = 5;
+
+/// Frames of the strip that stands for an animation in print: two rows.
+pub const PRINT_FRAMES: usize = 2 * STRIP_ROW;
+
+/// What an animation says about its clock, after its duration ("3.00 s").
+pub const TIME_NOTE: &str = "in real time, looping";
+
+/// Id of the pause button inside an animation's SVG.
+pub const PAUSE_BUTTON: &str = "pause";
 
 /// An arm pose at one instant: joint angles `[q1, q2]`, rad.
 type Pose = [f64; 2];
@@ -239,10 +254,86 @@ fn animated_arm(
     );
 }
 
+/// An animation of the arm and its stand-in for print.
+pub struct Animation {
+    /// The animated SVG, with its pause button.
+    pub svg: String,
+    /// A strip of [`PRINT_FRAMES`] frames of the same motion.
+    pub frames: String,
+}
+
+/// [`animation_svg`] and, for print, a [`strip_svg`] of the same motion
+/// with [`PRINT_FRAMES`] frames.
+pub fn animation(
+    arm: &DoubleLink,
+    title: &str,
+    t: &[f64],
+    q: &[Vec<f64>],
+    q_ref: Option<&[Vec<f64>]>,
+    fps: f64,
+) -> Animation {
+    let n = t.len().min(q.first().map_or(0, Vec::len));
+    let span = if n > 1 { t[n - 1] - t[0] } else { 0.0 };
+    let every = span / (PRINT_FRAMES - 1) as f64;
+    Animation {
+        svg: animation_svg(arm, title, t, q, q_ref, fps),
+        frames: strip_svg(
+            arm,
+            &format!("{title}, every {every:.2} s"),
+            t,
+            q,
+            q_ref,
+            PRINT_FRAMES,
+        ),
+    }
+}
+
+/// The pause button (top right, hidden until the script shows it: without
+/// scripts, as an `<img>`, the animation just plays) and its script. With
+/// `prefers-reduced-motion: reduce` the animation is paused at its start.
+fn pause_control(width: f64) -> String {
+    let (w, h) = (96.0, 28.0);
+    let (x, y) = (width - w - 12.0, 36.0);
+    format!(
+        "<g id=\"{PAUSE_BUTTON}\" role=\"button\" tabindex=\"0\" aria-pressed=\"false\" \
+         aria-label=\"pause the animation\" visibility=\"hidden\" cursor=\"pointer\">\
+         <rect x=\"{x}\" y=\"{y}\" width=\"{w}\" height=\"{h}\" rx=\"6\" fill=\"#f2f2f2\" \
+         stroke=\"#888888\"/>\
+         <text id=\"{PAUSE_BUTTON}-label\" x=\"{tx}\" y=\"{ty}\" font-size=\"14\" \
+         text-anchor=\"middle\">pause</text></g>\
+         <script><![CDATA[
+(() => {{
+  const svg = document.documentElement;
+  const button = document.getElementById(\"{PAUSE_BUTTON}\");
+  const label = document.getElementById(\"{PAUSE_BUTTON}-label\");
+  const set = paused => {{
+    if (paused) svg.pauseAnimations(); else svg.unpauseAnimations();
+    label.textContent = paused ? \"play\" : \"pause\";
+    button.setAttribute(\"aria-pressed\", String(paused));
+    button.setAttribute(\"aria-label\", (paused ? \"play\" : \"pause\") + \" the animation\");
+  }};
+  const toggle = () => set(!svg.animationsPaused());
+  button.addEventListener(\"click\", toggle);
+  button.addEventListener(\"keydown\", e => {{
+    if (e.key === \"Enter\" || e.key === \" \") {{ e.preventDefault(); toggle(); }}
+  }});
+  if (window.matchMedia(\"(prefers-reduced-motion: reduce)\").matches) {{
+    svg.setCurrentTime(0);
+    set(true);
+  }}
+  button.setAttribute(\"visibility\", \"visible\");
+}})();
+]]></script>",
+        tx = x + w / 2.0,
+        ty = y + 19.0,
+    )
+}
+
 /// An animated SVG of the arm following `q` (and the reference `q_ref`
 /// drawn dashed behind it, with the path of its tip), looping forever in
-/// real time. Frames are subsampled to about `fps` per second; a bar along
-/// the bottom shows the elapsed time. `t` must be uniformly spaced.
+/// real time, with a pause button (see [`pause_control`]). Frames are
+/// subsampled to about `fps` per second; a bar along the bottom shows the
+/// elapsed time. `t` must be uniformly spaced.
 pub fn animation_svg(
     arm: &DoubleLink,
     title: &str,
@@ -309,7 +400,7 @@ pub fn animation_svg(
          <rect x=\"20\" y=\"{bar_y}\" width=\"0\" height=\"6\" fill=\"{ARM}\">\
          <animate attributeName=\"width\" from=\"0\" to=\"{bar_w}\" dur=\"{dur:.3}s\" \
          repeatCount=\"indefinite\"/></rect>\
-         <text x=\"{lx}\" y=\"{ty}\" font-size=\"13\" fill=\"#555555\">time: {:.2} s in real time, looping</text>",
+         <text x=\"{lx}\" y=\"{ty}\" font-size=\"13\" fill=\"#555555\">time: {:.2} s {TIME_NOTE}</text>",
         t[n - 1] - t[0],
         l2 = lx + 30.0,
         tx = lx + 40.0,
@@ -328,6 +419,7 @@ pub fn animation_svg(
             tx = lx + 40.0
         );
     }
+    s.push_str(&pause_control(width));
     s.push_str("</svg>");
     s
 }
@@ -359,5 +451,21 @@ mod tests {
         assert_eq!(n_frames, 151);
         assert!(svg.len() < 20_000, "{}", svg.len());
         assert!(svg.contains("dur=\"3.000s\""));
+        assert!(svg.contains(&format!("id=\"{PAUSE_BUTTON}\"")));
+        assert!(svg.contains("prefers-reduced-motion: reduce"));
+    }
+
+    #[test]
+    fn an_animation_prints_as_a_strip_of_still_frames() {
+        let t: Vec<f64> = (0..1500).map(|k| 0.002 * (k + 1) as f64).collect();
+        let q = vec![vec![-3.0; 1500], vec![0.0; 1500]];
+        let a = animation(&DoubleLink::COURSE, "x", &t, &q, Some(&q), 50.0);
+        assert!(!a.frames.contains("<animate"));
+        assert!(!a.frames.contains("<script"));
+        assert!(a.svg.contains(TIME_NOTE) && !a.frames.contains(TIME_NOTE));
+        // Both arms in every frame, and the first and last instants labelled.
+        assert_eq!(a.frames.matches("<polyline").count(), 2 * PRINT_FRAMES);
+        assert!(a.frames.contains("t = 0.00 s") && a.frames.contains("t = 3.00 s"));
+        assert!(a.frames.contains("x, every 0.33 s"));
     }
 }

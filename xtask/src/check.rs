@@ -171,7 +171,7 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
             );
         }
         let dir = Path::new(name).parent().unwrap_or(Path::new(""));
-        for attr in ["src", "href"] {
+        for attr in ["src", "href", "data"] {
             for (tag, url) in attributes(html, attr) {
                 if is_external(url) {
                     if tag != "a" {

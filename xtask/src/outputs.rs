@@ -21,6 +21,10 @@ pub struct FigureEntry {
     pub csv: String,
     /// The CSV's header, `t` first.
     pub columns: Vec<String>,
+    /// An animation's strip of frames, shown in print instead of it;
+    /// relative to `book/src/generated/`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frames: Option<String>,
 }
 
 /// A list with more numbers than this is a time series, not a result.
@@ -100,10 +104,23 @@ impl Outputs {
             svg: format!("{}.svg", data.id),
             csv: format!("{}.csv", data.id),
             columns,
+            frames: None,
         };
         self.file(&entry.svg, svg.into_bytes());
         self.file(&entry.csv, data.to_csv().into_bytes());
         self.figures.push(entry);
+        Ok(())
+    }
+
+    /// Lists an animation like [`Outputs::svg_figure`], with the strip of
+    /// still frames that print shows instead, written as `<id>-frames.svg`.
+    pub fn animation(&mut self, data: &Figure, svg: String, frames: String) -> Result<()> {
+        self.svg_figure(data, svg)?;
+        let name = format!("{}-frames.svg", data.id);
+        self.file(&name, frames.into_bytes());
+        if let Some(entry) = self.figures.last_mut() {
+            entry.frames = Some(name);
+        }
         Ok(())
     }
 

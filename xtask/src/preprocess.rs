@@ -52,6 +52,9 @@ struct FigureEntry {
     title: String,
     svg: String,
     csv: String,
+    /// For an animation: the strip of still frames print shows instead.
+    #[serde(default)]
+    frames: Option<String>,
 }
 
 impl Preprocessor for ReportPreprocessor {
@@ -390,6 +393,22 @@ fn directive(
                 .ok_or_else(|| anyhow!("figure `{id}` is referenced but never shown"))?;
             Ok(if d.kind == "fig" {
                 format!("[Figure {n}]({}#fig-{id})", link_to(chapter, here))
+            } else if let Some(frames) = &fig.frames {
+                // An `<object>`, so the SVG's own pause button and script
+                // work (an `<img>` runs no script); the strip of frames is
+                // its fallback and what print shows (see theme/animation.css).
+                format!(
+                    "<figure id=\"fig-{id}\" class=\"report-figure animation\">\n\
+                     <object class=\"animation-live\" data=\"{GENERATED}/{svg}\" type=\"image/svg+xml\" \
+                     aria-label=\"{title}\"><img src=\"{GENERATED}/{frames}\" alt=\"{title}\"></object>\n\
+                     <img class=\"animation-frames\" src=\"{GENERATED}/{frames}\" alt=\"{title}\">\n\
+                     <figcaption><strong>Figure {n}.</strong> {title} \
+                     <a class=\"figure-data\" href=\"{GENERATED}/{csv}\">(data, CSV)</a></figcaption>\n\
+                     </figure>\n",
+                    svg = fig.svg,
+                    csv = fig.csv,
+                    title = fig.title,
+                )
             } else {
                 format!(
                     "<figure id=\"fig-{id}\" class=\"report-figure\">\n\
@@ -494,6 +513,7 @@ mod tests {
                 title: "A figure".into(),
                 svg: "f1.svg".into(),
                 csv: "f1.csv".into(),
+                frames: None,
             },
         )]);
         let labels = Labels {

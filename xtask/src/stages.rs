@@ -354,8 +354,8 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
     for (v, s) in report.variants.iter().zip(&report.series) {
         let id = format!("pendulum-anim-{}", v.name);
         let title = format!("Animation: {} on the simulated arm", v.label);
-        let svg = anim::animation_svg(&arm, &title, t, &s.q, Some(&s.q_ref), 50.0);
-        out.svg_figure(&angles(&id, &title, s), svg)?;
+        let a = anim::animation(&arm, &title, t, &s.q, Some(&s.q_ref), 50.0);
+        out.animation(&angles(&id, &title, s), a.svg, a.frames)?;
     }
     out.result("pendulum", &report)
 }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::browser::dom_after_script_at;
+use common::browser::dom_after_script_with;
 use common::sandbox;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
@@ -122,7 +122,7 @@ fn watch_rebuilds_a_changed_chapter_and_shows_a_failed_rebuild_in_the_page() {
         "{error}"
     );
     assert!(get(port, "/dmp.html").contains(marker));
-    let dom = dom_after_script_at(&format!("http://127.0.0.1:{port}/dmp.html"));
+    let dom = dom_after_script_with(&format!("http://127.0.0.1:{port}/dmp.html"), &[]);
     let banner = dom
         .split_once("id=\"watch-error\"")
         .map(|(_, rest)| rest)

@@ -46,13 +46,57 @@ fn chromium() -> PathBuf {
 /// Opens `page` in headless Chromium, lets its scripts run, and returns the
 /// page's DOM as Chromium serializes it.
 pub fn dom_after_script(page: &Path) -> String {
-    let page = fs::canonicalize(page)
-        .unwrap_or_else(|e| panic!("the test page {} is missing: {e}", page.display()));
-    dom_after_script_at(&format!("file://{}", page.display()))
+    dom_after_script_with(&file_url(page), &[])
 }
 
-/// [`dom_after_script`] for a page given by its URL (`http://…`, `file://…`).
-pub fn dom_after_script_at(url: &str) -> String {
+/// [`dom_after_script`] for a page given by its URL (`http://…`, `file://…`),
+/// with extra Chromium switches (`--force-prefers-reduced-motion`).
+pub fn dom_after_script_with(url: &str, extra: &[&str]) -> String {
+    let mut args = vec!["--dump-dom".to_string()];
+    args.push(format!("--virtual-time-budget={VIRTUAL_TIME_MS}"));
+    args.extend(extra.iter().map(|s| s.to_string()));
+    run(url, &args)
+}
+
+/// Prints `page` to `pdf` as Chromium's print does (print stylesheets
+/// apply) and returns the PDF's text, read with `pdftotext`.
+pub fn printed_text(page: &Path, pdf: &Path) -> String {
+    run(
+        &file_url(page),
+        &[
+            "--no-pdf-header-footer".to_string(),
+            format!("--virtual-time-budget={VIRTUAL_TIME_MS}"),
+            format!("--print-to-pdf={}", pdf.display()),
+        ],
+    );
+    let out = Command::new("pdftotext")
+        .arg(pdf)
+        .arg("-")
+        .output()
+        .unwrap_or_else(|e| {
+            panic!(
+                "this browser test needs pdftotext ({e}); install it \
+                 (Debian: `apt-get install poppler-utils`; .ci/run does)"
+            )
+        });
+    assert!(
+        out.status.success(),
+        "pdftotext failed on {}",
+        pdf.display()
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The `file://` URL of an existing file.
+pub fn file_url(page: &Path) -> String {
+    let page = fs::canonicalize(page)
+        .unwrap_or_else(|e| panic!("the page {} is missing: {e}", page.display()));
+    format!("file://{}", page.display())
+}
+
+/// Runs headless Chromium on `url` with the common switches and `extra`,
+/// bounded by [`TIMEOUT`]; returns its standard output.
+fn run(url: &str, extra: &[String]) -> String {
     let profile = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
         "chromium-profile-{}-{}",
         std::process::id(),
@@ -71,9 +115,8 @@ pub fn dom_after_script_at(url: &str) -> String {
             "--disable-component-update",
             "--disable-sync",
             "--allow-file-access-from-files",
-            "--dump-dom",
         ])
-        .arg(format!("--virtual-time-budget={VIRTUAL_TIME_MS}"))
+        .args(extra)
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(url)
         .stdout(Stdio::piped())
