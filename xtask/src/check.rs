@@ -44,22 +44,6 @@ fn files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Removes the elements `<tag ...>...</tag>` (code, preformatted text, MathML).
-fn without(html: &str, tag: &str) -> String {
-    let (open, close) = (format!("<{tag}"), format!("</{tag}>"));
-    let mut out = String::with_capacity(html.len());
-    let mut rest = html;
-    while let Some(start) = rest.find(&open) {
-        out.push_str(&rest[..start]);
-        match rest[start..].find(&close) {
-            Some(end) => rest = &rest[start + end + close.len()..],
-            None => return out,
-        }
-    }
-    out.push_str(rest);
-    out
-}
-
 /// Values of `attr="..."` in the HTML, with the tag each stands in.
 fn attributes<'a>(html: &'a str, attr: &str) -> Vec<(&'a str, &'a str)> {
     let needle = format!(" {attr}=\"");
@@ -79,24 +63,6 @@ fn attributes<'a>(html: &'a str, attr: &str) -> Vec<(&'a str, &'a str)> {
         from = start + len;
     }
     found
-}
-
-/// The text inside the `<math>` elements (tags removed).
-fn math_text(html: &str) -> String {
-    let mut text = String::new();
-    for piece in html.split("<math").skip(1) {
-        let inner = piece.split("</math>").next().unwrap_or("");
-        let mut in_tag = true;
-        for c in inner.chars() {
-            match c {
-                '<' => in_tag = true,
-                '>' => in_tag = false,
-                c if !in_tag => text.push(c),
-                _ => {}
-            }
-        }
-    }
-    text
 }
 
 fn is_external(url: &str) -> bool {
@@ -141,10 +107,7 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
             continue;
         }
         let body = html.split_once("<main>").map_or(html.as_str(), |(_, b)| b);
-        let prose = without(
-            &without(&without(&without(body, "pre"), "code"), "math"),
-            "script",
-        );
+        let prose = prose_text(body);
         for marker in ["{{", "}}", "$$", "\\frac", "\\begin", "\\mathbf", "\\alpha"] {
             if prose.contains(marker) {
                 problem(name, format!("raw `{marker}` left in the page"));
@@ -155,7 +118,7 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
                 problem(name, format!("a formula did not render (`{bad}`)"));
             }
         }
-        if math_text(body).contains('\\') {
+        if text_inside(body, "math").contains('\\') {
             problem(name, "a formula shows a raw `\\` command".into());
         }
         if prose.matches('$').count() > 0 {
@@ -411,12 +374,19 @@ fn formula_text(tokens: &[Token]) -> String {
 /// The visible prose of a page: its text outside code, preformatted text,
 /// formulas, scripts and styles, with the entities of `_` decoded.
 fn prose_text(html: &str) -> String {
-    const SKIPPED: [&str; 5] = ["pre", "code", "math", "script", "style"];
+    text_outside(html, &["pre", "code", "math", "script", "style"])
+        .replace("&#95;", "_")
+        .replace("&lowbar;", "_")
+}
+
+/// The text of `html` outside the elements named in `skipped`; each tag
+/// becomes a space.
+fn text_outside(html: &str, skipped: &[&str]) -> String {
     let mut text = String::new();
     let mut skipping: Vec<&str> = Vec::new();
     for token in tokens(html) {
         match token {
-            Token::Start { name, empty: false } if SKIPPED.contains(&name) => skipping.push(name),
+            Token::Start { name, empty: false } if skipped.contains(&name) => skipping.push(name),
             Token::End(name) if skipping.last() == Some(&name) => {
                 skipping.pop();
             }
@@ -425,7 +395,22 @@ fn prose_text(html: &str) -> String {
             Token::Text(_) => {}
         }
     }
-    text.replace("&#95;", "_").replace("&lowbar;", "_")
+    text
+}
+
+/// The text inside the elements `tag` (tags removed).
+fn text_inside(html: &str, tag: &str) -> String {
+    let mut text = String::new();
+    let mut depth = 0usize;
+    for token in tokens(html) {
+        match token {
+            Token::Start { name, empty: false } if name == tag => depth += 1,
+            Token::End(name) if name == tag => depth = depth.saturating_sub(1),
+            Token::Text(t) if depth > 0 => text.push_str(t),
+            _ => {}
+        }
+    }
+    text
 }
 
 /// Snippets of prose that write mathematics with an underscore between a
