@@ -107,7 +107,9 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
             continue;
         }
         let body = html.split_once("<main>").map_or(html.as_str(), |(_, b)| b);
-        let prose = prose_text(body);
+        // One pass over the page's tags serves every check of its text.
+        let page_tokens = tokens(body);
+        let prose = prose_text(&page_tokens);
         for marker in ["{{", "}}", "$$", "\\frac", "\\begin", "\\mathbf", "\\alpha"] {
             if prose.contains(marker) {
                 problem(name, format!("raw `{marker}` left in the page"));
@@ -118,16 +120,16 @@ pub fn book(build: &Path) -> std::io::Result<Vec<Problem>> {
                 problem(name, format!("a formula did not render (`{bad}`)"));
             }
         }
-        if text_inside(body, "math").contains('\\') {
+        if text_inside(&page_tokens, "math").contains('\\') {
             problem(name, "a formula shows a raw `\\` command".into());
         }
         if prose.matches('$').count() > 0 {
             problem(name, "a `$` is left in the prose (unrendered TeX?)".into());
         }
-        for message in mathml_problems(body) {
+        for message in mathml_problems(&page_tokens) {
             problem(name, message);
         }
-        for snippet in pseudo_math(body) {
+        for snippet in pseudo_math(&prose) {
             problem(
                 name,
                 format!("pseudo-math `{snippet}` in the prose: write it as $…$ TeX"),
@@ -280,7 +282,7 @@ fn is_mathml_token(name: &str) -> bool {
 
 /// Problems of the `<math>` elements in `html`: elements with the wrong
 /// number of children, text outside token elements, tags that do not nest.
-fn mathml_problems(html: &str) -> Vec<String> {
+fn mathml_problems(tokens: &[Token]) -> Vec<String> {
     /// An open element and the children it has so far.
     struct Open<'a> {
         name: &'a str,
@@ -292,7 +294,7 @@ fn mathml_problems(html: &str) -> Vec<String> {
     // Where the current formula starts, to quote it in a message.
     let mut formula: Vec<Token> = Vec::new();
     let mut bad: Vec<String> = Vec::new();
-    for token in tokens(html) {
+    for &token in tokens {
         if stack.is_empty() && !matches!(token, Token::Start { name: "math", .. }) {
             continue;
         }
@@ -371,20 +373,21 @@ fn formula_text(tokens: &[Token]) -> String {
     words.join(" ")
 }
 
-/// The visible prose of a page: its text outside code, preformatted text,
-/// formulas, scripts and styles, with the entities of `_` decoded.
-fn prose_text(html: &str) -> String {
-    text_outside(html, &["pre", "code", "math", "script", "style"])
+/// The visible prose of a page (given as its tokens): its text outside code,
+/// preformatted text, formulas, scripts and styles, with the entities of `_`
+/// decoded.
+fn prose_text(tokens: &[Token]) -> String {
+    text_outside(tokens, &["pre", "code", "math", "script", "style"])
         .replace("&#95;", "_")
         .replace("&lowbar;", "_")
 }
 
 /// The text of `html` outside the elements named in `skipped`; each tag
 /// becomes a space.
-fn text_outside(html: &str, skipped: &[&str]) -> String {
+fn text_outside(tokens: &[Token], skipped: &[&str]) -> String {
     let mut text = String::new();
     let mut skipping: Vec<&str> = Vec::new();
-    for token in tokens(html) {
+    for &token in tokens {
         match token {
             Token::Start { name, empty: false } if skipped.contains(&name) => skipping.push(name),
             Token::End(name) if skipping.last() == Some(&name) => {
@@ -399,10 +402,10 @@ fn text_outside(html: &str, skipped: &[&str]) -> String {
 }
 
 /// The text inside the elements `tag` (tags removed).
-fn text_inside(html: &str, tag: &str) -> String {
+fn text_inside(tokens: &[Token], tag: &str) -> String {
     let mut text = String::new();
     let mut depth = 0usize;
-    for token in tokens(html) {
+    for &token in tokens {
         match token {
             Token::Start { name, empty: false } if name == tag => depth += 1,
             Token::End(name) if name == tag => depth = depth.saturating_sub(1),
@@ -413,10 +416,10 @@ fn text_inside(html: &str, tag: &str) -> String {
     text
 }
 
-/// Snippets of prose that write mathematics with an underscore between a
-/// letter and a letter or digit (`q_tau`, `u_1`), as the page shows them.
-fn pseudo_math(html: &str) -> Vec<String> {
-    let text = prose_text(html);
+/// Words of a page's prose text (see [`prose_text`]) that write mathematics
+/// with an underscore between a letter and a letter or digit (`q_tau`,
+/// `u_1`), as the page shows them.
+fn pseudo_math(text: &str) -> Vec<String> {
     let mut found: Vec<String> = Vec::new();
     let chars: Vec<char> = text.chars().collect();
     for (i, pair) in chars.windows(3).enumerate() {
@@ -530,11 +533,11 @@ mod tests {
     fn mathml_with_wrong_children_is_rejected() {
         let good = "<p><math><msub><mi>x</mi><mi>i</mi></msub><mfrac><mn>1</mn><mrow><mi>a</mi><mi>b</mi></mrow></mfrac>\
                     <msubsup><mi>x</mi><mi>i</mi><mn>2</mn></msubsup><mspace width=\"1em\" /></math></p>";
-        assert_eq!(mathml_problems(good), Vec::<String>::new());
+        assert_eq!(mathml_problems(&tokens(good)), Vec::<String>::new());
 
         // `z\max_i |w_i|` as pulldown-latex 0.8 wrote it.
         let maxi = "<math><mi>z</mi><msub><mspace width=\"0.1667em\" /><mi>max</mi><mi>i</mi></msub></math>";
-        let problems = mathml_problems(maxi);
+        let problems = mathml_problems(&tokens(maxi));
         assert_eq!(problems.len(), 1, "{problems:?}");
         assert!(
             problems[0].contains("`z max i`")
@@ -562,7 +565,7 @@ mod tests {
             ("<math><mi>y</mi></mo></math>", "</mo> closes nothing"),
             ("<math><mi>y</mi>", "never closed"),
         ] {
-            let problems = mathml_problems(bad);
+            let problems = mathml_problems(&tokens(bad));
             assert!(
                 problems.iter().any(|p| p.contains(expected)),
                 "{bad}: {problems:?}"
@@ -578,7 +581,7 @@ mod tests {
             <pre>u_j</pre> 1_000 and _emphasis_ stay, doi: 10.1162/NECO_a_00393,
             (https://example.org/a_b)."#;
         assert_eq!(
-            pseudo_math(html),
+            pseudo_math(&prose_text(&tokens(html))),
             vec!["q_tau(t)", "f_1", "snake_case_x,", "f_w/(αβ)."]
         );
     }
