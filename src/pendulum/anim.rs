@@ -6,10 +6,17 @@
 //! nested inside it, by `q2` about the elbow, so the drawing is the course's
 //! forward kinematics exactly (`q = 0` points up, SVG rotation is clockwise
 //! on screen like `x = l sin q`, `y = l cos q` with `y` up).
+//!
+//! An animation carries its own pause button and a small script behind it
+//! (a page cannot reach into an SVG it shows, so the SVG controls itself when
+//! embedded as an `<object>`); when the reader asks for reduced motion it
+//! starts paused at its first frame. [`animation`] pairs it with a strip of
+//! frames, which print shows instead.
 
 use std::fmt::Write;
 
 use super::DoubleLink;
+use crate::plot;
 
 /// Colour of the simulated arm (Okabe–Ito blue, as palette colour 1 of the plots).
 const ARM: &str = "#0072B2";
@@ -20,6 +27,15 @@ const TRACE: &str = "#D55E00";
 
 /// Panels per row of the strip (the book shows figures at column width).
 pub const STRIP_ROW: usize = 5;
+
+/// Frames of the strip that stands for an animation in print: two rows.
+pub const PRINT_FRAMES: usize = 2 * STRIP_ROW;
+
+/// What an animation says about its clock, after its duration ("3.00 s").
+pub const TIME_NOTE: &str = "in real time, looping";
+
+/// Id of the pause button inside an animation's SVG.
+pub const PAUSE_BUTTON: &str = "pause";
 
 /// An arm pose at one instant: joint angles `[q1, q2]`, rad.
 type Pose = [f64; 2];
@@ -77,12 +93,6 @@ fn pose(q: &[Vec<f64>], k: usize) -> Pose {
     [q[0][k], q[1][k]]
 }
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 /// The arm at `p` as an SVG polyline in metres (`y` down on screen).
 fn static_arm(out: &mut String, arm: &DoubleLink, p: Pose, pen: Pen) {
     let [x1, x2] = arm.forward_kinematics(&nalgebra::Vector2::new(p[0], p[1]));
@@ -108,12 +118,12 @@ fn static_arm(out: &mut String, arm: &DoubleLink, p: Pose, pen: Pen) {
 }
 
 /// A strip of `n_frames` stick figures of the arm at evenly spaced samples,
-/// side by side in rows of at most [`STRIP_ROW`], each labelled with its time: the simulated arm (solid) over
-/// the reference (dashed grey) when one is given. `q[j][k]` is joint `j` at
-/// `t[k]`. Returns the SVG document.
+/// side by side in rows of at most [`STRIP_ROW`], each labelled with its
+/// time: the simulated arm (solid) over the reference (dashed grey) when one
+/// is given. `q[j][k]` is joint `j` at `t[k]`. As wide as the plots, with
+/// their text size; the caption is the page's. Returns the SVG document.
 pub fn strip_svg(
     arm: &DoubleLink,
-    title: &str,
     t: &[f64],
     q: &[Vec<f64>],
     q_ref: Option<&[Vec<f64>]>,
@@ -124,19 +134,19 @@ pub fn strip_svg(
     let reach = arm.length[0] + arm.length[1];
     let per_row = n_frames.min(STRIP_ROW);
     let rows = n_frames.div_ceil(per_row);
-    let scale = 40.0; // px per metre
-    let panel = 2.0 * reach * scale + 12.0;
-    let (top, label_h) = (30.0, 22.0);
+    let width = f64::from(plot::WIDTH);
+    let panel = width / per_row as f64;
+    // px per metre: the arm's full reach either way fills a panel, less a margin.
+    let scale = (panel - PANEL_MARGIN) / (2.0 * reach);
+    let text = plot::TEXT_PX;
+    let (top, label_h) = (4.0, text + 10.0);
     let row_h = panel + label_h;
-    let width = panel * per_row as f64;
-    let height = top + row_h * rows as f64 + 22.0;
+    let legend_h = text + 16.0;
+    let height = top + row_h * rows as f64 + legend_h;
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" \
-         viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"sans-serif\">\
-         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\
-         <text x=\"{:.1}\" y=\"20\" font-size=\"15\" text-anchor=\"middle\">{}</text>",
-        width / 2.0,
-        escape(title)
+         viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"sans-serif\" font-size=\"{text}\">\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>"
     );
     if n == 0 {
         s.push_str("</svg>");
@@ -162,7 +172,7 @@ pub fn strip_svg(
         );
         let _ = write!(
             s,
-            "<g transform=\"translate({cx:.1},{cy:.1}) scale({scale})\">\
+            "<g transform=\"translate({cx:.1},{cy:.1}) scale({scale:.3})\">\
              <line x1=\"-0.3\" y1=\"0\" x2=\"0.3\" y2=\"0\" stroke=\"#444444\" stroke-width=\"0.05\"/>"
         );
         if let Some(r) = q_ref.filter(|r| r.len() >= 2 && r[0].len() > k && r[1].len() > k) {
@@ -172,32 +182,35 @@ pub fn strip_svg(
         let _ = write!(
             s,
             "<circle r=\"0.08\" fill=\"#444444\"/></g>\
-             <text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">t = {:.2} s</text>",
-            y0 + panel + 12.0,
+             <text x=\"{cx:.1}\" y=\"{:.1}\" text-anchor=\"middle\">t = {:.2} s</text>",
+            y0 + panel + text,
             t[k]
         );
     }
-    let legend_y = top + row_h * rows as f64 + 10.0;
+    let legend_y = top + row_h * rows as f64 + legend_h / 2.0;
     let _ = write!(
         s,
-        "<line x1=\"10\" y1=\"{y:.1}\" x2=\"34\" y2=\"{y:.1}\" stroke=\"{ARM}\" stroke-width=\"3\"/>\
-         <text x=\"40\" y=\"{ty:.1}\" font-size=\"12\">simulated arm</text>",
+        "<line x1=\"10\" y1=\"{y:.1}\" x2=\"36\" y2=\"{y:.1}\" stroke=\"{ARM}\" stroke-width=\"3\"/>\
+         <text x=\"44\" y=\"{ty:.1}\">simulated arm</text>",
         y = legend_y,
-        ty = legend_y + 4.0
+        ty = legend_y + text / 3.0
     );
     if q_ref.is_some() {
         let _ = write!(
             s,
-            "<line x1=\"150\" y1=\"{y:.1}\" x2=\"174\" y2=\"{y:.1}\" stroke=\"{REFERENCE}\" \
+            "<line x1=\"200\" y1=\"{y:.1}\" x2=\"226\" y2=\"{y:.1}\" stroke=\"{REFERENCE}\" \
              stroke-width=\"2\" stroke-dasharray=\"5 4\"/>\
-             <text x=\"180\" y=\"{ty:.1}\" font-size=\"12\">DMP reference</text>",
+             <text x=\"234\" y=\"{ty:.1}\">DMP reference</text>",
             y = legend_y,
-            ty = legend_y + 4.0
+            ty = legend_y + text / 3.0
         );
     }
     s.push_str("</svg>");
     s
 }
+
+/// Room around the arm in a strip's panel, px.
+const PANEL_MARGIN: f64 = 10.0;
 
 /// `values` of a rotation animation: angles in degrees, `;`-separated.
 fn degrees(q: &[f64], frames: &[usize]) -> String {
@@ -239,13 +252,77 @@ fn animated_arm(
     );
 }
 
+/// An animation of the arm and its stand-in for print.
+pub struct Animation {
+    /// The animated SVG, with its pause button.
+    pub svg: String,
+    /// A strip of [`PRINT_FRAMES`] frames of the same motion.
+    pub frames: String,
+}
+
+/// [`animation_svg`] and, for print, a [`strip_svg`] of the same motion
+/// with [`PRINT_FRAMES`] frames.
+pub fn animation(
+    arm: &DoubleLink,
+    t: &[f64],
+    q: &[Vec<f64>],
+    q_ref: Option<&[Vec<f64>]>,
+    fps: f64,
+) -> Animation {
+    Animation {
+        svg: animation_svg(arm, t, q, q_ref, fps),
+        frames: strip_svg(arm, t, q, q_ref, PRINT_FRAMES),
+    }
+}
+
+/// The pause button (top right, hidden until the script shows it: without
+/// scripts, as an `<img>`, the animation just plays) and its script. With
+/// `prefers-reduced-motion: reduce` the animation is paused at its start.
+fn pause_control(width: f64) -> String {
+    let (w, h) = (96.0, 28.0);
+    let (x, y) = (width - w - 12.0, 10.0);
+    format!(
+        "<g id=\"{PAUSE_BUTTON}\" role=\"button\" tabindex=\"0\" aria-pressed=\"false\" \
+         aria-label=\"pause the animation\" visibility=\"hidden\" cursor=\"pointer\">\
+         <rect x=\"{x}\" y=\"{y}\" width=\"{w}\" height=\"{h}\" rx=\"6\" fill=\"#f2f2f2\" \
+         stroke=\"#888888\"/>\
+         <text id=\"{PAUSE_BUTTON}-label\" x=\"{tx}\" y=\"{ty}\" \
+         text-anchor=\"middle\">pause</text></g>\
+         <script><![CDATA[
+(() => {{
+  const svg = document.documentElement;
+  const button = document.getElementById(\"{PAUSE_BUTTON}\");
+  const label = document.getElementById(\"{PAUSE_BUTTON}-label\");
+  const set = paused => {{
+    if (paused) svg.pauseAnimations(); else svg.unpauseAnimations();
+    label.textContent = paused ? \"play\" : \"pause\";
+    button.setAttribute(\"aria-pressed\", String(paused));
+    button.setAttribute(\"aria-label\", (paused ? \"play\" : \"pause\") + \" the animation\");
+  }};
+  const toggle = () => set(!svg.animationsPaused());
+  button.addEventListener(\"click\", toggle);
+  button.addEventListener(\"keydown\", e => {{
+    if (e.key === \"Enter\" || e.key === \" \") {{ e.preventDefault(); toggle(); }}
+  }});
+  if (window.matchMedia(\"(prefers-reduced-motion: reduce)\").matches) {{
+    svg.setCurrentTime(0);
+    set(true);
+  }}
+  button.setAttribute(\"visibility\", \"visible\");
+}})();
+]]></script>",
+        tx = x + w / 2.0,
+        ty = y + 19.0,
+    )
+}
+
 /// An animated SVG of the arm following `q` (and the reference `q_ref`
 /// drawn dashed behind it, with the path of its tip), looping forever in
-/// real time. Frames are subsampled to about `fps` per second; a bar along
-/// the bottom shows the elapsed time. `t` must be uniformly spaced.
+/// real time, with a pause button (see [`pause_control`]). Frames are
+/// subsampled to about `fps` per second; a bar along the bottom shows the
+/// elapsed time. `t` must be uniformly spaced.
 pub fn animation_svg(
     arm: &DoubleLink,
-    title: &str,
     t: &[f64],
     q: &[Vec<f64>],
     q_ref: Option<&[Vec<f64>]>,
@@ -254,17 +331,22 @@ pub fn animation_svg(
     let n = t.len().min(q.first().map_or(0, Vec::len));
     let n_q2 = q.get(1).map_or(0, Vec::len);
     let n = n.min(n_q2);
-    // Wide like the plots (the book shows figures at column width): the
-    // arm on the left, the legend on the right, a time bar underneath.
-    let (width, height, scale) = (860.0, 440.0, 90.0);
-    let (cx, cy) = (260.0, 225.0);
+    // As wide as the plots, with their text size: the arm above, the legend,
+    // the elapsed time and a time bar underneath.
+    let width = f64::from(plot::WIDTH);
+    let text = plot::TEXT_PX;
+    let reach = arm.length[0] + arm.length[1];
+    let arm_h = 300.0;
+    let scale = (arm_h - 2.0 * PANEL_MARGIN) / (2.0 * reach);
+    let (cx, cy) = (width / 2.0, arm_h / 2.0 + 4.0);
+    let row = text + 10.0;
+    let (legend_y, time_y) = (arm_h + row / 2.0, arm_h + 2.5 * row);
+    let (bar_y, bar_w) = (time_y + row / 2.0, width - 40.0);
+    let height = bar_y + 16.0;
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" \
-         viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\">\
-         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\
-         <text x=\"{c}\" y=\"22\" font-size=\"16\" text-anchor=\"middle\">{}</text>",
-        escape(title),
-        c = width / 2.0
+         viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\" font-size=\"{text}\">\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>"
     );
     let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
     let every = ((1.0 / fps) / dt).round().max(1.0) as usize;
@@ -277,7 +359,7 @@ pub fn animation_svg(
     let dur = dt * every as f64 * (frames.len() - 1) as f64;
     let _ = write!(
         s,
-        "<g transform=\"translate({cx},{cy}) scale({scale})\">\
+        "<g transform=\"translate({cx},{cy}) scale({scale:.3})\">\
          <line x1=\"-0.4\" y1=\"0\" x2=\"0.4\" y2=\"0\" stroke=\"#444444\" stroke-width=\"0.04\"/>"
     );
     let reference = q_ref.filter(|r| r.len() >= 2 && r[0].len() >= n && r[1].len() >= n);
@@ -298,36 +380,44 @@ pub fn animation_svg(
         animated_arm(&mut s, arm, r, &frames, dur, REFERENCE_PEN);
     }
     animated_arm(&mut s, arm, q, &frames, dur, ARM_PEN);
-    let (lx, bar_y, bar_w) = (540.0, height - 24.0, width - 40.0);
-    let _ = write!(
-        s,
-        "<circle r=\"0.07\" fill=\"#444444\"/></g>\
-         <line x1=\"{lx}\" y1=\"120\" x2=\"{l2}\" y2=\"120\" stroke=\"{ARM}\" stroke-width=\"6\" \
-         stroke-linecap=\"round\"/>\
-         <text x=\"{tx}\" y=\"125\" font-size=\"15\">simulated arm</text>\
-         <rect x=\"20\" y=\"{bar_y}\" width=\"{bar_w}\" height=\"6\" fill=\"#eeeeee\"/>\
-         <rect x=\"20\" y=\"{bar_y}\" width=\"0\" height=\"6\" fill=\"{ARM}\">\
-         <animate attributeName=\"width\" from=\"0\" to=\"{bar_w}\" dur=\"{dur:.3}s\" \
-         repeatCount=\"indefinite\"/></rect>\
-         <text x=\"{lx}\" y=\"{ty}\" font-size=\"13\" fill=\"#555555\">time: {:.2} s in real time, looping</text>",
-        t[n - 1] - t[0],
-        l2 = lx + 30.0,
-        tx = lx + 40.0,
-        ty = bar_y - 10.0
-    );
+    s.push_str("<circle r=\"0.07\" fill=\"#444444\"/></g>");
+    // The legend: a line sample and its text per entry, in one row.
+    let mut entries = vec![(
+        format!("stroke=\"{ARM}\" stroke-width=\"5\" stroke-linecap=\"round\""),
+        "simulated arm",
+    )];
     if reference.is_some() {
+        entries.push((
+            format!("stroke=\"{REFERENCE}\" stroke-width=\"3\" stroke-dasharray=\"7 5\""),
+            "DMP reference",
+        ));
+        entries.push((
+            format!("stroke=\"{TRACE}\" stroke-width=\"2\" opacity=\"0.6\""),
+            "reference tip",
+        ));
+    }
+    let mut x = 20.0;
+    for (stroke, label) in entries {
         let _ = write!(
             s,
-            "<line x1=\"{lx}\" y1=\"155\" x2=\"{l2}\" y2=\"155\" stroke=\"{REFERENCE}\" \
-             stroke-width=\"4\" stroke-dasharray=\"8 6\"/>\
-             <text x=\"{tx}\" y=\"160\" font-size=\"15\">DMP reference</text>\
-             <line x1=\"{lx}\" y1=\"190\" x2=\"{l2}\" y2=\"190\" stroke=\"{TRACE}\" \
-             stroke-width=\"2\" opacity=\"0.6\"/>\
-             <text x=\"{tx}\" y=\"195\" font-size=\"15\">path of the reference tip</text>",
-            l2 = lx + 30.0,
-            tx = lx + 40.0
+            "<line x1=\"{x}\" y1=\"{legend_y}\" x2=\"{}\" y2=\"{legend_y}\" {stroke}/>\
+             <text x=\"{}\" y=\"{:.1}\">{label}</text>",
+            x + 26.0,
+            x + 34.0,
+            legend_y + text / 3.0
         );
+        x += 34.0 + 0.56 * text * label.len() as f64 + 24.0;
     }
+    let _ = write!(
+        s,
+        "<text x=\"20\" y=\"{time_y:.1}\" fill=\"#555555\">time: {:.2} s {TIME_NOTE}</text>\
+         <rect x=\"20\" y=\"{bar_y:.1}\" width=\"{bar_w}\" height=\"6\" fill=\"#eeeeee\"/>\
+         <rect x=\"20\" y=\"{bar_y:.1}\" width=\"0\" height=\"6\" fill=\"{ARM}\">\
+         <animate attributeName=\"width\" from=\"0\" to=\"{bar_w}\" dur=\"{dur:.3}s\" \
+         repeatCount=\"indefinite\"/></rect>",
+        t[n - 1] - t[0],
+    );
+    s.push_str(&pause_control(width));
     s.push_str("</svg>");
     s
 }
@@ -340,9 +430,9 @@ mod tests {
     fn strip_has_one_arm_per_frame() {
         let t: Vec<f64> = (0..100).map(|k| k as f64 * 0.01).collect();
         let q = vec![t.iter().map(|x| -3.0 + x).collect(), vec![0.5; 100]];
-        let svg = strip_svg(&DoubleLink::COURSE, "a <b>", &t, &q, Some(&q), 10);
+        let svg = strip_svg(&DoubleLink::COURSE, &t, &q, Some(&q), 10);
         assert_eq!(svg.matches("<polyline").count(), 20);
-        assert!(svg.contains("a &lt;b&gt;"));
+        assert!(svg.contains(&format!("width=\"{}\"", plot::WIDTH)));
         assert!(svg.contains("t = 0.99 s"));
     }
 
@@ -350,7 +440,7 @@ mod tests {
     fn animation_is_subsampled_and_loops() {
         let t: Vec<f64> = (0..1500).map(|k| 0.002 * (k + 1) as f64).collect();
         let q = vec![vec![-3.0; 1500], vec![0.0; 1500]];
-        let svg = animation_svg(&DoubleLink::COURSE, "x", &t, &q, Some(&q), 50.0);
+        let svg = animation_svg(&DoubleLink::COURSE, &t, &q, Some(&q), 50.0);
         // Four rotations (two arms, two links) and the progress bar.
         assert_eq!(svg.matches("repeatCount=\"indefinite\"").count(), 5);
         let values = svg.split("values=\"").nth(1).unwrap();
@@ -359,5 +449,20 @@ mod tests {
         assert_eq!(n_frames, 151);
         assert!(svg.len() < 20_000, "{}", svg.len());
         assert!(svg.contains("dur=\"3.000s\""));
+        assert!(svg.contains(&format!("id=\"{PAUSE_BUTTON}\"")));
+        assert!(svg.contains("prefers-reduced-motion: reduce"));
+    }
+
+    #[test]
+    fn an_animation_prints_as_a_strip_of_still_frames() {
+        let t: Vec<f64> = (0..1500).map(|k| 0.002 * (k + 1) as f64).collect();
+        let q = vec![vec![-3.0; 1500], vec![0.0; 1500]];
+        let a = animation(&DoubleLink::COURSE, &t, &q, Some(&q), 50.0);
+        assert!(!a.frames.contains("<animate"));
+        assert!(!a.frames.contains("<script"));
+        assert!(a.svg.contains(TIME_NOTE) && !a.frames.contains(TIME_NOTE));
+        // Both arms in every frame, and the first and last instants labelled.
+        assert_eq!(a.frames.matches("<polyline").count(), 2 * PRINT_FRAMES);
+        assert!(a.frames.contains("t = 0.00 s") && a.frames.contains("t = 3.00 s"));
     }
 }

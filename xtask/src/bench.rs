@@ -821,6 +821,8 @@ fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
             pdf: false,
             chromium_timeout: crate::pdf::DEFAULT_TIMEOUT_SECONDS,
             no_wait: true,
+            watch: false,
+            port: 0,
         };
         let workspace = std::env::current_dir().context("the workspace directory")?;
         bench.measure(&mut sweep, "report", n, || crate::report(&workspace, &args))?;

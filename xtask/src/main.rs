@@ -4,12 +4,14 @@
 //! into `book/src/generated/`, and renders the book into `book/build/`.
 //! `cargo xtask bench` times the computations at growing sizes and writes
 //! `bench/bench.json`, which the report's appendix reads.
-//! `cargo xtask mdbook-preprocessor` is the same preprocessor for the mdBook
-//! CLI (`mdbook serve book`). See `--help` of each command.
+//! `cargo xtask report --watch` serves the book and rebuilds it on every
+//! change. `cargo xtask mdbook-preprocessor` is the same preprocessor for the
+//! mdBook CLI (`mdbook build book`). See `--help` of each command.
 
 mod bench;
 mod book;
 mod check;
+mod cite;
 mod config;
 mod escape;
 mod lock;
@@ -21,6 +23,7 @@ mod placeholders;
 mod preprocess;
 mod stages;
 mod student;
+mod watch;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
@@ -30,6 +33,7 @@ use std::time::Instant;
 #[derive(Parser)]
 #[command(
     name = "cargo xtask",
+    bin_name = "cargo xtask",
     about = "Builds the Robot Learning homework 2 report",
     version
 )]
@@ -46,6 +50,7 @@ enum Command {
     /// error nothing is written: the previous book stays as it was. One run
     /// at a time per book: a second run waits for the first (see --no-wait).
     /// Relative paths are taken from the directory the command runs in.
+    /// With --watch it then serves the book and rebuilds it whenever an input changes.
     Report(ReportArgs),
     /// The book's preprocessor, as the mdBook CLI runs it (declared in book/book.toml).
     ///
@@ -81,9 +86,9 @@ enum Supports {
 /// Options of `cargo xtask report`.
 #[derive(clap::Args)]
 pub struct ReportArgs {
-    /// The Spinbot data file for Problem 2.1 (12 rows × samples; the course's
-    /// own file is ../shared/reference/spinbotdata.txt) [default: `[data]
-    /// spinbot` of report.toml, else data/spinbotdata.txt in the workspace].
+    /// The Spinbot data file for Problem 2.1 (12 rows × samples), for
+    /// instance the course's own file [default: `[data] spinbot` of
+    /// report.toml, else the project's simulated data/spinbotdata.txt].
     #[arg(long, value_name = "PATH")]
     pub spinbot_data: Option<PathBuf>,
     /// The book's directory, which must exist [default: book/ in the workspace].
@@ -111,6 +116,14 @@ pub struct ReportArgs {
     /// waiting for it.
     #[arg(long)]
     pub no_wait: bool,
+    /// After building, serve the book at http://127.0.0.1:PORT/ and rebuild it
+    /// whenever the library, the data, report.toml or the book's sources
+    /// change; open pages reload, and show the error of a failed rebuild.
+    #[arg(long)]
+    pub watch: bool,
+    /// The port of --watch.
+    #[arg(long, default_value_t = 3000, requires = "watch")]
+    pub port: u16,
 }
 
 fn main() {
@@ -122,6 +135,9 @@ fn main() {
         std::process::exit(1);
     }
     let outcome = match cli.command {
+        Command::Report(args) if args.watch => {
+            workspace_root().and_then(|root| watch::run(&root, &args))
+        }
         Command::Report(args) => workspace_root().and_then(|root| report(&root, &args)),
         Command::MdbookPreprocessor { supports } => mdbook_preprocessor(supports),
         Command::Bench(mut args) => workspace_root().and_then(|root| {
@@ -245,16 +261,18 @@ fn report(root: &Path, args: &ReportArgs) -> Result<()> {
             config::REPORT_TOML
         );
     }
-    println!(
-        "{:>24}  {:>8.1} ms",
-        "total",
-        start.elapsed().as_secs_f64() * 1e3
-    );
+    print_timing("total", start.elapsed());
     println!("{:>24}  {run}", "run");
-    println!(
-        "open {}",
-        std::fs::canonicalize(&index).unwrap_or(index).display()
-    );
+    let open = |path: PathBuf| {
+        println!(
+            "open {}",
+            std::fs::canonicalize(&path).unwrap_or(path).display()
+        )
+    };
+    open(index);
+    if pdf.is_some() {
+        open(dirs.build().join(pdf::SUBMISSION_PDF));
+    }
     Ok(())
 }
 

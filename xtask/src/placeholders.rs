@@ -210,7 +210,8 @@ pub struct Directive {
 }
 
 /// Finds our directives: `{{res ...}}`, `{{figure ...}}`, `{{fig ...}}`, `{{eq ...}}`,
-/// `{{table ID caption}}`, `{{tab ID}}`, `{{questions}}`, `{{needs ...}}` (not mdBook's `{{#...}}`).
+/// `{{table ID caption}}`, `{{tab ID}}`, `{{questions}}`, `{{needs ...}}`, `{{cite ...}}`,
+/// `{{bibliography}}` (not mdBook's `{{#...}}`).
 pub fn directives(text: &str) -> Vec<Directive> {
     let mut found = Vec::new();
     let mut from = 0;
@@ -222,7 +223,16 @@ pub fn directives(text: &str) -> Vec<Directive> {
         let kind = words.next().unwrap_or("");
         if matches!(
             kind,
-            "res" | "figure" | "fig" | "eq" | "questions" | "table" | "tab" | "needs"
+            "res"
+                | "figure"
+                | "fig"
+                | "eq"
+                | "questions"
+                | "table"
+                | "tab"
+                | "needs"
+                | "cite"
+                | "bibliography"
         ) {
             found.push(Directive {
                 range: start..start + 2 + end + 2,

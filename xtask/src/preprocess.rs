@@ -6,11 +6,13 @@
 //! the reason (see [`apply_guards`]). Then it does three things to every chapter: fills `{{res ...}}`
 //! placeholders from `results.json`, turns `{{figure ID}}` into a numbered
 //! figure and `{{fig ID}}` into a "Figure N" link, numbers display equations
-//! that carry `\label{NAME}` (referenced as `{{eq NAME}}`), and renders `$...$` and
-//! `$$...$$` to MathML. `cargo xtask report` registers it in-process; the
+//! that carry `\label{NAME}` (referenced as `{{eq NAME}}`), turns `{{cite KEY}}`
+//! into a numbered link to the References chapter, which `{{bibliography}}`
+//! fills (see `cite`), and renders `$...$` and `$$...$$` to MathML. `cargo xtask report` registers it in-process; the
 //! mdBook CLI (`mdbook serve book`) runs the same code as
 //! `cargo xtask mdbook-preprocessor`, declared in `book/book.toml`.
 
+use crate::cite::{self, Bibliography};
 use crate::math;
 use crate::placeholders::{self, Context, Directive, Format};
 use anyhow::{Context as _, Result, anyhow, bail};
@@ -55,6 +57,9 @@ struct FigureEntry {
     title: String,
     svg: String,
     csv: String,
+    /// For an animation: the strip of still frames print shows instead.
+    #[serde(default)]
+    frames: Option<String>,
 }
 
 impl Preprocessor for ReportPreprocessor {
@@ -104,7 +109,8 @@ impl Preprocessor for ReportPreprocessor {
         if let Some(e) = error {
             return Err(e);
         }
-        let labels = Labels::collect(&mut book);
+        let mut labels = Labels::collect(&mut book);
+        labels.bibliography = bibliography(&src, &labels)?;
         let chapters: BTreeSet<String> = book
             .iter()
             .filter_map(|item| match item {
@@ -303,6 +309,30 @@ struct Labels {
     tables: BTreeMap<String, (usize, String)>,
     /// The homework's questions in reading order: headings with an id `q-…`.
     questions: Vec<Question>,
+    /// Cited keys, each once, in the order the book first cites them.
+    cited: Vec<String>,
+    /// The chapter holding `{{bibliography}}`, the citations' link target.
+    references_chapter: Option<String>,
+    /// The cited entries, numbered and formatted.
+    bibliography: Bibliography,
+}
+
+/// Reads the book's BibTeX file and formats the cited entries. Without
+/// citations and without a References chapter the file is not needed.
+fn bibliography(src: &Path, labels: &Labels) -> Result<Bibliography> {
+    if labels.cited.is_empty() && labels.references_chapter.is_none() {
+        return Ok(Bibliography::default());
+    }
+    if labels.references_chapter.is_none() {
+        bail!(
+            "the book cites `{}` but no chapter has `{{{{bibliography}}}}` to list the references",
+            labels.cited.join("`, `")
+        );
+    }
+    let path = src.join(cite::BIB_FILE);
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read the bibliography {}", path.display()))?;
+    Bibliography::build(&text, &path.display().to_string(), &labels.cited)
 }
 
 /// A heading that answers one homework question, e.g. `## a) … {#q-2-1-a}`.
@@ -397,6 +427,21 @@ impl Labels {
                 }
             }
             labels.questions.extend(qs.into_iter().map(|(_, q)| q));
+            for d in placeholders::directives(&ch.content) {
+                match d.kind.as_str() {
+                    "cite" => {
+                        for key in cite::keys(&d.args) {
+                            if !labels.cited.contains(&key) {
+                                labels.cited.push(key);
+                            }
+                        }
+                    }
+                    "bibliography" if labels.references_chapter.is_none() => {
+                        labels.references_chapter = Some(path.clone());
+                    }
+                    _ => {}
+                }
+            }
             let prefix = ch
                 .number
                 .as_ref()
@@ -496,6 +541,22 @@ fn directive(
                 .ok_or_else(|| anyhow!("figure `{id}` is referenced but never shown"))?;
             Ok(if d.kind == "fig" {
                 format!("[Figure {n}]({}#fig-{id})", link_to(chapter, here))
+            } else if let Some(frames) = &fig.frames {
+                // An `<object>`, so the SVG's own pause button and script
+                // work (an `<img>` runs no script); the strip of frames is
+                // its fallback and what print shows (see theme/animation.css).
+                format!(
+                    "<figure id=\"fig-{id}\" class=\"report-figure animation\">\n\
+                     <object class=\"animation-live\" data=\"{GENERATED}/{svg}\" type=\"image/svg+xml\" \
+                     aria-label=\"{title}\"><img src=\"{GENERATED}/{frames}\" alt=\"{title}\"></object>\n\
+                     <img class=\"animation-frames\" src=\"{GENERATED}/{frames}\" alt=\"{title}\">\n\
+                     <figcaption><strong>Figure {n}.</strong> {title} \
+                     <a class=\"figure-data\" href=\"{GENERATED}/{csv}\">(data, CSV)</a></figcaption>\n\
+                     </figure>\n",
+                    svg = fig.svg,
+                    csv = fig.csv,
+                    title = fig.title,
+                )
             } else {
                 format!(
                     "<figure id=\"fig-{id}\" class=\"report-figure\">\n\
@@ -581,6 +642,42 @@ fn directive(
             Ok(table)
         }
         "needs" => Ok(String::new()),
+        "cite" => {
+            let keys = cite::keys(&d.args);
+            if keys.is_empty() {
+                bail!("expected {{{{cite KEY}}}} or {{{{cite KEY1,KEY2}}}}");
+            }
+            if in_math {
+                bail!("a citation cannot stand inside a formula");
+            }
+            let chapter = labels
+                .references_chapter
+                .as_deref()
+                .ok_or_else(|| anyhow!("no chapter has `{{{{bibliography}}}}`"))?;
+            let links: Result<Vec<String>> = keys
+                .iter()
+                .map(|key| {
+                    let label = labels.bibliography.label(key)?;
+                    // `[1]` as the text of a Markdown link.
+                    let text = label.replace('[', "\\[").replace(']', "\\]");
+                    Ok(format!(
+                        "[{text}]({}#{})",
+                        link_to(chapter, here),
+                        cite::anchor(key)
+                    ))
+                })
+                .collect();
+            Ok(links?.join(", "))
+        }
+        "bibliography" => {
+            if !d.args.is_empty() {
+                bail!("`{{{{bibliography}}}}` takes no arguments");
+            }
+            if labels.references_chapter.as_deref() != Some(here) {
+                bail!("only one chapter may hold `{{{{bibliography}}}}`");
+            }
+            Ok(labels.bibliography.html())
+        }
         other => bail!("unknown directive `{other}`"),
     }
 }
@@ -599,6 +696,7 @@ mod tests {
                 title: "A figure".into(),
                 svg: "f1.svg".into(),
                 csv: "f1.csv".into(),
+                frames: None,
             },
         )]);
         let labels = Labels {
@@ -621,6 +719,14 @@ mod tests {
                     q
                 })
                 .collect(),
+            cited: vec!["book2006".to_string()],
+            references_chapter: Some("references.md".to_string()),
+            bibliography: Bibliography::build(
+                "@book{book2006, author = {Doe, Jane}, title = {A Book}, publisher = {P}, year = {2006}}",
+                "test.bib",
+                &["book2006".to_string()],
+            )
+            .unwrap(),
         };
         let results = json!({"a": {"x": 0.000123, "s": "fine"}});
         process_chapter(&ch, Path::new("/nonexistent"), &results, &figures, &labels)
@@ -767,6 +873,22 @@ mod tests {
             err.contains("`a.forward` could not be computed for this build: q3 is 0"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn citations_link_to_their_entry_and_unknown_keys_name_chapter_and_line() {
+        let out = run("As shown {{cite book2006}}.").unwrap();
+        assert_eq!(out, r"As shown [\[1\]](references.md#ref-book2006).");
+        let out = run("{{cite book2006, book2006}}").unwrap();
+        assert_eq!(
+            out,
+            r"[\[1\]](references.md#ref-book2006), [\[1\]](references.md#ref-book2006)"
+        );
+        let err = run("one\ntwo {{cite nope}}\n").unwrap_err().to_string();
+        assert!(err.contains("chapter `Test chapter` (test.md:2)"), "{err}");
+        assert!(err.contains("has no entry `nope`"), "{err}");
+        let err = run("{{bibliography}}").unwrap_err().to_string();
+        assert!(err.contains("only one chapter"), "{err}");
     }
 
     #[test]

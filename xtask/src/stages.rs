@@ -661,13 +661,13 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
     let frames = 10;
     let every = (t[t.len() - 1] - t[0]) / (frames - 1) as f64;
     let title = format!("The simulated arm (plain variant, {plain_label}) every {every:.2} s");
-    let strip = anim::strip_svg(&arm, &title, t, &plain.q, Some(&plain.q_ref), frames);
+    let strip = anim::strip_svg(&arm, t, &plain.q, Some(&plain.q_ref), frames);
     out.svg_figure(&angles("pendulum-strip", &title, plain), strip)?;
     for (v, s) in report.variants.iter().zip(&report.series) {
         let id = format!("pendulum-anim-{}", v.name);
         let title = format!("Animation: {} on the simulated arm", v.label);
-        let svg = anim::animation_svg(&arm, &title, t, &s.q, Some(&s.q_ref), 50.0);
-        out.svg_figure(&angles(&id, &title, s), svg)?;
+        let a = anim::animation(&arm, t, &s.q, Some(&s.q_ref), 50.0);
+        out.animation(&angles(&id, &title, s), a.svg, a.frames)?;
     }
     out.result("pendulum", &report)
 }

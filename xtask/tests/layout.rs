@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::browser::check_in_frame;
+use common::browser::{dom_after_script, findings, iframe_page};
 use common::{assert_success, report, sandbox};
 
 /// A phone's screen width, CSS px.
@@ -15,13 +15,15 @@ const PHONE: u32 = 390;
 const A4_COLUMN: u32 = ((210.0 - 2.0 * 16.0) * 96.0 / 25.4) as u32;
 /// Size of a figure's text in its SVG (`rlbook::plot::TEXT_PX`), px.
 const FIGURE_TEXT_PX: f64 = rlbook::plot::TEXT_PX;
+/// Width of every figure's SVG (`rlbook::plot::WIDTH`), px.
+const SVG_WIDTH: u32 = rlbook::plot::WIDTH;
 /// Smallest figure text a phone may show, px.
 const MIN_TEXT_PX: f64 = 9.0;
 
 /// Shared JavaScript: `describe(el)` names an element for a message, and
 /// `clipper(el)` is its nearest ancestor that clips or scrolls horizontally.
 const HELPERS: &str = r#"
-  const win = frame.defaultView;
+  const frame = doc;
   const describe = (el) => {
     const name = el.tagName.toLowerCase() + (el.id ? '#' + el.id : '') +
       (el.className && typeof el.className === 'string' ? '.' + el.className.split(' ')[0] : '');
@@ -35,16 +37,19 @@ const HELPERS: &str = r#"
   };
 "#;
 
-fn problems(findings: &serde_json::Value, what: &str) -> Vec<String> {
-    if let Some(e) = findings.get("error") {
-        panic!("the {what} check failed to run: {e}");
+/// Loads `page` in an iframe `width` px wide, runs `script` on it and
+/// returns what it reported; a script error fails the test.
+fn check(page: &std::path::Path, width: u32, script: &str, work: &std::path::Path) -> Vec<String> {
+    let name = format!(
+        "check-{}-{width}.html",
+        page.file_stem().unwrap().to_string_lossy()
+    );
+    let test_page = iframe_page(work, &name, page, (width, 900), script);
+    let found = findings(&dom_after_script(&test_page));
+    if let Some(e) = found.iter().find(|l| l.starts_with("error: ")) {
+        panic!("the check of {} failed to run: {e}", page.display());
     }
-    findings["problems"]
-        .as_array()
-        .unwrap_or_else(|| panic!("no problems list: {findings}"))
-        .iter()
-        .map(|p| p.as_str().unwrap().to_string())
-        .collect()
+    found
 }
 
 #[test]
@@ -54,34 +59,36 @@ fn pages_fit_a_phone() {
     let build = sb.join("book/build");
     let script = format!(
         r#"{HELPERS}
-  const problems = [];
   const width = {PHONE};
   const main = frame.querySelector('main');
   if (frame.documentElement.scrollWidth > width + 1)
-    problems.push('the page scrolls sideways: ' + frame.documentElement.scrollWidth + ' px');
+    report('the page scrolls sideways: ' + frame.documentElement.scrollWidth + ' px');
   for (const el of main.querySelectorAll('*')) {{
     const r = el.getBoundingClientRect();
     if (r.width === 0 || r.right <= width + 1) continue;
     const c = clipper(el);
     if (c && main.contains(c)) continue;
-    problems.push('wider than the screen: ' + describe(el) + ' reaches ' + Math.round(r.right) + ' px');
+    report('wider than the screen: ' + describe(el) + ' reaches ' + Math.round(r.right) + ' px');
   }}
-  for (const img of main.querySelectorAll('figure img')) {{
-    const px = img.getBoundingClientRect().width / img.naturalWidth * {FIGURE_TEXT_PX};
-    if (!(px >= {MIN_TEXT_PX})) problems.push('figure text of ' + px.toFixed(1) + ' px: ' + img.getAttribute('src'));
+  for (const img of main.querySelectorAll('figure img, figure object')) {{
+    const shown = img.getBoundingClientRect().width;
+    // Hidden stand-ins (the print strip of an animation) are not on screen.
+    if (shown === 0) continue;
+    const natural = img.naturalWidth || Number(img.getAttribute('width')) || {SVG_WIDTH};
+    const px = shown / natural * {FIGURE_TEXT_PX};
+    if (!(px >= {MIN_TEXT_PX})) report('figure text of ' + px.toFixed(1) + ' px: ' + (img.getAttribute('src') || img.getAttribute('data')));
   }}
   for (const eq of main.querySelectorAll('span.equation')) {{
     const m = eq.querySelector('math').getBoundingClientRect();
     const n = eq.querySelector('.equation-number').getBoundingClientRect();
     const overlap = n.left < m.right - 1 && n.right > m.left + 1 && n.top < m.bottom - 1 && n.bottom > m.top + 1;
-    if (overlap) problems.push('equation number over its formula: ' + describe(eq));
+    if (overlap) report('equation number over its formula: ' + describe(eq));
   }}
   const ids = [...main.querySelectorAll('.title-page th, .title-page td')];
   for (const cell of ids) {{
-    if (cell.getBoundingClientRect().right > width + 1) problems.push('title page cell off screen: ' + describe(cell));
+    if (cell.getBoundingClientRect().right > width + 1) report('title page cell off screen: ' + describe(cell));
   }}
-  done({{problems}});
-"#
+  "#
     );
     let mut all = Vec::new();
     let pages = [
@@ -95,12 +102,8 @@ fn pages_fit_a_phone() {
         "bench.html",
     ];
     for page in pages {
-        let findings = check_in_frame(&build.join(page), PHONE, &script, &sb.join("checks"));
-        all.extend(
-            problems(&findings, "phone")
-                .into_iter()
-                .map(|p| format!("{page}: {p}")),
-        );
+        let found = check(&build.join(page), PHONE, &script, &sb.join("checks"));
+        all.extend(found.into_iter().map(|p| format!("{page}: {p}")));
     }
     assert!(all.is_empty(), "at {PHONE} px:\n{}", all.join("\n"));
 }
@@ -125,8 +128,8 @@ fn print_fits_the_a4_column() {
   const style = frame.createElement('style');
   style.textContent = css;
   frame.head.appendChild(style);
-  setTimeout(() => {{
-    const problems = [];
+  await sleep(300);
+  {{
     const main = frame.querySelector('main');
     const right = main.getBoundingClientRect().right + 1;
     const selector = 'math[display="block"], span.equation, table, .table-wrapper, figure, figure img, pre, .answer';
@@ -134,26 +137,30 @@ fn print_fits_the_a4_column() {
       const r = el.getBoundingClientRect();
       if (r.width === 0) continue;
       if (clips(el) && el.scrollWidth > el.clientWidth + 1)
-        problems.push('cut or scrolls (' + el.scrollWidth + ' > ' + el.clientWidth + ' px): ' + describe(el));
+        report('cut or scrolls (' + el.scrollWidth + ' > ' + el.clientWidth + ' px): ' + describe(el));
       else if (r.right > right)
-        problems.push('past the column by ' + Math.round(r.right - right) + ' px: ' + describe(el));
+        report('past the column by ' + Math.round(r.right - right) + ' px: ' + describe(el));
     }}
-    done({{problems, width: main.getBoundingClientRect().width}});
-  }}, 300);
+    report('width: ' + main.getBoundingClientRect().width);
+  }}
 "#
     );
-    let findings = check_in_frame(
+    let mut found = check(
         &sb.join("book/build/print.html"),
         A4_COLUMN,
         &script,
         &sb.join("checks"),
     );
-    let width = findings["width"].as_f64().unwrap_or(0.0);
+    let width: f64 = found
+        .iter()
+        .find_map(|l| l.strip_prefix("width: "))
+        .and_then(|w| w.parse().ok())
+        .unwrap_or(0.0);
+    found.retain(|l| !l.starts_with("width: "));
     assert!(
         (width - f64::from(A4_COLUMN)).abs() < 40.0,
         "the print column is {width} px, not about {A4_COLUMN}"
     );
-    let found = problems(&findings, "print");
     assert!(
         found.is_empty(),
         "in print at {A4_COLUMN} px:\n{}",
