@@ -589,7 +589,7 @@ fn print_pdfs(dirs: &BookDirs, new_build: &Path, results: Value, job: &PdfJob) -
         "{:>24}  {:>8.1} ms  {} ({pages} pages), {} ({book_pages} pages)",
         "pdf",
         start.elapsed().as_secs_f64() * 1e3,
-        crate::pdf::SUBMISSION_PDF,
+        dirs.build().join(crate::pdf::SUBMISSION_PDF).display(),
         crate::pdf::BOOK_PDF
     );
     Ok(())
@@ -624,7 +624,9 @@ fn build(root: &Path, build_dir: &Path, results: Value, variant: Variant) -> Res
     Ok(book.config.book.title.clone().unwrap_or_default())
 }
 
-/// Keeps the chapters before the first part and those of [`SUBMISSION_PART`].
+/// Keeps the chapters before the first part, those of [`SUBMISSION_PART`],
+/// and the references (the chapter that lists the bibliography), which the
+/// answers cite.
 fn keep_submission_chapters(book: &mut mdbook_preprocessor::book::Book) -> Result<()> {
     use mdbook_preprocessor::book::BookItem;
     let mut part: Option<String> = None;
@@ -634,10 +636,13 @@ fn keep_submission_chapters(book: &mut mdbook_preprocessor::book::Book) -> Resul
             part = Some(title.clone());
             found |= title == SUBMISSION_PART;
         }
-        match &part {
-            None => true,
-            Some(title) => title == SUBMISSION_PART,
-        }
+        let references =
+            matches!(item, BookItem::Chapter(ch) if ch.content.contains(crate::cite::BIBLIOGRAPHY));
+        references
+            || match &part {
+                None => true,
+                Some(title) => title == SUBMISSION_PART,
+            }
     });
     anyhow::ensure!(
         found,

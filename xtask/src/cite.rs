@@ -18,6 +18,9 @@ use std::collections::BTreeMap;
 /// The BibTeX file, relative to the book's `src`.
 pub const BIB_FILE: &str = "references.bib";
 
+/// The directive of the chapter that lists the references.
+pub const BIBLIOGRAPHY: &str = "{{bibliography}}";
+
 /// The style the references are written in.
 const STYLE: ArchivedStyle = ArchivedStyle::InstituteOfElectricalAndElectronicsEngineers;
 

@@ -263,16 +263,10 @@ fn report(root: &Path, args: &ReportArgs) -> Result<()> {
     }
     print_timing("total", start.elapsed());
     println!("{:>24}  {run}", "run");
-    let open = |path: PathBuf| {
-        println!(
-            "open {}",
-            std::fs::canonicalize(&path).unwrap_or(path).display()
-        )
-    };
-    open(index);
-    if pdf.is_some() {
-        open(dirs.build().join(pdf::SUBMISSION_PDF));
-    }
+    println!(
+        "open {}",
+        std::fs::canonicalize(&index).unwrap_or(index).display()
+    );
     Ok(())
 }
 
