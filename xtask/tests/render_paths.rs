@@ -8,6 +8,9 @@ use common::{assert_success, report, sandbox, snapshot};
 use mdbook_driver::MDBook;
 use std::fs;
 
+/// The file the report's publish step writes its run id into (not a page).
+const RUN_ID_FILE: &str = ".run-id";
+
 /// The command `book.toml` declares for the preprocessor.
 const DECLARED: &str = "command = \"cargo xtask mdbook-preprocessor\"";
 
@@ -35,7 +38,9 @@ fn the_command_preprocessor_renders_the_same_pages_as_the_report() {
     book.build()
         .unwrap_or_else(|e| panic!("the command preprocessor failed: {e:#}"));
 
-    let in_process = snapshot(&sb.join("book/build"));
+    let mut in_process = snapshot(&sb.join("book/build"));
+    // The publish step marks its build with the run's id; that file is no page.
+    in_process.remove(std::path::Path::new(RUN_ID_FILE));
     let cli = snapshot(&cli_build);
     assert!(in_process.keys().any(|p| p.ends_with("promp.html")));
     let only = |a: &common::Snapshot, b: &common::Snapshot| -> Vec<String> {
