@@ -586,11 +586,13 @@ impl Figure {
     pub fn to_csv(&self) -> String {
         let mut out = self.csv_header().join(",");
         out.push('\n');
+        // Written straight into the buffer: one allocation, not one per number.
+        use std::fmt::Write as _;
+        out.reserve(self.t.len() * (self.columns.len() + 1) * 20);
         for (k, t) in self.t.iter().enumerate() {
-            out.push_str(&t.to_string());
+            let _ = write!(out, "{t}");
             for c in &self.columns {
-                out.push(',');
-                out.push_str(&c.values[k].to_string());
+                let _ = write!(out, ",{}", c.values[k]);
             }
             out.push('\n');
         }

@@ -91,17 +91,30 @@ impl DmpBasis {
     /// before exponentiating, which leaves the ratio unchanged but keeps the
     /// sum from underflowing to zero for phases far from every centre.
     pub fn psi(&self, z: f64) -> DVector<f64> {
-        let exponents = DVector::from_iterator(
-            self.len(),
-            self.centres
-                .iter()
-                .zip(&self.widths)
-                .map(|(c, h)| -h * (z - c).powi(2)),
-        );
-        let top = exponents.max();
-        let phi = exponents.map(|e| (e - top).exp());
-        let total = phi.sum();
-        phi * (z / total)
+        let mut psi = DVector::zeros(self.len());
+        self.psi_into(z, &mut psi);
+        psi
+    }
+
+    /// [`DmpBasis::psi`] into `psi` (of length `N`), allocating nothing: the
+    /// rollouts call it once per step.
+    pub fn psi_into(&self, z: f64, psi: &mut DVector<f64>) {
+        for ((e, c), h) in psi.iter_mut().zip(&self.centres).zip(&self.widths) {
+            *e = -h * (z - c).powi(2);
+        }
+        let top = psi.max();
+        // Below this exponent `exp` underflows to exactly 0: skipping it
+        // changes no bit and saves most of the exponentials far from a centre.
+        psi.apply(|e| {
+            let shifted = *e - top;
+            *e = if shifted < EXP_UNDERFLOW {
+                0.0
+            } else {
+                shifted.exp()
+            };
+        });
+        let total = psi.sum();
+        *psi *= z / total;
     }
 
     /// The feature matrix `Ψ` (`n_steps × N`): row `k` is `ψ(z_k)ᵀ`.
@@ -113,6 +126,10 @@ impl DmpBasis {
         psi
     }
 }
+
+/// `exp(x)` is exactly 0.0 for every `x` below this (the natural logarithm
+/// of half the smallest subnormal double, rounded down).
+const EXP_UNDERFLOW: f64 = -745.2;
 
 /// Accepts a finite, strictly positive parameter.
 pub(super) fn positive(name: &'static str, value: f64) -> Result<f64, DmpError> {
@@ -167,6 +184,12 @@ mod tests {
         let r: f64 = 1.0 - alpha_z * 0.002;
         assert!((z[1498] - r.powi(1498)).abs() < 1e-14);
         assert!((z[1498] - 0.04964).abs() < 5e-6);
+    }
+
+    #[test]
+    fn exp_underflows_to_zero_below_the_cutoff() {
+        assert_eq!(EXP_UNDERFLOW.exp(), 0.0);
+        assert!((EXP_UNDERFLOW + 1.0).exp() > 0.0);
     }
 
     #[test]

@@ -15,7 +15,7 @@ mod stability;
 
 use std::fmt;
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use crate::imitation::Demonstration;
@@ -347,6 +347,13 @@ impl Dmp {
         self.weights.tr_mul(&self.basis.psi(z)).as_slice().to_vec()
     }
 
+    /// [`Dmp::forcing`] into `forcing` (one entry per joint), with `psi` (of
+    /// length `N`) as scratch: nothing is allocated.
+    fn forcing_into(&self, z: f64, psi: &mut DVector<f64>, forcing: &mut DVector<f64>) {
+        self.basis.psi_into(z, psi);
+        self.weights.tr_mul_to(psi, forcing);
+    }
+
     /// The DMP controller of Eq. (1) (the course's `dmpCtl`), per joint:
     ///
     /// `q̈ = τ² (α (β (g − q) − q̇/τ) + f_w(z))`.
@@ -401,8 +408,10 @@ impl Dmp {
         let mut qd = vec![vec![0.0; n_steps]; dof];
         let mut qdd = vec![vec![0.0; n_steps]; dof];
         let (mut qk, mut qdk) = (y0.to_vec(), vec![0.0; dof]);
+        let (mut psi, mut forcing) = (DVector::zeros(self.basis.len()), DVector::zeros(dof));
         for (k, &zk) in z.iter().enumerate() {
-            let qddk = self.acceleration_with(&self.forcing(zk), &qk, &qdk);
+            self.forcing_into(zk, &mut psi, &mut forcing);
+            let qddk = self.acceleration_with(forcing.as_slice(), &qk, &qdk);
             for j in 0..dof {
                 (q[j][k], qd[j][k], qdd[j][k]) = (qk[j], qdk[j], qddk[j]);
                 qk[j] += dt * qdk[j];
