@@ -5,22 +5,21 @@
 //! Primitives on the double-link pendulum (Problem 2.2 a–e) and Probabilistic
 //! Movement Primitives (Problem 2.2 f–i). The crate does no I/O beyond parsing
 //! text it is handed; the `xtask` binary runs it and writes the book.
+//!
+//! The modules follow the homework: [`spinbot`] for Problem 2.1, [`dmp`],
+//! [`promp`] and [`pendulum`] for Problem 2.2 and beyond; [`course`] holds
+//! the bit-faithful reproductions of the course's Python that make the
+//! demonstrations, [`linalg`] the decompositions and least squares they all
+//! share, and [`report`] turns results into figures, numbers in prose and
+//! the short answers.
 
-pub mod answers;
+pub mod course;
 pub mod dmp;
-pub mod imitation;
 pub mod linalg;
-pub mod model_comparison;
-pub mod model_learning;
-pub mod numpy;
 pub mod pendulum;
-pub mod plot;
 pub mod promp;
-pub mod prose;
-pub mod spinbot_data;
-pub mod spinbot_sim;
-pub mod spline;
-pub mod streaming_ls;
+pub mod report;
+pub mod spinbot;
 
 /// Problem 2.1, model learning; the chapter's code blocks run as doctests.
 #[cfg(doctest)]
@@ -42,7 +41,7 @@ pub struct DmpChapter;
 #[doc = include_str!("../book/src/promp.md")]
 pub struct PrompChapter;
 
-/// Issue 6, the DMPs on the simulated pendulum; the chapter's code blocks run as doctests.
+/// Beyond 2.2, the DMPs on the simulated pendulum; the chapter's code blocks run as doctests.
 #[cfg(doctest)]
 #[doc = include_str!("../book/src/pendulum.md")]
 pub struct PendulumChapter;

@@ -3,8 +3,8 @@
 
 use std::f64::consts::PI;
 
+use rlbook::course::imitation::{Demonstration, single_demo};
 use rlbook::dmp::{COURSE_START, Dmp, DmpBasis, DmpConfig, DmpReport, homework, phase};
-use rlbook::imitation::{Demonstration, single_demo};
 
 const DT: f64 = 0.002;
 

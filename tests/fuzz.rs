@@ -7,9 +7,9 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
-use rlbook::model_comparison::{forward_model, report};
-use rlbook::model_learning::homework;
-use rlbook::spinbot_data::{ROW_NAMES, SpinbotData};
+use rlbook::spinbot::comparison::{forward_model, report};
+use rlbook::spinbot::data::{ROW_NAMES, SpinbotData};
+use rlbook::spinbot::learning::homework;
 use std::sync::mpsc;
 use std::time::Duration;
 
@@ -79,7 +79,7 @@ fn piece() -> impl Strategy<Value = String> {
 
 /// Checks what every parser error must hold: a position and a short message.
 fn check_error(
-    e: &rlbook::spinbot_data::DataError,
+    e: &rlbook::spinbot::data::DataError,
     text_lines: usize,
 ) -> Result<(), TestCaseError> {
     prop_assert!(e.line >= 1 && e.column >= 1, "{e}");

@@ -2,7 +2,7 @@
 //! (written by NumPy/SciPy with 17 significant digits). Each test is skipped,
 //! with a note on stderr, when its file is absent.
 
-use rlbook::imitation::{demo_draws, multi_demos, single_demo};
+use rlbook::course::imitation::{demo_draws, multi_demos, single_demo};
 use std::path::PathBuf;
 
 /// Rows of numbers of a reference file, or `None` when it is absent.

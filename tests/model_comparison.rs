@@ -4,12 +4,12 @@
 //! file's friction model against the homework model.
 
 use nalgebra::DMatrix;
-use rlbook::model_comparison::{
+use rlbook::spinbot::comparison::{
     FOLDS, GaussianProcess, GpHyper, InverseModel, TIE_TOLERANCE, comparison_table, consistent_fit,
     cross_validate, fit_forward, forward_model, random_folds, report,
 };
-use rlbook::spinbot_data::{SpinbotData, SpinbotParameters};
-use rlbook::spinbot_sim::{SimConfig, inverse_dynamics, simulate_data};
+use rlbook::spinbot::data::{SpinbotData, SpinbotParameters};
+use rlbook::spinbot::sim::{SimConfig, inverse_dynamics, simulate_data};
 
 const COURSE_FILE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -326,7 +326,7 @@ fn on_data_of_the_homework_model_the_semi_parametric_model_adds_nothing_on_block
         g: 9.81,
     };
     let exact = exact_data(&p);
-    let mut rng = rlbook::numpy::RandomState::new(3);
+    let mut rng = rlbook::course::numpy::RandomState::new(3);
     let u: [Vec<f64>; 3] = std::array::from_fn(|j| {
         exact.u()[j]
             .iter()

@@ -6,13 +6,13 @@
 //! file are ignored by default (`cargo test -- --ignored` runs them).
 
 use nalgebra::DVector;
-use rlbook::model_learning::{
+use rlbook::course::numpy::RandomState;
+use rlbook::spinbot::data::SpinbotData;
+use rlbook::spinbot::learning::{
     EXTENDED_NAMES, G_RELATIVE_TOLERANCE, ModelError, R2_ACCEPTABLE, STANDARD_GRAVITY,
     SpinbotReport, bias_table, homework, joint_rows, least_squares, stacked_system, theta_table,
 };
-use rlbook::numpy::RandomState;
-use rlbook::spinbot_data::SpinbotData;
-use rlbook::spinbot_sim::{SimConfig, Unmodelled, simulate, simulate_data};
+use rlbook::spinbot::sim::{SimConfig, Unmodelled, simulate, simulate_data};
 
 /// Where the course's file is unless `RLBOOK_COURSE_DATA` names another path.
 const COURSE_FILE: &str = concat!(

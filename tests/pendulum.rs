@@ -2,8 +2,8 @@
 //! the integrator's order, the equilibrium, the controller and the limits.
 
 use nalgebra::Vector2;
+use rlbook::course::imitation::single_demo;
 use rlbook::dmp::{Dmp, DmpConfig, Rollout};
-use rlbook::imitation::single_demo;
 use rlbook::pendulum::{
     ControlSettings, DoubleLink, Gains, PendulumError, REPORT_STEP, State, energy_drift, homework,
     track,

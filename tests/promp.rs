@@ -2,8 +2,8 @@
 //! course's 45 demonstrations.
 
 use nalgebra::{DMatrix, DVector};
-use rlbook::imitation::{DemoSet, multi_demos};
-use rlbook::numpy::RandomState;
+use rlbook::course::imitation::{DemoSet, multi_demos};
+use rlbook::course::numpy::RandomState;
 use rlbook::promp::{At, ProMp, ProMpBasis, ProMpError, fit_weights, homework};
 
 const REFERENCE: &str = concat!(

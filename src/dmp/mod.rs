@@ -8,6 +8,12 @@
 //! new goal or time scale are new values ([`Dmp::with_goal`], [`Dmp::with_tau`]),
 //! so one experiment cannot leak into the next. [`homework`] computes every
 //! number and series the chapter and its figures need.
+//!
+//! # References
+//!
+//! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor and S. Schaal,
+//!   "Dynamical movement primitives: learning attractor models for motor
+//!   behaviors", Neural Computation 25(2), 2013.
 
 mod basis;
 mod report;
@@ -18,7 +24,7 @@ use std::fmt;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use crate::imitation::Demonstration;
+use crate::course::imitation::Demonstration;
 
 pub use basis::{DmpBasis, phase};
 pub use report::{

@@ -16,7 +16,7 @@
 use std::fmt::Write;
 
 use super::DoubleLink;
-use crate::plot;
+use crate::report::plot;
 
 /// Colour of the simulated arm (Okabe–Ito blue, as palette colour 1 of the plots).
 const ARM: &str = "#0072B2";
@@ -318,7 +318,7 @@ fn pause_control(width: f64) -> String {
 
 /// An animated SVG of the arm following `q` (and the reference `q_ref`
 /// drawn dashed behind it, with the path of its tip), looping forever in
-/// real time, with a pause button (see [`pause_control`]). Frames are
+/// real time, with a pause button (see `pause_control`). Frames are
 /// subsampled to about `fps` per second; a bar along the bottom shows the
 /// elapsed time. `t` must be uniformly spaced.
 pub fn animation_svg(

@@ -14,6 +14,12 @@
 //! `I = m (l² + 0.0001) / 12` about that centre (a rod of small square
 //! cross-section). Angles follow the course's kinematics: `q1` is measured
 //! from the upward vertical (`q1 = −π` hangs down), `q2` relative to link 1.
+//!
+//! # References
+//!
+//! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor and S. Schaal,
+//!   "Dynamical movement primitives: learning attractor models for motor
+//!   behaviors", Neural Computation 25(2), 2013 (the DMPs that are tracked).
 
 pub mod anim;
 pub mod control;
@@ -418,7 +424,7 @@ mod tests {
     #[test]
     fn the_integrators_closed_form_agrees_with_the_matrix_equations() {
         let arm = DoubleLink::COURSE;
-        let mut rng = crate::numpy::RandomState::new(4);
+        let mut rng = crate::course::numpy::RandomState::new(4);
         for _ in 0..100 {
             let mut z = || 3.0 * rng.standard_normal();
             let (q, qd, tau) = ([z(), z()], [z(), z()], [z(), z()]);

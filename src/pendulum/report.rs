@@ -6,15 +6,15 @@
 //! the frictionless arm and on the hanging equilibrium, runs a small gain
 //! study, and chooses the verdicts from the numbers.
 
-use crate::prose::Sci;
+use crate::report::prose::Sci;
 use nalgebra::Vector2;
 use serde::Serialize;
 
 use super::control::{ControlSettings, Gains, Tracking, track};
 use super::feasible::{SETTLE_SECONDS, TorqueProfile, feasible_tau};
 use super::{DoubleLink, PendulumError, State};
+use crate::course::imitation::Demonstration;
 use crate::dmp::{Dmp, DmpConfig, GOAL_VARIANTS, TAU_VARIANTS};
-use crate::imitation::Demonstration;
 
 /// The variants in report order: `(name, goal, τ)`; `None` keeps the
 /// demonstrated goal. Names are file-name safe (`pendulum-anim-<name>.svg`).
@@ -360,7 +360,7 @@ fn variant(
         dmp = dmp.with_goal(&g)?;
     }
     let label = match (goal, tau) {
-        (Some(g), _) => format!("g = {}", crate::prose::vector(&g)),
+        (Some(g), _) => format!("g = {}", crate::report::prose::vector(&g)),
         (None, t) if t != 1.0 => format!("τ = {t}"),
         _ => "demonstrated goal, τ = 1".to_string(),
     };

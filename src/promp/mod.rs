@@ -6,6 +6,13 @@
 //! weight distribution from demonstrations ([`model`], g and h), conditions it
 //! on a via point and samples from it ([`model`], i), and computes everything
 //! the chapter reports ([`report`]).
+//!
+//! # References
+//!
+//! * A. Paraschos, C. Daniel, J. Peters and G. Neumann, "Probabilistic
+//!   movement primitives", NIPS 2013.
+//! * A. Paraschos, C. Daniel, J. Peters and G. Neumann, "Using probabilistic
+//!   movement primitives in robotics", Autonomous Robots 42(3), 2018.
 
 pub mod basis;
 pub mod model;

@@ -9,7 +9,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::{ProMpBasis, ProMpError};
-use crate::imitation::DemoSet;
+use crate::course::imitation::DemoSet;
 
 /// Time grids agree when every point differs by less than this (s).
 const GRID_TOLERANCE: f64 = 1e-9;

@@ -10,7 +10,7 @@
 use serde::Serialize;
 
 use super::{At, ProMp, ProMpBasis, ProMpError, fit_weights};
-use crate::imitation::DemoSet;
+use crate::course::imitation::DemoSet;
 
 /// Basis sizes of questions g and h, in the order reported.
 pub const HOMEWORK_BASIS_SIZES: [usize; 3] = [30, 20, 10];

@@ -2,7 +2,7 @@
 //! (the appendix "How the cost grows", project issue 6).
 //!
 //! The command times least squares for 10² … 10⁶ Spinbot-like samples (batch
-//! SVD and the streaming QR of [`rlbook::streaming_ls`]), DMP training for
+//! SVD and the streaming QR of [`rlbook::linalg::streaming`]), DMP training for
 //! 10 … 1000 basis functions and 10³ … 10⁶ steps, and ProMP fitting and
 //! conditioning for 10 … 10⁴ demonstrations. Each size reports the median
 //! time of a few repetitions and the peak heap above the baseline, counted by
@@ -15,14 +15,14 @@
 
 use anyhow::{Context, Result, bail, ensure};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use rlbook::course::imitation::{DemoSet, Demonstration};
+use rlbook::course::numpy::{RandomState, promp_time_grid};
 use rlbook::dmp::{Dmp, DmpConfig};
-use rlbook::imitation::{DemoSet, Demonstration};
-use rlbook::model_learning::{PARAMETERS, features_transposed, least_squares, theta_of};
-use rlbook::numpy::{RandomState, promp_time_grid};
-use rlbook::plot::{Figure, Style};
+use rlbook::linalg::streaming::StreamingLeastSquares;
 use rlbook::promp::{At, ProMp, ProMpBasis};
-use rlbook::spinbot_data::SpinbotParameters;
-use rlbook::streaming_ls::StreamingLeastSquares;
+use rlbook::report::plot::{Figure, Style};
+use rlbook::spinbot::data::SpinbotParameters;
+use rlbook::spinbot::learning::{PARAMETERS, features_transposed, least_squares, theta_of};
 use serde::{Deserialize, Serialize};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::collections::BTreeMap;
@@ -752,7 +752,7 @@ fn sine_demos(m: usize) -> DemoSet {
         })
         .collect();
     DemoSet {
-        dt: rlbook::numpy::DT,
+        dt: rlbook::course::numpy::DT,
         t,
         q,
     }
@@ -805,12 +805,12 @@ fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
         if !bench.fits(&mut sweep, n) {
             continue;
         }
-        let config = rlbook::spinbot_sim::SimConfig {
+        let config = rlbook::spinbot::sim::SimConfig {
             samples: n as usize,
             ..Default::default()
         };
         let data = root.join(format!("spinbot-{n}.txt"));
-        std::fs::write(&data, rlbook::spinbot_sim::simulate(&config)?)
+        std::fs::write(&data, rlbook::spinbot::sim::simulate(&config)?)
             .with_context(|| format!("writing {}", data.display()))?;
         let args = crate::ReportArgs {
             spinbot_data: Some(data),

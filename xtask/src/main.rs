@@ -292,11 +292,11 @@ fn mdbook_preprocessor(supports: Option<Supports>) -> Result<()> {
 /// Writes the simulated Spinbot data (the default configuration, fixed seed,
 /// optionally another number of samples).
 fn simulate_spinbot(out: &Path, samples: Option<usize>) -> Result<()> {
-    let mut config = rlbook::spinbot_sim::SimConfig::default();
+    let mut config = rlbook::spinbot::sim::SimConfig::default();
     if let Some(n) = samples {
         config.samples = n;
     }
-    let text = rlbook::spinbot_sim::simulate(&config)?;
+    let text = rlbook::spinbot::sim::simulate(&config)?;
     std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
     println!("wrote {}", out.display());
     Ok(())

@@ -5,7 +5,7 @@
 //! so a failed computation leaves the previous book as it was.
 
 use anyhow::{Context, Result};
-use rlbook::plot::Figure;
+use rlbook::report::plot::Figure;
 use serde::Serialize;
 use serde_json::{Map, Value};
 use std::collections::BTreeMap;

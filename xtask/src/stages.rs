@@ -16,11 +16,11 @@ use crate::outputs::Outputs;
 use crate::student::Student;
 use crate::{ReportArgs, stage};
 use anyhow::{Context, Result, anyhow};
-use rlbook::model_learning::MeasuredVsPredicted;
-use rlbook::numpy::RandomState;
-use rlbook::plot::{Corner, Figure, Style};
+use rlbook::course::numpy::RandomState;
 use rlbook::promp::ProMpReport;
-use rlbook::spinbot_data::SpinbotData;
+use rlbook::report::plot::{Corner, Figure, Style};
+use rlbook::spinbot::data::SpinbotData;
+use rlbook::spinbot::learning::MeasuredVsPredicted;
 use std::path::{Path, PathBuf};
 
 /// Seed of the NumPy-compatible generator that draws the ProMP samples of 2.2 i.
@@ -142,7 +142,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
         Job::new("promp", Need::Homework, promp),
         Job::new("pendulum", Need::Beyond(&["pendulum"]), pendulum),
         Job::new("demonstrations", Need::Beyond(&["imitation"]), |o| {
-            o.result("imitation", rlbook::imitation::report())
+            o.result("imitation", rlbook::course::imitation::report())
         }),
         Job::new("bench", Need::Beyond(&["bench"]), move |o| {
             bench(o, bench_file)
@@ -289,22 +289,22 @@ impl DataSource {
 
 /// Problem 2.1: least-squares inverse dynamics, one figure per joint, θ table.
 fn model_learning(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> Result<()> {
-    let report = rlbook::model_learning::homework(data)
+    let report = rlbook::spinbot::learning::homework(data)
         .with_context(|| format!("learning the model from {}", source.data_file))?;
     for s in &report.series {
         out.figure(&measured_vs_predicted(s, "predicted by the model"))?;
     }
     out.file(
         "spinbot-theta.md",
-        rlbook::model_learning::theta_table(&report).into_bytes(),
+        rlbook::spinbot::learning::theta_table(&report).into_bytes(),
     );
     out.file(
         "spinbot-bias.md",
-        rlbook::model_learning::bias_table(&report).into_bytes(),
+        rlbook::spinbot::learning::bias_table(&report).into_bytes(),
     );
     out.result("spinbot", &report)?;
     source.add_to(out)?;
-    answers(out, rlbook::answers::model_learning(&report))
+    answers(out, rlbook::report::answers::model_learning(&report))
 }
 
 /// A logged signal (solid) and a model's prediction of it (dashed).
@@ -317,7 +317,7 @@ fn measured_vs_predicted(s: &MeasuredVsPredicted, model: &str) -> Figure {
 /// Beyond 2.1 f: cross-validated comparison of inverse models. Extends the
 /// `spinbot` section of `model_learning` with `models` and `comparison`.
 fn model_comparison(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> Result<()> {
-    let report = rlbook::model_comparison::report(data)
+    let report = rlbook::spinbot::comparison::report(data)
         .with_context(|| format!("comparing the Spinbot models on {}", source.data_file))?;
     let index: Vec<f64> = (1..=report.models.len()).map(|i| i as f64).collect();
     let numbered: Vec<String> = report
@@ -352,11 +352,11 @@ fn model_comparison(out: &mut Outputs, data: &SpinbotData, source: &DataSource) 
     out.figure(&fig)?;
     out.file(
         "spinbot-models.md",
-        rlbook::model_comparison::comparison_table(&report).into_bytes(),
+        rlbook::spinbot::comparison::comparison_table(&report).into_bytes(),
     );
     out.file(
         "spinbot-models-r2.md",
-        rlbook::model_comparison::r2_table(&report).into_bytes(),
+        rlbook::spinbot::comparison::r2_table(&report).into_bytes(),
     );
     out.section_field("spinbot", "models", &report.models)?;
     out.section_field("spinbot", "comparison", &report.comparison)
@@ -364,7 +364,7 @@ fn model_comparison(out: &mut Outputs, data: &SpinbotData, source: &DataSource) 
 
 /// Beyond 2.1 g: the forward model, under `spinbot.forward`.
 fn forward_model(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> Result<()> {
-    let (forward, series) = rlbook::model_comparison::forward_model(data)
+    let (forward, series) = rlbook::spinbot::comparison::forward_model(data)
         .with_context(|| format!("the forward model on {}", source.data_file))?;
     for s in &series {
         out.figure(&measured_vs_predicted(s, "forward model, held-out fold"))?;
@@ -375,8 +375,8 @@ fn forward_model(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> 
 /// Problem 2.2 a–e: DMP training, reproduction, goal and τ variants.
 fn dmp(out: &mut Outputs) -> Result<()> {
     use rlbook::dmp::LineKind;
-    use rlbook::plot::Panel;
-    let demo = rlbook::imitation::single_demo();
+    use rlbook::report::plot::Panel;
+    let demo = rlbook::course::imitation::single_demo();
     let report = rlbook::dmp::homework(&demo)?;
     for f in &report.figures {
         let mut fig = Figure::new(&f.id, &f.title, &f.x_label, &f.y_label, f.t.clone());
@@ -421,13 +421,13 @@ fn dmp(out: &mut Outputs) -> Result<()> {
         }
         out.figure(&fig)?;
     }
-    answers(out, rlbook::answers::dmp(&report))?;
+    answers(out, rlbook::report::answers::dmp(&report))?;
     out.result("dmp", &report)
 }
 
 /// Problem 2.2 f–i: basis, fits for N = 30, 20, 10, and via-point conditioning.
 fn promp(out: &mut Outputs) -> Result<()> {
-    let demos = rlbook::imitation::multi_demos();
+    let demos = rlbook::course::imitation::multi_demos();
     let mut rng = RandomState::new(PROMP_SAMPLE_SEED);
     let report = rlbook::promp::homework(&demos, &mut || rng.standard_normal())?;
     let t = &report.t;
@@ -512,7 +512,7 @@ fn promp(out: &mut Outputs) -> Result<()> {
         );
     out.figure(&fig)?;
 
-    answers(out, rlbook::answers::promp(&report))?;
+    answers(out, rlbook::report::answers::promp(&report))?;
     out.result("promp", &report)
 }
 
@@ -529,7 +529,7 @@ fn answers(out: &mut Outputs, answers: impl serde::Serialize) -> Result<()> {
 /// Issue 6: the DMP variants tracked on the simulated double-link pendulum.
 fn pendulum(out: &mut Outputs) -> Result<()> {
     use rlbook::pendulum::{DoubleLink, anim};
-    let report = rlbook::pendulum::homework(&rlbook::imitation::single_demo())?;
+    let report = rlbook::pendulum::homework(&rlbook::course::imitation::single_demo())?;
     let t = &report.t;
     for (joint, name) in [(0, "q1"), (1, "q2")] {
         let mut fig = Figure::new(
@@ -540,7 +540,7 @@ fn pendulum(out: &mut Outputs) -> Result<()> {
                 report.arm.arm.torque_limit[joint]
             ),
             "t [s]",
-            &format!("q{} [rad]", rlbook::prose::subscript(joint + 1)),
+            &format!("q{} [rad]", rlbook::report::prose::subscript(joint + 1)),
             t.clone(),
         );
         for (i, (v, s)) in report.variants.iter().zip(&report.series).enumerate() {

@@ -4,9 +4,9 @@
 //! table per figure.
 
 use super::{FigureData, GOAL_VARIANTS, Line, LineKind, TAU_VARIANTS};
+use crate::course::imitation::Demonstration;
 use crate::dmp::{Dmp, Rollout};
-use crate::imitation::Demonstration;
-use crate::prose::vector;
+use crate::report::prose::vector;
 
 pub(super) fn figures(
     demo: &Demonstration,
@@ -35,7 +35,7 @@ pub(super) fn figures(
         id,
         title,
         x_label: "t [s]".into(),
-        y_label: format!("q{} [rad]", crate::prose::subscript(j + 1)),
+        y_label: format!("q{} [rad]", crate::report::prose::subscript(j + 1)),
         t: demo.t.clone(),
         lines,
     };

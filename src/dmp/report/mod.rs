@@ -10,8 +10,8 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::{COURSE_START, Damping, Dmp, DmpConfig, DmpError, Eigenvalue, Rollout, SpringDamper};
-use crate::imitation::Demonstration;
-use crate::prose::vector;
+use crate::course::imitation::Demonstration;
+use crate::report::prose::vector;
 
 mod figures;
 mod verdicts;

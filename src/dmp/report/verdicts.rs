@@ -5,8 +5,8 @@
 //! numbers in the sentences are formatted from the same measurements.
 
 use super::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant, range};
-use crate::imitation::Demonstration;
-use crate::prose::{Sci, fixed, signed};
+use crate::course::imitation::Demonstration;
+use crate::report::prose::{Sci, fixed, signed};
 
 pub(super) fn stability_verdict(stability: &[StabilitySummary]) -> String {
     let nominal = &stability[0];

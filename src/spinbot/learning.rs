@@ -7,15 +7,20 @@
 //! back from `θ` (2.1 e) and the fit is judged per joint by RMSE, R² and the
 //! residuals' autocorrelation (2.1 f). [`homework`] computes everything the
 //! chapter and its figures need.
+//!
+//! # References
+//!
+//! * C. H. An, C. G. Atkeson and J. M. Hollerbach, *Model-Based Control of a
+//!   Robot Manipulator*, MIT Press, 1988 (parameters linear in the dynamics).
 
-use crate::prose::significant;
+use crate::report::prose::significant;
 use std::fmt;
 use std::ops::Range;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::Serialize;
 
-use crate::spinbot_data::{SAMPLE_PERIOD, SpinbotData, SpinbotParameters};
+use crate::spinbot::data::{SAMPLE_PERIOD, SpinbotData, SpinbotParameters};
 
 mod truth;
 pub use truth::{OmittedEffect, TruthExplanation};
@@ -126,7 +131,7 @@ pub enum ModelError {
         u: usize,
     },
     /// A logged value is too large to compute with.
-    TooLarge(crate::spinbot_data::TooLarge),
+    TooLarge(crate::spinbot::data::TooLarge),
     /// The SVD of Φ failed (a non-finite entry, or no convergence).
     Numerics(crate::linalg::LinalgError),
 }

@@ -2,7 +2,7 @@
 //! grows" appendix; a variant of Problem 2.1 d for data that do not fit in
 //! memory).
 //!
-//! The batch solver of [`crate::model_learning::least_squares`] holds the
+//! The batch solver of [`crate::spinbot::learning::least_squares`] holds the
 //! whole `m × p` feature matrix `Φ`. Here the rows arrive one at a time and
 //! only the triangular factor of a QR factorization is kept: if
 //! `Φ_k = Q_k [R_k; 0]` for the first `k` rows, the factorization of
@@ -289,8 +289,8 @@ impl StreamingLeastSquares {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model_learning::least_squares;
-    use crate::numpy::RandomState;
+    use crate::course::numpy::RandomState;
+    use crate::spinbot::learning::least_squares;
 
     /// A well-posed random problem: rows of scale 1…100 and noisy targets.
     fn problem(m: usize, p: usize, seed: u32) -> (DMatrix<f64>, DVector<f64>) {
@@ -339,13 +339,13 @@ mod tests {
 
     #[test]
     fn agrees_with_batch_on_the_spinbot_system() {
-        let data = crate::spinbot_data::SpinbotData::parse(
+        let data = crate::spinbot::data::SpinbotData::parse(
             &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/spinbotdata.txt"))
                 .unwrap(),
             "data/spinbotdata.txt",
         )
         .unwrap();
-        let (phi, u) = crate::model_learning::stacked_system(&data);
+        let (phi, u) = crate::spinbot::learning::stacked_system(&data);
         let batch = least_squares(&phi, &u).unwrap();
         let mut ls = StreamingLeastSquares::new(3).unwrap();
         ls.push_rows(&phi, &u).unwrap();

@@ -2,7 +2,7 @@
 //! verdicts chosen from the numbers, and the results table.
 
 use super::*;
-use crate::prose::{signed, significant};
+use crate::report::prose::{signed, significant};
 
 /// One row of the comparison table, an entry of `spinbot.models`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -195,7 +195,7 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
     if let Some(j) = (0..3).find(|&j| u_spread[j] == 0.0) {
         return Err(ComparisonError::ConstantSignal {
             // u1, u2, u3 are the last three rows.
-            signal: crate::spinbot_data::ROW_NAMES[9 + j],
+            signal: crate::spinbot::data::ROW_NAMES[9 + j],
             value: data.u()[j][0],
         });
     }
@@ -294,7 +294,7 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
         folds: FOLDS,
         random_fold_seed: RANDOM_FOLD_SEED,
         fold_samples,
-        fold_seconds: fold_samples as f64 * crate::spinbot_data::SAMPLE_PERIOD,
+        fold_seconds: fold_samples as f64 * crate::spinbot::data::SAMPLE_PERIOD,
         best,
         best_name: best.map(|b| models[b].name),
         best_random,
@@ -816,18 +816,18 @@ fn judge_folds(models: &[ModelScore]) -> String {
 
 fn judge_forward(cv_r2: &[f64; 3], fit: &ForwardFit, truth_error: Option<[f64; 3]>) -> String {
     let good: Vec<&str> = (0..3)
-        .filter(|&j| cv_r2[j] >= crate::model_learning::R2_ACCEPTABLE)
+        .filter(|&j| cv_r2[j] >= crate::spinbot::learning::R2_ACCEPTABLE)
         .map(|j| ["$\\ddot q_1$", "$\\ddot q_2$", "$\\ddot q_3$"][j])
         .collect();
     let poor: Vec<&str> = (0..3)
-        .filter(|&j| cv_r2[j].is_nan() || cv_r2[j] < crate::model_learning::R2_ACCEPTABLE)
+        .filter(|&j| cv_r2[j].is_nan() || cv_r2[j] < crate::spinbot::learning::R2_ACCEPTABLE)
         .map(|j| ["$\\ddot q_1$", "$\\ddot q_2$", "$\\ddot q_3$"][j])
         .collect();
     let mut s = if poor.is_empty() {
         format!(
             "The forward model predicts the held-out accelerations well on every joint \
              (cross-validated R² ≥ {:.2}).",
-            crate::model_learning::R2_ACCEPTABLE
+            crate::spinbot::learning::R2_ACCEPTABLE
         )
     } else if good.is_empty() {
         "The forward model predicts none of the held-out accelerations well.".to_owned()
@@ -847,7 +847,7 @@ fn judge_forward(cv_r2: &[f64; 3], fit: &ForwardFit, truth_error: Option<[f64; 3
     });
     if let Some(e) = truth_error {
         let worst = e.iter().fold(0.0_f64, |w, x| w.max(x.abs()));
-        s.push_str(&if worst <= crate::model_learning::G_RELATIVE_TOLERANCE {
+        s.push_str(&if worst <= crate::spinbot::learning::G_RELATIVE_TOLERANCE {
             format!(
                 " The data were simulated, and the forward model recovers $m_1$, $m_2$ and $g$ to \
                  within {:.1} % of the truth.",

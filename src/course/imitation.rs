@@ -36,8 +36,8 @@ pub struct DemoSet {
     pub q: Vec<Vec<f64>>,
 }
 
-use crate::numpy::{DT, RandomState, dmp_time_grid, promp_time_grid};
-use crate::spline::CubicSpline;
+use crate::course::numpy::{DT, RandomState, dmp_time_grid, promp_time_grid};
+use crate::course::spline::CubicSpline;
 use serde::Serialize;
 use std::f64::consts::PI;
 

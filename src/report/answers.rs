@@ -4,16 +4,16 @@
 //! verdict in one to three sentences. The chapters write the parts that do
 //! not depend on the data (the definitions, the formulas) and take from here
 //! the sentences that judge a result, chosen from the numbers of the
-//! reports of [`crate::model_learning`], [`crate::dmp`] and [`crate::promp`].
+//! reports of [`crate::spinbot::learning`], [`crate::dmp`] and [`crate::promp`].
 //! The sentences are Markdown with `$…$` for symbols, so they are typeset
 //! like the chapters; minus signs are U+2212.
 
 use serde::Serialize;
 
 use crate::dmp::{Damping, DmpReport};
-use crate::model_learning::SpinbotReport;
 use crate::promp::ProMpReport;
-use crate::prose::fixed;
+use crate::report::prose::fixed;
+use crate::spinbot::learning::SpinbotReport;
 
 /// The judging sentences of Problem 2.1's answer boxes (results keys
 /// `answers.q_2_1_…`).
@@ -260,7 +260,7 @@ fn goals(d: &DmpReport) -> String {
     let ends = if reached {
         format!(
             "Both rollouts end at their new goals (within {} rad).",
-            crate::prose::Sci(worst, 1)
+            crate::report::prose::Sci(worst, 1)
         )
     } else {
         "Not every rollout reaches its new goal within the horizon.".to_string()
@@ -328,7 +328,7 @@ fn fewer_basis_functions(p: &ProMpReport) -> String {
     let fits = [&p.n30, &p.n20, &p.n10];
     let rmse: Vec<String> = fits
         .iter()
-        .map(|f| crate::prose::Sci(f.rmse, 1).to_string())
+        .map(|f| crate::report::prose::Sci(f.rmse, 1).to_string())
         .collect();
     let sizes: Vec<String> = fits.iter().map(|f| f.n_basis.to_string()).collect();
     let monotone = fits.windows(2).all(|w| w[0].rmse <= w[1].rmse);

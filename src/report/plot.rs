@@ -1016,7 +1016,7 @@ fn scaled_label(label: &str, exponent: i32) -> String {
     if exponent == 0 {
         return label.to_string();
     }
-    let power = format!("10{}", crate::prose::superscript(exponent));
+    let power = format!("10{}", crate::report::prose::superscript(exponent));
     match label.rsplit_once('[') {
         Some((name, unit)) if unit.ends_with(']') => {
             let unit = unit.trim_end_matches(']').trim();
@@ -1032,7 +1032,7 @@ fn scaled_label(label: &str, exponent: i32) -> String {
 
 /// A tick label: fixed decimals, a true minus sign, and never "−0".
 fn tick(v: f64, decimals: usize) -> String {
-    crate::prose::fixed(v, decimals)
+    crate::report::prose::fixed(v, decimals)
 }
 
 /// The points of a series to draw: all of them when there are few, else per

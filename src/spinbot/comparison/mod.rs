@@ -12,10 +12,17 @@
 //! squares on a reparametrization), a Gaussian process that knows no
 //! physics, and the semi-parametric model: the friction model as the mean
 //! plus a Gaussian process on its residuals. The linear models are fitted by
-//! streaming QR ([`crate::streaming_ls`]), so their memory does not grow with
+//! streaming QR ([`crate::linalg::streaming`]), so their memory does not grow with
 //! the samples. The forward model `q̈ = f(q, q̇, u)` is linear in the inverse
 //! masses and g and is scored the same way.
 //! [`report`] computes everything the chapter and its figures need.
+//!
+//! # References
+//!
+//! * C. E. Rasmussen and C. K. I. Williams, *Gaussian Processes for Machine
+//!   Learning*, MIT Press, 2006.
+//! * D. Nguyen-Tuong and J. Peters, "Model learning for robot control: a
+//!   survey", Cognitive Processing 12(4), 2011 (semi-parametric models).
 
 mod forward;
 mod gp;
@@ -34,9 +41,9 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use crate::linalg::LinalgError;
-use crate::model_learning::{MeasuredVsPredicted, sign};
-use crate::spinbot_data::{SpinbotData, SpinbotParameters};
-use crate::streaming_ls::StreamingLeastSquares;
+use crate::linalg::streaming::StreamingLeastSquares;
+use crate::spinbot::data::{SpinbotData, SpinbotParameters};
+use crate::spinbot::learning::{MeasuredVsPredicted, sign};
 
 /// Number of cross-validation folds: 5 blocks of 20 samples (40 ms) for the
 /// homework's 100 samples. Fewer, longer blocks test prediction on parts of
@@ -77,7 +84,7 @@ pub enum ComparisonError {
         targets: usize,
     },
     /// A logged value is too large to compute with.
-    TooLarge(crate::spinbot_data::TooLarge),
+    TooLarge(crate::spinbot::data::TooLarge),
     /// A decomposition of a model's matrix failed.
     Numerics {
         /// The model's name.
@@ -135,7 +142,7 @@ impl fmt::Display for ComparisonError {
             Self::TooLarge(e) => write!(f, "{e}"),
             Self::Numerics { model, error } => write!(f, "the {model} cannot be fitted: {error}"),
             Self::DividesByZero { sample, q3 } => {
-                let t = (sample - 1) as f64 * crate::spinbot_data::SAMPLE_PERIOD;
+                let t = (sample - 1) as f64 * crate::spinbot::data::SAMPLE_PERIOD;
                 if *q3 == 0.0 {
                     write!(f, "q3 is 0 at sample {sample} (t = {t:.3} s)")?;
                 } else {
@@ -199,7 +206,7 @@ pub enum FoldKind {
 pub fn random_folds(n: usize, k: usize) -> Result<Vec<Vec<usize>>, ComparisonError> {
     let blocks = contiguous_folds(n, k)?;
     let mut order: Vec<usize> = (0..n).collect();
-    let mut rng = crate::numpy::RandomState::new(RANDOM_FOLD_SEED);
+    let mut rng = crate::course::numpy::RandomState::new(RANDOM_FOLD_SEED);
     // Fisher–Yates with uniform draws from the generator.
     for i in (1..n).rev() {
         let j = ((rng.random_sample() * (i + 1) as f64) as usize).min(i);
@@ -686,7 +693,7 @@ mod tests {
             g: 9.81,
         };
         let (q, qd, qdd) = ([0.1, -0.4, 0.6], [0.3, 1.7, -0.2], [-2.0, 5.0, 0.8]);
-        let u = crate::spinbot_sim::inverse_dynamics(&p, q, qd, qdd);
+        let u = crate::spinbot::sim::inverse_dynamics(&p, q, qd, qdd);
         let fit = ForwardFit {
             psi: [1.0 / (p.m1 + p.m2), p.g, 1.0 / p.m2],
             m1: p.m1,

@@ -18,8 +18,8 @@ use serde::Serialize;
 use super::{
     EXTENDED_PARAMETERS, LeastSquaresFit, and_list, fit_one, root_mean_square, sign, theta_of,
 };
-use crate::prose::significant;
-use crate::spinbot_data::{SpinbotData, SpinbotParameters, Truth};
+use crate::report::prose::significant;
+use crate::spinbot::data::{SpinbotData, SpinbotParameters, Truth};
 
 /// One effect of the robot that the homework's model leaves out, and the
 /// error it causes in the homework's fit.
@@ -43,7 +43,7 @@ pub struct OmittedEffect {
     pub share_of_rms: f64,
     /// Mean of the term over the logged samples, in u_j's unit.
     pub mean: f64,
-    /// `Φ⁺ d_e`: its contribution to `θ̂ − θ` ([m1 + m2] kg, [m2] kg, [(m1 + m2) g] N).
+    /// `Φ⁺ d_e`: its contribution to `θ̂ − θ`, in kg for `m1 + m2` and `m2`, in N for `(m1 + m2) g`.
     pub theta_bias: [f64; 3],
     /// Its contribution to the errors of m1, m2 (kg) and g (m/s², to first order).
     pub bias: [f64; 3],

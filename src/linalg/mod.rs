@@ -9,6 +9,8 @@
 
 use nalgebra::{DMatrix, Dim, Dyn, Matrix, RawStorage, SVD, SymmetricEigen};
 
+pub mod streaming;
+
 /// Iterations allowed per singular value or eigenvalue, squared size:
 /// LAPACK's bidiagonal SVD (`dbdsqr`) allows `6 k²` QR sweeps for `k`
 /// values; a converging Golub–Kahan or symmetric QR iteration needs about

@@ -13,7 +13,7 @@
 //! noise comes from NumPy's legacy generator with a fixed seed.
 //! [`SimConfig::ideal`] is the same experiment on the homework's robot.
 //! [`simulate`] returns the whole file text that
-//! [`SpinbotData::parse`](crate::spinbot_data::SpinbotData::parse) reads.
+//! [`SpinbotData::parse`](crate::spinbot::data::SpinbotData::parse) reads.
 //!
 //! # What is logged
 //!
@@ -31,8 +31,8 @@
 use std::f64::consts::TAU;
 use std::fmt;
 
-use crate::numpy::RandomState;
-use crate::spinbot_data::{SAMPLE_PERIOD, SpinbotData, SpinbotParameters, Truth};
+use crate::course::numpy::RandomState;
+use crate::spinbot::data::{SAMPLE_PERIOD, SpinbotData, SpinbotParameters, Truth};
 
 /// Standard deviations of the additive Gaussian sensor noise.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -169,7 +169,7 @@ impl Default for SimConfig {
     /// around 0.5 m. Each joint moves both ways, so viscous and Coulomb
     /// friction can be told apart from each other and from gravity. The
     /// gains place each joint's closed-loop poles at
-    /// [`CLOSED_LOOP_FREQUENCY`] with damping [`CLOSED_LOOP_DAMPING`] for its
+    /// `CLOSED_LOOP_FREQUENCY` with damping `CLOSED_LOOP_DAMPING` for its
     /// inertia at q3 = 0.5 m. The noise is that of good encoders (0.1 mm,
     /// 0.1 mrad), velocity estimates (1 mm/s) and force sensors (0.1 N).
     /// 20 Runge–Kutta steps of 0.1 ms per period (the course's simulation
@@ -471,7 +471,7 @@ pub fn simulate(config: &SimConfig) -> Result<String, SimError> {
     let (kp, kd) = (config.kp.map(gain), config.kd.map(gain));
     let (p, e) = (&config.parameters, &config.unmodelled);
     let mut comments = vec![
-        "Spinbot 2000, simulated by rlbook::spinbot_sim (not the course's recording).".to_owned(),
+        "Spinbot 2000, simulated by rlbook::spinbot::sim (not the course's recording).".to_owned(),
         "Rows: q1 [m], q2 [rad], q3 [m], qd1..qd3, qdd1..qdd3, u1 [N], u2 [N m], u3 [N];"
             .to_owned(),
         format!(
