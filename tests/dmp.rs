@@ -89,8 +89,8 @@ fn generated_and_reference_demonstrations_give_the_same_dmp() {
     // Weights reach 1e3; the inputs differ by rounding in their 17th digit.
     assert!(dw < 1e-6 * a.weights().amax(), "weights differ by {dw:e}");
     let (ra, rb) = (homework(&ours).unwrap(), homework(&file).unwrap());
-    for (x, y) in ra.figures.iter().zip(&rb.figures) {
-        for (lx, ly) in x.lines.iter().zip(&y.lines) {
+    for (x, y) in ra.exhibits.figures.iter().zip(&rb.exhibits.figures) {
+        for (lx, ly) in x.columns.iter().zip(&y.columns) {
             let d = lx
                 .values
                 .iter()
@@ -348,19 +348,24 @@ fn chapter_placeholders_resolve() {
         keys += 1;
     }
     assert!(keys > 20, "only {keys} placeholders");
-    let ids: Vec<&str> = report.figures.iter().map(|f| f.id.as_str()).collect();
+    let ids: Vec<&str> = report
+        .exhibits
+        .figures
+        .iter()
+        .map(|f| f.id.as_str())
+        .collect();
     for piece in chapter.split("{{figure ").skip(1) {
         let id = piece[..piece.find("}}").unwrap()].trim();
         assert!(ids.contains(&id), "figure {id} missing");
     }
-    for f in &report.figures {
+    for f in &report.exhibits.figures {
         assert!(
             chapter.contains(&format!("{{{{figure {}}}}}", f.id)),
             "{} unused",
             f.id
         );
-        for line in &f.lines {
-            assert_eq!(line.values.len(), f.t.len(), "{} {}", f.id, line.name);
+        for column in &f.columns {
+            assert_eq!(column.values.len(), f.t.len(), "{} {}", f.id, column.name);
         }
     }
 }

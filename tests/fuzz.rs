@@ -214,7 +214,7 @@ fn pipeline(rows: Vec<Vec<f64>>) -> Result<[bool; 3], TestCaseError> {
     let outcome = within("the pipeline", move || {
         let learned = homework(&data).map(|r| serde_json::to_value(&r).unwrap());
         let compared = report(&data).map(|r| serde_json::to_value(&r.models).unwrap());
-        let forward = forward_model(&data).map(|(f, _)| serde_json::to_value(f).unwrap());
+        let forward = forward_model(&data).map(|f| serde_json::to_value(f).unwrap());
         [
             learned.err().map(|e| e.to_string()),
             compared.err().map(|e| e.to_string()),

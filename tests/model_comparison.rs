@@ -239,18 +239,18 @@ fn report_lists_the_homework_model_first_and_judges_every_joint() {
             assert!(m.cv_rmse[j] >= m.train_rmse[j], "{} u{}", m.name, j + 1);
         }
     }
-    let table = comparison_table(&r);
+    let table = comparison_table(&r).to_markdown();
     assert_eq!(table.lines().count(), 2 + InverseModel::ALL.len());
     assert_eq!(
         table.matches("**").count(),
         2 * 6,
         "one bold cell per joint and fold kind"
     );
-    let (forward, series) = forward_model(&data).unwrap();
+    let forward = forward_model(&data).unwrap();
     let rel = forward.truth_relative_error.unwrap();
     assert!(rel.iter().all(|e| e.abs() < 0.01), "{rel:?}");
     assert!(forward.cv_r2.iter().all(|&r2| r2 > 0.99));
-    assert_eq!(series[2].figure, "spinbot-forward-3");
+    assert_eq!(forward.exhibits.figures[2].id, "spinbot-forward-3");
 }
 
 #[test]

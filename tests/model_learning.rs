@@ -290,20 +290,17 @@ fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
 
     // Per-joint RMSE and R² recomputed from the series the figures plot.
     for j in 0..3 {
-        let s = &report.series[j];
-        let r: Vec<f64> = s
-            .measured
-            .iter()
-            .zip(&s.predicted)
-            .map(|(m, p)| m - p)
-            .collect();
+        let figure = &report.exhibits.figures[j];
+        let measured = figure.column("measured").unwrap();
+        let predicted = figure.column("predicted").unwrap();
+        let r: Vec<f64> = measured.iter().zip(predicted).map(|(m, p)| m - p).collect();
         let rmse = (r.iter().map(|x| x * x).sum::<f64>() / r.len() as f64).sqrt();
-        let m = mean(&s.measured);
-        let total: f64 = s.measured.iter().map(|x| (x - m).powi(2)).sum();
+        let m = mean(measured);
+        let total: f64 = measured.iter().map(|x| (x - m).powi(2)).sum();
         let r2 = 1.0 - r.iter().map(|x| x * x).sum::<f64>() / total;
         assert_relative(report.rmse[j], rmse, 1e-12, "rmse");
         assert!((report.r2[j] - r2).abs() < 1e-12, "R² of joint {j}");
-        assert_eq!(s.t[1], 0.002);
+        assert_eq!(figure.t[1], 0.002);
     }
 
     // The verdicts are the numbers' consequences.
@@ -339,9 +336,9 @@ fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
     assert!(extended.plausible && extended.improves[1], "{extended:?}");
     assert!((extended.m2 - report.m2_from_u3).abs() < 0.01);
     assert!(extended.verdict.contains("become physically plausible"));
-    assert!(!theta_table(&report).contains("true value"));
+    assert!(!theta_table(&report).to_markdown().contains("true value"));
     // Without truth nothing is explained, and the section says so.
-    assert!(report.explanation.is_none() && bias_table(&report).is_empty());
+    assert!(report.explanation.is_none() && bias_table(&report).rows.is_empty());
     assert!(
         report
             .explanation_verdict
@@ -417,7 +414,7 @@ fn homework_model_recovers_the_ideal_robot() {
             .truth_verdict
             .contains("within three standard errors")
     );
-    let table = theta_table(&report);
+    let table = theta_table(&report).to_markdown();
     assert!(
         table.contains("true value") && table.lines().count() == 5,
         "{table}"
@@ -494,7 +491,7 @@ fn explanation_splits_the_errors_by_effect() {
     assert!(verdict.contains("The largest error of $m_2$ comes from the rotational inertia"));
     assert!(verdict.contains("which is why it comes out negative"));
     assert!(verdict.contains("within three standard errors"));
-    let table = bias_table(&report);
+    let table = bias_table(&report).to_markdown();
     assert_eq!(table.lines().count(), 2 + 7 + 4, "{table}");
 }
 
@@ -512,7 +509,7 @@ fn data_without_truth_are_not_explained() {
     )
     .unwrap();
     let report = homework(&bare).unwrap();
-    assert!(report.explanation.is_none() && bias_table(&report).is_empty());
+    assert!(report.explanation.is_none() && bias_table(&report).rows.is_empty());
     assert!(
         report
             .explanation_verdict

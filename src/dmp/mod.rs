@@ -28,9 +28,9 @@ use crate::course::imitation::Demonstration;
 
 pub use basis::{DmpBasis, phase};
 pub use report::{
-    DmpParameters, DmpReport, FigureData, GOAL_VARIANTS, GoalVariant, Line, LineKind,
-    RolloutSummary, SETTLE_FRACTION, SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant,
-    TrainingSummary, homework, settle_time,
+    DmpParameters, DmpReport, GOAL_VARIANTS, GoalVariant, RolloutSummary, SETTLE_FRACTION,
+    SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant, TrainingSummary, homework,
+    settle_time,
 };
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 

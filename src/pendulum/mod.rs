@@ -24,6 +24,7 @@
 pub mod anim;
 pub mod control;
 pub mod feasible;
+mod figures;
 mod report;
 
 use std::fmt;
@@ -31,9 +32,10 @@ use std::fmt;
 use nalgebra::{Matrix2, Vector2};
 
 pub use control::{ControlSettings, Gains, REPORT_STEP, Tracking, track};
+pub use figures::feasible_table;
 pub use report::{
     FeasibleRun, FeasibleSeries, PendulumReport, StepCheck, VARIANTS, VariantReport, VariantSeries,
-    energy_drift, feasible_table, homework,
+    energy_drift, homework,
 };
 
 /// Everything that can be wrong with the input of this module.

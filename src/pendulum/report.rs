@@ -6,6 +6,7 @@
 //! the frictionless arm and on the hanging equilibrium, runs a small gain
 //! study, and chooses the verdicts from the numbers.
 
+use crate::report::Exhibits;
 use crate::report::prose::Sci;
 use nalgebra::Vector2;
 use serde::Serialize;
@@ -55,13 +56,13 @@ pub struct PendulumReport {
     pub feasible_verdict: String,
     /// Time simulated after each slowed horizon `T/τ`, s ([`SETTLE_SECONDS`]).
     pub feasible_settle_seconds: f64,
-    /// The time series of the plain variant's feasible run (the figure's
-    /// data; long, so kept out of `results.json`).
+    /// The plain variant's feasible run; its series are the figure's data.
     pub feasible_series: Option<FeasibleSeries>,
     /// One entry per variant, in the order of [`VARIANTS`].
     pub variants: Vec<VariantReport>,
-    /// The time series of each variant, in the same order (kept out of
-    /// `results.json` by the xtask, as they are long).
+    /// The time series of each variant, in the same order (the figures'
+    /// data, not results).
+    #[serde(skip)]
     pub series: Vec<VariantSeries>,
     /// How many variants hit the torque limit.
     pub n_limit_hit: usize,
@@ -72,7 +73,11 @@ pub struct PendulumReport {
     /// Samples per run (the DMP grid's 1499).
     pub n_samples: usize,
     /// Sample times of every series, s.
+    #[serde(skip)]
     pub t: Vec<f64>,
+    /// The figures, drawings and table of the chapter.
+    #[serde(skip)]
+    pub exhibits: Exhibits,
 }
 
 /// The environment's constants as simulated.
@@ -191,12 +196,16 @@ pub struct FeasibleSeries {
     /// The variant's name.
     pub name: String,
     /// Sample times, s.
+    #[serde(skip)]
     pub t: Vec<f64>,
     /// Reference positions per joint, rad.
+    #[serde(skip)]
     pub q_ref: Vec<Vec<f64>>,
     /// Achieved positions per joint (limited run), rad.
+    #[serde(skip)]
     pub q: Vec<Vec<f64>>,
     /// Applied torques per joint (limited run), N m.
+    #[serde(skip)]
     pub tau_applied: Vec<Vec<f64>>,
 }
 
@@ -838,7 +847,7 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
     let c = arm.com();
     let horizontal_gravity_torque =
         arm.gravity * (arm.mass[0] * c[0] + arm.mass[1] * (arm.length[0] + c[1]));
-    Ok(PendulumReport {
+    let mut report = PendulumReport {
         arm: ArmConstants {
             arm,
             horizontal_gravity_torque,
@@ -868,39 +877,8 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
         t: plain_ref.t.clone(),
         variants,
         series,
-    })
-}
-
-/// The feasible runs as a Markdown table (the stage writes it to
-/// `generated/pendulum-feasible.md`): per variant its `τ`, the feasible `τ`,
-/// how many times slower that is, the horizon, the peak torques and the
-/// tracking error under the limit.
-pub fn feasible_table(report: &PendulumReport) -> String {
-    let mut t = String::from(
-        "| variant | its $\\tau$ | feasible $\\tau$ | times slower | horizon [s] \
-         | peak torque $\\tau_1$, $\\tau_2$ [N m] | RMSE $q_1$, $q_2$ [rad] |\n\
-         | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
-    );
-    for r in &report.feasible {
-        let (tau, slower) = match (r.tau, r.slowdown) {
-            (Some(t), Some(s)) => (format!("{t:.3}"), format!("{s:.1}")),
-            _ => ("none".to_string(), "–".to_string()),
-        };
-        let path = if r.path_of == r.name {
-            String::new()
-        } else {
-            format!(" (path of {})", r.path_of)
-        };
-        t.push_str(&format!(
-            "| {}{path} | {} | {tau} | {slower} | {:.1} | {:.1}, {:.1} | {}, {} |\n",
-            r.label,
-            r.variant_tau,
-            r.horizon,
-            r.peak_torque[0],
-            r.peak_torque[1],
-            Sci(r.rmse[0], 1),
-            Sci(r.rmse[1], 1),
-        ));
-    }
-    t
+        exhibits: Exhibits::default(),
+    };
+    report.exhibits = super::figures::exhibits(&report);
+    Ok(report)
 }

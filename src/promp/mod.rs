@@ -15,6 +15,7 @@
 //!   movement primitives in robotics", Autonomous Robots 42(3), 2018.
 
 pub mod basis;
+mod figures;
 pub mod model;
 pub mod report;
 

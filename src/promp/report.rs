@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use super::{At, ProMp, ProMpBasis, ProMpError, fit_weights};
 use crate::course::imitation::DemoSet;
+use crate::report::Exhibits;
 
 /// Basis sizes of questions g and h, in the order reported.
 pub const HOMEWORK_BASIS_SIZES: [usize; 3] = [30, 20, 10];
@@ -25,16 +26,19 @@ pub const N_SAMPLES: usize = 10;
 /// "Far from the via point" means more than this from it, s.
 pub const FAR_FROM_VIA: f64 = 0.5;
 
-/// The whole chapter's numbers and series. Keys under `promp.` in results.json.
+/// The whole chapter's numbers and series. Keys under `promp.` in
+/// results.json; the series stay out of it (they are in the figures' CSV).
 #[derive(Debug, Clone, Serialize)]
 pub struct ProMpReport {
     /// Time grid, s (`t` column of every figure).
+    #[serde(skip)]
     pub t: Vec<f64>,
     /// End time T of the demonstrations, s (the last grid point).
     pub t_end: f64,
     /// Number of demonstrations.
     pub n_demos: usize,
     /// The demonstrations, `demos[i][k]` (columns `demo_1 …` of the fit figures), rad.
+    #[serde(skip)]
     pub demos: Vec<Vec<f64>>,
     /// RBF bandwidth b, s.
     pub bandwidth: f64,
@@ -55,6 +59,10 @@ pub struct ProMpReport {
     pub h_analysis: String,
     /// Question i: the via-point conditioning.
     pub conditioning: ConditioningSummary,
+    /// The figures `promp-basis`, `promp-n30`, `promp-n20`, `promp-n10` and
+    /// `promp-conditioned`.
+    #[serde(skip)]
+    pub exhibits: Exhibits,
 }
 
 /// The basis functions as series (figure `promp-basis`).
@@ -65,6 +73,7 @@ pub struct BasisSeries {
     /// Centres c_j, s.
     pub centres: Vec<f64>,
     /// `phi[j][k]` = φ_j(t_k) (CSV columns `phi_1 … phi_N`).
+    #[serde(skip)]
     pub phi: Vec<Vec<f64>>,
     /// max_k |Σ_j φ_j(t_k) − 1|.
     pub max_row_sum_error: f64,
@@ -89,8 +98,10 @@ pub struct FitSummary {
     /// Largest |Φw_NE − Φw_QR| over all demonstrations and times, rad.
     pub normal_equations_trajectory_gap: Option<f64>,
     /// Mean trajectory Φμ_w (CSV column `mean`), rad.
+    #[serde(skip)]
     pub mean: Vec<f64>,
     /// One-σ trajectory std sqrt(diag(ΦΣ_wΦᵀ)) (CSV column `std`), rad.
+    #[serde(skip)]
     pub std: Vec<f64>,
     /// RMSE of Φw_i against demo i over all demos and times, rad.
     pub rmse: f64,
@@ -125,12 +136,16 @@ pub struct ConditioningSummary {
     /// Σ_y*, rad².
     pub var: f64,
     /// Prior mean trajectory (CSV `prior_mean`), rad.
+    #[serde(skip)]
     pub prior_mean: Vec<f64>,
     /// Prior one-σ (CSV `prior_std`), rad.
+    #[serde(skip)]
     pub prior_std: Vec<f64>,
     /// Conditioned mean trajectory (CSV `cond_mean`), rad.
+    #[serde(skip)]
     pub cond_mean: Vec<f64>,
     /// Conditioned one-σ (CSV `cond_std`), rad.
+    #[serde(skip)]
     pub cond_std: Vec<f64>,
     /// Prior mean at the via point, rad.
     pub prior_mean_at_via: f64,
@@ -167,6 +182,7 @@ pub struct ConditioningSummary {
     /// Number of sampled trajectories K.
     pub n_samples: usize,
     /// The sampled trajectories (CSV `sample_1 … sample_10`), rad.
+    #[serde(skip)]
     pub samples: Vec<Vec<f64>>,
     /// max_i |sample_i(t*) − y*|, rad.
     pub samples_max_dev_at_via: f64,
@@ -209,7 +225,7 @@ pub fn homework(
     let rmse_ratio_10_to_30 = n10.rmse / n30.rmse;
     let demo_std_max = sample_std_over_demos(demos).into_iter().fold(0.0, f64::max);
     let h_analysis = h_analysis(&[&n30, &n20, &n10], demo_half_period, demo_std_max);
-    Ok(ProMpReport {
+    let mut report = ProMpReport {
         n_demos: demos.q.len(),
         demos: demos.q.clone(),
         t_end: *t.last().expect("a ProMP grid is never empty"),
@@ -223,7 +239,10 @@ pub fn homework(
         rmse_ratio_10_to_30,
         h_analysis,
         conditioning,
-    })
+        exhibits: Exhibits::default(),
+    };
+    report.exhibits = super::figures::exhibits(&report);
+    Ok(report)
 }
 
 /// Fit N basis functions and measure the fit against the demonstrations.

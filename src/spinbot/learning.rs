@@ -13,7 +13,9 @@
 //! * C. H. An, C. G. Atkeson and J. M. Hollerbach, *Model-Based Control of a
 //!   Robot Manipulator*, MIT Press, 1988 (parameters linear in the dynamics).
 
+use crate::report::Exhibits;
 use crate::report::prose::significant;
+use crate::report::table::{Align, Table};
 use std::fmt;
 use std::ops::Range;
 
@@ -331,25 +333,6 @@ pub fn joint_rows(n: usize) -> [Range<usize>; 3] {
     std::array::from_fn(|j| j * n..(j + 1) * n)
 }
 
-/// One figure's data: a logged signal of one joint and a model's prediction
-/// of it over time (forces and torques here, accelerations for the forward
-/// model of the comparison chapter).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MeasuredVsPredicted {
-    /// Figure id, e.g. `spinbot-u1`.
-    pub figure: String,
-    /// Figure title.
-    pub title: String,
-    /// Label of the vertical axis, with unit.
-    pub y_label: String,
-    /// Sample times, s.
-    pub t: Vec<f64>,
-    /// The logged signal.
-    pub measured: Vec<f64>,
-    /// The model's prediction at the logged state (`φᵀ θ̂` for 2.1).
-    pub predicted: Vec<f64>,
-}
-
 /// Everything Problem 2.1's chapter shows, under the results key `spinbot`.
 ///
 /// Arrays indexed by joint hold joints 1, 2, 3 in that order.
@@ -444,8 +427,10 @@ pub struct SpinbotReport {
     pub improvement: String,
     /// The homework's features plus inertia and friction terms; null when not identifiable.
     pub extended: Option<ExtendedModel>,
-    /// Figures `spinbot-u1` … `spinbot-u3`.
-    pub series: [MeasuredVsPredicted; 3],
+    /// Figures `spinbot-u1` … `spinbot-u3` and the tables `spinbot-theta`
+    /// and `spinbot-bias`.
+    #[serde(skip)]
+    pub exhibits: Exhibits,
 }
 
 const JOINT_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
@@ -664,16 +649,23 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     let truth_verdict = judge_truth(truth.as_ref(), &recovered, recovered_se);
 
     let t = data.time();
-    let series = std::array::from_fn(|j| MeasuredVsPredicted {
-        figure: format!("spinbot-u{}", j + 1),
-        title: JOINT_TITLES[j].to_owned(),
-        y_label: JOINT_AXES[j].to_owned(),
-        t: t.clone(),
-        measured: data.u()[j].clone(),
-        predicted: fit.prediction.rows(j * n, n).iter().copied().collect(),
-    });
+    let figures = (0..3)
+        .map(|j| {
+            super::measured_vs_predicted(
+                &format!("spinbot-u{}", j + 1),
+                JOINT_TITLES[j],
+                JOINT_AXES[j],
+                t.clone(),
+                (
+                    data.u()[j].clone(),
+                    fit.prediction.rows(j * n, n).iter().copied().collect(),
+                ),
+                "predicted by the model",
+            )
+        })
+        .collect();
 
-    Ok(SpinbotReport {
+    let mut report = SpinbotReport {
         samples: n,
         sample_period: SAMPLE_PERIOD,
         phi_rows: phi.nrows(),
@@ -715,8 +707,13 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
         accuracy_verdict,
         improvement,
         extended,
-        series,
-    })
+        exhibits: Exhibits {
+            figures,
+            ..Exhibits::default()
+        },
+    };
+    report.exhibits.tables = vec![theta_table(&report), bias_table(&report)];
+    Ok(report)
 }
 
 /// Fits the extended model; `None` when the data do not identify its ten
@@ -1037,41 +1034,38 @@ fn suggest_improvement(
     advice.join(" ")
 }
 
-/// The learned θ as a markdown table (2.1 d), with standard errors and, when
-/// the data declare it, the true value: the lead writes it to
-/// `generated/spinbot-theta.md`.
-pub fn theta_table(report: &SpinbotReport) -> String {
+/// The learned θ (2.1 d), with standard errors and, when the data declare
+/// it, the true value: table `spinbot-theta`.
+pub fn theta_table(report: &SpinbotReport) -> Table {
     let truth = report.truth.as_ref().map(theta_of);
-    let mut table = String::from("| parameter | meaning | learned value | standard error |");
+    let mut table = Table::new("spinbot-theta")
+        .column("parameter", Align::Left)
+        .column("meaning", Align::Left)
+        .column("learned value", Align::Right)
+        .column("standard error", Align::Right);
     if truth.is_some() {
-        table.push_str(" true value |");
+        table = table.column("true value", Align::Right);
     }
-    table.push_str("\n| --- | --- | ---: | ---: |");
-    if truth.is_some() {
-        table.push_str(" ---: |");
-    }
-    table.push('\n');
     for i in 0..PARAMETERS {
         let unit = THETA_UNITS[i];
-        table.push_str(&format!(
-            "| $\\theta_{}$ | ${}$ | {} {unit} | {} {unit} |",
-            i + 1,
-            THETA_LATEX[i],
-            significant(report.theta[i], 5),
-            significant(report.theta_std_error[i], 2),
-        ));
+        let mut row = vec![
+            format!("$\\theta_{}$", i + 1),
+            format!("${}$", THETA_LATEX[i]),
+            format!("{} {unit}", significant(report.theta[i], 5)),
+            format!("{} {unit}", significant(report.theta_std_error[i], 2)),
+        ];
         if let Some(t) = &truth {
-            table.push_str(&format!(" {} {unit} |", significant(t[i], 5)));
+            row.push(format!("{} {unit}", significant(t[i], 5)));
         }
-        table.push('\n');
+        table.push(row);
     }
     table
 }
 
-/// The split of the homework model's errors by the truth's effects as a
-/// markdown table (the section after 2.1 f): the lead writes it to
-/// `generated/spinbot-bias.md`. Empty when the data declare no truth.
-pub fn bias_table(report: &SpinbotReport) -> String {
+/// The split of the homework model's errors by the truth's effects (the
+/// section after 2.1 f): table `spinbot-bias`, without rows when the data
+/// declare no truth.
+pub fn bias_table(report: &SpinbotReport) -> Table {
     truth::bias_table(
         report.explanation.as_ref(),
         [report.m1_std_error, report.m2_std_error, report.g_std_error],

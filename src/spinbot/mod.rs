@@ -22,3 +22,21 @@ pub mod comparison;
 pub mod data;
 pub mod learning;
 pub mod sim;
+
+use crate::report::plot::{Figure, Style};
+
+/// A figure of one joint: a logged signal (solid) and a model's prediction
+/// of it (dashed), over the samples' times. The forces of Problem 2.1 f and
+/// the forward model's accelerations are drawn this way.
+pub(crate) fn measured_vs_predicted(
+    id: &str,
+    title: &str,
+    y_label: &str,
+    t: Vec<f64>,
+    (measured, predicted): (Vec<f64>, Vec<f64>),
+    model: &str,
+) -> Figure {
+    Figure::new(id, title, "t [s]", y_label, t)
+        .line("measured", measured, "measured", Style::solid(0))
+        .line("predicted", predicted, model, Style::dashed(2))
+}

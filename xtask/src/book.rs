@@ -40,10 +40,10 @@
 //! arrive; with `RLBOOK_TEST_FAIL_STEP=k` step k fails as a refused rename
 //! would.
 
+use crate::outputs::Results;
 use crate::preprocess::{GENERATED, ReportPreprocessor};
 use anyhow::{Context, Result, anyhow};
 use mdbook_driver::MDBook;
-use serde_json::Value;
 use std::collections::BTreeMap;
 use std::fs;
 use std::io::Write;
@@ -404,7 +404,7 @@ fn new_run_id() -> String {
 pub fn write_and_build(
     dirs: &BookDirs,
     files: &BTreeMap<String, Vec<u8>>,
-    results: Value,
+    results: Results,
     pdf: Option<&PdfJob>,
 ) -> Result<(PathBuf, String)> {
     // Normally done by the run already; a leftover here must not be built on.
@@ -459,7 +459,7 @@ fn publishing() -> std::sync::MutexGuard<'static, Publishing> {
 fn publish(
     dirs: &BookDirs,
     files: &BTreeMap<String, Vec<u8>>,
-    results: Value,
+    results: Results,
     pdf: Option<&PdfJob>,
     journal: &Journal,
 ) -> Result<()> {
@@ -561,7 +561,7 @@ fn check(build: &Path) -> Result<()> {
 
 /// Prints the submission (from a book of the homework's chapters built
 /// beside the new build, then removed) and the whole book into `new_build`.
-fn print_pdfs(dirs: &BookDirs, new_build: &Path, results: Value, job: &PdfJob) -> Result<()> {
+fn print_pdfs(dirs: &BookDirs, new_build: &Path, results: Results, job: &PdfJob) -> Result<()> {
     let start = std::time::Instant::now();
     let submission = std::path::absolute(dirs.stage().join("submission"))?;
     let title = build(&dirs.root, &submission, results, Variant::Submission)?;
@@ -597,7 +597,7 @@ fn print_pdfs(dirs: &BookDirs, new_build: &Path, results: Value, job: &PdfJob) -
 
 /// Builds the book at `root` into `build_dir` with our preprocessor
 /// in-process; returns the book's title.
-fn build(root: &Path, build_dir: &Path, results: Value, variant: Variant) -> Result<String> {
+fn build(root: &Path, build_dir: &Path, results: Results, variant: Variant) -> Result<String> {
     let mut book =
         MDBook::load(root).with_context(|| format!("loading the book {}", root.display()))?;
     book.config.build.build_dir = build_dir.to_path_buf();

@@ -6,12 +6,14 @@
 
 use anyhow::{Context, Result};
 use rlbook::report::plot::Figure;
-use serde::Serialize;
+use rlbook::report::{Drawing, Exhibits};
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::collections::BTreeMap;
 
-/// A figure's entry in `results.json` `figures`.
-#[derive(Debug, Clone, Serialize)]
+/// A figure's entry in `results.json` `figures`, written by the run and
+/// read by the preprocessor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FigureEntry {
     pub id: String,
     pub title: String,
@@ -23,33 +25,12 @@ pub struct FigureEntry {
     pub columns: Vec<String>,
     /// An animation's strip of frames, shown in print instead of it;
     /// relative to `book/src/generated/`.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frames: Option<String>,
 }
 
-/// A list with more numbers than this is a time series, not a result.
-pub const SERIES_LEN: usize = 200;
-
-/// How many numbers a JSON value holds, all depths counted.
-fn count_numbers(v: &Value) -> usize {
-    match v {
-        Value::Number(_) => 1,
-        Value::Array(items) => items.iter().map(count_numbers).sum(),
-        Value::Object(map) => map.values().map(count_numbers).sum(),
-        _ => 0,
-    }
-}
-
-/// Removes every array field holding more than [`SERIES_LEN`] numbers.
-fn drop_series(v: &mut Value) {
-    if let Value::Object(map) = v {
-        map.retain(|_, field| !(field.is_array() && count_numbers(field) > SERIES_LEN));
-        map.values_mut().for_each(drop_series);
-    }
-}
-
-/// `value` as JSON without its time series, or an error naming the first
-/// non-finite number in it (its dotted key below `key`).
+/// `value` as JSON, or an error naming the first non-finite number in it
+/// (its dotted key below `key`).
 fn checked_value(key: &str, value: &impl Serialize) -> Result<Value> {
     if let Some((path, x)) = first_non_finite(value) {
         let path = if path.is_empty() {
@@ -62,9 +43,7 @@ fn checked_value(key: &str, value: &impl Serialize) -> Result<Value> {
              these data"
         );
     }
-    let mut value = serde_json::to_value(value).with_context(|| format!("serializing `{key}`"))?;
-    drop_series(&mut value);
-    Ok(value)
+    serde_json::to_value(value).with_context(|| format!("serializing `{key}`"))
 }
 
 /// The dotted path and value of the first NaN or infinite `f64` in `value`.
@@ -98,6 +77,30 @@ fn first_non_finite(value: &impl Serialize) -> Option<(String, f64)> {
     walk(&tree, &mut Vec::new())
 }
 
+/// What the book is built from: the values of `results.json` (its
+/// `figures` list included, as the file has it) and the figures, typed.
+#[derive(Debug, Clone)]
+pub struct Results {
+    /// The whole `results.json`.
+    pub values: Value,
+    /// Its `figures`.
+    pub figures: Vec<FigureEntry>,
+}
+
+impl Results {
+    /// Parses the text of a `results.json`; `file` names it in errors.
+    pub fn from_json(text: &str, file: &str) -> Result<Results> {
+        let values: Value =
+            serde_json::from_str(text).with_context(|| format!("{file} is not valid JSON"))?;
+        let figures = match values.get("figures") {
+            Some(f) => serde_json::from_value(f.clone())
+                .with_context(|| format!("{file}: the list `figures`"))?,
+            None => Vec::new(),
+        };
+        Ok(Results { values, figures })
+    }
+}
+
 /// The results, figures and files of one run.
 #[derive(Default)]
 pub struct Outputs {
@@ -107,25 +110,15 @@ pub struct Outputs {
 }
 
 impl Outputs {
-    /// Puts a serializable value under `key` of `results.json`.
-    ///
-    /// Fields that hold a time series (more than [`SERIES_LEN`] numbers) are
-    /// left out: they are the data of figures and live in the figures' CSV
-    /// files, which keeps `results.json` small enough to read.
+    /// Puts a serializable value under `key` of `results.json` (the
+    /// reports leave their time series out of it: those are the data of
+    /// figures and live in the figures' CSV files).
     ///
     /// A NaN or infinite number anywhere in `value` is an error naming its
     /// key: JSON would silently write it as `null`.
     pub fn result(&mut self, key: &str, value: impl Serialize) -> Result<()> {
         let value = checked_value(key, &value)?;
         self.results.insert(key.to_string(), value);
-        Ok(())
-    }
-
-    /// Puts a serializable value under `field` of the section `key`, checked
-    /// as [`Outputs::result`] checks.
-    pub fn section_field(&mut self, key: &str, field: &str, value: impl Serialize) -> Result<()> {
-        let value = checked_value(&format!("{key}.{field}"), &value)?;
-        self.section(key).insert(field.to_string(), value);
         Ok(())
     }
 
@@ -160,13 +153,40 @@ impl Outputs {
         let svg = figure
             .to_svg()
             .with_context(|| format!("figure `{}`", figure.id))?;
-        self.svg_figure(figure, svg)
+        self.listed(figure, svg, None)
     }
 
-    /// Lists a figure whose SVG was drawn by other means (a stick-figure strip,
-    /// an animation): writes `svg` as `<id>.svg` and the columns of `data`
-    /// (its id and title name the figure; its layers are ignored) as `<id>.csv`.
-    pub fn svg_figure(&mut self, data: &Figure, svg: String) -> Result<()> {
+    /// Writes a drawing's SVG as `<id>.svg`, its data as `<id>.csv` and, for
+    /// an animation, the strip of still frames that print shows instead as
+    /// `<id>-frames.svg`, and lists it.
+    pub fn drawing(&mut self, drawing: &Drawing) -> Result<()> {
+        let frames = drawing.frames.as_ref().map(|frames| {
+            let name = format!("{}-frames.svg", drawing.data.id);
+            self.file(&name, frames.clone().into_bytes());
+            name
+        });
+        self.listed(&drawing.data, drawing.svg.clone(), frames)
+    }
+
+    /// Writes every figure, drawing and table of a report.
+    pub fn exhibits(&mut self, exhibits: &Exhibits) -> Result<()> {
+        for figure in &exhibits.figures {
+            self.figure(figure)?;
+        }
+        for drawing in &exhibits.drawings {
+            self.drawing(drawing)?;
+        }
+        for table in &exhibits.tables {
+            self.file(
+                &format!("{}.md", table.id),
+                table.to_markdown().into_bytes(),
+            );
+        }
+        Ok(())
+    }
+
+    /// Writes `svg` and the columns of `data` as CSV, and lists the figure.
+    fn listed(&mut self, data: &Figure, svg: String, frames: Option<String>) -> Result<()> {
         data.validate()
             .with_context(|| format!("figure `{}`", data.id))?;
         let mut columns = vec!["t".to_string()];
@@ -177,23 +197,11 @@ impl Outputs {
             svg: format!("{}.svg", data.id),
             csv: format!("{}.csv", data.id),
             columns,
-            frames: None,
+            frames,
         };
         self.file(&entry.svg, svg.into_bytes());
         self.file(&entry.csv, data.to_csv().into_bytes());
         self.figures.push(entry);
-        Ok(())
-    }
-
-    /// Lists an animation like [`Outputs::svg_figure`], with the strip of
-    /// still frames that print shows instead, written as `<id>-frames.svg`.
-    pub fn animation(&mut self, data: &Figure, svg: String, frames: String) -> Result<()> {
-        self.svg_figure(data, svg)?;
-        let name = format!("{}-frames.svg", data.id);
-        self.file(&name, frames.into_bytes());
-        if let Some(entry) = self.figures.last_mut() {
-            entry.frames = Some(name);
-        }
         Ok(())
     }
 
@@ -202,17 +210,10 @@ impl Outputs {
         self.files.insert(name.to_string(), bytes);
     }
 
-    /// Adds everything another stage produced. Sections present in both
-    /// (`spinbot`, extended by the model comparison) are merged key by key.
+    /// Adds everything another stage produced (each result key has one
+    /// stage that writes it).
     pub fn merge(&mut self, other: Outputs) {
-        for (key, value) in other.results {
-            match (self.results.get_mut(&key), value) {
-                (Some(Value::Object(mine)), Value::Object(theirs)) => mine.extend(theirs),
-                (_, value) => {
-                    self.results.insert(key, value);
-                }
-            }
-        }
+        self.results.extend(other.results);
         self.figures.extend(other.figures);
         self.files.extend(other.files);
     }
@@ -224,14 +225,18 @@ impl Outputs {
         Ok(Value::Object(all))
     }
 
-    /// The `results.json` value and every file to write under `generated/`,
+    /// The results and every file to write under `generated/`,
     /// `results.json` included.
-    pub fn into_parts(self) -> Result<(Value, BTreeMap<String, Vec<u8>>)> {
-        let results = self.results_json()?;
-        let mut json = serde_json::to_string_pretty(&results)?;
+    pub fn into_parts(self) -> Result<(Results, BTreeMap<String, Vec<u8>>)> {
+        let values = self.results_json()?;
+        let mut json = serde_json::to_string_pretty(&values)?;
         json.push('\n');
         let mut files = self.files;
         files.insert("results.json".into(), json.into_bytes());
+        let results = Results {
+            values,
+            figures: self.figures,
+        };
         Ok((results, files))
     }
 }
@@ -242,20 +247,38 @@ mod tests {
     use serde_json::json;
 
     #[test]
-    fn series_stay_out_of_results_but_short_lists_stay_in() {
+    fn results_keep_every_field_however_long() {
         let mut out = Outputs::default();
-        let long: Vec<f64> = vec![0.5; SERIES_LEN + 1];
-        out.result(
-            "x",
-            json!({"theta": [1, 2, 3], "t": long, "inner": {"phi": [long, long], "g": 9.8}}),
-        )
-        .unwrap();
+        let long: Vec<f64> = vec![0.5; 201];
+        out.result("x", json!({"theta": [1, 2, 3], "t": long}))
+            .unwrap();
         let r = out.results_json().unwrap();
         assert_eq!(r["x"]["theta"], json!([1, 2, 3]));
-        assert!(r["x"].get("t").is_none());
-        assert!(r["x"]["inner"].get("phi").is_none());
-        assert_eq!(r["x"]["inner"]["g"], json!(9.8));
+        assert_eq!(r["x"]["t"].as_array().map(Vec::len), Some(201));
         assert_eq!(r["figures"], json!([]));
+    }
+
+    #[test]
+    fn a_drawing_is_listed_with_its_data_and_its_frames() {
+        let data = Figure::new("anim", "An arm", "t [s]", "q [rad]", vec![0.0, 1.0])
+            .data("q1", vec![0.5, -0.5]);
+        let mut out = Outputs::default();
+        out.drawing(&Drawing {
+            data,
+            svg: "<svg/>".into(),
+            frames: Some("<svg>frames</svg>".into()),
+        })
+        .unwrap();
+        let (results, files) = out.into_parts().unwrap();
+        let entry = &results.figures[0];
+        assert_eq!(entry.columns, ["t", "q1"]);
+        assert_eq!(entry.frames.as_deref(), Some("anim-frames.svg"));
+        assert_eq!(files["anim.svg"], b"<svg/>");
+        assert_eq!(files["anim-frames.svg"], b"<svg>frames</svg>");
+        assert!(String::from_utf8_lossy(&files["anim.csv"]).contains("0.5"));
+        let json = String::from_utf8(files["results.json"].clone()).unwrap();
+        let back = Results::from_json(&json, "results.json").unwrap();
+        assert_eq!(&back.figures, &results.figures);
     }
 
     #[test]
@@ -299,10 +322,11 @@ mod tests {
         let err = out.result("spinbot", &broken).unwrap_err().to_string();
         assert!(err.contains("`spinbot.fits.1.r2.1` is NaN"), "{err}");
         let err = out
-            .section_field("spinbot", "forward", f64::INFINITY)
+            .result("spinbot", json!({"forward": 1.0}))
+            .and_then(|()| out.result("forward", [f64::INFINITY]))
             .unwrap_err()
             .to_string();
-        assert!(err.contains("`spinbot.forward` is inf"), "{err}");
+        assert!(err.contains("`forward.0` is inf"), "{err}");
     }
 
     #[test]
@@ -318,17 +342,16 @@ mod tests {
     }
 
     #[test]
-    fn merging_joins_sections_and_keeps_order() {
+    fn merging_keeps_every_stages_results_and_files() {
         let mut a = Outputs::default();
         a.result("spinbot", json!({"g": 9.8})).unwrap();
         a.file("a.md", b"a".to_vec());
         let mut b = Outputs::default();
-        b.section("spinbot").insert("models".into(), json!([1]));
         b.result("dmp", json!({"x": 1})).unwrap();
         b.file("b.md", b"b".to_vec());
         a.merge(b);
         let r = a.results_json().unwrap();
-        assert_eq!(r["spinbot"], json!({"g": 9.8, "models": [1]}));
+        assert_eq!(r["spinbot"], json!({"g": 9.8}));
         assert_eq!(r["dmp"]["x"], json!(1));
         assert_eq!(a.into_parts().unwrap().1.len(), 3);
     }

@@ -14,6 +14,7 @@
 
 use crate::cite::{self, Bibliography};
 use crate::math;
+use crate::outputs::{FigureEntry, Results};
 use crate::placeholders::{self, Context, Directive, Format};
 use anyhow::{Context as _, Result, anyhow, bail};
 use mdbook_preprocessor::book::{Book, Chapter};
@@ -33,12 +34,12 @@ pub const DATA_FILE_KEY: &str = "spinbot.data_file";
 
 /// Our preprocessor, holding the results when run in-process.
 pub struct ReportPreprocessor {
-    results: Option<Value>,
+    results: Option<Results>,
 }
 
 impl ReportPreprocessor {
     /// With results computed in this process.
-    pub fn with_results(results: Value) -> Self {
+    pub fn with_results(results: Results) -> Self {
         ReportPreprocessor {
             results: Some(results),
         }
@@ -48,18 +49,6 @@ impl ReportPreprocessor {
     pub fn from_disk() -> Self {
         ReportPreprocessor { results: None }
     }
-}
-
-/// A figure as listed in `results.json` `figures`.
-#[derive(Debug, Clone, serde::Deserialize)]
-struct FigureEntry {
-    id: String,
-    title: String,
-    svg: String,
-    csv: String,
-    /// For an animation: the strip of still frames print shows instead.
-    #[serde(default)]
-    frames: Option<String>,
 }
 
 impl Preprocessor for ReportPreprocessor {
@@ -74,7 +63,10 @@ impl Preprocessor for ReportPreprocessor {
     ) -> mdbook_preprocessor::errors::Result<Book> {
         let src = ctx.root.join(&ctx.config.book.src);
         let loaded;
-        let results = match &self.results {
+        let Results {
+            values: results,
+            figures,
+        } = match &self.results {
             Some(r) => r,
             None => {
                 let path = src.join(GENERATED).join("results.json");
@@ -84,17 +76,12 @@ impl Preprocessor for ReportPreprocessor {
                         path.display()
                     )
                 })?;
-                loaded = serde_json::from_str::<Value>(&text)
-                    .with_context(|| format!("{} is not valid JSON", path.display()))?;
+                loaded = Results::from_json(&text, &path.display().to_string())?;
                 &loaded
             }
         };
-        let figures: Vec<FigureEntry> = match results.get("figures") {
-            Some(f) => serde_json::from_value(f.clone()).context("results.json `figures`")?,
-            None => Vec::new(),
-        };
-        let figures: BTreeMap<String, FigureEntry> =
-            figures.into_iter().map(|f| (f.id.clone(), f)).collect();
+        let figures: BTreeMap<String, &FigureEntry> =
+            figures.iter().map(|f| (f.id.clone(), f)).collect();
 
         let mut error = None;
         book.for_each_chapter_mut(|ch| {
@@ -212,7 +199,7 @@ fn process_chapter(
     ch: &Chapter,
     src: &Path,
     results: &Value,
-    figures: &BTreeMap<String, FigureEntry>,
+    figures: &BTreeMap<String, &FigureEntry>,
     labels: &Labels,
 ) -> Result<String> {
     let here = chapter_path(ch);
@@ -508,7 +495,7 @@ fn link_to<'a>(chapter: &'a str, here: &str) -> &'a str {
 fn directive(
     d: &Directive,
     results: &Value,
-    figures: &BTreeMap<String, FigureEntry>,
+    figures: &BTreeMap<String, &FigureEntry>,
     labels: &Labels,
     here: &str,
     in_math: bool,
@@ -689,16 +676,15 @@ mod tests {
 
     fn run(content: &str) -> Result<String> {
         let ch = Chapter::new("Test chapter", content.to_string(), "test.md", vec![]);
-        let figures = BTreeMap::from([(
-            "f1".to_string(),
-            FigureEntry {
-                id: "f1".into(),
-                title: "A figure".into(),
-                svg: "f1.svg".into(),
-                csv: "f1.csv".into(),
-                frames: None,
-            },
-        )]);
+        let figure = FigureEntry {
+            id: "f1".into(),
+            title: "A figure".into(),
+            svg: "f1.svg".into(),
+            csv: "f1.csv".into(),
+            columns: vec!["t".into(), "y".into()],
+            frames: None,
+        };
+        let figures = BTreeMap::from([("f1".to_string(), &figure)]);
         let labels = Labels {
             figures: BTreeMap::from([("f1".to_string(), (3, "test.md".to_string()))]),
             equations: BTreeMap::from([

@@ -1,9 +1,11 @@
 //! The report's computations, one stage per chapter.
 //!
-//! Each stage calls the library for one homework problem, puts its numbers
-//! under its key of `results.json`, and adds its figures and tables. The
-//! long time series behind the figures go into the figures' CSV files only
-//! (see [`Outputs::result`]).
+//! Each stage calls the library for one homework problem and writes what
+//! its report returns: the figures, drawings and tables of its
+//! [`Exhibits`](rlbook::report::Exhibits), and its numbers under its key of
+//! `results.json` (the time series behind the figures stay in the figures'
+//! CSV files). The sections that several stages fill, `spinbot` and
+//! `answers`, are built in one place once all stages are done.
 //!
 //! A stage of the homework that fails (an error or a panic) fails the run.
 //! A stage beyond the homework that fails leaves `{"unavailable": REASON}`
@@ -17,20 +19,15 @@ use crate::student::Student;
 use crate::{ReportArgs, stage};
 use anyhow::{Context, Result, anyhow};
 use rlbook::course::numpy::RandomState;
-use rlbook::promp::ProMpReport;
-use rlbook::report::plot::{Corner, Figure, Style};
+use rlbook::report::answers::{self, DmpAnswers, ModelLearningAnswers, ProMpAnswers};
+use rlbook::spinbot::comparison::{ComparisonReport, ForwardModel};
 use rlbook::spinbot::data::SpinbotData;
-use rlbook::spinbot::learning::MeasuredVsPredicted;
+use rlbook::spinbot::learning::SpinbotReport;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// Seed of the NumPy-compatible generator that draws the ProMP samples of 2.2 i.
 pub const PROMP_SAMPLE_SEED: u32 = 0;
-
-/// Half-width of the magnified window around the via point of 2.2 i, s and
-/// rad: wide enough to show the samples converge on the via point, narrow
-/// enough that its ±σ error bar (σ = √0.0002 ≈ 0.014 rad) is plainly visible.
-const VIA_INSET_SECONDS: f64 = 0.04;
-const VIA_INSET_RAD: f64 = 0.08;
 
 /// The Spinbot data file the project ships, relative to the workspace root.
 pub const SHIPPED_SPINBOT_DATA: &str = "data/spinbotdata.txt";
@@ -113,6 +110,56 @@ impl<'a> Job<'a> {
     }
 }
 
+/// The sections of `results.json` that several stages fill: each stage
+/// leaves its typed part here, and [`run_all`] builds the sections from
+/// them in one place once every stage has finished.
+#[derive(Default)]
+struct Parts {
+    learning: Mutex<Option<SpinbotReport>>,
+    comparison: Mutex<Option<ComparisonReport>>,
+    forward: Mutex<Option<ForwardModel>>,
+    dmp_answers: Mutex<Option<DmpAnswers>>,
+    promp_answers: Mutex<Option<ProMpAnswers>>,
+}
+
+/// Stores a stage's part (a poisoned lock only means another stage
+/// panicked, which the run reports on its own).
+fn leave<T>(slot: &Mutex<Option<T>>, value: T) {
+    *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(value);
+}
+
+/// Takes a part out again.
+fn take<T>(slot: &Mutex<Option<T>>) -> Option<T> {
+    slot.lock().unwrap_or_else(|e| e.into_inner()).take()
+}
+
+/// The `spinbot` section: Problem 2.1's report, the data file it was
+/// computed from, and the models beyond the homework (absent when their
+/// stage could not run, which then marks them unavailable).
+#[derive(serde::Serialize)]
+struct SpinbotSection {
+    #[serde(flatten)]
+    learning: SpinbotReport,
+    #[serde(flatten)]
+    source: DataSource,
+    /// `models` and `comparison`.
+    #[serde(flatten)]
+    comparison: Option<ComparisonReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    forward: Option<ForwardModel>,
+}
+
+/// The `answers` section: the short answer of every homework question.
+#[derive(serde::Serialize)]
+struct AnswersSection {
+    #[serde(flatten)]
+    model_learning: ModelLearningAnswers,
+    #[serde(flatten)]
+    dmp: DmpAnswers,
+    #[serde(flatten)]
+    promp: ProMpAnswers,
+}
+
 /// Runs every stage. The stages are independent, so they run in parallel,
 /// each into its own [`Outputs`]; these are merged in book order, so the
 /// result does not depend on which thread finishes first.
@@ -121,26 +168,61 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     let (data, bytes) = stage("spinbot data", || read_spinbot(path))?;
     let source = DataSource::new(inputs, &data, &bytes);
     let (data, source) = (&data, &source);
+    let parts = Parts::default();
+    let parts = &parts;
     let student = &inputs.student;
     let bench_file = inputs.root.join(crate::bench::BENCH_FILE);
     let bench_file = &bench_file;
     let jobs = vec![
         Job::new("model learning", Need::Homework, move |o| {
-            model_learning(o, data, source)
+            let report = rlbook::spinbot::learning::homework(data)
+                .with_context(|| format!("learning the model from {}", source.data_file))?;
+            o.exhibits(&report.exhibits)?;
+            leave(&parts.learning, report);
+            Ok(())
         }),
         Job::new(
             "model comparison",
             Need::Beyond(&["spinbot.models", "spinbot.comparison"]),
-            move |o| model_comparison(o, data, source),
+            move |o| {
+                let report = rlbook::spinbot::comparison::report(data).with_context(|| {
+                    format!("comparing the Spinbot models on {}", source.data_file)
+                })?;
+                o.exhibits(&report.exhibits)?;
+                leave(&parts.comparison, report);
+                Ok(())
+            },
         ),
         Job::new(
             "forward model",
             Need::Beyond(&["spinbot.forward"]),
-            move |o| forward_model(o, data, source),
+            move |o| {
+                let forward = rlbook::spinbot::comparison::forward_model(data)
+                    .with_context(|| format!("the forward model on {}", source.data_file))?;
+                o.exhibits(&forward.exhibits)?;
+                leave(&parts.forward, forward);
+                Ok(())
+            },
         ),
-        Job::new("dmp", Need::Homework, dmp),
-        Job::new("promp", Need::Homework, promp),
-        Job::new("pendulum", Need::Beyond(&["pendulum"]), pendulum),
+        Job::new("dmp", Need::Homework, move |o| {
+            let report = rlbook::dmp::homework(&rlbook::course::imitation::single_demo())?;
+            o.exhibits(&report.exhibits)?;
+            leave(&parts.dmp_answers, answers::dmp(&report));
+            o.result("dmp", &report)
+        }),
+        Job::new("promp", Need::Homework, move |o| {
+            let demos = rlbook::course::imitation::multi_demos();
+            let mut rng = RandomState::new(PROMP_SAMPLE_SEED);
+            let report = rlbook::promp::homework(&demos, &mut || rng.standard_normal())?;
+            o.exhibits(&report.exhibits)?;
+            leave(&parts.promp_answers, answers::promp(&report));
+            o.result("promp", &report)
+        }),
+        Job::new("pendulum", Need::Beyond(&["pendulum"]), |o| {
+            let report = rlbook::pendulum::homework(&rlbook::course::imitation::single_demo())?;
+            o.exhibits(&report.exhibits)?;
+            o.result("pendulum", &report)
+        }),
         Job::new("demonstrations", Need::Beyond(&["imitation"]), |o| {
             o.result("imitation", rlbook::course::imitation::report())
         }),
@@ -196,7 +278,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             .collect()
     });
     let mut failed = None;
-    let mut notes = Vec::new();
+    let mut unavailable = Vec::new();
     for (name, need, (result, own, elapsed)) in finished {
         match (result, need) {
             (Ok(()), _) => {
@@ -206,24 +288,35 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             (Err(e), Need::Homework) => {
                 failed.get_or_insert(e.context(format!("stage `{name}` failed")));
             }
-            (Err(e), Need::Beyond(keys)) => {
-                let reason = format!("{e:#}");
-                for key in keys {
-                    out.mark_unavailable(key, &reason);
-                }
-                notes.push(format!(
-                    "note: stage `{name}` could not run, its chapter says why: {reason}"
-                ));
-            }
+            (Err(e), Need::Beyond(keys)) => unavailable.push((name, keys, format!("{e:#}"))),
         }
     }
-    match failed {
-        Some(e) => Err(e),
-        None => {
-            notes.iter().for_each(|n| eprintln!("{n}"));
-            Ok(())
-        }
+    if let Some(e) = failed {
+        return Err(e);
     }
+    let learning = take(&parts.learning).context("the model learning stage left its report")?;
+    let answers = AnswersSection {
+        model_learning: answers::model_learning(&learning),
+        dmp: take(&parts.dmp_answers).context("the dmp stage left its answers")?,
+        promp: take(&parts.promp_answers).context("the promp stage left its answers")?,
+    };
+    out.result("answers", &answers)?;
+    out.result(
+        "spinbot",
+        &SpinbotSection {
+            learning,
+            source: source.clone(),
+            comparison: take(&parts.comparison),
+            forward: take(&parts.forward),
+        },
+    )?;
+    for (name, keys, reason) in &unavailable {
+        for key in *keys {
+            out.mark_unavailable(key, reason);
+        }
+        eprintln!("note: stage `{name}` could not run, its chapter says why: {reason}");
+    }
+    Ok(())
 }
 
 /// Reads and parses the Spinbot data; errors name the file, line and column.
@@ -274,414 +367,6 @@ impl DataSource {
             data_source_sentence,
         }
     }
-
-    /// Adds the three keys to the `spinbot` section.
-    fn add_to(&self, out: &mut Outputs) -> Result<()> {
-        out.section_field("spinbot", "data_file", &self.data_file)?;
-        out.section_field("spinbot", "data_is_shipped", self.data_is_shipped)?;
-        out.section_field(
-            "spinbot",
-            "data_source_sentence",
-            &self.data_source_sentence,
-        )
-    }
-}
-
-/// Problem 2.1: least-squares inverse dynamics, one figure per joint, θ table.
-fn model_learning(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> Result<()> {
-    let report = rlbook::spinbot::learning::homework(data)
-        .with_context(|| format!("learning the model from {}", source.data_file))?;
-    for s in &report.series {
-        out.figure(&measured_vs_predicted(s, "predicted by the model"))?;
-    }
-    out.file(
-        "spinbot-theta.md",
-        rlbook::spinbot::learning::theta_table(&report).into_bytes(),
-    );
-    out.file(
-        "spinbot-bias.md",
-        rlbook::spinbot::learning::bias_table(&report).into_bytes(),
-    );
-    out.result("spinbot", &report)?;
-    source.add_to(out)?;
-    answers(out, rlbook::report::answers::model_learning(&report))
-}
-
-/// A logged signal (solid) and a model's prediction of it (dashed).
-fn measured_vs_predicted(s: &MeasuredVsPredicted, model: &str) -> Figure {
-    Figure::new(&s.figure, &s.title, "t [s]", &s.y_label, s.t.clone())
-        .line("measured", s.measured.clone(), "measured", Style::solid(0))
-        .line("predicted", s.predicted.clone(), model, Style::dashed(2))
-}
-
-/// Beyond 2.1 f: cross-validated comparison of inverse models. Extends the
-/// `spinbot` section of `model_learning` with `models` and `comparison`.
-fn model_comparison(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> Result<()> {
-    let report = rlbook::spinbot::comparison::report(data)
-        .with_context(|| format!("comparing the Spinbot models on {}", source.data_file))?;
-    let index: Vec<f64> = (1..=report.models.len()).map(|i| i as f64).collect();
-    let numbered: Vec<String> = report
-        .models
-        .iter()
-        .enumerate()
-        .map(|(i, m)| format!("{} {}", i + 1, m.name))
-        .collect();
-    let mut fig = Figure::new(
-        "spinbot-models",
-        &format!(
-            "Cross-validated RMSE on held-out blocks per joint, relative to the signal's \
-             standard deviation (log10); models {}",
-            numbered.join(", ")
-        ),
-        "model (numbered as in the tables)",
-        "log₁₀(CV RMSE / std(uⱼ)) [–]",
-        index,
-    )
-    .x_name("model");
-    for j in 0..3 {
-        let name = format!("u{}", j + 1);
-        let values = report
-            .models
-            .iter()
-            .map(|m| m.cv_nrmse[j].log10())
-            .collect();
-        fig = fig
-            .line(&name, values, &name, Style::solid(j))
-            .points(&name, j);
-    }
-    out.figure(&fig)?;
-    out.file(
-        "spinbot-models.md",
-        rlbook::spinbot::comparison::comparison_table(&report).into_bytes(),
-    );
-    out.file(
-        "spinbot-models-r2.md",
-        rlbook::spinbot::comparison::r2_table(&report).into_bytes(),
-    );
-    out.section_field("spinbot", "models", &report.models)?;
-    out.section_field("spinbot", "comparison", &report.comparison)
-}
-
-/// Beyond 2.1 g: the forward model, under `spinbot.forward`.
-fn forward_model(out: &mut Outputs, data: &SpinbotData, source: &DataSource) -> Result<()> {
-    let (forward, series) = rlbook::spinbot::comparison::forward_model(data)
-        .with_context(|| format!("the forward model on {}", source.data_file))?;
-    for s in &series {
-        out.figure(&measured_vs_predicted(s, "forward model, held-out fold"))?;
-    }
-    out.section_field("spinbot", "forward", &forward)
-}
-
-/// Problem 2.2 a–e: DMP training, reproduction, goal and τ variants.
-fn dmp(out: &mut Outputs) -> Result<()> {
-    use rlbook::dmp::LineKind;
-    use rlbook::report::plot::Panel;
-    let demo = rlbook::course::imitation::single_demo();
-    let report = rlbook::dmp::homework(&demo)?;
-    for f in &report.figures {
-        let mut fig = Figure::new(&f.id, &f.title, &f.x_label, &f.y_label, f.t.clone());
-        let mut panel: Option<Panel> = None;
-        let mut rollouts = 0;
-        for line in &f.lines {
-            match line.kind {
-                LineKind::Demonstration => {
-                    fig = fig.line(
-                        &line.name,
-                        line.values.clone(),
-                        &line.label,
-                        Style::solid(0),
-                    );
-                }
-                LineKind::Rollout => {
-                    rollouts += 1;
-                    let style = Style::dashed(rollouts);
-                    fig = fig.line(&line.name, line.values.clone(), &line.label, style);
-                }
-                LineKind::Goal => {
-                    fig = fig.line(
-                        &line.name,
-                        line.values.clone(),
-                        &line.label,
-                        Style::reference(),
-                    );
-                }
-                LineKind::Error => {
-                    fig = fig.data(&line.name, line.values.clone());
-                    let unit = f.y_label.rsplit_once(' ').map_or("", |(_, u)| u);
-                    panel = Some(
-                        Panel::new(&format!("error {unit}"))
-                            .level(0.0, None, Style::reference())
-                            .draw(&line.name, Some(&line.label), Style::solid(2)),
-                    );
-                }
-            }
-        }
-        if let Some(panel) = panel {
-            fig = fig.panel(panel);
-        }
-        out.figure(&fig)?;
-    }
-    answers(out, rlbook::report::answers::dmp(&report))?;
-    out.result("dmp", &report)
-}
-
-/// Problem 2.2 f–i: basis, fits for N = 30, 20, 10, and via-point conditioning.
-fn promp(out: &mut Outputs) -> Result<()> {
-    let demos = rlbook::course::imitation::multi_demos();
-    let mut rng = RandomState::new(PROMP_SAMPLE_SEED);
-    let report = rlbook::promp::homework(&demos, &mut || rng.standard_normal())?;
-    let t = &report.t;
-
-    let mut basis = Figure::new(
-        "promp-basis",
-        &format!(
-            "Normalized Gaussian basis functions, N = {}, b = {} s",
-            report.basis.n, report.bandwidth
-        ),
-        "t [s]",
-        "φⱼ(t) [–]",
-        t.clone(),
-    );
-    for (j, phi) in report.basis.phi.iter().enumerate() {
-        let name = format!("phi_{}", j + 1);
-        basis = basis
-            .data(&name, phi.clone())
-            .draw(&name, None, Style::solid(1 + j % 6));
-    }
-    out.figure(&basis)?;
-
-    for fit in [&report.n30, &report.n20, &report.n10] {
-        let mut fig = Figure::new(
-            &format!("promp-n{}", fit.n_basis),
-            &format!(
-                "ProMP with N = {}: mean ± 2σ and the {} demonstrations",
-                fit.n_basis, report.n_demos
-            ),
-            "t [s]",
-            "q [rad]",
-            t.clone(),
-        )
-        .data("mean", fit.mean.clone())
-        .data("std", fit.std.clone());
-        fig = with_demos(fig, &report);
-        fig = fig.band("mean", "std", 2.0, "mean ± 2σ", 1).draw(
-            "mean",
-            Some("mean"),
-            Style::solid(1),
-        );
-        out.figure(&fig)?;
-    }
-
-    let c = &report.conditioning;
-    let mut fig = Figure::new(
-        "promp-conditioned",
-        &format!(
-            "Conditioning on y* = {} at t = {} s (N = {}): prior, posterior and {} samples",
-            c.y_star, c.t, report.n30.n_basis, c.n_samples
-        ),
-        "t [s]",
-        "q [rad]",
-        t.clone(),
-    )
-    .data("prior_mean", c.prior_mean.clone())
-    .data("prior_std", c.prior_std.clone())
-    .data("cond_mean", c.cond_mean.clone())
-    .data("cond_std", c.cond_std.clone())
-    .band("prior_mean", "prior_std", 2.0, "prior mean ± 2σ", 1)
-    .band("cond_mean", "cond_std", 2.0, "conditioned mean ± 2σ", 2);
-    for (i, s) in c.samples.iter().enumerate() {
-        let name = format!("sample_{}", i + 1);
-        let label = (i == 0).then_some("samples (conditioned)");
-        fig = fig.data(&name, s.clone()).draw(
-            &name,
-            label,
-            Style {
-                width: 1,
-                ..Style::solid(3)
-            },
-        );
-    }
-    fig = fig
-        .draw("prior_mean", Some("prior mean"), Style::dashed(1))
-        .draw("cond_mean", Some("conditioned mean"), Style::solid(2))
-        .marker_with_error(c.t, c.y_star, c.var.sqrt(), "via point y* ± σ", 0)
-        .inset(
-            (c.t - VIA_INSET_SECONDS, c.t + VIA_INSET_SECONDS),
-            (c.y_star - VIA_INSET_RAD, c.y_star + VIA_INSET_RAD),
-            Corner::LowerRight,
-        );
-    out.figure(&fig)?;
-
-    answers(out, rlbook::report::answers::promp(&report))?;
-    out.result("promp", &report)
-}
-
-/// Adds a chapter's answer sentences to the `answers` section (each stage
-/// adds its own questions' keys; the sections merge).
-fn answers(out: &mut Outputs, answers: impl serde::Serialize) -> Result<()> {
-    let serde_json::Value::Object(map) = serde_json::to_value(answers)? else {
-        anyhow::bail!("answers serialize to an object");
-    };
-    out.section("answers").extend(map);
-    Ok(())
-}
-
-/// Issue 6: the DMP variants tracked on the simulated double-link pendulum.
-fn pendulum(out: &mut Outputs) -> Result<()> {
-    use rlbook::pendulum::{DoubleLink, anim};
-    let report = rlbook::pendulum::homework(&rlbook::course::imitation::single_demo())?;
-    let t = &report.t;
-    for (joint, name) in [(0, "q1"), (1, "q2")] {
-        let mut fig = Figure::new(
-            &format!("pendulum-tracking-{name}"),
-            &format!(
-                "Joint {}: the simulated arm (solid) and its DMP reference (dashed, same colour), ±{} N m",
-                joint + 1,
-                report.arm.arm.torque_limit[joint]
-            ),
-            "t [s]",
-            &format!("q{} [rad]", rlbook::report::prose::subscript(joint + 1)),
-            t.clone(),
-        );
-        for (i, (v, s)) in report.variants.iter().zip(&report.series).enumerate() {
-            let reference = format!("{}_ref", v.name);
-            fig = fig
-                .data(&reference, s.q_ref[joint].clone())
-                .draw(
-                    &reference,
-                    None,
-                    Style {
-                        width: 1,
-                        ..Style::dashed(i + 1)
-                    },
-                )
-                .line(&v.name, s.q[joint].clone(), &v.label, Style::solid(i + 1));
-        }
-        out.figure(&fig)?;
-    }
-    let (plain_label, plain) = (&report.variants[0].label, &report.series[0]);
-    let limit = report.arm.arm.torque_limit[0];
-    let torques = Figure::new(
-        "pendulum-torques",
-        "Applied torques of the plain variant and the torque limits",
-        "t [s]",
-        "τ [N m]",
-        t.clone(),
-    )
-    .line(
-        "tau1",
-        plain.tau_applied[0].clone(),
-        "τ1 (shoulder)",
-        Style::solid(1),
-    )
-    .line(
-        "tau2",
-        plain.tau_applied[1].clone(),
-        "τ2 (elbow)",
-        Style::solid(2),
-    )
-    .level(limit, "torque limit", Style::reference())
-    .level(-limit, "torque limit", Style::reference());
-    out.figure(&torques)?;
-
-    if let Some(f) = &report.feasible_series {
-        let run = report
-            .feasible
-            .iter()
-            .find(|r| r.name == f.name)
-            .context("the feasible series has a run")?;
-        let tau = run.tau.map_or("–".to_string(), |t| format!("{t:.3}"));
-        let mut fig = Figure::new(
-            "pendulum-feasible",
-            &format!(
-                "The {} slowed to τ = {tau}: the simulated arm (solid) and its DMP reference \
-                 (dashed), torques limited to ±{limit} N m",
-                run.label
-            ),
-            "t [s]",
-            "q [rad]",
-            f.t.clone(),
-        );
-        for (j, name) in ["q1", "q2"].iter().enumerate() {
-            let reference = format!("{name}_ref");
-            fig = fig
-                .data(&reference, f.q_ref[j].clone())
-                .draw(
-                    &reference,
-                    Some(&format!("{name} reference")),
-                    Style::dashed(j + 1),
-                )
-                .line(
-                    name,
-                    f.q[j].clone(),
-                    &format!("{name} arm"),
-                    Style::solid(j + 1),
-                );
-        }
-        out.figure(&fig)?;
-        let torques = Figure::new(
-            "pendulum-feasible-torques",
-            &format!(
-                "Applied torques of the {} at τ = {tau} and the limits",
-                run.label
-            ),
-            "t [s]",
-            "τ [N m]",
-            f.t.clone(),
-        )
-        .line(
-            "tau1",
-            f.tau_applied[0].clone(),
-            "τ1 (shoulder)",
-            Style::solid(1),
-        )
-        .line(
-            "tau2",
-            f.tau_applied[1].clone(),
-            "τ2 (elbow)",
-            Style::solid(2),
-        )
-        .level(limit, "torque limit", Style::reference())
-        .level(-limit, "torque limit", Style::reference());
-        out.figure(&torques)?;
-    }
-    out.file(
-        "pendulum-feasible.md",
-        rlbook::pendulum::feasible_table(&report).into_bytes(),
-    );
-
-    let arm = DoubleLink::COURSE;
-    let angles = |id: &str, title: &str, v: &rlbook::pendulum::VariantSeries| {
-        Figure::new(id, title, "t [s]", "q [rad]", t.clone())
-            .data("q1", v.q[0].clone())
-            .data("q2", v.q[1].clone())
-            .data("q1_ref", v.q_ref[0].clone())
-            .data("q2_ref", v.q_ref[1].clone())
-    };
-    let frames = 10;
-    let every = (t[t.len() - 1] - t[0]) / (frames - 1) as f64;
-    let title = format!("The simulated arm (plain variant, {plain_label}) every {every:.2} s");
-    let strip = anim::strip_svg(&arm, t, &plain.q, Some(&plain.q_ref), frames);
-    out.svg_figure(&angles("pendulum-strip", &title, plain), strip)?;
-    for (v, s) in report.variants.iter().zip(&report.series) {
-        let id = format!("pendulum-anim-{}", v.name);
-        let title = format!("Animation: {} on the simulated arm", v.label);
-        let a = anim::animation(&arm, t, &s.q, Some(&s.q_ref), 50.0);
-        out.animation(&angles(&id, &title, s), a.svg, a.frames)?;
-    }
-    out.result("pendulum", &report)
-}
-
-/// Adds every demonstration as a faint line, one legend entry for all.
-fn with_demos(mut fig: Figure, report: &ProMpReport) -> Figure {
-    for (i, d) in report.demos.iter().enumerate() {
-        let name = format!("demo_{}", i + 1);
-        let label = (i == 0).then_some("demonstrations");
-        fig = fig
-            .data(&name, d.clone())
-            .draw(&name, label, Style::faint());
-    }
-    fig
 }
 
 /// Appendix "How the cost grows": reads the committed measurements of

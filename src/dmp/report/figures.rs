@@ -1,12 +1,18 @@
-//! The series of the DMP figures `dmp-q1/2` (with the reproduction's error
-//! under it), `dmp-goal-q1/2` and `dmp-tau-q1/2` (Problem 2.2 c–e, the
-//! latter with the reproduction at τ = 1 beside the new τ), one CSV-like
-//! table per figure.
+//! The DMP figures of Problem 2.2 c–e: `dmp-q1/2` (demonstration and
+//! reproduction, with the reproduction's error in a panel under it),
+//! `dmp-goal-q1/2` (the new goals) and `dmp-tau-q1/2` (the new time scales,
+//! beside the reproduction at τ = 1).
 
-use super::{FigureData, GOAL_VARIANTS, Line, LineKind, TAU_VARIANTS};
+use super::{GOAL_VARIANTS, TAU_VARIANTS};
 use crate::course::imitation::Demonstration;
 use crate::dmp::{Dmp, Rollout};
-use crate::report::prose::vector;
+use crate::report::plot::{Figure, Panel, Style};
+use crate::report::prose::{subscript, vector};
+
+/// Label of the horizontal axis of every DMP figure.
+const TIME_LABEL: &str = "t [s]";
+/// Unit of the joint angles.
+const ANGLE_UNIT: &str = "[rad]";
 
 pub(super) fn figures(
     demo: &Demonstration,
@@ -14,113 +20,99 @@ pub(super) fn figures(
     reproduction: &Rollout,
     goal_runs: &[Rollout],
     tau_runs: &[Rollout],
-) -> Vec<FigureData> {
+) -> Vec<Figure> {
     let dof = dmp.n_dof();
     let n = demo.t.len();
-    let line = |name: String, label: String, kind, values: Vec<f64>| Line {
-        name,
-        label,
-        kind,
-        values,
-    };
-    let demo_line = |j: usize| {
-        line(
-            "demonstration".into(),
-            "demonstration".into(),
-            LineKind::Demonstration,
-            demo.q[j].clone(),
+    // The demonstration is drawn solid in the first colour, rollouts dashed
+    // in the next ones, goals as grey references.
+    let with_demo = |id: String, title: String, j: usize| {
+        Figure::new(
+            &id,
+            &title,
+            TIME_LABEL,
+            &format!("q{} {ANGLE_UNIT}", subscript(j + 1)),
+            demo.t.clone(),
         )
-    };
-    let figure = |id: String, title: String, j: usize, lines: Vec<Line>| FigureData {
-        id,
-        title,
-        x_label: "t [s]".into(),
-        y_label: format!("q{} [rad]", crate::report::prose::subscript(j + 1)),
-        t: demo.t.clone(),
-        lines,
+        .line(
+            "demonstration",
+            demo.q[j].clone(),
+            "demonstration",
+            Style::solid(0),
+        )
     };
     let mut out = Vec::new();
     for j in 0..dof {
-        out.push(figure(
-            format!("dmp-q{}", j + 1),
-            format!("Joint {}: demonstration and DMP reproduction", j + 1),
-            j,
-            vec![
-                demo_line(j),
-                line(
-                    "reproduction".into(),
-                    "DMP reproduction".into(),
-                    LineKind::Rollout,
-                    reproduction.q[j].clone(),
-                ),
-                line(
-                    "error".into(),
-                    "reproduction − demonstration".into(),
-                    LineKind::Error,
-                    reproduction.q[j]
-                        .iter()
-                        .zip(&demo.q[j])
-                        .map(|(r, d)| r - d)
-                        .collect(),
-                ),
-            ],
-        ));
+        let error = reproduction.q[j]
+            .iter()
+            .zip(&demo.q[j])
+            .map(|(r, d)| r - d)
+            .collect();
+        let error_label = "reproduction − demonstration";
+        out.push(
+            with_demo(
+                format!("dmp-q{}", j + 1),
+                format!("Joint {}: demonstration and DMP reproduction", j + 1),
+                j,
+            )
+            .line(
+                "reproduction",
+                reproduction.q[j].clone(),
+                "DMP reproduction",
+                Style::dashed(1),
+            )
+            .data("error", error)
+            .panel(
+                Panel::new(&format!("error {ANGLE_UNIT}"))
+                    .level(0.0, None, Style::reference())
+                    .draw("error", Some(error_label), Style::solid(2)),
+            ),
+        );
     }
     for j in 0..dof {
-        let mut lines = vec![demo_line(j)];
-        for (goal, run) in GOAL_VARIANTS.iter().zip(goal_runs) {
-            lines.push(line(
-                format!("rollout_g_{}_{}", goal[0], goal[1]),
-                format!("g = {}", vector(goal)),
-                LineKind::Rollout,
-                run.q[j].clone(),
-            ));
-        }
-        for goal in GOAL_VARIANTS {
-            lines.push(line(
-                format!("goal_g_{}_{}", goal[0], goal[1]),
-                "goals".into(),
-                LineKind::Goal,
-                vec![goal[j]; n],
-            ));
-        }
-        out.push(figure(
+        let mut fig = with_demo(
             format!("dmp-goal-q{}", j + 1),
             format!("Joint {}: conditioning on the final position", j + 1),
             j,
-            lines,
-        ));
+        );
+        for (i, (goal, run)) in GOAL_VARIANTS.iter().zip(goal_runs).enumerate() {
+            fig = fig.line(
+                &format!("rollout_g_{}_{}", goal[0], goal[1]),
+                run.q[j].clone(),
+                &format!("g = {}", vector(goal)),
+                Style::dashed(i + 1),
+            );
+        }
+        for goal in GOAL_VARIANTS {
+            fig = fig.line(
+                &format!("goal_g_{}_{}", goal[0], goal[1]),
+                vec![goal[j]; n],
+                "goals",
+                Style::reference(),
+            );
+        }
+        out.push(fig);
     }
     for j in 0..dof {
-        let mut lines = vec![
-            demo_line(j),
-            line(
-                format!("rollout_tau_{}", dmp.tau()),
-                format!("τ = {} (reproduction)", dmp.tau()),
-                LineKind::Rollout,
-                reproduction.q[j].clone(),
-            ),
-        ];
-        for (tau, run) in TAU_VARIANTS.iter().zip(tau_runs) {
-            lines.push(line(
-                format!("rollout_tau_{tau}"),
-                format!("τ = {tau}"),
-                LineKind::Rollout,
-                run.q[j].clone(),
-            ));
-        }
-        lines.push(line(
-            "goal".into(),
-            "goal".into(),
-            LineKind::Goal,
-            vec![dmp.goal()[j]; n],
-        ));
-        out.push(figure(
+        let mut fig = with_demo(
             format!("dmp-tau-q{}", j + 1),
             format!("Joint {}: temporal modulation", j + 1),
             j,
-            lines,
-        ));
+        )
+        .line(
+            &format!("rollout_tau_{}", dmp.tau()),
+            reproduction.q[j].clone(),
+            &format!("τ = {} (reproduction)", dmp.tau()),
+            Style::dashed(1),
+        );
+        for (i, (tau, run)) in TAU_VARIANTS.iter().zip(tau_runs).enumerate() {
+            fig = fig.line(
+                &format!("rollout_tau_{tau}"),
+                run.q[j].clone(),
+                &format!("τ = {tau}"),
+                Style::dashed(i + 2),
+            );
+        }
+        out.push(fig.line("goal", vec![dmp.goal()[j]; n], "goal", Style::reference()));
     }
     out
 }

@@ -3,14 +3,15 @@
 //! [`homework`] trains the DMP on the single demonstration, rolls out the
 //! reproduction, the goal variants `[0, 0.2]` and `[0.8, 0.5]` and the time
 //! scalings `τ = 0.5, 1.5`, measures them, chooses the interpretation
-//! sentences from those measurements and collects the series of the figures
-//! `dmp-q1`, `dmp-q2`, `dmp-goal-q1`, `dmp-goal-q2`, `dmp-tau-q1`, `dmp-tau-q2`.
+//! sentences from those measurements and draws the figures `dmp-q1`,
+//! `dmp-q2`, `dmp-goal-q1`, `dmp-goal-q2`, `dmp-tau-q1`, `dmp-tau-q2`.
 
 use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::{COURSE_START, Damping, Dmp, DmpConfig, DmpError, Eigenvalue, Rollout, SpringDamper};
 use crate::course::imitation::Demonstration;
+use crate::report::Exhibits;
 use crate::report::prose::vector;
 
 mod figures;
@@ -51,8 +52,9 @@ pub struct DmpReport {
     pub tau_variants: Vec<TauVariant>,
     /// Interpretation of Problem 2.2 e, chosen from the numbers.
     pub tau_interpretation: String,
-    /// The series of every figure, in chapter order.
-    pub figures: Vec<FigureData>,
+    /// The figures, in chapter order.
+    #[serde(skip)]
+    pub exhibits: Exhibits,
     /// What the sheet's basis layout would have done instead of the code's.
     pub sheet: SheetLayout,
 }
@@ -231,50 +233,6 @@ pub struct TauVariant {
     pub acceleration_ratio: Vec<f64>,
 }
 
-/// What a line in a figure shows (for its style).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LineKind {
-    /// The demonstrated trajectory.
-    Demonstration,
-    /// A DMP rollout.
-    Rollout,
-    /// A constant goal (horizontal line).
-    Goal,
-    /// A deviation from the demonstration (drawn in a panel of its own).
-    Error,
-}
-
-/// One line of a figure: a CSV column.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Line {
-    /// Column name.
-    pub name: String,
-    /// Legend text.
-    pub label: String,
-    /// Style hint.
-    pub kind: LineKind,
-    /// One value per entry of the figure's `t`.
-    pub values: Vec<f64>,
-}
-
-/// The data of one figure: `t` against each line.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FigureData {
-    /// Figure id used in the chapter, e.g. `dmp-q1`.
-    pub id: String,
-    /// Title.
-    pub title: String,
-    /// x-axis label with unit.
-    pub x_label: String,
-    /// y-axis label with unit.
-    pub y_label: String,
-    /// Time, s (the first CSV column).
-    pub t: Vec<f64>,
-    /// The lines, in legend order.
-    pub lines: Vec<Line>,
-}
-
 /// Problem 2.2 c–e on the course's single demonstration (two joints).
 pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
     let config = DmpConfig::HOMEWORK;
@@ -361,7 +319,10 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
         tau_interpretation: tau_interpretation(&tau_variants, &reproduction, duration, demo.dt),
         tau_variants,
         reproduction,
-        figures,
+        exhibits: Exhibits {
+            figures,
+            ..Exhibits::default()
+        },
         sheet: sheet_layout(&dmp, duration),
     })
 }

@@ -43,7 +43,7 @@ use serde::Serialize;
 use crate::linalg::LinalgError;
 use crate::linalg::streaming::StreamingLeastSquares;
 use crate::spinbot::data::{SpinbotData, SpinbotParameters};
-use crate::spinbot::learning::{MeasuredVsPredicted, sign};
+use crate::spinbot::learning::sign;
 
 /// Number of cross-validation folds: 5 blocks of 20 samples (40 ms) for the
 /// homework's 100 samples. Fewer, longer blocks test prediction on parts of

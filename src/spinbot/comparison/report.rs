@@ -2,7 +2,10 @@
 //! verdicts chosen from the numbers, and the results table.
 
 use super::*;
+use crate::report::Exhibits;
+use crate::report::plot::{Figure, Style};
 use crate::report::prose::{signed, significant};
+use crate::report::table::{Align, Table};
 
 /// One row of the comparison table, an entry of `spinbot.models`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -125,6 +128,10 @@ pub struct ForwardModel {
     pub train_r2: [f64; 3],
     /// Sentence judging the forward model.
     pub verdict: String,
+    /// Figures `spinbot-forward-1` … `-3`: measured accelerations and the
+    /// held-out predictions.
+    #[serde(skip)]
+    pub exhibits: Exhibits,
 }
 
 /// The inverse models' part of the chapter "Beyond the homework: better
@@ -138,6 +145,10 @@ pub struct ComparisonReport {
     pub models: Vec<ModelScore>,
     /// Folds, winners, verdicts, the constrained fit and the GP's choice.
     pub comparison: ComparisonSummary,
+    /// Figure `spinbot-models` and the tables `spinbot-models` and
+    /// `spinbot-models-r2`.
+    #[serde(skip)]
+    pub exhibits: Exhibits,
 }
 
 const U_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
@@ -308,7 +319,17 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
         gp,
     };
 
-    Ok(ComparisonReport { models, comparison })
+    let mut report = ComparisonReport {
+        models,
+        comparison,
+        exhibits: Exhibits::default(),
+    };
+    report.exhibits = Exhibits {
+        figures: vec![scores_figure(&report.models)],
+        drawings: Vec::new(),
+        tables: vec![comparison_table(&report), r2_table(&report)],
+    };
+    Ok(report)
 }
 
 /// The GPs' hyper-parameters on all samples and the size of their approximation.
@@ -428,10 +449,8 @@ fn judge_approximation(n: usize, exact: bool, halving: Option<[f64; 3]>) -> Stri
 }
 
 /// Fits and cross-validates the forward model on `data` (the same blocks as
-/// [`report`]); also returns the series of figures `spinbot-forward-1` … `-3`.
-pub fn forward_model(
-    data: &SpinbotData,
-) -> Result<(ForwardModel, [MeasuredVsPredicted; 3]), ComparisonError> {
+/// [`report`]), with its figures `spinbot-forward-1` … `-3`.
+pub fn forward_model(data: &SpinbotData) -> Result<ForwardModel, ComparisonError> {
     data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
     let n = data.len();
     let folds = contiguous_folds(n, FOLDS)?;
@@ -473,27 +492,32 @@ pub fn forward_model(
         "Acceleration of q3: measured and predicted by the forward model (held-out folds)",
     ];
     const AXES: [&str; 3] = ["q̈₁ [m/s²]", "q̈₂ [rad/s²]", "q̈₃ [m/s²]"];
-    let series = std::array::from_fn(|j| MeasuredVsPredicted {
-        figure: format!("spinbot-forward-{}", j + 1),
-        title: TITLES[j].to_owned(),
-        y_label: AXES[j].to_owned(),
-        t: t.clone(),
-        measured: data.qdd()[j].clone(),
-        predicted: held_out[j].clone(),
-    });
-    Ok((
-        ForwardModel {
-            names: FORWARD_NAMES,
-            fit,
-            truth_psi,
-            truth_relative_error,
-            cv_rmse,
-            cv_r2,
-            train_r2,
-            verdict,
+    let figures = (0..3)
+        .map(|j| {
+            crate::spinbot::measured_vs_predicted(
+                &format!("spinbot-forward-{}", j + 1),
+                TITLES[j],
+                AXES[j],
+                t.clone(),
+                (data.qdd()[j].clone(), held_out[j].clone()),
+                "forward model, held-out fold",
+            )
+        })
+        .collect();
+    Ok(ForwardModel {
+        names: FORWARD_NAMES,
+        fit,
+        truth_psi,
+        truth_relative_error,
+        cv_rmse,
+        cv_r2,
+        train_r2,
+        verdict,
+        exhibits: Exhibits {
+            figures,
+            ..Exhibits::default()
         },
-        series,
-    ))
+    })
 }
 
 fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
@@ -891,12 +915,44 @@ fn factor(x: f64) -> String {
     }
 }
 
-/// The comparison as Markdown tables: per model the cross-validated RMSE
-/// per joint on contiguous blocks and on random folds, the best of each
-/// column in bold (the stage writes it to `generated/spinbot-models.md`).
-pub fn comparison_table(report: &ComparisonReport) -> String {
+/// Figure `spinbot-models`: each model's cross-validated RMSE per joint
+/// relative to the signal's spread, on a log scale, models numbered as in
+/// the tables.
+fn scores_figure(models: &[ModelScore]) -> Figure {
+    let index: Vec<f64> = (1..=models.len()).map(|i| i as f64).collect();
+    let numbered: Vec<String> = models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| format!("{} {}", i + 1, m.name))
+        .collect();
+    let mut fig = Figure::new(
+        "spinbot-models",
+        &format!(
+            "Cross-validated RMSE on held-out blocks per joint, relative to the signal's \
+             standard deviation (log10); models {}",
+            numbered.join(", ")
+        ),
+        "model (numbered as in the tables)",
+        "log₁₀(CV RMSE / std(uⱼ)) [–]",
+        index,
+    )
+    .x_name("model");
+    for j in 0..3 {
+        let name = format!("u{}", j + 1);
+        let values = models.iter().map(|m| m.cv_nrmse[j].log10()).collect();
+        fig = fig
+            .line(&name, values, &name, Style::solid(j))
+            .points(&name, j);
+    }
+    fig
+}
+
+/// Table `spinbot-models`: per model the cross-validated RMSE per joint on
+/// contiguous blocks and on random folds, the best of each column in bold.
+pub fn comparison_table(report: &ComparisonReport) -> Table {
     score_table(
         report,
+        "spinbot-models",
         "CV RMSE",
         ["[N]", "[N m]", "[N]"],
         |m| m.cv_rmse,
@@ -906,11 +962,12 @@ pub fn comparison_table(report: &ComparisonReport) -> String {
     )
 }
 
-/// The cross-validated R² of both fold kinds, same layout
-/// (`generated/spinbot-models-r2.md`).
-pub fn r2_table(report: &ComparisonReport) -> String {
+/// Table `spinbot-models-r2`: the cross-validated R² of both fold kinds,
+/// same layout.
+pub fn r2_table(report: &ComparisonReport) -> Table {
     score_table(
         report,
+        "spinbot-models-r2",
         "CV $R^2$",
         ["", "", ""],
         |m| m.cv_r2,
@@ -920,22 +977,27 @@ pub fn r2_table(report: &ComparisonReport) -> String {
     )
 }
 
+#[allow(clippy::too_many_arguments)]
 fn score_table(
     report: &ComparisonReport,
+    id: &str,
     what: &str,
     units: [&str; 3],
     blocks: fn(&ModelScore) -> [f64; 3],
     random: fn(&ModelScore) -> [f64; 3],
     show: fn(f64) -> String,
     lowest_best: bool,
-) -> String {
-    let mut t = String::from("| # | model | parameters |");
+) -> Table {
+    let mut t = Table::new(id)
+        .column("#", Align::Right)
+        .column("model", Align::Left)
+        .column("parameters", Align::Right);
     for kind in ["blocks", "random"] {
         for (j, unit) in units.iter().enumerate() {
-            t.push_str(&format!(" {what} $u_{}$ {unit} {kind} |", j + 1).replace("  ", " "));
+            let heading = format!("{what} $u_{}$ {unit} {kind}", j + 1).replace("  ", " ");
+            t = t.column(&heading, Align::Right);
         }
     }
-    t.push_str("\n| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     let best = |key: fn(&ModelScore) -> [f64; 3], j: usize| {
         (0..report.models.len())
             .min_by(|&a, &b| {
@@ -949,18 +1011,22 @@ fn score_table(
             .unwrap_or(0)
     };
     for (i, m) in report.models.iter().enumerate() {
-        t.push_str(&format!("| {} | {} | {} |", i + 1, m.name, m.parameters));
+        let mut row = vec![
+            (i + 1).to_string(),
+            m.name.to_string(),
+            m.parameters.to_string(),
+        ];
         for key in [blocks, random] {
             for j in 0..3 {
                 let v = show(key(m)[j]);
-                if best(key, j) == i {
-                    t.push_str(&format!(" **{v}** |"));
+                row.push(if best(key, j) == i {
+                    format!("**{v}**")
                 } else {
-                    t.push_str(&format!(" {v} |"));
-                }
+                    v
+                });
             }
         }
-        t.push('\n');
+        t.push(row);
     }
     t
 }

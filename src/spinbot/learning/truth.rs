@@ -19,6 +19,7 @@ use super::{
     EXTENDED_PARAMETERS, LeastSquaresFit, and_list, fit_one, root_mean_square, sign, theta_of,
 };
 use crate::report::prose::significant;
+use crate::report::table::{Align, Table};
 use crate::spinbot::data::{SpinbotData, SpinbotParameters, Truth};
 
 /// One effect of the robot that the homework's model leaves out, and the
@@ -524,35 +525,43 @@ pub(super) fn check_extended(truth: &Truth, theta: &[f64], se: &[f64]) -> Extend
     }
 }
 
-/// The explanation as a markdown table: one row per declared effect, its
-/// size and the error it causes in m1, m2, g and the single-equation m2, then
-/// the sum, the rest, the total and the standard errors. Empty without an
-/// explanation.
+/// The explanation as a table: one row per declared effect, its size and
+/// the error it causes in m1, m2, g and the single-equation m2, then the
+/// sum, the rest, the total and the standard errors. Without rows when
+/// there is no explanation.
 pub(super) fn bias_table(
     x: Option<&TruthExplanation>,
     std_error: [f64; 3],
     m2_se: [f64; 2],
-) -> String {
+) -> Table {
+    let mut table = Table::new("spinbot-bias")
+        .column("term", Align::Left)
+        .column("true size", Align::Right);
+    for heading in [
+        "$\\Delta m_1$",
+        "$\\Delta m_2$",
+        "$\\Delta g$",
+        "$\\Delta m_2$, $u_2$ alone",
+        "$\\Delta m_2$, $u_3$ alone",
+    ] {
+        table = table.column(heading, Align::Right);
+    }
     let Some(x) = x else {
-        return String::new();
+        return table;
     };
-    let mut table = String::from(
-        "| term | true size | $\\Delta m_1$ | $\\Delta m_2$ | $\\Delta g$ | \
-         $\\Delta m_2$, $u_2$ alone | $\\Delta m_2$, $u_3$ alone |\n\
-         | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
-    );
     let row = |label: String, size: String, v: [f64; 3], single: [f64; 2]| {
-        format!(
-            "| {label} | {size} | {} | {} | {} | {} | {} |\n",
+        vec![
+            label,
+            size,
             at_scale(v[0], std_error[0]),
             at_scale(v[1], std_error[1]),
             at_scale(v[2], std_error[2]),
             at_scale(single[0], m2_se[0]),
             at_scale(single[1], m2_se[1]),
-        )
+        ]
     };
     for e in &x.effects {
-        table.push_str(&row(
+        table.push(row(
             format!("${}$", e.term),
             unit_cell(&e.value.to_string(), e.unit),
             e.bias,
@@ -560,32 +569,33 @@ pub(super) fn bias_table(
         ));
     }
     let single_sum: [f64; 2] = std::array::from_fn(|i| x.m2_single_error[i] - x.m2_single_rest[i]);
-    table.push_str(&row(
+    table.push(row(
         "sum".to_owned(),
         String::new(),
         x.effects_sum,
         single_sum,
     ));
-    table.push_str(&row(
+    table.push(row(
         "rest".to_owned(),
         String::new(),
         x.rest,
         x.m2_single_rest,
     ));
-    table.push_str(&row(
+    table.push(row(
         "**learned − true**".to_owned(),
         String::new(),
         x.error,
         x.m2_single_error,
     ));
-    table.push_str(&format!(
-        "| standard error | | {} | {} | {} | {} | {} |\n",
+    table.push(vec![
+        "standard error".to_owned(),
+        String::new(),
         num(std_error[0]),
         num(std_error[1]),
         num(std_error[2]),
         num(m2_se[0]),
         num(m2_se[1]),
-    ));
+    ]);
     table
 }
 
