@@ -1,0 +1,141 @@
+//! Axis scales: the decimals a tick needs, the power of ten an axis is
+//! counted in, tick labels, and the thinning of long series to what a pixel
+//! column shows.
+
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+
+use super::{MAX_DRAWN_POINTS, Range, WIDTH};
+
+/// Decimals that write every tick plotters puts on `range` (asking for
+/// `ticks` of them) exactly: the fewest, up to 9, at which each tick value
+/// reads as itself.
+pub(super) fn decimals((lo, hi): Range, ticks: usize) -> usize {
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return 0;
+    }
+    let points = RangedCoordf64::from(lo..hi).key_points(ticks);
+    let step = points
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(hi - lo, f64::min);
+    (0..9)
+        .find(|&d| {
+            let unit = 10f64.powi(d as i32);
+            points
+                .iter()
+                .all(|p| ((p * unit).round() / unit - p).abs() <= 1e-6 * step)
+        })
+        .unwrap_or(9)
+}
+
+/// The power of ten in which to count an axis whose values are all tiny
+/// (below 10⁻²) or huge (10⁵ and above); 0 otherwise.
+pub(super) fn axis_exponent((lo, hi): Range) -> i32 {
+    let top = lo.abs().max(hi.abs());
+    if !(top.is_finite() && top > 0.0) || (1e-2..1e5).contains(&top) {
+        0
+    } else {
+        top.log10().floor() as i32
+    }
+}
+
+/// An axis title with its values counted in units of `10^exponent`:
+/// `error [rad]` becomes `error [10⁻³ rad]`.
+pub(super) fn scaled_label(label: &str, exponent: i32) -> String {
+    if exponent == 0 {
+        return label.to_string();
+    }
+    let power = format!("10{}", crate::report::prose::superscript(exponent));
+    match label.rsplit_once('[') {
+        Some((name, unit)) if unit.ends_with(']') => {
+            let unit = unit.trim_end_matches(']').trim();
+            if unit.is_empty() || unit == "–" {
+                format!("{name}[{power}]")
+            } else {
+                format!("{name}[{power} {unit}]")
+            }
+        }
+        _ => format!("{label} [{power}]"),
+    }
+}
+
+/// A tick label: fixed decimals, a true minus sign, and never "−0".
+pub(super) fn tick(v: f64, decimals: usize) -> String {
+    crate::report::prose::fixed(v, decimals)
+}
+
+/// The points of a series to draw: all of them when there are few, else per
+/// pixel column the first, lowest, highest and last (in order of `t`).
+pub(super) fn thinned(t: &[f64], y: &[f64], (t0, t1): Range) -> Vec<(f64, f64)> {
+    if t.len() <= MAX_DRAWN_POINTS {
+        return t.iter().copied().zip(y.iter().copied()).collect();
+    }
+    let columns = WIDTH as f64;
+    let column_of = |x: f64| (((x - t0) / (t1 - t0)) * columns).floor() as i64;
+    let mut out = Vec::with_capacity(4 * WIDTH as usize);
+    let mut start = 0;
+    while start < t.len() {
+        let c = column_of(t[start]);
+        let mut end = start + 1;
+        while end < t.len() && column_of(t[end]) == c {
+            end += 1;
+        }
+        let bucket = start..end;
+        let (lo, hi) = bucket.clone().fold((start, start), |(lo, hi), k| {
+            (
+                if y[k] < y[lo] { k } else { lo },
+                if y[k] > y[hi] { k } else { hi },
+            )
+        });
+        let mut keep = [start, lo, hi, end - 1];
+        keep.sort_unstable();
+        let mut last = None;
+        for k in keep {
+            if last != Some(k) {
+                out.push((t[k], y[k]));
+                last = Some(k);
+            }
+        }
+        start = end;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::plot::TICKS;
+
+    #[test]
+    fn tick_labels_and_axis_scales() {
+        assert_eq!(tick(-0.0001, 1), "0.0");
+        assert_eq!(tick(-0.0, 0), "0");
+        assert_eq!(tick(-0.25, 2), "\u{2212}0.25");
+        assert_eq!(tick(3.0, 0), "3");
+        assert_eq!(decimals((0.0, 3.0), TICKS), 1);
+        assert_eq!(decimals((0.0, 100.0), TICKS), 0);
+        assert_eq!(decimals((-0.004, 0.004), TICKS), 3);
+        assert_eq!(axis_exponent((-0.0035, 0.0033)), -3);
+        assert_eq!(axis_exponent((-3.0, 2.0)), 0);
+        assert_eq!(axis_exponent((0.0, 4.2e6)), 6);
+        assert_eq!(scaled_label("error [rad]", -3), "error [10⁻³ rad]");
+        assert_eq!(scaled_label("ratio [–]", 6), "ratio [10⁶]");
+    }
+
+    #[test]
+    fn long_series_are_thinned_without_losing_extremes() {
+        let n = 100_000;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 / n as f64).collect();
+        let mut y: Vec<f64> = t.iter().map(|t| (40.0 * t).sin()).collect();
+        y[54_321] = 7.0;
+        let drawn = thinned(&t, &y, (0.0, 1.0));
+        assert!(drawn.len() <= 4 * WIDTH as usize, "{}", drawn.len());
+        assert!(drawn.contains(&(t[54_321], 7.0)));
+        assert_eq!(drawn.first(), Some(&(t[0], y[0])));
+        assert_eq!(drawn.last(), Some(&(t[n - 1], y[n - 1])));
+        assert!(drawn.windows(2).all(|w| w[0].0 <= w[1].0));
+        let short: Vec<f64> = t[..10].to_vec();
+        assert_eq!(thinned(&short, &y[..10], (0.0, 1.0)).len(), 10);
+    }
+}
