@@ -1,29 +1,97 @@
-//! Numbers as the sentences of the report write them.
+//! Numbers as the book writes them: the one number formatter of the report.
 //!
-//! The verdicts the library chooses from its results (Problem 2.1 e–f,
-//! 2.2 c–e, h–i) are plain text with numbers in them; [`Sci`] writes a
-//! number in scientific notation the way a reader expects, `3.49 × 10⁻³`,
-//! not as Rust's `3.49e-3`, and [`significant`] rounds to significant digits
-//! in plain decimal notation.
+//! Every number the reader sees goes through here: the `{{res KEY FMT}}`
+//! placeholders of the chapters, the verdicts the library chooses from its
+//! results (Problem 2.1 e–f, 2.2 c–e, h–i), the tables and the bench.
+//! [`number`] writes a number in a [`Notation`] for its [`Place`]: in text
+//! with a true minus sign (U+2212) and scientific notation as
+//! `3.49 × 10<sup>−3</sup>` (the HTML the book's Markdown passes through,
+//! with narrow no-break spaces around the ×), in a formula as
+//! `3.49 \times 10^{-3}`; never as Rust's `3.49e-3`. [`Sci`] is the text
+//! form for `format!`, [`fixed`] and [`significant`] the plain decimal ones.
 
 use std::fmt;
 
-/// A number in scientific notation with `.1` decimals, for `format!`:
-/// `format!("{}", Sci(0.00349, 2))` is `3.49 × 10⁻³`.
+/// How a number is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Notation {
+    /// As short as round-trips (integers without a decimal point).
+    Shortest,
+    /// A fixed number of decimals.
+    Decimals(usize),
+    /// Scientific notation with this many decimals in the mantissa.
+    Scientific(usize),
+    /// This many significant digits, scientific only when very large or small.
+    Significant(usize),
+}
+
+/// Where a number stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Place {
+    /// Running text or a table cell (Markdown).
+    Text,
+    /// Inside a LaTeX formula.
+    Math,
+}
+
+/// Significant-digit numbers whose power of ten lies in this range are
+/// written in plain decimal notation, others in scientific notation.
+const PLAIN_EXPONENTS: std::ops::Range<i32> = -3..6;
+
+/// `x` in `notation`, written for `place`.
+pub fn number(x: f64, notation: Notation, place: Place) -> String {
+    let (mantissa, exponent) = match notation {
+        Notation::Shortest => (format!("{x}"), None),
+        Notation::Decimals(d) => (format!("{x:.d$}"), None),
+        Notation::Scientific(d) => scientific(x, d),
+        Notation::Significant(s) => {
+            let e = if x == 0.0 {
+                0
+            } else {
+                x.abs().log10().floor() as i32
+            };
+            if PLAIN_EXPONENTS.contains(&e) {
+                let d = (s as i32 - 1 - e).max(0) as usize;
+                (format!("{x:.d$}"), None)
+            } else {
+                scientific(x, s.saturating_sub(1))
+            }
+        }
+    };
+    match (place, exponent) {
+        (Place::Math, None) => mantissa,
+        (Place::Math, Some(e)) => format!(r"{mantissa} \times 10^{{{e}}}"),
+        (Place::Text, None) => mantissa.replace('-', "\u{2212}"),
+        (Place::Text, Some(e)) => format!(
+            "{}&#8239;×&#8239;10<sup>{}</sup>",
+            mantissa.replace('-', "\u{2212}"),
+            e.to_string().replace('-', "\u{2212}")
+        ),
+    }
+}
+
+/// Rust's scientific form split into mantissa and exponent (`None` for 10⁰).
+fn scientific(x: f64, decimals: usize) -> (String, Option<i32>) {
+    let s = format!("{x:.decimals$e}");
+    match s.split_once('e') {
+        Some((m, e)) => {
+            let e: i32 = e.parse().unwrap_or(0);
+            (m.to_string(), (e != 0).then_some(e))
+        }
+        // NaN and infinity have no exponent.
+        None => (s, None),
+    }
+}
+
+/// A number in scientific notation with `.1` decimals, in text, for
+/// `format!`: `format!("{}", Sci(0.00349, 2))` is
+/// `3.49&#8239;×&#8239;10<sup>−3</sup>`, which the book shows as 3.49 × 10⁻³.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sci(pub f64, pub usize);
 
 impl fmt::Display for Sci {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let Sci(x, decimals) = *self;
-        let s = format!("{x:.decimals$e}");
-        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
-        let mantissa = mantissa.replace('-', "−");
-        if exponent == "0" {
-            return f.write_str(&mantissa);
-        }
-        let superscript = superscript(exponent.parse().unwrap_or(0));
-        write!(f, "{mantissa} × 10{superscript}")
+        f.write_str(&number(self.0, Notation::Scientific(self.1), Place::Text))
     }
 }
 
@@ -110,7 +178,7 @@ pub fn significant(x: f64, digits: i32) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::Sci;
+    use super::{Notation, Place, Sci, number};
 
     #[test]
     fn fixed_decimals_with_a_true_minus() {
@@ -126,10 +194,29 @@ mod tests {
     }
 
     #[test]
-    fn writes_powers_of_ten_as_superscripts() {
-        assert_eq!(Sci(0.00349, 2).to_string(), "3.49 × 10⁻³");
-        assert_eq!(Sci(-2.5e12, 1).to_string(), "−2.5 × 10¹²");
+    fn writes_powers_of_ten_the_same_way_everywhere() {
+        let (t, m) = (Place::Text, Place::Math);
+        assert_eq!(
+            Sci(0.00349, 2).to_string(),
+            "3.49&#8239;×&#8239;10<sup>\u{2212}3</sup>"
+        );
+        assert_eq!(
+            Sci(-2.5e12, 1).to_string(),
+            "\u{2212}2.5&#8239;×&#8239;10<sup>12</sup>"
+        );
         assert_eq!(Sci(4.0, 0).to_string(), "4");
-        assert_eq!(Sci(1e-10, 0).to_string(), "1 × 10⁻¹⁰");
+        assert_eq!(number(9.80665, Notation::Decimals(2), t), "9.81");
+        assert_eq!(number(-0.5, Notation::Decimals(1), t), "\u{2212}0.5");
+        assert_eq!(number(300.0, Notation::Shortest, t), "300");
+        assert_eq!(
+            number(0.000123, Notation::Significant(2), m),
+            r"1.2 \times 10^{-4}"
+        );
+        assert_eq!(number(12.345, Notation::Significant(3), t), "12.3");
+        assert_eq!(
+            number(2.5e4, Notation::Scientific(1), t),
+            Sci(2.5e4, 1).to_string()
+        );
+        assert_eq!(number(f64::NAN, Notation::Scientific(1), t), "NaN");
     }
 }

@@ -158,47 +158,21 @@ pub fn render(value: &Value, format: Format, context: Context) -> Result<String>
     }
 }
 
-/// Formats one number; a negative number gets a true minus sign in prose.
+/// Formats one number with the book's formatter
+/// ([`rlbook::report::prose::number`]).
 pub fn number(x: f64, format: Format, context: Context) -> String {
-    let (mantissa, exponent) = match format {
-        Format::Shortest | Format::Code | Format::Text | Format::Field => (format!("{x}"), None),
-        Format::Decimals(d) => (format!("{x:.d$}"), None),
-        Format::Scientific(d) => scientific(x, d),
-        Format::Significant(s) => {
-            let e = if x == 0.0 {
-                0
-            } else {
-                x.abs().log10().floor() as i32
-            };
-            if (-3..6).contains(&e) {
-                let d = (s as i32 - 1 - e).max(0) as usize;
-                (format!("{x:.d$}"), None)
-            } else {
-                scientific(x, s - 1)
-            }
-        }
+    use rlbook::report::prose::{Notation, Place};
+    let notation = match format {
+        Format::Shortest | Format::Code | Format::Text | Format::Field => Notation::Shortest,
+        Format::Decimals(d) => Notation::Decimals(d),
+        Format::Scientific(d) => Notation::Scientific(d),
+        Format::Significant(s) => Notation::Significant(s),
     };
-    match (context, exponent) {
-        (Context::Math, None) => mantissa,
-        (Context::Math, Some(e)) => format!(r"{mantissa} \times 10^{{{e}}}"),
-        (Context::Prose, None) => mantissa.replace('-', "−"),
-        (Context::Prose, Some(e)) => format!(
-            "{}&#8239;×&#8239;10<sup>{}</sup>",
-            mantissa.replace('-', "−"),
-            e.to_string().replace('-', "−")
-        ),
-    }
-}
-
-fn scientific(x: f64, decimals: usize) -> (String, Option<i32>) {
-    let s = format!("{x:.decimals$e}");
-    let (m, e) = s.split_once('e').expect("Rust writes an exponent");
-    let e: i32 = e.parse().expect("Rust writes an integer exponent");
-    if e == 0 {
-        (m.to_string(), None)
-    } else {
-        (m.to_string(), Some(e))
-    }
+    let place = match context {
+        Context::Prose => Place::Text,
+        Context::Math => Place::Math,
+    };
+    rlbook::report::prose::number(x, notation, place)
 }
 
 /// One `{{res ...}}` or `{{figure ...}}` directive found in a text.
@@ -251,19 +225,16 @@ mod tests {
     use serde_json::json;
 
     #[test]
-    fn formats() {
+    fn formats_map_onto_the_books_number_formatter() {
         let p = Context::Prose;
-        assert_eq!(number(9.80665, Format::Decimals(2), p), "9.81");
-        assert_eq!(number(-0.5, Format::Decimals(1), p), "−0.5");
-        assert_eq!(number(300.0, Format::Shortest, p), "300");
+        assert_eq!(number(-0.5, Format::Decimals(1), p), "\u{2212}0.5");
         assert_eq!(
             number(0.000123, Format::Significant(2), Context::Math),
             r"1.2 \times 10^{-4}"
         );
-        assert_eq!(number(12.345, Format::Significant(3), p), "12.3");
         assert_eq!(
             number(2.5e4, Format::Scientific(1), p),
-            "2.5&#8239;×&#8239;10<sup>4</sup>"
+            rlbook::report::prose::Sci(2.5e4, 1).to_string()
         );
     }
 
