@@ -9,7 +9,7 @@
 use super::anim;
 use super::report::{FeasibleSeries, PendulumReport, VariantSeries};
 use crate::report::plot::{Figure, Style};
-use crate::report::prose::{Sci, subscript};
+use crate::report::prose::{Notation, Place, Sci, number, subscript};
 use crate::report::table::{Align, Table};
 use crate::report::{Drawing, Exhibits};
 
@@ -42,7 +42,11 @@ pub(super) fn exhibits(report: &PendulumReport) -> Exhibits {
     Exhibits {
         figures,
         drawings: drawings(report),
-        tables: vec![feasible_table(report)],
+        tables: vec![
+            variants_table(report),
+            gains_table(report),
+            feasible_table(report),
+        ],
     }
 }
 
@@ -165,6 +169,58 @@ fn drawings(report: &PendulumReport) -> Vec<Drawing> {
         });
     }
     out
+}
+
+/// A number in a table cell.
+fn cell(x: f64, notation: Notation) -> String {
+    number(x, notation, Place::Text)
+}
+
+/// Two numbers, one per joint, in one cell.
+fn pair(v: [f64; 2], notation: Notation) -> String {
+    format!("{}, {}", cell(v[0], notation), cell(v[1], notation))
+}
+
+/// Table `pendulum-variants`: every variant with and without the limit.
+fn variants_table(report: &PendulumReport) -> Table {
+    let mut t = Table::new("pendulum-variants");
+    for heading in [
+        "variant",
+        "RMSE $q_1$ [rad]",
+        "RMSE $q_2$ [rad]",
+        "clipped fraction of steps",
+        "peak torque needed $\\tau_1$, $\\tau_2$ [N m]",
+        "RMSE without limit $q_1$, $q_2$ [rad]",
+    ] {
+        t = t.column(heading, Align::Left);
+    }
+    for v in &report.variants {
+        t.push(vec![
+            v.label.clone(),
+            cell(v.rmse[0], Notation::Decimals(2)),
+            cell(v.rmse[1], Notation::Decimals(2)),
+            cell(v.saturated_fraction_any, Notation::Decimals(2)),
+            pair(v.unlimited_peak_torque, Notation::Decimals(0)),
+            pair(v.unlimited_rmse, Notation::Scientific(1)),
+        ]);
+    }
+    t
+}
+
+/// Table `pendulum-gains`: the plain variant at every gain of the study.
+fn gains_table(report: &PendulumReport) -> Table {
+    let mut t = Table::new("pendulum-gains")
+        .column("$\\omega$ [rad/s]", Align::Left)
+        .column("RMSE without limit $q_1$, $q_2$ [rad]", Align::Left)
+        .column("RMSE with limit $q_1$, $q_2$ [rad]", Align::Left);
+    for g in &report.gain_study {
+        t.push(vec![
+            cell(g.omega, Notation::Decimals(0)),
+            pair(g.rmse_unlimited, Notation::Scientific(1)),
+            pair(g.rmse_limited, Notation::Decimals(2)),
+        ]);
+    }
+    t
 }
 
 /// Table `pendulum-feasible`: per variant the τ at which the arm follows it

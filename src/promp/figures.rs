@@ -1,12 +1,15 @@
-//! The ProMP figures of Problem 2.2 f–i: the basis (`promp-basis`), the fits
-//! with their ±2σ bands over the demonstrations (`promp-n30`, `promp-n20`,
-//! `promp-n10`), and the prior, the posterior and the samples of the
+//! The ProMP figures and table of Problem 2.2 f–i: the basis
+//! (`promp-basis`), the fits with their ±2σ bands over the demonstrations
+//! (`promp-n30`, `promp-n20`, `promp-n10`) and their numbers (table
+//! `promp-fits`), and the prior, the posterior and the samples of the
 //! conditioning on the via point (`promp-conditioned`), with a magnified
 //! window around the via point.
 
 use super::report::ProMpReport;
 use crate::report::Exhibits;
 use crate::report::plot::{Corner, Figure, Style};
+use crate::report::prose::{Notation, Place, number};
+use crate::report::table::{Align, Table};
 
 /// Label of the horizontal axis of every ProMP figure.
 const TIME_LABEL: &str = "t [s]";
@@ -51,8 +54,38 @@ pub(super) fn exhibits(report: &ProMpReport) -> Exhibits {
     figures.push(conditioned(report));
     Exhibits {
         figures,
-        ..Exhibits::default()
+        drawings: Vec::new(),
+        tables: vec![fits(report)],
     }
+}
+
+/// Table `promp-fits`: one row per basis size.
+fn fits(report: &ProMpReport) -> Table {
+    let mut t = Table::new("promp-fits");
+    for heading in [
+        "$N$",
+        "centre spacing (s)",
+        "$\\operatorname{cond}(\\Phi^\\top\\Phi)$",
+        "RMSE (rad)",
+        "worst demo (rad)",
+        "largest error (rad)",
+        "band vs. demos' σ (rad)",
+    ] {
+        t = t.column(heading, Align::Left);
+    }
+    let cell = |x: f64, notation| number(x, notation, Place::Text);
+    for fit in [&report.n30, &report.n20, &report.n10] {
+        t.push(vec![
+            fit.n_basis.to_string(),
+            cell(fit.centre_spacing, Notation::Decimals(3)),
+            cell(fit.cond_normal_matrix, Notation::Scientific(1)),
+            cell(fit.rmse, Notation::Scientific(2)),
+            cell(fit.worst_demo_rmse, Notation::Scientific(2)),
+            cell(fit.max_abs_error, Notation::Scientific(2)),
+            cell(fit.max_std_gap, Notation::Scientific(1)),
+        ]);
+    }
+    t
 }
 
 /// Figure `promp-basis`: the normalized Gaussians.

@@ -14,8 +14,9 @@
 //!   Robot Manipulator*, MIT Press, 1988 (parameters linear in the dynamics).
 
 use crate::report::Exhibits;
-use crate::report::prose::significant;
+use crate::report::prose::{Notation, Place, number, significant};
 use crate::report::table::{Align, Table};
+use crate::spinbot::{FORCE_SYMBOLS, FORCE_UNITS};
 use std::fmt;
 use std::ops::Range;
 
@@ -433,7 +434,6 @@ pub struct SpinbotReport {
     pub exhibits: Exhibits,
 }
 
-const JOINT_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
 const JOINT_TITLES: [&str; 3] = [
     "Force u₁ on the linear axis q₁",
     "Torque u₂ on the rotational axis q₂",
@@ -712,7 +712,11 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
             ..Exhibits::default()
         },
     };
-    report.exhibits.tables = vec![theta_table(&report), bias_table(&report)];
+    report.exhibits.tables = vec![
+        theta_table(&report),
+        fit_table(&report),
+        bias_table(&report),
+    ];
     Ok(report)
 }
 
@@ -799,7 +803,7 @@ fn extended_model(
 fn joint_list(pick: impl Fn(usize) -> bool) -> String {
     let picked: Vec<&str> = (0..3)
         .filter(|&j| pick(j))
-        .map(|j| JOINT_SYMBOLS[j])
+        .map(|j| FORCE_SYMBOLS[j])
         .collect();
     and_list(&picked)
 }
@@ -1060,6 +1064,29 @@ pub fn theta_table(report: &SpinbotReport) -> Table {
         table.push(row);
     }
     table
+}
+
+/// How well the model fits each joint (2.1 f): table `spinbot-fit`.
+pub fn fit_table(report: &SpinbotReport) -> Table {
+    let mut t = Table::new("spinbot-fit")
+        .column("joint", Align::Left)
+        .column("RMSE", Align::Right)
+        .column("$R^2$", Align::Right)
+        .column("lag-1 autocorrelation of the residual", Align::Right);
+    let cell = |x: f64, notation| number(x, notation, Place::Text);
+    for j in 0..3 {
+        t.push(vec![
+            FORCE_SYMBOLS[j].to_string(),
+            format!(
+                "{} {}",
+                cell(report.rmse[j], Notation::Decimals(3)),
+                FORCE_UNITS[j]
+            ),
+            cell(report.r2[j], Notation::Decimals(4)),
+            cell(report.residual_autocorrelation[j], Notation::Decimals(2)),
+        ]);
+    }
+    t
 }
 
 /// The split of the homework model's errors by the truth's effects (the

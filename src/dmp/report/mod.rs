@@ -15,6 +15,7 @@ use crate::report::Exhibits;
 use crate::report::prose::vector;
 
 mod figures;
+mod tables;
 mod verdicts;
 
 use figures::figures;
@@ -52,7 +53,7 @@ pub struct DmpReport {
     pub tau_variants: Vec<TauVariant>,
     /// Interpretation of Problem 2.2 e, chosen from the numbers.
     pub tau_interpretation: String,
-    /// The figures, in chapter order.
+    /// The figures and tables, in chapter order.
     #[serde(skip)]
     pub exhibits: Exhibits,
     /// What the sheet's basis layout would have done instead of the code's.
@@ -287,7 +288,7 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
     let figures = figures(demo, &dmp, &reproduction_run, &goal_runs, &tau_runs);
     let final_phase = reproduction_run.z[n - 1];
     let duration = n as f64 * demo.dt - demo.dt;
-    Ok(DmpReport {
+    let mut report = DmpReport {
         parameters: DmpParameters {
             alpha: dmp.alpha(),
             beta: dmp.beta(),
@@ -324,7 +325,9 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
             ..Exhibits::default()
         },
         sheet: sheet_layout(&dmp, duration),
-    })
+    };
+    report.exhibits.tables = tables::tables(&report);
+    Ok(report)
 }
 
 /// Seconds from `t[0]` after which `|q − goal|` stays within

@@ -4,7 +4,7 @@
 use super::*;
 use crate::report::Exhibits;
 use crate::report::plot::{Figure, Style};
-use crate::report::prose::{signed, significant};
+use crate::report::prose::{Notation, Place, number, signed, significant};
 use crate::report::table::{Align, Table};
 
 /// One row of the comparison table, an entry of `spinbot.models`.
@@ -151,8 +151,9 @@ pub struct ComparisonReport {
     pub exhibits: Exhibits,
 }
 
-const U_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
-const U_UNITS: [&str; 3] = ["N", "N m", "N"];
+use crate::spinbot::{
+    ACCELERATION_SYMBOLS, ACCELERATION_UNITS, FORCE_SYMBOLS as U_SYMBOLS, FORCE_UNITS as U_UNITS,
+};
 
 /// Two CV errors within this relative distance count as a tie: with 100
 /// correlated samples, a few percent is within the scatter of the estimate.
@@ -513,11 +514,9 @@ pub fn forward_model(data: &SpinbotData) -> Result<ForwardModel, ComparisonError
         cv_r2,
         train_r2,
         verdict,
-        exhibits: Exhibits {
-            figures,
-            ..Exhibits::default()
-        },
-    })
+        exhibits: Exhibits::default(),
+    }
+    .with_exhibits(figures))
 }
 
 fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
@@ -912,6 +911,36 @@ fn factor(x: f64) -> String {
         format!("{x:.1}")
     } else {
         format!("{x:.0}")
+    }
+}
+
+impl ForwardModel {
+    /// Adds the figures and the table `spinbot-forward`.
+    fn with_exhibits(mut self, figures: Vec<Figure>) -> Self {
+        let mut t = Table::new("spinbot-forward")
+            .column("joint", Align::Left)
+            .column("CV RMSE", Align::Right)
+            .column("CV $R^2$", Align::Right)
+            .column("$R^2$ on the training data", Align::Right);
+        let cell = |x: f64, notation| number(x, notation, Place::Text);
+        for j in 0..3 {
+            t.push(vec![
+                ACCELERATION_SYMBOLS[j].to_string(),
+                format!(
+                    "{} {}",
+                    cell(self.cv_rmse[j], Notation::Significant(3)),
+                    ACCELERATION_UNITS[j]
+                ),
+                cell(self.cv_r2[j], Notation::Decimals(3)),
+                cell(self.train_r2[j], Notation::Decimals(3)),
+            ]);
+        }
+        self.exhibits = Exhibits {
+            figures,
+            drawings: Vec::new(),
+            tables: vec![t],
+        };
+        self
     }
 }
 

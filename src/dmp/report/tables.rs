@@ -1,0 +1,111 @@
+//! The DMP chapter's tables: the spring–damper per τ (`dmp-stability`,
+//! Problem 2.2 b), how each goal variant ends (`dmp-goals`, d) and how each
+//! time scaling ends (`dmp-tau`, e). One row per entry of the report, so a
+//! new variant is a new row.
+
+use super::{DmpReport, RolloutSummary};
+use crate::report::prose::{Notation, Place, number};
+use crate::report::table::{Align, Table};
+
+/// A number in a table cell.
+fn cell(x: f64, notation: Notation) -> String {
+    number(x, notation, Place::Text)
+}
+
+/// Every table of the chapter, in chapter order.
+pub(super) fn tables(report: &DmpReport) -> Vec<Table> {
+    vec![stability(report), goals(report), taus(report)]
+}
+
+fn stability(report: &DmpReport) -> Table {
+    let mut t = Table::new("dmp-stability");
+    for heading in [
+        "$\\tau$",
+        "$K_P$ [s⁻²]",
+        "$K_D$ [s⁻¹]",
+        "$\\lambda_1$ [s⁻¹]",
+        "$\\lambda_2$ [s⁻¹]",
+        "$\\zeta$",
+        "Euler step eigenvalue",
+    ] {
+        t = t.column(heading, Align::Left);
+    }
+    for s in &report.stability {
+        t.push(vec![
+            cell(s.tau, Notation::Decimals(1)),
+            cell(s.spring_damper.stiffness, Notation::Decimals(2)),
+            cell(s.spring_damper.damping, Notation::Decimals(1)),
+            cell(s.eigenvalues[0].re, Notation::Decimals(2)),
+            cell(s.eigenvalues[1].re, Notation::Decimals(2)),
+            cell(s.damping_ratio, Notation::Decimals(3)),
+            cell(s.euler_spectral_radius, Notation::Decimals(4)),
+        ]);
+    }
+    t
+}
+
+/// The cells both rollout tables share: the final distance to the goal and
+/// when each joint settles.
+fn ending(r: &RolloutSummary) -> impl Iterator<Item = String> + '_ {
+    std::iter::once(cell(r.final_distance, Notation::Scientific(1)))
+        .chain(r.settle_text.iter().cloned())
+}
+
+fn goals(report: &DmpReport) -> Table {
+    let mut t = Table::new("dmp-goals");
+    for heading in [
+        "goal $g$",
+        "$\\Delta g$ [rad]",
+        "final distance to $g$ [rad]",
+        "joint 1 within 1 %",
+        "joint 2 within 1 %",
+    ] {
+        t = t.column(heading, Align::Left);
+    }
+    let shift = |v: &[f64]| {
+        let cells: Vec<String> = v.iter().map(|x| cell(*x, Notation::Decimals(1))).collect();
+        format!("[{}]", cells.join(", "))
+    };
+    let rep = &report.reproduction;
+    t.push(
+        [rep.label.clone(), "0".to_string()]
+            .into_iter()
+            .chain(ending(rep))
+            .collect(),
+    );
+    for g in &report.goal_variants {
+        t.push(
+            [g.summary.label.clone(), shift(&g.goal_shift)]
+                .into_iter()
+                .chain(ending(&g.summary))
+                .collect(),
+        );
+    }
+    t
+}
+
+fn taus(report: &DmpReport) -> Table {
+    let mut t = Table::new("dmp-tau");
+    for heading in [
+        "$\\tau$",
+        "phase at the end",
+        "final distance to $g$ [rad]",
+        "joint 1 within 1 %",
+        "joint 2 within 1 %",
+        "peak $\\lvert\\ddot q_1\\rvert$ [rad/s²]",
+    ] {
+        t = t.column(heading, Align::Left);
+    }
+    let rollouts =
+        std::iter::once(&report.reproduction).chain(report.tau_variants.iter().map(|v| &v.summary));
+    for r in rollouts {
+        let mut row = vec![
+            cell(r.tau, Notation::Decimals(1)),
+            cell(r.final_phase, Notation::Decimals(3)),
+        ];
+        row.extend(ending(r));
+        row.push(cell(r.peak_acceleration[0], Notation::Significant(3)));
+        t.push(row);
+    }
+    t
+}
