@@ -8,9 +8,12 @@ fn main() {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
     let target = std::env::var("TARGET").expect("cargo sets TARGET");
-    // Only this platform's packages: the others may not be downloaded.
+    // Only this platform's packages. Not `--offline`: on a fresh machine
+    // `cargo build` has fetched the build's packages but not the
+    // dev-dependencies, which `cargo metadata` resolves too; it fetches just
+    // those, from the registry the build already uses.
     let output = Command::new(cargo)
-        .args(["metadata", "--format-version", "1", "--offline"])
+        .args(["metadata", "--format-version", "1"])
         .args(["--filter-platform", &target, "--manifest-path"])
         .arg(format!("{manifest}/Cargo.toml"))
         .output()
