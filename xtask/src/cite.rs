@@ -29,16 +29,6 @@ pub fn anchor(key: &str) -> String {
     format!("ref-{key}")
 }
 
-/// The keys of one `{{cite …}}`: `a`, `a,b` or `a, b`.
-pub fn keys(args: &[String]) -> Vec<String> {
-    args.iter()
-        .flat_map(|a| a.split(','))
-        .map(str::trim)
-        .filter(|k| !k.is_empty())
-        .map(str::to_string)
-        .collect()
-}
-
 /// One formatted entry.
 #[derive(Debug, Clone)]
 struct Reference {
@@ -309,13 +299,5 @@ mod tests {
         let found = english();
         assert_eq!(found.len(), 1);
         assert_eq!(found[0].lang, Some(LocaleCode::en_us()));
-    }
-
-    #[test]
-    fn keys_split_on_commas_and_spaces() {
-        assert_eq!(
-            keys(&["a,b".to_string(), "c".to_string()]),
-            vec!["a".to_string(), "b".into(), "c".into()]
-        );
     }
 }

@@ -13,6 +13,7 @@ mod book;
 mod check;
 mod cite;
 mod config;
+mod directive;
 mod escape;
 mod lock;
 mod math;

@@ -175,50 +175,6 @@ pub fn number(x: f64, format: Format, context: Context) -> String {
     rlbook::report::prose::number(x, notation, place)
 }
 
-/// One `{{res ...}}` or `{{figure ...}}` directive found in a text.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Directive {
-    pub range: std::ops::Range<usize>,
-    pub kind: String,
-    pub args: Vec<String>,
-}
-
-/// Finds our directives: `{{res ...}}`, `{{figure ...}}`, `{{fig ...}}`, `{{eq ...}}`,
-/// `{{table ID caption}}`, `{{tab ID}}`, `{{questions}}`, `{{needs ...}}`, `{{cite ...}}`,
-/// `{{bibliography}}` (not mdBook's `{{#...}}`).
-pub fn directives(text: &str) -> Vec<Directive> {
-    let mut found = Vec::new();
-    let mut from = 0;
-    while let Some(start) = text[from..].find("{{").map(|i| i + from) {
-        let rest = &text[start + 2..];
-        let Some(end) = rest.find("}}") else { break };
-        let inner = rest[..end].trim();
-        let mut words = inner.split_whitespace();
-        let kind = words.next().unwrap_or("");
-        if matches!(
-            kind,
-            "res"
-                | "figure"
-                | "fig"
-                | "eq"
-                | "questions"
-                | "table"
-                | "tab"
-                | "needs"
-                | "cite"
-                | "bibliography"
-        ) {
-            found.push(Directive {
-                range: start..start + 2 + end + 2,
-                kind: kind.to_string(),
-                args: words.map(str::to_string).collect(),
-            });
-        }
-        from = start + 2 + end + 2;
-    }
-    found
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -272,13 +228,5 @@ mod tests {
         assert!(Format::parse(".3").is_ok());
         assert!(Format::parse("x3").is_err());
         assert!(Format::parse("s0").is_err());
-    }
-
-    #[test]
-    fn finds_directives_but_not_mdbook_links() {
-        let d = directives("a {{res x.y .2}} b {{#include f.rs}} {{figure dmp-q1}}");
-        assert_eq!(d.len(), 2);
-        assert_eq!(d[0].args, vec!["x.y", ".2"]);
-        assert_eq!(d[1].kind, "figure");
     }
 }

@@ -13,9 +13,10 @@
 //! `cargo xtask mdbook-preprocessor`, declared in `book/book.toml`.
 
 use crate::cite::{self, Bibliography};
+use crate::directive::{self, Directive, Found};
 use crate::math;
 use crate::outputs::{FigureEntry, Results};
-use crate::placeholders::{self, Context, Directive, Format};
+use crate::placeholders::{self, Context};
 use anyhow::{Context as _, Result, anyhow, bail};
 use mdbook_preprocessor::book::{Book, Chapter};
 use mdbook_preprocessor::{Preprocessor, PreprocessorContext};
@@ -88,6 +89,12 @@ impl Preprocessor for ReportPreprocessor {
             if error.is_some() {
                 return;
             }
+            // Every directive is checked before any is used, so a malformed
+            // one is reported with its line whatever pass would meet it.
+            if let Err(e) = directives(ch, &src) {
+                error = Some(e);
+                return;
+            }
             match apply_guards(&ch.content, results) {
                 Ok(content) => ch.content = content,
                 Err(e) => error = Some(e.context(format!("chapter `{}`", ch.name))),
@@ -96,7 +103,7 @@ impl Preprocessor for ReportPreprocessor {
         if let Some(e) = error {
             return Err(e);
         }
-        let mut labels = Labels::collect(&mut book);
+        let mut labels = Labels::collect(&mut book)?;
         labels.bibliography = bibliography(&src, &labels)?;
         let chapters: BTreeSet<String> = book
             .iter()
@@ -147,30 +154,27 @@ pub fn apply_guards(content: &str, results: &Value) -> Result<String> {
         .collect();
     let mut out = String::with_capacity(content.len());
     let mut last = 0;
-    for d in placeholders::directives(content) {
-        if d.kind != "needs" || d.range.start < last {
+    for Found { range, directive } in directive::parse(content)? {
+        let Directive::Needs { key } = directive else {
+            continue;
+        };
+        if range.start < last {
             continue;
         }
-        let [key] = d.args.as_slice() else {
-            bail!(
-                "`{}`: expected {{{{needs KEY}}}}",
-                &content[d.range.clone()]
-            );
-        };
-        let reason = placeholders::unavailable_reason(results, key)
+        let reason = placeholders::unavailable_reason(results, &key)
             .with_context(|| format!("`{{{{needs {key}}}}}`"))?;
-        out.push_str(&content[last..d.range.start]);
+        out.push_str(&content[last..range.start]);
         match reason {
-            None => last = d.range.end,
+            None => last = range.end,
             Some(reason) => {
                 let level = headings
                     .iter()
                     .rev()
-                    .find(|(at, _)| *at < d.range.start)
+                    .find(|(at, _)| *at < range.start)
                     .map_or(0, |&(_, level)| level);
                 let end = headings
                     .iter()
-                    .find(|&&(at, l)| at > d.range.start && level > 0 && l <= level)
+                    .find(|&&(at, l)| at > range.start && level > 0 && l <= level)
                     .map_or(content.len(), |&(at, _)| at);
                 out.push_str(&format!(
                     "<div class=\"unavailable\">\n\n**{UNAVAILABLE_NOTICE}** {}\n\n</div>\n\n",
@@ -194,6 +198,39 @@ fn sentence(reason: &str) -> String {
     s
 }
 
+/// Where `snippet`, found at byte `offset` of the chapter's content, stands:
+/// the chapter and the line in its own file (before mdBook's includes
+/// shifted it). The file is read only here, when there is an error.
+fn locate(ch: &Chapter, src: &Path, snippet: &str, offset: usize) -> String {
+    let file = ch
+        .source_path
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| ch.name.clone());
+    let original = ch
+        .source_path
+        .as_ref()
+        .and_then(|p| std::fs::read_to_string(src.join(p)).ok())
+        .unwrap_or_default();
+    let line = original
+        .lines()
+        .position(|l| l.contains(snippet))
+        .map(|i| i + 1)
+        .unwrap_or_else(|| {
+            ch.content[..offset.min(ch.content.len())]
+                .lines()
+                .count()
+                .max(1)
+        });
+    format!("chapter `{}` ({}:{})", ch.name, file, line)
+}
+
+/// The chapter's directives, or the first malformed one with its line.
+fn directives(ch: &Chapter, src: &Path) -> Result<Vec<Found>> {
+    directive::parse(&ch.content)
+        .map_err(|e| anyhow!("{}: {e}", locate(ch, src, &e.text, e.range.start)))
+}
+
 /// Processes one chapter; errors name the chapter's file and line.
 fn process_chapter(
     ch: &Chapter,
@@ -203,48 +240,36 @@ fn process_chapter(
     labels: &Labels,
 ) -> Result<String> {
     let here = chapter_path(ch);
-    let file = ch
-        .source_path
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_else(|| ch.name.clone());
-    // Errors name the line in the chapter's own file (before mdBook's
-    // includes shifted it); the file is read only when there is an error.
-    let locate = |snippet: &str, offset: usize| -> String {
-        let original = ch
-            .source_path
-            .as_ref()
-            .and_then(|p| std::fs::read_to_string(src.join(p)).ok())
-            .unwrap_or_default();
-        let line = original
-            .lines()
-            .position(|l| l.contains(snippet))
-            .map(|i| i + 1)
-            .unwrap_or_else(|| ch.content[..offset].lines().count().max(1));
-        format!("chapter `{}` ({}:{})", ch.name, file, line)
-    };
+    let locate = |snippet: &str, offset: usize| locate(ch, src, snippet, offset);
 
     let text = &ch.content;
     let math_spans = math::spans(text);
     let in_math = |at: usize| math_spans.iter().any(|s| s.range.contains(&at));
     let mut out = String::with_capacity(text.len());
     let mut last = 0;
-    for d in placeholders::directives(text) {
+    for d in directives(ch, src)? {
         let snippet = &text[d.range.clone()];
-        let replacement = directive(&d, results, figures, labels, &here, in_math(d.range.start))
-            .map_err(|e| {
-                let data = placeholders::lookup(results, DATA_FILE_KEY)
-                    .ok()
-                    .and_then(Value::as_str)
-                    .filter(|_| d.kind == "res")
-                    .map(|file| format!(" (this build's Spinbot data: {file})"))
-                    .unwrap_or_default();
-                anyhow!(
-                    "{}: `{}`: {e}{data}",
-                    locate(snippet, d.range.start),
-                    snippet
-                )
-            })?;
+        let replacement = render(
+            &d.directive,
+            results,
+            figures,
+            labels,
+            &here,
+            in_math(d.range.start),
+        )
+        .map_err(|e| {
+            let data = placeholders::lookup(results, DATA_FILE_KEY)
+                .ok()
+                .and_then(Value::as_str)
+                .filter(|_| matches!(d.directive, Directive::Res { .. }))
+                .map(|file| format!(" (this build's Spinbot data: {file})"))
+                .unwrap_or_default();
+            anyhow!(
+                "{}: `{}`: {e}{data}",
+                locate(snippet, d.range.start),
+                snippet
+            )
+        })?;
         out.push_str(&text[last..d.range.start]);
         out.push_str(&replacement);
         last = d.range.end;
@@ -387,43 +412,46 @@ fn questions(content: &str, chapter: &str) -> Vec<(usize, Question)> {
 
 impl Labels {
     /// Numbers figures and tables through the book and equations per chapter, in reading order.
-    fn collect(book: &mut Book) -> Labels {
+    fn collect(book: &mut Book) -> Result<Labels> {
         let mut labels = Labels::default();
+        let mut error = None;
         book.for_each_chapter_mut(|ch| {
             let path = chapter_path(ch);
             let mut qs = questions(&ch.content, &path);
-            for d in placeholders::directives(&ch.content)
-                .iter()
-                .filter(|d| d.kind == "figure" || d.kind == "table")
-            {
-                if let Some(id) = d.args.first() {
-                    let (numbers, is_figure) = if d.kind == "figure" {
-                        (&mut labels.figures, true)
+            let found = match directive::parse(&ch.content) {
+                Ok(found) => found,
+                Err(e) => {
+                    error.get_or_insert(anyhow!("chapter `{}`: {e}", ch.name));
+                    return;
+                }
+            };
+            for d in &found {
+                let (id, numbers, is_figure) = match &d.directive {
+                    Directive::Figure { id } => (id, &mut labels.figures, true),
+                    Directive::Table { id, .. } => (id, &mut labels.tables, false),
+                    _ => continue,
+                };
+                let n = numbers.len() + 1;
+                numbers.entry(id.clone()).or_insert((n, path.clone()));
+                if let Some((_, q)) = qs.iter_mut().rev().find(|(at, _)| *at < d.range.start) {
+                    if is_figure {
+                        q.figures.push(id.clone());
                     } else {
-                        (&mut labels.tables, false)
-                    };
-                    let n = numbers.len() + 1;
-                    numbers.entry(id.clone()).or_insert((n, path.clone()));
-                    if let Some((_, q)) = qs.iter_mut().rev().find(|(at, _)| *at < d.range.start) {
-                        if is_figure {
-                            q.figures.push(id.clone());
-                        } else {
-                            q.tables.push(id.clone());
-                        }
+                        q.tables.push(id.clone());
                     }
                 }
             }
             labels.questions.extend(qs.into_iter().map(|(_, q)| q));
-            for d in placeholders::directives(&ch.content) {
-                match d.kind.as_str() {
-                    "cite" => {
-                        for key in cite::keys(&d.args) {
-                            if !labels.cited.contains(&key) {
-                                labels.cited.push(key);
+            for d in &found {
+                match &d.directive {
+                    Directive::Cite { keys } => {
+                        for key in keys {
+                            if !labels.cited.contains(key) {
+                                labels.cited.push(key.clone());
                             }
                         }
                     }
-                    "bibliography" if labels.references_chapter.is_none() => {
+                    Directive::Bibliography if labels.references_chapter.is_none() => {
                         labels.references_chapter = Some(path.clone());
                     }
                     _ => {}
@@ -446,7 +474,10 @@ impl Labels {
                 }
             }
         });
-        labels
+        match error {
+            Some(e) => Err(e),
+            None => Ok(labels),
+        }
     }
 }
 
@@ -492,7 +523,8 @@ fn link_to<'a>(chapter: &'a str, here: &str) -> &'a str {
     if chapter == here { "" } else { chapter }
 }
 
-fn directive(
+/// What one directive becomes in the chapter at `here`.
+fn render(
     d: &Directive,
     results: &Value,
     figures: &BTreeMap<String, &FigureEntry>,
@@ -500,35 +532,23 @@ fn directive(
     here: &str,
     in_math: bool,
 ) -> Result<String> {
-    match d.kind.as_str() {
-        "res" => {
-            let (key, format) = match d.args.as_slice() {
-                [key] => (key, Format::Shortest),
-                [key, spec] => (key, Format::parse(spec)?),
-                _ => bail!("expected {{{{res KEY}}}} or {{{{res KEY FMT}}}}"),
-            };
+    match d {
+        Directive::Res { key, format } => {
             let value = placeholders::lookup(results, key)?;
             let context = if in_math {
                 Context::Math
             } else {
                 Context::Prose
             };
-            placeholders::render(value, format, context)
+            placeholders::render(value, *format, context)
         }
-        "figure" | "fig" => {
-            let [id] = d.args.as_slice() else {
-                bail!("expected one figure id");
-            };
-            let fig = figures
-                .get(id)
-                .ok_or_else(|| anyhow!("no figure `{id}` was computed"))?;
-            let (n, chapter) = labels
-                .figures
-                .get(id)
-                .ok_or_else(|| anyhow!("figure `{id}` is referenced but never shown"))?;
-            Ok(if d.kind == "fig" {
-                format!("[Figure {n}]({}#fig-{id})", link_to(chapter, here))
-            } else if let Some(frames) = &fig.frames {
+        Directive::FigRef { id } => {
+            let (_, n, chapter) = figure(id, figures, labels)?;
+            Ok(format!("[Figure {n}]({}#fig-{id})", link_to(chapter, here)))
+        }
+        Directive::Figure { id } => {
+            let (fig, n, _) = figure(id, figures, labels)?;
+            Ok(if let Some(frames) = &fig.frames {
                 // An `<object>`, so the SVG's own pause button and script
                 // work (an `<img>` runs no script); the strip of frames is
                 // its fallback and what print shows (see theme/animation.css).
@@ -557,13 +577,7 @@ fn directive(
                 )
             })
         }
-        "table" => {
-            let Some((id, caption)) = d.args.split_first() else {
-                bail!("expected {{{{table ID caption}}}}");
-            };
-            if caption.is_empty() {
-                bail!("table `{id}` has no caption");
-            }
+        Directive::Table { id, caption } => {
             let (n, _) = labels
                 .tables
                 .get(id)
@@ -571,24 +585,17 @@ fn directive(
             // A caption over the table: an HTML block holding a Markdown
             // paragraph, so the caption's mathematics is rendered too.
             Ok(format!(
-                "<div class=\"table-caption\" id=\"tab-{id}\">\n\n**Table {n}.** {}\n\n</div>\n",
-                caption.join(" ")
+                "<div class=\"table-caption\" id=\"tab-{id}\">\n\n**Table {n}.** {caption}\n\n</div>\n"
             ))
         }
-        "tab" => {
-            let [id] = d.args.as_slice() else {
-                bail!("expected one table id");
-            };
+        Directive::TabRef { id } => {
             let (n, chapter) = labels
                 .tables
                 .get(id)
                 .ok_or_else(|| anyhow!("table `{id}` is referenced but never shown"))?;
             Ok(format!("[Table {n}]({}#tab-{id})", link_to(chapter, here)))
         }
-        "eq" => {
-            let [label] = d.args.as_slice() else {
-                bail!("expected one equation label");
-            };
+        Directive::Eq { label } => {
             let (number, chapter) = labels
                 .equations
                 .get(label)
@@ -598,7 +605,7 @@ fn directive(
                 link_to(chapter, here)
             ))
         }
-        "questions" => {
+        Directive::Questions => {
             let mut table =
                 String::from("| Question | Answer | Figures and tables |\n| --- | --- | --- |\n");
             for q in &labels.questions {
@@ -628,12 +635,8 @@ fn directive(
             }
             Ok(table)
         }
-        "needs" => Ok(String::new()),
-        "cite" => {
-            let keys = cite::keys(&d.args);
-            if keys.is_empty() {
-                bail!("expected {{{{cite KEY}}}} or {{{{cite KEY1,KEY2}}}}");
-            }
+        Directive::Needs { .. } => Ok(String::new()),
+        Directive::Cite { keys } => {
             if in_math {
                 bail!("a citation cannot stand inside a formula");
             }
@@ -656,17 +659,31 @@ fn directive(
                 .collect();
             Ok(links?.join(", "))
         }
-        "bibliography" => {
-            if !d.args.is_empty() {
-                bail!("`{{{{bibliography}}}}` takes no arguments");
-            }
+        Directive::Bibliography => {
             if labels.references_chapter.as_deref() != Some(here) {
                 bail!("only one chapter may hold `{{{{bibliography}}}}`");
             }
             Ok(labels.bibliography.html())
         }
-        other => bail!("unknown directive `{other}`"),
+        // The text as written, without the escaping backslash.
+        Directive::Escaped { text } => Ok(text.clone()),
     }
+}
+
+/// The computed figure `id`, its number and its chapter.
+fn figure<'a>(
+    id: &str,
+    figures: &BTreeMap<String, &'a FigureEntry>,
+    labels: &'a Labels,
+) -> Result<(&'a FigureEntry, usize, &'a str)> {
+    let fig = figures
+        .get(id)
+        .ok_or_else(|| anyhow!("no figure `{id}` was computed"))?;
+    let (n, chapter) = labels
+        .figures
+        .get(id)
+        .ok_or_else(|| anyhow!("figure `{id}` is referenced but never shown"))?;
+    Ok((fig, *n, chapter))
 }
 
 #[cfg(test)]
@@ -736,6 +753,23 @@ mod tests {
             .to_string();
         assert!(err.contains("chapter `Test chapter` (test.md:3)"), "{err}");
         assert!(err.contains("a.nope"), "{err}");
+    }
+
+    #[test]
+    fn a_malformed_directive_names_chapter_and_line() {
+        let err = run("one\ntwo {{table t1}}\n").unwrap_err().to_string();
+        assert!(err.contains("chapter `Test chapter` (test.md:2)"), "{err}");
+        assert!(err.contains("table `t1` has no caption"), "{err}");
+    }
+
+    #[test]
+    fn an_escaped_directive_is_shown_as_written() {
+        let out = run("write \\{{res a.x}} for a result, here {{res a.x}}\n").unwrap();
+        assert!(
+            out.starts_with("write {{res a.x}} for a result, here "),
+            "{out}"
+        );
+        assert!(!out.ends_with("{{res a.x}}\n"), "{out}");
     }
 
     #[test]
