@@ -20,6 +20,7 @@ pub mod pendulum;
 pub mod promp;
 pub mod report;
 pub mod spinbot;
+pub mod stats;
 
 /// Problem 2.1, model learning; the chapter's code blocks run as doctests.
 #[cfg(doctest)]

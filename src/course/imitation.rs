@@ -38,6 +38,7 @@ pub struct DemoSet {
 
 use crate::course::numpy::{DT, RandomState, dmp_time_grid, promp_time_grid};
 use crate::course::spline::CubicSpline;
+use crate::stats::{max_abs, min_max};
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -236,18 +237,6 @@ pub struct ImitationReport {
     /// Largest error on the grid of the spline through the course's knots
     /// when the values come from the cubic `0.5 - t + 0.25 t³`.
     pub cubic_reproduction_error: f64,
-}
-
-fn min_max(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
-    values
-        .into_iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        })
-}
-
-fn max_abs(values: &[f64]) -> f64 {
-    values.iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
 /// Computes every number of [`ImitationReport`].

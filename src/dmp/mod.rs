@@ -447,35 +447,20 @@ impl Dmp {
     }
 }
 
-/// Solves `A X ≈ B` column by column in the least-squares sense by Householder
-/// QR (`R X = Qᵀ B`), never forming `AᵀA`. No ridge: for the homework `Ψ` has
+/// Solves `A X ≈ B` in the least-squares sense by the crate's one QR
+/// kernel ([`crate::linalg::lstsq::qr`]). No ridge: for the homework `Ψ` has
 /// full column rank with `cond(Ψ) ≈ 160` (`cond(ΨᵀΨ) ≈ 2.5e4`), so the plain
 /// solution is well determined; a rank-deficient `Ψ` is reported instead.
 fn least_squares(a: DMatrix<f64>, b: DMatrix<f64>) -> Result<DMatrix<f64>, DmpError> {
-    let n = a.ncols();
-    if a.nrows() < n {
-        return Err(DmpError::TooFewSamples {
-            samples: a.nrows(),
-            needed: n,
-        });
-    }
-    let rows = a.nrows();
-    // Householder QR does not iterate, but NaN would pass through it silently.
-    crate::linalg::check_finite(&a, "the DMP feature matrix Ψ").map_err(DmpError::Numerics)?;
-    crate::linalg::check_finite(&b, "the DMP forcing targets").map_err(DmpError::Numerics)?;
-    let qr = a.qr();
-    let r = qr.r();
-    let diag = r.diagonal().abs();
-    let ratio = diag.min() / diag.max();
-    // `ratio` is NaN for an all-zero Ψ; `is_nan` catches that case too.
-    if ratio.is_nan() || ratio <= f64::EPSILON * rows as f64 {
-        return Err(DmpError::RankDeficient { ratio });
-    }
-    let mut qtb = b;
-    qr.q_tr_mul(&mut qtb);
-    let top = qtb.rows(0, n).into_owned();
-    r.solve_upper_triangular(&top)
-        .ok_or(DmpError::RankDeficient { ratio })
+    use crate::linalg::lstsq::{self, LeastSquaresError};
+    lstsq::qr(a, b, "the DMP feature matrix Ψ", "the DMP forcing targets").map_err(|e| match e {
+        LeastSquaresError::TooFewRows { rows, cols } => DmpError::TooFewSamples {
+            samples: rows,
+            needed: cols,
+        },
+        LeastSquaresError::RankDeficient { ratio } => DmpError::RankDeficient { ratio },
+        LeastSquaresError::Numerics(e) => DmpError::Numerics(e),
+    })
 }
 
 /// Validates a demonstration; returns its number of samples.

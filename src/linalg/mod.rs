@@ -9,6 +9,7 @@
 
 use nalgebra::{DMatrix, Dim, Dyn, Matrix, RawStorage, SVD, SymmetricEigen};
 
+pub mod lstsq;
 pub mod streaming;
 
 /// Iterations allowed per singular value or eigenvalue, squared size:

@@ -249,8 +249,9 @@ impl StreamingLeastSquares {
     ///
     /// # Errors
     /// Fewer rows than parameters, or a diagonal entry of `R` at or below
-    /// `max(m, p) ε max_j |R_jj|` (θ not identifiable; NumPy's rank tolerance
-    /// with `R`'s diagonal in place of the singular values). Without column pivoting that
+    /// `max(m, p) ε max_j |R_jj|` (θ not identifiable; the crate's one rank
+    /// rule, [`super::lstsq::rank_tolerance`], with `R`'s diagonal in place of
+    /// the singular values). Without column pivoting that
     /// test can miss near-dependence but never accepts an exactly singular `R`.
     pub fn solve(&self) -> Result<StreamingFit, StreamingLsError> {
         let p = self.parameters();
@@ -262,7 +263,7 @@ impl StreamingLeastSquares {
         }
         let diag = self.r.diagonal().abs();
         let ratio = diag.min() / diag.max();
-        if ratio.is_nan() || ratio <= self.rows.max(p) as f64 * f64::EPSILON {
+        if super::lstsq::is_rank_deficient(diag.min(), diag.max(), self.rows, p) {
             return Err(StreamingLsError::RankDeficient { ratio });
         }
         let rank_deficient = StreamingLsError::RankDeficient { ratio };

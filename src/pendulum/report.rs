@@ -8,6 +8,7 @@
 
 use crate::report::Exhibits;
 use crate::report::prose::Sci;
+use crate::stats::{max_abs, rms};
 use nalgebra::Vector2;
 use serde::Serialize;
 
@@ -266,15 +267,6 @@ pub struct VariantSeries {
     pub tau_applied: Vec<Vec<f64>>,
     /// Demanded torques per joint, with the limit, N m.
     pub tau_demanded: Vec<Vec<f64>>,
-}
-
-fn rms(v: impl ExactSizeIterator<Item = f64>) -> f64 {
-    let n = v.len() as f64;
-    (v.map(|x| x * x).sum::<f64>() / n).sqrt()
-}
-
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
 fn per_joint(f: impl Fn(usize) -> f64) -> [f64; 2] {

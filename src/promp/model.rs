@@ -10,6 +10,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::{ProMpBasis, ProMpError};
 use crate::course::imitation::DemoSet;
+use crate::linalg::lstsq::{self, LeastSquaresError};
 
 /// Time grids agree when every point differs by less than this (s).
 const GRID_TOLERANCE: f64 = 1e-9;
@@ -39,39 +40,29 @@ pub struct ProMp {
 
 /// Least-squares weights for every demonstration: column `i` minimizes `‖Φ w_i − y_i‖²`.
 ///
-/// Solved by Householder QR of `Φ` (`Φ = QR`, `w = R⁻¹ Qᵀ y`), never through
+/// Solved by Householder QR of `Φ` (`Φ = QR`, `w = R⁻¹ Qᵀ y`, the crate's
+/// one kernel [`lstsq::qr`]), never through
 /// the normal equations: for N = 30, `cond(ΦᵀΦ) ≈ 4e11`, so forming `ΦᵀΦ`
 /// would lose about 11 of 16 digits, while QR works with `cond(Φ) ≈ 6e5`.
 /// One factorization serves all demonstrations.
 // ANCHOR: fit_weights
 pub fn fit_weights(basis: &ProMpBasis, demos: &DemoSet) -> Result<DMatrix<f64>, ProMpError> {
     check_demos(basis, demos)?;
-    let (n_t, n) = basis.phi().shape();
-    if n_t < n {
-        return Err(ProMpError::TooFewSamples {
-            samples: n_t,
-            basis: n,
-        });
-    }
-    let y = DMatrix::from_fn(n_t, demos.q.len(), |k, i| demos.q[i][k]);
-    // Householder QR does not iterate, but NaN would pass through it silently.
-    crate::linalg::check_finite(basis.phi(), "the ProMP basis matrix Φ")
-        .map_err(ProMpError::Numerics)?;
-    let qr = basis.phi().clone().qr();
-    let r = qr.r();
-    // Without pivoting QR is not rank revealing in general, but a zero (to
-    // round-off) diagonal entry of R does mean the weights are undetermined.
-    let r_max = r.diagonal().amax();
-    if r.diagonal()
-        .iter()
-        .any(|d| d.abs() <= n as f64 * f64::EPSILON * r_max)
-    {
-        return Err(ProMpError::RankDeficient);
-    }
-    let mut qty = y;
-    qr.q_tr_mul(&mut qty); // Qᵀ Y, the first N rows are the reduced right-hand side
-    r.solve_upper_triangular(&qty.rows(0, n))
-        .ok_or(ProMpError::RankDeficient)
+    let y = DMatrix::from_fn(basis.phi().nrows(), demos.q.len(), |k, i| demos.q[i][k]);
+    lstsq::qr(
+        basis.phi().clone(),
+        y,
+        "the ProMP basis matrix Φ",
+        "the demonstrations",
+    )
+    .map_err(|e| match e {
+        LeastSquaresError::TooFewRows { rows, cols } => ProMpError::TooFewSamples {
+            samples: rows,
+            basis: cols,
+        },
+        LeastSquaresError::RankDeficient { .. } => ProMpError::RankDeficient,
+        LeastSquaresError::Numerics(e) => ProMpError::Numerics(e),
+    })
 }
 // ANCHOR_END: fit_weights
 

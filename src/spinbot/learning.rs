@@ -13,10 +13,12 @@
 //! * C. H. An, C. G. Atkeson and J. M. Hollerbach, *Model-Based Control of a
 //!   Robot Manipulator*, MIT Press, 1988 (parameters linear in the dynamics).
 
+use crate::linalg::lstsq;
 use crate::report::Exhibits;
 use crate::report::prose::{Notation, Place, number, significant};
 use crate::report::table::{Align, Table};
 use crate::spinbot::{FORCE_SYMBOLS, FORCE_UNITS};
+use crate::stats;
 use std::fmt;
 use std::ops::Range;
 
@@ -282,8 +284,8 @@ impl LeastSquaresFit {
 ///
 /// The SVD never forms ΦᵀΦ (whose condition number is the square of Φ's) and
 /// shows rank deficiency directly; singular values at or below
-/// `σ_max · max(m, p) · ε` (NumPy's `matrix_rank` tolerance) mean θ is not
-/// identifiable and give [`ModelError::NotIdentifiable`].
+/// `σ_max · max(m, p) · ε` (the crate's one rank rule,
+/// [`lstsq::rank_tolerance`]) mean θ is not identifiable and give [`ModelError::NotIdentifiable`].
 pub fn least_squares(phi: &DMatrix<f64>, u: &DVector<f64>) -> Result<LeastSquaresFit, ModelError> {
     let (rows, p) = phi.shape();
     if p == 0 || rows < p || rows != u.len() {
@@ -298,13 +300,12 @@ pub fn least_squares(phi: &DMatrix<f64>, u: &DVector<f64>) -> Result<LeastSquare
     let mut sigma: Vec<f64> = svd.singular_values.iter().copied().collect();
     // nalgebra does not promise an order; sort largest first for reporting.
     sigma.sort_by(|a, b| b.total_cmp(a));
-    let tolerance = sigma[0] * rows as f64 * f64::EPSILON;
+    let tolerance = lstsq::rank_tolerance(sigma[0], rows, p);
     let not_identifiable = || ModelError::NotIdentifiable {
         singular_values: sigma.clone(),
         tolerance,
     };
-    let full_rank = sigma[p - 1] > tolerance;
-    if !full_rank {
+    if lstsq::is_rank_deficient(sigma[p - 1], sigma[0], rows, p) {
         return Err(not_identifiable());
     }
     let (Ok(theta), Some(w), Some(v_t)) = (svd.solve(u, tolerance), svd.u, svd.v_t) else {
@@ -548,9 +549,9 @@ fn joint_metrics(u: &[Vec<f64>; 3], residual: &DVector<f64>) -> [[f64; 3]; 3] {
     let mut m = [[0.0; 3]; 3];
     for j in 0..3 {
         let r: Vec<f64> = residual.rows(j * n, n).iter().copied().collect();
-        m[0][j] = root_mean_square(&r);
-        m[1][j] = coefficient_of_determination(&u[j], &r);
-        m[2][j] = lag_one_autocorrelation(&r);
+        m[0][j] = stats::rms(r.iter().copied());
+        m[1][j] = stats::r_squared(&u[j], r.iter().copied());
+        m[2][j] = stats::lag_one_autocorrelation(&r);
     }
     m
 }
@@ -818,33 +819,6 @@ fn and_list<S: AsRef<str>>(items: &[S]) -> String {
             format!("{} and {}", init.join(", "), last.as_ref())
         }
     }
-}
-
-/// `sqrt(mean(r²))`.
-fn root_mean_square(r: &[f64]) -> f64 {
-    (r.iter().map(|x| x * x).sum::<f64>() / r.len() as f64).sqrt()
-}
-
-/// `R² = 1 − Σ r² / Σ (u − ū)²`; NaN when `u` is constant.
-fn coefficient_of_determination(u: &[f64], residual: &[f64]) -> f64 {
-    let mean = u.iter().sum::<f64>() / u.len() as f64;
-    let total: f64 = u.iter().map(|x| (x - mean).powi(2)).sum();
-    let unexplained: f64 = residual.iter().map(|x| x * x).sum();
-    if total > 0.0 {
-        1.0 - unexplained / total
-    } else {
-        f64::NAN
-    }
-}
-
-/// `ρ₁ = Σ r_k r_{k+1} / Σ r_k²`: near 0 (|ρ₁| < 2/√n) for white noise,
-/// near 1 when the residual is a slowly varying unmodelled signal.
-fn lag_one_autocorrelation(r: &[f64]) -> f64 {
-    let energy: f64 = r.iter().map(|x| x * x).sum();
-    if energy == 0.0 {
-        return 0.0;
-    }
-    r.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / energy
 }
 
 fn judge_plausibility(
@@ -1179,12 +1153,7 @@ mod tests {
     }
 
     #[test]
-    fn statistics_match_hand_computations() {
-        assert!((root_mean_square(&[3.0, -4.0]) - 12.5_f64.sqrt()).abs() < 1e-15);
-        assert_eq!(coefficient_of_determination(&[1.0, 3.0], &[0.0, 0.0]), 1.0);
-        assert!((coefficient_of_determination(&[1.0, 3.0], &[1.0, -1.0]) - 0.0).abs() < 1e-15);
-        assert!(coefficient_of_determination(&[2.0, 2.0], &[0.0, 0.0]).is_nan());
-        assert!((lag_one_autocorrelation(&[1.0, -1.0, 1.0, -1.0]) + 0.75).abs() < 1e-15);
+    fn significant_digits_round_half_to_even_on_the_shortest_form() {
         assert_eq!(significant(9.80665, 3), "9.81");
         assert_eq!(significant(0.0012345, 2), "0.0012");
         assert_eq!(significant(-29.4321, 5), "-29.432");

@@ -6,6 +6,7 @@
 //! sentences from those measurements and draws the figures `dmp-q1`,
 //! `dmp-q2`, `dmp-goal-q1`, `dmp-goal-q2`, `dmp-tau-q1`, `dmp-tau-q2`.
 
+use crate::stats::{max_abs, rms};
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -375,8 +376,8 @@ fn summarize(
         final_position,
         final_error,
         final_distance,
-        rmse: errors.iter().map(|e| rms(e)).collect(),
-        max_error: errors.iter().map(|e| max_abs(e)).collect(),
+        rmse: errors.iter().map(|e| rms(e.iter().copied())).collect(),
+        max_error: errors.iter().map(max_abs).collect(),
         settle_text: settle_time
             .iter()
             .map(|s| match s {
@@ -385,7 +386,7 @@ fn summarize(
             })
             .collect(),
         settle_time,
-        peak_acceleration: run.qdd.iter().map(|a| max_abs(a)).collect(),
+        peak_acceleration: run.qdd.iter().map(max_abs).collect(),
         final_phase: run.z[last],
         forcing_offset: final_forcing
             .iter()
@@ -524,23 +525,6 @@ fn training_summary(dmp: &Dmp, demo: &Demonstration) -> Result<TrainingSummary, 
         target_rms: column_rms(&targets),
         residual_rms: column_rms(&residual),
     })
-}
-
-fn rms(x: &[f64]) -> f64 {
-    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
-}
-
-fn max_abs(x: &[f64]) -> f64 {
-    x.iter().fold(0.0, |m, v| m.max(v.abs()))
-}
-
-pub(super) fn range(x: &[f64]) -> f64 {
-    let (lo, hi) = x
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
-    hi - lo
 }
 
 #[cfg(test)]

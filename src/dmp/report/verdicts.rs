@@ -4,9 +4,10 @@
 //! thresholds stated in the code, the sentence the chapter inserts; the
 //! numbers in the sentences are formatted from the same measurements.
 
-use super::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant, range};
+use super::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant};
 use crate::course::imitation::Demonstration;
 use crate::report::prose::{Sci, fixed, signed};
+use crate::stats::range;
 
 pub(super) fn stability_verdict(stability: &[StabilitySummary]) -> String {
     let nominal = &stability[0];

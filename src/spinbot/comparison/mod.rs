@@ -34,6 +34,7 @@ pub use gp::*;
 pub use nnls::*;
 pub use report::*;
 
+use crate::stats;
 use std::fmt;
 use std::ops::Range;
 
@@ -402,7 +403,8 @@ fn equilibrate(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
 
 /// Minimum-norm least squares by truncated SVD of the equilibrated `Φ`:
 /// `θ̂ = D⁻¹ V Σ⁺ Wᵀ U` for `Φ D⁻¹ = W Σ Vᵀ`. Returns θ̂ and whether a singular
-/// value was truncated (below `σ_max · max(m, p) · ε`, NumPy's rank tolerance,
+/// value was truncated (at or below `σ_max · max(m, p) · ε`, the crate's one
+/// rank rule [`crate::linalg::lstsq::rank_tolerance`],
 /// with `m` the rows of the original system: `rows` if `phi` is a reduced
 /// factor `R`, whose singular values and column norms are those of `Φ`).
 ///
@@ -426,7 +428,7 @@ fn reduced_min_norm(
     if sigma_max <= 0.0 {
         return Err(ComparisonError::NoInformation { model });
     }
-    let tolerance = sigma_max * rows.max(m).max(p) as f64 * f64::EPSILON;
+    let tolerance = crate::linalg::lstsq::rank_tolerance(sigma_max, rows.max(m), p);
     let truncated = svd
         .singular_values
         .iter()
@@ -629,16 +631,9 @@ fn scores(measured: &[Vec<f64>; 3], predicted: &[Vec<f64>; 3]) -> ([f64; 3], [f6
     let mut rmse = [0.0; 3];
     let mut r2 = [0.0; 3];
     for j in 0..3 {
-        let n = measured[j].len() as f64;
-        let sse: f64 = measured[j]
-            .iter()
-            .zip(&predicted[j])
-            .map(|(a, b)| (a - b).powi(2))
-            .sum();
-        let mean = measured[j].iter().sum::<f64>() / n;
-        let sst: f64 = measured[j].iter().map(|a| (a - mean).powi(2)).sum();
-        rmse[j] = (sse / n).sqrt();
-        r2[j] = if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN };
+        let residual = || measured[j].iter().zip(&predicted[j]).map(|(a, b)| a - b);
+        rmse[j] = stats::rms(residual());
+        r2[j] = stats::r_squared(&measured[j], residual());
     }
     (rmse, r2)
 }

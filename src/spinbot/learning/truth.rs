@@ -15,12 +15,11 @@
 use nalgebra::DVector;
 use serde::Serialize;
 
-use super::{
-    EXTENDED_PARAMETERS, LeastSquaresFit, and_list, fit_one, root_mean_square, sign, theta_of,
-};
+use super::{EXTENDED_PARAMETERS, LeastSquaresFit, and_list, fit_one, sign, theta_of};
 use crate::report::prose::significant;
 use crate::report::table::{Align, Table};
 use crate::spinbot::data::{SpinbotData, SpinbotParameters, Truth};
+use crate::stats::{mean, rms};
 
 /// One effect of the robot that the homework's model leaves out, and the
 /// error it causes in the homework's fit.
@@ -185,10 +184,6 @@ pub(super) fn extended_truth(truth: &Truth) -> [f64; EXTENDED_PARAMETERS] {
     values
 }
 
-fn mean(x: &[f64]) -> f64 {
-    x.iter().sum::<f64>() / x.len() as f64
-}
-
 /// Errors of m1, m2 and g (to first order) caused by an error `d` of θ
 /// around the true θ of `p`: `m1 = θ1 − θ2`, `m2 = θ2`,
 /// `g = θ3 / θ1 ≈ g + (δθ3 − g δθ1) / θ1`.
@@ -240,7 +235,7 @@ pub(super) fn explain(
                 0.0
             }
         });
-        let rms = root_mean_square(&term_values);
+        let term_rms = rms(term_values.iter().copied());
         effects.push(OmittedEffect {
             key,
             joint: joint + 1,
@@ -248,8 +243,8 @@ pub(super) fn explain(
             term,
             value,
             unit,
-            rms,
-            share_of_rms: rms / root_mean_square(&data.u()[joint]),
+            rms: term_rms,
+            share_of_rms: term_rms / rms(data.u()[joint].iter().copied()),
             mean: mean(&term_values),
             theta_bias: [theta_bias[0], theta_bias[1], theta_bias[2]],
             bias,
