@@ -2,8 +2,9 @@
 //!
 //! Problem 2.2 trains DMPs (c–e) on one demonstration and ProMPs (g–i) on 45.
 //! The course generates both with NumPy and SciPy; this module reproduces the
-//! time grids, the not-a-knot cubic splines and the random draws bit for bit
-//! (see `COURSE_SEMANTICS.md`), so the figures are the ones a grader expects.
+//! time grids ([`crate::course::numpy`]), the not-a-knot cubic splines
+//! ([`crate::course::spline`]) and the random draws bit for bit, so the
+//! figures are the ones a grader expects.
 
 /// One demonstration of a two-joint movement, sampled on a uniform grid.
 ///

@@ -44,7 +44,7 @@ pub struct ControlSettings {
 
 impl ControlSettings {
     /// The settings of the report: `ω = 20` rad/s (`K_P = 400`, `K_D = 40`),
-    /// RK4 at [`REPORT_STEP`], torques clipped to ±20 N m.
+    /// RK4 at [`REPORT_STEP`], torques clipped to the arm's `torque_limit`.
     pub const REPORT: Self = Self {
         gains: Gains {
             kp: 400.0,

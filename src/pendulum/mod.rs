@@ -1,4 +1,4 @@
-//! The double-link pendulum of Problem 2.2, simulated for real (project issue 6).
+//! The double-link pendulum of Problem 2.2, simulated for real.
 //!
 //! The homework's DMP rollouts integrate the DMP's acceleration directly and
 //! never ask whether the arm could follow it. This module answers that: it
@@ -6,7 +6,8 @@
 //! ([`DoubleLink`], the equations `M(q) q̈ + C(q, q̇) q̇ + G(q) = τ − F q̇`),
 //! integrates it with classical Runge–Kutta ([`DoubleLink::rk4_step`]),
 //! tracks each DMP rollout with a computed-torque controller under the
-//! ±20 N m torque limit ([`control`]), and measures the result ([`homework`]).
+//! course's torque limit (`torque_limit` of [`DoubleLink::COURSE`], [`control`]),
+//! and measures the result ([`homework`]).
 //! [`anim`] draws the arm as a stick-figure strip and as an animated SVG.
 //!
 //! Modelling assumption: each link is a uniform rod of mass `m` and length
@@ -153,8 +154,8 @@ pub struct DoubleLink {
 }
 
 impl DoubleLink {
-    /// The environment of the course's comparison script: `l = 1` m, `m = 1` kg,
-    /// `g = 9.81`, friction `[2.5, 2.5]`, limits ±20 N m.
+    /// The environment of the course's comparison script: its link lengths
+    /// and masses, gravity, joint friction and torque limits.
     pub const COURSE: Self = Self {
         length: [1.0, 1.0],
         mass: [1.0, 1.0],

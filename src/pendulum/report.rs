@@ -217,7 +217,7 @@ pub struct GainStudyRow {
     pub omega: f64,
     /// Tracking RMSE per joint without torque limit, rad.
     pub rmse_unlimited: [f64; 2],
-    /// Tracking RMSE per joint with the ±20 N m limit, rad.
+    /// Tracking RMSE per joint with the arm's torque limit, rad.
     pub rmse_limited: [f64; 2],
 }
 

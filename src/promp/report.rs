@@ -25,6 +25,10 @@ pub const VIA_VARIANCE: f64 = 0.0002;
 pub const N_SAMPLES: usize = 10;
 /// "Far from the via point" means more than this from it, s.
 pub const FAR_FROM_VIA: f64 = 0.5;
+/// A sample passes the via point when it lies within this many conditioned
+/// standard deviations of it: ten normal draws all do with probability
+/// 0.997¹⁰ ≈ 97 %.
+pub const SAMPLE_SIGMAS: f64 = 3.0;
 
 /// The whole chapter's numbers and series. Keys under `promp.` in
 /// results.json; the series stay out of it (they are in the figures' CSV).
@@ -499,10 +503,16 @@ fn conditioning_verdict(
     } else {
         s.push_str("Far from the via point the band keeps its prior width: there the weights are nearly uncorrelated with the observed position. ");
     }
-    s.push_str(if sample_dev_sigmas <= 3.0 {
-        "All sampled trajectories pass within three conditioned standard deviations of the via point."
+    s.push_str(&if sample_dev_sigmas <= SAMPLE_SIGMAS {
+        format!(
+            "All sampled trajectories pass within {SAMPLE_SIGMAS} conditioned standard deviations \
+             of the via point."
+        )
     } else {
-        "Some sampled trajectories miss the via point by more than three conditioned standard deviations, more than ten draws should."
+        format!(
+            "Some sampled trajectories miss the via point by more than {SAMPLE_SIGMAS} conditioned \
+             standard deviations, more than {N_SAMPLES} draws should."
+        )
     });
     s
 }

@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use crate::dmp::{Damping, DmpReport};
 use crate::promp::ProMpReport;
+use crate::promp::report::SAMPLE_SIGMAS;
 use crate::report::prose::fixed;
 use crate::spinbot::learning::SpinbotReport;
 
@@ -361,7 +362,7 @@ fn fewer_basis_functions(p: &ProMpReport) -> String {
 
 fn conditioning(p: &ProMpReport) -> String {
     let c = &p.conditioning;
-    let samples = if c.samples_max_dev_at_via <= 3.0 * c.cond_std_at_via {
+    let samples = if c.samples_max_dev_at_via <= SAMPLE_SIGMAS * c.cond_std_at_via {
         format!(
             "all {} samples pass within {} rad of it",
             c.n_samples,
@@ -369,7 +370,7 @@ fn conditioning(p: &ProMpReport) -> String {
         )
     } else {
         format!(
-            "some of the {} samples miss it by more than three standard deviations",
+            "some of the {} samples miss it by more than {SAMPLE_SIGMAS} standard deviations",
             c.n_samples
         )
     };

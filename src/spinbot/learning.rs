@@ -51,6 +51,11 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 /// geography: 5 % accepts a good fit and rejects a wrong model structure.
 pub const G_RELATIVE_TOLERANCE: f64 = 0.05;
 
+/// How many standard errors two estimates, or an estimate and the truth, may
+/// lie apart and still count as agreeing: a normal deviation exceeds three
+/// with probability 0.27 %, so a larger one points to a bias, not to noise.
+pub const AGREEMENT_STANDARD_ERRORS: f64 = 3.0;
+
 /// Coefficient of determination from which a joint's fit counts as accurate
 /// enough for model-based control: the model explains 95 % of the variance.
 pub const R2_ACCEPTABLE: f64 = 0.95;
@@ -384,7 +389,7 @@ pub struct SpinbotReport {
     pub m2_from_u3: f64,
     /// Its standard error, kg.
     pub m2_from_u3_std_error: f64,
-    /// The two agree within three combined standard errors.
+    /// The two agree within [`AGREEMENT_STANDARD_ERRORS`] combined standard errors.
     pub m2_consistent: bool,
     /// Both masses positive.
     pub masses_plausible: bool,
@@ -392,6 +397,8 @@ pub struct SpinbotReport {
     pub gravity_plausible: bool,
     /// [`G_RELATIVE_TOLERANCE`] in percent, for the prose.
     pub g_tolerance_percent: f64,
+    /// [`AGREEMENT_STANDARD_ERRORS`], for the chapter's statement of the rule.
+    pub agreement_standard_errors: f64,
     /// [`STANDARD_GRAVITY`], the value g is judged against, m/s².
     pub g_reference: f64,
     /// Masses positive, gravity within tolerance and m2 consistent.
@@ -605,7 +612,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     let (m2_from_u2, m2_from_u2_se) = fit_one(&column(1), &data.u()[1]);
     let (m2_from_u3, m2_from_u3_se) = fit_one(&column(2), &data.u()[2]);
     let m2_consistent = (m2_from_u2 - m2_from_u3).abs()
-        <= 3.0 * (m2_from_u2_se.powi(2) + m2_from_u3_se.powi(2)).sqrt();
+        <= AGREEMENT_STANDARD_ERRORS * (m2_from_u2_se.powi(2) + m2_from_u3_se.powi(2)).sqrt();
 
     let masses_plausible = recovered.m1 > 0.0 && recovered.m2 > 0.0;
     let g_band = G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
@@ -691,6 +698,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
         masses_plausible,
         gravity_plausible,
         g_tolerance_percent: 100.0 * G_RELATIVE_TOLERANCE,
+        agreement_standard_errors: AGREEMENT_STANDARD_ERRORS,
         g_reference: STANDARD_GRAVITY,
         model_plausible,
         plausibility_verdict,
@@ -829,19 +837,19 @@ fn judge_plausibility(
 ) -> String {
     let mut problems = Vec::new();
     if p.m1 <= 0.0 || p.m1.is_nan() {
-        problems.push("$m_1 = \\theta_1 - \\theta_2$ comes out negative");
+        problems.push("$m_1 = \\theta_1 - \\theta_2$ comes out negative".to_owned());
     }
     if p.m2 <= 0.0 || p.m2.is_nan() {
-        problems.push("$m_2 = \\theta_2$ comes out negative");
+        problems.push("$m_2 = \\theta_2$ comes out negative".to_owned());
     }
     if !gravity {
-        problems.push("$g = \\theta_3/\\theta_1$ is far from Earth's gravity");
+        problems.push("$g = \\theta_3/\\theta_1$ is far from Earth's gravity".to_owned());
     }
     if !m2_consistent {
-        problems.push(
-            "the $u_2$ and $u_3$ equations, fitted alone, disagree on $m_2$ by more than three standard \
-             errors",
-        );
+        problems.push(format!(
+            "the $u_2$ and $u_3$ equations, fitted alone, disagree on $m_2$ by more than \
+             {AGREEMENT_STANDARD_ERRORS} standard errors"
+        ));
     }
     let mut verdict = if problems.is_empty() {
         "Yes: the masses follow from $\\theta$ ($m_2 = \\theta_2$, $m_1 = \\theta_1 - \\theta_2$, $g = \\theta_3/\\theta_1$), both are positive, \
@@ -851,7 +859,7 @@ fn judge_plausibility(
     } else {
         let last = problems.pop().unwrap_or_default();
         let listed = if problems.is_empty() {
-            last.to_owned()
+            last
         } else {
             format!("{}, and {last}", problems.join(", "))
         };
@@ -880,15 +888,18 @@ fn judge_truth(truth: Option<&SpinbotParameters>, p: &SpinbotParameters, se: [f6
         (p.m2 - t.m2) / se[1],
         (p.g - t.g) / se[2],
     ];
-    if z.iter().all(|z| z.abs() <= 3.0) {
-        "The data were simulated, so the true constants are known: every recovered value lies \
-         within three standard errors of the truth, a deviation the sensor noise explains."
-            .to_owned()
+    if z.iter().all(|z| z.abs() <= AGREEMENT_STANDARD_ERRORS) {
+        format!(
+            "The data were simulated, so the true constants are known: every recovered value \
+             lies within {AGREEMENT_STANDARD_ERRORS} standard errors of the truth, a deviation \
+             the sensor noise explains."
+        )
     } else {
-        "The data were simulated, so the true constants are known: at least one recovered value \
-         lies more than three standard errors from the truth, a bias beyond what the noise \
-         explains."
-            .to_owned()
+        format!(
+            "The data were simulated, so the true constants are known: at least one recovered \
+             value lies more than {AGREEMENT_STANDARD_ERRORS} standard errors from the truth, a \
+             bias beyond what the noise explains."
+        )
     }
 }
 

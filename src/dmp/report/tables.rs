@@ -3,7 +3,7 @@
 //! time scaling ends (`dmp-tau`, e). One row per entry of the report, so a
 //! new variant is a new row.
 
-use super::{DmpReport, RolloutSummary};
+use super::{DmpReport, RolloutSummary, SETTLE_FRACTION};
 use crate::report::prose::{Notation, Place, number};
 use crate::report::table::{Align, Table};
 
@@ -51,16 +51,24 @@ fn ending(r: &RolloutSummary) -> impl Iterator<Item = String> + '_ {
         .chain(r.settle_text.iter().cloned())
 }
 
+/// "joint j within 1 %": the columns of the time each joint settles within
+/// [`SETTLE_FRACTION`] of the start-to-goal distance.
+fn settle_headings() -> [String; 2] {
+    let percent = number(100.0 * SETTLE_FRACTION, Notation::Shortest, Place::Text);
+    std::array::from_fn(|j| format!("joint {} within {percent} %", j + 1))
+}
+
 fn goals(report: &DmpReport) -> Table {
     let mut t = Table::new("dmp-goals");
     for heading in [
         "goal $g$",
         "$\\Delta g$ [rad]",
         "final distance to $g$ [rad]",
-        "joint 1 within 1 %",
-        "joint 2 within 1 %",
     ] {
         t = t.column(heading, Align::Left);
+    }
+    for heading in settle_headings() {
+        t = t.column(&heading, Align::Left);
     }
     let shift = |v: &[f64]| {
         let cells: Vec<String> = v.iter().map(|x| cell(*x, Notation::Decimals(1))).collect();
@@ -86,16 +94,13 @@ fn goals(report: &DmpReport) -> Table {
 
 fn taus(report: &DmpReport) -> Table {
     let mut t = Table::new("dmp-tau");
-    for heading in [
-        "$\\tau$",
-        "phase at the end",
-        "final distance to $g$ [rad]",
-        "joint 1 within 1 %",
-        "joint 2 within 1 %",
-        "peak $\\lvert\\ddot q_1\\rvert$ [rad/s²]",
-    ] {
+    for heading in ["$\\tau$", "phase at the end", "final distance to $g$ [rad]"] {
         t = t.column(heading, Align::Left);
     }
+    for heading in settle_headings() {
+        t = t.column(&heading, Align::Left);
+    }
+    t = t.column("peak $\\lvert\\ddot q_1\\rvert$ [rad/s²]", Align::Left);
     let rollouts =
         std::iter::once(&report.reproduction).chain(report.tau_variants.iter().map(|v| &v.summary));
     for r in rollouts {

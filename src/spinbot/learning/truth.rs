@@ -15,7 +15,10 @@
 use nalgebra::DVector;
 use serde::Serialize;
 
-use super::{EXTENDED_PARAMETERS, LeastSquaresFit, and_list, fit_one, sign, theta_of};
+use super::{
+    AGREEMENT_STANDARD_ERRORS, EXTENDED_PARAMETERS, LeastSquaresFit, and_list, fit_one, sign,
+    theta_of,
+};
 use crate::report::prose::significant;
 use crate::report::table::{Align, Table};
 use crate::spinbot::data::{SpinbotData, SpinbotParameters, Truth};
@@ -412,7 +415,7 @@ pub(super) fn judge_explanation(explanation: Option<&TruthExplanation>) -> Strin
     let beyond: Vec<&str> = ["$m_1$", "$m_2$", "$g$"]
         .into_iter()
         .zip(x.rest_in_std_errors)
-        .filter(|(_, z)| z.abs() > 3.0)
+        .filter(|(_, z)| z.abs() > AGREEMENT_STANDARD_ERRORS)
         .map(|(name, _)| name)
         .collect();
     s.push(format!(
@@ -423,10 +426,10 @@ pub(super) fn judge_explanation(explanation: Option<&TruthExplanation>) -> Strin
         signed(x.rest[1]),
         signed(x.rest[2]),
         if beyond.is_empty() {
-            "within three standard errors".to_owned()
+            format!("within {AGREEMENT_STANDARD_ERRORS} standard errors")
         } else {
             format!(
-                "more than three standard errors for {}, so something besides the declared \
+                "more than {AGREEMENT_STANDARD_ERRORS} standard errors for {}, so something besides the declared \
                  effects and the noise is at work",
                 beyond.join(" and ")
             )
@@ -469,7 +472,7 @@ pub(super) fn check_extended(truth: &Truth, theta: &[f64], se: &[f64]) -> Extend
     let far: Vec<&str> = super::EXTENDED_NAMES
         .iter()
         .zip(&deviation)
-        .filter(|(_, z)| z.abs() > 3.0)
+        .filter(|(_, z)| z.abs() > AGREEMENT_STANDARD_ERRORS)
         .map(|(name, _)| *name)
         .collect();
     let verdict = if far.is_empty() {
@@ -506,7 +509,7 @@ pub(super) fn check_extended(truth: &Truth, theta: &[f64], se: &[f64]) -> Extend
     } else {
         format!(
             "The data were simulated, so the extended model can be checked against the truth: \
-             {} lie more than three standard errors from their true values, so even these \
+             {} lie more than {AGREEMENT_STANDARD_ERRORS} standard errors from their true values, so even these \
              features miss part of the robot's physics or the noise of the logged signals \
              biases them.",
             and_list(&far.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>())
