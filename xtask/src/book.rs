@@ -655,6 +655,66 @@ fn keep_submission_chapters(book: &mut mdbook_preprocessor::book::Book) -> Resul
 mod tests {
     use super::*;
 
+    /// Copies the book's sources (not what a build generates) into `to`.
+    fn copy_sources(from: &Path, to: &Path) {
+        fs::create_dir_all(to).unwrap();
+        for entry in fs::read_dir(from).unwrap() {
+            let entry = entry.unwrap();
+            let name = entry.file_name();
+            if name == GENERATED || name == "build" || name == ".stage" {
+                continue;
+            }
+            if entry.file_type().unwrap().is_dir() {
+                copy_sources(&entry.path(), &to.join(&name));
+            } else {
+                fs::copy(entry.path(), to.join(&name)).unwrap();
+            }
+        }
+    }
+
+    /// The one check of the chapters' directives: the stages run on the
+    /// shipped data, their results go through `results.json` (the JSON the
+    /// book gets, on the CLI path too), and both the book and the submission
+    /// are built from a copy of the chapters. Every directive must resolve,
+    /// and none may be left in a page.
+    #[test]
+    fn every_directive_of_every_chapter_resolves_against_the_stages_results() {
+        let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+        let root = std::env::temp_dir().join(format!("xtask-directives-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&root);
+        copy_sources(&workspace.join("book"), &root);
+        let shipped = workspace.join(crate::stages::SHIPPED_SPINBOT_DATA);
+        let inputs = crate::stages::Inputs {
+            // No bench measurements here: the appendix says so instead.
+            root: root.clone(),
+            spinbot_path: shipped.clone(),
+            spinbot_display: crate::stages::SHIPPED_SPINBOT_DATA.to_string(),
+            shipped_spinbot: shipped,
+            student: crate::student::Student::default(),
+        };
+        let mut out = crate::outputs::Outputs::default();
+        crate::stages::run_all(&inputs, &mut out).unwrap();
+        let (_, mut files) = out.into_parts().unwrap();
+        add_math_assets(&mut files);
+        let generated = root.join("src").join(GENERATED);
+        fs::create_dir_all(&generated).unwrap();
+        for (name, bytes) in &files {
+            let path = generated.join(name);
+            fs::create_dir_all(path.parent().unwrap()).unwrap();
+            fs::write(path, bytes).unwrap();
+        }
+        let json = String::from_utf8(files["results.json"].clone()).unwrap();
+        for variant in [Variant::Full, Variant::Submission] {
+            let results = Results::from_json(&json, "results.json").unwrap();
+            let build_dir = root.join(format!("build-{variant:?}"));
+            build(&root, &build_dir, results, variant).unwrap_or_else(|e| panic!("{e:#}"));
+            let print = fs::read_to_string(build_dir.join("print.html")).unwrap();
+            let left = crate::directive::parse(&print).unwrap();
+            assert!(left.is_empty(), "{variant:?}: {left:?}");
+        }
+        fs::remove_dir_all(&root).unwrap();
+    }
+
     /// A book directory with `generated/` and `build/` of run `id`.
     fn published(dir: &Path, id: &str) -> BookDirs {
         let dirs = BookDirs::new(dir);
