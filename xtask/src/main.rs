@@ -30,6 +30,12 @@ use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The heap of this binary: the system allocator, with the count of bytes in
+/// use that `cargo xtask bench` reads for peak memory (counting starts only
+/// when the bench measures).
+#[global_allocator]
+static ALLOCATOR: bench::CountingAllocator = bench::CountingAllocator;
+
 #[derive(Parser)]
 #[command(
     name = "cargo xtask",

@@ -1,0 +1,257 @@
+//! The appendix's exhibits from a [`BenchReport`]: the log–log [`figures`]
+//! (time against size, one measured line per stage with a dashed line of the
+//! theory's slope through its largest point, and the peak heap of the two
+//! least-squares solvers), the [`summary_table`] of fitted exponents, the
+//! [`measurement_table`] of every measurement, and the units the sentences
+//! and tables write counts, bytes and durations in, all built on
+//! [`rlbook::report::prose::number`].
+
+use super::analyse::{BenchReport, StageGrowth, UPPER_SIZES_WORDS};
+use super::catalogue::{FIGURES, FigureInfo, Quantity, STAGES, stage_info};
+use rlbook::report::plot::{Figure, Style};
+use rlbook::report::prose::{Notation, Place, number};
+use rlbook::report::table::{Align, Table};
+
+/// The figures, in the order of [`FIGURES`].
+pub fn figures(report: &BenchReport) -> Vec<Figure> {
+    FIGURES.iter().map(|info| figure(report, info)).collect()
+}
+
+/// One figure: log10 of its quantity against log10 of the size, at the
+/// sizes every stage of the figure has.
+fn figure(report: &BenchReport, info: &FigureInfo) -> Figure {
+    let ids = info.stages;
+    let first = &report.stages[ids[0]];
+    let symbol = stage_info(ids[0]).map_or("n", |s| s.symbol);
+    let x_label = format!("log₁₀({}) [–]", first.size_name);
+    let sizes: Vec<f64> = first
+        .sizes
+        .iter()
+        .copied()
+        .filter(|n| ids.iter().all(|s| report.stages[*s].sizes.contains(n)))
+        .collect();
+    let title = if sizes.is_empty() {
+        format!("{}: not measured yet", info.title)
+    } else {
+        info.title.to_string()
+    };
+    let y_label = match info.quantity {
+        Quantity::Time => "log₁₀(time / s) [–]",
+        Quantity::PeakHeap => "log₁₀(peak heap / B) [–]",
+    };
+    let x: Vec<f64> = sizes.iter().map(|n| n.log10()).collect();
+    let mut fig = Figure::new(info.id, &title, &x_label, y_label, x.clone());
+    for (i, sid) in ids.iter().enumerate() {
+        let g = &report.stages[*sid];
+        let y: Vec<f64> = match info.quantity {
+            Quantity::Time => at_sizes(g, &sizes, &g.seconds)
+                .into_iter()
+                .map(f64::log10)
+                .collect(),
+            // A peak of 0 bytes is drawn at 1 B (log10 = 0).
+            Quantity::PeakHeap => at_sizes(g, &sizes, &g.peak_bytes)
+                .into_iter()
+                .map(|b| b.max(1.0).log10())
+                .collect(),
+        };
+        let (Some(&xl), Some(&yl)) = (x.last(), y.last()) else {
+            continue;
+        };
+        fig = fig.line(sid, y, sid, Style::solid(i + 1));
+        if info.quantity == Quantity::Time {
+            let reference: Vec<f64> = x
+                .iter()
+                .map(|xi| yl + g.theory_exponent * (xi - xl))
+                .collect();
+            let slope = number(g.theory_exponent, Notation::Shortest, Place::Text);
+            fig = fig.line(
+                &format!("{sid}_theory"),
+                reference,
+                &format!("slope {slope} ({symbol}^{slope})"),
+                Style::dashed(i + 1),
+            );
+        }
+    }
+    fig
+}
+
+/// A stage's `values` (one per size it measured) at each of `sizes`.
+fn at_sizes(g: &StageGrowth, sizes: &[f64], values: &[f64]) -> Vec<f64> {
+    sizes
+        .iter()
+        .map(|n| values[g.sizes.iter().position(|m| m == n).unwrap_or(0)])
+        .collect()
+}
+
+/// The per-stage summary: theory, fitted exponents.
+pub fn summary_table(report: &BenchReport) -> String {
+    let mut t = Table::new("bench-summary")
+        .column("stage", Align::Left)
+        .column("sizes", Align::Left)
+        .column("theory", Align::Left)
+        .column("exponent, all sizes", Align::Right)
+        .column(
+            &format!("exponent, {UPPER_SIZES_WORDS} largest"),
+            Align::Right,
+        );
+    let fitted = |e: Option<f64>| e.map_or("–".to_string(), |e| exponent(e, Place::Text));
+    for s in STAGES.iter() {
+        let g = &report.stages[s.id];
+        let sizes = match (g.sizes.first(), g.sizes.last()) {
+            (Some(a), Some(b)) => format!("{} = {} … {}", s.symbol, count(*a), count(*b)),
+            _ => "not measured".into(),
+        };
+        t.push(vec![
+            format!("`{}`", s.id),
+            sizes,
+            format!("${}$", s.theory),
+            fitted(g.exponent),
+            fitted(g.upper_exponent),
+        ]);
+    }
+    t.to_markdown()
+}
+
+/// Every measurement: stage, size, median time, peak heap.
+pub fn measurement_table(report: &BenchReport) -> String {
+    if !report.ran {
+        return "*No measurements: the bench has not been run.*\n".into();
+    }
+    let mut t = Table::new("bench-table")
+        .column("stage", Align::Left)
+        .column("size", Align::Right)
+        .column("median time", Align::Right)
+        .column("peak heap", Align::Right);
+    for s in STAGES.iter() {
+        let g = &report.stages[s.id];
+        for k in 0..g.sizes.len() {
+            t.push(vec![
+                format!("`{}`", s.id),
+                format!("{} = {}", s.symbol, count(g.sizes[k])),
+                duration(g.seconds[k]),
+                bytes(g.peak_bytes[k]),
+            ]);
+        }
+    }
+    t.to_markdown()
+}
+
+/// Decimals of a fitted exponent.
+const EXPONENT_DECIMALS: usize = 2;
+
+/// A fitted exponent with [`EXPONENT_DECIMALS`] decimals for `place`; one
+/// that rounds to zero is written without a sign (no "−0.00").
+pub(super) fn exponent(e: f64, place: Place) -> String {
+    let text = number(e, Notation::Decimals(EXPONENT_DECIMALS), place);
+    let unsigned = text.trim_start_matches(['-', '\u{2212}']);
+    if unsigned.chars().all(|c| matches!(c, '0' | '.')) {
+        unsigned.to_string()
+    } else {
+        text
+    }
+}
+
+/// Counts with more digits than this are grouped in thousands.
+const UNGROUPED_DIGITS: usize = 4;
+/// Digits in a group.
+const GROUP_DIGITS: usize = 3;
+/// The separator of thousands groups: a narrow no-break space.
+const GROUP_SEPARATOR: char = '\u{202f}';
+
+/// A count as digits, grouped in thousands when it has more than
+/// [`UNGROUPED_DIGITS`] digits (1000, 10 000, 1 000 000).
+pub(super) fn count(v: f64) -> String {
+    let digits = number(v.round(), Notation::Decimals(0), Place::Text);
+    let len = digits.chars().count();
+    let mut out = String::new();
+    for (i, ch) in digits.chars().enumerate() {
+        if i > 0 && (len - i).is_multiple_of(GROUP_DIGITS) && len > UNGROUPED_DIGITS {
+            out.push(GROUP_SEPARATOR);
+        }
+        out.push(ch);
+    }
+    out
+}
+
+/// Bytes with a binary unit: whole bytes, else one decimal.
+pub(super) fn bytes(b: f64) -> String {
+    const UNITS: [&str; 4] = ["B", "KiB", "MiB", "GiB"];
+    const STEP: f64 = 1024.0;
+    let mut v = b;
+    let mut unit = 0;
+    while v >= STEP && unit + 1 < UNITS.len() {
+        v /= STEP;
+        unit += 1;
+    }
+    let decimals = if unit == 0 { 0 } else { 1 };
+    format!(
+        "{} {}",
+        number(v, Notation::Decimals(decimals), Place::Text),
+        UNITS[unit]
+    )
+}
+
+/// Seconds in the largest of s, ms and µs that keeps the number at least 1.
+pub(super) fn duration(s: f64) -> String {
+    let (value, unit, decimals) = if s >= 1.0 {
+        (s, "s", 2)
+    } else if s >= 1e-3 {
+        (s * 1e3, "ms", 2)
+    } else {
+        (s * 1e6, "µs", 1)
+    };
+    format!(
+        "{} {unit}",
+        number(value, Notation::Decimals(decimals), Place::Text)
+    )
+}
+
+/// `s` with its first letter in upper case.
+pub(super) fn capitalized(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
+        .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::analyse::analyse;
+    use super::super::catalogue::{LS_BATCH, LS_STREAMING, MEMORY_FIGURE};
+    use super::super::file::fixtures::{file, power_law};
+    use super::*;
+
+    #[test]
+    fn figures_plot_log10_of_the_measurements() {
+        let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
+        m.extend(power_law(LS_BATCH, 1.0, |n| 48.0 * n));
+        let r = analyse(&file(m)).unwrap();
+        let figs = figures(&r);
+        let ls = figs.iter().find(|f| f.id == "bench-ls").unwrap();
+        assert_eq!(ls.t, vec![2.0, 3.0, 4.0, 5.0, 6.0]);
+        let y = ls.column(LS_STREAMING).unwrap();
+        assert!((y[4] - 0.0).abs() < 1e-12); // 1e-6 · 1e6 = 1 s
+        assert_eq!(ls.column("ls-streaming_theory").unwrap()[4], y[4]);
+        let mem = figs.iter().find(|f| f.id == MEMORY_FIGURE).unwrap();
+        assert!((mem.column(LS_BATCH).unwrap()[0] - 4800f64.log10()).abs() < 1e-12);
+        for f in &figs {
+            f.to_svg().unwrap();
+        }
+    }
+
+    #[test]
+    fn counts_bytes_durations_and_exponents() {
+        assert_eq!(count(1_000_000.0), "1\u{202f}000\u{202f}000");
+        assert_eq!(count(1000.0), "1000");
+        assert_eq!(bytes(384.0), "384 B");
+        assert_eq!(bytes(1536.0), "1.5 KiB");
+        assert_eq!(duration(3.541), "3.54 s");
+        assert_eq!(duration(0.0602), "60.20 ms");
+        assert_eq!(duration(6.02e-5), "60.2 µs");
+        assert_eq!(exponent(-0.001, Place::Text), "0.00");
+        assert_eq!(exponent(-0.001, Place::Math), "0.00");
+        assert_eq!(exponent(-0.5, Place::Math), "-0.50");
+        assert_eq!(exponent(-0.5, Place::Text), "\u{2212}0.50");
+        assert_eq!(capitalized("batch"), "Batch");
+    }
+}
