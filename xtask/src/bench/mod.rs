@@ -1,19 +1,18 @@
 //! `cargo xtask bench`: how the cost of each computation grows with its size,
-//! for the appendix "How the cost grows".
-//!
-//! The command times least squares for 10² … 10⁶ Spinbot-like samples (batch
-//! SVD and the streaming QR of [`rlbook::linalg::streaming`]), DMP training for
-//! 10 … 1000 basis functions and 10³ … 10⁶ steps, ProMP fitting and
-//! conditioning for 10 … 10⁴ demonstrations, and the whole report on 10² …
-//! 10⁵ simulated samples ([`workloads`]). Each size reports the median time
-//! of a few repetitions and the peak heap above the baseline, counted by the
-//! binary's global allocator ([`CountingAllocator`]); a time budget per sweep
-//! skips the sizes that would not fit ([`harness`]). The measurements go to
-//! `bench/bench.json` ([`file`]), committed with the machine and the date,
-//! because `cargo xtask report` must stay quick and deterministic: its
-//! `bench` stage only reads that file ([`read_report`]), fits the growth
-//! exponents and chooses the verdicts ([`analyse`]), and draws the figures
-//! and tables ([`render`]) of the stages the [`catalogue`] describes.
+//! for the appendix "How the cost grows". The command times least squares for
+//! 10² … 10⁶ Spinbot-like samples (batch SVD and the streaming QR of
+//! [`rlbook::linalg::streaming`]), DMP training for 10 … 1000 basis functions
+//! and 10³ … 10⁶ steps, ProMP fitting and conditioning for 10 … 10⁴
+//! demonstrations, and the whole report on 10² … 10⁵ simulated samples
+//! ([`workloads`]). Each size reports the median time of a few repetitions and
+//! the peak heap above the baseline, counted by the binary's global allocator
+//! ([`CountingAllocator`]); a time budget per sweep skips the sizes that would
+//! not fit ([`harness`]). The measurements go to `bench/bench.json` ([`file`]),
+//! committed with the machine and the date, because `cargo xtask report` must
+//! stay quick and deterministic: its `bench` stage only reads that file
+//! ([`read_report`]), fits the growth exponents and chooses the verdicts
+//! ([`analyse`]), and draws the figures and tables ([`render`]) of the stages
+//! the [`catalogue`] describes.
 
 mod alloc;
 mod analyse;
