@@ -13,6 +13,7 @@ use super::file::{BenchFile, RELEASE, Skipped};
 use super::render::{bytes, capitalized, count, duration, exponent};
 use anyhow::{Result, bail, ensure};
 use rlbook::report::prose::{Notation, Place, number};
+use rlbook::stats::slope;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -165,18 +166,6 @@ fn status(file: &BenchFile) -> String {
             &machine.load_average
         },
     )
-}
-
-/// Least-squares slope of `y` against `x`: `Σ(x − x̄)(y − ȳ) / Σ(x − x̄)²`.
-pub(super) fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
-    if x.len() != y.len() || x.len() < 2 {
-        return None;
-    }
-    let n = x.len() as f64;
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    (sxx > 0.0).then(|| sxy / sxx)
 }
 
 /// A stage's growth from its `(size, seconds, peak bytes)` points, ascending in size.
@@ -368,15 +357,6 @@ fn skipped_sentence(skipped: &[Skipped]) -> String {
 mod tests {
     use super::super::file::fixtures::{file, power_law};
     use super::*;
-
-    #[test]
-    fn slope_of_a_power_law_is_its_exponent() {
-        let x = [1.0, 2.0, 3.0, 4.0];
-        let y: Vec<f64> = x.iter().map(|v| 0.5 + 1.5 * v).collect();
-        assert!((slope(&x, &y).unwrap() - 1.5).abs() < 1e-12);
-        assert_eq!(slope(&[1.0], &[2.0]), None);
-        assert_eq!(slope(&[1.0, 1.0], &[2.0, 3.0]), None);
-    }
 
     #[test]
     fn verdicts_follow_the_numbers() {

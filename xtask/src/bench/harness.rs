@@ -11,6 +11,7 @@ use super::catalogue::{StageInfo, stage_info};
 use super::file::{Measurement, Skipped};
 use anyhow::{Context, Result};
 use rlbook::report::prose::{Notation, Place, number};
+use rlbook::stats::median;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -180,28 +181,5 @@ impl Bench {
             calls,
         });
         Ok(())
-    }
-}
-
-/// The median of `values` (sorted in place); the mean of the middle two for
-/// an even count.
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::median;
-
-    #[test]
-    fn median_of_odd_and_even_counts() {
-        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
     }
 }
