@@ -16,14 +16,14 @@
 //! outside `[x_0, x_{n-1}]` by default). With exactly 4 points the spline is
 //! the single cubic polynomial through them.
 
-use std::fmt;
-
 /// Why a spline could not be built or evaluated.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SplineError {
     /// Fewer than 4 points (a not-a-knot cubic needs 4; SciPy raises too).
+    #[error("a not-a-knot cubic spline needs at least 4 points, got {0}")]
     TooFewPoints(usize),
     /// `x` and `y` have different lengths.
+    #[error("x has {x} points but y has {y}")]
     LengthMismatch {
         /// Length of `x`.
         x: usize,
@@ -31,37 +31,19 @@ pub enum SplineError {
         y: usize,
     },
     /// `x[index] <= x[index - 1]`.
+    #[error("x is not strictly increasing at index {0}")]
     NotStrictlyIncreasing(usize),
     /// `x[index]` or `y[index]` is NaN or infinite.
+    #[error("non-finite value at index {0}")]
     NonFinite(usize),
     /// The point to evaluate lies outside the knots (or is NaN).
+    #[error("{0} lies outside the interpolation range")]
     OutOfRange(f64),
     /// The linear system was singular (cannot happen for valid input; kept
     /// so that a numerical surprise is an error, not a NaN).
+    #[error("the spline's linear system is singular")]
     Singular,
 }
-
-impl fmt::Display for SplineError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::TooFewPoints(n) => {
-                write!(
-                    f,
-                    "a not-a-knot cubic spline needs at least 4 points, got {n}"
-                )
-            }
-            Self::LengthMismatch { x, y } => write!(f, "x has {x} points but y has {y}"),
-            Self::NotStrictlyIncreasing(i) => {
-                write!(f, "x is not strictly increasing at index {i}")
-            }
-            Self::NonFinite(i) => write!(f, "non-finite value at index {i}"),
-            Self::OutOfRange(x) => write!(f, "{x} lies outside the interpolation range"),
-            Self::Singular => write!(f, "the spline's linear system is singular"),
-        }
-    }
-}
-
-impl std::error::Error for SplineError {}
 
 /// A not-a-knot cubic interpolating spline.
 ///

@@ -19,8 +19,6 @@ mod basis;
 mod report;
 mod stability;
 
-use std::fmt;
-
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -35,9 +33,10 @@ pub use report::{
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 
 /// Everything that can be wrong with the input of this module.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DmpError {
     /// A scalar parameter is non-finite or outside its range.
+    #[error("DMP parameter `{name}` = {value} is not valid")]
     InvalidParameter {
         /// Which parameter.
         name: &'static str,
@@ -45,8 +44,10 @@ pub enum DmpError {
         value: f64,
     },
     /// The basis needs at least two functions (widths come from neighbours).
+    #[error("a DMP basis needs at least 2 functions, got {0}")]
     TooFewBasisFunctions(usize),
     /// Least squares needs at least as many samples as basis functions.
+    #[error("the demonstration has {samples} samples, least squares needs at least {needed}")]
     TooFewSamples {
         /// Samples given.
         samples: usize,
@@ -54,6 +55,7 @@ pub enum DmpError {
         needed: usize,
     },
     /// Two things that must have the same length do not.
+    #[error("{what}: expected length {expected}, found {found}")]
     DimensionMismatch {
         /// What was measured.
         what: &'static str,
@@ -63,45 +65,18 @@ pub enum DmpError {
         found: usize,
     },
     /// Input data contain NaN or infinity.
+    #[error("{0} contains NaN or infinity")]
     NonFiniteData(&'static str),
     /// The feature matrix has (numerically) dependent columns.
+    #[error("the DMP feature matrix is rank deficient (min/max |R_ii| = {ratio:e})")]
     RankDeficient {
         /// Smallest over largest |diagonal of R| of its QR factorization.
         ratio: f64,
     },
     /// A decomposition failed (a non-finite entry, or no convergence).
+    #[error(transparent)]
     Numerics(crate::linalg::LinalgError),
 }
-
-impl fmt::Display for DmpError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::InvalidParameter { name, value } => {
-                write!(f, "DMP parameter `{name}` = {value} is not valid")
-            }
-            Self::TooFewBasisFunctions(n) => {
-                write!(f, "a DMP basis needs at least 2 functions, got {n}")
-            }
-            Self::TooFewSamples { samples, needed } => write!(
-                f,
-                "the demonstration has {samples} samples, least squares needs at least {needed}"
-            ),
-            Self::DimensionMismatch {
-                what,
-                expected,
-                found,
-            } => write!(f, "{what}: expected length {expected}, found {found}"),
-            Self::NonFiniteData(what) => write!(f, "{what} contains NaN or infinity"),
-            Self::RankDeficient { ratio } => write!(
-                f,
-                "the DMP feature matrix is rank deficient (min/max |R_ii| = {ratio:e})"
-            ),
-            Self::Numerics(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl std::error::Error for DmpError {}
 
 /// The hyper-parameters of a DMP, fixed before training.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -15,16 +15,16 @@
 //! and, unlike accumulating the normal equations `ΦᵀΦ`, the condition
 //! number that matters is `cond(Φ)`, not its square.
 
-use std::fmt;
-
 use nalgebra::{DMatrix, DVector};
 
 /// Why rows cannot be added or the system cannot be solved.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StreamingLsError {
     /// The solver was asked for zero parameters.
+    #[error("least squares needs at least one parameter")]
     NoParameters,
     /// A row does not have one entry per parameter.
+    #[error("row {row} has {len} features, the solver was made for {expected} parameters")]
     RowLength {
         /// 0-based index the row would have had.
         row: usize,
@@ -34,11 +34,13 @@ pub enum StreamingLsError {
         expected: usize,
     },
     /// A row or its target holds NaN or an infinity; it was not added.
+    #[error("row {row} holds a non-finite feature or target")]
     NonFinite {
         /// 0-based index the row would have had.
         row: usize,
     },
     /// Fewer rows than parameters: θ is not determined.
+    #[error("{rows} rows cannot determine {parameters} parameters (need at least {parameters})")]
     TooFewRows {
         /// Rows seen.
         rows: usize,
@@ -47,37 +49,14 @@ pub enum StreamingLsError {
     },
     /// `R` has a (numerically) zero diagonal entry: the rows do not excite
     /// every parameter.
+    #[error(
+        "the rows do not determine θ: the triangular factor's diagonal ratio min/max is {ratio:e}"
+    )]
     RankDeficient {
         /// `min |R_jj| / max |R_jj|`.
         ratio: f64,
     },
 }
-
-impl fmt::Display for StreamingLsError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::NoParameters => write!(f, "least squares needs at least one parameter"),
-            Self::RowLength { row, len, expected } => write!(
-                f,
-                "row {row} has {len} features, the solver was made for {expected} parameters"
-            ),
-            Self::NonFinite { row } => {
-                write!(f, "row {row} holds a non-finite feature or target")
-            }
-            Self::TooFewRows { rows, parameters } => write!(
-                f,
-                "{rows} rows cannot determine {parameters} parameters (need at least {parameters})"
-            ),
-            Self::RankDeficient { ratio } => write!(
-                f,
-                "the rows do not determine θ: the triangular factor's diagonal ratio \
-                 min/max is {ratio:e}"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for StreamingLsError {}
 
 /// The solution of a streamed least-squares problem.
 #[derive(Debug, Clone, PartialEq)]

@@ -27,8 +27,6 @@ pub mod feasible;
 mod figures;
 mod report;
 
-use std::fmt;
-
 use nalgebra::{Matrix2, Vector2};
 
 pub use control::{ControlSettings, Gains, REPORT_STEP, Tracking, track};
@@ -39,9 +37,10 @@ pub use report::{
 };
 
 /// Everything that can be wrong with the input of this module.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PendulumError {
     /// A scalar parameter is non-finite or outside its range.
+    #[error("pendulum parameter `{name}` = {value} is not valid")]
     InvalidParameter {
         /// Which parameter.
         name: &'static str,
@@ -49,6 +48,7 @@ pub enum PendulumError {
         value: f64,
     },
     /// Two things that must have the same length do not.
+    #[error("{what}: expected length {expected}, found {found}")]
     DimensionMismatch {
         /// What was measured.
         what: &'static str,
@@ -58,47 +58,15 @@ pub enum PendulumError {
         found: usize,
     },
     /// Input data contain NaN or infinity, or the simulation blew up.
+    #[error("{0} contains NaN or infinity")]
     NonFinite(&'static str),
     /// The mass matrix is not positive definite (impossible for physical
     /// parameters; reported rather than solved through).
+    #[error("the pendulum's mass matrix is not positive definite")]
     SingularMassMatrix,
-    /// The DMP reference could not be computed.
-    Dmp(crate::dmp::DmpError),
-}
-
-impl fmt::Display for PendulumError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::InvalidParameter { name, value } => {
-                write!(f, "pendulum parameter `{name}` = {value} is not valid")
-            }
-            Self::DimensionMismatch {
-                what,
-                expected,
-                found,
-            } => write!(f, "{what}: expected length {expected}, found {found}"),
-            Self::NonFinite(what) => write!(f, "{what} contains NaN or infinity"),
-            Self::SingularMassMatrix => {
-                write!(f, "the pendulum's mass matrix is not positive definite")
-            }
-            Self::Dmp(e) => write!(f, "DMP reference: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for PendulumError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Dmp(e) => Some(e),
-            _ => None,
-        }
-    }
-}
-
-impl From<crate::dmp::DmpError> for PendulumError {
-    fn from(e: crate::dmp::DmpError) -> Self {
-        Self::Dmp(e)
-    }
+    /// The DMP reference could not be computed; the DMP's error is the source.
+    #[error("DMP reference")]
+    Dmp(#[from] crate::dmp::DmpError),
 }
 
 /// The state `[q1, q̇1, q2, q̇2]` in the course's order (rad, rad/s).

@@ -19,26 +19,30 @@ mod figures;
 pub mod model;
 pub mod report;
 
-use std::fmt;
-
 pub use basis::{HOMEWORK_BANDWIDTH, ProMpBasis};
 pub use model::{At, ProMp, fit_weights};
 pub use report::{BasisSeries, ConditioningSummary, FitSummary, ProMpReport, homework};
 
 /// What can go wrong building, fitting, conditioning or sampling a ProMP.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProMpError {
     /// The time grid has no points.
+    #[error("the time grid is empty")]
     EmptyGrid,
     /// A value that must be finite is not (the argument names which).
+    #[error("{0} contains a non-finite value")]
     NonFinite(&'static str),
     /// A basis needs at least one function.
+    #[error("a ProMP basis needs at least one function")]
     NoBasisFunctions,
     /// The RBF bandwidth must be a positive finite number of seconds.
+    #[error("RBF bandwidth must be positive and finite, got {0}")]
     BadBandwidth(f64),
     /// The sample covariance (ddof = 1) needs at least two demonstrations.
+    #[error("the sample covariance needs at least 2 demonstrations, got {0}")]
     TooFewDemos(usize),
     /// A demonstration's length differs from the basis' time grid.
+    #[error("demonstration {demo} has {len} samples, the time grid has {expected}")]
     DemoLength {
         /// 0-based index of the demonstration.
         demo: usize,
@@ -48,11 +52,15 @@ pub enum ProMpError {
         expected: usize,
     },
     /// The demonstrations' time grid is not the basis' grid.
+    #[error("the demonstrations' time grid differs from the basis' grid at index {index}")]
     GridMismatch {
         /// First index where the grids differ.
         index: usize,
     },
     /// Least squares needs at least as many time points as basis functions.
+    #[error(
+        "least squares with {basis} basis functions needs at least {basis} time points, got {samples}"
+    )]
     TooFewSamples {
         /// Grid points.
         samples: usize,
@@ -60,8 +68,10 @@ pub enum ProMpError {
         basis: usize,
     },
     /// `Φ` has (numerically) dependent columns: the weights are not determined.
+    #[error("the basis matrix is rank deficient: the weights are not determined")]
     RankDeficient,
     /// A vector or matrix has the wrong size.
+    #[error("{what} has size {got}, expected {expected}")]
     DimensionMismatch {
         /// What was passed.
         what: &'static str,
@@ -71,6 +81,7 @@ pub enum ProMpError {
         expected: usize,
     },
     /// A grid index past the end of the grid.
+    #[error("time index {index} is outside the grid of {len} points")]
     IndexOutOfRange {
         /// The index given.
         index: usize,
@@ -78,78 +89,22 @@ pub enum ProMpError {
         len: usize,
     },
     /// An observation variance must be finite and non-negative.
+    #[error("an observation variance must be finite and non-negative, got {0}")]
     BadVariance(f64),
     /// A covariance must be symmetric.
+    #[error("the covariance matrix is not symmetric")]
     NotSymmetric,
     /// A covariance must be positive semi-definite (up to round-off).
+    #[error("the covariance matrix is not positive semi-definite (eigenvalue {min_eigenvalue})")]
     NotPositiveSemidefinite {
         /// Its most negative eigenvalue.
         min_eigenvalue: f64,
     },
     /// Conditioning with zero observation variance where the prior variance
     /// is also zero: `Σ_y* + φᵀΣφ = 0`, the update is 0/0.
+    #[error("cannot condition on an exact observation where the prior variance is zero")]
     DegenerateConditioning,
     /// A decomposition failed (a non-finite entry, or no convergence).
+    #[error(transparent)]
     Numerics(crate::linalg::LinalgError),
 }
-
-impl fmt::Display for ProMpError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::EmptyGrid => write!(f, "the time grid is empty"),
-            Self::NonFinite(what) => write!(f, "{what} contains a non-finite value"),
-            Self::NoBasisFunctions => write!(f, "a ProMP basis needs at least one function"),
-            Self::BadBandwidth(b) => {
-                write!(f, "RBF bandwidth must be positive and finite, got {b}")
-            }
-            Self::TooFewDemos(n) => write!(
-                f,
-                "the sample covariance needs at least 2 demonstrations, got {n}"
-            ),
-            Self::DemoLength {
-                demo,
-                len,
-                expected,
-            } => write!(
-                f,
-                "demonstration {demo} has {len} samples, the time grid has {expected}"
-            ),
-            Self::GridMismatch { index } => write!(
-                f,
-                "the demonstrations' time grid differs from the basis' grid at index {index}"
-            ),
-            Self::TooFewSamples { samples, basis } => write!(
-                f,
-                "least squares with {basis} basis functions needs at least {basis} time points, got {samples}"
-            ),
-            Self::RankDeficient => write!(
-                f,
-                "the basis matrix is rank deficient: the weights are not determined"
-            ),
-            Self::DimensionMismatch {
-                what,
-                got,
-                expected,
-            } => write!(f, "{what} has size {got}, expected {expected}"),
-            Self::IndexOutOfRange { index, len } => {
-                write!(f, "time index {index} is outside the grid of {len} points")
-            }
-            Self::BadVariance(v) => write!(
-                f,
-                "an observation variance must be finite and non-negative, got {v}"
-            ),
-            Self::NotSymmetric => write!(f, "the covariance matrix is not symmetric"),
-            Self::NotPositiveSemidefinite { min_eigenvalue } => write!(
-                f,
-                "the covariance matrix is not positive semi-definite (eigenvalue {min_eigenvalue})"
-            ),
-            Self::DegenerateConditioning => write!(
-                f,
-                "cannot condition on an exact observation where the prior variance is zero"
-            ),
-            Self::Numerics(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl std::error::Error for ProMpError {}

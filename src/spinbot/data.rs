@@ -214,7 +214,8 @@ pub struct SpinbotData {
 }
 
 /// Why a text is not a Spinbot data file, and where.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}:{line}:{column}: {kind}")]
 pub struct DataError {
     /// The file name the text was read from, as the caller named it.
     pub file: String,
@@ -227,14 +228,16 @@ pub struct DataError {
 }
 
 /// The problems [`SpinbotData::parse`] recognizes.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DataErrorKind {
     /// The bytes are not UTF-8; `byte` is the first that is not.
+    #[error("byte 0x{byte:02X} is not UTF-8: the file must be UTF-8 (or ASCII) text")]
     InvalidUtf8 {
         /// The offending byte.
         byte: u8,
     },
     /// No data rows at all: `lines` lines, every one blank or a comment.
+    #[error(fmt = no_data)]
     Empty {
         /// Lines in the text.
         lines: usize,
@@ -242,20 +245,34 @@ pub enum DataErrorKind {
         comments: usize,
     },
     /// The file holds `found` data rows instead of 12.
+    #[error("expected 12 rows (q1..q3, qd1..qd3, qdd1..qdd3, u1..u3), found {found}")]
     WrongRowCount { found: usize },
     /// Data row `row` (0-based) has `found` values, but the first row has `expected`.
+    #[error(
+        "row {} ({}) has {found} values, expected {expected} as in row 1 (q1)",
+        row + 1,
+        ROW_NAMES[*row]
+    )]
     RaggedRow {
         row: usize,
         found: usize,
         expected: usize,
     },
     /// A token that is not a number.
+    #[error(fmt = not_a_number)]
     NotANumber { token: String },
     /// A number that is NaN or infinite (or overflows to infinity).
+    #[error(fmt = not_finite)]
     NotFinite { token: String },
     /// A `# truth` header that does not follow the format.
+    #[error("bad `# truth` header: {reason}")]
     BadTruthHeader { reason: String },
     /// Series of different lengths handed to [`SpinbotData::new`] (`row` 0-based).
+    #[error(
+        "series {} ({}) has {found} samples, expected {expected} as q1",
+        row + 1,
+        ROW_NAMES[*row]
+    )]
     LengthMismatch {
         row: usize,
         found: usize,
@@ -263,70 +280,33 @@ pub enum DataErrorKind {
     },
 }
 
-impl fmt::Display for DataErrorKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::InvalidUtf8 { byte } => write!(
-                f,
-                "byte 0x{byte:02X} is not UTF-8: the file must be UTF-8 (or ASCII) text"
-            ),
-            Self::Empty { lines: 0, .. } => write!(f, "no data: the file is empty"),
-            Self::Empty { lines, comments } => write!(
-                f,
-                "no data: the file's {lines} line(s) are all blank or comments ({comments} \
-                 comment line(s))"
-            ),
-            Self::WrongRowCount { found } => write!(
-                f,
-                "expected 12 rows (q1..q3, qd1..qd3, qdd1..qdd3, u1..u3), found {found}"
-            ),
-            Self::RaggedRow {
-                row,
-                found,
-                expected,
-            } => write!(
-                f,
-                "row {} ({}) has {found} values, expected {expected} as in row 1 (q1)",
-                row + 1,
-                ROW_NAMES[*row]
-            ),
-            Self::NotANumber { token } => {
-                let (quoted, note) = quote_token(token);
-                write!(f, "{quoted} is not a number{note}")
-            }
-            Self::NotFinite { token } => {
-                let (quoted, note) = quote_token(token);
-                write!(
-                    f,
-                    "{quoted} is NaN or infinite; every value must be finite{note}"
-                )
-            }
-            Self::BadTruthHeader { reason } => write!(f, "bad `# truth` header: {reason}"),
-            Self::LengthMismatch {
-                row,
-                found,
-                expected,
-            } => write!(
-                f,
-                "series {} ({}) has {found} samples, expected {expected} as q1",
-                row + 1,
-                ROW_NAMES[*row]
-            ),
-        }
-    }
-}
-
-impl fmt::Display for DataError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+/// The message of [`DataErrorKind::Empty`]: a file without lines is empty.
+fn no_data(lines: &usize, comments: &usize, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+    if *lines == 0 {
+        write!(f, "no data: the file is empty")
+    } else {
         write!(
             f,
-            "{}:{}:{}: {}",
-            self.file, self.line, self.column, self.kind
+            "no data: the file's {lines} line(s) are all blank or comments ({comments} \
+             comment line(s))"
         )
     }
 }
 
-impl std::error::Error for DataError {}
+/// The message of [`DataErrorKind::NotANumber`].
+fn not_a_number(token: &str, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+    let (quoted, note) = quote_token(token);
+    write!(f, "{quoted} is not a number{note}")
+}
+
+/// The message of [`DataErrorKind::NotFinite`].
+fn not_finite(token: &str, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+    let (quoted, note) = quote_token(token);
+    write!(
+        f,
+        "{quoted} is NaN or infinite; every value must be finite{note}"
+    )
+}
 
 impl SpinbotData {
     /// Samples from series held in memory (our simulator's output).

@@ -17,7 +17,6 @@ use crate::report::Exhibits;
 use crate::report::prose::{Notation, Place, number, significant};
 use crate::report::table::{Align, Table};
 use crate::spinbot::{FORCE_SYMBOLS, FORCE_UNITS};
-use std::fmt;
 use std::ops::Range;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
@@ -116,10 +115,15 @@ pub fn stacked_system(data: &SpinbotData) -> (DMatrix<f64>, DVector<f64>) {
 // ANCHOR_END: stacked_system
 
 /// Why the parameters cannot be learned from the data.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
     /// Φ does not have full column rank: the data do not excite every
     /// parameter (e.g. q̈1 constant, or q3 ≡ 0), so θ is not identifiable.
+    #[error(
+        "θ is not identifiable from these data: the feature matrix Φ has singular values \
+         {singular_values:?}, at least one below the rank tolerance {tolerance:e} (the trajectory \
+         does not excite every parameter)"
+    )]
     NotIdentifiable {
         /// Singular values of Φ, largest first.
         singular_values: Vec<f64>,
@@ -127,6 +131,12 @@ pub enum ModelError {
         tolerance: f64,
     },
     /// Φ is not `m × p` or U does not have Φ's `m` rows.
+    #[error(
+        "Φ is {}×{} and U has {u} rows; least squares needs Φ of size m×p with m ≥ p ≥ 1 and U \
+         of size m",
+        phi.0,
+        phi.1
+    )]
     Shape {
         /// Rows and columns of Φ.
         phi: (usize, usize),
@@ -134,36 +144,12 @@ pub enum ModelError {
         u: usize,
     },
     /// A logged value is too large to compute with.
+    #[error(transparent)]
     TooLarge(crate::spinbot::data::TooLarge),
     /// The SVD of Φ failed (a non-finite entry, or no convergence).
+    #[error(transparent)]
     Numerics(crate::linalg::LinalgError),
 }
-
-impl fmt::Display for ModelError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::NotIdentifiable {
-                singular_values,
-                tolerance,
-            } => write!(
-                f,
-                "θ is not identifiable from these data: the feature matrix Φ has singular values \
-                 {singular_values:?}, at least one below the rank tolerance {tolerance:e} \
-                 (the trajectory does not excite every parameter)"
-            ),
-            Self::Shape { phi, u } => write!(
-                f,
-                "Φ is {}×{} and U has {u} rows; least squares needs Φ of size m×p with \
-                 m ≥ p ≥ 1 and U of size m",
-                phi.0, phi.1
-            ),
-            Self::TooLarge(e) => write!(f, "{e}"),
-            Self::Numerics(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl std::error::Error for ModelError {}
 
 /// The least-squares solution of `Φ θ ≈ U` and its statistics.
 #[derive(Debug, Clone, PartialEq)]

@@ -29,7 +29,6 @@
 //! `ε_q` (3), `ε_q̇` (3), `ε_u` (3), over `n + 1` ticks.
 
 use std::f64::consts::TAU;
-use std::fmt;
 
 use crate::course::numpy::RandomState;
 use crate::spinbot::data::{SAMPLE_PERIOD, SpinbotData, SpinbotParameters, Truth};
@@ -327,40 +326,30 @@ fn rk4_step(p: &SpinbotParameters, e: &Unmodelled, [q, qd]: State, u: [f64; 3], 
 }
 
 /// Why a configuration cannot be simulated.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     /// `samples` or `substeps` is zero.
+    #[error("samples and substeps must both be at least 1")]
     NothingToSimulate,
     /// A constant no robot can have (a mass, gravity, the inertia or the
     /// Coulomb band not positive; friction or noise negative).
+    #[error("cannot simulate this robot: {problem}")]
     Unphysical {
         /// Which constant, with its value.
         problem: String,
     },
     /// The state became NaN or infinite during control period `sample`
     /// (e.g. q3 reached 0, where joint 2 has no inertia, or unstable gains).
+    #[error(
+        "the simulation diverged in control period {sample} (t = {} s): the state is not finite; \
+         keep q3 away from 0 and the gains stable at 500 Hz",
+        *sample as f64 * SAMPLE_PERIOD
+    )]
     Diverged {
         /// Control period in which it happened.
         sample: usize,
     },
 }
-
-impl fmt::Display for SimError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::NothingToSimulate => write!(f, "samples and substeps must both be at least 1"),
-            Self::Unphysical { problem } => write!(f, "cannot simulate this robot: {problem}"),
-            Self::Diverged { sample } => write!(
-                f,
-                "the simulation diverged in control period {sample} (t = {} s): the state is not \
-                 finite; keep q3 away from 0 and the gains stable at 500 Hz",
-                *sample as f64 * SAMPLE_PERIOD
-            ),
-        }
-    }
-}
-
-impl std::error::Error for SimError {}
 
 impl SimConfig {
     /// The `# truth` header of the experiment: the constants, every effect the

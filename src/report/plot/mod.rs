@@ -198,46 +198,28 @@ pub enum Layer {
 }
 
 /// Why a figure cannot be drawn.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlotError {
     /// A column's length differs from the horizontal axis.
+    #[error("column `{column}` has {len} values but the horizontal axis has {expected}")]
     Length {
         column: String,
         len: usize,
         expected: usize,
     },
     /// A layer names a column that does not exist.
+    #[error("no column named `{0}`")]
     UnknownColumn(String),
     /// A value to draw is NaN or infinite.
+    #[error("column `{column}` is not finite at row {index}")]
     NotFinite { column: String, index: usize },
     /// Two columns share a name.
+    #[error("two columns are named `{0}`")]
     DuplicateColumn(String),
     /// The drawing backend failed.
+    #[error("drawing failed: {0}")]
     Backend(String),
 }
-
-impl fmt::Display for PlotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            PlotError::Length {
-                column,
-                len,
-                expected,
-            } => write!(
-                f,
-                "column `{column}` has {len} values but the horizontal axis has {expected}"
-            ),
-            PlotError::UnknownColumn(c) => write!(f, "no column named `{c}`"),
-            PlotError::NotFinite { column, index } => {
-                write!(f, "column `{column}` is not finite at row {index}")
-            }
-            PlotError::DuplicateColumn(c) => write!(f, "two columns are named `{c}`"),
-            PlotError::Backend(e) => write!(f, "drawing failed: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for PlotError {}
 
 /// Colour-blind-safe palette (Okabe and Ito), darkest first.
 const PALETTE: [RGBColor; 7] = [

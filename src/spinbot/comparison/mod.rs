@@ -56,9 +56,13 @@ pub const FOLDS: usize = 5;
 pub const RANDOM_FOLD_SEED: u32 = 12;
 
 /// Why a comparison cannot be computed.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ComparisonError {
     /// Fewer samples than folds, or fewer than two folds.
+    #[error(
+        "cannot cross-validate {samples} samples in {folds} folds: need at least 2 folds and one \
+         sample per fold"
+    )]
     TooFewSamples {
         /// Samples in the data.
         samples: usize,
@@ -66,17 +70,28 @@ pub enum ComparisonError {
         folds: usize,
     },
     /// A linear model's feature matrix is empty or has no non-zero singular value.
+    #[error(
+        "the {model} cannot be fitted: its feature matrix is empty or zero on the training samples"
+    )]
     NoInformation {
         /// The model's name.
         model: &'static str,
     },
     /// A Gaussian-process Gram matrix was not positive definite even with
     /// the noise floor.
+    #[error(
+        "the Gaussian process's Gram matrix (noise variance {noise_variance:e}) is not positive \
+         definite"
+    )]
     NotPositiveDefinite {
         /// Noise variance of the failed kernel (standardized units).
         noise_variance: f64,
     },
     /// Inputs and targets of a regression have different lengths, or no rows.
+    #[error(
+        "a regression got {inputs} input rows and {targets} targets; they must be equal and \
+         non-zero"
+    )]
     Shape {
         /// Rows of the inputs.
         inputs: usize,
@@ -84,15 +99,20 @@ pub enum ComparisonError {
         targets: usize,
     },
     /// A logged value is too large to compute with.
+    #[error(transparent)]
     TooLarge(crate::spinbot::data::TooLarge),
-    /// A decomposition of a model's matrix failed.
+    /// A decomposition of a model's matrix failed; the decomposition's error
+    /// is the source.
+    #[error("the {model} cannot be fitted")]
     Numerics {
         /// The model's name.
         model: &'static str,
         /// What went wrong.
+        #[source]
         error: LinalgError,
     },
     /// The forward model divides by `q3²`, which is 0 at this sample.
+    #[error(fmt = divides_by_zero)]
     DividesByZero {
         /// The sample, counted from 1 (the value's column in the data file's rows).
         sample: usize,
@@ -101,6 +121,10 @@ pub enum ComparisonError {
     },
     /// A force or torque is the same at every sample: errors relative to its
     /// spread, and R², are undefined.
+    #[error(
+        "{signal} is {value} at every sample: the comparison scores errors relative to each \
+         signal's spread, which is 0"
+    )]
     ConstantSignal {
         /// `u1`, `u2` or `u3`.
         signal: &'static str,
@@ -108,6 +132,10 @@ pub enum ComparisonError {
         value: f64,
     },
     /// A model's features or targets overflow at a sample.
+    #[error(
+        "the {model}'s features are not finite at sample {sample}: products of the data's values \
+         there exceed the range of f64"
+    )]
     NonFiniteFeature {
         /// The model's name.
         model: &'static str,
@@ -116,59 +144,19 @@ pub enum ComparisonError {
     },
 }
 
-impl fmt::Display for ComparisonError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::TooFewSamples { samples, folds } => write!(
-                f,
-                "cannot cross-validate {samples} samples in {folds} folds: need at least 2 folds \
-                 and one sample per fold"
-            ),
-            Self::NoInformation { model } => write!(
-                f,
-                "the {model} cannot be fitted: its feature matrix is empty or zero on the \
-                 training samples"
-            ),
-            Self::NotPositiveDefinite { noise_variance } => write!(
-                f,
-                "the Gaussian process's Gram matrix (noise variance {noise_variance:e}) is not \
-                 positive definite"
-            ),
-            Self::Shape { inputs, targets } => write!(
-                f,
-                "a regression got {inputs} input rows and {targets} targets; they must be equal \
-                 and non-zero"
-            ),
-            Self::TooLarge(e) => write!(f, "{e}"),
-            Self::Numerics { model, error } => write!(f, "the {model} cannot be fitted: {error}"),
-            Self::DividesByZero { sample, q3 } => {
-                let t = (sample - 1) as f64 * crate::spinbot::data::SAMPLE_PERIOD;
-                if *q3 == 0.0 {
-                    write!(f, "q3 is 0 at sample {sample} (t = {t:.3} s)")?;
-                } else {
-                    write!(
-                        f,
-                        "q3 = {q3:e} at sample {sample} (t = {t:.3} s) is so small that q3² is \
-                         0 in f64"
-                    )?;
-                }
-                write!(f, ": the forward model divides by q3²")
-            }
-            Self::ConstantSignal { signal, value } => write!(
-                f,
-                "{signal} is {value} at every sample: the comparison scores errors relative to \
-                 each signal's spread, which is 0"
-            ),
-            Self::NonFiniteFeature { model, sample } => write!(
-                f,
-                "the {model}'s features are not finite at sample {sample}: products of the \
-                 data's values there exceed the range of f64"
-            ),
-        }
+/// The message of [`ComparisonError::DividesByZero`], with the sample's time.
+fn divides_by_zero(sample: &usize, q3: &f64, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+    let t = (sample - 1) as f64 * crate::spinbot::data::SAMPLE_PERIOD;
+    if *q3 == 0.0 {
+        write!(f, "q3 is 0 at sample {sample} (t = {t:.3} s)")?;
+    } else {
+        write!(
+            f,
+            "q3 = {q3:e} at sample {sample} (t = {t:.3} s) is so small that q3² is 0 in f64"
+        )?;
     }
+    write!(f, ": the forward model divides by q3²")
 }
-
-impl std::error::Error for ComparisonError {}
 
 /// The `k` contiguous folds of `0..n`: block `i` is
 /// `⌊i n / k⌋ .. ⌊(i + 1) n / k⌋`, so the blocks differ in length by at most one.
