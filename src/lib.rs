@@ -10,11 +10,12 @@
 //! [`promp`] and [`pendulum`] for Problem 2.2 and beyond; [`course`] holds
 //! the bit-faithful reproductions of the course's Python that make the
 //! demonstrations, [`linalg`] the decompositions and least squares they all
-//! share, and [`report`] turns results into figures, numbers in prose and
-//! the short answers.
+//! share, [`error`] the shape and parameter errors they share, and [`report`]
+//! turns results into figures, numbers in prose and the short answers.
 
 pub mod course;
 pub mod dmp;
+pub mod error;
 pub mod linalg;
 pub mod pendulum;
 pub mod promp;

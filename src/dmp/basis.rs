@@ -9,6 +9,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::DmpError;
+use crate::error::ParameterError;
 
 /// The Euler-stepped phase of Eq. (2), one value per time step:
 ///
@@ -42,8 +43,8 @@ impl DmpBasis {
         if n_basis < 2 {
             return Err(DmpError::TooFewBasisFunctions(n_basis));
         }
-        positive("alpha_z", alpha_z)?;
-        positive("duration", duration)?;
+        ParameterError::positive("alpha_z", alpha_z)?;
+        ParameterError::positive("duration", duration)?;
         let last = (n_basis - 1) as f64;
         let centres: Vec<f64> = (0..n_basis)
             .map(|i| (-alpha_z * (i as f64 / last) * duration).exp())
@@ -55,10 +56,12 @@ impl DmpBasis {
         widths.push(widths[widths.len() - 1]);
         if widths.iter().any(|h| !h.is_finite()) {
             // Centres closer than the floating-point resolution.
-            return Err(DmpError::InvalidParameter {
+            return Err(ParameterError {
                 name: "alpha_z * duration",
                 value: alpha_z * duration,
-            });
+                rule: "small enough that neighbouring basis centres differ in f64",
+            }
+            .into());
         }
         Ok(Self { centres, widths })
     }
@@ -130,15 +133,6 @@ impl DmpBasis {
 /// `exp(x)` is exactly 0.0 for every `x` below this (the natural logarithm
 /// of half the smallest subnormal double, rounded down).
 const EXP_UNDERFLOW: f64 = -745.2;
-
-/// Accepts a finite, strictly positive parameter.
-pub(super) fn positive(name: &'static str, value: f64) -> Result<f64, DmpError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(DmpError::InvalidParameter { name, value })
-    }
-}
 
 #[cfg(test)]
 mod tests {

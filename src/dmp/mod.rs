@@ -23,6 +23,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use crate::course::imitation::Demonstration;
+use crate::error::{ParameterError, ShapeError};
 
 pub use basis::{DmpBasis, phase};
 pub use report::{
@@ -36,13 +37,8 @@ pub use stability::{Damping, Eigenvalue, SpringDamper};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DmpError {
     /// A scalar parameter is non-finite or outside its range.
-    #[error("DMP parameter `{name}` = {value} is not valid")]
-    InvalidParameter {
-        /// Which parameter.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-    },
+    #[error(transparent)]
+    InvalidParameter(#[from] ParameterError),
     /// The basis needs at least two functions (widths come from neighbours).
     #[error("a DMP basis needs at least 2 functions, got {0}")]
     TooFewBasisFunctions(usize),
@@ -55,15 +51,8 @@ pub enum DmpError {
         needed: usize,
     },
     /// Two things that must have the same length do not.
-    #[error("{what}: expected length {expected}, found {found}")]
-    DimensionMismatch {
-        /// What was measured.
-        what: &'static str,
-        /// Required length.
-        expected: usize,
-        /// Actual length.
-        found: usize,
-    },
+    #[error(transparent)]
+    DimensionMismatch(#[from] ShapeError),
     /// Input data contain NaN or infinity.
     #[error("{0} contains NaN or infinity")]
     NonFiniteData(&'static str),
@@ -177,11 +166,11 @@ impl Dmp {
         start: &[f64],
         goal: &[f64],
     ) -> Result<Self, DmpError> {
-        basis::positive("alpha", config.alpha)?;
-        basis::positive("beta", config.beta)?;
-        basis::positive("tau", config.tau)?;
-        basis::positive("phase_decay", config.phase_decay)?;
-        basis::positive("dt", dt)?;
+        ParameterError::positive("alpha", config.alpha)?;
+        ParameterError::positive("beta", config.beta)?;
+        ParameterError::positive("tau", config.tau)?;
+        ParameterError::positive("phase_decay", config.phase_decay)?;
+        ParameterError::positive("dt", dt)?;
         if n_steps < 2 {
             return Err(DmpError::TooFewSamples {
                 samples: n_steps,
@@ -189,11 +178,12 @@ impl Dmp {
             });
         }
         if start.is_empty() {
-            return Err(DmpError::DimensionMismatch {
+            return Err(ShapeError {
                 what: "start (number of joints)",
                 expected: 1,
                 found: 0,
-            });
+            }
+            .into());
         }
         same_len("goal", start.len(), goal.len())?;
         finite("start", start)?;
@@ -270,7 +260,7 @@ impl Dmp {
     /// basis centres do not depend on `τ`; the phase, which does, is computed
     /// afresh from `τ` by every rollout, so nothing of the old `τ` remains.
     pub fn with_tau(&self, tau: f64) -> Result<Self, DmpError> {
-        basis::positive("tau", tau)?;
+        ParameterError::positive("tau", tau)?;
         Ok(Self {
             tau,
             ..self.clone()
@@ -455,15 +445,16 @@ fn least_squares(a: DMatrix<f64>, b: DMatrix<f64>) -> Result<DMatrix<f64>, DmpEr
 
 /// Validates a demonstration; returns its number of samples.
 fn check_demo(demo: &Demonstration) -> Result<usize, DmpError> {
-    basis::positive("demonstration dt", demo.dt)?;
+    ParameterError::positive("demonstration dt", demo.dt)?;
     let n = demo.t.len();
     let dof = demo.q.len();
     if dof == 0 {
-        return Err(DmpError::DimensionMismatch {
+        return Err(ShapeError {
             what: "demonstration joints",
             expected: 1,
             found: 0,
-        });
+        }
+        .into());
     }
     same_len("demonstration qd (joints)", dof, demo.qd.len())?;
     same_len("demonstration qdd (joints)", dof, demo.qdd.len())?;
@@ -480,11 +471,12 @@ fn same_len(what: &'static str, expected: usize, found: usize) -> Result<(), Dmp
     if expected == found {
         Ok(())
     } else {
-        Err(DmpError::DimensionMismatch {
+        Err(ShapeError {
             what,
             expected,
             found,
-        })
+        }
+        .into())
     }
 }
 
@@ -560,7 +552,7 @@ mod tests {
         ragged.qd[1].pop();
         assert!(matches!(
             Dmp::imitate(&ragged, &DmpConfig::HOMEWORK),
-            Err(DmpError::DimensionMismatch { .. })
+            Err(DmpError::DimensionMismatch(_))
         ));
         // 40 samples for 50 weights.
         assert_eq!(

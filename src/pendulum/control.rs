@@ -7,8 +7,9 @@
 
 use nalgebra::Vector2;
 
-use super::{DoubleLink, PendulumError, State, positive};
+use super::{DoubleLink, PendulumError, State};
 use crate::dmp::Rollout;
+use crate::error::{ParameterError, ShapeError};
 
 /// PD gains on the tracking error, the same for both joints.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -116,25 +117,27 @@ pub fn track(
     reference: &Rollout,
     settings: &ControlSettings,
 ) -> Result<Tracking, PendulumError> {
-    positive("sim_step", settings.sim_step)?;
-    positive("kp", settings.gains.kp)?;
-    positive("kd", settings.gains.kd)?;
-    positive("reference dt", reference.dt)?;
+    ParameterError::positive("sim_step", settings.sim_step)?;
+    ParameterError::positive("kp", settings.gains.kp)?;
+    ParameterError::positive("kd", settings.gains.kd)?;
+    ParameterError::positive("reference dt", reference.dt)?;
     for what in [&reference.q, &reference.qd, &reference.qdd] {
         if what.len() != 2 {
-            return Err(PendulumError::DimensionMismatch {
+            return Err(ShapeError {
                 what: "reference joints",
                 expected: 2,
                 found: what.len(),
-            });
+            }
+            .into());
         }
         for v in what {
             if v.len() != reference.t.len() {
-                return Err(PendulumError::DimensionMismatch {
+                return Err(ShapeError {
                     what: "reference samples",
                     expected: reference.t.len(),
                     found: v.len(),
-                });
+                }
+                .into());
             }
             if !v.iter().all(|x| x.is_finite()) {
                 return Err(PendulumError::NonFinite("the reference"));
@@ -145,10 +148,12 @@ pub fn track(
     let ratio = reference.dt / settings.sim_step;
     let substeps = ratio.round();
     if substeps < 1.0 || (ratio - substeps).abs() > 1e-9 * ratio {
-        return Err(PendulumError::InvalidParameter {
-            name: "sim_step (must divide the control period)",
+        return Err(ParameterError {
+            name: "sim_step",
             value: settings.sim_step,
-        });
+            rule: "a whole fraction of the reference's control period",
+        }
+        .into());
     }
     let substeps = substeps as usize;
     let n = reference.t.len();

@@ -29,6 +29,8 @@ mod report;
 
 use nalgebra::{Matrix2, Vector2};
 
+use crate::error::{ParameterError, ShapeError};
+
 pub use control::{ControlSettings, Gains, REPORT_STEP, Tracking, track};
 pub use figures::feasible_table;
 pub use report::{
@@ -40,23 +42,11 @@ pub use report::{
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PendulumError {
     /// A scalar parameter is non-finite or outside its range.
-    #[error("pendulum parameter `{name}` = {value} is not valid")]
-    InvalidParameter {
-        /// Which parameter.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-    },
+    #[error(transparent)]
+    InvalidParameter(#[from] ParameterError),
     /// Two things that must have the same length do not.
-    #[error("{what}: expected length {expected}, found {found}")]
-    DimensionMismatch {
-        /// What was measured.
-        what: &'static str,
-        /// Required length.
-        expected: usize,
-        /// Actual length.
-        found: usize,
-    },
+    #[error(transparent)]
+    DimensionMismatch(#[from] ShapeError),
     /// Input data contain NaN or infinity, or the simulation blew up.
     #[error("{0} contains NaN or infinity")]
     NonFinite(&'static str),
@@ -334,7 +324,7 @@ impl DoubleLink {
         h: f64,
         n: usize,
     ) -> Result<State, PendulumError> {
-        positive("h", h)?;
+        ParameterError::positive("h", h)?;
         if !start.is_finite() {
             return Err(PendulumError::NonFinite("the start state"));
         }
@@ -342,15 +332,6 @@ impl DoubleLink {
             return Err(PendulumError::NonFinite("the torque"));
         }
         (0..n).try_fold(*start, |s, _| self.rk4_step(&s, tau, h))
-    }
-}
-
-/// Checks that a parameter is finite and positive.
-fn positive(name: &'static str, value: f64) -> Result<(), PendulumError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(PendulumError::InvalidParameter { name, value })
     }
 }
 

@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use super::{COURSE_START, Damping, Dmp, DmpConfig, DmpError, Eigenvalue, Rollout, SpringDamper};
 use crate::course::imitation::Demonstration;
+use crate::error::ShapeError;
 use crate::report::Exhibits;
 use crate::report::prose::vector;
 
@@ -239,11 +240,12 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
     let config = DmpConfig::HOMEWORK;
     let dmp = Dmp::imitate(demo, &config)?;
     if dmp.n_dof() != COURSE_START.len() {
-        return Err(DmpError::DimensionMismatch {
+        return Err(ShapeError {
             what: "demonstration joints",
             expected: COURSE_START.len(),
             found: dmp.n_dof(),
-        });
+        }
+        .into());
     }
     let n = demo.t.len();
     let roll = |d: &Dmp| d.rollout(&COURSE_START, n);

@@ -398,10 +398,12 @@ impl GaussianProcess {
     ) -> Result<Self, ComparisonError> {
         let (data, scaling) = standardize(x, y)?;
         if hyper.lengthscales.len() != data.dims {
-            return Err(ComparisonError::Shape {
-                inputs: data.dims,
-                targets: hyper.lengthscales.len(),
-            });
+            return Err(ShapeError {
+                what: "Gaussian-process lengthscales (one per input dimension)",
+                expected: data.dims,
+                found: hyper.lengthscales.len(),
+            }
+            .into());
         }
         Self::condition(&data, scaling, hyper, subset, 0, 0, f64::NAN)
     }

@@ -40,6 +40,7 @@ use std::ops::Range;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
+use crate::error::ShapeError;
 use crate::linalg::LinalgError;
 use crate::linalg::streaming::StreamingLeastSquares;
 use crate::spinbot::data::{SpinbotData, SpinbotParameters};
@@ -98,6 +99,9 @@ pub enum ComparisonError {
         /// Length of the targets.
         targets: usize,
     },
+    /// Two things that must have the same length do not.
+    #[error(transparent)]
+    DimensionMismatch(#[from] ShapeError),
     /// A logged value is too large to compute with.
     #[error(transparent)]
     TooLarge(crate::spinbot::data::TooLarge),
