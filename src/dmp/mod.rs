@@ -19,12 +19,11 @@ mod basis;
 mod report;
 mod stability;
 
-use std::fmt;
-
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use crate::course::imitation::Demonstration;
+use crate::error::{ParameterError, ShapeError};
 
 pub use basis::{DmpBasis, phase};
 pub use report::{
@@ -35,18 +34,16 @@ pub use report::{
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 
 /// Everything that can be wrong with the input of this module.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DmpError {
     /// A scalar parameter is non-finite or outside its range.
-    InvalidParameter {
-        /// Which parameter.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-    },
+    #[error(transparent)]
+    InvalidParameter(#[from] ParameterError),
     /// The basis needs at least two functions (widths come from neighbours).
+    #[error("a DMP basis needs at least 2 functions, got {0}")]
     TooFewBasisFunctions(usize),
     /// Least squares needs at least as many samples as basis functions.
+    #[error("the demonstration has {samples} samples, least squares needs at least {needed}")]
     TooFewSamples {
         /// Samples given.
         samples: usize,
@@ -54,54 +51,21 @@ pub enum DmpError {
         needed: usize,
     },
     /// Two things that must have the same length do not.
-    DimensionMismatch {
-        /// What was measured.
-        what: &'static str,
-        /// Required length.
-        expected: usize,
-        /// Actual length.
-        found: usize,
-    },
+    #[error(transparent)]
+    DimensionMismatch(#[from] ShapeError),
     /// Input data contain NaN or infinity.
+    #[error("{0} contains NaN or infinity")]
     NonFiniteData(&'static str),
     /// The feature matrix has (numerically) dependent columns.
+    #[error("the DMP feature matrix is rank deficient (min/max |R_ii| = {ratio:e})")]
     RankDeficient {
         /// Smallest over largest |diagonal of R| of its QR factorization.
         ratio: f64,
     },
     /// A decomposition failed (a non-finite entry, or no convergence).
+    #[error(transparent)]
     Numerics(crate::linalg::LinalgError),
 }
-
-impl fmt::Display for DmpError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::InvalidParameter { name, value } => {
-                write!(f, "DMP parameter `{name}` = {value} is not valid")
-            }
-            Self::TooFewBasisFunctions(n) => {
-                write!(f, "a DMP basis needs at least 2 functions, got {n}")
-            }
-            Self::TooFewSamples { samples, needed } => write!(
-                f,
-                "the demonstration has {samples} samples, least squares needs at least {needed}"
-            ),
-            Self::DimensionMismatch {
-                what,
-                expected,
-                found,
-            } => write!(f, "{what}: expected length {expected}, found {found}"),
-            Self::NonFiniteData(what) => write!(f, "{what} contains NaN or infinity"),
-            Self::RankDeficient { ratio } => write!(
-                f,
-                "the DMP feature matrix is rank deficient (min/max |R_ii| = {ratio:e})"
-            ),
-            Self::Numerics(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl std::error::Error for DmpError {}
 
 /// The hyper-parameters of a DMP, fixed before training.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -202,11 +166,11 @@ impl Dmp {
         start: &[f64],
         goal: &[f64],
     ) -> Result<Self, DmpError> {
-        basis::positive("alpha", config.alpha)?;
-        basis::positive("beta", config.beta)?;
-        basis::positive("tau", config.tau)?;
-        basis::positive("phase_decay", config.phase_decay)?;
-        basis::positive("dt", dt)?;
+        ParameterError::positive("alpha", config.alpha)?;
+        ParameterError::positive("beta", config.beta)?;
+        ParameterError::positive("tau", config.tau)?;
+        ParameterError::positive("phase_decay", config.phase_decay)?;
+        ParameterError::positive("dt", dt)?;
         if n_steps < 2 {
             return Err(DmpError::TooFewSamples {
                 samples: n_steps,
@@ -214,11 +178,12 @@ impl Dmp {
             });
         }
         if start.is_empty() {
-            return Err(DmpError::DimensionMismatch {
+            return Err(ShapeError {
                 what: "start (number of joints)",
                 expected: 1,
                 found: 0,
-            });
+            }
+            .into());
         }
         same_len("goal", start.len(), goal.len())?;
         finite("start", start)?;
@@ -295,7 +260,7 @@ impl Dmp {
     /// basis centres do not depend on `τ`; the phase, which does, is computed
     /// afresh from `τ` by every rollout, so nothing of the old `τ` remains.
     pub fn with_tau(&self, tau: f64) -> Result<Self, DmpError> {
-        basis::positive("tau", tau)?;
+        ParameterError::positive("tau", tau)?;
         Ok(Self {
             tau,
             ..self.clone()
@@ -465,15 +430,16 @@ fn least_squares(a: DMatrix<f64>, b: DMatrix<f64>) -> Result<DMatrix<f64>, DmpEr
 
 /// Validates a demonstration; returns its number of samples.
 fn check_demo(demo: &Demonstration) -> Result<usize, DmpError> {
-    basis::positive("demonstration dt", demo.dt)?;
+    ParameterError::positive("demonstration dt", demo.dt)?;
     let n = demo.t.len();
     let dof = demo.q.len();
     if dof == 0 {
-        return Err(DmpError::DimensionMismatch {
+        return Err(ShapeError {
             what: "demonstration joints",
             expected: 1,
             found: 0,
-        });
+        }
+        .into());
     }
     same_len("demonstration qd (joints)", dof, demo.qd.len())?;
     same_len("demonstration qdd (joints)", dof, demo.qdd.len())?;
@@ -490,11 +456,12 @@ fn same_len(what: &'static str, expected: usize, found: usize) -> Result<(), Dmp
     if expected == found {
         Ok(())
     } else {
-        Err(DmpError::DimensionMismatch {
+        Err(ShapeError {
             what,
             expected,
             found,
-        })
+        }
+        .into())
     }
 }
 
@@ -570,7 +537,7 @@ mod tests {
         ragged.qd[1].pop();
         assert!(matches!(
             Dmp::imitate(&ragged, &DmpConfig::HOMEWORK),
-            Err(DmpError::DimensionMismatch { .. })
+            Err(DmpError::DimensionMismatch(_))
         ));
         // 40 samples for 50 weights.
         assert_eq!(

@@ -28,9 +28,9 @@ pub mod feasible;
 mod figures;
 mod report;
 
-use std::fmt;
-
 use nalgebra::{Matrix2, Vector2};
+
+use crate::error::{ParameterError, ShapeError};
 
 pub use control::{ControlSettings, Gains, REPORT_STEP, Tracking, track};
 pub use figures::feasible_table;
@@ -40,66 +40,24 @@ pub use report::{
 };
 
 /// Everything that can be wrong with the input of this module.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PendulumError {
     /// A scalar parameter is non-finite or outside its range.
-    InvalidParameter {
-        /// Which parameter.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-    },
+    #[error(transparent)]
+    InvalidParameter(#[from] ParameterError),
     /// Two things that must have the same length do not.
-    DimensionMismatch {
-        /// What was measured.
-        what: &'static str,
-        /// Required length.
-        expected: usize,
-        /// Actual length.
-        found: usize,
-    },
+    #[error(transparent)]
+    DimensionMismatch(#[from] ShapeError),
     /// Input data contain NaN or infinity, or the simulation blew up.
+    #[error("{0} contains NaN or infinity")]
     NonFinite(&'static str),
     /// The mass matrix is not positive definite (impossible for physical
     /// parameters; reported rather than solved through).
+    #[error("the pendulum's mass matrix is not positive definite")]
     SingularMassMatrix,
-    /// The DMP reference could not be computed.
-    Dmp(crate::dmp::DmpError),
-}
-
-impl fmt::Display for PendulumError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::InvalidParameter { name, value } => {
-                write!(f, "pendulum parameter `{name}` = {value} is not valid")
-            }
-            Self::DimensionMismatch {
-                what,
-                expected,
-                found,
-            } => write!(f, "{what}: expected length {expected}, found {found}"),
-            Self::NonFinite(what) => write!(f, "{what} contains NaN or infinity"),
-            Self::SingularMassMatrix => {
-                write!(f, "the pendulum's mass matrix is not positive definite")
-            }
-            Self::Dmp(e) => write!(f, "DMP reference: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for PendulumError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Dmp(e) => Some(e),
-            _ => None,
-        }
-    }
-}
-
-impl From<crate::dmp::DmpError> for PendulumError {
-    fn from(e: crate::dmp::DmpError) -> Self {
-        Self::Dmp(e)
-    }
+    /// The DMP reference could not be computed; the DMP's error is the source.
+    #[error("DMP reference")]
+    Dmp(#[from] crate::dmp::DmpError),
 }
 
 /// The state `[q1, q̇1, q2, q̇2]` in the course's order (rad, rad/s).
@@ -367,7 +325,7 @@ impl DoubleLink {
         h: f64,
         n: usize,
     ) -> Result<State, PendulumError> {
-        positive("h", h)?;
+        ParameterError::positive("h", h)?;
         if !start.is_finite() {
             return Err(PendulumError::NonFinite("the start state"));
         }
@@ -375,15 +333,6 @@ impl DoubleLink {
             return Err(PendulumError::NonFinite("the torque"));
         }
         (0..n).try_fold(*start, |s, _| self.rk4_step(&s, tau, h))
-    }
-}
-
-/// Checks that a parameter is finite and positive.
-fn positive(name: &'static str, value: f64) -> Result<(), PendulumError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(PendulumError::InvalidParameter { name, value })
     }
 }
 
