@@ -1,0 +1,189 @@
+//! The extended model of Problem 2.1 f ("how would you improve the model"):
+//! the homework's features plus a rotational inertia about joint 2 and
+//! viscous and Coulomb friction in every joint, fitted like the homework's
+//! model and judged against it joint by joint.
+
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+use super::*;
+
+/// Number of parameters of the extended model.
+pub const EXTENDED_PARAMETERS: usize = 10;
+
+/// Names of the extended model's parameters: the homework's θ, a rotational
+/// inertia I2 about joint 2 that does not move with q3 (link, motor), a
+/// viscous friction coefficient per joint and a Coulomb friction force or
+/// torque per joint.
+pub const EXTENDED_NAMES: [&str; EXTENDED_PARAMETERS] = [
+    "m1 + m2",
+    "m2",
+    "(m1 + m2) g",
+    "I2",
+    "b1",
+    "b2",
+    "b3",
+    "fc1",
+    "fc2",
+    "fc3",
+];
+
+/// `sign(x)`, 0 at 0 (NumPy's `sign`): the direction Coulomb friction opposes.
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// The stacked system of the extended model (2.1 f, "how would you improve
+/// it"): Φ of [`stacked_system`] with seven more columns,
+///
+/// `u1 = θ1 q̈1 + θ3 + b1 q̇1 + fc1 sign(q̇1)`,
+/// `u2 = θ2 (2 q̇3 q̇2 q3 + q3² q̈2) + I2 q̈2 + b2 q̇2 + fc2 sign(q̇2)`,
+/// `u3 = θ2 (q̈3 − q3 q̇2²) + b3 q̇3 + fc3 sign(q̇3)`, rows grouped by joint as before.
+///
+/// Coulomb friction on joint 1 is told apart from gravity only where q̇1
+/// changes sign: while it keeps one sign, `fc1 sign(q̇1)` is a constant force
+/// like `(m1 + m2) g`.
+pub fn extended_system(data: &SpinbotData) -> (DMatrix<f64>, DVector<f64>) {
+    let n = data.len();
+    let (basic, u) = stacked_system(data);
+    let mut phi = basic.resize_horizontally(EXTENDED_PARAMETERS, 0.0);
+    for k in 0..n {
+        phi[(n + k, 3)] = data.qdd()[1][k];
+        for j in 0..3 {
+            let qd = data.qd()[j][k];
+            phi[(j * n + k, 4 + j)] = qd;
+            phi[(j * n + k, 7 + j)] = sign(qd);
+        }
+    }
+    (phi, u)
+}
+
+/// The extended model's fit, to show what richer features buy.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExtendedModel {
+    /// Number of parameters, [`EXTENDED_PARAMETERS`].
+    pub parameters: usize,
+    /// [`EXTENDED_NAMES`].
+    pub theta_names: [&'static str; EXTENDED_PARAMETERS],
+    /// Learned parameters (kg, kg, N, kg m², N s/m, N m s/rad, N s/m, N, N m, N).
+    pub theta: Vec<f64>,
+    /// Their standard errors, with one residual variance per equation.
+    pub theta_std_error: Vec<f64>,
+    /// RMSE per joint.
+    pub rmse: [f64; 3],
+    /// R² per joint.
+    pub r2: [f64; 3],
+    /// Lag-1 autocorrelation of the residuals per joint.
+    pub residual_autocorrelation: [f64; 3],
+    /// m1 = θ1 − θ2 of the extended model, kg.
+    pub m1: f64,
+    /// m2 = θ2 of the extended model, kg.
+    pub m2: f64,
+    /// g = θ3 / θ1 of the extended model, m/s².
+    pub g: f64,
+    /// Standard error of m1 (first-order propagation, as for the homework's model), kg.
+    pub m1_std_error: f64,
+    /// Standard error of m2, kg.
+    pub m2_std_error: f64,
+    /// Standard error of g, m/s².
+    pub g_std_error: f64,
+    /// The true parameters (an effect the file does not declare is 0); null without truth.
+    pub truth: Option<Vec<f64>>,
+    /// `(θ̂ − θ) / θ` per parameter, null where θ = 0; null without truth.
+    pub truth_relative_error: Option<Vec<Option<f64>>>,
+    /// `(θ̂ − θ) / se` per parameter; null without truth.
+    pub truth_deviation: Option<Vec<f64>>,
+    /// Sentence comparing with the truth; empty without truth.
+    pub truth_verdict: String,
+    /// Both masses positive and g within tolerance.
+    pub plausible: bool,
+    /// Per joint: the extended model at least halves the unexplained variance 1 − R².
+    pub improves: [bool; 3],
+    /// Sentence judging the extension, chosen from the numbers.
+    pub verdict: String,
+}
+
+/// Fits the extended model; `None` when the data do not identify its ten
+/// parameters.
+pub(super) fn extended_model(
+    data: &SpinbotData,
+    basic_r2: &[f64; 3],
+    rho_max: f64,
+    basic_plausible: bool,
+) -> Option<ExtendedModel> {
+    let (phi, u) = extended_system(data);
+    let fit = least_squares(&phi, &u).ok()?;
+    let [rmse, r2, rho] = joint_metrics(data.u(), &fit.residual);
+    // Only a joint with something left to explain (1 − R² above rounding) can improve.
+    let improves = std::array::from_fn(|j| {
+        basic_r2[j] < 1.0 - 1e-9 && 1.0 - r2[j] <= 0.5 * (1.0 - basic_r2[j])
+    });
+    let better = joint_list(|j| improves[j]);
+    let still_structured = joint_list(|j| classify(rho[j], rho_max) == ResidualKind::Systematic);
+    let mut verdict = if better.is_empty() {
+        "The extra features change the fit little: the homework's features already capture \
+         what the data can show."
+            .to_owned()
+    } else {
+        format!(
+            "The extra features pay off: they remove at least half of the unexplained variance \
+             of {better}."
+        )
+    };
+    if !still_structured.is_empty() {
+        verdict.push_str(&format!(
+            " The residuals of {still_structured} are still positively correlated in time."
+        ));
+    }
+    let grouped = fit.grouped_covariance(&joint_rows(data.len()));
+    let theta_std_error = grouped.std_errors();
+    let (recovered, recovered_se) = constants_with_std_errors(
+        &Vector3::new(fit.theta[0], fit.theta[1], fit.theta[2]),
+        &grouped.covariance.fixed_view::<3, 3>(0, 0).into_owned(),
+    );
+    let plausible = recovered.m1 > 0.0
+        && recovered.m2 > 0.0
+        && (recovered.g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
+    verdict.push_str(match (basic_plausible, plausible) {
+        (false, true) => {
+            " With them the recovered masses are positive and g is close to Earth's gravity: \
+             the constants become physically plausible."
+        }
+        (true, false) => " With them, though, the recovered constants are no longer plausible.",
+        _ => "",
+    });
+    let theta: Vec<f64> = fit.theta.iter().copied().collect();
+    let check = data
+        .truth()
+        .map(|t| truth::check_extended(t, &theta, &theta_std_error));
+    Some(ExtendedModel {
+        m1: recovered.m1,
+        m2: recovered.m2,
+        g: recovered.g,
+        m1_std_error: recovered_se[0],
+        m2_std_error: recovered_se[1],
+        g_std_error: recovered_se[2],
+        plausible,
+        parameters: EXTENDED_PARAMETERS,
+        theta_names: EXTENDED_NAMES,
+        truth_verdict: check
+            .as_ref()
+            .map_or_else(String::new, |c| c.verdict.clone()),
+        truth: check.as_ref().map(|c| c.truth.clone()),
+        truth_relative_error: check.as_ref().map(|c| c.relative_error.clone()),
+        truth_deviation: check.map(|c| c.deviation),
+        theta,
+        theta_std_error,
+        rmse,
+        r2,
+        residual_autocorrelation: rho,
+        improves,
+        verdict,
+    })
+}

@@ -1,0 +1,351 @@
+//! Least-squares learning of the Spinbot's inverse dynamics (Problem 2.1 c–f).
+//!
+//! The homework's model is linear in its parameters, `u = φ(q, q̇, q̈)ᵀ θ`,
+//! with `θ = [m1 + m2, m2, (m1 + m2) g]` when gravity is unknown (2.1 c).
+//! Stacking every sample gives the overdetermined system `Φ θ ≈ U` (2.1 d),
+//! solved here by a singular value decomposition; the masses and `g` are read
+//! back from `θ` (2.1 e) and the fit is judged per joint by RMSE, R² and the
+//! residuals' autocorrelation (2.1 f). [`homework`] computes everything the
+//! chapter and its figures need.
+//!
+//! # References
+//!
+//! * C. H. An, C. G. Atkeson and J. M. Hollerbach, *Model-Based Control of a
+//!   Robot Manipulator*, MIT Press, 1988 (parameters linear in the dynamics).
+
+use crate::report::Exhibits;
+use crate::report::prose::{Notation, Place, number, significant};
+use crate::spinbot::{FORCE_SYMBOLS, FORCE_UNITS};
+use crate::stats;
+
+use nalgebra::{DVector, Matrix3, Vector3};
+use serde::Serialize;
+
+use crate::spinbot::data::{SAMPLE_PERIOD, SpinbotData, SpinbotParameters};
+
+mod extended;
+mod model;
+mod tables;
+mod truth;
+mod verdicts;
+
+pub use extended::{EXTENDED_NAMES, EXTENDED_PARAMETERS, ExtendedModel, extended_system, sign};
+pub use model::{
+    GroupedCovariance, LeastSquaresFit, ModelError, PARAMETERS, THETA_NAMES, features_transposed,
+    joint_rows, least_squares, parameters_of, stacked_system, theta_of,
+};
+pub use tables::{bias_table, fit_table, theta_table};
+pub use truth::{OmittedEffect, TruthExplanation};
+
+use extended::extended_model;
+use model::{THETA_LATEX, THETA_UNITS};
+use verdicts::{
+    ResidualKind, and_list, classify, joint_list, judge_accuracy, judge_plausibility, judge_truth,
+    suggest_improvement,
+};
+
+/// Earth's standard gravity, m/s², the value a plausible model must recover.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Relative deviation of the learned g from [`STANDARD_GRAVITY`] still called
+/// plausible. Local gravity varies by only 0.5 % over the Earth's surface, so
+/// the band is set by the estimate's uncertainty on 100 noisy samples, not by
+/// geography: 5 % accepts a good fit and rejects a wrong model structure.
+pub const G_RELATIVE_TOLERANCE: f64 = 0.05;
+
+/// How many standard errors two estimates, or an estimate and the truth, may
+/// lie apart and still count as agreeing: a normal deviation exceeds three
+/// with probability 0.27 %, so a larger one points to a bias, not to noise.
+pub const AGREEMENT_STANDARD_ERRORS: f64 = 3.0;
+
+/// Coefficient of determination from which a joint's fit counts as accurate
+/// enough for model-based control: the model explains 95 % of the variance.
+pub const R2_ACCEPTABLE: f64 = 0.95;
+
+/// Everything Problem 2.1's chapter shows, under the results key `spinbot`.
+///
+/// Arrays indexed by joint hold joints 1, 2, 3 in that order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SpinbotReport {
+    /// Number of samples n.
+    pub samples: usize,
+    /// Time between samples, s.
+    pub sample_period: f64,
+    /// Rows of Φ, 3n.
+    pub phi_rows: usize,
+    /// Columns of Φ, p.
+    pub phi_cols: usize,
+    /// Rows of U, 3n.
+    pub u_rows: usize,
+    /// Learned θ̂ = [m1 + m2 (kg), m2 (kg), (m1 + m2) g (N)].
+    pub theta: [f64; PARAMETERS],
+    /// Names of θ's entries ([`THETA_NAMES`]).
+    pub theta_names: [&'static str; PARAMETERS],
+    /// Standard errors of θ̂: square roots of the diagonal of its covariance
+    /// with one residual variance per equation
+    /// ([`LeastSquaresFit::grouped_covariance`]).
+    pub theta_std_error: [f64; PARAMETERS],
+    /// Residual standard deviation σ̂_j of each joint's equation, [N, N m, N]
+    /// (degrees of freedom n − tr H_jj).
+    pub residual_std: [f64; 3],
+    /// Condition number σ_max / σ_min of Φ.
+    pub condition_number: f64,
+    /// Recovered gravity g = θ3 / θ1, m/s².
+    pub g: f64,
+    /// Recovered m1 = θ1 − θ2, kg.
+    pub m1: f64,
+    /// Recovered m2 = θ2, kg.
+    pub m2: f64,
+    /// Standard error of g (first-order propagation of the per-equation
+    /// covariance of θ̂), m/s².
+    pub g_std_error: f64,
+    /// Standard error of m1 (from the same covariance), kg.
+    pub m1_std_error: f64,
+    /// Standard error of m2, kg.
+    pub m2_std_error: f64,
+    /// m2 fitted from the u2 equation alone, kg (null when q3, q̇2, q̈2 vanish).
+    pub m2_from_u2: f64,
+    /// Its standard error, kg.
+    pub m2_from_u2_std_error: f64,
+    /// m2 fitted from the u3 equation alone, kg.
+    pub m2_from_u3: f64,
+    /// Its standard error, kg.
+    pub m2_from_u3_std_error: f64,
+    /// The two agree within [`AGREEMENT_STANDARD_ERRORS`] combined standard errors.
+    pub m2_consistent: bool,
+    /// Both masses positive.
+    pub masses_plausible: bool,
+    /// |g − 9.80665| ≤ 5 % of 9.80665.
+    pub gravity_plausible: bool,
+    /// [`G_RELATIVE_TOLERANCE`] in percent, for the prose.
+    pub g_tolerance_percent: f64,
+    /// [`AGREEMENT_STANDARD_ERRORS`], for the chapter's statement of the rule.
+    pub agreement_standard_errors: f64,
+    /// [`STANDARD_GRAVITY`], the value g is judged against, m/s².
+    pub g_reference: f64,
+    /// Masses positive, gravity within tolerance and m2 consistent.
+    pub model_plausible: bool,
+    /// Sentence judging 2.1 e, chosen from the numbers.
+    pub plausibility_verdict: String,
+    /// The file's ground truth ({m1, m2, g}), null for the course's file.
+    pub truth: Option<SpinbotParameters>,
+    /// Relative errors of the recovered [m1, m2, g] against the truth; null without truth.
+    pub truth_relative_error: Option<[f64; 3]>,
+    /// Sentence comparing with the ground truth; empty without truth.
+    pub truth_verdict: String,
+    /// The errors of m1, m2, g split by the effects the file's truth
+    /// declares beyond the homework's model; null without truth.
+    pub explanation: Option<TruthExplanation>,
+    /// Sentences explaining the homework model's errors from the truth, or
+    /// saying that the file declares none.
+    pub explanation_verdict: String,
+    /// Root-mean-square error per joint, [N, N m, N].
+    pub rmse: [f64; 3],
+    /// Coefficient of determination per joint (NaN, serialized null, for a constant signal).
+    pub r2: [f64; 3],
+    /// Lag-1 autocorrelation of the residuals per joint.
+    pub residual_autocorrelation: [f64; 3],
+    /// 2/√n: autocorrelation above it marks a systematic residual, below its
+    /// negative the alternating noise of differentiated accelerations.
+    pub autocorrelation_threshold: f64,
+    /// [`R2_ACCEPTABLE`].
+    pub r2_threshold: f64,
+    /// Every joint reaches [`R2_ACCEPTABLE`].
+    pub accuracy_acceptable: bool,
+    /// Sentence judging 2.1 f, chosen from the numbers.
+    pub accuracy_verdict: String,
+    /// How to improve the model, chosen from the numbers.
+    pub improvement: String,
+    /// The homework's features plus inertia and friction terms; null when not identifiable.
+    pub extended: Option<ExtendedModel>,
+    /// Figures `spinbot-u1` … `spinbot-u3` and the tables `spinbot-theta`
+    /// and `spinbot-bias`.
+    #[serde(skip)]
+    pub exhibits: Exhibits,
+}
+
+const JOINT_TITLES: [&str; 3] = [
+    "Force u₁ on the linear axis q₁",
+    "Torque u₂ on the rotational axis q₂",
+    "Force u₃ on the linear axis q₃",
+];
+const JOINT_AXES: [&str; 3] = ["u₁ [N]", "u₂ [N m]", "u₃ [N]"];
+
+/// Per-joint RMSE, R² and residual lag-1 autocorrelation of a stacked fit.
+pub(super) fn joint_metrics(u: &[Vec<f64>; 3], residual: &DVector<f64>) -> [[f64; 3]; 3] {
+    let n = u[0].len();
+    let mut m = [[0.0; 3]; 3];
+    for j in 0..3 {
+        let r: Vec<f64> = residual.rows(j * n, n).iter().copied().collect();
+        m[0][j] = stats::rms(r.iter().copied());
+        m[1][j] = stats::r_squared(&u[j], r.iter().copied());
+        m[2][j] = stats::lag_one_autocorrelation(&r);
+    }
+    m
+}
+
+/// One-parameter least squares `u ≈ θ f`: `θ̂ = Σ f u / Σ f²` with standard
+/// error `sqrt(σ̂² / Σ f²)`, `σ̂² = Σ (u − θ̂ f)² / (n − 1)`. NaN when `f ≡ 0`.
+pub(super) fn fit_one(f: &[f64], u: &[f64]) -> (f64, f64) {
+    let ff: f64 = f.iter().map(|x| x * x).sum();
+    let theta = f.iter().zip(u).map(|(a, b)| a * b).sum::<f64>() / ff;
+    let sse: f64 = f.iter().zip(u).map(|(a, b)| (b - theta * a).powi(2)).sum();
+    let dof = (f.len().max(2) - 1) as f64;
+    (theta, (sse / dof / ff).sqrt())
+}
+
+/// m1, m2 and g of θ = [m1 + m2, m2, (m1 + m2) g] and their standard errors,
+/// propagated to first order (delta method) from the covariance of θ̂:
+/// `Var m1 = Var θ1 + Var θ2 − 2 Cov(θ1, θ2)`, `Var g = ∇gᵀ Cov ∇g` with
+/// `∇g = [−θ3/θ1², 0, 1/θ1]`.
+pub(super) fn constants_with_std_errors(
+    theta: &Vector3<f64>,
+    cov: &Matrix3<f64>,
+) -> (SpinbotParameters, [f64; 3]) {
+    let m1_var = cov[(0, 0)] + cov[(1, 1)] - 2.0 * cov[(0, 1)];
+    let dg = Vector3::new(-theta[2] / theta[0].powi(2), 0.0, 1.0 / theta[0]);
+    let g_var = (dg.transpose() * cov * dg)[0];
+    (
+        parameters_of(theta),
+        [m1_var.sqrt(), cov[(1, 1)].sqrt(), g_var.sqrt()],
+    )
+}
+
+/// Solves Problem 2.1 d–f on `data`: θ̂, the masses and g, the verdicts, the
+/// extended model and the figure series.
+pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
+    data.check_magnitudes().map_err(ModelError::TooLarge)?;
+    let n = data.len();
+    let (phi, u) = stacked_system(data);
+    let fit = least_squares(&phi, &u)?;
+    let theta = Vector3::from_iterator(fit.theta.iter().copied());
+    // u1 [N], u2 [N m] and u3 [N] have their own units and noise: one
+    // residual variance per equation.
+    let grouped = fit.grouped_covariance(&joint_rows(n));
+    let cov = Matrix3::from_iterator(grouped.covariance.iter().copied());
+
+    let (recovered, recovered_se) = constants_with_std_errors(&theta, &cov);
+    let [m1_se, m2_se, g_se] = recovered_se;
+
+    // m2 appears in two equations: fitted separately they must agree if the
+    // model's structure is right.
+    let column = |j: usize| -> Vec<f64> { phi.view((j * n, 1), (n, 1)).iter().copied().collect() };
+    let (m2_from_u2, m2_from_u2_se) = fit_one(&column(1), &data.u()[1]);
+    let (m2_from_u3, m2_from_u3_se) = fit_one(&column(2), &data.u()[2]);
+    let m2_consistent = (m2_from_u2 - m2_from_u3).abs()
+        <= AGREEMENT_STANDARD_ERRORS * (m2_from_u2_se.powi(2) + m2_from_u3_se.powi(2)).sqrt();
+
+    let masses_plausible = recovered.m1 > 0.0 && recovered.m2 > 0.0;
+    let g_band = G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
+    let gravity_plausible = (recovered.g - STANDARD_GRAVITY).abs() <= g_band;
+    let model_plausible = masses_plausible && gravity_plausible && m2_consistent;
+    let plausibility_verdict =
+        judge_plausibility(&recovered, gravity_plausible, m2_consistent, g_se > g_band);
+
+    let [rmse, r2, rho] = joint_metrics(data.u(), &fit.residual);
+    let autocorrelation_threshold = 2.0 / (n as f64).sqrt();
+    let accuracy_acceptable = r2.iter().all(|&r| r >= R2_ACCEPTABLE);
+    let kinds = rho.map(|r| classify(r, autocorrelation_threshold));
+
+    let extended = extended_model(data, &r2, autocorrelation_threshold, model_plausible);
+    let explanation = data.truth().map(|t| {
+        let learned = truth::Learned {
+            phi: &phi,
+            fit: &fit,
+            constants: recovered,
+            std_error: recovered_se,
+            m2_single: [m2_from_u2, m2_from_u3],
+        };
+        truth::explain(t, data, &learned)
+    });
+    let explanation_verdict = truth::judge_explanation(explanation.as_ref());
+    let accuracy_verdict = judge_accuracy(&r2, &kinds, accuracy_acceptable);
+    let improvement = suggest_improvement(
+        &kinds,
+        accuracy_acceptable,
+        m2_consistent,
+        extended.as_ref().map(|e| e.improves),
+    );
+
+    let truth = data.truth().map(|t| t.parameters);
+    let truth_relative_error = truth.map(|t| {
+        [
+            (recovered.m1 - t.m1) / t.m1,
+            (recovered.m2 - t.m2) / t.m2,
+            (recovered.g - t.g) / t.g,
+        ]
+    });
+    let truth_verdict = judge_truth(truth.as_ref(), &recovered, recovered_se);
+
+    let t = data.time();
+    let figures = (0..3)
+        .map(|j| {
+            super::measured_vs_predicted(
+                &format!("spinbot-u{}", j + 1),
+                JOINT_TITLES[j],
+                JOINT_AXES[j],
+                t.clone(),
+                (
+                    data.u()[j].clone(),
+                    fit.prediction.rows(j * n, n).iter().copied().collect(),
+                ),
+                "predicted by the model",
+            )
+        })
+        .collect();
+
+    let mut report = SpinbotReport {
+        samples: n,
+        sample_period: SAMPLE_PERIOD,
+        phi_rows: phi.nrows(),
+        phi_cols: phi.ncols(),
+        u_rows: u.len(),
+        theta: theta.into(),
+        theta_names: THETA_NAMES,
+        theta_std_error: std::array::from_fn(|i| cov[(i, i)].sqrt()),
+        residual_std: std::array::from_fn(|j| grouped.variance[j].sqrt()),
+        condition_number: fit.singular_values[0] / fit.singular_values[PARAMETERS - 1],
+        g: recovered.g,
+        m1: recovered.m1,
+        m2: recovered.m2,
+        g_std_error: g_se,
+        m1_std_error: m1_se,
+        m2_std_error: m2_se,
+        m2_from_u2,
+        m2_from_u2_std_error: m2_from_u2_se,
+        m2_from_u3,
+        m2_from_u3_std_error: m2_from_u3_se,
+        m2_consistent,
+        masses_plausible,
+        gravity_plausible,
+        g_tolerance_percent: 100.0 * G_RELATIVE_TOLERANCE,
+        agreement_standard_errors: AGREEMENT_STANDARD_ERRORS,
+        g_reference: STANDARD_GRAVITY,
+        model_plausible,
+        plausibility_verdict,
+        truth,
+        truth_relative_error,
+        truth_verdict,
+        explanation,
+        explanation_verdict,
+        rmse,
+        r2,
+        residual_autocorrelation: rho,
+        autocorrelation_threshold,
+        r2_threshold: R2_ACCEPTABLE,
+        accuracy_acceptable,
+        accuracy_verdict,
+        improvement,
+        extended,
+        exhibits: Exhibits {
+            figures,
+            ..Exhibits::default()
+        },
+    };
+    report.exhibits.tables = vec![
+        theta_table(&report),
+        fit_table(&report),
+        bias_table(&report),
+    ];
+    Ok(report)
+}
