@@ -178,7 +178,15 @@ pub fn significant(x: f64, digits: i32) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::{Notation, Place, Sci, number};
+    use super::{Notation, Place, Sci, number, significant};
+
+    #[test]
+    fn significant_digits_in_plain_decimals() {
+        assert_eq!(significant(9.80665, 3), "9.81");
+        assert_eq!(significant(0.0012345, 2), "0.0012");
+        assert_eq!(significant(-29.4321, 5), "-29.432");
+        assert_eq!(significant(1234.5, 3), "1234");
+    }
 
     #[test]
     fn fixed_decimals_with_a_true_minus() {
