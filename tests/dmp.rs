@@ -1,6 +1,10 @@
-//! Problem 2.2 c–e against the course's reference files and the DMP's
-//! defining properties.
+//! Problem 2.2 c–e against the course's reference outputs (checked in
+//! under `tests/fixtures/`) and the DMP's defining properties.
 
+mod common;
+
+use approx::{abs_diff_eq, assert_abs_diff_eq, relative_eq};
+use common::{assert_close, column, fixture};
 use std::f64::consts::PI;
 
 use rlbook::course::imitation::{Demonstration, single_demo};
@@ -8,41 +12,18 @@ use rlbook::dmp::{COURSE_START, Dmp, DmpBasis, DmpConfig, DmpReport, homework, p
 
 const DT: f64 = 0.002;
 
-fn reference(file: &str) -> Option<String> {
-    let path = format!("{}/../shared/reference/{file}", env!("CARGO_MANIFEST_DIR"));
-    match std::fs::read_to_string(&path) {
-        Ok(text) => Some(text),
-        Err(_) => {
-            eprintln!("note: {path} is absent, test skipped");
-            None
-        }
-    }
-}
-
-/// Rows of a whitespace-separated table, `#` lines skipped.
-fn table(text: &str) -> Vec<Vec<f64>> {
-    text.lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            l.split_whitespace()
-                .map(|x| x.parse().expect("a number"))
-                .collect()
-        })
-        .collect()
-}
-
-/// The single demonstration as the course's file has it,
+/// The single demonstration as the course's generator wrote it,
 /// `imitation_single_dmp_grid.txt` (t, q1, q2, qd1, qd2, qdd1, qdd2).
-fn reference_demo() -> Option<Demonstration> {
-    let rows = table(&reference("imitation_single_dmp_grid.txt")?);
-    let col = |i: usize| rows.iter().map(|r| r[i]).collect::<Vec<f64>>();
-    Some(Demonstration {
+fn reference_demo() -> Demonstration {
+    let rows = fixture("imitation_single_dmp_grid.txt");
+    let col = |i: usize| column(&rows, i);
+    Demonstration {
         dt: DT,
         t: col(0),
         q: vec![col(1), col(2)],
         qd: vec![col(3), col(4)],
         qdd: vec![col(5), col(6)],
-    })
+    }
 }
 
 /// The single demonstration, generated as the course does.
@@ -56,47 +37,49 @@ fn trained(demo: &Demonstration) -> Dmp {
 
 #[test]
 fn basis_matches_the_course_reference() {
-    let Some(text) = reference("dmp_basis_psi_n50.txt") else {
-        return;
-    };
-    let rows = table(&text);
+    let rows = fixture("dmp_basis_psi_n50.txt");
     assert_eq!(rows.len(), 1499);
     let ts = 1499.0 * DT - DT;
     let alpha_z = 3.0 / ts;
     let z = phase(alpha_z, 1.0, DT, rows.len());
     let basis = DmpBasis::new(50, alpha_z, ts).unwrap();
     let psi = basis.psi_matrix(&z);
-    let mut worst: f64 = 0.0;
-    for (k, row) in rows.iter().enumerate() {
-        assert_eq!(row.len(), 52);
-        assert!((z[k] - row[1]).abs() < 1e-12, "phase at {k}");
-        for i in 0..50 {
-            worst = worst.max((psi[(k, i)] - row[2 + i]).abs());
-        }
+    assert!(rows.iter().all(|row| row.len() == 52));
+    assert_close("phase", &column(&rows, 1), &z, 1e-12);
+    for i in 0..50 {
+        let ours: Vec<f64> = psi.column(i).iter().copied().collect();
+        assert_close(
+            &format!("psi_{}", i + 1),
+            &column(&rows, 2 + i),
+            &ours,
+            1e-12,
+        );
     }
-    assert!(worst < 1e-12, "largest psi difference {worst:e}");
 }
 
 /// Training on the generated demonstration and on the course's file gives
 /// the same DMP and the same report.
 #[test]
 fn generated_and_reference_demonstrations_give_the_same_dmp() {
-    let Some(file) = reference_demo() else { return };
+    let file = reference_demo();
     let ours = single_demo();
     let (a, b) = (trained(&ours), trained(&file));
     assert_eq!(a.goal(), b.goal());
-    let dw = (a.weights() - b.weights()).amax();
     // Weights reach 1e3; the inputs differ by rounding in their 17th digit.
-    assert!(dw < 1e-6 * a.weights().amax(), "weights differ by {dw:e}");
+    assert_abs_diff_eq!(
+        a.weights(),
+        b.weights(),
+        epsilon = 1e-6 * a.weights().amax()
+    );
     let (ra, rb) = (homework(&ours).unwrap(), homework(&file).unwrap());
     for (x, y) in ra.exhibits.figures.iter().zip(&rb.exhibits.figures) {
         for (lx, ly) in x.columns.iter().zip(&y.columns) {
-            let d = lx
-                .values
-                .iter()
-                .zip(&ly.values)
-                .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
-            assert!(d < 1e-9, "{} {}: {d:e}", x.id, lx.name);
+            assert!(
+                abs_diff_eq!(lx.values.as_slice(), ly.values.as_slice(), epsilon = 1e-9),
+                "{} {}",
+                x.id,
+                lx.name
+            );
         }
     }
     assert_eq!(ra.goal_interpretation, rb.goal_interpretation);
@@ -149,7 +132,10 @@ fn goal_variants_end_near_their_goals_with_the_same_shape() {
         // t = 0.531 s; the Euler rollout gets there at 0.526 s.
         for t in &v.shift_settle_time {
             let t = t.unwrap();
-            assert!((t - 0.531).abs() < 0.01, "shift settles after {t}");
+            assert!(
+                abs_diff_eq!(t, 0.531, epsilon = 0.01),
+                "shift settles after {t}"
+            );
         }
     }
     assert!(
@@ -200,18 +186,21 @@ fn tau_scales_the_duration() {
     assert!(slow_v.summary.settle_time.iter().all(Option::is_none));
     assert!(slow_v.summary.final_distance > 0.4);
     let z_end = (1.0 - dmp.alpha_z() * 0.5 * DT).powi(1498);
-    assert!((slow_v.summary.final_phase - z_end).abs() < 1e-13);
+    assert_abs_diff_eq!(slow_v.summary.final_phase, z_end, epsilon = 1e-13);
     // Joint 2 of the fast rollout settles after 1/τ of the reproduction's time.
     let ratio = fast_v.settle_ratio[1].unwrap();
-    assert!((ratio - 1.0 / 1.5).abs() < 0.01, "settle ratio {ratio}");
-    assert!((fast_v.compared_until - 2.996 / 1.5).abs() < DT);
+    assert_abs_diff_eq!(ratio, 1.0 / 1.5, epsilon = 0.01);
+    assert_abs_diff_eq!(fast_v.compared_until, 2.996 / 1.5, epsilon = DT);
     // Accelerations scale with τ².
     for (r, tau) in [
         (&slow_v.acceleration_ratio, 0.5),
         (&fast_v.acceleration_ratio, 1.5),
     ] {
         for a in r {
-            assert!((a / (tau * tau) - 1.0).abs() < 0.02, "τ = {tau}: {a}");
+            assert!(
+                relative_eq!(*a, tau * tau, max_relative = 0.02),
+                "τ = {tau}: {a}"
+            );
         }
     }
 }
@@ -243,7 +232,7 @@ fn time_scaling_error_is_first_order() {
     let fine = departure(DT / 2.0, 2997);
     let order = (coarse / fine).log2();
     assert!(
-        (order - 1.0).abs() < 0.1,
+        abs_diff_eq!(order, 1.0, epsilon = 0.1),
         "{coarse:e} -> {fine:e}: order {order}"
     );
 }

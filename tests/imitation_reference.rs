@@ -1,41 +1,13 @@
-//! Agreement with the course's own outputs in `../shared/reference/`
-//! (written by NumPy/SciPy with 17 significant digits). Each test is skipped,
-//! with a note on stderr, when its file is absent.
+//! Agreement of the demonstrations with the course's own outputs, written by
+//! its generators (NumPy/SciPy) with 17 significant digits and checked in
+//! under `tests/fixtures/` (see the README there).
 
+mod common;
+
+use common::{assert_close, column, fixture};
 use rlbook::course::imitation::{demo_draws, multi_demos, single_demo};
-use std::path::PathBuf;
 
-/// Rows of numbers of a reference file, or `None` when it is absent.
-fn reference(name: &str) -> Option<Vec<Vec<f64>>> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/reference")
-        .join(name);
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!("skipped: {} is absent", path.display());
-        return None;
-    };
-    let rows = text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            l.split_whitespace()
-                .map(|v| v.parse().expect("a number"))
-                .collect()
-        })
-        .collect();
-    Some(rows)
-}
-
-/// Largest |a - b| over column `col` of `rows` against `ours`.
-fn max_dev(rows: &[Vec<f64>], col: usize, ours: &[f64]) -> f64 {
-    assert_eq!(rows.len(), ours.len());
-    rows.iter()
-        .zip(ours)
-        .map(|(r, o)| (r[col] - o).abs())
-        .fold(0.0, f64::max)
-}
-
-/// Positions (and times, draws) must agree to this, absolutely.
+/// Positions (and draws) must agree to this, absolutely.
 const TOL_Q: f64 = 1e-12;
 /// `qd = diff(q) / dt`: a position error of at most `TOL_Q` on both samples
 /// moves a velocity by at most `2 TOL_Q / dt` = 1e-9.
@@ -52,12 +24,11 @@ const TOL_QDD: f64 = 2.0 * TOL_QD / 0.002;
 
 #[test]
 fn single_demo_matches_reference() {
-    let Some(rows) = reference("imitation_single_dmp_grid.txt") else {
-        return;
-    };
+    let rows = fixture("imitation_single_dmp_grid.txt");
     let d = single_demo();
-    let cols: [(&str, &[f64], f64); 7] = [
-        ("t", &d.t, TOL_Q),
+    // The grid is NumPy's `arange`, element k computed as dt + k dt: exactly.
+    assert_eq!(column(&rows, 0), d.t);
+    let cols: [(&str, &[f64], f64); 6] = [
         ("q1", &d.q[0], TOL_Q),
         ("q2", &d.q[1], TOL_Q),
         ("qd1", &d.qd[0], TOL_QD),
@@ -66,9 +37,8 @@ fn single_demo_matches_reference() {
         ("qdd2", &d.qdd[1], TOL_QDD),
     ];
     for (c, (name, ours, tol)) in cols.iter().enumerate() {
-        let dev = max_dev(&rows, c, ours);
+        let dev = assert_close(name, &column(&rows, c + 1), ours, *tol);
         eprintln!("{name}: max |dev| = {dev:e}");
-        assert!(dev <= *tol, "{name}: {dev:e} > {tol:e}");
     }
     // The repeated last column, exactly.
     for j in 0..2 {
@@ -80,36 +50,38 @@ fn single_demo_matches_reference() {
 
 #[test]
 fn draws_match_reference() {
-    let Some(rows) = reference("imitation_multi_random_draws.txt") else {
-        return;
-    };
+    let rows = fixture("imitation_multi_random_draws.txt");
     let draws = demo_draws();
     assert_eq!(rows.len(), draws.len());
-    for (i, (r, d)) in rows.iter().zip(&draws).enumerate() {
-        assert_eq!(r[0], (i + 1) as f64);
-        for (k, v) in [d.z_freq, d.z_offset, d.freq, d.offset]
-            .into_iter()
-            .enumerate()
-        {
-            let dev = (r[k + 1] - v).abs();
-            assert!(dev <= TOL_Q, "demo {}, column {}: {dev:e}", i + 1, k + 1);
-        }
+    let demos: Vec<f64> = (1..=draws.len()).map(|i| i as f64).collect();
+    assert_eq!(column(&rows, 0), demos);
+    let ours: [Vec<f64>; 4] = [
+        draws.iter().map(|d| d.z_freq).collect(),
+        draws.iter().map(|d| d.z_offset).collect(),
+        draws.iter().map(|d| d.freq).collect(),
+        draws.iter().map(|d| d.offset).collect(),
+    ];
+    for (k, (name, ours)) in ["z_freq", "z_offset", "freq", "offset"]
+        .iter()
+        .zip(&ours)
+        .enumerate()
+    {
+        assert_close(name, &column(&rows, k + 1), ours, TOL_Q);
     }
 }
 
 #[test]
 fn multi_demos_match_reference() {
-    let Some(rows) = reference("imitation_multi_promp_q.txt") else {
-        return;
-    };
+    let rows = fixture("imitation_multi_promp_q.txt");
     let set = multi_demos();
     assert_eq!(set.q.len(), 45);
     assert_eq!(rows[0].len(), 46);
-    let dev_t = max_dev(&rows, 0, &set.t);
-    assert!(dev_t <= TOL_Q, "t: {dev_t:e}");
+    assert_eq!(column(&rows, 0), set.t);
     let worst = (0..set.q.len())
-        .map(|i| max_dev(&rows, i + 1, &set.q[i]))
+        .map(|i| {
+            let name = format!("demo {}", i + 1);
+            assert_close(&name, &column(&rows, i + 1), &set.q[i], TOL_Q)
+        })
         .fold(0.0, f64::max);
     eprintln!("ProMP q: max |dev| = {worst:e}");
-    assert!(worst <= TOL_Q, "q: {worst:e}");
 }

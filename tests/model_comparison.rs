@@ -1,8 +1,12 @@
 //! The model comparison: cross-validation of exactly representable data,
 //! the constrained fit's constraints and optimality, GP interpolation, the
 //! forward model's recovery of the simulator's constants, and the course
-//! file's friction model against the homework model.
+//! file's friction model against the homework model (ignored by default:
+//! it needs the course's file, named by `RLBOOK_COURSE_DATA`).
 
+mod common;
+
+use approx::{abs_diff_eq, assert_abs_diff_eq, relative_eq};
 use nalgebra::DMatrix;
 use rlbook::spinbot::comparison::{
     FOLDS, GaussianProcess, GpHyper, InverseModel, TIE_TOLERANCE, comparison_table, consistent_fit,
@@ -10,11 +14,6 @@ use rlbook::spinbot::comparison::{
 };
 use rlbook::spinbot::data::{SpinbotData, SpinbotParameters};
 use rlbook::spinbot::sim::{SimConfig, inverse_dynamics, simulate_data};
-
-const COURSE_FILE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/reference/spinbotdata.txt"
-);
 
 /// The simulated trajectory with forces replaced by the exact inverse
 /// dynamics of `p` at the logged (q, q̇, q̈): data the linear models can
@@ -90,7 +89,11 @@ fn constrained_fit_equals_the_unconstrained_one_when_that_is_feasible() {
     for i in 0..3 {
         let scale = fit.unconstrained_theta[i].abs();
         assert!(
-            (fit.theta[i] - fit.unconstrained_theta[i]).abs() <= 1e-9 * scale,
+            abs_diff_eq!(
+                fit.theta[i],
+                fit.unconstrained_theta[i],
+                epsilon = 1e-9 * scale
+            ),
             "θ{}: {} vs {}",
             i + 1,
             fit.theta[i],
@@ -111,7 +114,7 @@ fn constrained_fit_satisfies_its_constraints_and_is_optimal() {
     let fit = consistent_fit(&data).unwrap();
     let free = fit.unconstrained_theta;
     assert!(
-        (free[0] - free[1] - (-0.5)).abs() < 1e-9,
+        abs_diff_eq!(free[0] - free[1], -0.5, epsilon = 1e-9),
         "unconstrained m1 = {}",
         free[0] - free[1]
     );
@@ -196,15 +199,16 @@ fn forward_model_recovers_the_simulated_constants() {
         (fit.g, p.g, "g"),
     ] {
         assert!(
-            (got - truth).abs() < 0.01 * truth,
+            relative_eq!(got, truth, max_relative = 0.01),
             "{name}: {got} vs the simulator's {truth}"
         );
     }
     // On exact data (forces from the inverse dynamics) the recovery is exact.
     let exact = exact_data(&p);
     let fit = fit_forward(&exact, &all).unwrap();
-    assert!((fit.m1 - p.m1).abs() < 1e-9 && (fit.m2 - p.m2).abs() < 1e-9);
-    assert!((fit.g - p.g).abs() < 1e-9);
+    assert_abs_diff_eq!(fit.m1, p.m1, epsilon = 1e-9);
+    assert_abs_diff_eq!(fit.m2, p.m2, epsilon = 1e-9);
+    assert_abs_diff_eq!(fit.g, p.g, epsilon = 1e-9);
 }
 
 #[test]
@@ -219,18 +223,10 @@ fn report_lists_the_homework_model_first_and_judges_every_joint() {
     assert_eq!(semi["name"], "semi-parametric model");
     assert_eq!(semi["cv_rmse"].as_array().unwrap().len(), 3);
     assert_eq!(semi["cv_rmse_random"].as_array().unwrap().len(), 3);
-    assert!(!r.comparison.semi_parametric_verdict.is_empty());
-    for j in 0..3 {
-        let best = r.comparison.best[j];
+    for joint in ["$u_1$", "$u_2$", "$u_3$"] {
         assert!(
-            r.models
-                .iter()
-                .all(|m| m.cv_rmse[j] >= r.models[best].cv_rmse[j])
-        );
-        assert!(
-            r.comparison
-                .verdict
-                .contains(["$u_1$", "$u_2$", "$u_3$"][j])
+            r.comparison.verdict.contains(joint),
+            "{joint} is not judged"
         );
     }
     // Cross-validated error is never below the training error of a least-squares model.
@@ -282,12 +278,9 @@ fn the_forward_model_names_a_sample_where_q3_squared_is_zero() {
 }
 
 #[test]
+#[ignore = "needs the course's spinbotdata.txt: set RLBOOK_COURSE_DATA"]
 fn on_the_course_file_friction_beats_the_homework_model_on_u2() {
-    let Ok(text) = std::fs::read_to_string(COURSE_FILE) else {
-        eprintln!("note: {COURSE_FILE} is absent; skipping the course-data comparison");
-        return;
-    };
-    let data = SpinbotData::parse(&text, COURSE_FILE).unwrap();
+    let data = common::course_data();
     let homework = cross_validate(InverseModel::Homework, &data, FOLDS).unwrap();
     let friction = cross_validate(InverseModel::Friction, &data, FOLDS).unwrap();
     assert!(

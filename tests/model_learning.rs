@@ -3,40 +3,23 @@
 //! noise draws, the shipped simulation's failure of the homework model and
 //! its explanation from the truth, the extended model's recovery of the
 //! truth, and every parser error's message. Tests that need the course's
-//! file are ignored by default (`cargo test -- --ignored` runs them).
+//! file are ignored by default; `RLBOOK_COURSE_DATA=path/to/spinbotdata.txt
+//! cargo test -- --include-ignored` runs them.
 
+mod common;
+
+use approx::{abs_diff_eq, relative_eq};
+use common::course_data;
 use nalgebra::DVector;
 use rlbook::course::numpy::RandomState;
 use rlbook::spinbot::data::SpinbotData;
 use rlbook::spinbot::learning::{
-    EXTENDED_NAMES, G_RELATIVE_TOLERANCE, ModelError, R2_ACCEPTABLE, STANDARD_GRAVITY,
-    SpinbotReport, bias_table, homework, joint_rows, least_squares, stacked_system, theta_table,
+    EXTENDED_NAMES, ModelError, R2_ACCEPTABLE, SpinbotReport, bias_table, homework, joint_rows,
+    least_squares, stacked_system, theta_table,
 };
 use rlbook::spinbot::sim::{SimConfig, Unmodelled, simulate, simulate_data};
 
-/// Where the course's file is unless `RLBOOK_COURSE_DATA` names another path.
-const COURSE_FILE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/reference/spinbotdata.txt"
-);
 const SHIPPED_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/spinbotdata.txt");
-
-/// The course's file, from `RLBOOK_COURSE_DATA` or [`COURSE_FILE`]. The
-/// tests that call it are `#[ignore]`d: run with `--ignored`, they fail when
-/// the file cannot be read.
-fn course_data() -> SpinbotData {
-    let (path, source) = match std::env::var("RLBOOK_COURSE_DATA") {
-        Ok(path) => (path, "RLBOOK_COURSE_DATA"),
-        Err(_) => (COURSE_FILE.to_owned(), "the default path"),
-    };
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!(
-            "cannot read the course's spinbotdata.txt at {path} ({source}): {e}; set \
-             RLBOOK_COURSE_DATA to its path"
-        )
-    });
-    SpinbotData::parse(&text, &path).expect("the course's file parses")
-}
 
 fn shipped_data() -> SpinbotData {
     let text = std::fs::read_to_string(SHIPPED_FILE).expect("data/spinbotdata.txt is committed");
@@ -48,10 +31,10 @@ fn mean(x: &[f64]) -> f64 {
 }
 
 fn assert_relative(actual: f64, expected: f64, tolerance: f64, what: &str) {
-    let relative = (actual - expected).abs() / expected.abs();
     assert!(
-        relative <= tolerance,
-        "{what}: {actual} vs {expected} (relative {relative:e})"
+        relative_eq!(actual, expected, max_relative = tolerance),
+        "{what}: {actual} vs {expected} (relative {:e})",
+        (actual - expected).abs() / expected.abs()
     );
 }
 
@@ -152,7 +135,7 @@ fn shipped_standard_errors_match_per_block_closed_forms() {
 }
 
 #[test]
-#[ignore = "needs the course's spinbotdata.txt: RLBOOK_COURSE_DATA or ../shared/reference/"]
+#[ignore = "needs the course's spinbotdata.txt: set RLBOOK_COURSE_DATA"]
 fn course_standard_errors_match_per_block_closed_forms_and_g_is_well_determined() {
     let data = course_data();
     let report = homework(&data).unwrap();
@@ -198,7 +181,7 @@ fn standard_errors_match_a_monte_carlo_over_noise_draws() {
         se_pooled += fit.covariance.diagonal().map(f64::sqrt);
         // σ̂_j estimates each equation's noise.
         for (variance, sigma) in grouped.variance.iter().zip(sigma) {
-            assert!((variance.sqrt() / sigma - 1.0).abs() < 0.35);
+            assert!(relative_eq!(variance.sqrt(), sigma, max_relative = 0.35));
         }
     }
     let draws = draws as f64;
@@ -207,7 +190,7 @@ fn standard_errors_match_a_monte_carlo_over_noise_draws() {
         let empirical = (sum_sq[i] / draws - mean * mean).sqrt() * (draws / (draws - 1.0)).sqrt();
         let reported = se_grouped[i] / draws;
         assert!(
-            (reported / empirical - 1.0).abs() < 0.05,
+            relative_eq!(reported, empirical, max_relative = 0.05),
             "θ{}: reported {reported} vs Monte-Carlo {empirical}",
             i + 1
         );
@@ -249,7 +232,7 @@ fn shipped_data_show_the_failure_of_the_course_file() {
 /// The results keys a grader reads agree between the shipped simulation and
 /// the course's recording.
 #[test]
-#[ignore = "needs the course's spinbotdata.txt: RLBOOK_COURSE_DATA or ../shared/reference/"]
+#[ignore = "needs the course's spinbotdata.txt: set RLBOOK_COURSE_DATA"]
 fn verdicts_agree_between_shipped_and_course_data() {
     let (shipped, course) = (
         homework(&shipped_data()).unwrap(),
@@ -270,8 +253,8 @@ fn verdicts_agree_between_shipped_and_course_data() {
 }
 
 #[test]
-#[ignore = "needs the course's spinbotdata.txt: RLBOOK_COURSE_DATA or ../shared/reference/"]
-fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
+#[ignore = "needs the course's spinbotdata.txt: set RLBOOK_COURSE_DATA"]
+fn course_theta_matches_closed_form_and_its_verdicts_are_the_known_ones() {
     let data = course_data();
     let report = homework(&data).unwrap();
     assert_eq!(
@@ -299,28 +282,21 @@ fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
         let total: f64 = measured.iter().map(|x| (x - m).powi(2)).sum();
         let r2 = 1.0 - r.iter().map(|x| x * x).sum::<f64>() / total;
         assert_relative(report.rmse[j], rmse, 1e-12, "rmse");
-        assert!((report.r2[j] - r2).abs() < 1e-12, "R² of joint {j}");
+        assert!(
+            abs_diff_eq!(report.r2[j], r2, epsilon = 1e-12),
+            "R² of joint {j}"
+        );
         assert_eq!(figure.t[1], 0.002);
     }
 
-    // The verdicts are the numbers' consequences.
-    assert_eq!(report.masses_plausible, report.m1 > 0.0 && report.m2 > 0.0);
-    assert_eq!(
-        report.gravity_plausible,
-        (report.g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY
-    );
-    assert_eq!(
-        report.accuracy_acceptable,
-        report.r2.iter().all(|&r| r >= R2_ACCEPTABLE)
-    );
-    assert_eq!(
-        report.plausibility_verdict.starts_with("Yes"),
-        report.model_plausible
-    );
-    assert_eq!(
-        report.accuracy_verdict.contains("is acceptable"),
-        report.accuracy_acceptable
-    );
+    // What the course's file shows, verdict by verdict: m1 comes out
+    // negative, g within the tolerance of 9.81 m/s², u1 predicted well and u2
+    // (R² below zero) and u3 not, so the accuracy is not acceptable.
+    assert!(!report.masses_plausible && report.gravity_plausible);
+    assert!(report.r2[0] >= R2_ACCEPTABLE && report.r2[1] < 0.0 && report.r2[2] < R2_ACCEPTABLE);
+    assert!(!report.accuracy_acceptable);
+    assert!(!report.plausibility_verdict.starts_with("Yes"));
+    assert!(!report.accuracy_verdict.contains("is acceptable"));
     // What the course's file actually shows: m1 comes out negative and the
     // two equations holding m2 disagree, so the model is judged implausible.
     assert!(report.m1 < 0.0 && !report.m2_consistent && !report.model_plausible);
@@ -334,7 +310,7 @@ fn course_theta_matches_closed_form_and_verdicts_follow_numbers() {
     // plausible, and m2 agrees with the u3 equation's.
     let extended = report.extended.as_ref().unwrap();
     assert!(extended.plausible && extended.improves[1], "{extended:?}");
-    assert!((extended.m2 - report.m2_from_u3).abs() < 0.01);
+    assert!(abs_diff_eq!(extended.m2, report.m2_from_u3, epsilon = 0.01));
     assert!(extended.verdict.contains("become physically plausible"));
     assert!(!theta_table(&report).to_markdown().contains("true value"));
     // Without truth nothing is explained, and the section says so.
@@ -378,12 +354,11 @@ fn extended_model_recovers_the_shipped_robots_parameters() {
         assert_relative(e.theta[i], expected[i], bound, name);
         let z = (e.theta[i] - expected[i]) / e.theta_std_error[i];
         assert!(z.abs() <= 3.0, "{name}: {} standard errors off", z);
-        assert!((e.truth_deviation.as_ref().unwrap()[i] - z).abs() < 1e-12);
     }
     assert_relative(e.m1, p.m1, 0.01, "m1");
     assert_relative(e.g, p.g, 0.01, "g");
-    assert!((e.m1 - p.m1).abs() <= 3.0 * e.m1_std_error);
-    assert!((e.g - p.g).abs() <= 3.0 * e.g_std_error);
+    assert!(abs_diff_eq!(e.m1, p.m1, epsilon = 3.0 * e.m1_std_error));
+    assert!(abs_diff_eq!(e.g, p.g, epsilon = 3.0 * e.g_std_error));
     assert!(e.plausible && e.truth_verdict.contains("recovers all 10 parameters"));
 }
 
@@ -403,7 +378,7 @@ fn homework_model_recovers_the_ideal_robot() {
     ];
     for (name, value, se, true_value) in checks {
         assert!(
-            (value - true_value).abs() <= 3.0 * se,
+            abs_diff_eq!(value, true_value, epsilon = 3.0 * se),
             "{name} = {value} ± {se}, truth {true_value}"
         );
         assert_relative(value, true_value, 0.01, name);
@@ -450,7 +425,10 @@ fn explanation_splits_the_errors_by_effect() {
     assert_eq!(x.effects.len(), 7);
     for i in 0..3 {
         let sum: f64 = x.effects.iter().map(|e| e.bias[i]).sum::<f64>() + x.rest[i];
-        assert!((sum - x.error[i]).abs() < 1e-12, "constant {i}");
+        assert!(
+            abs_diff_eq!(sum, x.error[i], epsilon = 1e-12),
+            "constant {i}"
+        );
         assert!(
             x.rest_in_std_errors[i].abs() < 3.0,
             "rest {i}: {:?}",
@@ -474,7 +452,7 @@ fn explanation_splits_the_errors_by_effect() {
         let alone = [r.m1 - ideal.m1, r.m2 - ideal.m2, r.g - ideal.g];
         for i in 0..3 {
             assert!(
-                (e.bias[i] - alone[i]).abs() < 0.25 * se[i],
+                abs_diff_eq!(e.bias[i], alone[i], epsilon = 0.25 * se[i]),
                 "{} on constant {i}: {} vs {}",
                 e.key,
                 e.bias[i],

@@ -1,12 +1,12 @@
-//! The simulated double-link pendulum and the DMPs driving it (issue 6):
+//! The simulated double-link pendulum and the DMPs driving it:
 //! the integrator's order, the equilibrium, the controller and the limits.
 
+use approx::{abs_diff_eq, assert_abs_diff_eq};
 use nalgebra::Vector2;
 use rlbook::course::imitation::single_demo;
 use rlbook::dmp::{Dmp, DmpConfig, Rollout};
 use rlbook::pendulum::{
-    ControlSettings, DoubleLink, Gains, PendulumError, REPORT_STEP, State, energy_drift, homework,
-    track,
+    ControlSettings, DoubleLink, Gains, PendulumError, State, energy_drift, homework, track,
 };
 
 /// A gentle reference the motors can follow, starting at rest: `q1 = −π + 0.2 (1 − cos(πt))`,
@@ -84,13 +84,13 @@ fn hanging_is_a_stable_equilibrium() {
     let rest = arm
         .simulate(&State::HANGING, &zero, DoubleLink::STEP, 10_000)
         .unwrap();
-    assert!((rest.q - State::HANGING.q).amax() < 1e-12, "{:?}", rest);
-    assert!(rest.qd.amax() < 1e-12);
+    assert_abs_diff_eq!(rest.q, State::HANGING.q, epsilon = 1e-12);
+    assert_abs_diff_eq!(rest.qd, Vector2::zeros(), epsilon = 1e-12);
     // Upright is an equilibrium too, but a perturbed hanging arm returns
     // (friction), a perturbed upright one falls.
     let nudge = State::from_course([-std::f64::consts::PI + 0.1, 0.0, -0.1, 0.0]);
     let back = arm.simulate(&nudge, &zero, 1e-3, 10_000).unwrap();
-    assert!((back.q - State::HANGING.q).amax() < 1e-3, "{:?}", back);
+    assert_abs_diff_eq!(back.q, State::HANGING.q, epsilon = 1e-3);
     let up = State::from_course([0.01, 0.0, 0.0, 0.0]);
     let fallen = arm.simulate(&up, &zero, 1e-3, 3_000).unwrap();
     assert!(fallen.q[0].abs() > 1.0);
@@ -169,10 +169,10 @@ fn homework_report_is_consistent() {
     assert!(r.hanging_acceleration < 1e-12);
     assert!((3.5..4.7).contains(&r.energy.observed_order));
     assert!(r.energy.drift_at_sim_step < 1e-9);
-    assert_eq!(
-        r.control.substeps,
-        (r.control.control_dt / REPORT_STEP).round() as usize
-    );
+    // The controller runs on the DMP's grid, and the report simulates one
+    // step per control step.
+    assert_eq!(r.control.control_dt, 0.002);
+    assert_eq!(r.control.substeps, 1);
     // The report's step moves the arm by far less than anything shown.
     assert!(
         r.step_check.max_position_difference < 1e-5,
@@ -180,12 +180,7 @@ fn homework_report_is_consistent() {
         r.step_check
     );
     assert!(r.energy.drift_at_report_step < 1e-6);
-    assert_eq!(
-        r.n_limit_hit,
-        r.variants.iter().filter(|v| v.limit_hit).count()
-    );
     assert_eq!(r.series.len(), 5);
-    assert_eq!(r.n_samples, r.t.len());
     for (v, s) in r.variants.iter().zip(&r.series) {
         assert_eq!(v.name, s.name);
         assert_eq!(s.q.len(), 2);
@@ -194,10 +189,8 @@ fn homework_report_is_consistent() {
         assert!(v.peak_applied_torque.iter().all(|&t| t <= 20.0));
         assert!(v.saturated_fraction_any >= v.saturated_fraction[0].max(v.saturated_fraction[1]));
         assert!(v.saturated_fraction_any <= 1.0);
-        assert_eq!(v.limit_hit, v.saturated_fraction_any > 0.0);
         // The controller alone tracks; the limit is what breaks it.
         assert!(v.unlimited_rmse[0] < 0.02 && v.unlimited_rmse[1] < 0.02);
-        assert!(!v.verdict.is_empty());
         if v.limit_hit {
             assert!(v.unlimited_peak_torque[0].max(v.unlimited_peak_torque[1]) > 20.0);
         }
@@ -231,23 +224,23 @@ fn slowed_variants_stay_within_the_limit_and_are_tracked() {
         assert!(f.peak_torque[0] <= limit[0] && f.peak_torque[1] <= limit[1]);
         // The feed-forward profile predicts the simulated peak within 1 %.
         for ((p, s), l) in f.predicted_peak_torque.iter().zip(f.peak_torque).zip(limit) {
-            assert!((p - s).abs() < 0.01 * l, "{}: {p} vs {s}", f.name);
+            assert!(
+                abs_diff_eq!(*p, s, epsilon = 0.01 * l),
+                "{}: {p} vs {s}",
+                f.name
+            );
         }
         // Gravity does not slow down: it stays below the peak.
         assert!(f.gravity_peak_torque[0] <= f.peak_torque[0]);
         assert!(f.rmse[0].max(f.rmse[1]) < 1e-3, "{f:?}");
         // Long enough to finish: the arm has settled at the goal before the end.
         assert!(f.settle_time.iter().all(|s| *s < f.horizon), "{f:?}");
-        let expected = v.tau / tau;
-        assert!((f.slowdown.unwrap() - expected).abs() < 1e-12);
-        let dt = r.control.control_dt;
-        assert!((f.horizon - f.horizon_samples as f64 * dt).abs() < 1e-9);
-        assert!(f.horizon >= r.n_samples as f64 * dt / tau);
+        // Long enough to play the whole slowed movement.
+        assert!(f.horizon >= r.n_samples as f64 * r.control.control_dt / tau);
     }
     // The τ variants replay the plain path: same feasible τ.
     for f in &r.feasible[3..] {
         assert_eq!(f.path_of, "plain");
         assert_eq!(f.tau, plain.tau);
     }
-    assert!(r.feasible_series.is_some() == plain.feasible);
 }

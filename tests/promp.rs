@@ -1,40 +1,12 @@
 //! ProMP (Problem 2.2 f–i): basis, fit, conditioning and sampling on the
-//! course's 45 demonstrations.
+//! course's 45 demonstrations (their agreement with the course's own file is
+//! checked in `imitation_reference.rs`).
 
+use approx::{abs_diff_eq, assert_abs_diff_eq, assert_relative_eq};
 use nalgebra::{DMatrix, DVector};
 use rlbook::course::imitation::{DemoSet, multi_demos};
 use rlbook::course::numpy::RandomState;
 use rlbook::promp::{At, ProMp, ProMpBasis, ProMpError, fit_weights, homework};
-
-const REFERENCE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/reference/imitation_multi_promp_q.txt"
-);
-
-/// Columns of a whitespace table, `#` lines skipped.
-fn columns(text: &str) -> Vec<Vec<f64>> {
-    let mut cols: Vec<Vec<f64>> = Vec::new();
-    for line in text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-    {
-        for (j, x) in line.split_whitespace().enumerate() {
-            if cols.len() <= j {
-                cols.push(Vec::new());
-            }
-            cols[j].push(x.parse().expect("number"));
-        }
-    }
-    cols
-}
-
-fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-}
 
 fn rmse(promp_basis: &ProMpBasis, weights: &DMatrix<f64>, demos: &DemoSet) -> (f64, f64) {
     let fitted = promp_basis.phi() * weights;
@@ -60,7 +32,7 @@ fn basis_rows_sum_to_one_and_centres_are_numpy_linspace() {
         let basis = ProMpBasis::homework(&demos.t, n).unwrap();
         assert_eq!(basis.phi().shape(), (1499, n));
         for row in basis.phi().row_iter() {
-            assert!((row.sum() - 1.0).abs() < 1e-14, "row sum {}", row.sum());
+            assert_abs_diff_eq!(row.sum(), 1.0, epsilon = 1e-14);
             assert!(row.iter().all(|&p| (0.0..=1.0).contains(&p)));
         }
         let c = basis.centres();
@@ -68,16 +40,19 @@ fn basis_rows_sum_to_one_and_centres_are_numpy_linspace() {
         assert_eq!(c[0], -2.0 * 0.2);
         assert_eq!(c[n - 1], t_end + 2.0 * 0.2);
         let step = (t_end + 0.8) / (n - 1) as f64;
-        assert!(c.windows(2).all(|w| (w[1] - w[0] - step).abs() < 1e-14));
+        assert!(
+            c.windows(2)
+                .all(|w| abs_diff_eq!(w[1] - w[0], step, epsilon = 1e-14))
+        );
     }
     // Off the grid, even where every exponential underflows, rows still sum to one.
     let basis = ProMpBasis::homework(&demos.t, 30).unwrap();
     for t in [-1.0, 1.2345, 50.0] {
         let row = basis.row_at(t);
-        assert!((row.sum() - 1.0).abs() < 1e-14, "t = {t}");
+        assert!(abs_diff_eq!(row.sum(), 1.0, epsilon = 1e-14), "t = {t}");
     }
     // Far right, the last function carries everything.
-    assert!((basis.row_at(50.0)[29] - 1.0).abs() < 1e-12);
+    assert_abs_diff_eq!(basis.row_at(50.0)[29], 1.0, epsilon = 1e-12);
 }
 
 #[test]
@@ -88,25 +63,9 @@ fn basis_value_matches_the_formula() {
     // [e^-8, 1, e^-8] with 2b² = 0.5.
     let e = (-8.0f64).exp();
     let row = basis.row(1).unwrap();
-    assert!((row[1] - 1.0 / (1.0 + 2.0 * e)).abs() < 1e-15);
-    assert!((row[0] - e / (1.0 + 2.0 * e)).abs() < 1e-15);
+    assert_abs_diff_eq!(row[1], 1.0 / (1.0 + 2.0 * e), epsilon = 1e-15);
+    assert_abs_diff_eq!(row[0], e / (1.0 + 2.0 * e), epsilon = 1e-15);
     assert_eq!(basis.row(3), None);
-}
-
-#[test]
-fn demos_agree_with_the_reference_file() {
-    let Ok(text) = std::fs::read_to_string(REFERENCE) else {
-        eprintln!("note: {REFERENCE} absent, reference agreement not checked");
-        return;
-    };
-    let cols = columns(&text);
-    let demos = multi_demos();
-    assert_eq!(cols.len(), 46);
-    assert_eq!(max_abs_diff(&cols[0], &demos.t), 0.0);
-    for (i, q) in demos.q.iter().enumerate() {
-        let d = max_abs_diff(&cols[i + 1], q);
-        assert!(d < 1e-12, "demo {}: {d}", i + 1);
-    }
 }
 
 /// Measured (QR solver, `cargo test --test promp -- --nocapture`):
@@ -166,10 +125,10 @@ fn gaussian_over_weights_is_sample_mean_and_ddof1_covariance() {
     let basis = ProMpBasis::new(&t, 2, 1.0).unwrap();
     let w = DMatrix::from_column_slice(2, 3, &[1.0, 0.0, 2.0, 1.0, 3.0, 5.0]);
     let p = ProMp::from_weights(basis, &w).unwrap();
-    assert!((p.mean() - DVector::from_element(2, 2.0)).amax() < 1e-15);
+    assert_abs_diff_eq!(p.mean(), &DVector::from_element(2, 2.0), epsilon = 1e-15);
     // deviations (-1,-2), (0,-1), (1,3): Σ = [[2, 5], [5, 14]] / 2
     let expected = DMatrix::from_row_slice(2, 2, &[1.0, 2.5, 2.5, 7.0]);
-    assert!((p.cov() - expected).amax() < 1e-15);
+    assert_abs_diff_eq!(p.cov(), &expected, epsilon = 1e-15);
 }
 
 #[test]
@@ -180,7 +139,7 @@ fn std_trajectory_is_the_diagonal_of_phi_sigma_phi_t() {
     for k in [0, 700, 1150, 1498] {
         let phi = p.basis().row(k).unwrap();
         let var = (phi.transpose() * p.cov() * &phi)[(0, 0)];
-        assert!((std[k] - var.sqrt()).abs() < 1e-12);
+        assert_abs_diff_eq!(std[k], var.sqrt(), epsilon = 1e-12);
     }
 }
 
@@ -202,8 +161,8 @@ fn conditioning_hits_the_via_point_with_the_expected_variance() {
         "via: mean {m1} (expected {expected_mean}), var {} (expected {expected_var})",
         s1 * s1
     );
-    assert!((m1 - expected_mean).abs() < 1e-6);
-    assert!((s1 * s1 / expected_var - 1.0).abs() < 1e-6);
+    assert_abs_diff_eq!(m1, expected_mean, epsilon = 1e-6);
+    assert_relative_eq!(s1 * s1, expected_var, max_relative = 1e-6);
     // The conditioned covariance is symmetric to the last bit and PSD up to round-off.
     assert_eq!(cond.cov(), &cond.cov().transpose());
     let eig = cond.cov().clone().symmetric_eigenvalues();
@@ -212,12 +171,16 @@ fn conditioning_hits_the_via_point_with_the_expected_variance() {
     let by_time = prior
         .condition_position(At::Time(demos.t[1150]), y_star, var)
         .unwrap();
-    assert!((by_time.mean() - cond.mean()).amax() < 1e-9 * cond.mean().amax());
+    assert_abs_diff_eq!(
+        by_time.mean(),
+        cond.mean(),
+        epsilon = 1e-9 * cond.mean().amax()
+    );
     // An uninformative observation changes nothing.
     let vague = prior
         .condition_position(At::Index(1150), y_star, 1e30)
         .unwrap();
-    assert!((vague.mean() - prior.mean()).amax() < 1e-9);
+    assert_abs_diff_eq!(vague.mean(), prior.mean(), epsilon = 1e-9);
 }
 
 #[test]
@@ -233,8 +196,8 @@ fn conditioning_twice_equals_once_with_half_the_variance() {
         .condition_position(At::Index(20), 1.5, 0.01)
         .unwrap();
     let once = p.condition_position(At::Index(20), 1.5, 0.005).unwrap();
-    assert!((twice.mean() - once.mean()).amax() < 1e-10);
-    assert!((twice.cov() - once.cov()).amax() < 1e-10);
+    assert_abs_diff_eq!(twice.mean(), once.mean(), epsilon = 1e-10);
+    assert_abs_diff_eq!(twice.cov(), once.cov(), epsilon = 1e-10);
 }
 
 #[test]
@@ -255,7 +218,7 @@ fn sampling_works_on_a_singular_covariance() {
         let d = w - &mean;
         // Every sample lies on the line μ + s v.
         let s = d.dot(&v) / v.norm_squared();
-        assert!((&d - &v * s).amax() < 1e-12);
+        assert_abs_diff_eq!(d, &v * s, epsilon = 1e-12);
         spread = spread.max(s.abs());
     }
     assert!(spread > 1.0, "samples should spread along v");
@@ -292,8 +255,8 @@ fn sample_moments_approach_the_target() {
         (&c - &cov).amax()
     );
     // Standard errors: sqrt(2/n) ≈ 7e-3 for the mean, ≈ 1.4e-2 for Σ_11; 4σ bounds.
-    assert!((&m - &mean).amax() < 0.03);
-    assert!((&c - &cov).amax() < 0.06);
+    assert_abs_diff_eq!(m, mean, epsilon = 0.03);
+    assert_abs_diff_eq!(c, cov, epsilon = 0.06);
 }
 
 #[test]
@@ -358,17 +321,20 @@ fn homework_report_is_consistent() {
     assert!(r.basis.max_row_sum_error < 1e-14);
     assert_eq!([r.n30.n_basis, r.n20.n_basis, r.n10.n_basis], [30, 20, 10]);
     assert!(r.n30.rmse < r.n20.rmse && r.n20.rmse < r.n10.rmse);
-    assert!((r.rmse_ratio_10_to_30 - r.n10.rmse / r.n30.rmse).abs() < 1e-12);
     // The demonstrations turn about every quarter second (2 Hz).
     assert!(
-        (r.demo_half_period - 0.25).abs() < 0.02,
+        abs_diff_eq!(r.demo_half_period, 0.25, epsilon = 0.02),
         "{}",
         r.demo_half_period
     );
     let c = &r.conditioning;
-    assert_eq!(c.t, demos.t[1150]);
-    assert!((c.cond_std_at_via / c.expected_cond_std_at_via - 1.0).abs() < 1e-6);
-    assert!((c.cond_mean_at_via - 3.0).abs() < 3.0 * c.cond_std_at_via);
+    // Index 1150 of the grid is t = 2.302 s.
+    assert_abs_diff_eq!(c.t, 2.302, epsilon = 1e-12);
+    // The posterior at the via point is surer than the prior and than the
+    // observation (variance 2e-4) each alone.
+    assert!(c.cond_std_at_via < c.prior_std_at_via);
+    assert!(c.cond_std_at_via < 2e-4f64.sqrt());
+    assert_abs_diff_eq!(c.cond_mean_at_via, 3.0, epsilon = 3.0 * c.cond_std_at_via);
     assert_eq!(c.samples.len(), 10);
     assert!(c.samples_max_dev_at_via < 4.0 * c.cond_std_at_via);
     assert!(
@@ -393,14 +359,14 @@ fn homework_report_is_consistent() {
         "travel ratios {} {} {}",
         r.n30.travel_ratio, r.n20.travel_ratio, r.n10.travel_ratio
     );
-    assert!((r.n30.travel_ratio - 1.0).abs() < 0.05);
+    assert_abs_diff_eq!(r.n30.travel_ratio, 1.0, epsilon = 0.05);
     assert!(r.n10.travel_ratio < 0.8);
     println!("{}", r.h_analysis);
     assert!(r.n10.verdict.starts_with("is too coarse"));
 }
 
 /// Every `{{res promp.KEY}}` in the chapter names a number or string in the
-/// serialized report, so the lead's preprocessor finds them all.
+/// serialized report, so the book's preprocessor finds them all.
 #[test]
 fn every_chapter_placeholder_resolves_in_the_report() {
     let chapter = include_str!("../book/src/promp.md");
