@@ -6,6 +6,7 @@
 
 mod common;
 
+use approx::abs_diff_eq;
 use common::browser::{dom_after_script, findings, iframe_page};
 use common::{assert_success, report, sandbox};
 
@@ -158,7 +159,7 @@ fn print_fits_the_a4_column() {
         .unwrap_or(0.0);
     found.retain(|l| !l.starts_with("width: "));
     assert!(
-        (width - f64::from(A4_COLUMN)).abs() < 40.0,
+        abs_diff_eq!(width, f64::from(A4_COLUMN), epsilon = 40.0),
         "the print column is {width} px, not about {A4_COLUMN}"
     );
     assert!(

@@ -249,7 +249,7 @@ fn pdf_without_chromium_says_how_to_install_it_and_keeps_the_book() {
     let data = sb.join("data/spinbotdata.txt");
     assert_success(&report(&sb, &data));
     let before = book_state(&sb);
-    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+    let out = common::xtask(&sb)
         .args(["report", "--pdf", "--book"])
         .arg(sb.join("book"))
         .arg("--spinbot-data")

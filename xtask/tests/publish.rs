@@ -21,7 +21,7 @@ const STEPS: usize = 10;
 const LAST_UNCOMMITTED: usize = 7;
 
 fn xtask(sb: &Path, data: &Path, extra: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
+    let mut c = common::xtask(sb);
     c.args(["report", "--book"])
         .arg(sb.join("book"))
         .arg("--spinbot-data")

@@ -7,11 +7,10 @@
 mod common;
 
 use common::{
-    assert_success, book_state, consistent_pair, report, report_with, run, sandbox, stderr,
+    assert_success, book_state, consistent_pair, report, report_with, run, sandbox, stderr, xtask,
 };
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// The shipped data file: header lines and the twelve rows of tokens.
 fn shipped(sb: &Path) -> (Vec<String>, Vec<Vec<String>>) {
@@ -153,7 +152,7 @@ fn a_panic_names_its_stage_and_message() {
     let sb = sandbox("panic");
     let data = sb.join("data/spinbotdata.txt");
     let hook = |stage: &str| {
-        run(Command::new(env!("CARGO_BIN_EXE_xtask"))
+        run(xtask(&sb)
             .args(["report", "--book"])
             .arg(sb.join("book"))
             .arg("--spinbot-data")
@@ -279,7 +278,7 @@ fn messages_point_at_the_byte_the_character_and_the_path() {
 fn a_missing_book_directory_is_an_error_and_is_not_created() {
     let sb = sandbox("no-book");
     let missing = sb.join("nonexistent");
-    let out = run(Command::new(env!("CARGO_BIN_EXE_xtask"))
+    let out = run(xtask(&sb)
         .args(["report", "--book"])
         .arg(&missing)
         .arg("--spinbot-data")
@@ -352,29 +351,12 @@ fn names_and_paths_are_shown_as_written_and_never_run() {
         row.contains("$x^2$ {{res meta.crate_version}}"),
         "shown as written: {row}"
     );
-    // The same name from report.toml: `report.toml` is read from the workspace
-    // root, so a sandboxed workspace is needed (see the path tests).
+    // The same name from report.toml: see the path tests.
 }
 
-/// A minimal copy of the workspace (what `cargo xtask report` reads), so a
-/// test can run it from its own root.
-fn fake_workspace(name: &str) -> PathBuf {
-    let sb = sandbox(name);
-    fs::write(
-        sb.join("Cargo.toml"),
-        "[workspace]\nmembers = [\"xtask\"]\n",
-    )
-    .unwrap();
-    fs::create_dir_all(sb.join("xtask")).unwrap();
-    common::copy_dir(&common::workspace().join("bench"), &sb.join("bench"), &[]);
-    sb
-}
-
+/// `cargo xtask report ARGS`, run in `dir`.
 fn xtask_in(dir: &Path, args: &[&str]) -> std::process::Output {
-    run(Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .current_dir(dir)
-        .arg("report")
-        .args(args))
+    run(xtask(dir).arg("report").args(args))
 }
 
 fn results(ws: &Path) -> serde_json::Value {
@@ -383,7 +365,7 @@ fn results(ws: &Path) -> serde_json::Value {
 
 #[test]
 fn paths_mean_what_the_user_means() {
-    let ws = fake_workspace("paths");
+    let ws = sandbox("paths");
     // From the workspace itself, with no options: its own book, its own data.
     assert_success(&xtask_in(&ws, &[]));
     let on_shipped = results(&ws);

@@ -8,7 +8,7 @@ use common::browser::dom_after_script_with;
 use common::sandbox;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -64,7 +64,7 @@ fn wait_for_version(port: u16, version: u64) -> serde_json::Value {
 #[test]
 fn watch_rebuilds_a_changed_chapter_and_shows_a_failed_rebuild_in_the_page() {
     let sb = sandbox("watch");
-    let child = Command::new(env!("CARGO_BIN_EXE_xtask"))
+    let child = common::xtask(&sb)
         .args(["report", "--watch", "--port", "0", "--book"])
         .arg(sb.join("book"))
         .arg("--spinbot-data")

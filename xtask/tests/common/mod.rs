@@ -1,6 +1,7 @@
-//! Sandboxes for the end-to-end tests: a copy of the book (and the `src/`
-//! its chapters include code from) under the target directory, so the real
-//! book is never touched.
+//! Sandboxes for the end-to-end tests: a self-contained copy of the
+//! workspace under the target directory, in which `cargo xtask report` runs,
+//! so the real book is never touched and the real workspace's `report.toml`
+//! and `bench/bench.json` are never read.
 #![allow(dead_code)]
 
 pub mod browser;
@@ -18,6 +19,12 @@ pub const RUN_LIMIT: Duration = Duration::from_secs(120);
 /// The file holding a run's id in `generated/` and in `build/`.
 pub const RUN_ID_FILE: &str = ".run-id";
 
+/// The measurements a sandbox's appendix is built from: a fixed copy of
+/// `bench/bench.json` (see `tests/fixtures/README.md`), so the sandbox's book
+/// stays the same when the bench is run again.
+pub const BENCH_FIXTURE: &str = "tests/fixtures/bench.json";
+
+/// The root of the real workspace, which the sandboxes copy their sources from.
 pub fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
@@ -42,7 +49,12 @@ pub fn copy_dir(from: &Path, to: &Path, skip: &[&str]) {
     }
 }
 
-/// A fresh copy of `book/`, `src/` and `data/` in `target/xtask-tests/NAME`.
+/// A fresh workspace in `target/tmp/NAME`: copies of `book/`, `src/` and
+/// `data/`, the measurements of [`BENCH_FIXTURE`] as `bench/bench.json`, and
+/// a `Cargo.toml` with `[workspace]` beside an `xtask/` directory, which
+/// makes it the workspace root of a run started inside it (see [`xtask`]).
+/// It has no `report.toml`: every setting is at its default unless a test
+/// writes one.
 pub fn sandbox(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = fs::remove_dir_all(&dir);
@@ -54,7 +66,23 @@ pub fn sandbox(name: &str) -> PathBuf {
     );
     copy_dir(&ws.join("src"), &dir.join("src"), &[]);
     copy_dir(&ws.join("data"), &dir.join("data"), &[]);
+    fs::create_dir_all(dir.join("bench")).unwrap();
+    fs::copy(ws.join(BENCH_FIXTURE), dir.join("bench/bench.json")).unwrap();
+    fs::write(
+        dir.join("Cargo.toml"),
+        "[workspace]\nmembers = [\"xtask\"]\n",
+    )
+    .unwrap();
+    fs::create_dir_all(dir.join("xtask")).unwrap();
     dir
+}
+
+/// The xtask under test, to run inside `dir` (the sandbox or a directory
+/// below it), whose workspace root is then the sandbox's.
+pub fn xtask(dir: &Path) -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_xtask"));
+    command.current_dir(dir);
+    command
 }
 
 pub fn report(sandbox: &Path, data: &Path) -> Output {
@@ -69,7 +97,7 @@ pub fn report_with(sandbox: &Path, data: &Path, extra: &[&str]) -> Output {
     args.push("--spinbot-data".as_ref());
     args.push(data.as_os_str());
     args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
-    run(Command::new(env!("CARGO_BIN_EXE_xtask")).args(args))
+    run(xtask(sandbox).args(args))
 }
 
 /// Runs `command` to its end with captured output; a run longer than
