@@ -301,6 +301,7 @@ pub fn report() -> ImitationReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_abs_diff_eq;
 
     #[test]
     fn shapes_and_ends() {
@@ -310,8 +311,8 @@ mod tests {
             assert_eq!(v.len(), 1499);
         }
         assert_eq!(d.q[0][0], -PI);
-        assert!((d.q[0][1498] - 0.3).abs() < 1e-15);
-        assert!((d.q[1][1498] + 0.8).abs() < 1e-15);
+        assert_abs_diff_eq!(d.q[0][1498], 0.3, epsilon = 1e-15);
+        assert_abs_diff_eq!(d.q[1][1498], -0.8, epsilon = 1e-15);
         let set = multi_demos();
         assert_eq!(set.q.len(), N_DEMOS);
         assert!(set.q.iter().all(|q| q.len() == 1499));

@@ -250,6 +250,7 @@ fn solve_tridiagonal(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::{abs_diff_eq, assert_abs_diff_eq, relative_eq};
 
     fn cubic(x: f64) -> f64 {
         0.7 - 1.3 * x + 0.4 * x * x - 2.1 * x * x * x
@@ -275,11 +276,11 @@ mod tests {
             for k in 0..=300 {
                 let t = -1.0 + 3.0 * f64::from(k) / 300.0;
                 assert!(
-                    (sp.eval(t).unwrap() - cubic(t)).abs() < 1e-12,
+                    abs_diff_eq!(sp.eval(t).unwrap(), cubic(t), epsilon = 1e-12),
                     "n={n} t={t}"
                 );
             }
-            assert!((sp.derivative(0.3, 3).unwrap() + 6.0 * 2.1).abs() < 1e-9);
+            assert_abs_diff_eq!(sp.derivative(0.3, 3).unwrap(), -6.0 * 2.1, epsilon = 1e-9);
         }
     }
 
@@ -292,7 +293,8 @@ mod tests {
             .iter()
             .map(|&t| sp.derivative(t, 3).unwrap())
             .collect();
-        assert!((d3[0] - d3[1]).abs() < 1e-12 && (d3[1] - d3[2]).abs() < 1e-12);
+        assert_abs_diff_eq!(d3[0], d3[1], epsilon = 1e-12);
+        assert_abs_diff_eq!(d3[1], d3[2], epsilon = 1e-12);
     }
 
     #[test]
@@ -303,7 +305,7 @@ mod tests {
         let y: Vec<f64> = x.iter().map(|&v| (3.0 * v).sin() + v.exp()).collect();
         let sp = CubicSpline::not_a_knot(&x, &y).unwrap();
         for i in 0..n {
-            assert!((sp.eval(x[i]).unwrap() - y[i]).abs() < 1e-14);
+            assert_abs_diff_eq!(sp.eval(x[i]).unwrap(), y[i], epsilon = 1e-14);
         }
         // Left-hand limits from piece i - 1, right-hand values from piece i.
         let left = |i: usize, order: u32| {
@@ -320,7 +322,7 @@ mod tests {
             for order in 0..=2 {
                 let r = sp.derivative(x[i], order).unwrap();
                 assert!(
-                    (left(i, order) - r).abs() < 1e-9 * (1.0 + r.abs()),
+                    relative_eq!(left(i, order), r, epsilon = 1e-9, max_relative = 1e-9),
                     "order {order} at knot {i}"
                 );
             }
@@ -329,7 +331,10 @@ mod tests {
         // second-to-last knot, and generally not elsewhere.
         for i in [1, n - 2] {
             let r = sp.derivative(x[i], 3).unwrap();
-            assert!((left(i, 3) - r).abs() < 1e-8 * (1.0 + r.abs()), "knot {i}");
+            assert!(
+                relative_eq!(left(i, 3), r, epsilon = 1e-8, max_relative = 1e-8),
+                "knot {i}"
+            );
         }
         assert!((left(5, 3) - sp.derivative(x[5], 3).unwrap()).abs() > 1e-6);
     }
@@ -350,7 +355,7 @@ mod tests {
             -1.618_244_938_271_605_3,
         ];
         for (t, w) in [0.3, 1.7, 2.9, 5.2].into_iter().zip(want) {
-            assert!((sp.eval(t).unwrap() - w).abs() < 1e-13, "{t}");
+            assert!(abs_diff_eq!(sp.eval(t).unwrap(), w, epsilon = 1e-13), "{t}");
         }
     }
 
@@ -376,8 +381,8 @@ mod tests {
         let sp = CubicSpline::not_a_knot(&[0.0, 1.0, 2.0, 3.0], &[0.0, 1.0, 8.0, 27.0]).unwrap();
         assert_eq!(sp.eval(3.5), Err(OutOfRange(3.5)));
         assert!(sp.eval(f64::NAN).is_err());
-        assert!((sp.eval(3.0).unwrap() - 27.0).abs() < 1e-12);
-        assert!((sp.eval(0.0).unwrap()).abs() < 1e-12);
+        assert_abs_diff_eq!(sp.eval(3.0).unwrap(), 27.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(sp.eval(0.0).unwrap(), 0.0, epsilon = 1e-12);
     }
 
     #[test]
@@ -400,7 +405,7 @@ mod tests {
         let rhs: Vec<f64> = (0..5).map(row).collect();
         let v = solve_tridiagonal(sub, diag, sup, rhs).unwrap();
         for (a, b) in v.iter().zip(v_true) {
-            assert!((a - b).abs() < 1e-13);
+            assert_abs_diff_eq!(*a, b, epsilon = 1e-13);
         }
     }
 }

@@ -143,6 +143,7 @@ pub(super) fn positive(name: &'static str, value: f64) -> Result<f64, DmpError> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::{abs_diff_eq, assert_abs_diff_eq, assert_relative_eq};
 
     const TS: f64 = 2.996;
 
@@ -150,11 +151,11 @@ mod tests {
     fn centres_span_the_phase_range() {
         let basis = DmpBasis::new(50, 3.0 / TS, TS).unwrap();
         assert_eq!(basis.centres()[0], 1.0);
-        assert!((basis.centres()[49] - (-3.0f64).exp()).abs() < 1e-15);
+        assert_abs_diff_eq!(basis.centres()[49], (-3.0f64).exp(), epsilon = 1e-15);
         assert!(basis.centres().windows(2).all(|c| c[1] < c[0]));
         assert_eq!(basis.widths()[49], basis.widths()[48]);
         let h0 = 0.5 / (0.65 * (basis.centres()[1] - 1.0).powi(2));
-        assert!((basis.widths()[0] - h0).abs() <= 1e-12 * h0);
+        assert_relative_eq!(basis.widths()[0], h0, max_relative = 1e-12);
     }
 
     #[test]
@@ -162,7 +163,11 @@ mod tests {
         let basis = DmpBasis::new(50, 3.0 / TS, TS).unwrap();
         for z in [1.0, 0.5, 0.2, 0.0496, 1e-3, 0.0, 3.0] {
             let psi = basis.psi(z);
-            assert!((psi.sum() - z).abs() < 1e-14, "z = {z}: {}", psi.sum());
+            assert!(
+                abs_diff_eq!(psi.sum(), z, epsilon = 1e-14),
+                "z = {z}: {}",
+                psi.sum()
+            );
             assert!(psi.iter().all(|p| p.is_finite()));
         }
     }
@@ -182,8 +187,8 @@ mod tests {
         let z = phase(alpha_z, 1.0, 0.002, 1499);
         assert_eq!(z[0], 1.0);
         let r: f64 = 1.0 - alpha_z * 0.002;
-        assert!((z[1498] - r.powi(1498)).abs() < 1e-14);
-        assert!((z[1498] - 0.04964).abs() < 5e-6);
+        assert_abs_diff_eq!(z[1498], r.powi(1498), epsilon = 1e-14);
+        assert_abs_diff_eq!(z[1498], 0.04964, epsilon = 5e-6);
     }
 
     #[test]

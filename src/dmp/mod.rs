@@ -524,6 +524,7 @@ fn finite(what: &'static str, values: &[f64]) -> Result<(), DmpError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_abs_diff_eq;
 
     fn smooth_demo(n: usize, dt: f64) -> Demonstration {
         let t: Vec<f64> = (0..n).map(|k| dt + k as f64 * dt).collect();
@@ -543,7 +544,7 @@ mod tests {
         let w = DMatrix::from_fn(8, 2, |i, j| (i as f64 - 3.0) * (j as f64 + 1.0));
         let b = &psi * &w;
         let solved = least_squares(psi, b).unwrap();
-        assert!((solved - w).amax() < 1e-8);
+        assert_abs_diff_eq!(solved, w, epsilon = 1e-8);
     }
 
     #[test]
@@ -574,8 +575,8 @@ mod tests {
         let r = dmp.rollout(&[0.0], 3).unwrap();
         // Step 0: q̈ = αβ·1, the position does not move yet.
         assert_eq!(r.q[0][1], 0.0);
-        assert!((r.qd[0][1] - 0.002 * 156.25).abs() < 1e-15);
-        assert!((r.q[0][2] - 0.002 * r.qd[0][1]).abs() < 1e-15);
+        assert_abs_diff_eq!(r.qd[0][1], 0.002 * 156.25, epsilon = 1e-15);
+        assert_abs_diff_eq!(r.q[0][2], 0.002 * r.qd[0][1], epsilon = 1e-15);
     }
 
     #[test]

@@ -133,6 +133,7 @@ fn eigenvalues_2x2(trace: f64, det: f64) -> [Eigenvalue; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_abs_diff_eq;
 
     #[test]
     fn homework_gains_are_critically_damped_for_every_tau() {
@@ -141,7 +142,8 @@ mod tests {
             assert_eq!(sd.damping_kind(), Damping::Critical);
             let [a, b] = sd.eigenvalues();
             assert_eq!(a, b);
-            assert!((a.re + 12.5 * tau).abs() < 1e-12 && a.im == 0.0);
+            assert_abs_diff_eq!(a.re, -12.5 * tau, epsilon = 1e-12);
+            assert_eq!(a.im, 0.0);
             assert!(sd.euler_spectral_radius(0.002) < 1.0);
         }
     }

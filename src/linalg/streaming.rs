@@ -291,6 +291,7 @@ mod tests {
     use super::*;
     use crate::course::numpy::RandomState;
     use crate::spinbot::learning::least_squares;
+    use approx::{abs_diff_eq, assert_abs_diff_eq};
 
     /// A well-posed random problem: rows of scale 1…100 and noisy targets.
     fn problem(m: usize, p: usize, seed: u32) -> (DMatrix<f64>, DVector<f64>) {
@@ -317,22 +318,30 @@ mod tests {
             assert_eq!(stream.rows, m);
             let scale = batch.theta.amax();
             assert!(
-                (&stream.theta - &batch.theta).amax() <= 1e-10 * scale,
+                abs_diff_eq!(stream.theta, batch.theta, epsilon = 1e-10 * scale),
                 "m = {m}, p = {p}: {} vs {}",
                 stream.theta,
                 batch.theta
             );
             // RSS is a small difference of large sums: compare it at the scale of ‖U‖².
             let rss = batch.residual.norm_squared();
-            assert!((stream.residual_sum_of_squares - rss).abs() <= 1e-10 * u.norm_squared());
+            assert_abs_diff_eq!(
+                stream.residual_sum_of_squares,
+                rss,
+                epsilon = 1e-10 * u.norm_squared()
+            );
             if m == p {
                 continue; // an exact fit: σ̂² is round-off in both solvers
             }
-            let cov_scale = batch.covariance.amax();
-            let cov_error = (&stream.covariance - &batch.covariance).amax();
             assert!(
-                cov_error <= 1e-10 * cov_scale,
-                "m = {m}: covariance off by {cov_error:e} of {cov_scale:e}"
+                abs_diff_eq!(
+                    stream.covariance,
+                    batch.covariance,
+                    epsilon = 1e-10 * batch.covariance.amax()
+                ),
+                "m = {m}: covariance {} vs {}",
+                stream.covariance,
+                batch.covariance
             );
         }
     }
@@ -350,7 +359,11 @@ mod tests {
         let mut ls = StreamingLeastSquares::new(3).unwrap();
         ls.push_rows(&phi, &u).unwrap();
         let stream = ls.solve().unwrap();
-        assert!((&stream.theta - &batch.theta).amax() <= 1e-10 * batch.theta.amax());
+        assert_abs_diff_eq!(
+            stream.theta,
+            batch.theta,
+            epsilon = 1e-10 * batch.theta.amax()
+        );
     }
 
     #[test]
@@ -365,7 +378,7 @@ mod tests {
             }
         }
         let gram = phi.transpose() * &phi;
-        assert!((r.transpose() * r - &gram).amax() <= 1e-12 * gram.amax());
+        assert_abs_diff_eq!(r.transpose() * r, gram, epsilon = 1e-12 * gram.amax());
     }
 
     #[test]
@@ -393,7 +406,7 @@ mod tests {
         let fit = large.solve().unwrap();
         let expected = [2.0, -1.0, 0.5];
         for (got, want) in fit.theta.iter().zip(expected) {
-            assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+            assert_abs_diff_eq!(*got, want, epsilon = 1e-9);
         }
         assert!(fit.residual_sum_of_squares < 1e-15);
     }

@@ -134,6 +134,7 @@ pub fn feasible_tau(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_abs_diff_eq;
 
     /// A profile with one sample: `u(τ) = 100 τ² + 10 τ + 5` on joint 1.
     fn one_sample() -> TorqueProfile {
@@ -149,7 +150,7 @@ mod tests {
         // 100 τ² + 10 τ + 5 = 20: τ = (−10 + √(100 + 6000)) / 200.
         let tau = feasible_tau(&one_sample(), &[20.0, 20.0], 1.0).unwrap();
         let exact = (-10.0 + (100.0f64 + 400.0 * 15.0).sqrt()) / 200.0;
-        assert!((tau - exact).abs() < 1e-9, "{tau} vs {exact}");
+        assert_abs_diff_eq!(tau, exact, epsilon = 1e-9);
     }
 
     #[test]

@@ -389,6 +389,7 @@ fn positive(name: &'static str, value: f64) -> Result<(), PendulumError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_abs_diff_eq;
 
     #[test]
     fn mass_matrix_is_the_kinetic_energy_of_the_rods() {
@@ -398,8 +399,8 @@ mod tests {
         let arm = DoubleLink::COURSE;
         let m = arm.mass_matrix(&Vector2::new(0.3, 0.0));
         let i = arm.inertia[0];
-        assert!((m[(0, 0)] - (i + 0.25 + i + 2.25)).abs() < 1e-14);
-        assert!((m[(1, 1)] - (0.25 + i)).abs() < 1e-15);
+        assert_abs_diff_eq!(m[(0, 0)], i + 0.25 + i + 2.25, epsilon = 1e-14);
+        assert_abs_diff_eq!(m[(1, 1)], 0.25 + i, epsilon = 1e-15);
     }
 
     #[test]
@@ -410,7 +411,7 @@ mod tests {
         let m_dot =
             (arm.mass_matrix(&(q + qd * eps)) - arm.mass_matrix(&(q - qd * eps))) / (2.0 * eps);
         let n = m_dot - arm.coriolis_matrix(&q, &qd) * 2.0;
-        assert!((n + n.transpose()).amax() < 1e-8, "{n}");
+        assert_abs_diff_eq!(n, -n.transpose(), epsilon = 1e-8);
     }
 
     #[test]
@@ -419,7 +420,7 @@ mod tests {
         let s = State::from_course([0.5, -1.0, 2.0, 3.0]);
         let qdd = Vector2::new(4.0, -7.0);
         let tau = arm.inverse_dynamics(&s, &qdd);
-        assert!((arm.acceleration(&s, &tau).unwrap() - qdd).amax() < 1e-12);
+        assert_abs_diff_eq!(arm.acceleration(&s, &tau).unwrap(), qdd, epsilon = 1e-12);
         assert_eq!(s.to_course(), [0.5, -1.0, 2.0, 3.0]);
     }
 
@@ -437,15 +438,15 @@ mod tests {
             };
             let slow = arm.acceleration(&state, &Vector2::from(tau)).unwrap();
             let scale = 1.0 + slow.amax();
-            assert!((Vector2::from(fast) - slow).amax() < 1e-12 * scale);
+            assert_abs_diff_eq!(Vector2::from(fast), slow, epsilon = 1e-12 * scale);
         }
     }
 
     #[test]
     fn kinematics_hangs_down_at_minus_pi() {
         let [x1, x2] = DoubleLink::COURSE.forward_kinematics(&State::HANGING.q);
-        assert!(x1[0].abs() < 1e-15 && (x1[1] + 1.0).abs() < 1e-15);
-        assert!(x2[0].abs() < 1e-15 && (x2[1] + 2.0).abs() < 1e-15);
+        assert_abs_diff_eq!(x1.as_slice(), [0.0, -1.0].as_slice(), epsilon = 1e-15);
+        assert_abs_diff_eq!(x2.as_slice(), [0.0, -2.0].as_slice(), epsilon = 1e-15);
     }
 
     #[test]

@@ -151,13 +151,14 @@ fn linspace(start: f64, stop: f64, n: usize) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_abs_diff_eq;
 
     #[test]
     fn linspace_matches_numpy_endpoints_and_step() {
         let c = linspace(-0.4, 3.398, 30);
         assert_eq!(c[0], -0.4);
         assert_eq!(c[29], 3.398);
-        assert!((c[1] - c[0] - 3.798 / 29.0).abs() < 1e-15);
+        assert_abs_diff_eq!(c[1] - c[0], 3.798 / 29.0, epsilon = 1e-15);
     }
 
     #[test]

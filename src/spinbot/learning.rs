@@ -1103,6 +1103,7 @@ pub fn bias_table(report: &SpinbotReport) -> Table {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::{abs_diff_eq, assert_abs_diff_eq};
 
     #[test]
     fn features_reproduce_the_given_inverse_dynamics() {
@@ -1120,14 +1121,16 @@ mod tests {
         ];
         for j in 0..3 {
             assert!(
-                (u[j] - expect[j]).abs() < 1e-12,
+                abs_diff_eq!(u[j], expect[j], epsilon = 1e-12),
                 "joint {j}: {} vs {}",
                 u[j],
                 expect[j]
             );
         }
         let back = parameters_of(&theta_of(&p));
-        assert!((back.m1 - p.m1).abs() < 1e-12 && back.m2 == p.m2 && (back.g - p.g).abs() < 1e-12);
+        assert_abs_diff_eq!(back.m1, p.m1, epsilon = 1e-12);
+        assert_eq!(back.m2, p.m2);
+        assert_abs_diff_eq!(back.g, p.g, epsilon = 1e-12);
     }
 
     #[test]
@@ -1140,7 +1143,7 @@ mod tests {
         let theta = DVector::from_row_slice(&[2.0, 0.5, 20.0]);
         let u = &phi * &theta;
         let fit = least_squares(&phi, &u).unwrap();
-        assert!((fit.theta - theta).norm() < 1e-12);
+        assert_abs_diff_eq!(fit.theta, theta, epsilon = 1e-12);
         assert!(fit.residual.norm() < 1e-12);
         assert!(fit.singular_values[0] >= fit.singular_values[2]);
     }
@@ -1153,16 +1156,20 @@ mod tests {
         let u = DVector::from_fn(40, |r, _| ((r * 5) % 9) as f64 - 4.0);
         let fit = least_squares(&phi, &u).unwrap();
         let one = fit.grouped_covariance(&[Range { start: 0, end: 40 }]);
-        assert!((one.dof[0] - 37.0).abs() < 1e-12, "{:?}", one.dof);
+        assert_abs_diff_eq!(one.dof[0], 37.0, epsilon = 1e-12);
         let scale = fit.covariance.amax();
-        assert!((&one.covariance - &fit.covariance).amax() < 1e-12 * scale);
+        assert_abs_diff_eq!(one.covariance, fit.covariance, epsilon = 1e-12 * scale);
         // Two groups: their degrees of freedom sum to m − p.
         let two = fit.grouped_covariance(&[0..15, 15..40]);
-        assert!((two.dof.iter().sum::<f64>() - 37.0).abs() < 1e-12);
+        assert_abs_diff_eq!(two.dof.iter().sum::<f64>(), 37.0, epsilon = 1e-12);
         // The coefficients of U are θ̂; of a column of Φ, a unit vector.
-        assert!((fit.coefficients_of(&u) - &fit.theta).amax() < 1e-12);
+        assert_abs_diff_eq!(fit.coefficients_of(&u), fit.theta, epsilon = 1e-12);
         let unit = fit.coefficients_of(&phi.column(1).into_owned());
-        assert!((unit - DVector::from_row_slice(&[0.0, 1.0, 0.0])).amax() < 1e-12);
+        assert_abs_diff_eq!(
+            unit,
+            DVector::from_row_slice(&[0.0, 1.0, 0.0]),
+            epsilon = 1e-12
+        );
     }
 
     #[test]
@@ -1180,11 +1187,23 @@ mod tests {
 
     #[test]
     fn statistics_match_hand_computations() {
-        assert!((root_mean_square(&[3.0, -4.0]) - 12.5_f64.sqrt()).abs() < 1e-15);
+        assert_abs_diff_eq!(
+            root_mean_square(&[3.0, -4.0]),
+            12.5_f64.sqrt(),
+            epsilon = 1e-15
+        );
         assert_eq!(coefficient_of_determination(&[1.0, 3.0], &[0.0, 0.0]), 1.0);
-        assert!((coefficient_of_determination(&[1.0, 3.0], &[1.0, -1.0]) - 0.0).abs() < 1e-15);
+        assert_abs_diff_eq!(
+            coefficient_of_determination(&[1.0, 3.0], &[1.0, -1.0]),
+            0.0,
+            epsilon = 1e-15
+        );
         assert!(coefficient_of_determination(&[2.0, 2.0], &[0.0, 0.0]).is_nan());
-        assert!((lag_one_autocorrelation(&[1.0, -1.0, 1.0, -1.0]) + 0.75).abs() < 1e-15);
+        assert_abs_diff_eq!(
+            lag_one_autocorrelation(&[1.0, -1.0, 1.0, -1.0]),
+            -0.75,
+            epsilon = 1e-15
+        );
         assert_eq!(significant(9.80665, 3), "9.81");
         assert_eq!(significant(0.0012345, 2), "0.0012");
         assert_eq!(significant(-29.4321, 5), "-29.432");

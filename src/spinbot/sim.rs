@@ -531,6 +531,7 @@ pub fn simulate(config: &SimConfig) -> Result<String, SimError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::{abs_diff_eq, assert_abs_diff_eq};
 
     #[test]
     fn bad_configs_give_errors() {
@@ -575,7 +576,7 @@ mod tests {
             let u = robot_inverse_dynamics(p, &e, q, qd, qdd);
             let back = forward_dynamics(p, &e, q, qd, u);
             for j in 0..3 {
-                assert!((back[j] - qdd[j]).abs() < 1e-12, "joint {j}");
+                assert!(abs_diff_eq!(back[j], qdd[j], epsilon = 1e-12), "joint {j}");
             }
         }
         // Without the effects the robot is the homework's.
@@ -583,7 +584,10 @@ mod tests {
         let homework = inverse_dynamics(p, q, qd, qdd);
         let robot = robot_inverse_dynamics(p, &Unmodelled::NONE, q, qd, qdd);
         for j in 0..3 {
-            assert!((homework[j] - robot[j]).abs() < 1e-12, "joint {j}");
+            assert!(
+                abs_diff_eq!(homework[j], robot[j], epsilon = 1e-12),
+                "joint {j}"
+            );
         }
         // The effects' terms, one by one.
         let e = config.unmodelled;
@@ -595,7 +599,10 @@ mod tests {
             homework[2] + e.viscous[2] * qd[2] + coulomb(2),
         ];
         for j in 0..3 {
-            assert!((real[j] - expected[j]).abs() < 1e-12, "joint {j}");
+            assert!(
+                abs_diff_eq!(real[j], expected[j], epsilon = 1e-12),
+                "joint {j}"
+            );
         }
     }
 
@@ -620,7 +627,7 @@ mod tests {
         assert!((12.0..20.0).contains(&ratio), "error ratio {ratio}");
         let t: f64 = 0.02;
         let exact_q1 = 0.1 * t + 0.5 * (u[0] / (p.m1 + p.m2) - p.g) * t * t;
-        assert!((run(none, 3)[0][0] - exact_q1).abs() < 1e-15);
+        assert_abs_diff_eq!(run(none, 3)[0][0], exact_q1, epsilon = 1e-15);
         // With friction and I2, away from a velocity reversal, still fourth order.
         let real = &SimConfig::default().unmodelled;
         let reference = run(real, 4096);

@@ -525,6 +525,7 @@ pub(super) fn gp_input(data: &SpinbotData, k: usize) -> [f64; 9] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::relative_eq;
 
     fn toy(n: usize) -> Standardized {
         let inputs: Vec<f64> = (0..n * 2)
@@ -555,7 +556,7 @@ mod tests {
                 - log_marginal_likelihood(&data, &down).unwrap().0)
                 / (2.0 * h);
             assert!(
-                (fd - grad[j]).abs() < 1e-5 * (1.0 + fd.abs()),
+                relative_eq!(fd, grad[j], epsilon = 1e-5, max_relative = 1e-5),
                 "θ_{j}: analytic {} vs {fd}",
                 grad[j]
             );

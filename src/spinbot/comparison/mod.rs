@@ -655,6 +655,7 @@ fn spread(signal: &[Vec<f64>; 3]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::{abs_diff_eq, assert_abs_diff_eq};
 
     #[test]
     fn folds_are_contiguous_and_cover_every_sample_once() {
@@ -676,13 +677,15 @@ mod tests {
         let a = DMatrix::identity(2, 2);
         let b = DVector::from_row_slice(&[1.0, -2.0]);
         let s = nnls(&a, &b).unwrap();
-        assert!((s.x[0] - 1.0).abs() < 1e-14 && s.x[1] == 0.0, "{}", s.x);
+        assert_abs_diff_eq!(s.x[0], 1.0, epsilon = 1e-14);
+        assert_eq!(s.x[1], 0.0);
         assert_eq!(s.active, vec![false, true]);
         // A coupled problem: the optimum on x2 = 0 is x1 = a₁ᵀb / a₁ᵀa₁.
         let a = DMatrix::from_row_slice(3, 2, &[1.0, 1.0, 1.0, 2.0, 1.0, 3.0]);
         let b = DVector::from_row_slice(&[3.0, 2.0, 1.0]);
         let s = nnls(&a, &b).unwrap();
-        assert!((s.x[0] - 2.0).abs() < 1e-12 && s.x[1] == 0.0, "{}", s.x);
+        assert_abs_diff_eq!(s.x[0], 2.0, epsilon = 1e-12);
+        assert_eq!(s.x[1], 0.0);
     }
 
     #[test]
@@ -703,7 +706,7 @@ mod tests {
         let a = fit.predict(q, qd, u);
         for j in 0..3 {
             assert!(
-                (a[j] - qdd[j]).abs() < 1e-12,
+                abs_diff_eq!(a[j], qdd[j], epsilon = 1e-12),
                 "joint {j}: {} vs {}",
                 a[j],
                 qdd[j]
