@@ -14,8 +14,8 @@ use nalgebra::DVector;
 use rlbook::course::numpy::RandomState;
 use rlbook::spinbot::data::SpinbotData;
 use rlbook::spinbot::learning::{
-    EXTENDED_NAMES, ModelError, R2_ACCEPTABLE, SpinbotReport, bias_table, homework, joint_rows,
-    least_squares, stacked_system, theta_table,
+    AGREEMENT_STANDARD_ERRORS, EXTENDED_NAMES, ModelError, R2_ACCEPTABLE, SpinbotReport,
+    bias_table, homework, joint_rows, least_squares, stacked_system, theta_table,
 };
 use rlbook::spinbot::sim::{SimConfig, Unmodelled, simulate, simulate_data};
 
@@ -226,7 +226,9 @@ fn shipped_data_show_the_failure_of_the_course_file() {
         "{:?}",
         r.residual_autocorrelation
     );
-    assert!(r.truth_verdict.contains("more than three standard errors"));
+    assert!(r.truth_verdict.contains(&format!(
+        "more than {AGREEMENT_STANDARD_ERRORS} standard errors"
+    )));
 }
 
 /// The results keys a grader reads agree between the shipped simulation and
@@ -384,11 +386,9 @@ fn homework_model_recovers_the_ideal_robot() {
         assert_relative(value, true_value, 0.01, name);
     }
     assert!(report.model_plausible && report.accuracy_acceptable);
-    assert!(
-        report
-            .truth_verdict
-            .contains("within three standard errors")
-    );
+    assert!(report.truth_verdict.contains(&format!(
+        "within {AGREEMENT_STANDARD_ERRORS} standard errors"
+    )));
     let table = theta_table(&report).to_markdown();
     assert!(
         table.contains("true value") && table.lines().count() == 5,
@@ -468,7 +468,9 @@ fn explanation_splits_the_errors_by_effect() {
     let verdict = &report.explanation_verdict;
     assert!(verdict.contains("The largest error of $m_2$ comes from the rotational inertia"));
     assert!(verdict.contains("which is why it comes out negative"));
-    assert!(verdict.contains("within three standard errors"));
+    assert!(verdict.contains(&format!(
+        "within {AGREEMENT_STANDARD_ERRORS} standard errors"
+    )));
     let table = bias_table(&report).to_markdown();
     assert_eq!(table.lines().count(), 2 + 7 + 4, "{table}");
 }
