@@ -29,7 +29,7 @@ pub use basis::{DmpBasis, phase};
 pub use report::{
     DmpParameters, DmpReport, GOAL_VARIANTS, GoalVariant, RolloutSummary, SETTLE_FRACTION,
     SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant, TrainingSummary, homework,
-    settle_time,
+    settle_percent, settle_time,
 };
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 

@@ -269,7 +269,8 @@ fn goals(d: &DmpReport) -> String {
     let shape = match (linear, shift_time) {
         (true, Some(ts)) => format!(
             " The learned shape is kept, not rescaled: each rollout is the reproduction plus a \
-             smooth step of the spring–damper towards the new goal, within 1 % of it after {} s.",
+             smooth step of the spring–damper towards the new goal, within {} % of it after {} s.",
+            crate::dmp::settle_percent(),
             fixed(ts, 2)
         ),
         (true, None) => " Each rollout is the reproduction plus the spring–damper's step towards \

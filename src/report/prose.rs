@@ -223,7 +223,7 @@ mod tests {
         assert_eq!(number(12.345, Notation::Significant(3), t), "12.3");
         assert_eq!(
             number(2.5e4, Notation::Scientific(1), t),
-            Sci(2.5e4, 1).to_string()
+            "2.5&#8239;×&#8239;10<sup>4</sup>"
         );
         assert_eq!(number(f64::NAN, Notation::Scientific(1), t), "NaN");
     }

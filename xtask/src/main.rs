@@ -70,7 +70,7 @@ enum Command {
     /// Time every stage at growing sizes and write bench/bench.json.
     ///
     /// Runs optimized: from a debug build (the `cargo xtask` alias) it re-runs
-    /// itself as `cargo run --release -p xtask -- bench`. Takes under two minutes.
+    /// itself as `cargo run --release -p xtask -- bench`. Takes the time budget (`--budget`) once the release build is done.
     Bench(bench::BenchArgs),
     /// Simulate the Spinbot and write the data file the project ships.
     SimulateSpinbot {

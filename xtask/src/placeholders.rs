@@ -190,7 +190,7 @@ mod tests {
         );
         assert_eq!(
             number(2.5e4, Format::Scientific(1), p),
-            rlbook::report::prose::Sci(2.5e4, 1).to_string()
+            "2.5&#8239;×&#8239;10<sup>4</sup>"
         );
     }
 

@@ -30,6 +30,15 @@ pub const TAU_VARIANTS: [f64; 2] = [0.5, 1.5];
 /// The settling band: 1 % of each joint's start-to-goal distance.
 pub const SETTLE_FRACTION: f64 = 0.01;
 
+/// [`SETTLE_FRACTION`] as the prose writes it, in percent ("1").
+pub fn settle_percent() -> String {
+    crate::report::prose::number(
+        100.0 * SETTLE_FRACTION,
+        crate::report::prose::Notation::Shortest,
+        crate::report::prose::Place::Text,
+    )
+}
+
 /// The report of Problem 2.2 a–e (serialized under the chapter's key, e.g. `dmp`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DmpReport {

@@ -3,7 +3,7 @@
 //! time scaling ends (`dmp-tau`, e). One row per entry of the report, so a
 //! new variant is a new row.
 
-use super::{DmpReport, RolloutSummary, SETTLE_FRACTION};
+use super::{DmpReport, RolloutSummary, settle_percent};
 use crate::report::prose::{Notation, Place, number};
 use crate::report::table::{Align, Table};
 
@@ -52,9 +52,9 @@ fn ending(r: &RolloutSummary) -> impl Iterator<Item = String> + '_ {
 }
 
 /// "joint j within 1 %": the columns of the time each joint settles within
-/// [`SETTLE_FRACTION`] of the start-to-goal distance.
+/// [`super::SETTLE_FRACTION`] of the start-to-goal distance.
 fn settle_headings() -> [String; 2] {
-    let percent = number(100.0 * SETTLE_FRACTION, Notation::Shortest, Place::Text);
+    let percent = settle_percent();
     std::array::from_fn(|j| format!("joint {} within {percent} %", j + 1))
 }
 

@@ -4,7 +4,7 @@
 //! thresholds stated in the code, the sentence the chapter inserts; the
 //! numbers in the sentences are formatted from the same measurements.
 
-use super::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant};
+use super::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant, settle_percent};
 use crate::course::imitation::Demonstration;
 use crate::report::prose::{Sci, fixed, signed};
 use crate::stats::range;
@@ -97,6 +97,7 @@ pub(super) fn reproduction_verdict(rep: &RolloutSummary, demo: &Demonstration) -
 }
 
 pub(super) fn goal_interpretation(variants: &[GoalVariant]) -> String {
+    let band_percent = settle_percent();
     let mut parts = Vec::new();
     let reached: Vec<bool> = variants
         .iter()
@@ -127,7 +128,7 @@ pub(super) fn goal_interpretation(variants: &[GoalVariant]) -> String {
                 )
             } else {
                 format!(
-                    "With {} the rollout is not within 1 % of its goal at the end ({:.2} rad away).",
+                    "With {} the rollout is not within {band_percent} % of its goal at the end ({:.2} rad away).",
                     v.summary.label, v.summary.final_distance
                 )
             });
@@ -146,7 +147,7 @@ pub(super) fn goal_interpretation(variants: &[GoalVariant]) -> String {
     let residual_bound = 10f64.powf(residual.max(f64::MIN_POSITIVE).log10().ceil());
     match (linear, shift_time) {
         (true, Some(ts)) => parts.push(format!(
-            "The learned shape is kept but not rescaled: each rollout is the plain reproduction plus the spring–damper's response to the goal step $\\Delta g$ (the two agree to rounding error, below {} rad), and that response is within 1 % of $\\Delta g$ after {ts:.2} s. So the forcing term still draws the demonstrated oscillation with its original amplitude, and the whole movement is shifted by $\\Delta g$ from about {ts:.1} s on; only the very beginning blends from the common start into the shifted path.",
+            "The learned shape is kept but not rescaled: each rollout is the plain reproduction plus the spring–damper's response to the goal step $\\Delta g$ (the two agree to rounding error, below {} rad), and that response is within {band_percent} % of $\\Delta g$ after {ts:.2} s. So the forcing term still draws the demonstrated oscillation with its original amplitude, and the whole movement is shifted by $\\Delta g$ from about {ts:.1} s on; only the very beginning blends from the common start into the shifted path.",
             Sci(residual_bound, 0)
         )),
         (true, None) => parts.push(format!(
@@ -167,6 +168,7 @@ pub(super) fn tau_interpretation(
     duration: f64,
     dt: f64,
 ) -> String {
+    let band_percent = settle_percent();
     let mut parts = Vec::new();
     for v in variants {
         let tau = v.summary.tau;
@@ -196,12 +198,12 @@ pub(super) fn tau_interpretation(
             let joint = j + 1;
             match (settle, rep.settle_time[j]) {
                 (Some(s), Some(r)) => parts.push(format!(
-                    "Joint {joint} is within 1 % of its goal after {s:.2} s instead of {r:.2} s (ratio {:.2}; $1/\\tau$ = {:.2}).",
+                    "Joint {joint} is within {band_percent} % of its goal after {s:.2} s instead of {r:.2} s (ratio {:.2}; $1/\\tau$ = {:.2}).",
                     s / r,
                     1.0 / tau
                 )),
                 (Some(s), None) => parts.push(format!(
-                    "Joint {joint} is within 1 % of its goal after {s:.2} s."
+                    "Joint {joint} is within {band_percent} % of its goal after {s:.2} s."
                 )),
                 (None, _) if finished_path => parts.push(format!(
                     "Joint {joint} does not come to rest at its goal: after {:.2} s the phase falls below the smallest value seen in training ({:.4}), where $f_w = \\psi^\\top w$ is only an extrapolation of the fit; at the end ($z$ = {:.3}) $f_w$ = {} rad/s² still holds the joint near $g + f_w/(\\alpha\\beta)$, {} rad from the goal, and it ends {} rad from it.",

@@ -35,6 +35,8 @@ pub struct BenchReport {
     pub skipped: String,
     /// The whole report's time and peak heap at the long-log sizes, as a sentence.
     pub report_verdict: String,
+    /// [`UPPER_SIZES`], for the appendix's description of the fits.
+    pub upper_sizes: usize,
 }
 
 /// One stage's measurements and growth.
@@ -62,8 +64,6 @@ pub struct StageGrowth {
 
 /// How many of the largest sizes [`StageGrowth::upper_exponent`] is fitted over.
 pub(super) const UPPER_SIZES: usize = 3;
-/// [`UPPER_SIZES`] in words, as the sentences and the table write it.
-pub(super) const UPPER_SIZES_WORDS: &str = "three";
 
 /// How far a measured exponent may stray from the theory's and still count as agreeing.
 pub(super) const EXPONENT_TOLERANCE: f64 = 0.25;
@@ -95,6 +95,7 @@ pub(super) fn not_run(path: &Path) -> BenchReport {
         memory_verdict: "Not measured yet.".into(),
         skipped: String::new(),
         report_verdict: "Not measured yet.".into(),
+        upper_sizes: UPPER_SIZES,
     }
 }
 
@@ -132,6 +133,7 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchReport> {
         skipped: skipped_sentence(&file.skipped),
         report_verdict: report_verdict(&stages),
         stages,
+        upper_sizes: UPPER_SIZES,
     })
 }
 
@@ -211,7 +213,7 @@ fn stage_verdict(
     let range = format!("from {} = {} to {}", s.symbol, count(lo), count(hi));
     let v = s.symbol;
     let measured = format!(
-        "over the {UPPER_SIZES_WORDS} largest sizes the time grows as ${v}^{{{}}}$ \
+        "over the {UPPER_SIZES} largest sizes the time grows as ${v}^{{{}}}$ \
          (${v}^{{{}}}$ over all sizes {range})",
         exponent(e, Place::Math),
         exponent(all, Place::Math)

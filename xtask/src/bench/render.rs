@@ -6,7 +6,7 @@
 //! and tables write counts, bytes and durations in, all built on
 //! [`rlbook::report::prose::number`].
 
-use super::analyse::{BenchReport, StageGrowth, UPPER_SIZES_WORDS};
+use super::analyse::{BenchReport, StageGrowth, UPPER_SIZES};
 use super::catalogue::{FIGURES, FigureInfo, Quantity, STAGES, stage_info};
 use rlbook::report::plot::{Figure, Style};
 use rlbook::report::prose::{Notation, Place, number};
@@ -90,10 +90,7 @@ pub fn summary_table(report: &BenchReport) -> String {
         .column("sizes", Align::Left)
         .column("theory", Align::Left)
         .column("exponent, all sizes", Align::Right)
-        .column(
-            &format!("exponent, {UPPER_SIZES_WORDS} largest"),
-            Align::Right,
-        );
+        .column(&format!("exponent, {UPPER_SIZES} largest"), Align::Right);
     let fitted = |e: Option<f64>| e.map_or("–".to_string(), |e| exponent(e, Place::Text));
     for s in STAGES.iter() {
         let g = &report.stages[s.id];
