@@ -71,6 +71,8 @@ pub struct SpinbotReport {
     pub samples: usize,
     /// Time between samples, s.
     pub sample_period: f64,
+    /// Samples per second, `1 / sample_period`, Hz.
+    pub sample_rate: f64,
     /// Rows of Φ, 3n.
     pub phi_rows: usize,
     /// Columns of Φ, p.
@@ -297,6 +299,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     let mut report = SpinbotReport {
         samples: n,
         sample_period: SAMPLE_PERIOD,
+        sample_rate: 1.0 / SAMPLE_PERIOD,
         phi_rows: phi.nrows(),
         phi_cols: phi.ncols(),
         u_rows: u.len(),
