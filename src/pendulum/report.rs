@@ -7,7 +7,7 @@
 //! study, and chooses the verdicts from the numbers.
 
 use crate::report::Exhibits;
-use crate::report::prose::Sci;
+use crate::report::prose::{Sci, factor};
 use crate::stats::{max_abs, rms};
 use nalgebra::Vector2;
 use serde::Serialize;
@@ -678,11 +678,7 @@ fn feasible_verdict(runs: &[FeasibleRun], limit: f64) -> String {
                 format!(
                     "$\\tau$ = {} would have to run {} times slower",
                     r.variant_tau,
-                    if f < 10.0 {
-                        format!("{f:.1}")
-                    } else {
-                        format!("{f:.0}")
-                    }
+                    factor(f)
                 )
             })
         })

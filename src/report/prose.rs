@@ -166,25 +166,40 @@ pub fn superscript(n: i32) -> String {
 }
 
 /// `x` rounded to `digits` significant digits, in plain decimal notation
-/// (`significant(0.012345, 3)` is `0.0123`, `significant(1234.5, 3)` is `1234`).
+/// with a true minus sign (`significant(0.012345, 3)` is `0.0123`,
+/// `significant(1234.5, 3)` is `1234`).
 pub fn significant(x: f64, digits: i32) -> String {
     if x == 0.0 || !x.is_finite() {
         return format!("{x}");
     }
     let magnitude = x.abs().log10().floor() as i32;
     let decimals = (digits - 1 - magnitude).max(0) as usize;
-    format!("{x:.decimals$}")
+    format!("{x:.decimals$}").replace('-', "\u{2212}")
+}
+
+/// [`significant`] with a `+` before a positive value: `+0.56`, `−0.21`.
+pub fn signed_significant(x: f64, digits: i32) -> String {
+    let text = significant(x, digits);
+    if x > 0.0 { format!("+{text}") } else { text }
+}
+
+/// A ratio "N times": one decimal below 10 (`2.5`), none from 10 on (`26`).
+pub fn factor(x: f64) -> String {
+    fixed(x, if x < 10.0 { 1 } else { 0 })
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{Notation, Place, Sci, number, significant};
+    use super::{Notation, Place, Sci, factor, number, signed_significant, significant};
 
     #[test]
     fn significant_digits_in_plain_decimals() {
         assert_eq!(significant(9.80665, 3), "9.81");
         assert_eq!(significant(0.0012345, 2), "0.0012");
-        assert_eq!(significant(-29.4321, 5), "-29.432");
+        assert_eq!(significant(-29.4321, 5), "\u{2212}29.432");
+        assert_eq!(signed_significant(0.555, 2), "+0.56");
+        assert_eq!(factor(2.54), "2.5");
+        assert_eq!(factor(26.2), "26");
         assert_eq!(significant(1234.5, 3), "1234");
     }
 

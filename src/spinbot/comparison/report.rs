@@ -4,7 +4,7 @@
 use super::*;
 use crate::report::Exhibits;
 use crate::report::plot::{Figure, Style};
-use crate::report::prose::{Notation, Place, number, signed, significant};
+use crate::report::prose::{Notation, Place, factor, fixed, number, signed, significant};
 use crate::report::table::{Align, Table};
 
 /// One row of the comparison table, an entry of `spinbot.models`.
@@ -905,15 +905,6 @@ fn list(items: &[&str]) -> String {
     }
 }
 
-/// A ratio as "1.3" or "12".
-fn factor(x: f64) -> String {
-    if x < 10.0 {
-        format!("{x:.1}")
-    } else {
-        format!("{x:.0}")
-    }
-}
-
 impl ForwardModel {
     /// Adds the figures and the table `spinbot-forward`.
     fn with_exhibits(mut self, figures: Vec<Figure>) -> Self {
@@ -1001,7 +992,7 @@ pub fn r2_table(report: &ComparisonReport) -> Table {
         ["", "", ""],
         |m| m.cv_r2,
         |m| m.cv_r2_random,
-        |v| format!("{v:.3}").replace('-', "−"),
+        |v| fixed(v, 3),
         false,
     )
 }

@@ -19,7 +19,7 @@ use super::{
     AGREEMENT_STANDARD_ERRORS, EXTENDED_PARAMETERS, LeastSquaresFit, and_list, fit_one, sign,
     theta_of,
 };
-use crate::report::prose::significant;
+use crate::report::prose::{self, signed_significant, significant};
 use crate::report::table::{Align, Table};
 use crate::spinbot::data::{SpinbotData, SpinbotParameters, Truth};
 use crate::stats::{mean, rms};
@@ -277,18 +277,9 @@ pub(super) fn explain(
     }
 }
 
-/// A number with 2 significant digits and a true minus sign.
-fn num(x: f64) -> String {
-    significant(x, 2).replace('-', "−")
-}
-
 /// A signed number with 2 significant digits: `+0.56`, `−0.21`.
 fn signed(x: f64) -> String {
-    if x > 0.0 {
-        format!("+{}", num(x))
-    } else {
-        num(x)
-    }
+    signed_significant(x, 2)
 }
 
 /// `x` with as many decimals as two significant digits of `scale` need,
@@ -300,15 +291,11 @@ fn at_scale(x: f64, scale: f64) -> String {
     } else {
         3
     };
-    let text = format!("{x:+.decimals$}");
-    if text
-        .trim_start_matches(['+', '-'])
-        .chars()
-        .all(|c| c == '0' || c == '.')
-    {
+    let text = prose::signed(x, decimals);
+    if text.chars().all(|c| c == '0' || c == '.') {
         "0".to_owned()
     } else {
-        text.replace('-', "−")
+        text
     }
 }
 
@@ -336,8 +323,8 @@ pub(super) fn judge_explanation(explanation: Option<&TruthExplanation>) -> Strin
              $g$ = {} m/s²) and no effect beyond the homework's model, so the model's structure \
              is right and its errors are those of the data: {} kg, {} kg and {} m/s², or {}, {} \
              and {} standard errors.",
-            num(t.m1),
-            num(t.m2),
+            significant(t.m1, 2),
+            significant(t.m2, 2),
             significant(t.g, 3),
             signed(x.error[0]),
             signed(x.error[1]),
@@ -366,7 +353,7 @@ pub(super) fn judge_explanation(explanation: Option<&TruthExplanation>) -> Strin
              keeps {} kg of it.",
             e.name,
             e.term,
-            num(e.rms),
+            significant(e.rms, 2),
             FORCE_UNITS[e.joint - 1],
             significant(100.0 * e.share_of_rms, 2),
             e.joint,
@@ -384,7 +371,7 @@ pub(super) fn judge_explanation(explanation: Option<&TruthExplanation>) -> Strin
              the {} kg by which $m_1$ misses its true {} kg{}",
             signed(-e.bias[1]),
             signed(x.error[0]),
-            num(t.m1),
+            significant(t.m1, 2),
             if negative {
                 ", which is why it comes out negative."
             } else {
@@ -588,11 +575,11 @@ pub(super) fn bias_table(
     table.push(vec![
         "standard error".to_owned(),
         String::new(),
-        num(std_error[0]),
-        num(std_error[1]),
-        num(std_error[2]),
-        num(m2_se[0]),
-        num(m2_se[1]),
+        significant(std_error[0], 2),
+        significant(std_error[1], 2),
+        significant(std_error[2], 2),
+        significant(m2_se[0], 2),
+        significant(m2_se[1], 2),
     ]);
     table
 }
