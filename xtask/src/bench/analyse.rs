@@ -37,6 +37,11 @@ pub struct BenchReport {
     pub report_verdict: String,
     /// [`UPPER_SIZES`], for the appendix's description of the fits.
     pub upper_sizes: usize,
+    /// How the harness times a call, for the appendix: the shortest timed
+    /// repetition in ms, the most repetitions, and the default budget in s.
+    pub min_repetition_ms: f64,
+    pub max_repetitions: usize,
+    pub default_budget: f64,
 }
 
 /// One stage's measurements and growth.
@@ -96,6 +101,9 @@ pub(super) fn not_run(path: &Path) -> BenchReport {
         skipped: String::new(),
         report_verdict: "Not measured yet.".into(),
         upper_sizes: UPPER_SIZES,
+        min_repetition_ms: 1000.0 * super::harness::MIN_REPETITION,
+        max_repetitions: super::harness::MAX_REPETITIONS,
+        default_budget: super::DEFAULT_BUDGET,
     }
 }
 
@@ -134,6 +142,9 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchReport> {
         report_verdict: report_verdict(&stages),
         stages,
         upper_sizes: UPPER_SIZES,
+        min_repetition_ms: 1000.0 * super::harness::MIN_REPETITION,
+        max_repetitions: super::harness::MAX_REPETITIONS,
+        default_budget: super::DEFAULT_BUDGET,
     })
 }
 

@@ -18,7 +18,7 @@ use std::time::Instant;
 /// Shortest repetition worth timing, s: shorter calls are repeated within one.
 pub(super) const MIN_REPETITION: f64 = 0.01;
 /// Most repetitions per size; the median is taken over them.
-const MAX_REPETITIONS: usize = 5;
+pub(super) const MAX_REPETITIONS: usize = 5;
 /// Most calls in one repetition.
 const MAX_CALLS: usize = 1_000_000;
 /// Calls a size costs at least: the first (memory and estimate) and one

@@ -32,6 +32,10 @@ use harness::Bench;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The bench's default time budget, s: the whole run stays within a few
+/// minutes on two cores.
+pub const DEFAULT_BUDGET: f64 = 240.0;
+
 /// Where `cargo xtask bench` writes and the report reads the measurements.
 pub const BENCH_FILE: &str = "bench/bench.json";
 
@@ -45,7 +49,7 @@ pub struct BenchArgs {
     #[arg(long, value_name = "PATH")]
     pub out: Option<PathBuf>,
     /// Time budget of the whole run in seconds; sizes that would not fit are skipped.
-    #[arg(long, value_name = "SECONDS", default_value_t = 240.0)]
+    #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_BUDGET)]
     pub budget: f64,
     /// Run even though this binary is unoptimized, instead of re-running
     /// with `cargo run --release` (timings are then not representative).
