@@ -62,13 +62,13 @@ pub const GP_NOISE_FLOOR: f64 = 1e-6;
 /// no step can overflow `exp` or leave the Gram matrix numerically
 /// singular. `e^{±10}` spans lengthscales from 5 · 10⁻⁵ to 2 · 10⁴
 /// standard deviations, wider than any input's relevance can ask.
-const LOG_LIMIT: f64 = 10.0;
+pub(super) const LOG_LIMIT: f64 = 10.0;
 
 /// Starting log-hyper-parameters: lengthscale 2 (standard deviations of
 /// the standardized inputs), signal variance 1 (the standardized target's),
 /// noise variance 10⁻² of it.
-const START_LOG_LENGTHSCALE: f64 = std::f64::consts::LN_2;
-const START_LOG_NOISE: f64 = -4.605_170_185_988_091; // ln 0.01
+pub(super) const START_LOG_LENGTHSCALE: f64 = std::f64::consts::LN_2;
+pub(super) const START_LOG_NOISE: f64 = -4.605_170_185_988_091; // ln 0.01
 
 /// Hyper-parameters of a Gaussian process on standardized inputs and targets.
 #[derive(Debug, Clone, PartialEq, Serialize)]

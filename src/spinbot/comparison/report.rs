@@ -55,6 +55,12 @@ pub struct GpChoice {
     pub residual_main_input: [&'static str; 3],
     /// Largest number of L-BFGS iterations any fit may take.
     pub max_iterations: u64,
+    /// Where every fit starts: the lengthscale, in standard deviations of
+    /// the standardized inputs, and the noise variance over the signal's.
+    pub start_lengthscale: f64,
+    pub start_noise_ratio: f64,
+    /// The bound `L` of the log-hyper-parameters, `ϑ = L tanh(φ / L)`.
+    pub log_limit: f64,
     /// Most L-BFGS iterations a fit on all samples took.
     pub iterations: u64,
     /// Samples the posterior is conditioned on at most ([`GP_SUBSET`]).
@@ -408,6 +414,9 @@ fn gp_choice(
             GP_INPUT_NAMES[i]
         }),
         max_iterations: GP_MAX_ITERATIONS,
+        start_lengthscale: super::gp::START_LOG_LENGTHSCALE.exp(),
+        start_noise_ratio: super::gp::START_LOG_NOISE.exp(),
+        log_limit: super::gp::LOG_LIMIT,
         iterations,
         subset: GP_SUBSET,
         hyper_subset: GP_HYPER_SUBSET,
