@@ -651,26 +651,32 @@ fn keep_submission_chapters(book: &mut mdbook_preprocessor::book::Book) -> Resul
     Ok(())
 }
 
+/// What a build writes into a book directory, left out of [`copy_sources`].
+const BOOK_OUTPUTS: [&str; 3] = ["build", STAGE, GENERATED];
+
+/// Copies a book's sources, not what a build writes, from `from` to `to`.
+pub fn copy_sources(from: &Path, to: &Path) -> Result<()> {
+    fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
+    for entry in fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
+        let entry = entry?;
+        let name = entry.file_name();
+        if BOOK_OUTPUTS.iter().any(|s| name == *s) {
+            continue;
+        }
+        let target = to.join(&name);
+        if entry.file_type()?.is_dir() {
+            copy_sources(&entry.path(), &target)?;
+        } else {
+            fs::copy(entry.path(), &target)
+                .with_context(|| format!("copying {}", entry.path().display()))?;
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Copies the book's sources (not what a build generates) into `to`.
-    fn copy_sources(from: &Path, to: &Path) {
-        fs::create_dir_all(to).unwrap();
-        for entry in fs::read_dir(from).unwrap() {
-            let entry = entry.unwrap();
-            let name = entry.file_name();
-            if name == GENERATED || name == "build" || name == ".stage" {
-                continue;
-            }
-            if entry.file_type().unwrap().is_dir() {
-                copy_sources(&entry.path(), &to.join(&name));
-            } else {
-                fs::copy(entry.path(), to.join(&name)).unwrap();
-            }
-        }
-    }
 
     /// The one check of the chapters' directives: the stages run on the
     /// shipped data, their results go through `results.json` (the JSON the
@@ -682,7 +688,7 @@ mod tests {
         let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
         let root = std::env::temp_dir().join(format!("xtask-directives-{}", std::process::id()));
         let _ = fs::remove_dir_all(&root);
-        copy_sources(&workspace.join("book"), &root);
+        copy_sources(&workspace.join("book"), &root).unwrap();
         let shipped = workspace.join(crate::stages::SHIPPED_SPINBOT_DATA);
         let inputs = crate::stages::Inputs {
             // No bench measurements here: the appendix says so instead.

@@ -232,8 +232,6 @@ pub(super) fn promp_sweep(bench: &mut Bench, share: f64) -> Result<()> {
 const REPORT_BENCH_DIR: &str = "target/bench-report";
 
 /// Entries of `book/` the copy leaves out: the outputs of earlier builds.
-const BOOK_OUTPUTS: [&str; 3] = ["build", ".stage", "generated"];
-
 /// The whole report (`cargo xtask report`, book included) on simulated
 /// Spinbot logs of growing length: the simulator's default experiment run
 /// for `n` samples. The book is built from a copy of `book/` beside a link
@@ -246,7 +244,7 @@ pub(super) fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
     if book.exists() {
         std::fs::remove_dir_all(&book).with_context(|| format!("removing {}", book.display()))?;
     }
-    copy_dir(Path::new("book"), &book, &BOOK_OUTPUTS)?;
+    crate::book::copy_sources(Path::new("book"), &book)?;
     let src_link = root.join("src");
     if !src_link.exists() {
         std::os::unix::fs::symlink(std::fs::canonicalize("src")?, &src_link)
@@ -277,26 +275,6 @@ pub(super) fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
         };
         let workspace = std::env::current_dir().context("the workspace directory")?;
         bench.measure(&mut sweep, REPORT, n, || crate::report(&workspace, &args))?;
-    }
-    Ok(())
-}
-
-/// Copies the directory `from` to `to`, leaving out the entries named in `skip`.
-fn copy_dir(from: &Path, to: &Path, skip: &[&str]) -> Result<()> {
-    std::fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
-    for entry in std::fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
-        let entry = entry?;
-        let name = entry.file_name();
-        if skip.iter().any(|s| name == *s) {
-            continue;
-        }
-        let target = to.join(&name);
-        if entry.file_type()?.is_dir() {
-            copy_dir(&entry.path(), &target, skip)?;
-        } else {
-            std::fs::copy(entry.path(), &target)
-                .with_context(|| format!("copying {}", entry.path().display()))?;
-        }
     }
     Ok(())
 }
