@@ -35,13 +35,32 @@ pub struct BenchReport {
     pub skipped: String,
     /// The whole report's time and peak heap at the long-log sizes, as a sentence.
     pub report_verdict: String,
-    /// [`UPPER_SIZES`], for the appendix's description of the fits.
+    /// How the bench measures and fits, for the appendix's description.
+    #[serde(flatten)]
+    pub method: Method,
+}
+
+/// The bench's fixed rules, as the appendix states them.
+#[derive(Debug, Clone, Serialize)]
+pub struct Method {
+    /// [`UPPER_SIZES`]: the largest sizes the upper exponent is fitted over.
     pub upper_sizes: usize,
-    /// How the harness times a call, for the appendix: the shortest timed
-    /// repetition in ms, the most repetitions, and the default budget in s.
+    /// The shortest timed repetition, ms.
     pub min_repetition_ms: f64,
+    /// The most repetitions a size is timed over.
     pub max_repetitions: usize,
+    /// The default time budget of a run, s.
     pub default_budget: f64,
+}
+
+impl Method {
+    /// The rules of this build.
+    pub const CURRENT: Method = Method {
+        upper_sizes: UPPER_SIZES,
+        min_repetition_ms: 1000.0 * super::harness::MIN_REPETITION,
+        max_repetitions: super::harness::MAX_REPETITIONS,
+        default_budget: super::DEFAULT_BUDGET,
+    };
 }
 
 /// One stage's measurements and growth.
@@ -100,10 +119,7 @@ pub(super) fn not_run(path: &Path) -> BenchReport {
         memory_verdict: "Not measured yet.".into(),
         skipped: String::new(),
         report_verdict: "Not measured yet.".into(),
-        upper_sizes: UPPER_SIZES,
-        min_repetition_ms: 1000.0 * super::harness::MIN_REPETITION,
-        max_repetitions: super::harness::MAX_REPETITIONS,
-        default_budget: super::DEFAULT_BUDGET,
+        method: Method::CURRENT,
     }
 }
 
@@ -141,10 +157,7 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchReport> {
         skipped: skipped_sentence(&file.skipped),
         report_verdict: report_verdict(&stages),
         stages,
-        upper_sizes: UPPER_SIZES,
-        min_repetition_ms: 1000.0 * super::harness::MIN_REPETITION,
-        max_repetitions: super::harness::MAX_REPETITIONS,
-        default_budget: super::DEFAULT_BUDGET,
+        method: Method::CURRENT,
     })
 }
 
