@@ -91,11 +91,14 @@ impl Preprocessor for ReportPreprocessor {
             }
             // Every directive is checked before any is used, so a malformed
             // one is reported with its line whatever pass would meet it.
-            if let Err(e) = directives(ch, &src) {
-                error = Some(e);
-                return;
-            }
-            match apply_guards(&ch.content, results) {
+            let found = match directives(ch, &src) {
+                Ok(found) => found,
+                Err(e) => {
+                    error = Some(e);
+                    return;
+                }
+            };
+            match apply_guards(&ch.content, found, results) {
                 Ok(content) => ch.content = content,
                 Err(e) => error = Some(e.context(format!("chapter `{}`", ch.name))),
             }
@@ -143,7 +146,8 @@ const UNAVAILABLE_NOTICE: &str = "Not computed for this build's data:";
 /// the later passes (and figures are numbered without them). Otherwise the
 /// directive is removed and the part stays. A guard inside a removed part
 /// goes with it. A KEY that is not in the results at all is an error.
-pub fn apply_guards(content: &str, results: &Value) -> Result<String> {
+/// `found` are the content's directives, parsed once by the caller.
+fn apply_guards(content: &str, found: Vec<Found>, results: &Value) -> Result<String> {
     use pulldown_cmark::{Event, Parser, Tag};
     let headings: Vec<(usize, usize)> = Parser::new(content)
         .into_offset_iter()
@@ -154,7 +158,7 @@ pub fn apply_guards(content: &str, results: &Value) -> Result<String> {
         .collect();
     let mut out = String::with_capacity(content.len());
     let mut last = 0;
-    for Found { range, directive } in directive::parse(content)? {
+    for Found { range, directive } in found {
         let Directive::Needs { key } = directive else {
             continue;
         };
@@ -844,7 +848,7 @@ mod tests {
             "# Next\n\nKept {{res a.x}}.\n"
         );
         let missing = json!({"a": {"x": 1, "forward": {"unavailable": "q3 is 0 at sample 37"}}});
-        let out = apply_guards(chapter, &missing).unwrap();
+        let out = apply_guards(chapter, directive::parse(chapter).unwrap(), &missing).unwrap();
         assert!(
             out.starts_with("# Title\n\nIntro.\n\n<div class=\"unavailable\">"),
             "{out}"
@@ -856,9 +860,14 @@ mod tests {
         );
         assert!(out.ends_with("# Next\n\nKept {{res a.x}}.\n"), "{out}");
         let present = json!({"a": {"x": 1, "forward": {"m": 2}}});
-        let out = apply_guards(chapter, &present).unwrap();
+        let out = apply_guards(chapter, directive::parse(chapter).unwrap(), &present).unwrap();
         assert_eq!(out, chapter.replace("{{needs a.forward}}", ""));
-        let err = apply_guards("{{needs a.nope}}", &present).unwrap_err();
+        let err = apply_guards(
+            "{{needs a.nope}}",
+            directive::parse("{{needs a.nope}}").unwrap(),
+            &present,
+        )
+        .unwrap_err();
         assert!(format!("{err:#}").contains("a.nope"), "{err:#}");
     }
 
