@@ -31,6 +31,9 @@ pub fn phase(alpha_z: f64, tau: f64, dt: f64, n_steps: usize) -> Vec<f64> {
 pub struct DmpBasis {
     centres: Vec<f64>,
     widths: Vec<f64>,
+    /// Shifted exponent below which a basis function is left out of `ψ`
+    /// ([`negligible_exponent`]).
+    negligible: f64,
 }
 
 impl DmpBasis {
@@ -63,7 +66,11 @@ impl DmpBasis {
             }
             .into());
         }
-        Ok(Self { centres, widths })
+        Ok(Self {
+            negligible: negligible_exponent(n_basis),
+            centres,
+            widths,
+        })
     }
 
     /// Number of basis functions `N`.
@@ -100,24 +107,33 @@ impl DmpBasis {
     }
 
     /// [`DmpBasis::psi`] into `psi` (of length `N`), allocating nothing: the
-    /// rollouts call it once per step.
-    pub fn psi_into(&self, z: f64, psi: &mut DVector<f64>) {
+    /// rollouts call it once per step. Returns the index range outside which
+    /// every `ψ_i` is exactly 0, so a forcing term need only sum over it.
+    pub fn psi_into(&self, z: f64, psi: &mut DVector<f64>) -> std::ops::Range<usize> {
+        let psi = psi.as_mut_slice();
         for ((e, c), h) in psi.iter_mut().zip(&self.centres).zip(&self.widths) {
-            *e = -h * (z - c).powi(2);
+            let d = z - c;
+            *e = -h * (d * d);
         }
-        let top = psi.max();
-        // Below this exponent `exp` underflows to exactly 0: skipping it
-        // changes no bit and saves most of the exponentials far from a centre.
-        psi.apply(|e| {
+        let top = max(psi);
+        // The nearest centre contributes exactly 1 to the sum; the others
+        // that are below `negligible` could not change it together by more
+        // than one rounding, so they are left out (about two thirds of the
+        // exponentials, which are most of a rollout's time).
+        let (mut total, mut window) = (0.0, psi.len()..0);
+        for (i, e) in psi.iter_mut().enumerate() {
             let shifted = *e - top;
-            *e = if shifted < EXP_UNDERFLOW {
-                0.0
+            if shifted < self.negligible {
+                *e = 0.0;
             } else {
-                shifted.exp()
-            };
-        });
-        let total = psi.sum();
-        *psi *= z / total;
+                *e = shifted.exp();
+                total += *e;
+                window = window.start.min(i)..i + 1;
+            }
+        }
+        let scale = z / total;
+        psi[window.clone()].iter_mut().for_each(|e| *e *= scale);
+        window
     }
 
     /// The feature matrix `Ψ` (`n_steps × N`): row `k` is `ψ(z_k)ᵀ`.
@@ -130,9 +146,32 @@ impl DmpBasis {
     }
 }
 
-/// `exp(x)` is exactly 0.0 for every `x` below this (the natural logarithm
-/// of half the smallest subnormal double, rounded down).
-const EXP_UNDERFLOW: f64 = -745.2;
+/// The largest entry, by four independent running maxima (exact in any
+/// order, and four times shorter a dependency chain than one).
+fn max(values: &[f64]) -> f64 {
+    let mut top = [f64::NEG_INFINITY; 4];
+    let mut chunks = values.chunks_exact(4);
+    for chunk in &mut chunks {
+        for (t, v) in top.iter_mut().zip(chunk) {
+            *t = t.max(*v);
+        }
+    }
+    let rest = chunks
+        .remainder()
+        .iter()
+        .fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    top.iter().fold(rest, |a, &b| a.max(b))
+}
+
+/// The shifted exponent below which `N` basis functions together weigh
+/// less than half an ulp of the normalizing sum, which is at least 1 (the
+/// largest term is `exp(0)`): `ln(ε / (2N))`, −40.6 for the homework's 50.
+/// A function left out changes each `ψ_i` by less than `z ε / (2N)` relative
+/// to `z`, the size of the rounding error of the sum itself; far from every
+/// centre it is also where `exp` would underflow anyway.
+fn negligible_exponent(n_basis: usize) -> f64 {
+    (0.5 * f64::EPSILON / n_basis as f64).ln()
+}
 
 #[cfg(test)]
 mod tests {
@@ -186,9 +225,30 @@ mod tests {
     }
 
     #[test]
-    fn exp_underflows_to_zero_below_the_cutoff() {
-        assert_eq!(EXP_UNDERFLOW.exp(), 0.0);
-        assert!((EXP_UNDERFLOW + 1.0).exp() > 0.0);
+    fn functions_left_out_weigh_less_than_a_rounding_of_the_sum() {
+        let n = 50;
+        let basis = DmpBasis::new(n, 3.0 / TS, TS).unwrap();
+        assert_abs_diff_eq!(basis.negligible, -40.6, epsilon = 0.05);
+        // Every dropped term together: below half an ulp of a sum ≥ 1.
+        assert_relative_eq!(
+            n as f64 * basis.negligible.exp(),
+            0.5 * f64::EPSILON,
+            max_relative = 1e-12
+        );
+        // ψ against the sum over every function, without the cutoff.
+        for k in 0..=400 {
+            let z = 1.2 * k as f64 / 400.0 + 1e-3;
+            let e: Vec<f64> = (0..n)
+                .map(|i| -basis.widths[i] * (z - basis.centres[i]).powi(2))
+                .collect();
+            let top = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let phi: Vec<f64> = e.iter().map(|v| (v - top).exp()).collect();
+            let total: f64 = phi.iter().sum();
+            let psi = basis.psi(z);
+            for i in 0..n {
+                assert_abs_diff_eq!(psi[i], phi[i] * z / total, epsilon = 4.0 * f64::EPSILON * z);
+            }
+        }
     }
 
     #[test]

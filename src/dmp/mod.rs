@@ -321,8 +321,11 @@ impl Dmp {
     /// [`Dmp::forcing`] into `forcing` (one entry per joint), with `psi` (of
     /// length `N`) as scratch: nothing is allocated.
     fn forcing_into(&self, z: f64, psi: &mut DVector<f64>, forcing: &mut DVector<f64>) {
-        self.basis.psi_into(z, psi);
-        self.weights.tr_mul_to(psi, forcing);
+        let window = self.basis.psi_into(z, psi);
+        let psi = &psi.as_slice()[window.clone()];
+        for (f, w) in forcing.iter_mut().zip(self.weights.column_iter()) {
+            *f = crate::linalg::dot(&w.as_slice()[window.clone()], psi);
+        }
     }
 
     /// The DMP controller of Eq. (1) (the course's `dmpCtl`), per joint:

@@ -161,9 +161,89 @@ pub fn symmetric_eigen(
     }
 }
 
+/// `Σ_i a_i b_i` over the shorter of the two, in four running sums: a
+/// floating-point sum in one is a chain of dependent additions, and four
+/// independent ones let the processor overlap them (as BLAS kernels do).
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut sums = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let rest: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            sums[k] += x[k] * y[k];
+        }
+    }
+    (sums[0] + sums[1]) + (sums[2] + sums[3]) + rest
+}
+
+/// The inverse of a symmetric positive-definite `A = L Lᵀ` from its
+/// Cholesky factor `l` (only its lower triangle is read), as LAPACK's
+/// `dpotri` forms it: `X = L⁻¹` by forward substitution, column by column,
+/// then `A⁻¹ = Xᵀ X`, lower triangle mirrored. That is `n³/3` multiply-adds
+/// against `n³` for solving `A X = I`. For where the inverse itself is the
+/// result (the trace terms of a Gaussian process's gradient); a system
+/// `A x = b` is solved with the factor instead.
+pub fn spd_inverse(l: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = l.nrows();
+    let l = l.as_slice();
+    // One division per diagonal entry, not one per entry of X.
+    let reciprocal: Vec<f64> = (0..n).map(|k| 1.0 / l[k * n + k]).collect();
+    let mut x = vec![0.0; n * n];
+    for j in 0..n {
+        let col = &mut x[j * n..(j + 1) * n];
+        col[j] = 1.0;
+        for k in j..n {
+            col[k] *= reciprocal[k];
+            let xk = col[k];
+            for (xi, lik) in col[k + 1..].iter_mut().zip(&l[k * n + k + 1..(k + 1) * n]) {
+                *xi -= lik * xk;
+            }
+        }
+    }
+    let mut inv = DMatrix::zeros(n, n);
+    for j in 0..n {
+        for i in j..n {
+            // Column i of X is zero above row i, and i ≥ j.
+            let v = dot(&x[i * n + i..(i + 1) * n], &x[j * n + i..(j + 1) * n]);
+            inv[(i, j)] = v;
+            inv[(j, i)] = v;
+        }
+    }
+    inv
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn dot_sums_every_product() {
+        for n in 0..11 {
+            let a: Vec<f64> = (0..n).map(|i| i as f64 + 1.0).collect();
+            let b: Vec<f64> = (0..n + 2).map(|i| 2.0 - i as f64).collect();
+            let expected: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert_eq!(dot(&a, &b), expected, "n = {n}");
+        }
+    }
+
+    #[test]
+    fn spd_inverse_inverts() {
+        let b = DMatrix::from_fn(7, 7, |r, c| ((3 * r + 5 * c) as f64).sin());
+        let a = &b * b.transpose() + DMatrix::identity(7, 7);
+        let chol = a.clone().cholesky().unwrap();
+        let inv = spd_inverse(chol.l_dirty());
+        assert_relative_eq!(&a * &inv, DMatrix::identity(7, 7), epsilon = 1e-12);
+        assert_relative_eq!(inv, chol.inverse(), epsilon = 1e-12);
+        assert_eq!(inv, inv.transpose());
+    }
 
     #[test]
     fn non_finite_entries_are_named_not_looped_on() {

@@ -128,15 +128,48 @@ pub fn evenly_spaced(n: usize, m: usize) -> Vec<usize> {
     (0..m).map(|i| i * n / m).collect()
 }
 
+/// The squared differences `(x_id − x_jd)²` of every pair `j < i`, pair
+/// after pair in that order: they do not depend on the hyper-parameters, so
+/// a fit computes them once for all its evaluations of the likelihood.
+struct SquaredDifferences {
+    n: usize,
+    dims: usize,
+    values: Vec<f64>,
+}
+
+impl SquaredDifferences {
+    fn of(data: &Standardized) -> Self {
+        let (n, dims) = (data.len(), data.dims);
+        let mut values = Vec::with_capacity(n * n.saturating_sub(1) / 2 * dims);
+        for i in 0..n {
+            for j in 0..i {
+                values.extend(
+                    data.row(i)
+                        .iter()
+                        .zip(data.row(j))
+                        .map(|(a, b)| (a - b) * (a - b)),
+                );
+            }
+        }
+        Self { n, dims, values }
+    }
+
+    /// The pairs in order, each with its `dims` squared differences.
+    fn pairs(&self) -> std::slice::ChunksExact<'_, f64> {
+        self.values.chunks_exact(self.dims)
+    }
+}
+
 /// The Gram matrix `K_ij = σ_f² exp(−½ Σ_d (x_id − x_jd)² / ℓ_d²)` plus `σ_n² I`.
-fn gram(data: &Standardized, hyper: &GpHyper) -> DMatrix<f64> {
-    let n = data.len();
-    let inv: Vec<f64> = hyper.lengthscales.iter().map(|l| 0.5 / (l * l)).collect();
+fn gram(sq: &SquaredDifferences, hyper: &GpHyper) -> DMatrix<f64> {
+    let n = sq.n;
+    let w: Vec<f64> = hyper.lengthscales.iter().map(|l| 0.5 / (l * l)).collect();
     let mut k = DMatrix::zeros(n, n);
+    let mut pairs = sq.pairs();
     for i in 0..n {
-        for j in 0..i {
-            let v =
-                hyper.signal_variance * (-scaled_distance(data.row(i), data.row(j), &inv)).exp();
+        for (j, d2) in (0..i).zip(&mut pairs) {
+            let r = crate::linalg::dot(&w, d2);
+            let v = hyper.signal_variance * (-r).exp();
             k[(i, j)] = v;
             k[(j, i)] = v;
         }
@@ -163,38 +196,40 @@ fn scaled_distance(a: &[f64], b: &[f64], w: &[f64]) -> f64 {
 /// `∂ log p / ∂θ_j = ½ tr((α αᵀ − K⁻¹) ∂K/∂θ_j)`, where for `θ = ln ℓ_d`
 /// `∂K_ik/∂θ = K_ik^f (x_id − x_kd)² / ℓ_d²` (the noise-free part), for
 /// `θ = ln σ_f²` it is `K^f`, and for the noise `e^θ I`.
-fn log_marginal_likelihood(data: &Standardized, log_hyper: &[f64]) -> Option<(f64, Vec<f64>)> {
+fn log_marginal_likelihood(
+    data: &Standardized,
+    sq: &SquaredDifferences,
+    log_hyper: &[f64],
+) -> Option<(f64, Vec<f64>)> {
     let hyper = GpHyper::from_log(log_hyper);
     let n = data.len();
     let d = data.dims;
-    let k = gram(data, &hyper);
+    let k = gram(sq, &hyper);
     let chol = k.clone().cholesky()?;
     let y = DVector::from_column_slice(&data.targets);
     let alpha = chol.solve(&y);
     let log_det_half: f64 = chol.l_dirty().diagonal().iter().map(|v| v.ln()).sum();
     let lml = -0.5 * y.dot(&alpha) - log_det_half - 0.5 * n as f64 * std::f64::consts::TAU.ln();
-    let k_inv = chol.inverse();
-    let inv: Vec<f64> = hyper.lengthscales.iter().map(|l| 1.0 / (l * l)).collect();
+    let k_inv = crate::linalg::spd_inverse(chol.l_dirty());
     let mut grad = vec![0.0; d + 2];
     let mut trace_signal = 0.0;
+    let mut pairs = sq.pairs();
     for i in 0..n {
-        for j in 0..i {
+        for (j, d2) in (0..i).zip(&mut pairs) {
             // W = α αᵀ − K⁻¹, symmetric: each off-diagonal pair counts twice.
             let w = 2.0 * (alpha[i] * alpha[j] - k_inv[(i, j)]);
-            let kf = k[(i, j)];
-            let (a, b) = (data.row(i), data.row(j));
-            for c in 0..d {
-                let e = a[c] - b[c];
-                grad[c] += w * kf * e * e * inv[c];
+            let wk = w * k[(i, j)];
+            for (g, e2) in grad.iter_mut().zip(d2) {
+                *g += wk * e2;
             }
-            trace_signal += w * kf;
+            trace_signal += wk;
         }
         let w = alpha[i] * alpha[i] - k_inv[(i, i)];
         trace_signal += w * hyper.signal_variance * (1.0 + GP_NOISE_FLOOR);
         grad[d + 1] += w;
     }
-    for g in grad.iter_mut().take(d) {
-        *g *= 0.5;
+    for (g, l) in grad.iter_mut().zip(&hyper.lengthscales) {
+        *g *= 0.5 / (l * l);
     }
     grad[d] = 0.5 * trace_signal;
     grad[d + 1] *= 0.5 * log_hyper[d + 1].exp();
@@ -227,6 +262,7 @@ fn unbounded(theta: &[f64]) -> Vec<f64> {
 /// count keeps the first quasi-Newton step, `−∇`, of order one.
 struct NegativeLml<'a> {
     data: &'a Standardized,
+    sq: SquaredDifferences,
     last: RefCell<Option<Evaluation>>,
 }
 
@@ -238,7 +274,7 @@ impl NegativeLml<'_> {
             return Ok((*f, g.clone()));
         }
         let (theta, slope) = bounded(p);
-        let (lml, grad) = log_marginal_likelihood(self.data, &theta)
+        let (lml, grad) = log_marginal_likelihood(self.data, &self.sq, &theta)
             .ok_or_else(|| argmin::core::Error::msg("the Gram matrix is not positive definite"))?;
         let n = self.data.len() as f64;
         let out = (
@@ -283,6 +319,7 @@ struct Optimum {
 fn maximize(data: &Standardized, start: Vec<f64>) -> Option<Optimum> {
     let problem = NegativeLml {
         data,
+        sq: SquaredDifferences::of(data),
         last: RefCell::new(None),
     };
     let n = data.len() as f64;
@@ -418,7 +455,7 @@ impl GaussianProcess {
         lml: f64,
     ) -> Result<Self, ComparisonError> {
         let cond = data.subset(&evenly_spaced(data.len(), subset));
-        let chol = gram(&cond, &hyper)
+        let chol = gram(&SquaredDifferences::of(&cond), &hyper)
             .cholesky()
             .ok_or(ComparisonError::NotPositiveDefinite {
                 noise_variance: hyper.noise_variance,
@@ -547,15 +584,16 @@ mod tests {
     fn gradient_matches_central_differences() {
         let data = toy(30);
         let p = vec![-0.3, 0.8, 0.2, -3.0];
-        let (_, grad) = log_marginal_likelihood(&data, &p).unwrap();
+        let sq = SquaredDifferences::of(&data);
+        let (_, grad) = log_marginal_likelihood(&data, &sq, &p).unwrap();
         for j in 0..p.len() {
             let h = 1e-5;
             let mut up = p.clone();
             up[j] += h;
             let mut down = p.clone();
             down[j] -= h;
-            let fd = (log_marginal_likelihood(&data, &up).unwrap().0
-                - log_marginal_likelihood(&data, &down).unwrap().0)
+            let fd = (log_marginal_likelihood(&data, &sq, &up).unwrap().0
+                - log_marginal_likelihood(&data, &sq, &down).unwrap().0)
                 / (2.0 * h);
             assert!(
                 relative_eq!(fd, grad[j], epsilon = 1e-5, max_relative = 1e-5),
@@ -574,7 +612,9 @@ mod tests {
             0.0,
             START_LOG_NOISE,
         ];
-        let before = log_marginal_likelihood(&data, &start).unwrap().0;
+        let before = log_marginal_likelihood(&data, &SquaredDifferences::of(&data), &start)
+            .unwrap()
+            .0;
         let best = maximize(&data, start).unwrap();
         assert!(best.lml > before + 1.0, "{} vs {before}", best.lml);
         assert!(best.iterations <= GP_MAX_ITERATIONS);
