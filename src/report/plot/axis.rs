@@ -1,6 +1,7 @@
 //! Axis scales: the decimals a tick needs, the power of ten an axis is
-//! counted in, tick labels, and the thinning of long series to what a pixel
-//! column shows.
+//! counted in, tick labels, the thinning of long series to what a pixel
+//! column shows, and the simplification of a drawn line to the points that
+//! change it by more than a fraction of a pixel (Douglas and Peucker 1973).
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -102,10 +103,90 @@ pub(super) fn thinned(t: &[f64], y: &[f64], (t0, t1): Range) -> Vec<(f64, f64)> 
     out
 }
 
+/// Largest distance, px, of a point left out of a drawn line from the line
+/// drawn instead: half the half pixel by which the SVG backend rounds every
+/// point anyway, so the figure looks the same while a smooth curve needs a
+/// few dozen points instead of one or more per pixel column.
+pub(super) const SIMPLIFY_TOLERANCE_PX: f64 = 0.25;
+
+/// The indices of `pixels` to keep so that every point left out lies within
+/// `tolerance` of the segment between the kept points around it, first and
+/// last always kept (Douglas–Peucker, with an explicit stack: each index is
+/// split off at most once, so the loop ends after fewer than `n` splits).
+pub(super) fn simplified(pixels: &[(f64, f64)], tolerance: f64) -> Vec<usize> {
+    let n = pixels.len();
+    if n <= 2 {
+        return (0..n).collect();
+    }
+    let mut keep = vec![false; n];
+    keep[0] = true;
+    keep[n - 1] = true;
+    let mut stack = vec![(0, n - 1)];
+    while let Some((a, b)) = stack.pop() {
+        let (ax, ay) = pixels[a];
+        let (dx, dy) = (pixels[b].0 - ax, pixels[b].1 - ay);
+        let length = dx.hypot(dy);
+        let mut worst = (0.0, a);
+        for (i, p) in pixels.iter().enumerate().take(b).skip(a + 1) {
+            let (px, py) = (p.0 - ax, p.1 - ay);
+            // Distance to the segment: to the line where the foot falls
+            // inside, else to the nearer end.
+            let along = px * dx + py * dy;
+            let d = if length == 0.0 || along <= 0.0 {
+                px.hypot(py)
+            } else if along >= length * length {
+                (px - dx).hypot(py - dy)
+            } else {
+                (px * dy - py * dx).abs() / length
+            };
+            if d > worst.0 {
+                worst = (d, i);
+            }
+        }
+        if worst.0 > tolerance {
+            keep[worst.1] = true;
+            stack.push((a, worst.1));
+            stack.push((worst.1, b));
+        }
+    }
+    (0..n).filter(|&i| keep[i]).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::report::plot::TICKS;
+
+    #[test]
+    fn simplified_lines_stay_within_the_tolerance() {
+        // A sine sampled densely: every dropped point within the tolerance
+        // of the kept line, and far fewer points kept.
+        let pixels: Vec<(f64, f64)> = (0..2000)
+            .map(|k| (k as f64 / 4.0, 150.0 + 120.0 * (k as f64 / 300.0).sin()))
+            .collect();
+        let kept = simplified(&pixels, SIMPLIFY_TOLERANCE_PX);
+        assert!(kept.len() < pixels.len() / 5, "{}", kept.len());
+        assert_eq!((kept[0], *kept.last().unwrap()), (0, pixels.len() - 1));
+        for w in kept.windows(2) {
+            let (a, b) = (pixels[w[0]], pixels[w[1]]);
+            for p in &pixels[w[0]..=w[1]] {
+                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                let cross = ((p.0 - a.0) * dy - (p.1 - a.1) * dx).abs();
+                assert!(cross <= SIMPLIFY_TOLERANCE_PX * dx.hypot(dy) + 1e-9);
+            }
+        }
+        // A spike of one sample is kept; straight runs and repeats are not.
+        let mut spike: Vec<(f64, f64)> = (0..100).map(|k| (k as f64, 50.0)).collect();
+        spike[40].1 = 10.0;
+        assert_eq!(
+            simplified(&spike, SIMPLIFY_TOLERANCE_PX),
+            vec![0, 39, 40, 41, 99]
+        );
+        assert_eq!(
+            simplified(&[(3.0, 3.0); 5], SIMPLIFY_TOLERANCE_PX),
+            vec![0, 4]
+        );
+    }
 
     #[test]
     fn tick_labels_and_axis_scales() {

@@ -1,5 +1,6 @@
 //! A figure's data as CSV: the horizontal coordinate and every column,
-//! each headed by its name and unit, in Rust's shortest round-trip form.
+//! each headed by its name and unit, in the shortest form that reads back
+//! as the same number.
 
 use super::Figure;
 
@@ -42,18 +43,20 @@ impl Figure {
     /// The CSV: a header row (the horizontal coordinate, then the columns,
     /// each with its unit), then one row per value of `t`.
     ///
-    /// Numbers are written in Rust's shortest round-trip form, so the file
-    /// holds exactly the values that were plotted.
+    /// Numbers are written in their shortest round-trip form (`zmij`, with
+    /// an exponent for very small and very large ones), so the file holds
+    /// exactly the values that were plotted.
     pub fn to_csv(&self) -> String {
         let mut out = self.csv_header().join(",");
         out.push('\n');
         // Written straight into the buffer: one allocation, not one per number.
-        use std::fmt::Write as _;
         out.reserve(self.t.len() * (self.columns.len() + 1) * 20);
+        let mut number = zmij::Buffer::new();
         for (k, t) in self.t.iter().enumerate() {
-            let _ = write!(out, "{t}");
+            out.push_str(number.format(*t));
             for c in &self.columns {
-                let _ = write!(out, ",{}", c.values[k]);
+                out.push(',');
+                out.push_str(number.format(c.values[k]));
             }
             out.push('\n');
         }

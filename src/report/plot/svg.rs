@@ -6,7 +6,9 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::series::DashedLineSeries;
 
-use super::axis::{axis_exponent, decimals, scaled_label, thinned, tick};
+use super::axis::{
+    SIMPLIFY_TOLERANCE_PX, axis_exponent, decimals, scaled_label, simplified, thinned, tick,
+};
 use super::legend::Legend;
 use super::{
     AXES_HEIGHT, BAND_OPACITY, Corner, Figure, Inset, Layer, PANEL_HEIGHT, PlotError, Range, Style,
@@ -361,8 +363,8 @@ impl Figure {
         range: Range,
     ) -> Result<(), PlotError> {
         let fill = color(Some(c)).mix(BAND_OPACITY);
-        let mut outline = thinned(&self.t, upper, range);
-        let mut bottom = thinned(&self.t, lower, range);
+        let mut outline = drawn_points(chart, thinned(&self.t, upper, range));
+        let mut bottom = drawn_points(chart, thinned(&self.t, lower, range));
         bottom.reverse();
         outline.extend(bottom);
         chart
@@ -421,11 +423,30 @@ fn draw_marker(
 pub(super) const DASH: (u32, u32) = (8, 5);
 pub(super) const DOT: (u32, u32) = (2, 3);
 
+/// The points of `points` that change the drawn line by more than
+/// [`SIMPLIFY_TOLERANCE_PX`] of the chart's pixels (measured before the
+/// backend rounds them).
+fn drawn_points(chart: &Chart, points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let (x, y) = (chart.x_range(), chart.y_range());
+    let sx = f64::from(px.end - px.start) / (x.end - x.start);
+    let sy = f64::from(py.end - py.start) / (y.end - y.start);
+    if !(sx.is_finite() && sy.is_finite()) {
+        return points;
+    }
+    let pixels: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x * sx, y * sy)).collect();
+    simplified(&pixels, SIMPLIFY_TOLERANCE_PX)
+        .into_iter()
+        .map(|i| points[i])
+        .collect()
+}
+
 fn draw_polyline(
     chart: &mut Chart,
     points: Vec<(f64, f64)>,
     style: Style,
 ) -> Result<(), PlotError> {
+    let points = drawn_points(chart, points);
     let shape = color(style.color).stroke_width(style.width);
     let result = if style.dotted {
         chart.draw_series(DashedLineSeries::new(points, DOT.0, DOT.1, shape))
