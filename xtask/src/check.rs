@@ -211,91 +211,58 @@ pub fn book(build: &Path) -> Result<Vec<Problem>> {
             .map(|(_, v)| v.to_string())
             .collect()
     };
-    let page_ids: BTreeMap<&String, BTreeSet<String>> =
-        pages.iter().map(|(name, html)| (name, ids(html))).collect();
+    let page_ids: BTreeMap<&str, BTreeSet<String>> = pages
+        .iter()
+        .map(|(name, html)| (name.as_str(), ids(html)))
+        .collect();
 
-    let mut problems = Vec::new();
+    // Pages are checked on as many threads as there are cores, the
+    // largest first, each to the thread with the least text so far.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut order: Vec<(&String, &String)> = pages.iter().collect();
+    order.sort_by_key(|(_, html)| std::cmp::Reverse(html.len()));
+    let mut shares: Vec<(usize, Vec<(&String, &String)>)> = vec![(0, Vec::new()); threads];
+    for page in order {
+        let least = shares
+            .iter_mut()
+            .min_by_key(|s| s.0)
+            .expect("one thread at least");
+        least.0 += page.1.len();
+        least.1.push(page);
+    }
+    let found: BTreeMap<&String, Vec<String>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = shares
+            .into_iter()
+            .map(|(_, share)| {
+                let (existing, page_ids) = (&existing, &page_ids);
+                scope.spawn(move || {
+                    share
+                        .into_iter()
+                        .map(|(name, html)| (name, page_problems(name, html, existing, page_ids)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("the page check does not panic"))
+            .collect()
+    });
+    let mut problems: Vec<Problem> = found
+        .into_iter()
+        .flat_map(|(name, messages)| {
+            messages.into_iter().map(|message| Problem {
+                file: name.clone(),
+                message,
+            })
+        })
+        .collect();
     let mut problem = |file: &str, message: String| {
         problems.push(Problem {
             file: file.to_string(),
             message,
         })
     };
-    for (name, html) in &pages {
-        if name == "toc.html" || name == "404.html" {
-            continue;
-        }
-        let body = html.split_once("<main>").map_or(html.as_str(), |(_, b)| b);
-        let page_tokens = tokens(body);
-        // Outside text (a name, a path) may hold `$`, `{{` or `_` as written.
-        let verbatim = format!("<span class=\"{}\">", crate::escape::VERBATIM_CLASS);
-        let prose = prose_text(&tokens(&without_between(body, &verbatim, "</span>")));
-        for marker in ["{{", "}}", "$$", "\\frac", "\\begin", "\\mathbf", "\\alpha"] {
-            if prose.contains(marker) {
-                problem(name, format!("raw `{marker}` left in the page"));
-            }
-        }
-        for bad in ["<merror", "&amp;nbsp;"] {
-            if body.contains(bad) {
-                problem(name, format!("a formula did not render (`{bad}`)"));
-            }
-        }
-        for p in script_problems(html) {
-            problem(name, p);
-        }
-        if text_inside(&page_tokens, "math").contains('\\') {
-            problem(name, "a formula shows a raw `\\` command".into());
-        }
-        if prose.matches('$').count() > 0 {
-            problem(name, "a `$` is left in the prose (unrendered TeX?)".into());
-        }
-        for message in mathml_problems(&page_tokens) {
-            problem(name, message);
-        }
-        for snippet in pseudo_math(&prose) {
-            problem(
-                name,
-                format!("pseudo-math `{snippet}` in the prose: write it as $…$ TeX"),
-            );
-        }
-        for message in answer_boxes(body) {
-            problem(name, message);
-        }
-        for message in uncaptioned_tables(body) {
-            problem(name, message);
-        }
-        let dir = Path::new(name).parent().unwrap_or(Path::new(""));
-        for attr in ["src", "href", "data"] {
-            for (tag, url) in attributes(html, attr) {
-                if is_external(url) {
-                    if tag != "a" {
-                        problem(name, format!("<{tag}> loads `{url}` from outside the book"));
-                    }
-                    continue;
-                }
-                if url.starts_with("mailto:") || url.starts_with("data:") {
-                    continue;
-                }
-                let (path, anchor) = url.split_once('#').unwrap_or((url, ""));
-                let path = path.split('?').next().unwrap_or("");
-                let target = if path.is_empty() {
-                    name.clone()
-                } else {
-                    normalize(&dir.join(path))
-                };
-                if !path.is_empty() && !existing.contains(&target) {
-                    problem(name, format!("<{tag}> refers to missing `{url}`"));
-                    continue;
-                }
-                if !anchor.is_empty()
-                    && let Some(ids) = page_ids.get(&target)
-                    && !ids.contains(anchor)
-                {
-                    problem(name, format!("link `{url}`: no anchor `#{anchor}`"));
-                }
-            }
-        }
-    }
     for css in existing.iter().filter(|f| f.ends_with(".css")) {
         let text = read(&build.join(css))?;
         // `@namespace` names a namespace; it loads nothing.
@@ -325,6 +292,91 @@ pub fn book(build: &Path) -> Result<Vec<Problem>> {
         }
     }
     Ok(problems)
+}
+
+/// Problems of one page `name` of the book (see the module docs); `existing`
+/// holds every file of the build and `page_ids` every page's ids.
+fn page_problems(
+    name: &str,
+    html: &str,
+    existing: &BTreeSet<String>,
+    page_ids: &BTreeMap<&str, BTreeSet<String>>,
+) -> Vec<String> {
+    let mut problems = Vec::new();
+    let mut problem = |message: String| problems.push(message);
+    if name == "toc.html" || name == "404.html" {
+        return problems;
+    }
+    let body = html.split_once("<main>").map_or(html, |(_, b)| b);
+    let page_tokens = tokens(body);
+    // Outside text (a name, a path) may hold `$`, `{{` or `_` as written.
+    let verbatim = format!("<span class=\"{}\">", crate::escape::VERBATIM_CLASS);
+    let prose = prose_text(&tokens(&without_between(body, &verbatim, "</span>")));
+    for marker in ["{{", "}}", "$$", "\\frac", "\\begin", "\\mathbf", "\\alpha"] {
+        if prose.contains(marker) {
+            problem(format!("raw `{marker}` left in the page"));
+        }
+    }
+    for bad in ["<merror", "&amp;nbsp;"] {
+        if body.contains(bad) {
+            problem(format!("a formula did not render (`{bad}`)"));
+        }
+    }
+    for p in script_problems(html) {
+        problem(p);
+    }
+    if text_inside(&page_tokens, "math").contains('\\') {
+        problem("a formula shows a raw `\\` command".into());
+    }
+    if prose.matches('$').count() > 0 {
+        problem("a `$` is left in the prose (unrendered TeX?)".into());
+    }
+    for message in mathml_problems(&page_tokens) {
+        problem(message);
+    }
+    for snippet in pseudo_math(&prose) {
+        problem(format!(
+            "pseudo-math `{snippet}` in the prose: write it as $…$ TeX"
+        ));
+    }
+    for message in answer_boxes(body) {
+        problem(message);
+    }
+    for message in uncaptioned_tables(body) {
+        problem(message);
+    }
+    let dir = Path::new(name).parent().unwrap_or(Path::new(""));
+    for attr in ["src", "href", "data"] {
+        for (tag, url) in attributes(html, attr) {
+            if is_external(url) {
+                if tag != "a" {
+                    problem(format!("<{tag}> loads `{url}` from outside the book"));
+                }
+                continue;
+            }
+            if url.starts_with("mailto:") || url.starts_with("data:") {
+                continue;
+            }
+            let (path, anchor) = url.split_once('#').unwrap_or((url, ""));
+            let path = path.split('?').next().unwrap_or("");
+            let target = if path.is_empty() {
+                name.to_string()
+            } else {
+                normalize(&dir.join(path))
+            };
+            if !path.is_empty() && !existing.contains(&target) {
+                problem(format!("<{tag}> refers to missing `{url}`"));
+                continue;
+            }
+            if !anchor.is_empty()
+                && let Some(ids) = page_ids.get(target.as_str())
+                && !ids.contains(anchor)
+            {
+                problem(format!("link `{url}`: no anchor `#{anchor}`"));
+            }
+        }
+    }
+    problems
 }
 
 /// Most words an answer box may hold: the result, the number and the
@@ -443,38 +495,42 @@ enum Token<'a> {
 /// instructions are skipped; a `>` inside a quoted attribute value does not
 /// end its tag.
 fn tokens(html: &str) -> Vec<Token<'_>> {
+    // Every delimiter is ASCII, so byte positions are character boundaries.
+    let bytes = html.as_bytes();
+    let find = |from: usize, byte: u8| bytes[from..].iter().position(|&b| b == byte);
     let mut out = Vec::new();
-    let mut rest = html;
-    while !rest.is_empty() {
-        let Some(open) = rest.find('<') else {
-            out.push(Token::Text(rest));
+    let mut pos = 0;
+    while pos < bytes.len() {
+        let Some(open) = find(pos, b'<').map(|i| pos + i) else {
+            out.push(Token::Text(&html[pos..]));
             break;
         };
-        if open > 0 {
-            out.push(Token::Text(&rest[..open]));
+        if open > pos {
+            out.push(Token::Text(&html[pos..open]));
         }
-        rest = &rest[open..];
-        if let Some(comment) = rest.strip_prefix("<!--") {
-            rest = comment.find("-->").map_or("", |end| &comment[end + 3..]);
+        if bytes[open..].starts_with(b"<!--") {
+            pos = html[open + 4..]
+                .find("-->")
+                .map_or(bytes.len(), |end| open + 4 + end + 3);
             continue;
         }
         let mut quote = None;
-        let end = rest.char_indices().skip(1).find_map(|(i, c)| {
-            match (quote, c) {
-                (None, '"' | '\'') => quote = Some(c),
-                (Some(q), c) if c == q => quote = None,
-                (None, '>') => return Some(i),
+        let end = bytes[open + 1..].iter().position(|&b| {
+            match (quote, b) {
+                (None, b'"' | b'\'') => quote = Some(b),
+                (Some(q), b) if b == q => quote = None,
+                (None, b'>') => return true,
                 _ => {}
             }
-            None
+            false
         });
-        let Some(end) = end else {
+        let Some(end) = end.map(|i| open + 1 + i) else {
             // An unterminated `<` is text.
-            out.push(Token::Text(rest));
+            out.push(Token::Text(&html[open..]));
             break;
         };
-        let inner = &rest[1..end];
-        rest = &rest[end + 1..];
+        let inner = &html[open + 1..end];
+        pos = end + 1;
         if let Some(name) = inner.strip_prefix('/') {
             out.push(Token::End(name.trim()));
         } else if !inner.starts_with(['!', '?']) {
