@@ -116,9 +116,9 @@ impl DmpBasis {
             *e = -h * (d * d);
         }
         let top = max(psi);
-        // The nearest centre contributes exactly 1 to the sum; the others
-        // that are below `negligible` could not change it together by more
-        // than one rounding, so they are left out (about two thirds of the
+        // The largest exponent contributes exactly 1 to the sum; the terms
+        // below `negligible` could not change it together by more than one
+        // rounding, so they are left out (about two thirds of the
         // exponentials, which are most of a rollout's time).
         let (mut total, mut window) = (0.0, psi.len()..0);
         for (i, e) in psi.iter_mut().enumerate() {
@@ -167,8 +167,7 @@ fn max(values: &[f64]) -> f64 {
 /// less than half an ulp of the normalizing sum, which is at least 1 (the
 /// largest term is `exp(0)`): `ln(ε / (2N))`, −40.6 for the homework's 50.
 /// A function left out changes each `ψ_i` by less than `z ε / (2N)` relative
-/// to `z`, the size of the rounding error of the sum itself; far from every
-/// centre it is also where `exp` would underflow anyway.
+/// to `z`, the size of the rounding error of the sum itself.
 fn negligible_exponent(n_basis: usize) -> f64 {
     (0.5 * f64::EPSILON / n_basis as f64).ln()
 }
@@ -244,10 +243,15 @@ mod tests {
             let top = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let phi: Vec<f64> = e.iter().map(|v| (v - top).exp()).collect();
             let total: f64 = phi.iter().sum();
-            let psi = basis.psi(z);
+            let mut psi = DVector::zeros(n);
+            let window = basis.psi_into(z, &mut psi);
             for i in 0..n {
                 assert_abs_diff_eq!(psi[i], phi[i] * z / total, epsilon = 4.0 * f64::EPSILON * z);
+                // Outside the window every entry is exactly zero; inside,
+                // every entry is one that was computed.
+                assert_eq!(window.contains(&i), psi[i] != 0.0, "z = {z}, i = {i}");
             }
+            assert!(!window.is_empty());
         }
     }
 

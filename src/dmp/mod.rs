@@ -315,11 +315,15 @@ impl Dmp {
 
     /// The forcing term of Eq. (3) per joint, `f_w(z) = ψ(z)ᵀ w`.
     pub fn forcing(&self, z: f64) -> Vec<f64> {
-        self.weights.tr_mul(&self.basis.psi(z)).as_slice().to_vec()
+        let mut psi = DVector::zeros(self.basis.len());
+        let mut forcing = DVector::zeros(self.n_dof());
+        self.forcing_into(z, &mut psi, &mut forcing);
+        forcing.as_slice().to_vec()
     }
 
     /// [`Dmp::forcing`] into `forcing` (one entry per joint), with `psi` (of
-    /// length `N`) as scratch: nothing is allocated.
+    /// length `N`) as scratch: nothing is allocated. The sum runs over the
+    /// window of `ψ` that is not zero.
     fn forcing_into(&self, z: f64, psi: &mut DVector<f64>, forcing: &mut DVector<f64>) {
         let window = self.basis.psi_into(z, psi);
         let psi = &psi.as_slice()[window.clone()];

@@ -190,8 +190,15 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// against `n³` for solving `A X = I`. For where the inverse itself is the
 /// result (the trace terms of a Gaussian process's gradient); a system
 /// `A x = b` is solved with the factor instead.
-pub fn spd_inverse(l: &DMatrix<f64>) -> DMatrix<f64> {
+pub fn spd_inverse(l: &DMatrix<f64>) -> Result<DMatrix<f64>, crate::error::ShapeError> {
     let n = l.nrows();
+    if l.ncols() != n {
+        return Err(crate::error::ShapeError {
+            what: "columns of a square Cholesky factor",
+            expected: n,
+            found: l.ncols(),
+        });
+    }
     let l = l.as_slice();
     // One division per diagonal entry, not one per entry of X.
     let reciprocal: Vec<f64> = (0..n).map(|k| 1.0 / l[k * n + k]).collect();
@@ -216,7 +223,7 @@ pub fn spd_inverse(l: &DMatrix<f64>) -> DMatrix<f64> {
             inv[(j, i)] = v;
         }
     }
-    inv
+    Ok(inv)
 }
 
 #[cfg(test)]
@@ -239,10 +246,14 @@ mod tests {
         let b = DMatrix::from_fn(7, 7, |r, c| ((3 * r + 5 * c) as f64).sin());
         let a = &b * b.transpose() + DMatrix::identity(7, 7);
         let chol = a.clone().cholesky().unwrap();
-        let inv = spd_inverse(chol.l_dirty());
+        let inv = spd_inverse(chol.l_dirty()).unwrap();
         assert_relative_eq!(&a * &inv, DMatrix::identity(7, 7), epsilon = 1e-12);
         assert_relative_eq!(inv, chol.inverse(), epsilon = 1e-12);
-        assert_eq!(inv, inv.transpose());
+        // The smallest sizes, and a factor that is not square.
+        let one = DMatrix::from_element(1, 1, 2.0);
+        assert_eq!(spd_inverse(&one).unwrap()[(0, 0)], 0.25);
+        assert_eq!(spd_inverse(&DMatrix::zeros(0, 0)).unwrap().shape(), (0, 0));
+        assert!(spd_inverse(&DMatrix::zeros(3, 2)).is_err());
     }
 
     #[test]

@@ -104,9 +104,9 @@ pub(super) fn thinned(t: &[f64], y: &[f64], (t0, t1): Range) -> Vec<(f64, f64)> 
 }
 
 /// Largest distance, px, of a point left out of a drawn line from the line
-/// drawn instead: half the half pixel by which the SVG backend rounds every
-/// point anyway, so the figure looks the same while a smooth curve needs a
-/// few dozen points instead of one or more per pixel column.
+/// drawn instead: a quarter of the pixel to which the SVG backend rounds
+/// every point down anyway, so the figure looks the same while a smooth
+/// curve needs a few dozen points instead of one or more per pixel column.
 pub(super) const SIMPLIFY_TOLERANCE_PX: f64 = 0.25;
 
 /// The indices of `pixels` to keep so that every point left out lies within
@@ -157,6 +157,26 @@ mod tests {
     use super::*;
     use crate::report::plot::TICKS;
 
+    /// Every point of `pixels` lies within the tolerance of the segment
+    /// between the kept points around it.
+    fn within_tolerance(pixels: &[(f64, f64)], kept: &[usize]) {
+        for w in kept.windows(2) {
+            let (a, b) = (pixels[w[0]], pixels[w[1]]);
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let length2 = dx * dx + dy * dy;
+            for p in &pixels[w[0]..=w[1]] {
+                let (px, py) = (p.0 - a.0, p.1 - a.1);
+                let s = if length2 > 0.0 {
+                    ((px * dx + py * dy) / length2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let d = (px - s * dx).hypot(py - s * dy);
+                assert!(d <= SIMPLIFY_TOLERANCE_PX + 1e-9, "{p:?} is {d} px off");
+            }
+        }
+    }
+
     #[test]
     fn simplified_lines_stay_within_the_tolerance() {
         // A sine sampled densely: every dropped point within the tolerance
@@ -167,14 +187,15 @@ mod tests {
         let kept = simplified(&pixels, SIMPLIFY_TOLERANCE_PX);
         assert!(kept.len() < pixels.len() / 5, "{}", kept.len());
         assert_eq!((kept[0], *kept.last().unwrap()), (0, pixels.len() - 1));
-        for w in kept.windows(2) {
-            let (a, b) = (pixels[w[0]], pixels[w[1]]);
-            for p in &pixels[w[0]..=w[1]] {
-                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-                let cross = ((p.0 - a.0) * dy - (p.1 - a.1) * dx).abs();
-                assert!(cross <= SIMPLIFY_TOLERANCE_PX * dx.hypot(dy) + 1e-9);
-            }
-        }
+        within_tolerance(&pixels, &kept);
+        // A line that doubles back: the points past the turn are not on
+        // the segment between its ends, though they are on its line.
+        let back: Vec<(f64, f64)> = (0..=40_i32)
+            .map(|k| ((20 - (k - 20).abs()) as f64 * 2.0 + k as f64 * 0.01, 5.0))
+            .collect();
+        let kept = simplified(&back, SIMPLIFY_TOLERANCE_PX);
+        assert!(kept.contains(&20), "{kept:?}");
+        within_tolerance(&back, &kept);
         // A spike of one sample is kept; straight runs and repeats are not.
         let mut spike: Vec<(f64, f64)> = (0..100).map(|k| (k as f64, 50.0)).collect();
         spike[40].1 = 10.0;

@@ -1,6 +1,6 @@
 //! A figure's data as CSV: the horizontal coordinate and every column,
-//! each headed by its name and unit, in the shortest form that reads back
-//! as the same number.
+//! each headed by its name and unit, in a short form that reads back as the
+//! same number.
 
 use super::Figure;
 
@@ -43,9 +43,10 @@ impl Figure {
     /// The CSV: a header row (the horizontal coordinate, then the columns,
     /// each with its unit), then one row per value of `t`.
     ///
-    /// Numbers are written in their shortest round-trip form (`zmij`, with
-    /// an exponent for very small and very large ones), so the file holds
-    /// exactly the values that were plotted.
+    /// Numbers are written by `zmij` with the fewest significant digits that
+    /// read back as the same number (`1.0`, `0.002`, an exponent for very
+    /// small and very large ones), so the file holds exactly the values that
+    /// were plotted.
     pub fn to_csv(&self) -> String {
         let mut out = self.csv_header().join(",");
         out.push('\n');

@@ -160,22 +160,41 @@ impl SquaredDifferences {
     }
 }
 
-/// The Gram matrix `K_ij = σ_f² exp(−½ Σ_d (x_id − x_jd)² / ℓ_d²)` plus `σ_n² I`.
-fn gram(sq: &SquaredDifferences, hyper: &GpHyper) -> DMatrix<f64> {
-    let n = sq.n;
+/// The Gram matrix `K_ij = σ_f² exp(−½ Σ_d (x_id − x_jd)² / ℓ_d²)` plus `σ_n² I`
+/// of `n` samples, where `scaled(i, j, w)` is `Σ_d w_d (x_id − x_jd)²` and is
+/// asked for every pair `j < i` in that order.
+fn gram(
+    n: usize,
+    hyper: &GpHyper,
+    mut scaled: impl FnMut(usize, usize, &[f64]) -> f64,
+) -> DMatrix<f64> {
     let w: Vec<f64> = hyper.lengthscales.iter().map(|l| 0.5 / (l * l)).collect();
     let mut k = DMatrix::zeros(n, n);
-    let mut pairs = sq.pairs();
     for i in 0..n {
-        for (j, d2) in (0..i).zip(&mut pairs) {
-            let r = crate::linalg::dot(&w, d2);
-            let v = hyper.signal_variance * (-r).exp();
+        for j in 0..i {
+            let v = hyper.signal_variance * (-scaled(i, j, &w)).exp();
             k[(i, j)] = v;
             k[(j, i)] = v;
         }
         k[(i, i)] = hyper.signal_variance + hyper.noise_variance;
     }
     k
+}
+
+/// [`gram`] of the samples whose pairwise differences `sq` holds.
+fn gram_of_pairs(sq: &SquaredDifferences, hyper: &GpHyper) -> DMatrix<f64> {
+    let mut pairs = sq.pairs();
+    gram(sq.n, hyper, |_, _, w| {
+        pairs.next().map_or(0.0, |d2| crate::linalg::dot(w, d2))
+    })
+}
+
+/// [`gram`] of standardized data, from its rows (no pairwise table: for a
+/// matrix built once).
+fn gram_of_rows(data: &Standardized, hyper: &GpHyper) -> DMatrix<f64> {
+    gram(data.len(), hyper, |i, j, w| {
+        scaled_distance(data.row(i), data.row(j), w)
+    })
 }
 
 /// `Σ_d w_d (a_d − b_d)²`.
@@ -204,13 +223,13 @@ fn log_marginal_likelihood(
     let hyper = GpHyper::from_log(log_hyper);
     let n = data.len();
     let d = data.dims;
-    let k = gram(sq, &hyper);
+    let k = gram_of_pairs(sq, &hyper);
     let chol = k.clone().cholesky()?;
     let y = DVector::from_column_slice(&data.targets);
     let alpha = chol.solve(&y);
     let log_det_half: f64 = chol.l_dirty().diagonal().iter().map(|v| v.ln()).sum();
     let lml = -0.5 * y.dot(&alpha) - log_det_half - 0.5 * n as f64 * std::f64::consts::TAU.ln();
-    let k_inv = crate::linalg::spd_inverse(chol.l_dirty());
+    let k_inv = crate::linalg::spd_inverse(chol.l_dirty()).ok()?;
     let mut grad = vec![0.0; d + 2];
     let mut trace_signal = 0.0;
     let mut pairs = sq.pairs();
@@ -391,6 +410,14 @@ fn standardize(x: &DMatrix<f64>, y: &[f64]) -> Result<(Standardized, Scaling), C
             targets: y.len(),
         });
     }
+    if dims == 0 {
+        return Err(ShapeError {
+            what: "Gaussian-process input dimensions",
+            expected: 1,
+            found: 0,
+        }
+        .into());
+    }
     let (input_mean, input_scale) =
         mean_and_scale(x.column_iter().map(|c| c.iter().copied().collect()));
     let inputs: Vec<f64> = (0..n * dims)
@@ -455,11 +482,12 @@ impl GaussianProcess {
         lml: f64,
     ) -> Result<Self, ComparisonError> {
         let cond = data.subset(&evenly_spaced(data.len(), subset));
-        let chol = gram(&SquaredDifferences::of(&cond), &hyper)
-            .cholesky()
-            .ok_or(ComparisonError::NotPositiveDefinite {
-                noise_variance: hyper.noise_variance,
-            })?;
+        let chol =
+            gram_of_rows(&cond, &hyper)
+                .cholesky()
+                .ok_or(ComparisonError::NotPositiveDefinite {
+                    noise_variance: hyper.noise_variance,
+                })?;
         let alpha = chol
             .solve(&DVector::from_column_slice(&cond.targets))
             .iter()
