@@ -111,11 +111,12 @@ impl DmpBasis {
     /// every `ψ_i` is exactly 0, so a forcing term need only sum over it.
     pub fn psi_into(&self, z: f64, psi: &mut DVector<f64>) -> std::ops::Range<usize> {
         let psi = psi.as_mut_slice();
+        let mut top = f64::NEG_INFINITY;
         for ((e, c), h) in psi.iter_mut().zip(&self.centres).zip(&self.widths) {
             let d = z - c;
             *e = -h * (d * d);
+            top = top.max(*e);
         }
-        let top = max(psi);
         // The largest exponent contributes exactly 1 to the sum; the terms
         // below `negligible` could not change it together by more than one
         // rounding, so they are left out (about two thirds of the
@@ -144,23 +145,6 @@ impl DmpBasis {
         }
         psi
     }
-}
-
-/// The largest entry, by four independent running maxima (exact in any
-/// order, and four times shorter a dependency chain than one).
-fn max(values: &[f64]) -> f64 {
-    let mut top = [f64::NEG_INFINITY; 4];
-    let mut chunks = values.chunks_exact(4);
-    for chunk in &mut chunks {
-        for (t, v) in top.iter_mut().zip(chunk) {
-            *t = t.max(*v);
-        }
-    }
-    let rest = chunks
-        .remainder()
-        .iter()
-        .fold(f64::NEG_INFINITY, |a, &b| a.max(b));
-    top.iter().fold(rest, |a, &b| a.max(b))
 }
 
 /// The shifted exponent below which `N` basis functions together weigh
