@@ -107,6 +107,28 @@ pub struct Outputs {
     results: Map<String, Value>,
     figures: Vec<FigureEntry>,
     files: BTreeMap<String, Vec<u8>>,
+    /// Values left for a section that several stages fill, by part name;
+    /// not in `results.json` until [`Outputs::take_part`] hands them to the
+    /// code that builds the section.
+    parts: Map<String, Value>,
+}
+
+/// The keys of several JSON objects in one object, as `#[serde(flatten)]`
+/// would put them; a key two of them hold is an error naming it and
+/// `section`.
+pub fn merged_objects(section: &str, objects: impl IntoIterator<Item = Value>) -> Result<Value> {
+    let mut all = Map::new();
+    for object in objects {
+        let Value::Object(fields) = object else {
+            anyhow::bail!("a part of `{section}` is not a JSON object");
+        };
+        for (key, value) in fields {
+            if all.insert(key.clone(), value).is_some() {
+                anyhow::bail!("two parts of `{section}` both hold `{key}`");
+            }
+        }
+    }
+    Ok(Value::Object(all))
 }
 
 impl Outputs {
@@ -120,6 +142,26 @@ impl Outputs {
         let value = checked_value(key, &value)?;
         self.results.insert(key.to_string(), value);
         Ok(())
+    }
+
+    /// Puts a value that is already JSON under `key` of `results.json`,
+    /// unchecked: it is built from parts, checked when they were left.
+    pub fn result_value(&mut self, key: &str, value: Value) {
+        self.results.insert(key.to_string(), value);
+    }
+
+    /// Leaves a value for a section that several stages fill, under the part
+    /// `name`; as in [`Outputs::result`], a non-finite number is an error,
+    /// and it names the number's key below `section`, where it will stand.
+    pub fn part(&mut self, name: &str, section: &str, value: impl Serialize) -> Result<()> {
+        let value = checked_value(section, &value)?;
+        self.parts.insert(name.to_string(), value);
+        Ok(())
+    }
+
+    /// Takes the part `name` out again (`None` if no stage left it).
+    pub fn take_part(&mut self, name: &str) -> Option<Value> {
+        self.parts.remove(name)
     }
 
     /// Marks the result at the dotted `key` as not computed, with the reason
@@ -216,6 +258,7 @@ impl Outputs {
         self.results.extend(other.results);
         self.figures.extend(other.figures);
         self.files.extend(other.files);
+        self.parts.extend(other.parts);
     }
 
     /// The complete `results.json` value, figures included.

@@ -14,17 +14,15 @@
 //! never wait on it.
 
 use crate::config::Config;
-use crate::outputs::Outputs;
+use crate::outputs::{Outputs, merged_objects};
 use crate::student::Student;
 use crate::{ReportArgs, stage};
 use anyhow::{Context, Result, anyhow};
 use rlbook::course::numpy::RandomState;
-use rlbook::report::answers::{self, DmpAnswers, ModelLearningAnswers, ProMpAnswers};
-use rlbook::spinbot::comparison::{ComparisonReport, ForwardModel};
+use rlbook::report::answers;
 use rlbook::spinbot::data::SpinbotData;
-use rlbook::spinbot::learning::SpinbotReport;
+use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 /// Seed of the NumPy-compatible generator that draws the ProMP samples of 2.2 i.
 pub const PROMP_SAMPLE_SEED: u32 = 0;
@@ -110,54 +108,63 @@ impl<'a> Job<'a> {
     }
 }
 
-/// The sections of `results.json` that several stages fill: each stage
-/// leaves its typed part here, and [`run_all`] builds the sections from
-/// them in one place once every stage has finished.
-#[derive(Default)]
-struct Parts {
-    learning: Mutex<Option<SpinbotReport>>,
-    comparison: Mutex<Option<ComparisonReport>>,
-    forward: Mutex<Option<ForwardModel>>,
-    dmp_answers: Mutex<Option<DmpAnswers>>,
-    promp_answers: Mutex<Option<ProMpAnswers>>,
+/// The parts of the sections of `results.json` that several stages fill,
+/// `spinbot` and `answers`: each stage leaves its part in its [`Outputs`]
+/// ([`Outputs::part`]), and [`run_all`] builds the sections from them in one
+/// place once every stage has finished.
+#[derive(Debug, Clone, Copy)]
+enum Part {
+    /// Problem 2.1's report (`spinbot`).
+    Learning,
+    /// The models beyond the homework, `models` and `comparison` (`spinbot`).
+    Comparison,
+    /// The forward model (`spinbot.forward`).
+    Forward,
+    /// Problem 2.1's short answers (`answers`).
+    ModelLearningAnswers,
+    /// Problem 2.2 a–e's short answers (`answers`).
+    DmpAnswers,
+    /// Problem 2.2 f–i's short answers (`answers`).
+    ProMpAnswers,
 }
 
-/// Stores a stage's part (a poisoned lock only means another stage
-/// panicked, which the run reports on its own).
-fn leave<T>(slot: &Mutex<Option<T>>, value: T) {
-    *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(value);
-}
+impl Part {
+    /// Its name among the parts.
+    fn name(self) -> &'static str {
+        match self {
+            Part::Learning => "learning",
+            Part::Comparison => "comparison",
+            Part::Forward => "forward",
+            Part::ModelLearningAnswers => "model learning answers",
+            Part::DmpAnswers => "dmp answers",
+            Part::ProMpAnswers => "promp answers",
+        }
+    }
 
-/// Takes a part out again.
-fn take<T>(slot: &Mutex<Option<T>>) -> Option<T> {
-    slot.lock().unwrap_or_else(|e| e.into_inner()).take()
-}
+    /// The dotted key of `results.json` its fields stand under.
+    fn section(self) -> &'static str {
+        match self {
+            Part::Learning | Part::Comparison => "spinbot",
+            Part::Forward => "spinbot.forward",
+            Part::ModelLearningAnswers | Part::DmpAnswers | Part::ProMpAnswers => "answers",
+        }
+    }
 
-/// The `spinbot` section: Problem 2.1's report, the data file it was
-/// computed from, and the models beyond the homework (absent when their
-/// stage could not run, which then marks them unavailable).
-#[derive(serde::Serialize)]
-struct SpinbotSection {
-    #[serde(flatten)]
-    learning: SpinbotReport,
-    #[serde(flatten)]
-    source: DataSource,
-    /// `models` and `comparison`.
-    #[serde(flatten)]
-    comparison: Option<ComparisonReport>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    forward: Option<ForwardModel>,
-}
+    /// Leaves `value` as this part of its section.
+    fn leave(self, out: &mut Outputs, value: impl serde::Serialize) -> Result<()> {
+        out.part(self.name(), self.section(), value)
+    }
 
-/// The `answers` section: the short answer of every homework question.
-#[derive(serde::Serialize)]
-struct AnswersSection {
-    #[serde(flatten)]
-    model_learning: ModelLearningAnswers,
-    #[serde(flatten)]
-    dmp: DmpAnswers,
-    #[serde(flatten)]
-    promp: ProMpAnswers,
+    /// Takes this part out of the run's outputs (`None`: its stage did not run).
+    fn take(self, out: &mut Outputs) -> Option<Value> {
+        out.take_part(self.name())
+    }
+
+    /// Takes a part of the homework, which its stage always leaves.
+    fn required(self, out: &mut Outputs) -> Result<Value> {
+        self.take(out)
+            .with_context(|| format!("no stage left the part `{}`", self.name()))
+    }
 }
 
 /// Runs every stage. The stages are independent, so they run in parallel,
@@ -168,8 +175,6 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     let (data, bytes) = stage("spinbot data", || read_spinbot(path))?;
     let source = DataSource::new(inputs, &data, &bytes);
     let (data, source) = (&data, &source);
-    let parts = Parts::default();
-    let parts = &parts;
     let student = &inputs.student;
     let bench_file = inputs.root.join(crate::bench::BENCH_FILE);
     let bench_file = &bench_file;
@@ -178,8 +183,8 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             let report = rlbook::spinbot::learning::homework(data)
                 .with_context(|| format!("learning the model from {}", source.data_file))?;
             o.exhibits(&report.exhibits)?;
-            leave(&parts.learning, report);
-            Ok(())
+            Part::ModelLearningAnswers.leave(o, answers::model_learning(&report))?;
+            Part::Learning.leave(o, report)
         }),
         Job::new(
             "model comparison",
@@ -189,8 +194,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                     format!("comparing the Spinbot models on {}", source.data_file)
                 })?;
                 o.exhibits(&report.exhibits)?;
-                leave(&parts.comparison, report);
-                Ok(())
+                Part::Comparison.leave(o, report)
             },
         ),
         Job::new(
@@ -200,14 +204,13 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                 let forward = rlbook::spinbot::comparison::forward_model(data)
                     .with_context(|| format!("the forward model on {}", source.data_file))?;
                 o.exhibits(&forward.exhibits)?;
-                leave(&parts.forward, forward);
-                Ok(())
+                Part::Forward.leave(o, forward)
             },
         ),
         Job::new("dmp", Need::Homework, move |o| {
             let report = rlbook::dmp::homework(&rlbook::course::imitation::single_demo())?;
             o.exhibits(&report.exhibits)?;
-            leave(&parts.dmp_answers, answers::dmp(&report));
+            Part::DmpAnswers.leave(o, answers::dmp(&report))?;
             o.result("dmp", &report)
         }),
         Job::new("promp", Need::Homework, move |o| {
@@ -215,7 +218,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             let mut rng = RandomState::new(PROMP_SAMPLE_SEED);
             let report = rlbook::promp::homework(&demos, &mut || rng.standard_normal())?;
             o.exhibits(&report.exhibits)?;
-            leave(&parts.promp_answers, answers::promp(&report));
+            Part::ProMpAnswers.leave(o, answers::promp(&report))?;
             o.result("promp", &report)
         }),
         Job::new("pendulum", Need::Beyond(&["pendulum"]), |o| {
@@ -294,22 +297,26 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     if let Some(e) = failed {
         return Err(e);
     }
-    let learning = take(&parts.learning).context("the model learning stage left its report")?;
-    let answers = AnswersSection {
-        model_learning: answers::model_learning(&learning),
-        dmp: take(&parts.dmp_answers).context("the dmp stage left its answers")?,
-        promp: take(&parts.promp_answers).context("the promp stage left its answers")?,
-    };
-    out.result("answers", &answers)?;
-    out.result(
-        "spinbot",
-        &SpinbotSection {
-            learning,
-            source: source.clone(),
-            comparison: take(&parts.comparison),
-            forward: take(&parts.forward),
-        },
+    let answers = merged_objects(
+        "answers",
+        [
+            Part::ModelLearningAnswers.required(out)?,
+            Part::DmpAnswers.required(out)?,
+            Part::ProMpAnswers.required(out)?,
+        ],
     )?;
+    out.result_value("answers", answers);
+    // `spinbot`: Problem 2.1's report, the data file it was computed from,
+    // and the models beyond the homework (absent when their stage could not
+    // run, which then marks them unavailable).
+    let learning = Part::Learning.required(out)?;
+    let source = serde_json::to_value(source).context("serializing the data source")?;
+    let comparison = Part::Comparison.take(out);
+    let mut spinbot = merged_objects("spinbot", [learning, source].into_iter().chain(comparison))?;
+    if let (Some(forward), Value::Object(fields)) = (Part::Forward.take(out), &mut spinbot) {
+        fields.insert("forward".to_string(), forward);
+    }
+    out.result_value("spinbot", spinbot);
     for (name, keys, reason) in &unavailable {
         for key in *keys {
             out.mark_unavailable(key, reason);
