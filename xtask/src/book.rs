@@ -697,6 +697,7 @@ mod tests {
             spinbot_display: crate::stages::SHIPPED_SPINBOT_DATA.to_string(),
             shipped_spinbot: shipped,
             student: crate::student::Student::default(),
+            recompute: false,
         };
         let mut out = crate::outputs::Outputs::default();
         crate::stages::run_all(&inputs, &mut out).unwrap();

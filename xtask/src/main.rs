@@ -10,6 +10,7 @@
 
 mod bench;
 mod book;
+mod cache;
 mod check;
 mod cite;
 mod config;
@@ -128,6 +129,10 @@ pub struct ReportArgs {
     /// change; open pages reload, and show the error of a failed rebuild.
     #[arg(long)]
     pub watch: bool,
+    /// Compute every stage, even those whose outputs an earlier run with
+    /// the same code and inputs kept (in target/<profile>/rlbook-cache/).
+    #[arg(long)]
+    pub recompute: bool,
     /// The port of --watch.
     #[arg(long, default_value_t = 3000, requires = "watch")]
     pub port: u16,
@@ -206,7 +211,16 @@ pub fn stage<T>(name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
 
 /// The line a stage prints: its name and how long it took.
 pub fn print_timing(name: &str, elapsed: std::time::Duration) {
-    println!("{name:>24}  {:>8.1} ms", elapsed.as_secs_f64() * 1e3);
+    print_timing_with(name, elapsed, "");
+}
+
+/// The same line with a note after the time.
+pub fn print_timing_with(name: &str, elapsed: std::time::Duration, note: &str) {
+    let line = format!(
+        "{name:>24}  {:>8.1} ms  {note}",
+        elapsed.as_secs_f64() * 1e3
+    );
+    println!("{}", line.trim_end());
 }
 
 fn report(root: &Path, args: &ReportArgs) -> Result<()> {

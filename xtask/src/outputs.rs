@@ -101,11 +101,13 @@ impl Results {
     }
 }
 
-/// The results, figures and files of one run.
-#[derive(Default)]
+/// The results, figures and files of one run. Serialized (by the stage
+/// cache) without its files, which [`Outputs::files`] lists.
+#[derive(Default, Serialize, Deserialize)]
 pub struct Outputs {
     results: Map<String, Value>,
     figures: Vec<FigureEntry>,
+    #[serde(skip)]
     files: BTreeMap<String, Vec<u8>>,
     /// Values left for a section that several stages fill, by part name;
     /// not in `results.json` until [`Outputs::take_part`] hands them to the
@@ -250,6 +252,11 @@ impl Outputs {
     /// Adds a file (a Markdown table, say) under `generated/`.
     pub fn file(&mut self, name: &str, bytes: Vec<u8>) {
         self.files.insert(name.to_string(), bytes);
+    }
+
+    /// The files added so far, by name under `generated/`.
+    pub fn files(&self) -> &BTreeMap<String, Vec<u8>> {
+        &self.files
     }
 
     /// Adds everything another stage produced (each result key has one

@@ -43,6 +43,8 @@ pub struct Inputs {
     pub shipped_spinbot: PathBuf,
     /// Who hands the report in.
     pub student: Student,
+    /// Compute every stage, even one whose kept outputs are current.
+    pub recompute: bool,
 }
 
 impl Inputs {
@@ -66,6 +68,7 @@ impl Inputs {
                 args.surname.as_deref(),
                 args.student_id.as_deref(),
             ),
+            recompute: args.recompute,
         }
     }
 }
@@ -86,11 +89,22 @@ enum Need {
 /// What a stage computes, into its own [`Outputs`].
 type Run<'a> = Box<dyn FnOnce(&mut Outputs) -> Result<()> + Send + 'a>;
 
-/// One stage: its name for the timing line, whether the book needs it, and
-/// what it computes.
+/// Whether a stage's outputs are kept between runs ([`crate::cache`]).
+enum Kept<'a> {
+    /// They follow from the code and these inputs alone (none: from the
+    /// code alone), so they are kept under a key of both.
+    By(Vec<&'a [u8]>),
+    /// Computed on every run: the stage reads a file of its own, or takes
+    /// less time than loading would.
+    Never,
+}
+
+/// One stage: its name for the timing line, whether the book needs it,
+/// whether its outputs are kept, and what it computes.
 struct Job<'a> {
     name: &'static str,
     need: Need,
+    kept: Kept<'a>,
     run: Run<'a>,
 }
 
@@ -98,11 +112,13 @@ impl<'a> Job<'a> {
     fn new(
         name: &'static str,
         need: Need,
+        kept: Kept<'a>,
         run: impl FnOnce(&mut Outputs) -> Result<()> + Send + 'a,
     ) -> Self {
         Job {
             name,
             need,
+            kept,
             run: Box::new(run),
         }
     }
@@ -178,8 +194,14 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     let student = &inputs.student;
     let bench_file = inputs.root.join(crate::bench::BENCH_FILE);
     let bench_file = &bench_file;
+    // The Spinbot stages are computed from the data file's bytes alone.
+    let data_digest = crate::cache::Digest::default()
+        .piece(&bytes)
+        .finish()
+        .to_le_bytes();
+    let by_data = || Kept::By(vec![&data_digest]);
     let jobs = vec![
-        Job::new("model learning", Need::Homework, move |o| {
+        Job::new("model learning", Need::Homework, by_data(), move |o| {
             let report = rlbook::spinbot::learning::homework(data)
                 .with_context(|| format!("learning the model from {}", source.data_file))?;
             o.exhibits(&report.exhibits)?;
@@ -189,6 +211,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
         Job::new(
             "model comparison",
             Need::Beyond(&["spinbot.models", "spinbot.comparison"]),
+            by_data(),
             move |o| {
                 let report = rlbook::spinbot::comparison::report(data).with_context(|| {
                     format!("comparing the Spinbot models on {}", source.data_file)
@@ -200,6 +223,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
         Job::new(
             "forward model",
             Need::Beyond(&["spinbot.forward"]),
+            by_data(),
             move |o| {
                 let forward = rlbook::spinbot::comparison::forward_model(data)
                     .with_context(|| format!("the forward model on {}", source.data_file))?;
@@ -207,13 +231,13 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                 Part::Forward.leave(o, forward)
             },
         ),
-        Job::new("dmp", Need::Homework, move |o| {
+        Job::new("dmp", Need::Homework, Kept::By(vec![]), move |o| {
             let report = rlbook::dmp::homework(&rlbook::course::imitation::single_demo())?;
             o.exhibits(&report.exhibits)?;
             Part::DmpAnswers.leave(o, answers::dmp(&report))?;
             o.result("dmp", &report)
         }),
-        Job::new("promp", Need::Homework, move |o| {
+        Job::new("promp", Need::Homework, Kept::By(vec![]), move |o| {
             let demos = rlbook::course::imitation::multi_demos();
             let mut rng = RandomState::new(PROMP_SAMPLE_SEED);
             let report = rlbook::promp::homework(&demos, &mut || rng.standard_normal())?;
@@ -221,18 +245,26 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             Part::ProMpAnswers.leave(o, answers::promp(&report))?;
             o.result("promp", &report)
         }),
-        Job::new("pendulum", Need::Beyond(&["pendulum"]), |o| {
-            let report = rlbook::pendulum::homework(&rlbook::course::imitation::single_demo())?;
-            o.exhibits(&report.exhibits)?;
-            o.result("pendulum", &report)
-        }),
-        Job::new("demonstrations", Need::Beyond(&["imitation"]), |o| {
-            o.result("imitation", rlbook::course::imitation::report())
-        }),
-        Job::new("bench", Need::Beyond(&["bench"]), move |o| {
+        Job::new(
+            "pendulum",
+            Need::Beyond(&["pendulum"]),
+            Kept::By(vec![]),
+            |o| {
+                let report = rlbook::pendulum::homework(&rlbook::course::imitation::single_demo())?;
+                o.exhibits(&report.exhibits)?;
+                o.result("pendulum", &report)
+            },
+        ),
+        Job::new(
+            "demonstrations",
+            Need::Beyond(&["imitation"]),
+            Kept::By(vec![]),
+            |o| o.result("imitation", rlbook::course::imitation::report()),
+        ),
+        Job::new("bench", Need::Beyond(&["bench"]), Kept::Never, move |o| {
             bench(o, bench_file)
         }),
-        Job::new("meta", Need::Homework, move |o| {
+        Job::new("meta", Need::Homework, Kept::Never, move |o| {
             o.result(
                 "meta",
                 serde_json::json!({
@@ -244,20 +276,54 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
         }),
     ];
     crate::panics::capture_in_this_process();
+    let cache = match crate::cache::Cache::of_this_exe() {
+        Ok(cache) => Some(cache),
+        Err(e) => {
+            eprintln!("note: no stage's outputs are kept for the next run: {e:#}");
+            None
+        }
+    };
+    let (cache, recompute) = (&cache, inputs.recompute);
     let finished: Vec<_> = std::thread::scope(|scope| {
         let handles: Vec<_> = jobs
             .into_iter()
             .map(|job| {
-                let (name, need, run) = (job.name, job.need, job.run);
+                let Job {
+                    name,
+                    need,
+                    kept,
+                    run,
+                } = job;
                 let handle = scope.spawn(move || {
                     let start = std::time::Instant::now();
+                    let key = match (cache, kept) {
+                        (Some(cache), Kept::By(inputs)) => Some((cache, cache.key(name, &inputs))),
+                        _ => None,
+                    };
                     let mut own = Outputs::default();
                     let result = crate::panics::catching(|| {
                         // Test hook: a stage that panics, as a bug would make it.
                         if std::env::var(PANIC_HOOK).is_ok_and(|stage| stage == name) {
                             panic!("{PANIC_HOOK}={name}");
                         }
-                        run(&mut own)
+                        if let Some(kept) = key
+                            .as_ref()
+                            .filter(|_| !recompute)
+                            .and_then(|(cache, key)| cache.load(key))
+                        {
+                            own = kept;
+                            return Ok(true);
+                        }
+                        run(&mut own)?;
+                        if let Some((cache, key)) = &key
+                            && let Err(e) = cache.store(key, &own)
+                        {
+                            eprintln!(
+                                "note: the outputs of stage `{name}` are not kept for the next \
+                                 run: {e:#}"
+                            );
+                        }
+                        Ok(false)
                     });
                     (result, own, start.elapsed())
                 });
@@ -284,8 +350,13 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     let mut unavailable = Vec::new();
     for (name, need, (result, own, elapsed)) in finished {
         match (result, need) {
-            (Ok(()), _) => {
-                crate::print_timing(name, elapsed);
+            (Ok(loaded), _) => {
+                let note = if loaded {
+                    crate::cache::LOADED_NOTE
+                } else {
+                    ""
+                };
+                crate::print_timing_with(name, elapsed, note);
                 out.merge(own);
             }
             (Err(e), Need::Homework) => {

@@ -176,6 +176,7 @@ fn absolute_paths(args: &ReportArgs) -> Result<ReportArgs> {
         chromium_timeout: args.chromium_timeout,
         no_wait: args.no_wait,
         watch: args.watch,
+        recompute: args.recompute,
         port: args.port,
     })
 }
@@ -206,6 +207,9 @@ fn report_args(args: &ReportArgs) -> Vec<OsString> {
     }
     if args.pdf {
         out.push("--pdf".into());
+    }
+    if args.recompute {
+        out.push("--recompute".into());
     }
     out
 }
@@ -552,6 +556,7 @@ mod tests {
             chromium_timeout: crate::pdf::DEFAULT_TIMEOUT_SECONDS,
             no_wait: false,
             watch: true,
+            recompute: false,
             port: 0,
         };
         let root = Path::new("/ws");

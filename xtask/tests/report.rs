@@ -1,15 +1,53 @@
 //! End-to-end tests of `cargo xtask report`: reproducible output (apart
-//! from each run's id), and bad input that fails with a clear error while
+//! from each run's id), computed or kept from an earlier run, and bad input that fails with a clear error while
 //! leaving the previous book intact.
 
 mod common;
 
-use common::{assert_success, book_content, book_state, report, sandbox};
+use common::{
+    assert_success, book_content, book_state, loaded_stages, report, report_with, sandbox,
+};
 use std::fs;
 use std::path::Path;
 
+/// The stages whose outputs a run keeps for the next, in timing-line order
+/// (`bench` and `meta` are computed on every run).
+const KEPT_STAGES: [&str; 7] = [
+    "model learning",
+    "model comparison",
+    "forward model",
+    "dmp",
+    "promp",
+    "pendulum",
+    "demonstrations",
+];
+
+/// The Spinbot stages, which the data file's bytes are an input of.
+const DATA_STAGES: [&str; 3] = ["model learning", "model comparison", "forward model"];
+
+/// Asserts that two book states hold the same files with the same bytes.
+fn assert_same_book(before: &common::BookFiles, after: &common::BookFiles, what: &str) {
+    for (dir, b, a) in [
+        ("build", &before.0, &after.0),
+        ("generated", &before.1, &after.1),
+    ] {
+        assert_eq!(
+            b.keys().collect::<Vec<_>>(),
+            a.keys().collect::<Vec<_>>(),
+            "{what}: the files of {dir}/ differ"
+        );
+        for (path, bytes) in b {
+            assert!(
+                a[path] == *bytes,
+                "{what}: {dir}/{} differs",
+                path.display()
+            );
+        }
+    }
+}
+
 #[test]
-fn two_runs_give_byte_identical_files_and_book() {
+fn runs_give_byte_identical_books_whether_stages_are_computed_or_kept() {
     let sb = sandbox("identical");
     let data = sb.join("data/spinbotdata.txt");
     let first = report(&sb, &data);
@@ -19,30 +57,56 @@ fn two_runs_give_byte_identical_files_and_book() {
         stdout.contains("book/build/index.html"),
         "last line names the book: {stdout}"
     );
+    assert_eq!(loaded_stages(&first), Vec::<String>::new(), "{stdout}");
     let before = book_content(&sb);
     assert!(before.0.contains_key(Path::new("index.html")));
     assert!(before.0.contains_key(Path::new("print.html")));
     assert!(before.1.contains_key(Path::new("results.json")));
-    assert_success(&report(&sb, &data));
-    let after = book_content(&sb);
-    assert_eq!(
-        before.0.keys().collect::<Vec<_>>(),
-        after.0.keys().collect::<Vec<_>>()
-    );
-    for (path, bytes) in &before.0 {
-        assert!(
-            after.0[path] == *bytes,
-            "book/build/{} differs between runs",
-            path.display()
-        );
+
+    let kept = report(&sb, &data);
+    assert_success(&kept);
+    assert_eq!(loaded_stages(&kept), KEPT_STAGES);
+    assert_same_book(&before, &book_content(&sb), "kept outputs");
+
+    let recomputed = report_with(&sb, &data, &["--recompute"]);
+    assert_success(&recomputed);
+    assert_eq!(loaded_stages(&recomputed), Vec::<String>::new());
+    assert_same_book(&before, &book_content(&sb), "computed again");
+}
+
+#[test]
+fn a_new_data_file_recomputes_its_stages_and_a_damaged_entry_is_recomputed() {
+    let sb = sandbox("kept");
+    let shipped = sb.join("data/spinbotdata.txt");
+    assert_success(&report(&sb, &shipped));
+    // The same samples with one more comment line: other bytes, same numbers.
+    let edited = sb.join("edited.txt");
+    let mut text = b"# an edited copy\n".to_vec();
+    text.extend(fs::read(&shipped).unwrap());
+    fs::write(&edited, text).unwrap();
+    let out = report(&sb, &edited);
+    assert_success(&out);
+    let others: Vec<&str> = KEPT_STAGES
+        .into_iter()
+        .filter(|s| !DATA_STAGES.contains(s))
+        .collect();
+    assert_eq!(loaded_stages(&out), others);
+    let before = book_content(&sb);
+
+    // Every entry cut in half (a full disk, an edit): each is recomputed,
+    // and the book is the same.
+    for entry in fs::read_dir(sb.join(common::CACHE)).unwrap() {
+        let path = entry.unwrap().path();
+        let bytes = fs::read(&path).unwrap();
+        fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
     }
-    for (path, bytes) in &before.1 {
-        assert!(
-            after.1[path] == *bytes,
-            "generated/{} differs between runs",
-            path.display()
-        );
-    }
+    let out = report(&sb, &edited);
+    assert_success(&out);
+    assert_eq!(loaded_stages(&out), Vec::<String>::new());
+    assert_same_book(&before, &book_content(&sb), "after damaged entries");
+    // Those runs stored whole entries again.
+    let out = report(&sb, &edited);
+    assert_eq!(loaded_stages(&out), KEPT_STAGES);
 }
 
 #[test]
@@ -126,4 +190,30 @@ fn bad_data_files_fail_clearly_and_leave_the_book_untouched() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing.txt"));
     assert!(before == book_state(&sb), "missing file: the book changed");
+}
+
+#[test]
+fn a_cache_that_cannot_be_written_is_a_note_not_an_error() {
+    let sb = sandbox("cache-unwritable");
+    let blocker = sb.join("not-a-directory");
+    fs::write(&blocker, "a file where the cache's directory should be").unwrap();
+    let data = sb.join("data/spinbotdata.txt");
+    for _ in 0..2 {
+        let out = common::run(
+            common::xtask(&sb)
+                .args(["report", "--book"])
+                .arg(sb.join("book"))
+                .arg("--spinbot-data")
+                .arg(&data)
+                .env(common::CACHE_VARIABLE, &blocker),
+        );
+        assert_success(&out);
+        let err = common::stderr(&out);
+        assert!(
+            err.contains("note: the outputs of stage `pendulum` are not kept for the next run"),
+            "{err}"
+        );
+        assert_eq!(loaded_stages(&out), Vec::<String>::new());
+        common::consistent_pair(&sb);
+    }
 }

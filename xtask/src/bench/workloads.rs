@@ -271,6 +271,8 @@ pub(super) fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
             chromium_timeout: crate::pdf::DEFAULT_TIMEOUT_SECONDS,
             no_wait: true,
             watch: false,
+            // The bench measures the computations, not a load of their outputs.
+            recompute: true,
             port: 0,
         };
         let workspace = std::env::current_dir().context("the workspace directory")?;

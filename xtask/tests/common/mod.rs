@@ -78,11 +78,40 @@ pub fn sandbox(name: &str) -> PathBuf {
 }
 
 /// The xtask under test, to run inside `dir` (the sandbox or a directory
-/// below it), whose workspace root is then the sandbox's.
+/// below it), whose workspace root is then the sandbox's. The stages'
+/// outputs are kept in the sandbox's own [`CACHE`] directory, so a test's
+/// first run computes every stage, whatever other tests ran before.
 pub fn xtask(dir: &Path) -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_xtask"));
     command.current_dir(dir);
+    let sandbox = dir
+        .ancestors()
+        .find(|d| d.join("xtask").is_dir() && d.join("Cargo.toml").is_file())
+        .unwrap_or(dir);
+    command.env(CACHE_VARIABLE, sandbox.join(CACHE));
     command
+}
+
+/// The directory of a sandbox that its runs keep their stages' outputs in.
+pub const CACHE: &str = "stage-cache";
+
+/// The variable that names it to the xtask.
+pub const CACHE_VARIABLE: &str = "RLBOOK_CACHE_DIR";
+
+/// The note on the timing line of a stage whose outputs were loaded.
+pub const LOADED_NOTE: &str = "(kept: same code and inputs)";
+
+/// The stages whose timing lines in `out` carry [`LOADED_NOTE`].
+pub fn loaded_stages(out: &Output) -> Vec<String> {
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.strip_suffix(LOADED_NOTE))
+        .filter_map(|l| {
+            l.trim()
+                .rsplit_once("  ")
+                .map(|(name, _)| name.trim().to_string())
+        })
+        .collect()
 }
 
 pub fn report(sandbox: &Path, data: &Path) -> Output {
@@ -199,7 +228,10 @@ pub fn book_state(sandbox: &Path) -> (BTreeMap<PathBuf, Vec<u8>>, BTreeMap<PathB
 }
 
 /// [`book_state`] without the run ids, which differ between runs by design.
-pub fn book_content(sandbox: &Path) -> (BTreeMap<PathBuf, Vec<u8>>, BTreeMap<PathBuf, Vec<u8>>) {
+/// The files of `book/build/` and of `book/src/generated/`.
+pub type BookFiles = (Snapshot, Snapshot);
+
+pub fn book_content(sandbox: &Path) -> BookFiles {
     let (mut build, mut generated) = book_state(sandbox);
     for files in [&mut build, &mut generated] {
         files.retain(|path, _| path.file_name().is_none_or(|n| n != RUN_ID_FILE));
