@@ -216,38 +216,12 @@ pub fn book(build: &Path) -> Result<Vec<Problem>> {
         .map(|(name, html)| (name.as_str(), ids(html)))
         .collect();
 
-    // Pages are checked on as many threads as there are cores, the
-    // largest first, each to the thread with the least text so far.
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut order: Vec<(&String, &String)> = pages.iter().collect();
-    order.sort_by_key(|(_, html)| std::cmp::Reverse(html.len()));
-    let mut shares: Vec<(usize, Vec<(&String, &String)>)> = vec![(0, Vec::new()); threads];
-    for page in order {
-        let least = shares
-            .iter_mut()
-            .min_by_key(|s| s.0)
-            .expect("one thread at least");
-        least.0 += page.1.len();
-        least.1.push(page);
-    }
-    let found: BTreeMap<&String, Vec<String>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = shares
-            .into_iter()
-            .map(|(_, share)| {
-                let (existing, page_ids) = (&existing, &page_ids);
-                scope.spawn(move || {
-                    share
-                        .into_iter()
-                        .map(|(name, html)| (name, page_problems(name, html, existing, page_ids)))
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().expect("the page check does not panic"))
-            .collect()
-    });
+    let order: Vec<(&String, &String)> = pages.iter().collect();
+    let found = crate::parallel::map(
+        &order,
+        |(_, html)| html.len(),
+        |(name, html)| (*name, page_problems(name, html, &existing, &page_ids)),
+    );
     let mut problems: Vec<Problem> = found
         .into_iter()
         .flat_map(|(name, messages)| {

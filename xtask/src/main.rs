@@ -20,6 +20,7 @@ mod lock;
 mod math;
 mod outputs;
 mod panics;
+mod parallel;
 mod pdf;
 mod placeholders;
 mod preprocess;

@@ -116,15 +116,27 @@ impl Preprocessor for ReportPreprocessor {
             })
             .collect();
 
+        // The chapters are processed in parallel (each reads only the
+        // labels of all), on copies taken in the order in which their new
+        // contents are then put in place; the first error in that order is
+        // the one reported.
+        let mut copies = Vec::new();
+        book.for_each_chapter_mut(|ch| copies.push(ch.clone()));
+        let mut contents = crate::parallel::map(
+            &copies,
+            |ch| ch.content.len(),
+            |ch| {
+                process_chapter(ch, &src, results, &figures, &labels)
+                    .map(|content| unlink_absent_chapters(&content, &chapters))
+            },
+        )
+        .into_iter();
         let mut error = None;
-        book.for_each_chapter_mut(|ch| {
-            if error.is_some() {
-                return;
-            }
-            match process_chapter(ch, &src, results, &figures, &labels) {
-                Ok(content) => ch.content = unlink_absent_chapters(&content, &chapters),
-                Err(e) => error = Some(e),
-            }
+        book.for_each_chapter_mut(|ch| match contents.next() {
+            _ if error.is_some() => {}
+            Some(Ok(content)) => ch.content = content,
+            Some(Err(e)) => error = Some(e),
+            None => error = Some(anyhow!("chapter `{}` was not processed", ch.name)),
         });
         match error {
             Some(e) => Err(e),
