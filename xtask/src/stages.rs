@@ -12,6 +12,11 @@
 //! under each of its keys instead of results, and its chapter shows the
 //! reason (`{{needs KEY}}`, see the preprocessor): the homework's answers
 //! never wait on it.
+//!
+//! A stage that succeeds keeps its outputs for the next run under a key of
+//! the code and the inputs it declares ([`Kept`], [`crate::cache`]); a run
+//! with the same key loads them and says so on the stage's timing line.
+//! Failures are never kept.
 
 use crate::config::Config;
 use crate::outputs::{Outputs, merged_objects};
