@@ -585,12 +585,14 @@ fn print_pdfs(dirs: &BookDirs, new_build: &Path, results: Results, job: &PdfJob)
         &info(crate::pdf::BOOK_SUBJECT),
         job.timeout,
     )?;
-    println!(
-        "{:>24}  {:>8.1} ms  {} ({pages} pages), {} ({book_pages} pages)",
+    crate::print_timing_with(
         "pdf",
-        start.elapsed().as_secs_f64() * 1e3,
-        dirs.build().join(crate::pdf::SUBMISSION_PDF).display(),
-        crate::pdf::BOOK_PDF
+        start.elapsed(),
+        &format!(
+            "{} ({pages} pages), {} ({book_pages} pages)",
+            dirs.build().join(crate::pdf::SUBMISSION_PDF).display(),
+            crate::pdf::BOOK_PDF
+        ),
     );
     Ok(())
 }
@@ -697,7 +699,8 @@ mod tests {
             spinbot_display: crate::stages::SHIPPED_SPINBOT_DATA.to_string(),
             shipped_spinbot: shipped,
             student: crate::student::Student::default(),
-            recompute: false,
+            // Every stage computed, and nothing left beside the test binary.
+            cache: crate::cache::Use::Off,
         };
         let mut out = crate::outputs::Outputs::default();
         crate::stages::run_all(&inputs, &mut out).unwrap();

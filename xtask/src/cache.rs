@@ -1,48 +1,58 @@
 //! Stage outputs kept between runs, under a key of what they are computed from.
 //!
-//! A stage's outputs are a function of the code, which is this executable,
-//! and of the inputs the stage declares (the Spinbot data file's bytes, say;
-//! the DMP and ProMP stages declare none, their demonstrations are in the
-//! code). After a stage succeeds, its [`Outputs`] are stored in
+//! A stage's outputs are a function of the code and of the inputs the stage
+//! declares (the Spinbot data file's bytes, say; the DMP and ProMP stages
+//! declare none, their demonstrations are in the code). After a stage
+//! succeeds, its [`Outputs`] are stored in
 //! `<directory of this executable>/rlbook-cache/` (or in
-//! [`CACHE_DIR_VARIABLE`]) under a key of both; a
-//! later run with the same key loads them instead of computing them again,
-//! which makes a report whose computations have not changed take about as
-//! long as its book. `--recompute` computes every stage anyway (and stores
-//! the new outputs).
+//! [`CACHE_DIR_VARIABLE`]) under a key of both; a later run with the same
+//! key loads them instead of computing them again, which makes a report
+//! whose computations have not changed take about as long as its book.
+//! `--recompute` computes every stage anyway (and stores the new outputs);
+//! the bench neither loads nor stores ([`Use`]).
 //!
-//! The executable is identified by its file's device, inode, length and
-//! modification time: cargo links a new file for every build, so new code
-//! never meets outputs of old code. Entries are written to a temporary
-//! file and renamed into place, so a reader sees a whole entry or none. An
-//! entry that cannot be read back exactly (cut short, edited, of another
-//! format) counts as absent, and the stage is computed. The cache only
-//! saves time: a failure to store an entry is a note, never an error. When
-//! a stage stores an entry, its entries of other executables are removed,
-//! and all but the newest [`KEPT_PER_STAGE`] of this one.
+//! The code is identified by the files it runs from: the executable and
+//! every shared library mapped into the process (libm's `sin` and `exp`
+//! among them), each by its path, device, inode, length and modification
+//! time, and by the CPU features libm picks its routines by. Cargo links a
+//! new file for every build and a system upgrade replaces the libraries,
+//! so new code never meets outputs of old code.
+//!
+//! Entries are written to a temporary file and renamed into place, so a
+//! reader sees a whole entry or none. An entry carries a digest of its
+//! bytes; one that cannot be read back exactly (cut short, edited, of
+//! another format, not a regular file, naming a file outside `generated/`)
+//! counts as absent, and the stage is computed. The cache only saves time:
+//! a failure to store an entry is a note, never an error. Each stage keeps
+//! its [`KEPT_PER_STAGE`] most recently used entries, whichever executable
+//! stored them.
 
 use crate::outputs::Outputs;
 use anyhow::{Context, Result, bail};
 use std::hash::{DefaultHasher, Hasher};
-use std::io::Write;
-use std::os::unix::fs::MetadataExt;
-use std::path::PathBuf;
+use std::io::{Read, Write};
+use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+use std::path::{Component, Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
 /// The cache's directory, beside the executable.
 pub const CACHE_DIR: &str = "rlbook-cache";
 
 /// The environment variable naming another directory for the cache (the
-/// tests give each sandbox its own).
+/// tests give each sandbox its own); empty means unset.
 pub const CACHE_DIR_VARIABLE: &str = "RLBOOK_CACHE_DIR";
 
 /// The first line of every entry; a new layout gets a new number, so that
 /// entries of the old one are read as absent.
-const MAGIC: &[u8] = b"rlbook stage cache 1\n";
+const MAGIC: &[u8] = b"rlbook stage cache 2\n";
 
-/// Entries kept per stage for this executable (one per data file in use,
-/// as when the tests run the report on several).
-pub const KEPT_PER_STAGE: usize = 8;
+/// Entries kept per stage: one per data file or build in use (a debug and
+/// a release build sharing [`CACHE_DIR_VARIABLE`], say).
+pub const KEPT_PER_STAGE: usize = 4;
+
+/// An entry longer than this is not read (the entries of a 10⁵-sample log
+/// are tens of megabytes).
+const MAX_ENTRY_BYTES: u64 = 1 << 30;
 
 /// A temporary file older than this was left by a run that was killed
 /// while storing, and is removed.
@@ -51,10 +61,26 @@ const STALE_TEMPORARY: Duration = Duration::from_secs(600);
 /// Prefix of the temporary files entries are written to.
 const TEMPORARY_PREFIX: &str = ".tmp-";
 
-/// The 64-bit digest the keys are made of: SipHash of the bytes, each
-/// piece preceded by its length so that pieces cannot run into each other.
-/// Not a cryptographic hash: it tells builds and inputs apart, it does not
-/// defend against someone forging an entry, who could edit the book as well.
+/// The note beside a stage's timing line when its outputs were loaded.
+pub const LOADED_NOTE: &str = "(kept: same code and inputs)";
+
+/// How a run uses the cache.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Use {
+    /// Loads current entries and stores new ones (the default).
+    LoadAndStore,
+    /// Computes every stage and stores its outputs (`--recompute`).
+    StoreOnly,
+    /// Neither loads nor stores (the bench, which times the computations).
+    Off,
+}
+
+/// The 64-bit digest the keys and the entries' checks are made of: std's
+/// `DefaultHasher` (SipHash today; its algorithm may change between Rust
+/// releases, which changes the executable, part of every key), each piece
+/// preceded by its length so that pieces cannot run into each other. Not a
+/// cryptographic hash: it tells builds, inputs and damaged entries apart,
+/// it does not stop someone who forges an entry.
 #[derive(Default)]
 pub struct Digest(DefaultHasher);
 
@@ -72,58 +98,86 @@ impl Digest {
     }
 }
 
-/// Where a stage's entry is stored: `<stage>-<executable>-<inputs>`.
+/// Where a stage's entry is stored: `<stage>-<code>-<inputs>`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Key {
     stage: String,
-    exe: u64,
+    code: u64,
     inputs: u64,
 }
 
 impl Key {
     fn file_name(&self) -> String {
-        format!("{}-{:016x}-{:016x}", self.stage, self.exe, self.inputs)
+        format!("{}-{:016x}-{:016x}", self.stage, self.code, self.inputs)
     }
 }
 
-/// The cache of one executable.
+/// A file's path, device, inode, length and modification time.
+fn file_stamp(path: &Path) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path)
+        .with_context(|| format!("reading the metadata of {}", path.display()))?;
+    let modified = meta
+        .modified()
+        .ok()
+        .and_then(|t| t.duration_since(SystemTime::UNIX_EPOCH).ok())
+        .unwrap_or_default();
+    let mut stamp = path.as_os_str().as_encoded_bytes().to_vec();
+    for n in [meta.dev(), meta.ino(), meta.len()] {
+        stamp.extend_from_slice(&n.to_le_bytes());
+    }
+    stamp.extend_from_slice(&modified.as_nanos().to_le_bytes());
+    Ok(stamp)
+}
+
+/// The digest of the code this process runs: the executable, the shared
+/// libraries mapped into it, and the CPU features libm dispatches on.
+fn code_identity(exe: &Path) -> Result<u64> {
+    let mut digest = Digest::default().piece(&file_stamp(exe)?);
+    let maps = std::fs::read_to_string("/proc/self/maps").unwrap_or_default();
+    let libraries: std::collections::BTreeSet<&str> = maps
+        .lines()
+        .filter_map(|l| l.split_whitespace().nth(5))
+        .filter(|p| p.starts_with('/') && p.contains(".so"))
+        .collect();
+    for library in libraries {
+        digest = digest.piece(&file_stamp(Path::new(library)).unwrap_or_default());
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        let features = [
+            std::arch::is_x86_feature_detected!("fma"),
+            std::arch::is_x86_feature_detected!("avx2"),
+            std::arch::is_x86_feature_detected!("avx512f"),
+        ];
+        digest = digest.piece(&features.map(u8::from));
+    }
+    Ok(digest.finish())
+}
+
+/// The cache of one build of the code.
 pub struct Cache {
     dir: PathBuf,
-    exe: u64,
+    code: u64,
 }
 
 impl Cache {
     /// The cache of the running executable: in [`CACHE_DIR_VARIABLE`] if
-    /// it is set, else beside the executable.
+    /// it is set and not empty, else beside the executable.
     pub fn of_this_exe() -> Result<Cache> {
         let exe = std::env::current_exe().context("locating this executable")?;
-        let meta = std::fs::metadata(&exe)
-            .with_context(|| format!("reading the metadata of {}", exe.display()))?;
-        let modified = meta
-            .modified()
-            .ok()
-            .and_then(|t| t.duration_since(SystemTime::UNIX_EPOCH).ok())
-            .unwrap_or_default();
-        let identity = Digest::default()
-            .piece(exe.as_os_str().as_encoded_bytes())
-            .piece(&meta.dev().to_le_bytes())
-            .piece(&meta.ino().to_le_bytes())
-            .piece(&meta.len().to_le_bytes())
-            .piece(&modified.as_nanos().to_le_bytes())
-            .finish();
-        let dir = match std::env::var_os(CACHE_DIR_VARIABLE) {
+        let dir = match std::env::var_os(CACHE_DIR_VARIABLE).filter(|d| !d.is_empty()) {
             Some(dir) => PathBuf::from(dir),
             None => exe
                 .parent()
                 .context("the executable has no directory")?
                 .join(CACHE_DIR),
         };
-        Ok(Cache::at(dir, identity))
+        Ok(Cache::at(dir, code_identity(&exe)?))
     }
 
-    /// A cache in `dir` for the code identified by `exe`.
-    pub fn at(dir: PathBuf, exe: u64) -> Cache {
-        Cache { dir, exe }
+    /// A cache in `dir` for the code identified by `code`.
+    pub fn at(dir: PathBuf, code: u64) -> Cache {
+        Cache { dir, code }
     }
 
     /// The key of `stage` computed from `inputs` (digests or bytes).
@@ -135,48 +189,72 @@ impl Cache {
             });
         Key {
             stage: stage.replace(|c: char| !c.is_ascii_alphanumeric(), "_"),
-            exe: self.exe,
+            code: self.code,
             inputs: digest.finish(),
         }
     }
 
-    /// The outputs stored under `key`, if an entry is there and reads back whole.
+    /// The outputs stored under `key`, if an entry is there and reads back
+    /// whole; a hit marks the entry as just used.
     pub fn load(&self, key: &Key) -> Option<Outputs> {
-        let bytes = std::fs::read(self.dir.join(key.file_name())).ok()?;
-        decode(&bytes, key).ok()
+        // Not following a link, and not waiting on a FIFO put in its place.
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+            .open(self.dir.join(key.file_name()))
+            .ok()?;
+        let meta = file.metadata().ok()?;
+        if !meta.is_file() || meta.len() > MAX_ENTRY_BYTES {
+            return None;
+        }
+        let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).ok()?);
+        (&file).take(meta.len()).read_to_end(&mut bytes).ok()?;
+        let outputs = decode(&bytes, key).ok()?;
+        // Eviction goes by use; a read-only cache just keeps its times.
+        let _ = file.set_modified(SystemTime::now());
+        Some(outputs)
     }
 
-    /// Stores `outputs` under `key`, then removes the stage's old entries.
+    /// Stores `outputs` under `key`, then removes the stage's least
+    /// recently used entries beyond [`KEPT_PER_STAGE`].
     pub fn store(&self, key: &Key, outputs: &Outputs) -> Result<()> {
         std::fs::create_dir_all(&self.dir)
             .with_context(|| format!("creating {}", self.dir.display()))?;
         let name = key.file_name();
-        let temporary = self
-            .dir
-            .join(format!("{TEMPORARY_PREFIX}{name}-{}", std::process::id()));
-        let write = || -> Result<()> {
-            let mut file = std::fs::File::create(&temporary)?;
-            file.write_all(&encode(key, outputs)?)?;
-            std::fs::rename(&temporary, self.dir.join(&name))?;
-            Ok(())
-        };
-        if let Err(e) = write() {
+        let nanos = SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let temporary = self.dir.join(format!(
+            "{TEMPORARY_PREFIX}{name}-{}-{nanos:x}",
+            std::process::id()
+        ));
+        let bytes = encode(key, outputs)?;
+        let written = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&temporary)
+            .and_then(|mut file| file.write_all(&bytes))
+            .with_context(|| format!("writing {}", temporary.display()));
+        let stored = written.and_then(|()| {
+            std::fs::rename(&temporary, self.dir.join(&name))
+                .with_context(|| format!("renaming {} to {name}", temporary.display()))
+        });
+        if stored.is_err() {
             let _ = std::fs::remove_file(&temporary);
-            return Err(e.context(format!("writing {}", self.dir.join(&name).display())));
         }
+        stored?;
         self.prune(key);
         Ok(())
     }
 
-    /// Removes the entries of `key`'s stage that other executables stored,
-    /// all but the newest [`KEPT_PER_STAGE`] of this one, and temporary
-    /// files of killed runs. Entries another run removes first are skipped.
+    /// Removes the entries of `key`'s stage beyond the [`KEPT_PER_STAGE`]
+    /// most recently used, and temporary files of killed runs. Entries
+    /// another run removes first are skipped.
     fn prune(&self, key: &Key) {
         let Ok(entries) = std::fs::read_dir(&self.dir) else {
             return;
         };
         let prefix = format!("{}-", key.stage);
-        let ours = format!("{prefix}{:016x}-", self.exe);
         let mut kept = Vec::new();
         for entry in entries.flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
@@ -186,10 +264,8 @@ impl Cache {
                 if age > STALE_TEMPORARY {
                     let _ = std::fs::remove_file(entry.path());
                 }
-            } else if name.starts_with(&ours) {
-                kept.push((modified, entry.path()));
             } else if is_entry_of(&name, &prefix) {
-                let _ = std::fs::remove_file(entry.path());
+                kept.push((modified, entry.path()));
             }
         }
         kept.sort_by_key(|k| std::cmp::Reverse(k.0));
@@ -221,8 +297,9 @@ struct Head<O> {
     files: Vec<(String, usize)>,
 }
 
-/// An entry: [`MAGIC`], the head's length as 8 bytes little-endian, the
-/// head as JSON, then the files' bytes.
+/// An entry: [`MAGIC`], the digest of what follows it and the head's
+/// length (8 bytes each, little-endian), the head as JSON, then the files'
+/// bytes.
 fn encode(key: &Key, outputs: &Outputs) -> Result<Vec<u8>> {
     let files = outputs.files();
     let head = Head {
@@ -231,16 +308,25 @@ fn encode(key: &Key, outputs: &Outputs) -> Result<Vec<u8>> {
         files: files.iter().map(|(n, b)| (n.clone(), b.len())).collect(),
     };
     let head = serde_json::to_vec(&head)?;
-    let mut bytes = Vec::with_capacity(
-        MAGIC.len() + 8 + head.len() + files.values().map(Vec::len).sum::<usize>(),
-    );
-    bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&(head.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(&head);
+    let mut rest = Vec::with_capacity(8 + head.len() + files.values().map(Vec::len).sum::<usize>());
+    rest.extend_from_slice(&(head.len() as u64).to_le_bytes());
+    rest.extend_from_slice(&head);
     for b in files.values() {
-        bytes.extend_from_slice(b);
+        rest.extend_from_slice(b);
     }
+    let mut bytes = Vec::with_capacity(MAGIC.len() + 8 + rest.len());
+    bytes.extend_from_slice(MAGIC);
+    bytes.extend_from_slice(&Digest::default().piece(&rest).finish().to_le_bytes());
+    bytes.extend_from_slice(&rest);
     Ok(bytes)
+}
+
+/// Whether `name` is a plain relative path, which stays below `generated/`.
+fn is_plain_relative(name: &str) -> bool {
+    !name.is_empty()
+        && Path::new(name)
+            .components()
+            .all(|c| matches!(c, Component::Normal(_)))
 }
 
 /// Reads an entry back; any difference from what [`encode`] writes for
@@ -249,6 +335,10 @@ fn decode(bytes: &[u8], key: &Key) -> Result<Outputs> {
     let rest = bytes
         .strip_prefix(MAGIC)
         .context("not an entry of this format")?;
+    let (digest, rest) = rest.split_first_chunk::<8>().context("cut short")?;
+    if u64::from_le_bytes(*digest) != Digest::default().piece(rest).finish() {
+        bail!("its bytes are not the ones stored");
+    }
     let (len, rest) = rest.split_first_chunk::<8>().context("cut short")?;
     let len = usize::try_from(u64::from_le_bytes(*len))?;
     if len > rest.len() {
@@ -261,6 +351,9 @@ fn decode(bytes: &[u8], key: &Key) -> Result<Outputs> {
     }
     let mut outputs = head.outputs;
     for (name, len) in head.files {
+        if !is_plain_relative(&name) || outputs.files().contains_key(&name) {
+            bail!("a file name that is not a plain relative path, or twice: {name:?}");
+        }
         if len > body.len() {
             bail!("cut short");
         }
@@ -273,9 +366,6 @@ fn decode(bytes: &[u8], key: &Key) -> Result<Outputs> {
     }
     Ok(outputs)
 }
-
-/// The note beside a stage's timing line when its outputs were loaded.
-pub const LOADED_NOTE: &str = "(kept: same code and inputs)";
 
 #[cfg(test)]
 mod tests {
@@ -339,6 +429,16 @@ mod tests {
         longer.push(b'x');
         std::fs::write(&path, &longer).unwrap();
         assert!(cache.load(&key).is_none());
+        // One byte changed, in the head's numbers or in a file: same length,
+        // other bytes.
+        let text = String::from_utf8_lossy(&whole).into_owned();
+        for (from, to) in [("\"n\":3", "\"n\":4"), ("<svg/>", "<svg.>")] {
+            assert!(text.contains(from), "{from}");
+            std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+            assert!(cache.load(&key).is_none(), "{from} edited to {to}");
+        }
+        std::fs::write(&path, &whole).unwrap();
+        assert!(cache.load(&key).is_some(), "the whole entry loads again");
         // The entry of one key renamed to another's name is not taken for it.
         let other = cache.key("promp", &[b"other"]);
         std::fs::write(cache.dir.join(other.file_name()), &whole).unwrap();
@@ -347,31 +447,76 @@ mod tests {
     }
 
     #[test]
-    fn storing_removes_entries_of_other_code_and_the_oldest_of_this_one() {
-        let d = dir("prune");
-        let old = Cache::at(d.clone(), 1);
-        let old_key = old.key("pendulum", &[]);
-        old.store(&old_key, &outputs()).unwrap();
-        let other_stage = old.key("pendulum_x", &[]);
-        old.store(&other_stage, &outputs()).unwrap();
-        let new = Cache::at(d.clone(), 2);
-        let keys: Vec<Key> = (0..KEPT_PER_STAGE + 2)
-            .map(|i| new.key("pendulum", &[&i.to_le_bytes()]))
-            .collect();
-        for k in &keys {
-            new.store(k, &outputs()).unwrap();
-            // Modification times must differ for "newest" to mean something.
-            std::thread::sleep(Duration::from_millis(5));
+    fn an_entry_naming_a_file_outside_generated_is_absent() {
+        let cache = Cache::at(dir("escape"), 4);
+        let key = cache.key("dmp", &[]);
+        for name in ["../../escaped.txt", "/tmp/escaped.txt", "a/../../b", ""] {
+            let mut out = outputs();
+            out.file(name, b"x".to_vec());
+            cache.store(&key, &out).unwrap();
+            assert!(cache.load(&key).is_none(), "{name:?}");
         }
-        assert!(new.load(&old_key).is_none(), "other code's entry removed");
+        let _ = std::fs::remove_dir_all(&cache.dir);
+    }
+
+    #[test]
+    fn a_fifo_or_a_link_in_an_entrys_place_is_absent_at_once() {
+        let cache = Cache::at(dir("special"), 5);
+        let key = cache.key("pendulum", &[]);
+        cache.store(&key, &outputs()).unwrap();
+        let path = cache.dir.join(key.file_name());
+        let whole = cache.dir.join("whole");
+        std::fs::rename(&path, &whole).unwrap();
+        std::os::unix::fs::symlink(&whole, &path).unwrap();
+        assert!(cache.load(&key).is_none(), "a link is not followed");
+        std::fs::remove_file(&path).unwrap();
+        let fifo = std::ffi::CString::new(path.as_os_str().as_encoded_bytes()).unwrap();
+        // SAFETY: `fifo` is a NUL-terminated path that outlives the call.
+        assert_eq!(unsafe { libc::mkfifo(fifo.as_ptr(), 0o600) }, 0);
+        let started = std::time::Instant::now();
+        assert!(cache.load(&key).is_none(), "a FIFO is not read");
         assert!(
-            old.load(&other_stage).is_some(),
+            started.elapsed() < Duration::from_secs(5),
+            "no wait for a writer"
+        );
+        let _ = std::fs::remove_dir_all(&cache.dir);
+    }
+
+    #[test]
+    fn each_stage_keeps_its_most_recently_used_entries_whoever_stored_them() {
+        let d = dir("prune");
+        let other_build = Cache::at(d.clone(), 1);
+        let its_key = other_build.key("pendulum", &[]);
+        other_build.store(&its_key, &outputs()).unwrap();
+        let other_stage = other_build.key("pendulum_x", &[]);
+        other_build.store(&other_stage, &outputs()).unwrap();
+        let this_build = Cache::at(d.clone(), 2);
+        let keys: Vec<Key> = (0..KEPT_PER_STAGE + 2)
+            .map(|i| this_build.key("pendulum", &[&i.to_le_bytes()]))
+            .collect();
+        let pause = || std::thread::sleep(Duration::from_millis(20));
+        pause();
+        this_build.store(&keys[0], &outputs()).unwrap();
+        // Shared by two builds: the other build's entry stays while it is among the newest.
+        assert!(other_build.load(&its_key).is_some());
+        for k in &keys[1..] {
+            pause();
+            this_build.store(k, &outputs()).unwrap();
+            // The first key is used after every store: it is never the oldest.
+            pause();
+            assert!(this_build.load(&keys[0]).is_some());
+        }
+        assert!(
+            other_build.load(&its_key).is_none(),
+            "least recently used: removed"
+        );
+        assert!(
+            other_build.load(&other_stage).is_some(),
             "another stage's entry stays"
         );
-        let present = keys.iter().filter(|k| new.load(k).is_some()).count();
-        assert_eq!(present, KEPT_PER_STAGE);
-        assert!(new.load(keys.last().unwrap()).is_some());
-        assert!(new.load(&keys[0]).is_none());
+        let present: Vec<bool> = keys.iter().map(|k| this_build.load(k).is_some()).collect();
+        assert_eq!(present.iter().filter(|p| **p).count(), KEPT_PER_STAGE);
+        assert!(present[0] && present[KEPT_PER_STAGE + 1] && !present[1]);
         let _ = std::fs::remove_dir_all(&d);
     }
 }

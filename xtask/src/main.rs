@@ -131,9 +131,14 @@ pub struct ReportArgs {
     #[arg(long)]
     pub watch: bool,
     /// Compute every stage, even those whose outputs an earlier run with
-    /// the same code and inputs kept (in target/<profile>/rlbook-cache/).
+    /// the same code and inputs kept (in target/<profile>/rlbook-cache/, or
+    /// in $RLBOOK_CACHE_DIR), and keep the new ones.
     #[arg(long)]
     pub recompute: bool,
+    /// Neither load nor keep any stage's outputs (no option: the bench sets
+    /// it, to time the computations alone).
+    #[arg(skip)]
+    pub cache_off: bool,
     /// The port of --watch.
     #[arg(long, default_value_t = 3000, requires = "watch")]
     pub port: u16,
@@ -221,7 +226,15 @@ pub fn print_timing_with(name: &str, elapsed: std::time::Duration, note: &str) {
         "{name:>24}  {:>8.1} ms  {note}",
         elapsed.as_secs_f64() * 1e3
     );
-    println!("{}", line.trim_end());
+    say(format_args!("{}", line.trim_end()));
+}
+
+/// Writes a line of the run's report to standard output. A closed output
+/// (`cargo xtask report | head -1`) is no reason to stop the run, which
+/// goes on and publishes the book: the line is dropped.
+pub fn say(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout().lock(), "{line}");
 }
 
 fn report(root: &Path, args: &ReportArgs) -> Result<()> {
@@ -274,21 +287,21 @@ fn report(root: &Path, args: &ReportArgs) -> Result<()> {
         book::write_and_build(&dirs, &files, results, pdf.as_ref())
     })?;
     if pdf.is_none() && had_pdf {
-        println!(
+        say(format_args!(
             "{:>24}  removed {} and {}: a PDF would no longer match the book (pass --pdf, or set \
              `[pdf] enabled = true` in {})",
             "pdf",
             pdf::SUBMISSION_PDF,
             pdf::BOOK_PDF,
             config::REPORT_TOML
-        );
+        ));
     }
     print_timing("total", start.elapsed());
-    println!("{:>24}  {run}", "run");
-    println!(
+    say(format_args!("{:>24}  {run}", "run"));
+    say(format_args!(
         "open {}",
         std::fs::canonicalize(&index).unwrap_or(index).display()
-    );
+    ));
     Ok(())
 }
 
@@ -320,6 +333,6 @@ fn simulate_spinbot(out: &Path, samples: Option<usize>) -> Result<()> {
     }
     let text = rlbook::spinbot::sim::simulate(&config)?;
     std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
-    println!("wrote {}", out.display());
+    say(format_args!("wrote {}", out.display()));
     Ok(())
 }

@@ -48,8 +48,8 @@ pub struct Inputs {
     pub shipped_spinbot: PathBuf,
     /// Who hands the report in.
     pub student: Student,
-    /// Compute every stage, even one whose kept outputs are current.
-    pub recompute: bool,
+    /// How the run uses the outputs earlier runs kept.
+    pub cache: crate::cache::Use,
 }
 
 impl Inputs {
@@ -73,7 +73,13 @@ impl Inputs {
                 args.surname.as_deref(),
                 args.student_id.as_deref(),
             ),
-            recompute: args.recompute,
+            cache: if args.cache_off {
+                crate::cache::Use::Off
+            } else if args.recompute {
+                crate::cache::Use::StoreOnly
+            } else {
+                crate::cache::Use::LoadAndStore
+            },
         }
     }
 }
@@ -99,8 +105,9 @@ enum Kept<'a> {
     /// They follow from the code and these inputs alone (none: from the
     /// code alone), so they are kept under a key of both.
     By(Vec<&'a [u8]>),
-    /// Computed on every run: the stage reads a file of its own, or takes
-    /// less time than loading would.
+    /// Computed on every run: the stage reads a file of its own (`bench`)
+    /// or settings that are not declared inputs (`meta`, the student), in a
+    /// few milliseconds at most.
     Never,
 }
 
@@ -281,14 +288,20 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
         }),
     ];
     crate::panics::capture_in_this_process();
-    let cache = match crate::cache::Cache::of_this_exe() {
-        Ok(cache) => Some(cache),
-        Err(e) => {
-            eprintln!("note: no stage's outputs are kept for the next run: {e:#}");
-            None
-        }
+    let cache = match inputs.cache {
+        crate::cache::Use::Off => None,
+        _ => match crate::cache::Cache::of_this_exe() {
+            Ok(cache) => Some(cache),
+            Err(e) => {
+                eprintln!("note: no stage's outputs are kept for the next run: {e:#}");
+                None
+            }
+        },
     };
-    let (cache, recompute) = (&cache, inputs.recompute);
+    let load = inputs.cache == crate::cache::Use::LoadAndStore;
+    // A cache that cannot be written says so once, not once per stage.
+    let store_failed = std::sync::Once::new();
+    let (cache, store_failed) = (&cache, &store_failed);
     let finished: Vec<_> = std::thread::scope(|scope| {
         let handles: Vec<_> = jobs
             .into_iter()
@@ -313,7 +326,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                         }
                         if let Some(kept) = key
                             .as_ref()
-                            .filter(|_| !recompute)
+                            .filter(|_| load)
                             .and_then(|(cache, key)| cache.load(key))
                         {
                             own = kept;
@@ -323,10 +336,12 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                         if let Some((cache, key)) = &key
                             && let Err(e) = cache.store(key, &own)
                         {
-                            eprintln!(
-                                "note: the outputs of stage `{name}` are not kept for the next \
-                                 run: {e:#}"
-                            );
+                            store_failed.call_once(|| {
+                                eprintln!(
+                                    "note: the stages' outputs are not kept for the next run \
+                                     (stage `{name}`: {e:#})"
+                                )
+                            });
                         }
                         Ok(false)
                     });

@@ -78,7 +78,9 @@ pub fn run(root: &Path, args: &ReportArgs) -> Result<()> {
         let build = dirs.build();
         std::thread::spawn(move || serve(&listener, &build, &state));
     }
-    println!("serving the book at http://{address}/ (rebuilt on every change; Ctrl-C stops)");
+    crate::say(format_args!(
+        "serving the book at http://{address}/ (rebuilt on every change; Ctrl-C stops)"
+    ));
 
     // Runs until the user stops it.
     loop {
@@ -100,7 +102,7 @@ pub fn run(root: &Path, args: &ReportArgs) -> Result<()> {
         }
         let code_changed = changed(&seen, &settled).iter().any(|p| inputs.is_code(p));
         for path in changed(&seen, &settled) {
-            println!("changed: {}", path.display());
+            crate::say(format_args!("changed: {}", path.display()));
         }
         rebuild(root, args, code_changed, &state);
         seen = inputs.fingerprint();
@@ -146,8 +148,10 @@ fn rebuild(root: &Path, args: &ReportArgs, compile: bool, state: &Mutex<State>) 
         Err(e) => Some(format!("cannot run the report: {e}")),
     };
     match &error {
-        None => println!("rebuilt; open pages reload"),
-        Some(_) => println!("the rebuild failed; open pages show why, above the previous book"),
+        None => crate::say(format_args!("rebuilt; open pages reload")),
+        Some(_) => crate::say(format_args!(
+            "the rebuild failed; open pages show why, above the previous book"
+        )),
     }
     record(state, error);
 }
@@ -177,6 +181,7 @@ fn absolute_paths(args: &ReportArgs) -> Result<ReportArgs> {
         no_wait: args.no_wait,
         watch: args.watch,
         recompute: args.recompute,
+        cache_off: args.cache_off,
         port: args.port,
     })
 }
@@ -557,6 +562,7 @@ mod tests {
             no_wait: false,
             watch: true,
             recompute: false,
+            cache_off: false,
             port: 0,
         };
         let root = Path::new("/ws");

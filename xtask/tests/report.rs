@@ -104,9 +104,11 @@ fn a_new_data_file_recomputes_its_stages_and_a_damaged_entry_is_recomputed() {
     assert_success(&out);
     assert_eq!(loaded_stages(&out), Vec::<String>::new());
     assert_same_book(&before, &book_content(&sb), "after damaged entries");
-    // Those runs stored whole entries again.
+    // That run stored whole entries again.
     let out = report(&sb, &edited);
+    assert_success(&out);
     assert_eq!(loaded_stages(&out), KEPT_STAGES);
+    assert_same_book(&before, &book_content(&sb), "kept again");
 }
 
 #[test]
@@ -209,11 +211,30 @@ fn a_cache_that_cannot_be_written_is_a_note_not_an_error() {
         );
         assert_success(&out);
         let err = common::stderr(&out);
-        assert!(
-            err.contains("note: the outputs of stage `pendulum` are not kept for the next run"),
-            "{err}"
-        );
+        let note = "note: the stages' outputs are not kept for the next run";
+        assert_eq!(err.matches(note).count(), 1, "said once: {err}");
         assert_eq!(loaded_stages(&out), Vec::<String>::new());
         common::consistent_pair(&sb);
     }
+}
+
+#[test]
+fn a_closed_standard_output_does_not_stop_the_run() {
+    let sb = sandbox("closed-stdout");
+    let mut child = common::xtask(&sb)
+        .args(["report", "--book"])
+        .arg(sb.join("book"))
+        .arg("--spinbot-data")
+        .arg(sb.join("data/spinbotdata.txt"))
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("xtask runs");
+    // As `cargo xtask report | head -1` would: every later line meets a closed pipe.
+    drop(child.stdout.take());
+    let out = common::wait_bounded(child);
+    assert_success(&out);
+    common::consistent_pair(&sb);
+    assert!(sb.join("book/build/index.html").is_file());
 }

@@ -271,8 +271,10 @@ pub(super) fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
             chromium_timeout: crate::pdf::DEFAULT_TIMEOUT_SECONDS,
             no_wait: true,
             watch: false,
-            // The bench measures the computations, not a load of their outputs.
-            recompute: true,
+            // The bench times the computations, neither loading nor storing
+            // their outputs.
+            recompute: false,
+            cache_off: true,
             port: 0,
         };
         let workspace = std::env::current_dir().context("the workspace directory")?;
