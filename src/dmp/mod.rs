@@ -97,6 +97,18 @@ impl DmpConfig {
 /// The rollout start of the homework: hanging down, `q = [−π, 0]`, at rest.
 pub const COURSE_START: [f64; 2] = [-std::f64::consts::PI, 0.0];
 
+/// `rows` series of `len` zeros, each allocated zeroed on its own.
+///
+/// `vec![vec![0.0; len]; rows]` would copy the first series into the
+/// others: the copy reads the zeroed pages the kernel has not yet backed,
+/// so each of them is first mapped to the shared zero page and faults again
+/// when written, a fault that flushes the TLB of every core running the
+/// process. On the slowed rollouts of `pendulum.feasible` those faults were
+/// a third of the pendulum stage's CPU time.
+pub(crate) fn zeroed_series(rows: usize, len: usize) -> Vec<Vec<f64>> {
+    (0..rows).map(|_| vec![0.0; len]).collect()
+}
+
 /// One rollout: `q[j][k]` is joint `j` at time `t[k]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rollout {
@@ -382,9 +394,9 @@ impl Dmp {
         }
         let (dof, dt) = (self.n_dof(), self.dt);
         let z = self.phase(n_steps);
-        let mut q = vec![vec![0.0; n_steps]; dof];
-        let mut qd = vec![vec![0.0; n_steps]; dof];
-        let mut qdd = vec![vec![0.0; n_steps]; dof];
+        let mut q = zeroed_series(dof, n_steps);
+        let mut qd = zeroed_series(dof, n_steps);
+        let mut qdd = zeroed_series(dof, n_steps);
         let (mut qk, mut qdk) = (y0.to_vec(), vec![0.0; dof]);
         let (mut psi, mut forcing) = (DVector::zeros(self.basis.len()), DVector::zeros(dof));
         for (k, &zk) in z.iter().enumerate() {
@@ -490,6 +502,18 @@ mod tests {
         let q1: Vec<f64> = t.iter().map(|&s| (2.0 * s).sin() - 1.0).collect();
         let q2: Vec<f64> = t.iter().map(|&s| 0.5 * s * s).collect();
         Demonstration::from_positions(dt, t, vec![q1, q2])
+    }
+
+    #[test]
+    fn zeroed_series_are_zeros_of_the_asked_shape_each_with_its_own_buffer() {
+        let rows = zeroed_series(3, 5);
+        assert_eq!(rows.len(), 3);
+        assert!(
+            rows.iter()
+                .all(|r| r.len() == 5 && r.iter().all(|&v| v == 0.0))
+        );
+        assert_ne!(rows[0].as_ptr(), rows[1].as_ptr());
+        assert!(zeroed_series(0, 5).is_empty());
     }
 
     #[test]

@@ -8,7 +8,7 @@
 use nalgebra::Vector2;
 
 use super::{DoubleLink, PendulumError, State};
-use crate::dmp::Rollout;
+use crate::dmp::{Rollout, zeroed_series};
 use crate::error::{ParameterError, ShapeError};
 
 /// PD gains on the tracking error, the same for both joints.
@@ -162,7 +162,7 @@ pub fn track(
         q: at(&reference.q, 0),
         qd: Vector2::zeros(),
     };
-    let zeros = || vec![vec![0.0; n]; 2];
+    let zeros = || zeroed_series(2, n);
     let mut out = Tracking {
         t: reference.t.clone(),
         q_ref: reference.q.clone(),
