@@ -16,7 +16,9 @@
 //! among them), each by its path, device, inode, length and modification
 //! time, and by the CPU features libm picks its routines by. Cargo links a
 //! new file for every build and a system upgrade replaces the libraries,
-//! so new code never meets outputs of old code.
+//! so new code does not meet outputs of old code (unless a file is
+//! rewritten in place and its length and modification time are put back:
+//! the files are identified by these, not by their bytes).
 //!
 //! Entries are written to a temporary file and renamed into place, so a
 //! reader sees a whole entry or none. An entry carries a digest of its
@@ -144,10 +146,16 @@ fn code_identity(exe: &Path) -> Result<u64> {
     }
     #[cfg(target_arch = "x86_64")]
     {
+        // glibc's libm picks `exp`, `sin` and their kin among FMA, FMA4,
+        // AVX and SSE2 builds; FMA4 (AMD's, bit 16 of ECX in CPUID leaf
+        // 0x8000_0001) is not among std's detectable features.
+        let fma4 = std::arch::x86_64::__cpuid(0x8000_0001).ecx >> 16 & 1 == 1;
         let features = [
             std::arch::is_x86_feature_detected!("fma"),
+            std::arch::is_x86_feature_detected!("avx"),
             std::arch::is_x86_feature_detected!("avx2"),
             std::arch::is_x86_feature_detected!("avx512f"),
+            fma4,
         ];
         digest = digest.piece(&features.map(u8::from));
     }
@@ -308,16 +316,19 @@ fn encode(key: &Key, outputs: &Outputs) -> Result<Vec<u8>> {
         files: files.iter().map(|(n, b)| (n.clone(), b.len())).collect(),
     };
     let head = serde_json::to_vec(&head)?;
-    let mut rest = Vec::with_capacity(8 + head.len() + files.values().map(Vec::len).sum::<usize>());
-    rest.extend_from_slice(&(head.len() as u64).to_le_bytes());
-    rest.extend_from_slice(&head);
-    for b in files.values() {
-        rest.extend_from_slice(b);
-    }
-    let mut bytes = Vec::with_capacity(MAGIC.len() + 8 + rest.len());
+    let body: usize = files.values().map(Vec::len).sum();
+    let mut bytes = Vec::with_capacity(MAGIC.len() + 16 + head.len() + body);
     bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&Digest::default().piece(&rest).finish().to_le_bytes());
-    bytes.extend_from_slice(&rest);
+    // The digest's place, filled in once the bytes it covers are written.
+    let digest_at = bytes.len();
+    bytes.extend_from_slice(&[0; 8]);
+    bytes.extend_from_slice(&(head.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(&head);
+    for b in files.values() {
+        bytes.extend_from_slice(b);
+    }
+    let digest = Digest::default().piece(&bytes[digest_at + 8..]).finish();
+    bytes[digest_at..digest_at + 8].copy_from_slice(&digest.to_le_bytes());
     Ok(bytes)
 }
 
@@ -431,11 +442,19 @@ mod tests {
         assert!(cache.load(&key).is_none());
         // One byte changed, in the head's numbers or in a file: same length,
         // other bytes.
-        let text = String::from_utf8_lossy(&whole).into_owned();
-        for (from, to) in [("\"n\":3", "\"n\":4"), ("<svg/>", "<svg.>")] {
-            assert!(text.contains(from), "{from}");
-            std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
-            assert!(cache.load(&key).is_none(), "{from} edited to {to}");
+        for (within, at, to) in [(&b"\"n\":3"[..], 4, b'4'), (b"<svg/>", 4, b'.')] {
+            let start = whole
+                .windows(within.len())
+                .position(|w| w == within)
+                .unwrap_or_else(|| panic!("{}", String::from_utf8_lossy(within)));
+            let mut edited = whole.clone();
+            edited[start + at] = to;
+            std::fs::write(&path, &edited).unwrap();
+            assert!(
+                cache.load(&key).is_none(),
+                "{}",
+                String::from_utf8_lossy(within)
+            );
         }
         std::fs::write(&path, &whole).unwrap();
         assert!(cache.load(&key).is_some(), "the whole entry loads again");

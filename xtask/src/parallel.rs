@@ -2,7 +2,8 @@
 //!
 //! The book's pages are checked, and its chapters processed, one piece per
 //! page or chapter. The pieces differ in size by a factor of ten (the
-//! print page holds every chapter), so they are handed out largest first,
+//! print page holds every chapter; the chapters range from a page to a
+//! dozen), so they are handed out largest first,
 //! each to the thread with the least work so far (the LPT rule, within
 //! 4/3 of the best split).
 

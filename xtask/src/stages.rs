@@ -13,8 +13,9 @@
 //! reason (`{{needs KEY}}`, see the preprocessor): the homework's answers
 //! never wait on it.
 //!
-//! A stage that succeeds keeps its outputs for the next run under a key of
-//! the code and the inputs it declares ([`Kept`], [`crate::cache`]); a run
+//! A stage that succeeds keeps its outputs for the next run (all but
+//! `bench` and `meta`, which are always computed) under a key of the code
+//! and the inputs it declares ([`Kept`], [`crate::cache`]); a run
 //! with the same key loads them and says so on the stage's timing line.
 //! Failures are never kept.
 
@@ -206,11 +207,15 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     let student = &inputs.student;
     let bench_file = inputs.root.join(crate::bench::BENCH_FILE);
     let bench_file = &bench_file;
-    // The Spinbot stages are computed from the data file's bytes alone.
-    let data_digest = crate::cache::Digest::default()
-        .piece(&bytes)
-        .finish()
-        .to_le_bytes();
+    // The Spinbot stages are computed from the data file's bytes alone
+    // (hashed only for a run that uses the cache).
+    let data_digest = match inputs.cache {
+        crate::cache::Use::Off => [0; 8],
+        _ => crate::cache::Digest::default()
+            .piece(&bytes)
+            .finish()
+            .to_le_bytes(),
+    };
     let by_data = || Kept::By(vec![&data_digest]);
     let jobs = vec![
         Job::new("model learning", Need::Homework, by_data(), move |o| {
@@ -332,20 +337,22 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                             own = kept;
                             return Ok(true);
                         }
-                        run(&mut own)?;
-                        if let Some((cache, key)) = &key
-                            && let Err(e) = cache.store(key, &own)
-                        {
-                            store_failed.call_once(|| {
-                                eprintln!(
-                                    "note: the stages' outputs are not kept for the next run \
-                                     (stage `{name}`: {e:#})"
-                                )
-                            });
-                        }
-                        Ok(false)
+                        run(&mut own).map(|()| false)
                     });
-                    (result, own, start.elapsed())
+                    // The timing line is the stage's own work: the
+                    // computation or the load, not the store after it.
+                    let elapsed = start.elapsed();
+                    if let (Ok(false), Some((cache, key))) = (&result, &key)
+                        && let Err(e) = cache.store(key, &own)
+                    {
+                        store_failed.call_once(|| {
+                            eprintln!(
+                                "note: the stages' outputs are not kept for the next run \
+                                 (stage `{name}`: {e:#})"
+                            )
+                        });
+                    }
+                    (result, own, elapsed)
                 });
                 (name, need, handle)
             })
@@ -403,11 +410,12 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     let learning = Part::Learning.required(out)?;
     let source = serde_json::to_value(source).context("serializing the data source")?;
     let comparison = Part::Comparison.take(out);
-    let mut spinbot = merged_objects("spinbot", [learning, source].into_iter().chain(comparison))?;
-    if let (Some(forward), Value::Object(fields)) = (Part::Forward.take(out), &mut spinbot) {
-        fields.insert("forward".to_string(), forward);
-    }
+    let spinbot = merged_objects("spinbot", [learning, source].into_iter().chain(comparison))?;
     out.result_value("spinbot", spinbot);
+    if let Some(forward) = Part::Forward.take(out) {
+        out.section("spinbot")
+            .insert("forward".to_string(), forward);
+    }
     for (name, keys, reason) in &unavailable {
         for key in *keys {
             out.mark_unavailable(key, reason);

@@ -75,6 +75,29 @@ fn runs_give_byte_identical_books_whether_stages_are_computed_or_kept() {
 }
 
 #[test]
+fn a_stage_that_is_never_kept_is_computed_beside_kept_ones() {
+    // The student's name reaches the book through `meta`, which is computed
+    // on every run: a new name shows while the other stages are loaded.
+    const NAME: &str = "Ada Kept-Beside";
+    let sb = sandbox("never-kept");
+    let data = sb.join("data/spinbotdata.txt");
+    assert_success(&report(&sb, &data));
+    let named = report_with(&sb, &data, &["--name", NAME]);
+    assert_success(&named);
+    assert_eq!(loaded_stages(&named), KEPT_STAGES);
+    let (build, generated) = book_content(&sb);
+    for (file, bytes) in [
+        ("results.json", &generated[Path::new("results.json")]),
+        ("index.html", &build[Path::new("index.html")]),
+    ] {
+        assert!(
+            String::from_utf8_lossy(bytes).contains(NAME),
+            "{file} lacks the new name"
+        );
+    }
+}
+
+#[test]
 fn a_new_data_file_recomputes_its_stages_and_a_damaged_entry_is_recomputed() {
     let sb = sandbox("kept");
     let shipped = sb.join("data/spinbotdata.txt");

@@ -220,17 +220,17 @@ pub fn snapshot(dir: &Path) -> Snapshot {
     files
 }
 
-pub fn book_state(sandbox: &Path) -> (BTreeMap<PathBuf, Vec<u8>>, BTreeMap<PathBuf, Vec<u8>>) {
+pub fn book_state(sandbox: &Path) -> BookFiles {
     (
         snapshot(&sandbox.join("book/build")),
         snapshot(&sandbox.join("book/src/generated")),
     )
 }
 
-/// [`book_state`] without the run ids, which differ between runs by design.
 /// The files of `book/build/` and of `book/src/generated/`.
 pub type BookFiles = (Snapshot, Snapshot);
 
+/// [`book_state`] without the run ids, which differ between runs by design.
 pub fn book_content(sandbox: &Path) -> BookFiles {
     let (mut build, mut generated) = book_state(sandbox);
     for files in [&mut build, &mut generated] {
