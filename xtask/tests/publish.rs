@@ -15,7 +15,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
-/// Steps of a publish (see the module docs of `xtask/src/book.rs`).
+/// Steps of a publish (see the module docs of `xtask/src/book/publish.rs`).
 const STEPS: usize = 10;
 /// The last step before the journal says `committed`.
 const LAST_UNCOMMITTED: usize = 7;

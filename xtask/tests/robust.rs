@@ -163,7 +163,7 @@ fn a_panic_names_its_stage_and_message() {
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("stage `dmp` failed: an internal error stopped the computation (a panic): RLBOOK_TEST_PANIC_IN_STAGE=dmp (at xtask/src/stages.rs:"),
+        err.contains("stage `dmp` failed: an internal error stopped the computation (a panic): RLBOOK_TEST_PANIC_IN_STAGE=dmp (at xtask/src/report/stages.rs:"),
         "{err}"
     );
     assert!(

@@ -1,9 +1,9 @@
 //! Heap accounting for the bench: [`CountingAllocator`], the system
 //! allocator with a count of the bytes in use and their peak, and the peak
-//! measurement of one call ([`reset_peak`], then [`peak_above`]). The binary
-//! installs it as its global allocator in `main.rs`; counting stays off until
-//! the bench starts measuring, so the report, which shares the binary, pays
-//! nothing for it.
+//! measurement of one call ([`reset_peak`], then [`peak_above`]). The bench
+//! binary (`src/bin/bench.rs`) installs it as its global allocator; counting
+//! stays off until a measurement starts, so the setup between measurements
+//! pays nothing for it.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicIsize, Ordering};
@@ -14,9 +14,9 @@ use std::sync::atomic::{AtomicBool, AtomicIsize, Ordering};
 static CURRENT: AtomicIsize = AtomicIsize::new(0);
 /// Largest value of [`CURRENT`] since the last [`reset_peak`].
 static PEAK: AtomicIsize = AtomicIsize::new(0);
-/// Whether allocations are counted: only while the bench runs. The report
-/// shares this binary, and counting costs every allocation of its eight
-/// stage threads two contended atomic operations.
+/// Whether allocations are counted: from the first measurement on
+/// ([`reset_peak`]), so that nothing before it pays the two contended
+/// atomic operations per allocation.
 static COUNTING: AtomicBool = AtomicBool::new(false);
 
 /// The system allocator, counting the bytes in use and their peak.
@@ -104,6 +104,11 @@ pub(super) fn peak_above(baseline: isize) -> usize {
 mod tests {
     use super::*;
     use std::hint::black_box;
+
+    /// The library's unit tests run in a binary of their own, which counts
+    /// as the bench binary does.
+    #[global_allocator]
+    static ALLOCATOR: CountingAllocator = CountingAllocator;
 
     #[test]
     fn the_counting_allocator_sees_a_large_vector() {

@@ -29,6 +29,7 @@ pub use render::{figures, measurement_table, summary_table};
 use anyhow::{Context, Result, bail, ensure};
 use file::{BenchFile, Machine};
 use harness::Bench;
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -42,39 +43,65 @@ pub const BENCH_FILE: &str = "bench/bench.json";
 /// The command that produces [`BENCH_FILE`] with optimizations.
 pub const BENCH_COMMAND: &str = "cargo run --release -p xtask -- bench";
 
-/// Options of `cargo xtask bench`.
-#[derive(clap::Args)]
-pub struct BenchArgs {
-    /// Where to write the measurements [default: bench/bench.json in the workspace].
-    #[arg(long, value_name = "PATH")]
+/// Options of the bench.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Where to write the measurements; `None`: [`BENCH_FILE`] in the
+    /// current directory, which the bench binary makes the workspace.
     pub out: Option<PathBuf>,
-    /// Time budget of the whole run in seconds; sizes that would not fit are skipped.
-    #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_BUDGET)]
+    /// Time budget of the whole run in seconds; sizes that would not fit
+    /// are skipped.
     pub budget: f64,
-    /// Run even though this binary is unoptimized, instead of re-running
-    /// with `cargo run --release` (timings are then not representative).
-    #[arg(long)]
-    pub unoptimized: bool,
 }
 
-/// `cargo xtask bench`.
-pub fn run(args: &BenchArgs) -> Result<()> {
-    if cfg!(debug_assertions) && !args.unoptimized {
-        return rerun_optimized(args);
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            out: None,
+            budget: DEFAULT_BUDGET,
+        }
     }
+}
+
+/// `cargo xtask bench ARGS`: runs the `bench` binary, optimized unless
+/// ARGS ask for `--unoptimized`, through cargo, which builds it first.
+pub fn run_optimized(args: &[OsString]) -> Result<()> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let release = !args.iter().any(|a| a == UNOPTIMIZED_FLAG);
+    if release {
+        eprintln!("running the bench optimized (the first release build takes a while)");
+    }
+    let status = std::process::Command::new(cargo)
+        .arg("run")
+        .args(release.then_some("--release"))
+        .args(["--quiet", "-p", "xtask", "--bin", "bench", "--"])
+        .args(args)
+        .status()
+        .context("starting cargo")?;
+    if !status.success() {
+        bail!("the bench failed ({status})");
+    }
+    Ok(())
+}
+
+/// The bench binary's flag that lets it run unoptimized.
+pub const UNOPTIMIZED_FLAG: &str = "--unoptimized";
+
+/// Times every sweep and writes the measurements (see the module's doc).
+pub fn run(options: &Options) -> Result<()> {
     ensure!(
-        args.budget.is_finite() && args.budget > 0.0,
+        options.budget.is_finite() && options.budget > 0.0,
         "the budget must be a positive number of seconds, got {}",
-        args.budget
+        options.budget
     );
     if cfg!(debug_assertions) {
         eprintln!(
-            "warning: this xtask is unoptimized (debug build): timings are far slower than \
+            "warning: this bench is unoptimized (debug build): timings are far slower than \
              release and large sizes will be skipped; use `{BENCH_COMMAND}`"
         );
     }
     let start = Instant::now();
-    let mut bench = Bench::new(args.budget);
+    let mut bench = Bench::new(options.budget);
     // Shares of the budget; the largest sizes of each sweep dominate, and
     // the whole report at 10⁵ samples takes the most.
     workloads::least_squares_sweep(&mut bench, 0.07)?;
@@ -86,14 +113,14 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         date: file::utc_date(),
         machine: Machine::current(),
         command: BENCH_COMMAND.to_string(),
-        budget_seconds: args.budget,
+        budget_seconds: options.budget,
         total_seconds: start.elapsed().as_secs_f64(),
         measurements: bench.measurements,
         skipped: bench.skipped,
     };
     let mut json = serde_json::to_string_pretty(&file)?;
     json.push('\n');
-    let out = args
+    let out = options
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(BENCH_FILE));
@@ -107,27 +134,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         file.total_seconds,
         out.display()
     );
-    Ok(())
-}
-
-/// Re-runs the bench from a release build of xtask (the `cargo xtask` alias builds debug).
-fn rerun_optimized(args: &BenchArgs) -> Result<()> {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    eprintln!("xtask is unoptimized; running `{BENCH_COMMAND}` (the first build takes a while)");
-    let status = std::process::Command::new(cargo)
-        .args(["run", "--release", "--quiet", "-p", "xtask", "--", "bench"])
-        .args(
-            args.out
-                .iter()
-                .flat_map(|out| [std::ffi::OsStr::new("--out"), out.as_os_str()]),
-        )
-        .arg("--budget")
-        .arg(args.budget.to_string())
-        .status()
-        .context("starting cargo")?;
-    if !status.success() {
-        bail!("the optimized bench failed ({status})");
-    }
     Ok(())
 }
 

@@ -244,7 +244,7 @@ pub(super) fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
     if book.exists() {
         std::fs::remove_dir_all(&book).with_context(|| format!("removing {}", book.display()))?;
     }
-    crate::book::copy_sources(Path::new("book"), &book)?;
+    crate::book::publish::copy_sources(Path::new("book"), &book)?;
     let src_link = root.join("src");
     if !src_link.exists() {
         std::os::unix::fs::symlink(std::fs::canonicalize("src")?, &src_link)
@@ -261,24 +261,19 @@ pub(super) fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
         let data = root.join(format!("spinbot-{n}.txt"));
         std::fs::write(&data, rlbook::spinbot::sim::simulate(&config)?)
             .with_context(|| format!("writing {}", data.display()))?;
-        let args = crate::ReportArgs {
+        let options = crate::report::Options {
             spinbot_data: Some(data),
             book: Some(book.clone()),
-            name: None,
-            surname: None,
-            student_id: None,
-            pdf: false,
-            chromium_timeout: crate::pdf::DEFAULT_TIMEOUT_SECONDS,
             no_wait: true,
-            watch: false,
             // The bench times the computations, neither loading nor storing
             // their outputs.
-            recompute: false,
             cache_off: true,
-            port: 0,
+            ..Default::default()
         };
         let workspace = std::env::current_dir().context("the workspace directory")?;
-        bench.measure(&mut sweep, REPORT, n, || crate::report(&workspace, &args))?;
+        bench.measure(&mut sweep, REPORT, n, || {
+            crate::report::run(&workspace, &options)
+        })?;
     }
     Ok(())
 }

@@ -135,10 +135,10 @@ pub fn render(value: &Value, format: Format, context: Context) -> Result<String>
     }
     match value {
         Value::String(s) => Ok(match format {
-            Format::Code => crate::escape::code_span(s),
-            Format::Text => crate::escape::text(s),
+            Format::Code => crate::book::escape::code_span(s),
+            Format::Text => crate::book::escape::text(s),
             Format::Field if s.trim().is_empty() => BLANK_FIELD.to_string(),
-            Format::Field => crate::escape::text(s),
+            Format::Field => crate::book::escape::text(s),
             _ => s.clone(),
         }),
         _ if outside => bail!("the formats `code`, `text` and `field` are for strings"),

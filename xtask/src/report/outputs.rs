@@ -167,9 +167,9 @@ impl Outputs {
     }
 
     /// Marks the result at the dotted `key` as not computed, with the reason
-    /// the book shows (see [`crate::placeholders::UNAVAILABLE`]).
+    /// the book shows (see [`crate::book::placeholders::UNAVAILABLE`]).
     pub fn mark_unavailable(&mut self, key: &str, reason: &str) {
-        let marker = serde_json::json!({ crate::placeholders::UNAVAILABLE: reason });
+        let marker = serde_json::json!({ crate::book::placeholders::UNAVAILABLE: reason });
         match key.split_once('.') {
             Some((section, field)) => {
                 self.section(section).insert(field.to_string(), marker);

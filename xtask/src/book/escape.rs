@@ -81,7 +81,7 @@ mod tests {
     /// math finder sees no formula in it.
     fn render(markdown: &str) -> String {
         assert!(
-            crate::math::spans(markdown).is_empty(),
+            crate::book::math::spans(markdown).is_empty(),
             "math in {markdown}"
         );
         let mut options = pulldown_cmark::Options::empty();

@@ -15,14 +15,14 @@
 //!
 //! A stage that succeeds keeps its outputs for the next run (all but
 //! `bench` and `meta`, which are always computed) under a key of the code
-//! and the inputs it declares ([`Kept`], [`crate::cache`]); a run
+//! and the inputs it declares ([`Kept`], [`crate::report::cache`]); a run
 //! with the same key loads them and says so on the stage's timing line.
 //! Failures are never kept.
 
-use crate::config::Config;
-use crate::outputs::{Outputs, merged_objects};
-use crate::student::Student;
-use crate::{ReportArgs, stage};
+use crate::report::config::Config;
+use crate::report::outputs::{Outputs, merged_objects};
+use crate::report::student::Student;
+use crate::report::{Options, stage};
 use anyhow::{Context, Result, anyhow};
 use rlbook::course::numpy::RandomState;
 use rlbook::report::answers;
@@ -50,14 +50,14 @@ pub struct Inputs {
     /// Who hands the report in.
     pub student: Student,
     /// How the run uses the outputs earlier runs kept.
-    pub cache: crate::cache::Use,
+    pub cache: crate::report::cache::Use,
 }
 
 impl Inputs {
     /// `--spinbot-data` (relative to the caller's directory), else
     /// `[data] spinbot` of `report.toml` (relative to that file), else the
     /// shipped file; the student from `report.toml` and the options.
-    pub fn resolve(root: &Path, args: &ReportArgs, config: &Config) -> Inputs {
+    pub fn resolve(root: &Path, args: &Options, config: &Config) -> Inputs {
         let shipped_spinbot = root.join(SHIPPED_SPINBOT_DATA);
         let (spinbot_path, spinbot_display) = match (&args.spinbot_data, config.spinbot_data()) {
             (Some(given), _) => (given.clone(), given.display().to_string()),
@@ -75,17 +75,17 @@ impl Inputs {
                 args.student_id.as_deref(),
             ),
             cache: if args.cache_off {
-                crate::cache::Use::Off
+                crate::report::cache::Use::Off
             } else if args.recompute {
-                crate::cache::Use::StoreOnly
+                crate::report::cache::Use::StoreOnly
             } else {
-                crate::cache::Use::LoadAndStore
+                crate::report::cache::Use::LoadAndStore
             },
         }
     }
 }
 
-/// Test hook: the stage of this name panics (see [`crate::panics`]).
+/// Test hook: the stage of this name panics (see [`crate::report::panics`]).
 const PANIC_HOOK: &str = "RLBOOK_TEST_PANIC_IN_STAGE";
 
 /// Whether the book can do without a stage.
@@ -101,7 +101,7 @@ enum Need {
 /// What a stage computes, into its own [`Outputs`].
 type Run<'a> = Box<dyn FnOnce(&mut Outputs) -> Result<()> + Send + 'a>;
 
-/// Whether a stage's outputs are kept between runs ([`crate::cache`]).
+/// Whether a stage's outputs are kept between runs ([`crate::report::cache`]).
 enum Kept<'a> {
     /// They follow from the code and these inputs alone (none: from the
     /// code alone), so they are kept under a key of both.
@@ -210,8 +210,8 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     // The Spinbot stages are computed from the data file's bytes alone
     // (hashed only for a run that uses the cache).
     let data_digest = match inputs.cache {
-        crate::cache::Use::Off => [0; 8],
-        _ => crate::cache::Digest::default()
+        crate::report::cache::Use::Off => [0; 8],
+        _ => crate::report::cache::Digest::default()
             .piece(&bytes)
             .finish()
             .to_le_bytes(),
@@ -292,10 +292,10 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             )
         }),
     ];
-    crate::panics::capture_in_this_process();
+    crate::report::panics::capture_in_this_process();
     let cache = match inputs.cache {
-        crate::cache::Use::Off => None,
-        _ => match crate::cache::Cache::of_this_exe() {
+        crate::report::cache::Use::Off => None,
+        _ => match crate::report::cache::Cache::of_this_exe() {
             Ok(cache) => Some(cache),
             Err(e) => {
                 eprintln!("note: no stage's outputs are kept for the next run: {e:#}");
@@ -303,7 +303,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             }
         },
     };
-    let load = inputs.cache == crate::cache::Use::LoadAndStore;
+    let load = inputs.cache == crate::report::cache::Use::LoadAndStore;
     // A cache that cannot be written says so once, not once per stage.
     let store_failed = std::sync::Once::new();
     let (cache, store_failed) = (&cache, &store_failed);
@@ -324,7 +324,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                         _ => None,
                     };
                     let mut own = Outputs::default();
-                    let result = crate::panics::catching(|| {
+                    let result = crate::report::panics::catching(|| {
                         // Test hook: a stage that panics, as a bug would make it.
                         if std::env::var(PANIC_HOOK).is_ok_and(|stage| stage == name) {
                             panic!("{PANIC_HOOK}={name}");
@@ -379,11 +379,11 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
         match (result, need) {
             (Ok(loaded), _) => {
                 let note = if loaded {
-                    crate::cache::LOADED_NOTE
+                    crate::report::cache::LOADED_NOTE
                 } else {
                     ""
                 };
-                crate::print_timing_with(name, elapsed, note);
+                crate::report::print_timing_with(name, elapsed, note);
                 out.merge(own);
             }
             (Err(e), Need::Homework) => {
@@ -448,7 +448,7 @@ struct DataSource {
 impl DataSource {
     fn new(inputs: &Inputs, data: &SpinbotData, bytes: &[u8]) -> DataSource {
         let data_is_shipped = std::fs::read(&inputs.shipped_spinbot).is_ok_and(|s| s == bytes);
-        let file = crate::escape::code_span(&inputs.spinbot_display);
+        let file = crate::book::escape::code_span(&inputs.spinbot_display);
         let data_source_sentence = if data_is_shipped {
             format!(
                 "This build uses the project's simulated Spinbot data, {file}, not a recording \

@@ -23,7 +23,7 @@
 //! 9. remove the old copies;
 //! 10. remove `.stage/`.
 //!
-//! Before anything else (under the book's lock, see [`crate::lock`]) every
+//! Before anything else (under the book's lock, see [`crate::book::lock`]) every
 //! run calls [`recover`]: if `.stage/` exists, a predecessor was
 //! interrupted. Committed, its new pair stands and `.stage/` is removed.
 //! Not committed, the previous pair is moved back from `.stage/` and
@@ -40,8 +40,8 @@
 //! arrive; with `RLBOOK_TEST_FAIL_STEP=k` step k fails as a refused rename
 //! would.
 
-use crate::outputs::Results;
-use crate::preprocess::{GENERATED, ReportPreprocessor};
+use crate::book::preprocess::{GENERATED, ReportPreprocessor};
+use crate::report::outputs::Results;
 use anyhow::{Context, Result, anyhow};
 use mdbook_driver::MDBook;
 use std::collections::BTreeMap;
@@ -545,9 +545,9 @@ fn write_durably(path: &Path, bytes: &[u8]) -> Result<()> {
     rename(&tmp, path)
 }
 
-/// The book check of [`crate::check`], as an error listing every problem.
+/// The book check of [`crate::book::check`], as an error listing every problem.
 fn check(build: &Path) -> Result<()> {
-    let problems = crate::check::book(build)?;
+    let problems = crate::book::check::book(build)?;
     if problems.is_empty() {
         return Ok(());
     }
@@ -565,33 +565,35 @@ fn print_pdfs(dirs: &BookDirs, new_build: &Path, results: Results, job: &PdfJob)
     let start = std::time::Instant::now();
     let submission = std::path::absolute(dirs.stage().join("submission"))?;
     let title = build(&dirs.root, &submission, results, Variant::Submission)?;
-    let info = |subject: &str| crate::pdf::Info {
+    let info = |subject: &str| crate::book::pdf::Info {
         title: title.clone(),
         author: job.author.clone(),
         subject: subject.to_string(),
     };
     check(&submission).context("checking the submission")?;
-    let pages = crate::pdf::print(
+    let pages = crate::book::pdf::print(
         &submission.join("print.html"),
-        &new_build.join(crate::pdf::SUBMISSION_PDF),
-        &info(crate::pdf::SUBMISSION_SUBJECT),
+        &new_build.join(crate::book::pdf::SUBMISSION_PDF),
+        &info(crate::book::pdf::SUBMISSION_SUBJECT),
         job.timeout,
     )?;
     fs::remove_dir_all(&submission)
         .with_context(|| format!("removing {}", submission.display()))?;
-    let book_pages = crate::pdf::print(
+    let book_pages = crate::book::pdf::print(
         &new_build.join("print.html"),
-        &new_build.join(crate::pdf::BOOK_PDF),
-        &info(crate::pdf::BOOK_SUBJECT),
+        &new_build.join(crate::book::pdf::BOOK_PDF),
+        &info(crate::book::pdf::BOOK_SUBJECT),
         job.timeout,
     )?;
-    crate::print_timing_with(
+    crate::report::print_timing_with(
         "pdf",
         start.elapsed(),
         &format!(
             "{} ({pages} pages), {} ({book_pages} pages)",
-            dirs.build().join(crate::pdf::SUBMISSION_PDF).display(),
-            crate::pdf::BOOK_PDF
+            dirs.build()
+                .join(crate::book::pdf::SUBMISSION_PDF)
+                .display(),
+            crate::book::pdf::BOOK_PDF
         ),
     );
     Ok(())
@@ -639,7 +641,7 @@ fn keep_submission_chapters(book: &mut mdbook_preprocessor::book::Book) -> Resul
             found |= title == SUBMISSION_PART;
         }
         let references =
-            matches!(item, BookItem::Chapter(ch) if ch.content.contains(crate::cite::BIBLIOGRAPHY));
+            matches!(item, BookItem::Chapter(ch) if ch.content.contains(crate::book::cite::BIBLIOGRAPHY));
         references
             || match &part {
                 None => true,
@@ -691,19 +693,19 @@ mod tests {
         let root = std::env::temp_dir().join(format!("xtask-directives-{}", std::process::id()));
         let _ = fs::remove_dir_all(&root);
         copy_sources(&workspace.join("book"), &root).unwrap();
-        let shipped = workspace.join(crate::stages::SHIPPED_SPINBOT_DATA);
-        let inputs = crate::stages::Inputs {
+        let shipped = workspace.join(crate::report::stages::SHIPPED_SPINBOT_DATA);
+        let inputs = crate::report::stages::Inputs {
             // No bench measurements here: the appendix says so instead.
             root: root.clone(),
             spinbot_path: shipped.clone(),
-            spinbot_display: crate::stages::SHIPPED_SPINBOT_DATA.to_string(),
+            spinbot_display: crate::report::stages::SHIPPED_SPINBOT_DATA.to_string(),
             shipped_spinbot: shipped,
-            student: crate::student::Student::default(),
+            student: crate::report::student::Student::default(),
             // Every stage computed, and nothing left beside the test binary.
-            cache: crate::cache::Use::Off,
+            cache: crate::report::cache::Use::Off,
         };
-        let mut out = crate::outputs::Outputs::default();
-        crate::stages::run_all(&inputs, &mut out).unwrap();
+        let mut out = crate::report::outputs::Outputs::default();
+        crate::report::stages::run_all(&inputs, &mut out).unwrap();
         let (_, mut files) = out.into_parts().unwrap();
         add_math_assets(&mut files);
         let generated = root.join("src").join(GENERATED);
@@ -719,7 +721,7 @@ mod tests {
             let build_dir = root.join(format!("build-{variant:?}"));
             build(&root, &build_dir, results, variant).unwrap_or_else(|e| panic!("{e:#}"));
             let print = fs::read_to_string(build_dir.join("print.html")).unwrap();
-            let left = crate::directive::parse(&print).unwrap();
+            let left = crate::book::directive::parse(&print).unwrap();
             assert!(left.is_empty(), "{variant:?}: {left:?}");
         }
         fs::remove_dir_all(&root).unwrap();

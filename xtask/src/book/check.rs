@@ -154,7 +154,7 @@ fn script_problems(html: &str) -> Vec<String> {
     };
     for (name, inner) in tags(main) {
         let own_animation = name == "object"
-            && inner.contains(&format!(" data=\"{}/", crate::preprocess::GENERATED))
+            && inner.contains(&format!(" data=\"{}/", crate::book::preprocess::GENERATED))
             && inner.contains(" type=\"image/svg+xml\"");
         if matches!(name.as_str(), "script" | "iframe" | "object" | "embed") && !own_animation {
             problems.push(format!(
@@ -284,7 +284,7 @@ fn page_problems(
     let body = html.split_once("<main>").map_or(html, |(_, b)| b);
     let page_tokens = tokens(body);
     // Outside text (a name, a path) may hold `$`, `{{` or `_` as written.
-    let verbatim = format!("<span class=\"{}\">", crate::escape::VERBATIM_CLASS);
+    let verbatim = format!("<span class=\"{}\">", crate::book::escape::VERBATIM_CLASS);
     let prose = prose_text(&tokens(&without_between(body, &verbatim, "</span>")));
     for marker in ["{{", "}}", "$$", "\\frac", "\\begin", "\\mathbf", "\\alpha"] {
         if prose.contains(marker) {

@@ -10,7 +10,7 @@
 //! stands for the text `{{res x}}` itself, as mdBook's `\{{#include}}` does
 //! for its links.
 
-use crate::placeholders::Format;
+use crate::book::placeholders::Format;
 use std::ops::Range;
 
 /// One directive of a chapter.

@@ -29,7 +29,7 @@
 //! its [`KEPT_PER_STAGE`] most recently used entries, whichever executable
 //! stored them.
 
-use crate::outputs::Outputs;
+use crate::report::outputs::Outputs;
 use anyhow::{Context, Result, bail};
 use std::hash::{DefaultHasher, Hasher};
 use std::io::{Read, Write};

@@ -2,13 +2,13 @@
 //! and ID number) and whether every run prints the PDFs.
 //!
 //! The homework asks for them on the first page. They come from
-//! `[student]` of `report.toml` ([`crate::config`]), overridden by
+//! `[student]` of `report.toml` ([`crate::report::config`]), overridden by
 //! command-line options; a missing value stays a blank field, never a
 //! made-up or someone else's name. The values are kept as written: the
 //! title page escapes them (`{{res meta.student.name field}}`), so a name
 //! may hold any text.
 
-use crate::config::REPORT_TOML;
+use crate::report::config::REPORT_TOML;
 use serde::{Deserialize, Serialize};
 
 /// The student's details; empty strings are blanks.

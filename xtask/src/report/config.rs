@@ -19,7 +19,7 @@
 //! Every key is optional; an unknown key is an error (a typo would otherwise
 //! be ignored silently).
 
-use crate::student::Student;
+use crate::report::student::Student;
 use anyhow::{Context, Result};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};

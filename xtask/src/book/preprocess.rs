@@ -12,11 +12,11 @@
 //! mdBook CLI (`mdbook serve book`) runs the same code as
 //! `cargo xtask mdbook-preprocessor`, declared in `book/book.toml`.
 
-use crate::cite::{self, Bibliography};
-use crate::directive::{self, Directive, Found};
-use crate::math;
-use crate::outputs::{FigureEntry, Results};
-use crate::placeholders::{self, Context};
+use crate::book::cite::{self, Bibliography};
+use crate::book::directive::{self, Directive, Found};
+use crate::book::math;
+use crate::book::placeholders::{self, Context};
+use crate::report::outputs::{FigureEntry, Results};
 use anyhow::{Context as _, Result, anyhow, bail};
 use mdbook_preprocessor::book::{Book, Chapter};
 use mdbook_preprocessor::{Preprocessor, PreprocessorContext};
@@ -194,7 +194,7 @@ fn apply_guards(content: &str, found: Vec<Found>, results: &Value) -> Result<Str
                     .map_or(content.len(), |&(at, _)| at);
                 out.push_str(&format!(
                     "<div class=\"unavailable\">\n\n**{UNAVAILABLE_NOTICE}** {}\n\n</div>\n\n",
-                    crate::escape::text(&sentence(&reason))
+                    crate::book::escape::text(&sentence(&reason))
                 ));
                 last = end;
             }

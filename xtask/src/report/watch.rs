@@ -12,11 +12,11 @@
 //! The files of the book are not changed by any of this: the script is
 //! added to pages as they are sent.
 
-use crate::ReportArgs;
 use crate::bench::BENCH_FILE;
-use crate::book::BookDirs;
-use crate::config::REPORT_TOML;
-use crate::preprocess::GENERATED;
+use crate::book::preprocess::GENERATED;
+use crate::book::publish::BookDirs;
+use crate::report::Options;
+use crate::report::config::REPORT_TOML;
 use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::ffi::OsString;
@@ -54,11 +54,10 @@ struct State {
     error: Option<String>,
 }
 
-/// Builds, serves on `args.port` and rebuilds on every change, until stopped.
+/// Builds, serves on `port` and rebuilds on every change, until stopped.
 /// Paths are resolved once, at the start: the workspace `root`, the book,
 /// and the data file as `cargo xtask report` would take them.
-pub fn run(root: &Path, args: &ReportArgs) -> Result<()> {
-    let port = args.port;
+pub fn run(root: &Path, args: &Options, port: u16) -> Result<()> {
     let args = &absolute_paths(args)?;
     let book = args.book.clone().unwrap_or_else(|| root.join("book"));
     let dirs = BookDirs::new(&book);
@@ -67,8 +66,8 @@ pub fn run(root: &Path, args: &ReportArgs) -> Result<()> {
     })?;
     let address = listener.local_addr()?;
     let state = Arc::new(Mutex::new(State::default()));
-    let config = crate::config::Config::from_file(&root.join(REPORT_TOML))?;
-    let data = crate::stages::Inputs::resolve(root, args, &config).spinbot_path;
+    let config = crate::report::config::Config::from_file(&root.join(REPORT_TOML))?;
+    let data = crate::report::stages::Inputs::resolve(root, args, &config).spinbot_path;
     let inputs = Inputs::new(root, &dirs, &data);
 
     let mut seen = inputs.fingerprint();
@@ -78,7 +77,7 @@ pub fn run(root: &Path, args: &ReportArgs) -> Result<()> {
         let build = dirs.build();
         std::thread::spawn(move || serve(&listener, &build, &state));
     }
-    crate::say(format_args!(
+    crate::report::say(format_args!(
         "serving the book at http://{address}/ (rebuilt on every change; Ctrl-C stops)"
     ));
 
@@ -102,7 +101,7 @@ pub fn run(root: &Path, args: &ReportArgs) -> Result<()> {
         }
         let code_changed = changed(&seen, &settled).iter().any(|p| inputs.is_code(p));
         for path in changed(&seen, &settled) {
-            crate::say(format_args!("changed: {}", path.display()));
+            crate::report::say(format_args!("changed: {}", path.display()));
         }
         rebuild(root, args, code_changed, &state);
         seen = inputs.fingerprint();
@@ -111,7 +110,7 @@ pub fn run(root: &Path, args: &ReportArgs) -> Result<()> {
 
 /// Runs the report in a new process and records how it went. With
 /// `compile`, through `cargo run`, which first rebuilds the xtask.
-fn rebuild(root: &Path, args: &ReportArgs, compile: bool, state: &Mutex<State>) {
+fn rebuild(root: &Path, args: &Options, compile: bool, state: &Mutex<State>) {
     let mut command = if compile {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
         let mut c = Command::new(cargo);
@@ -148,8 +147,8 @@ fn rebuild(root: &Path, args: &ReportArgs, compile: bool, state: &Mutex<State>) 
         Err(e) => Some(format!("cannot run the report: {e}")),
     };
     match &error {
-        None => crate::say(format_args!("rebuilt; open pages reload")),
-        Some(_) => crate::say(format_args!(
+        None => crate::report::say(format_args!("rebuilt; open pages reload")),
+        Some(_) => crate::report::say(format_args!(
             "the rebuild failed; open pages show why, above the previous book"
         )),
     }
@@ -164,13 +163,13 @@ fn record(state: &Mutex<State>, error: Option<String>) {
 
 /// The options with every path absolute (relative ones are the caller's),
 /// so a child run in the workspace means the same files.
-fn absolute_paths(args: &ReportArgs) -> Result<ReportArgs> {
+fn absolute_paths(args: &Options) -> Result<Options> {
     let absolute = |p: &Option<PathBuf>| -> Result<Option<PathBuf>> {
         p.as_ref()
             .map(|p| std::path::absolute(p).with_context(|| format!("resolving {}", p.display())))
             .transpose()
     };
-    Ok(ReportArgs {
+    Ok(Options {
         spinbot_data: absolute(&args.spinbot_data)?,
         book: absolute(&args.book)?,
         name: args.name.clone(),
@@ -179,15 +178,13 @@ fn absolute_paths(args: &ReportArgs) -> Result<ReportArgs> {
         pdf: args.pdf,
         chromium_timeout: args.chromium_timeout,
         no_wait: args.no_wait,
-        watch: args.watch,
         recompute: args.recompute,
         cache_off: args.cache_off,
-        port: args.port,
     })
 }
 
 /// The arguments that give the child the same report, without `--watch`.
-fn report_args(args: &ReportArgs) -> Vec<OsString> {
+fn report_args(args: &Options) -> Vec<OsString> {
     let mut out: Vec<OsString> = Vec::new();
     for (flag, path) in [
         ("--spinbot-data", &args.spinbot_data),
@@ -551,24 +548,22 @@ mod tests {
                 PathBuf::from("src/a.rs")
             ]
         );
-        let args = ReportArgs {
+        let args = Options {
             spinbot_data: Some("data/spinbotdata.txt".into()),
-            book: None,
-            name: None,
-            surname: None,
-            student_id: None,
-            pdf: false,
-            chromium_timeout: crate::pdf::DEFAULT_TIMEOUT_SECONDS,
-            no_wait: false,
-            watch: true,
-            recompute: false,
-            cache_off: false,
-            port: 0,
+            recompute: true,
+            ..Default::default()
         };
         let root = Path::new("/ws");
         let inputs = Inputs::new(root, &BookDirs::new(root.join("book")), Path::new("d.txt"));
         assert!(inputs.is_code(Path::new("/ws/src/a.rs")));
         assert!(!inputs.is_code(Path::new("/ws/book/src/x.md")));
-        assert!(!report_args(&args).iter().any(|a| a == "--watch"));
+        let child = report_args(&args);
+        let data = child.iter().position(|a| a == "--spinbot-data");
+        assert_eq!(
+            data.and_then(|i| child.get(i + 1)),
+            Some(&OsString::from("data/spinbotdata.txt"))
+        );
+        assert!(child.iter().any(|a| a == "--recompute"));
+        assert!(!child.iter().any(|a| a == "--pdf"));
     }
 }

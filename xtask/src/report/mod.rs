@@ -1,0 +1,167 @@
+//! A report run: `cargo xtask report` computes every result and builds the
+//! book from them, with its PDFs when asked.
+//!
+//! "Report" means this run and what it makes (the book in `BOOK/build/`, and
+//! with `--pdf` the submission `report.pdf` and the whole `book.pdf`),
+//! configured by `report.toml`. [`run`] takes the book's lock, reads
+//! [`config`], runs the [`stages`] into [`outputs`] held in memory, and
+//! hands them to [`crate::book::publish`]; nothing is written before every
+//! stage has finished. [`watch`] repeats the run on every change.
+
+pub mod cache;
+pub mod config;
+pub mod outputs;
+pub mod panics;
+pub mod stages;
+pub mod student;
+pub mod watch;
+
+use crate::book::{lock, pdf, publish};
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What a report run is asked to do: the options of `cargo xtask report`,
+/// as the command line, the watch's rebuilds and the bench give them.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The Spinbot data file (relative paths: the caller's directory);
+    /// `None`: `[data] spinbot` of `report.toml`, else the shipped file.
+    pub spinbot_data: Option<PathBuf>,
+    /// The book's directory; `None`: `book/` in the workspace.
+    pub book: Option<PathBuf>,
+    /// The student's name, overriding `report.toml`.
+    pub name: Option<String>,
+    /// The student's surname, overriding `report.toml`.
+    pub surname: Option<String>,
+    /// The student's ID number, overriding `report.toml`.
+    pub student_id: Option<String>,
+    /// Print the PDFs too.
+    pub pdf: bool,
+    /// How long one Chromium run may take, in seconds.
+    pub chromium_timeout: u64,
+    /// Fail at once when another run holds the book, instead of waiting.
+    pub no_wait: bool,
+    /// Compute every stage, even those an earlier run kept.
+    pub recompute: bool,
+    /// Neither load nor keep any stage's outputs (the bench, which times
+    /// the computations alone).
+    pub cache_off: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            spinbot_data: None,
+            book: None,
+            name: None,
+            surname: None,
+            student_id: None,
+            pdf: false,
+            chromium_timeout: pdf::DEFAULT_TIMEOUT_SECONDS,
+            no_wait: false,
+            recompute: false,
+            cache_off: false,
+        }
+    }
+}
+
+/// Times one stage and prints a line for it.
+pub fn stage<T>(name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    let start = Instant::now();
+    let value = f().with_context(|| format!("stage `{name}` failed"))?;
+    print_timing(name, start.elapsed());
+    Ok(value)
+}
+
+/// The line a stage prints: its name and how long it took.
+pub fn print_timing(name: &str, elapsed: std::time::Duration) {
+    print_timing_with(name, elapsed, "");
+}
+
+/// The same line with a note after the time.
+pub fn print_timing_with(name: &str, elapsed: std::time::Duration, note: &str) {
+    let line = format!(
+        "{name:>24}  {:>8.1} ms  {note}",
+        elapsed.as_secs_f64() * 1e3
+    );
+    say(format_args!("{}", line.trim_end()));
+}
+
+/// Writes a line of the run's report to standard output. A closed output
+/// (`cargo xtask report | head -1`) is no reason to stop the run, which
+/// goes on and publishes the book: the line is dropped.
+pub fn say(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout().lock(), "{line}");
+}
+
+/// Computes every result and publishes the book built from them, in the
+/// workspace `root`.
+pub fn run(root: &Path, args: &Options) -> Result<()> {
+    let start = Instant::now();
+    let book_dir = match &args.book {
+        Some(dir) => dir.clone(),
+        None => root.join("book"),
+    };
+    if !book_dir.is_dir() {
+        bail!(
+            "the book directory {} does not exist (--book names an existing mdBook \
+             directory, with book.toml)",
+            book_dir.display()
+        );
+    }
+    let dirs = publish::BookDirs::new(&book_dir);
+    let wait = if args.no_wait {
+        lock::Wait::No
+    } else {
+        lock::Wait::Yes
+    };
+    let _lock = lock::BookLock::acquire(&dirs.root, wait)?;
+    match publish::recover_now(&dirs)? {
+        publish::Recovery::Nothing => {}
+        publish::Recovery::RolledBack => eprintln!(
+            "note: an earlier run on {} was interrupted; its book is rolled back to the one \
+             before it",
+            dirs.root.display()
+        ),
+        publish::Recovery::Completed => eprintln!(
+            "note: an earlier run on {} was interrupted after publishing; its leftovers are \
+             removed",
+            dirs.root.display()
+        ),
+    }
+    let config = config::Config::from_file(&root.join(config::REPORT_TOML))?;
+    let inputs = stages::Inputs::resolve(root, args, &config);
+    let mut out = outputs::Outputs::default();
+    stages::run_all(&inputs, &mut out)?;
+    let (results, mut files) = out.into_parts()?;
+    publish::add_math_assets(&mut files);
+    let job = (args.pdf || config.pdf.enabled).then(|| publish::PdfJob {
+        author: inputs.student.author(),
+        timeout: std::time::Duration::from_secs(args.chromium_timeout),
+    });
+    let had_pdf = [pdf::SUBMISSION_PDF, pdf::BOOK_PDF]
+        .iter()
+        .any(|name| dirs.build().join(name).exists());
+    let (index, run) = stage("book", || {
+        publish::write_and_build(&dirs, &files, results, job.as_ref())
+    })?;
+    if job.is_none() && had_pdf {
+        say(format_args!(
+            "{:>24}  removed {} and {}: a PDF would no longer match the book (pass --pdf, or set \
+             `[pdf] enabled = true` in {})",
+            "pdf",
+            pdf::SUBMISSION_PDF,
+            pdf::BOOK_PDF,
+            config::REPORT_TOML
+        ));
+    }
+    print_timing("total", start.elapsed());
+    say(format_args!("{:>24}  {run}", "run"));
+    say(format_args!(
+        "open {}",
+        std::fs::canonicalize(&index).unwrap_or(index).display()
+    ));
+    Ok(())
+}
