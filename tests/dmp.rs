@@ -72,18 +72,24 @@ fn generated_and_reference_demonstrations_give_the_same_dmp() {
         epsilon = 1e-6 * a.weights().amax()
     );
     let (ra, rb) = (homework(&ours).unwrap(), homework(&file).unwrap());
-    for (x, y) in ra.exhibits.figures.iter().zip(&rb.exhibits.figures) {
-        for (lx, ly) in x.columns.iter().zip(&y.columns) {
-            assert!(
-                abs_diff_eq!(lx.values.as_slice(), ly.values.as_slice(), epsilon = 1e-9),
-                "{} {}",
-                x.id,
-                lx.name
-            );
+    let runs = |r: &rlbook::dmp::DmpReport| {
+        let mut all = vec![r.runs.reproduction.clone()];
+        all.extend(r.runs.goals.iter().cloned());
+        all.extend(r.runs.taus.iter().cloned());
+        all
+    };
+    for (x, y) in runs(&ra).iter().zip(&runs(&rb)) {
+        for (qx, qy) in x.q.iter().zip(&y.q) {
+            assert!(abs_diff_eq!(qx.as_slice(), qy.as_slice(), epsilon = 1e-9));
         }
     }
-    assert_eq!(ra.goal_interpretation, rb.goal_interpretation);
-    assert_eq!(ra.tau_interpretation, rb.tau_interpretation);
+    assert_eq!(ra.goal_variants.len(), rb.goal_variants.len());
+    for (x, y) in ra.goal_variants.iter().zip(&rb.goal_variants) {
+        assert_eq!(x.summary.settle_time.len(), y.summary.settle_time.len());
+        for (a, b) in x.summary.settle_time.iter().zip(&y.summary.settle_time) {
+            assert!(abs_diff_eq!(a.unwrap(), b.unwrap(), epsilon = 1e-9));
+        }
+    }
 }
 
 #[test]
@@ -110,7 +116,6 @@ fn reproduction_follows_the_demonstration() {
     }
     let report = homework(&demo).unwrap();
     assert!(report.reproduction.final_distance < 2.5e-4);
-    assert!(report.reproduction_verdict.contains("closely"));
     // The least-squares problem is as well posed as the course says.
     let cond = report.training.normal_condition;
     assert!((2.0e4..3.0e4).contains(&cond), "cond(ΨᵀΨ) = {cond:e}");
@@ -138,11 +143,6 @@ fn goal_variants_end_near_their_goals_with_the_same_shape() {
             );
         }
     }
-    assert!(
-        report
-            .goal_interpretation
-            .starts_with("Both rollouts reach")
-    );
 }
 
 #[test]
@@ -290,8 +290,8 @@ fn stability_of_the_spring_damper() {
         }
         assert_eq!(s.damping_ratio, 1.0);
         assert!(s.euler_spectral_radius < 1.0);
+        assert_eq!(s.damping, rlbook::dmp::Damping::Critical);
     }
-    assert!(report.stability_verdict.contains("critically damped"));
 }
 
 #[test]

@@ -27,9 +27,9 @@ use crate::error::{ParameterError, ShapeError};
 
 pub use basis::{DmpBasis, phase};
 pub use report::{
-    DmpParameters, DmpReport, GOAL_VARIANTS, GoalVariant, RolloutSummary, SETTLE_FRACTION,
+    DmpParameters, DmpReport, DmpRuns, GOAL_VARIANTS, GoalVariant, RolloutSummary, SETTLE_FRACTION,
     SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant, TrainingSummary, homework,
-    settle_percent, settle_time,
+    settle_time,
 };
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 

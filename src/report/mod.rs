@@ -9,7 +9,6 @@
 //! report hands the book its [`Exhibits`]: the figures, drawings and tables
 //! it built from its own results.
 
-pub mod answers;
 pub mod plot;
 pub mod prose;
 pub mod table;

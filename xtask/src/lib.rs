@@ -12,6 +12,7 @@
 
 pub mod bench;
 pub mod book;
+pub mod exhibits;
 pub mod parallel;
 pub mod report;
 

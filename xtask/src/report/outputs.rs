@@ -146,6 +146,20 @@ impl Outputs {
         Ok(())
     }
 
+    /// Puts `value` under `key` of `results.json` with the chapter's words
+    /// about it laid over it ([`crate::exhibits::overlay`]); checked as in
+    /// [`Outputs::result`].
+    pub fn result_with_words(
+        &mut self,
+        key: &str,
+        value: impl Serialize,
+        words: Value,
+    ) -> Result<()> {
+        let mut value = serde_json::to_value(value)?;
+        crate::exhibits::overlay(&mut value, words);
+        self.result(key, value)
+    }
+
     /// Puts a value that is already JSON under `key` of `results.json`,
     /// unchecked: it is built from parts, checked when they were left.
     pub fn result_value(&mut self, key: &str, value: Value) {

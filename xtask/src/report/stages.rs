@@ -19,13 +19,13 @@
 //! with the same key loads them and says so on the stage's timing line.
 //! Failures are never kept.
 
+use crate::exhibits::{self, answers};
 use crate::report::config::Config;
 use crate::report::outputs::{Outputs, merged_objects};
 use crate::report::student::Student;
 use crate::report::{Options, stage};
 use anyhow::{Context, Result, anyhow};
 use rlbook::course::numpy::RandomState;
-use rlbook::report::answers;
 use rlbook::spinbot::data::SpinbotData;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -249,10 +249,11 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             },
         ),
         Job::new("dmp", Need::Homework, Kept::By(vec![]), move |o| {
-            let report = rlbook::dmp::homework(&rlbook::course::imitation::single_demo())?;
-            o.exhibits(&report.exhibits)?;
+            let demo = rlbook::course::imitation::single_demo();
+            let report = rlbook::dmp::homework(&demo)?;
+            o.exhibits(&exhibits::dmp::exhibits(&report, &demo))?;
             Part::DmpAnswers.leave(o, answers::dmp(&report))?;
-            o.result("dmp", &report)
+            o.result_with_words("dmp", &report, exhibits::dmp::prose(&report, &demo))
         }),
         Job::new("promp", Need::Homework, Kept::By(vec![]), move |o| {
             let demos = rlbook::course::imitation::multi_demos();

@@ -1,10 +1,11 @@
-//! Everything Problem 2.2 c–e reports, computed in one pure function.
+//! Everything Problem 2.2 b–e computes, in one pure function.
 //!
 //! [`homework`] trains the DMP on the single demonstration, rolls out the
 //! reproduction, the goal variants `[0, 0.2]` and `[0.8, 0.5]` and the time
-//! scalings `τ = 0.5, 1.5`, measures them, chooses the interpretation
-//! sentences from those measurements and draws the figures `dmp-q1`,
-//! `dmp-q2`, `dmp-goal-q1`, `dmp-goal-q2`, `dmp-tau-q1`, `dmp-tau-q2`.
+//! scalings `τ = 0.5, 1.5`, and measures them: the spring–damper's
+//! eigenvalues per τ, each rollout's end, errors and settling, and how the
+//! variants relate to the reproduction (superposition, time scaling). The
+//! rollouts themselves come with the results, for the figures.
 
 use crate::stats::{max_abs, rms};
 use nalgebra::DMatrix;
@@ -13,15 +14,6 @@ use serde::Serialize;
 use super::{COURSE_START, Damping, Dmp, DmpConfig, DmpError, Eigenvalue, Rollout, SpringDamper};
 use crate::course::imitation::Demonstration;
 use crate::error::ShapeError;
-use crate::report::Exhibits;
-use crate::report::prose::vector;
-
-mod figures;
-mod tables;
-mod verdicts;
-
-use figures::figures;
-use verdicts::{goal_interpretation, reproduction_verdict, stability_verdict, tau_interpretation};
 
 /// Goals of Problem 2.2 d.
 pub const GOAL_VARIANTS: [[f64; 2]; 2] = [[0.0, 0.2], [0.8, 0.5]];
@@ -29,15 +21,6 @@ pub const GOAL_VARIANTS: [[f64; 2]; 2] = [[0.0, 0.2], [0.8, 0.5]];
 pub const TAU_VARIANTS: [f64; 2] = [0.5, 1.5];
 /// The settling band: 1 % of each joint's start-to-goal distance.
 pub const SETTLE_FRACTION: f64 = 0.01;
-
-/// [`SETTLE_FRACTION`] as the prose writes it, in percent ("1").
-pub fn settle_percent() -> String {
-    crate::report::prose::number(
-        100.0 * SETTLE_FRACTION,
-        crate::report::prose::Notation::Shortest,
-        crate::report::prose::Place::Text,
-    )
-}
 
 /// The report of Problem 2.2 a–e (serialized under the chapter's key, e.g. `dmp`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -50,25 +33,30 @@ pub struct DmpReport {
     pub training: TrainingSummary,
     /// The spring–damper for `τ = 1, 0.5, 1.5`, in this order.
     pub stability: Vec<StabilitySummary>,
-    /// Sentence on stability and damping, chosen from the eigenvalues.
-    pub stability_verdict: String,
     /// The reproduction with the demonstrated goal and `τ = 1`.
     pub reproduction: RolloutSummary,
-    /// Sentence judging the reproduction, chosen from its errors.
-    pub reproduction_verdict: String,
     /// Goals `[0, 0.2]` then `[0.8, 0.5]`.
     pub goal_variants: Vec<GoalVariant>,
-    /// Interpretation of Problem 2.2 d, chosen from the numbers.
-    pub goal_interpretation: String,
     /// `τ = 0.5` then `τ = 1.5`.
     pub tau_variants: Vec<TauVariant>,
-    /// Interpretation of Problem 2.2 e, chosen from the numbers.
-    pub tau_interpretation: String,
-    /// The figures and tables, in chapter order.
-    #[serde(skip)]
-    pub exhibits: Exhibits,
     /// What the sheet's basis layout would have done instead of the code's.
     pub sheet: SheetLayout,
+    /// The trained DMP and its rollouts, for the figures (not serialized).
+    #[serde(skip)]
+    pub runs: DmpRuns,
+}
+
+/// The trained DMP and the rollouts [`homework`] measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DmpRuns {
+    /// The DMP trained on the demonstration.
+    pub dmp: Dmp,
+    /// The reproduction with the demonstrated goal and `τ = 1`.
+    pub reproduction: Rollout,
+    /// One rollout per goal of [`GOAL_VARIANTS`].
+    pub goals: Vec<Rollout>,
+    /// One rollout per time scale of [`TAU_VARIANTS`].
+    pub taus: Vec<Rollout>,
 }
 
 /// The homework sheet puts the DMP centres "equally distributed in the
@@ -178,8 +166,6 @@ pub struct StabilitySummary {
 pub struct RolloutSummary {
     /// Identifier, e.g. `reproduction`, `g_0_0.2`, `tau_1.5`.
     pub name: String,
-    /// Legend text, e.g. `g = [0, 0.2]`.
-    pub label: String,
     /// The goal it was attracted to, rad.
     pub goal: Vec<f64>,
     /// Its `τ`.
@@ -198,9 +184,6 @@ pub struct RolloutSummary {
     /// start-to-goal distance of its goal until the horizon ends;
     /// `null` when it is outside that band at the last sample.
     pub settle_time: Vec<Option<f64>>,
-    /// `settle_time` for prose and tables: `"2.94 s"`, or
-    /// `"not within the horizon"` where it is `null`.
-    pub settle_text: Vec<String>,
     /// `max |q̈|` per joint, rad/s².
     pub peak_acceleration: Vec<f64>,
     /// Phase at the last sample.
@@ -261,8 +244,7 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
     let roll = |d: &Dmp| d.rollout(&COURSE_START, n);
 
     let reproduction_run = roll(&dmp)?;
-    let label = format!("demonstrated goal g = {}", vector(dmp.goal()));
-    let reproduction = summarize("reproduction", &label, &dmp, &reproduction_run, demo);
+    let reproduction = summarize("reproduction", &dmp, &reproduction_run, demo);
 
     let mut goal_runs = Vec::new();
     let mut goal_variants = Vec::new();
@@ -270,8 +252,7 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
         let variant = dmp.with_goal(&goal)?;
         let run = roll(&variant)?;
         let name = format!("g_{}_{}", goal[0], goal[1]);
-        let label = format!("g = {}", vector(&goal));
-        let summary = summarize(&name, &label, &variant, &run, demo);
+        let summary = summarize(&name, &variant, &run, demo);
         goal_variants.push(goal_variant(summary, &dmp, &run, &reproduction_run)?);
         goal_runs.push(run);
     }
@@ -281,13 +262,7 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
     for tau in TAU_VARIANTS {
         let variant = dmp.with_tau(tau)?;
         let run = roll(&variant)?;
-        let summary = summarize(
-            &format!("tau_{tau}"),
-            &format!("τ = {tau}"),
-            &variant,
-            &run,
-            demo,
-        );
+        let summary = summarize(&format!("tau_{tau}"), &variant, &run, demo);
         tau_variants.push(tau_variant(summary, &run, &reproduction_run, &reproduction));
         tau_runs.push(run);
     }
@@ -297,10 +272,9 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
         .map(|&tau| stability_summary(&dmp, tau))
         .collect();
 
-    let figures = figures(demo, &dmp, &reproduction_run, &goal_runs, &tau_runs);
     let final_phase = reproduction_run.z[n - 1];
     let duration = n as f64 * demo.dt - demo.dt;
-    let mut report = DmpReport {
+    Ok(DmpReport {
         parameters: DmpParameters {
             alpha: dmp.alpha(),
             beta: dmp.beta(),
@@ -324,22 +298,18 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
             .map(|c| c.iter().copied().collect())
             .collect(),
         training: training_summary(&dmp, demo)?,
-        stability_verdict: stability_verdict(&stability),
         stability,
-        reproduction_verdict: reproduction_verdict(&reproduction, demo),
-        goal_interpretation: goal_interpretation(&goal_variants),
         goal_variants,
-        tau_interpretation: tau_interpretation(&tau_variants, &reproduction, duration, demo.dt),
         tau_variants,
         reproduction,
-        exhibits: Exhibits {
-            figures,
-            ..Exhibits::default()
-        },
         sheet: sheet_layout(&dmp, duration),
-    };
-    report.exhibits.tables = tables::tables(&report);
-    Ok(report)
+        runs: DmpRuns {
+            dmp,
+            reproduction: reproduction_run,
+            goals: goal_runs,
+            taus: tau_runs,
+        },
+    })
 }
 
 /// Seconds from `t[0]` after which `|q − goal|` stays within
@@ -354,13 +324,7 @@ pub fn settle_time(t: &[f64], q: &[f64], start: f64, goal: f64) -> Option<f64> {
     }
 }
 
-fn summarize(
-    name: &str,
-    label: &str,
-    dmp: &Dmp,
-    run: &Rollout,
-    demo: &Demonstration,
-) -> RolloutSummary {
+fn summarize(name: &str, dmp: &Dmp, run: &Rollout, demo: &Demonstration) -> RolloutSummary {
     let last = run.t.len() - 1;
     let final_position: Vec<f64> = run.q.iter().map(|q| q[last]).collect();
     let final_error: Vec<f64> = final_position
@@ -381,7 +345,6 @@ fn summarize(
         .collect();
     RolloutSummary {
         name: name.to_string(),
-        label: label.to_string(),
         goal: dmp.goal().to_vec(),
         tau: dmp.tau(),
         final_position,
@@ -389,13 +352,6 @@ fn summarize(
         final_distance,
         rmse: errors.iter().map(|e| rms(e.iter().copied())).collect(),
         max_error: errors.iter().map(max_abs).collect(),
-        settle_text: settle_time
-            .iter()
-            .map(|s| match s {
-                Some(s) => format!("{s:.2} s"),
-                None => "not within the horizon".to_string(),
-            })
-            .collect(),
         settle_time,
         peak_acceleration: run.qdd.iter().map(max_abs).collect(),
         final_phase: run.z[last],

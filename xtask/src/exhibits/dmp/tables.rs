@@ -3,9 +3,10 @@
 //! time scaling ends (`dmp-tau`, e). One row per entry of the report, so a
 //! new variant is a new row.
 
-use super::{DmpReport, RolloutSummary, settle_percent};
-use crate::report::prose::{Notation, Place, number};
-use crate::report::table::{Align, Table};
+use super::{goal_label, reproduction_label, settle_percent, settle_text};
+use rlbook::dmp::{DmpReport, RolloutSummary};
+use rlbook::report::prose::{Notation, Place, number};
+use rlbook::report::table::{Align, Table};
 
 /// A number in a table cell.
 fn cell(x: f64, notation: Notation) -> String {
@@ -47,12 +48,11 @@ fn stability(report: &DmpReport) -> Table {
 /// The cells both rollout tables share: the final distance to the goal and
 /// when each joint settles.
 fn ending(r: &RolloutSummary) -> impl Iterator<Item = String> + '_ {
-    std::iter::once(cell(r.final_distance, Notation::Scientific(1)))
-        .chain(r.settle_text.iter().cloned())
+    std::iter::once(cell(r.final_distance, Notation::Scientific(1))).chain(settle_text(r))
 }
 
 /// "joint j within 1 %": the columns of the time each joint settles within
-/// [`super::SETTLE_FRACTION`] of the start-to-goal distance.
+/// [`rlbook::dmp::SETTLE_FRACTION`] of the start-to-goal distance.
 fn settle_headings() -> [String; 2] {
     let percent = settle_percent();
     std::array::from_fn(|j| format!("joint {} within {percent} %", j + 1))
@@ -76,14 +76,14 @@ fn goals(report: &DmpReport) -> Table {
     };
     let rep = &report.reproduction;
     t.push(
-        [rep.label.clone(), "0".to_string()]
+        [reproduction_label(rep), "0".to_string()]
             .into_iter()
             .chain(ending(rep))
             .collect(),
     );
     for g in &report.goal_variants {
         t.push(
-            [g.summary.label.clone(), shift(&g.goal_shift)]
+            [goal_label(&g.summary.goal), shift(&g.goal_shift)]
                 .into_iter()
                 .chain(ending(&g.summary))
                 .collect(),

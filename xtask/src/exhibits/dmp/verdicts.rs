@@ -4,10 +4,11 @@
 //! thresholds stated in the code, the sentence the chapter inserts; the
 //! numbers in the sentences are formatted from the same measurements.
 
-use super::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant, settle_percent};
-use crate::course::imitation::Demonstration;
-use crate::report::prose::{Sci, fixed, signed};
-use crate::stats::range;
+use super::{goal_label, settle_percent};
+use rlbook::course::imitation::Demonstration;
+use rlbook::dmp::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant};
+use rlbook::report::prose::{Sci, fixed, signed};
+use rlbook::stats::range;
 
 pub(super) fn stability_verdict(stability: &[StabilitySummary]) -> String {
     let nominal = &stability[0];
@@ -109,7 +110,7 @@ pub(super) fn goal_interpretation(variants: &[GoalVariant]) -> String {
             format!(
                 "{} rad from {}",
                 Sci(v.summary.final_distance, 1),
-                v.summary.label
+                goal_label(&v.summary.goal)
             )
         })
         .collect();
@@ -123,13 +124,13 @@ pub(super) fn goal_interpretation(variants: &[GoalVariant]) -> String {
             parts.push(if *r {
                 format!(
                     "With {} the rollout settles at its goal (it ends {} rad from it).",
-                    v.summary.label,
+                    goal_label(&v.summary.goal),
                     Sci(v.summary.final_distance, 1)
                 )
             } else {
                 format!(
                     "With {} the rollout is not within {band_percent} % of its goal at the end ({:.2} rad away).",
-                    v.summary.label, v.summary.final_distance
+                    goal_label(&v.summary.goal), v.summary.final_distance
                 )
             });
         }

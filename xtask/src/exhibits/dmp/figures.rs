@@ -3,11 +3,11 @@
 //! `dmp-goal-q1/2` (the new goals) and `dmp-tau-q1/2` (the new time scales,
 //! beside the reproduction at τ = 1).
 
-use super::{GOAL_VARIANTS, TAU_VARIANTS};
-use crate::course::imitation::Demonstration;
-use crate::dmp::{Dmp, Rollout};
-use crate::report::plot::{Figure, Panel, Style};
-use crate::report::prose::{subscript, vector};
+use super::goal_label;
+use rlbook::course::imitation::Demonstration;
+use rlbook::dmp::{Dmp, GOAL_VARIANTS, Rollout, TAU_VARIANTS};
+use rlbook::report::plot::{Figure, Panel, Style};
+use rlbook::report::prose::subscript;
 
 /// Label of the horizontal axis of every DMP figure.
 const TIME_LABEL: &str = "t [s]";
@@ -78,7 +78,7 @@ pub(super) fn figures(
             fig = fig.line(
                 &format!("rollout_g_{}_{}", goal[0], goal[1]),
                 run.q[j].clone(),
-                &format!("g = {}", vector(goal)),
+                &goal_label(goal),
                 Style::dashed(i + 1),
             );
         }

@@ -4,17 +4,17 @@
 //! verdict in one to three sentences. The chapters write the parts that do
 //! not depend on the data (the definitions, the formulas) and take from here
 //! the sentences that judge a result, chosen from the numbers of the
-//! reports of [`crate::spinbot::learning`], [`crate::dmp`] and [`crate::promp`].
+//! reports of [`rlbook::spinbot::learning`], [`rlbook::dmp`] and [`rlbook::promp`].
 //! The sentences are Markdown with `$…$` for symbols, so they are typeset
 //! like the chapters; minus signs are U+2212.
 
 use serde::Serialize;
 
-use crate::dmp::{Damping, DmpReport};
-use crate::promp::ProMpReport;
-use crate::promp::report::SAMPLE_SIGMAS;
-use crate::report::prose::fixed;
-use crate::spinbot::learning::SpinbotReport;
+use rlbook::dmp::{Damping, DmpReport};
+use rlbook::promp::ProMpReport;
+use rlbook::promp::report::SAMPLE_SIGMAS;
+use rlbook::report::prose::fixed;
+use rlbook::spinbot::learning::SpinbotReport;
 
 /// The judging sentences of Problem 2.1's answer boxes (results keys
 /// `answers.q_2_1_…`).
@@ -261,7 +261,7 @@ fn goals(d: &DmpReport) -> String {
     let ends = if reached {
         format!(
             "Both rollouts end at their new goals (within {} rad).",
-            crate::report::prose::Sci(worst, 1)
+            rlbook::report::prose::Sci(worst, 1)
         )
     } else {
         "Not every rollout reaches its new goal within the horizon.".to_string()
@@ -270,7 +270,7 @@ fn goals(d: &DmpReport) -> String {
         (true, Some(ts)) => format!(
             " The learned shape is kept, not rescaled: each rollout is the reproduction plus a \
              smooth step of the spring–damper towards the new goal, within {} % of it after {} s.",
-            crate::dmp::settle_percent(),
+            super::dmp::settle_percent(),
             fixed(ts, 2)
         ),
         (true, None) => " Each rollout is the reproduction plus the spring–damper's step towards \
@@ -330,7 +330,7 @@ fn fewer_basis_functions(p: &ProMpReport) -> String {
     let fits = [&p.n30, &p.n20, &p.n10];
     let rmse: Vec<String> = fits
         .iter()
-        .map(|f| crate::report::prose::Sci(f.rmse, 1).to_string())
+        .map(|f| rlbook::report::prose::Sci(f.rmse, 1).to_string())
         .collect();
     let sizes: Vec<String> = fits.iter().map(|f| f.n_basis.to_string()).collect();
     let monotone = fits.windows(2).all(|w| w[0].rmse <= w[1].rmse);
