@@ -344,10 +344,10 @@ fn homework_report_is_consistent() {
             .all(|(a, b)| *a <= b + 1e-9)
     );
     assert_eq!(c.n_samples, 10);
-    assert_eq!(c.prior_side, "above");
+    // The via point lies above the prior mean, within one prior std.
+    assert!(c.prior_z > 0.0 && c.prior_z <= 1.0, "z = {}", c.prior_z);
     // The conditioned covariance's negative eigenvalues are round-off.
     assert!(c.cond_min_eigenvalue.abs() < c.eigenvalue_roundoff_level);
-    assert!(c.verdict.contains("within one prior standard deviation"));
     // Weights differ between solvers far more than trajectories do.
     let (wg, tg) = (
         r.n30.normal_equations_weight_gap.unwrap(),
@@ -361,6 +361,6 @@ fn homework_report_is_consistent() {
     );
     assert_abs_diff_eq!(r.n30.travel_ratio, 1.0, epsilon = 0.05);
     assert!(r.n10.travel_ratio < 0.8);
-    println!("{}", r.h_analysis);
-    assert!(r.n10.verdict.starts_with("is too coarse"));
+    // N = 10 errs by a quarter or more of the demonstrations' spread.
+    assert!(r.n10.rmse / r.n10.spread >= 0.25);
 }

@@ -15,7 +15,6 @@
 //!   movement primitives in robotics", Autonomous Robots 42(3), 2018.
 
 pub mod basis;
-mod figures;
 pub mod model;
 pub mod report;
 

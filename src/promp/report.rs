@@ -11,7 +11,6 @@ use serde::Serialize;
 
 use super::{At, ProMp, ProMpBasis, ProMpError, fit_weights};
 use crate::course::imitation::DemoSet;
-use crate::report::Exhibits;
 
 /// Basis sizes of questions g and h, in the order reported.
 pub const HOMEWORK_BASIS_SIZES: [usize; 3] = [30, 20, 10];
@@ -59,14 +58,11 @@ pub struct ProMpReport {
     pub n10: FitSummary,
     /// `n10.rmse / n30.rmse`.
     pub rmse_ratio_10_to_30: f64,
-    /// Question h: the comparison of the three fits, chosen from the numbers.
-    pub h_analysis: String,
+    /// The largest std across the demonstrations over time, rad.
+    #[serde(skip)]
+    pub demo_std_max: f64,
     /// Question i: the via-point conditioning.
     pub conditioning: ConditioningSummary,
-    /// The figures `promp-basis`, `promp-n30`, `promp-n20`, `promp-n10` and
-    /// `promp-conditioned`.
-    #[serde(skip)]
-    pub exhibits: Exhibits,
 }
 
 /// The basis functions as series (figure `promp-basis`).
@@ -124,8 +120,10 @@ pub struct FitSummary {
     /// Path length Σ_k |Δ mean_k| of the mean trajectory over that of the
     /// demonstrations' average: below 1 when the mean flattens the movement.
     pub travel_ratio: f64,
-    /// How this fit reproduces the demonstrations, chosen from the numbers.
-    pub verdict: String,
+    /// The demonstrations' std averaged over time, rad: the spread a fit's
+    /// error is judged against.
+    #[serde(skip)]
+    pub spread: f64,
 }
 
 /// Conditioning the N = 30 ProMP on a via point (figure `promp-conditioned`).
@@ -157,10 +155,9 @@ pub struct ConditioningSummary {
     pub prior_std_at_via: f64,
     /// (y* − prior mean) / prior std at the via point.
     pub prior_z: f64,
-    /// |prior_z|, for prose that says "above" or "below" with [`Self::prior_side`].
+    /// |prior_z|, for prose that says whether y* lies above or below the
+    /// prior mean.
     pub prior_z_abs: f64,
-    /// "above" or "below": where y* lies relative to the prior mean.
-    pub prior_side: String,
     /// Conditioned mean at the via point, rad.
     pub cond_mean_at_via: f64,
     /// Conditioned std at the via point, rad.
@@ -190,8 +187,6 @@ pub struct ConditioningSummary {
     pub samples: Vec<Vec<f64>>,
     /// max_i |sample_i(t*) − y*|, rad.
     pub samples_max_dev_at_via: f64,
-    /// The analysis of the conditioning, chosen from the numbers.
-    pub verdict: String,
 }
 
 /// Compute everything the ProMP chapter needs from the 45 demonstrations.
@@ -228,8 +223,7 @@ pub fn homework(
     let demo_half_period = median_turning_point_spacing(demos);
     let rmse_ratio_10_to_30 = n10.rmse / n30.rmse;
     let demo_std_max = sample_std_over_demos(demos).into_iter().fold(0.0, f64::max);
-    let h_analysis = h_analysis(&[&n30, &n20, &n10], demo_half_period, demo_std_max);
-    let mut report = ProMpReport {
+    Ok(ProMpReport {
         n_demos: demos.q.len(),
         demos: demos.q.clone(),
         t_end: *t.last().expect("a ProMP grid is never empty"),
@@ -241,12 +235,9 @@ pub fn homework(
         n20,
         n10,
         rmse_ratio_10_to_30,
-        h_analysis,
+        demo_std_max,
         conditioning,
-        exhibits: Exhibits::default(),
-    };
-    report.exhibits = super::figures::exhibits(&report);
-    Ok(report)
+    })
 }
 
 /// Fit N basis functions and measure the fit against the demonstrations.
@@ -303,7 +294,6 @@ fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
         .map(|k| demos.q.iter().map(|q| q[k]).sum::<f64>() / demos.q.len() as f64)
         .collect();
     let travel_ratio = path_length(&mean) / path_length(&demo_mean);
-    let verdict = fit_verdict(rmse, spread).to_string();
 
     Ok(FitSummary {
         n_basis: n,
@@ -323,7 +313,7 @@ fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
         widest_band_std,
         max_std_gap,
         travel_ratio,
-        verdict,
+        spread,
     })
 }
 
@@ -341,63 +331,6 @@ fn normal_equations_gaps(
         .cholesky()?
         .solve(&(phi.transpose() * y));
     Some(((&w_ne - w_qr).amax(), (phi * (&w_ne - w_qr)).amax()))
-}
-
-/// Judge a fit by its RMSE relative to the demonstrations' mean spread.
-fn fit_verdict(rmse: f64, spread: f64) -> &'static str {
-    let r = rmse / spread;
-    if r < 0.05 {
-        "reproduces every demonstration closely: the fit error is a small fraction of the spread between demonstrations, so the band describes the demonstrations themselves"
-    } else if r < 0.25 {
-        "follows the demonstrations, but its fit error is no longer small against the spread between demonstrations"
-    } else {
-        "is too coarse for the demonstrations: its fit error is comparable to the spread between demonstrations, so neither the mean nor the band describes them"
-    }
-}
-
-/// Question h's comparison, from the RMSEs, the centre spacing against the
-/// demonstrations' half period, and the band's error against `spread_max`,
-/// the largest std across the demonstrations.
-fn h_analysis(fits: &[&FitSummary], half_period: f64, spread_max: f64) -> String {
-    let fine: Vec<String> = fits
-        .iter()
-        .filter(|f| f.centre_spacing < half_period)
-        .map(|f| format!("$N$ = {}", f.n_basis))
-        .collect();
-    let monotone = fits.windows(2).all(|w| w[0].rmse <= w[1].rmse);
-    let mut s = String::new();
-    if monotone {
-        s.push_str("Fewer basis functions fit worse at every step. ");
-    } else {
-        s.push_str("The fit error does not grow steadily as basis functions are removed. ");
-    }
-    if !fine.is_empty() {
-        s.push_str(&format!(
-            "With {} the centres are closer together than the demonstrations' turning points, so each half-oscillation gets at least one basis function. ",
-            fine.join(" and ")
-        ));
-    }
-    for f in fits {
-        let mut clauses = Vec::new();
-        if f.centre_spacing >= half_period {
-            clauses.push("the centres are farther apart than two turning points, and a weighted sum of such sparse bumps cannot follow the oscillation");
-        }
-        if f.travel_ratio < 0.8 {
-            clauses.push("the mean flattens the movement, travelling a clearly shorter path than the demonstrations' average");
-        }
-        if f.max_std_gap > 0.25 * spread_max {
-            clauses.push("the band's width is off, in places by a quarter or more of the demonstrations' largest spread");
-        }
-        if let Some((last, rest)) = clauses.split_last() {
-            let joined = if rest.is_empty() {
-                (*last).to_string()
-            } else {
-                format!("{}; and {last}", rest.join("; "))
-            };
-            s.push_str(&format!("With $N$ = {}, {joined}. ", f.n_basis));
-        }
-    }
-    s.trim_end().to_string()
 }
 
 /// Condition the prior on the homework's via point and sample from the result.
@@ -437,13 +370,6 @@ fn conditioning_summary(
         .fold(0.0, f64::max);
 
     let std_ratio_at_start = cond_std[0] / prior_std[0];
-    let verdict = conditioning_verdict(
-        prior_z,
-        prior_var / VIA_VARIANCE,
-        std_ratio_at_start,
-        min_std_ratio_far,
-        samples_max_dev_at_via / cond_std_at_via,
-    );
     Ok(ConditioningSummary {
         index: VIA_INDEX,
         t: t_via,
@@ -459,7 +385,6 @@ fn conditioning_summary(
         prior_std_at_via,
         prior_z,
         prior_z_abs: prior_z.abs(),
-        prior_side: if prior_z >= 0.0 { "above" } else { "below" }.to_string(),
         cond_mean_at_via,
         cond_std_at_via,
         expected_cond_std_at_via,
@@ -472,49 +397,7 @@ fn conditioning_summary(
         n_samples: samples.len(),
         samples,
         samples_max_dev_at_via,
-        verdict,
     })
-}
-
-/// Question i's analysis, from how surprising the via point is, how far the
-/// narrowing reaches and where the samples pass.
-fn conditioning_verdict(
-    prior_z: f64,
-    prior_var_over_obs: f64,
-    start_ratio: f64,
-    far_ratio: f64,
-    sample_dev_sigmas: f64,
-) -> String {
-    let mut s = String::new();
-    s.push_str(if prior_z.abs() <= 1.0 {
-        "The via point lies within one prior standard deviation of the prior mean: the demonstrations make it a likely position, so conditioning selects among them rather than forcing a new movement. "
-    } else if prior_z.abs() <= 2.0 {
-        "The via point lies between one and two prior standard deviations from the prior mean: plausible, but only the more extreme demonstrations pass there. "
-    } else {
-        "The via point lies more than two prior standard deviations from the prior mean: the demonstrations hardly support it, and the conditioned movement is an extrapolation. "
-    });
-    s.push_str(if prior_var_over_obs > 10.0 {
-        "At the via point the band collapses to the observation's own uncertainty: the prior variance there is far larger than the via point's, so the observation decides. "
-    } else {
-        "At the via point the band narrows to a compromise between the prior's uncertainty and the observation's, as both variances are of similar size. "
-    });
-    if far_ratio < 0.9 || start_ratio < 0.9 {
-        s.push_str("The band narrows far from the via point as well, because the weights are correlated: the demonstrations differ mainly by a common offset and a frequency, so knowing the position at one time tells much about the others. ");
-    } else {
-        s.push_str("Far from the via point the band keeps its prior width: there the weights are nearly uncorrelated with the observed position. ");
-    }
-    s.push_str(&if sample_dev_sigmas <= SAMPLE_SIGMAS {
-        format!(
-            "All sampled trajectories pass within {SAMPLE_SIGMAS} conditioned standard deviations \
-             of the via point."
-        )
-    } else {
-        format!(
-            "Some sampled trajectories miss the via point by more than {SAMPLE_SIGMAS} conditioned \
-             standard deviations, more than {N_SAMPLES} draws should."
-        )
-    });
-    s
 }
 
 /// `Σ_k |y_{k+1} − y_k|`.

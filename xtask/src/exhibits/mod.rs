@@ -10,6 +10,7 @@
 
 pub mod answers;
 pub mod dmp;
+pub mod promp;
 
 pub use rlbook::report::Exhibits;
 use serde_json::Value;

@@ -259,9 +259,9 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             let demos = rlbook::course::imitation::multi_demos();
             let mut rng = RandomState::new(PROMP_SAMPLE_SEED);
             let report = rlbook::promp::homework(&demos, &mut || rng.standard_normal())?;
-            o.exhibits(&report.exhibits)?;
+            o.exhibits(&exhibits::promp::exhibits(&report))?;
             Part::ProMpAnswers.leave(o, answers::promp(&report))?;
-            o.result("promp", &report)
+            o.result_with_words("promp", &report, exhibits::promp::prose(&report))
         }),
         Job::new(
             "pendulum",

@@ -5,11 +5,11 @@
 //! conditioning on the via point (`promp-conditioned`), with a magnified
 //! window around the via point.
 
-use super::report::ProMpReport;
-use crate::report::Exhibits;
-use crate::report::plot::{Corner, Figure, Style};
-use crate::report::prose::{Notation, Place, number};
-use crate::report::table::{Align, Table};
+use crate::exhibits::Exhibits;
+use rlbook::promp::ProMpReport;
+use rlbook::report::plot::{Corner, Figure, Style};
+use rlbook::report::prose::{Notation, Place, number};
+use rlbook::report::table::{Align, Table};
 
 /// Label of the horizontal axis of every ProMP figure.
 const TIME_LABEL: &str = "t [s]";
@@ -19,7 +19,7 @@ const ANGLE_LABEL: &str = "q [rad]";
 const BAND_SIGMAS: f64 = 2.0;
 /// Half-width of the magnified window around the via point, s and rad:
 /// wide enough to show the samples converge on the via point, narrow enough
-/// that its ±σ error bar (σ = √[`VIA_VARIANCE`](super::report::VIA_VARIANCE)) is plainly visible.
+/// that its ±σ error bar (σ = √[`VIA_VARIANCE`](rlbook::promp::report::VIA_VARIANCE)) is plainly visible.
 const VIA_INSET_SECONDS: f64 = 0.04;
 const VIA_INSET_RAD: f64 = 0.08;
 /// Colours cycled through by the basis functions.
