@@ -8,7 +8,6 @@
 //! tracks each DMP rollout with a computed-torque controller under the
 //! course's torque limit (`torque_limit` of [`DoubleLink::COURSE`], [`control`]),
 //! and measures the result ([`homework`]).
-//! [`anim`] draws the arm as a stick-figure strip and as an animated SVG.
 //!
 //! Modelling assumption: each link is a uniform rod of mass `m` and length
 //! `l`, its centre of mass at `l/2`, with the course's inertia
@@ -22,10 +21,8 @@
 //!   "Dynamical movement primitives: learning attractor models for motor
 //!   behaviors", Neural Computation 25(2), 2013 (the DMPs that are tracked).
 
-pub mod anim;
 pub mod control;
 pub mod feasible;
-mod figures;
 mod report;
 
 use nalgebra::{Matrix2, Vector2};
@@ -33,10 +30,9 @@ use nalgebra::{Matrix2, Vector2};
 use crate::error::{ParameterError, ShapeError};
 
 pub use control::{ControlSettings, Gains, REPORT_STEP, Tracking, track};
-pub use figures::feasible_table;
 pub use report::{
-    FeasibleRun, FeasibleSeries, PendulumReport, StepCheck, VARIANTS, VariantReport, VariantSeries,
-    energy_drift, homework,
+    FeasibleRun, FeasibleSeries, GainStudyRow, PendulumReport, StepCheck, TRACKED_RMSE, VARIANTS,
+    VariantReport, VariantSeries, energy_drift, homework,
 };
 
 /// Everything that can be wrong with the input of this module.

@@ -4,10 +4,9 @@
 //! rolls out the five variants of 2.2 c–e, tracks each on the simulated arm
 //! with and without the torque limit, checks the integrator on the energy of
 //! the frictionless arm and on the hanging equilibrium, runs a small gain
-//! study, and chooses the verdicts from the numbers.
+//! study, and measures each: errors, torques, saturation, and the slowdown
+//! each path needs to stay within the limits.
 
-use crate::report::Exhibits;
-use crate::report::prose::{Sci, factor};
 use crate::stats::{max_abs, rms};
 use nalgebra::Vector2;
 use serde::Serialize;
@@ -31,7 +30,7 @@ pub const VARIANTS: [(&str, Option<[f64; 2]>, f64); 5] = [
 /// Natural frequencies (rad/s) of the gain study, critically damped.
 const GAIN_STUDY_OMEGAS: [f64; 4] = [5.0, 10.0, 20.0, 40.0];
 /// Tracking RMSE (rad, worst joint) below which a run counts as "tracked".
-const TRACKED_RMSE: f64 = 0.01;
+pub const TRACKED_RMSE: f64 = 0.01;
 
 /// The report, serialized under `pendulum`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -46,15 +45,11 @@ pub struct PendulumReport {
     pub hanging_acceleration: f64,
     /// The plain variant tracked with increasing gains, torques limited and not.
     pub gain_study: Vec<GainStudyRow>,
-    /// Sentence on the gain study, chosen from its numbers.
-    pub gain_verdict: String,
     /// The report's integration step against the environment's.
     pub step_check: StepCheck,
     /// Per variant, the slowest-needed `τ` at which the arm follows it
     /// within the torque limits, verified by simulation.
     pub feasible: Vec<FeasibleRun>,
-    /// Sentence on the feasible scalings, chosen from their numbers.
-    pub feasible_verdict: String,
     /// Time simulated after each slowed horizon `T/τ`, s ([`SETTLE_SECONDS`]).
     pub feasible_settle_seconds: f64,
     /// The plain variant's feasible run; its series are the figure's data.
@@ -69,16 +64,11 @@ pub struct PendulumReport {
     pub n_limit_hit: usize,
     /// How many variants are tracked within 0.01 rad RMSE on both joints under the limit.
     pub n_tracked: usize,
-    /// Overall sentence, chosen from the numbers.
-    pub verdict: String,
     /// Samples per run (the DMP grid's 1499).
     pub n_samples: usize,
     /// Sample times of every series, s.
     #[serde(skip)]
     pub t: Vec<f64>,
-    /// The figures, drawings and table of the chapter.
-    #[serde(skip)]
-    pub exhibits: Exhibits,
 }
 
 /// The environment's constants as simulated.
@@ -104,8 +94,6 @@ pub struct ControlSummary {
     pub sim_step: f64,
     /// Integration steps per control period.
     pub substeps: usize,
-    /// Integrator name.
-    pub integrator: String,
     /// Its global order.
     pub order: u32,
 }
@@ -154,8 +142,6 @@ pub struct StepCheck {
 pub struct FeasibleRun {
     /// The variant's name ([`VARIANTS`]).
     pub name: String,
-    /// Its legend text.
-    pub label: String,
     /// Its own `τ` in the homework.
     pub variant_tau: f64,
     /// Whether any `τ` makes it feasible (false: gravity alone exceeds the limit).
@@ -226,8 +212,6 @@ pub struct GainStudyRow {
 pub struct VariantReport {
     /// File-safe identifier (`plain`, `goal-a`, `goal-b`, `slow`, `fast`).
     pub name: String,
-    /// Legend text, e.g. `g = [0, 0.2]`.
-    pub label: String,
     /// Goal of the DMP, rad.
     pub goal: Vec<f64>,
     /// Its `τ`.
@@ -250,8 +234,6 @@ pub struct VariantReport {
     pub unlimited_rmse: [f64; 2],
     /// Largest torque per joint of the unlimited run, N m.
     pub unlimited_peak_torque: [f64; 2],
-    /// Sentence judging this run, chosen from the numbers.
-    pub verdict: String,
 }
 
 /// The time series of one variant (the figures' data), on [`PendulumReport::t`].
@@ -318,37 +300,6 @@ fn energy_check(arm: &DoubleLink) -> Result<EnergyCheck, PendulumError> {
     })
 }
 
-fn variant_verdict(v: &VariantReport, limit: f64) -> String {
-    let worst = v.rmse[0].max(v.rmse[1]);
-    // What the movement itself needs is the unlimited run's torque; the
-    // demanded torque under saturation is inflated by the error it caused.
-    let needed = v.unlimited_peak_torque[0].max(v.unlimited_peak_torque[1]);
-    if !v.limit_hit && worst < TRACKED_RMSE {
-        format!(
-            "Feasible: the torque stays within ±{limit:.0} N m (peak {needed:.1} N m) and the arm \
-             follows the DMP within {} rad RMSE.",
-            Sci(worst, 1)
-        )
-    } else if worst < TRACKED_RMSE {
-        format!(
-            "Feasible but at the limit: the motors saturate for {:.0} % of the time, yet the arm \
-             stays within {} rad RMSE of the DMP.",
-            100.0 * v.saturated_fraction_any,
-            Sci(worst, 1)
-        )
-    } else {
-        format!(
-            "Not feasible: following this DMP takes up to {needed:.0} N m where the motors give \
-             {limit:.0}; they saturate for {:.0} % of the time and the arm misses the reference \
-             by up to {:.2} rad (RMSE {worst:.2} rad), while with unlimited torque the same \
-             controller tracks within {} rad.",
-            100.0 * v.saturated_fraction_any,
-            v.max_error[0].max(v.max_error[1]),
-            Sci(v.unlimited_rmse[0].max(v.unlimited_rmse[1]), 1)
-        )
-    }
-}
-
 fn variant(
     arm: &DoubleLink,
     trained: &Dmp,
@@ -360,11 +311,6 @@ fn variant(
     if let Some(g) = goal {
         dmp = dmp.with_goal(&g)?;
     }
-    let label = match (goal, tau) {
-        (Some(g), _) => format!("g = {}", crate::report::prose::vector(&g)),
-        (None, t) if t != 1.0 => format!("τ = {t}"),
-        _ => "demonstrated goal, τ = 1".to_string(),
-    };
     let reference = dmp.open_loop(n_steps)?;
     let limited = track(arm, &reference, settings)?;
     let unlimited = track(
@@ -383,9 +329,8 @@ fn variant(
         .filter(|&k| clipped(0, k) || clipped(1, k))
         .count() as f64
         / n;
-    let mut v = VariantReport {
+    let v = VariantReport {
         name: name.to_string(),
-        label,
         goal: dmp.goal().to_vec(),
         tau,
         rmse: rmse(&limited),
@@ -402,9 +347,7 @@ fn variant(
         saturated_fraction_any,
         unlimited_rmse: rmse(&unlimited),
         unlimited_peak_torque: per_joint(|j| max_abs(&unlimited.tau_applied[j])),
-        verdict: String::new(),
     };
-    v.verdict = variant_verdict(&v, arm.torque_limit[0].max(arm.torque_limit[1]));
     let series = VariantSeries {
         name: name.to_string(),
         q_ref: limited.q_ref,
@@ -413,53 +356,6 @@ fn variant(
         tau_demanded: limited.tau_demanded,
     };
     Ok((v, series))
-}
-
-fn gain_verdict(rows: &[GainStudyRow]) -> String {
-    let worst = |r: [f64; 2]| r[0].max(r[1]);
-    let falls = |joint: Option<usize>| {
-        let err = |r: &GainStudyRow| joint.map_or(worst(r.rmse_unlimited), |j| r.rmse_unlimited[j]);
-        rows.windows(2).all(|w| err(&w[1]) < err(&w[0]))
-    };
-    let (first, last) = (&rows[0], &rows[rows.len() - 1]);
-    let span = format!(
-        "from {} to {} rad between $\\omega$ = {} and {} rad/s",
-        Sci(worst(first.rmse_unlimited), 1),
-        Sci(worst(last.rmse_unlimited), 1),
-        first.omega,
-        last.omega
-    );
-    let head = if falls(Some(0)) && falls(Some(1)) {
-        format!(
-            "Without the limit, every increase of the gains shrinks the tracking error of both \
-             joints (the worse joint's {span}), as the exactly linearized error dynamics promise."
-        )
-    } else if falls(None) {
-        format!(
-            "Without the limit, every increase of the gains shrinks the worse joint's error \
-             ({span}), though not every step helps both joints."
-        )
-    } else {
-        "Without the limit, higher gains do not always shrink the tracking error here, which \
-         points at the discretization (zero-order hold) rather than the model."
-            .to_string()
-    };
-    let best_limited = rows
-        .iter()
-        .map(|r| worst(r.rmse_limited))
-        .fold(f64::INFINITY, f64::min);
-    let tail = if best_limited > 10.0 * TRACKED_RMSE {
-        format!(
-            " With the limit, no gain rescues the movement: the best RMSE is {best_limited:.2} \
-             rad, so the motors, not the controller, set the error."
-        )
-    } else {
-        format!(
-            " With the limit, high enough gains bring the RMSE down to {} rad.",
-            Sci(best_limited, 1)
-        )
-    };
-    format!("{head}{tail}")
 }
 
 /// Fastest `τ` the feasibility search tries: the homework's fastest variant.
@@ -509,7 +405,6 @@ fn feasible_path(
     let limit = arm.torque_limit;
     let mut run = FeasibleRun {
         name: String::new(),
-        label: String::new(),
         variant_tau: 1.0,
         feasible: false,
         tau: None,
@@ -580,14 +475,12 @@ fn feasible_path(
 /// on their own; `slow` and `fast` replay the plain path, so they share its
 /// run and differ only in how much slower than their own `τ` it is.
 fn feasible_runs(
-    variants: &[VariantReport],
     paths: Vec<(Option<[f64; 2]>, FeasibleRun, Option<FeasibleSeries>)>,
 ) -> (Vec<FeasibleRun>, Option<FeasibleSeries>) {
     let mut plain_series = None;
     let runs = VARIANTS
         .iter()
-        .zip(variants)
-        .map(|(&(name, goal, tau), v)| {
+        .map(|&(name, goal, tau)| {
             let (path_name, run, series) = paths
                 .iter()
                 .find(|(g, _, _)| *g == goal)
@@ -607,7 +500,6 @@ fn feasible_runs(
             }
             FeasibleRun {
                 name: name.to_string(),
-                label: v.label.clone(),
                 variant_tau: tau,
                 slowdown: run.tau.map(|t| tau / t),
                 path_of: path_name.to_string(),
@@ -616,80 +508,6 @@ fn feasible_runs(
         })
         .collect();
     (runs, plain_series)
-}
-
-fn feasible_verdict(runs: &[FeasibleRun], limit: f64) -> String {
-    let own: Vec<&FeasibleRun> = runs.iter().filter(|r| r.path_of == r.name).collect();
-    let failed: Vec<&str> = own
-        .iter()
-        .filter(|r| !r.feasible)
-        .map(|r| r.label.as_str())
-        .collect();
-    let ok: Vec<&FeasibleRun> = own.iter().copied().filter(|r| r.feasible).collect();
-    let mut s = String::new();
-    if !ok.is_empty() {
-        let taus: Vec<f64> = ok.iter().filter_map(|r| r.tau).collect();
-        let (lo, hi) = (
-            taus.iter().copied().fold(f64::INFINITY, f64::min),
-            taus.iter().copied().fold(0.0, f64::max),
-        );
-        let need = ok
-            .iter()
-            .map(|r| r.peak_torque_at_unit_tau[0].max(r.peak_torque_at_unit_tau[1]))
-            .fold(0.0, f64::max);
-        let gravity = ok
-            .iter()
-            .map(|r| r.gravity_peak_torque[0].max(r.gravity_peak_torque[1]))
-            .fold(0.0, f64::max);
-        let worst_rmse = ok
-            .iter()
-            .map(|r| r.rmse[0].max(r.rmse[1]))
-            .fold(0.0, f64::max);
-        let range = if hi - lo < 0.005 {
-            format!("$\\tau$ = {lo:.3}")
-        } else {
-            format!("$\\tau$ between {lo:.3} and {hi:.3}")
-        };
-        s.push_str(&format!(
-            "Slowed to {range}, {} the simulated arm: at the demonstration's speed the path \
-             needs up to {need:.0} N m, and since inertial and Coriolis torques fall with \
-             $\\tau^2$ they fit the ±{limit:.0} N m beside gravity, which does not fall and \
-             takes up to {gravity:.1} N m of it. Under the limit the arm then tracks each of \
-             them within {} rad RMSE.",
-            if ok.len() == 1 {
-                format!("the {} path can be followed by", ok[0].label)
-            } else {
-                format!("all {} paths can be followed by", ok.len())
-            },
-            Sci(worst_rmse, 1)
-        ));
-    }
-    if !failed.is_empty() {
-        s.push_str(&format!(
-            " No slowing makes {} feasible: gravity alone along the path exceeds the limit.",
-            failed.join(" or ")
-        ));
-    }
-    let tau_variants: Vec<String> = runs
-        .iter()
-        .filter(|r| r.path_of != r.name)
-        .filter_map(|r| {
-            r.slowdown.map(|f| {
-                format!(
-                    "$\\tau$ = {} would have to run {} times slower",
-                    r.variant_tau,
-                    factor(f)
-                )
-            })
-        })
-        .collect();
-    if !tau_variants.is_empty() {
-        s.push_str(&format!(
-            " The homework's {}.",
-            tau_variants.join(" and the homework's ")
-        ));
-    }
-    s.trim_start().to_string()
 }
 
 /// Resumes a panic of a worker thread in the caller (a panic is a bug, not
@@ -799,10 +617,8 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
         .unzip();
     let gain_study = gain_study?;
     let paths = path_runs.into_iter().collect::<Result<Vec<_>, _>>()?;
-    let (feasible, feasible_series) = feasible_runs(&variants, paths);
+    let (feasible, feasible_series) = feasible_runs(paths);
     let arm = *arm;
-    let limit = arm.torque_limit[0].max(arm.torque_limit[1]);
-    let feasible_verdict = feasible_verdict(&feasible, limit);
 
     let hanging = arm.acceleration(&State::HANGING, &Vector2::zeros())?;
     let n_limit_hit = variants.iter().filter(|v| v.limit_hit).count();
@@ -810,32 +626,10 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
         .iter()
         .filter(|v| v.rmse[0].max(v.rmse[1]) < TRACKED_RMSE)
         .count();
-    let verdict = match (n_tracked, n_limit_hit) {
-        (n, 0) if n == variants.len() => "Every DMP variant is physically feasible on the arm: \
-             no torque limit is reached and computed torque follows each reference closely."
-            .to_string(),
-        (0, _) => format!(
-            "None of the {} DMP variants is feasible on the real arm: the homework's rollouts \
-             integrate accelerations no ±{:.0} N m motor can produce, and with the limit in \
-             place the arm misses the references by up to {:.1} rad.",
-            variants.len(),
-            arm.torque_limit[0],
-            variants
-                .iter()
-                .flat_map(|v| v.max_error)
-                .fold(0.0, f64::max)
-        ),
-        (n, hit) => format!(
-            "{n} of the {} DMP variants are tracked within {TRACKED_RMSE} rad RMSE; {hit} run into \
-             the ±{:.0} N m limit.",
-            variants.len(),
-            arm.torque_limit[0]
-        ),
-    };
     let c = arm.com();
     let horizontal_gravity_torque =
         arm.gravity * (arm.mass[0] * c[0] + arm.mass[1] * (arm.length[0] + c[1]));
-    let mut report = PendulumReport {
+    Ok(PendulumReport {
         arm: ArmConstants {
             arm,
             horizontal_gravity_torque,
@@ -846,27 +640,20 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
             control_dt: trained.dt(),
             sim_step: settings.sim_step,
             substeps: (trained.dt() / settings.sim_step).round() as usize,
-            integrator: "classical Runge–Kutta (RK4)".to_string(),
             order: 4,
         },
         energy: energy?,
         hanging_acceleration: hanging.amax(),
-        gain_verdict: gain_verdict(&gain_study),
         gain_study,
         step_check: step?,
         feasible,
-        feasible_verdict,
         feasible_settle_seconds: SETTLE_SECONDS,
         feasible_series,
         n_limit_hit,
         n_tracked,
-        verdict,
         n_samples: plain_ref.t.len(),
         t: plain_ref.t.clone(),
         variants,
         series,
-        exhibits: Exhibits::default(),
-    };
-    report.exhibits = super::figures::exhibits(&report);
-    Ok(report)
+    })
 }

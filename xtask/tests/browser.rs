@@ -144,7 +144,7 @@ fn animations_print_as_strips_of_frames() {
     let flat = text.split_whitespace().collect::<Vec<_>>().join(" ");
     let strips = flat.matches("t = 0.00 s").count();
     assert_eq!(strips, ANIMATIONS + 1, "{flat}");
-    let live = format!(" s {}", rlbook::pendulum::anim::TIME_NOTE);
+    let live = format!(" s {}", xtask::exhibits::pendulum::anim::TIME_NOTE);
     assert!(
         !flat.contains(&live),
         "a live animation was printed: {flat}"

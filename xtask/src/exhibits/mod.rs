@@ -10,9 +10,10 @@
 
 pub mod answers;
 pub mod dmp;
+pub mod pendulum;
 pub mod promp;
 
-pub use rlbook::report::Exhibits;
+pub use rlbook::report::{Drawing, Exhibits};
 use serde_json::Value;
 
 /// Lays `top` over `base`: objects key by key (recursively), arrays item by

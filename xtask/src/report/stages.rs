@@ -269,8 +269,8 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             Kept::By(vec![]),
             |o| {
                 let report = rlbook::pendulum::homework(&rlbook::course::imitation::single_demo())?;
-                o.exhibits(&report.exhibits)?;
-                o.result("pendulum", &report)
+                o.exhibits(&exhibits::pendulum::exhibits(&report))?;
+                o.result_with_words("pendulum", &report, exhibits::pendulum::prose(&report))
             },
         ),
         Job::new(

@@ -6,12 +6,12 @@
 //! strip of stick figures (`pendulum-strip`) and animated per variant
 //! (`pendulum-anim-NAME`).
 
-use super::anim;
-use super::report::{FeasibleSeries, PendulumReport, VariantSeries};
-use crate::report::plot::{Figure, Style};
-use crate::report::prose::{Notation, Place, Sci, number, subscript};
-use crate::report::table::{Align, Table};
-use crate::report::{Drawing, Exhibits};
+use super::{anim, label};
+use crate::exhibits::{Drawing, Exhibits};
+use rlbook::pendulum::{FeasibleSeries, PendulumReport, VariantSeries};
+use rlbook::report::plot::{Figure, Style};
+use rlbook::report::prose::{Notation, Place, Sci, number, subscript};
+use rlbook::report::table::{Align, Table};
 
 /// Label of the horizontal axis of every pendulum figure.
 const TIME_LABEL: &str = "t [s]";
@@ -76,7 +76,12 @@ fn tracking(report: &PendulumReport, joint: usize) -> Figure {
                     ..Style::dashed(i + 1)
                 },
             )
-            .line(&v.name, s.q[joint].clone(), &v.label, Style::solid(i + 1));
+            .line(
+                &v.name,
+                s.q[joint].clone(),
+                &label(&v.name),
+                Style::solid(i + 1),
+            );
     }
     fig
 }
@@ -103,7 +108,7 @@ fn feasible(report: &PendulumReport, f: &FeasibleSeries) -> Vec<Figure> {
         &format!(
             "The {} slowed to τ = {tau}: the simulated arm (solid) and its DMP reference \
              (dashed), torques limited to ±{limit} N m",
-            run.label
+            label(&run.name)
         ),
         TIME_LABEL,
         ANGLE_LABEL,
@@ -129,7 +134,7 @@ fn feasible(report: &PendulumReport, f: &FeasibleSeries) -> Vec<Figure> {
         "pendulum-feasible-torques",
         &format!(
             "Applied torques of the {} at τ = {tau} and the limits",
-            run.label
+            label(&run.name)
         ),
         &f.t,
         &f.tau_applied,
@@ -150,7 +155,7 @@ fn drawings(report: &PendulumReport) -> Vec<Drawing> {
             .data("q1_ref", v.q_ref[0].clone())
             .data("q2_ref", v.q_ref[1].clone())
     };
-    let (plain_label, plain) = (&report.variants[0].label, &report.series[0]);
+    let (plain_label, plain) = (label(&report.variants[0].name), &report.series[0]);
     let every = (t[t.len() - 1] - t[0]) / (STRIP_FRAMES - 1) as f64;
     let title = format!("The simulated arm (plain variant, {plain_label}) every {every:.2} s");
     let mut out = vec![Drawing {
@@ -160,7 +165,7 @@ fn drawings(report: &PendulumReport) -> Vec<Drawing> {
     }];
     for (v, s) in report.variants.iter().zip(&report.series) {
         let id = format!("pendulum-anim-{}", v.name);
-        let title = format!("Animation: {} on the simulated arm", v.label);
+        let title = format!("Animation: {} on the simulated arm", label(&v.name));
         let a = anim::animation(arm, t, &s.q, Some(&s.q_ref), ANIMATION_FPS);
         out.push(Drawing {
             data: angles(&id, &title, s),
@@ -196,7 +201,7 @@ fn variants_table(report: &PendulumReport) -> Table {
     }
     for v in &report.variants {
         t.push(vec![
-            v.label.clone(),
+            label(&v.name),
             cell(v.rmse[0], Notation::Decimals(2)),
             cell(v.rmse[1], Notation::Decimals(2)),
             cell(v.saturated_fraction_any, Notation::Decimals(2)),
@@ -245,7 +250,7 @@ pub fn feasible_table(report: &PendulumReport) -> Table {
             format!(" (path of {})", r.path_of)
         };
         t.push(vec![
-            format!("{}{path}", r.label),
+            format!("{}{path}", label(&r.name)),
             r.variant_tau.to_string(),
             tau,
             slower,

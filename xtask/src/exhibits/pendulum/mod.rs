@@ -1,0 +1,51 @@
+//! The pendulum chapter's exhibits and judging sentences: the tracking
+//! figures, the stick-figure strip and the animations ([`figures`],
+//! [`anim`]), the table of the slowed runs, and the sentences that judge
+//! every run ([`verdicts`]), from [`rlbook::pendulum::homework`]'s results.
+
+pub mod anim;
+mod figures;
+mod verdicts;
+
+pub use figures::feasible_table;
+
+use super::Exhibits;
+use rlbook::pendulum::{PendulumReport, VARIANTS};
+use rlbook::report::prose::vector;
+use serde_json::{Value, json};
+
+/// The integrator as the chapter names it.
+const INTEGRATOR: &str = "classical Runge–Kutta (RK4)";
+
+/// A variant's legend text, by its name in [`VARIANTS`]: its goal, else its
+/// `τ`, else the demonstration's own goal and speed.
+pub fn label(name: &str) -> String {
+    match VARIANTS.iter().find(|v| v.0 == name) {
+        Some((_, Some(g), _)) => format!("g = {}", vector(g)),
+        Some((_, None, t)) if *t != 1.0 => format!("τ = {t}"),
+        _ => "demonstrated goal, τ = 1".to_string(),
+    }
+}
+
+/// The figures, drawings and table of the chapter, in chapter order.
+pub fn exhibits(report: &PendulumReport) -> Exhibits {
+    figures::exhibits(report)
+}
+
+/// The chapter's words under its results key ([`super::overlay`]).
+pub fn prose(report: &PendulumReport) -> Value {
+    let arm = &report.arm.arm;
+    let limit = arm.torque_limit[0].max(arm.torque_limit[1]);
+    json!({
+        "control": { "integrator": INTEGRATOR },
+        "gain_verdict": verdicts::gain_verdict(&report.gain_study),
+        "feasible_verdict": verdicts::feasible_verdict(&report.feasible, limit),
+        "verdict": verdicts::verdict(report),
+        "variants": report.variants.iter()
+            .map(|v| json!({ "label": label(&v.name), "verdict": verdicts::variant_verdict(v, limit) }))
+            .collect::<Vec<_>>(),
+        "feasible": report.feasible.iter()
+            .map(|r| json!({ "label": label(&r.name) }))
+            .collect::<Vec<_>>(),
+    })
+}
