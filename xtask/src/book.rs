@@ -51,40 +51,24 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// The math stylesheet and fonts shipped in the `pulldown-latex` crate.
+/// The bytes of `xtask/assets/math/<name>`, under that name.
+macro_rules! math_asset {
+    ($name:literal) => {
+        (
+            $name,
+            include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/math/", $name)),
+        )
+    };
+}
+
+/// The math stylesheet and fonts, as `pulldown-latex` ships them (copied
+/// into `xtask/assets/math/`, whose README says from which version).
 const MATH_ASSETS: [(&str, &[u8]); 5] = [
-    (
-        "styles.css",
-        include_bytes!(concat!(env!("PULLDOWN_LATEX_DIR"), "/styles.css")),
-    ),
-    (
-        "font/latinmodern-math.woff2",
-        include_bytes!(concat!(
-            env!("PULLDOWN_LATEX_DIR"),
-            "/font/latinmodern-math.woff2"
-        )),
-    ),
-    (
-        "font/lmroman12-regular.woff2",
-        include_bytes!(concat!(
-            env!("PULLDOWN_LATEX_DIR"),
-            "/font/lmroman12-regular.woff2"
-        )),
-    ),
-    (
-        "font/lmroman12-bold.woff2",
-        include_bytes!(concat!(
-            env!("PULLDOWN_LATEX_DIR"),
-            "/font/lmroman12-bold.woff2"
-        )),
-    ),
-    (
-        "font/lmroman12-italic.woff2",
-        include_bytes!(concat!(
-            env!("PULLDOWN_LATEX_DIR"),
-            "/font/lmroman12-italic.woff2"
-        )),
-    ),
+    math_asset!("styles.css"),
+    math_asset!("font/latinmodern-math.woff2"),
+    math_asset!("font/lmroman12-regular.woff2"),
+    math_asset!("font/lmroman12-bold.woff2"),
+    math_asset!("font/lmroman12-italic.woff2"),
 ];
 
 /// Adds the math stylesheet and fonts to the generated files.
