@@ -11,14 +11,14 @@
 //! `--recompute` computes every stage anyway (and stores the new outputs);
 //! the bench neither loads nor stores ([`Use`]).
 //!
-//! The code is identified by the files it runs from: the executable and
-//! every shared library mapped into the process (libm's `sin` and `exp`
-//! among them), each by its path, device, inode, length and modification
-//! time, and by the CPU features libm picks its routines by. Cargo links a
-//! new file for every build and a system upgrade replaces the libraries,
-//! so new code does not meet outputs of old code (unless a file is
-//! rewritten in place and its length and modification time are put back:
-//! the files are identified by these, not by their bytes).
+//! The code is identified by [`BUILD_ID`], which the build script makes
+//! from the bytes of the sources, `Cargo.lock`, the compilation's target,
+//! profile and flags, and the compiler; so every edit and every other
+//! compiler gives another key, and a file's times do not count. Beside it
+//! go what the build cannot see: on Linux the version of the C library
+//! whose libm computes `sin` and `exp`, and the CPU features that libm
+//! picks its routines by (a target directory may be copied to another
+//! machine).
 //!
 //! Entries are written to a temporary file and renamed into place, so a
 //! reader sees a whole entry or none. An entry carries a digest of its
@@ -26,14 +26,13 @@
 //! another format, not a regular file, naming a file outside `generated/`)
 //! counts as absent, and the stage is computed. The cache only saves time:
 //! a failure to store an entry is a note, never an error. Each stage keeps
-//! its [`KEPT_PER_STAGE`] most recently used entries, whichever executable
+//! its [`KEPT_PER_STAGE`] most recently used entries, whichever build
 //! stored them.
 
 use crate::outputs::Outputs;
 use anyhow::{Context, Result, bail};
 use std::hash::{DefaultHasher, Hasher};
 use std::io::{Read, Write};
-use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
 use std::path::{Component, Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
@@ -79,7 +78,7 @@ pub enum Use {
 
 /// The 64-bit digest the keys and the entries' checks are made of: std's
 /// `DefaultHasher` (SipHash today; its algorithm may change between Rust
-/// releases, which changes the executable, part of every key), each piece
+/// releases, which are other compilers and so other [`BUILD_ID`]s), each piece
 /// preceded by its length so that pieces cannot run into each other. Not a
 /// cryptographic hash: it tells builds, inputs and damaged entries apart,
 /// it does not stop someone who forges an entry.
@@ -114,41 +113,28 @@ impl Key {
     }
 }
 
-/// A file's path, device, inode, length and modification time.
-fn file_stamp(path: &Path) -> Result<Vec<u8>> {
-    let meta = std::fs::metadata(path)
-        .with_context(|| format!("reading the metadata of {}", path.display()))?;
-    let modified = meta
-        .modified()
-        .ok()
-        .and_then(|t| t.duration_since(SystemTime::UNIX_EPOCH).ok())
-        .unwrap_or_default();
-    let mut stamp = path.as_os_str().as_encoded_bytes().to_vec();
-    for n in [meta.dev(), meta.ino(), meta.len()] {
-        stamp.extend_from_slice(&n.to_le_bytes());
-    }
-    stamp.extend_from_slice(&modified.as_nanos().to_le_bytes());
-    Ok(stamp)
-}
+/// The id of this build, made by the build script (`xtask/build.rs`): a
+/// digest of the sources of both crates, their manifests, `Cargo.lock`, the
+/// compilation's target, profile and flags, and the compiler.
+pub const BUILD_ID: &str = env!("RLBOOK_BUILD_ID");
 
-/// The digest of the code this process runs: the executable, the shared
-/// libraries mapped into it, and the CPU features libm dispatches on.
-fn code_identity(exe: &Path) -> Result<u64> {
-    let mut digest = Digest::default().piece(&file_stamp(exe)?);
-    let maps = std::fs::read_to_string("/proc/self/maps").unwrap_or_default();
-    let libraries: std::collections::BTreeSet<&str> = maps
-        .lines()
-        .filter_map(|l| l.split_whitespace().nth(5))
-        .filter(|p| p.starts_with('/') && p.contains(".so"))
-        .collect();
-    for library in libraries {
-        digest = digest.piece(&file_stamp(Path::new(library)).unwrap_or_default());
+/// What decides the results of libm's `exp`, `sin` and their kin beyond
+/// the build: glibc's version, and the CPU features it picks among FMA,
+/// FMA4, AVX and SSE2 builds of them by. FMA4 (AMD's, bit 16 of ECX in
+/// CPUID leaf 0x8000_0001) is not among std's detectable features.
+fn libm_identity() -> Vec<u8> {
+    let mut identity = Vec::new();
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        unsafe extern "C" {
+            safe fn gnu_get_libc_version() -> *const std::ffi::c_char;
+        }
+        // SAFETY: glibc returns a pointer to a static NUL-terminated string.
+        let version = unsafe { std::ffi::CStr::from_ptr(gnu_get_libc_version()) };
+        identity.extend_from_slice(version.to_bytes());
     }
     #[cfg(target_arch = "x86_64")]
     {
-        // glibc's libm picks `exp`, `sin` and their kin among FMA, FMA4,
-        // AVX and SSE2 builds; FMA4 (AMD's, bit 16 of ECX in CPUID leaf
-        // 0x8000_0001) is not among std's detectable features.
         let fma4 = std::arch::x86_64::__cpuid(0x8000_0001).ecx >> 16 & 1 == 1;
         let features = [
             std::arch::is_x86_feature_detected!("fma"),
@@ -157,9 +143,18 @@ fn code_identity(exe: &Path) -> Result<u64> {
             std::arch::is_x86_feature_detected!("avx512f"),
             fma4,
         ];
-        digest = digest.piece(&features.map(u8::from));
+        identity.extend(features.map(u8::from));
     }
-    Ok(digest.finish())
+    identity
+}
+
+/// The digest of the code this process runs: [`BUILD_ID`] and
+/// [`libm_identity`].
+fn code_identity() -> u64 {
+    Digest::default()
+        .piece(BUILD_ID.as_bytes())
+        .piece(&libm_identity())
+        .finish()
 }
 
 /// The cache of one build of the code.
@@ -169,8 +164,8 @@ pub struct Cache {
 }
 
 impl Cache {
-    /// The cache of the running executable: in [`CACHE_DIR_VARIABLE`] if
-    /// it is set and not empty, else beside the executable.
+    /// The cache of the running build: in [`CACHE_DIR_VARIABLE`] if it is
+    /// set and not empty, else beside the executable.
     pub fn of_this_exe() -> Result<Cache> {
         let exe = std::env::current_exe().context("locating this executable")?;
         let dir = match std::env::var_os(CACHE_DIR_VARIABLE).filter(|d| !d.is_empty()) {
@@ -180,7 +175,7 @@ impl Cache {
                 .context("the executable has no directory")?
                 .join(CACHE_DIR),
         };
-        Ok(Cache::at(dir, code_identity(&exe)?))
+        Ok(Cache::at(dir, code_identity()))
     }
 
     /// A cache in `dir` for the code identified by `code`.
@@ -205,12 +200,15 @@ impl Cache {
     /// The outputs stored under `key`, if an entry is there and reads back
     /// whole; a hit marks the entry as just used.
     pub fn load(&self, key: &Key) -> Option<Outputs> {
-        // Not following a link, and not waiting on a FIFO put in its place.
-        let file = std::fs::OpenOptions::new()
-            .read(true)
-            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-            .open(self.dir.join(key.file_name()))
-            .ok()?;
+        // Only a regular file: a link is not followed, and a FIFO put in an
+        // entry's place is not opened (its open would wait for a writer).
+        // A swap between this look and the open is not guarded against: who
+        // can write here can replace the executable too.
+        let path = self.dir.join(key.file_name());
+        if !std::fs::symlink_metadata(&path).ok()?.is_file() {
+            return None;
+        }
+        let file = std::fs::File::open(&path).ok()?;
         let meta = file.metadata().ok()?;
         if !meta.is_file() || meta.len() > MAX_ENTRY_BYTES {
             return None;
@@ -415,6 +413,105 @@ mod tests {
         let _ = std::fs::remove_dir_all(&cache.dir);
     }
 
+    /// The build script, whose `build_id` is tested here.
+    mod build_script {
+        #![allow(dead_code)]
+        include!(concat!(env!("CARGO_MANIFEST_DIR"), "/build.rs"));
+    }
+
+    /// A workspace holding `files` (path, text) in a fresh directory.
+    fn workspace(name: &str, files: &[(&str, &str)]) -> PathBuf {
+        let ws = dir(name);
+        for (path, text) in files {
+            let path = ws.join(path);
+            std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+            std::fs::write(path, text).unwrap();
+        }
+        ws
+    }
+
+    #[test]
+    fn the_build_id_changes_with_the_sources_flags_and_compiler_only() {
+        const FILES: [(&str, &str); 7] = [
+            ("Cargo.toml", "[workspace]"),
+            ("Cargo.lock", "version = 4"),
+            ("src/lib.rs", "pub fn f() -> f64 { 1.0 }"),
+            ("xtask/Cargo.toml", "[package]"),
+            ("xtask/build.rs", "fn main() {}"),
+            ("xtask/src/main.rs", "fn main() {}"),
+            ("book/src/dmp.md", "# DMP"),
+        ];
+        let ws = workspace("build-id", &FILES);
+        let flags = |value: Option<&str>| [("CARGO_ENCODED_RUSTFLAGS", value.map(String::from))];
+        let id_with = |flags: &[(&str, Option<String>)], compiler: &[u8]| {
+            build_script::build_id(&ws, flags, compiler).unwrap()
+        };
+        let id = || id_with(&flags(Some("")), b"rustc 1").0;
+        let (first, hashed) = id_with(&flags(Some("")), b"rustc 1");
+        let hashed: Vec<_> = hashed
+            .iter()
+            .map(|f| f.strip_prefix(&ws).unwrap())
+            .collect();
+        let sources: Vec<&Path> = FILES[..6].iter().map(|(p, _)| Path::new(p)).collect();
+        assert_eq!(hashed, sources, "every source file, and no chapter");
+
+        // A copy elsewhere, a file's times, a chapter: the same id.
+        let copy = workspace("build-id-copy", &FILES);
+        let (copied, _) = build_script::build_id(&copy, &flags(Some("")), b"rustc 1").unwrap();
+        assert_eq!(copied, first, "a copy of the workspace");
+        let lib = ws.join("src/lib.rs");
+        let old = SystemTime::UNIX_EPOCH + Duration::from_secs(1);
+        std::fs::File::options()
+            .write(true)
+            .open(&lib)
+            .unwrap()
+            .set_modified(old)
+            .unwrap();
+        std::fs::write(ws.join("book/src/dmp.md"), "# Other words").unwrap();
+        assert_eq!(id(), first, "times and chapters");
+
+        // The flags, an unset variable, the compiler: other ids.
+        assert_ne!(
+            id_with(&flags(Some("-Ctarget-cpu=native")), b"rustc 1").0,
+            first
+        );
+        assert_ne!(
+            id_with(&flags(None), b"rustc 1").0,
+            first,
+            "unset is not empty"
+        );
+        assert_ne!(id_with(&flags(Some("")), b"rustc 2").0, first);
+
+        // One byte of a source, a new file, a renamed one: other ids.
+        std::fs::write(&lib, "pub fn f() -> f64 { 2.0 }").unwrap();
+        assert_ne!(id(), first, "an edit");
+        std::fs::write(&lib, FILES[2].1).unwrap();
+        assert_eq!(id(), first, "the edit undone");
+        let added = ws.join("xtask/src/new.rs");
+        std::fs::write(&added, "").unwrap();
+        assert_ne!(id(), first, "a new file");
+        std::fs::remove_file(&added).unwrap();
+        std::fs::rename(&lib, ws.join("src/other.rs")).unwrap();
+        assert_ne!(id(), first, "a file renamed");
+        let _ = std::fs::remove_dir_all(&ws);
+        let _ = std::fs::remove_dir_all(&copy);
+    }
+
+    #[test]
+    fn the_code_identity_is_the_build_id_of_this_build() {
+        assert_eq!(BUILD_ID.len(), 16, "{BUILD_ID}");
+        assert!(
+            BUILD_ID.bytes().all(|b| b.is_ascii_hexdigit()),
+            "{BUILD_ID}"
+        );
+        assert_eq!(code_identity(), code_identity(), "the same in one process");
+        let other_build = Digest::default()
+            .piece(b"0000000000000000")
+            .piece(&libm_identity())
+            .finish();
+        assert_ne!(code_identity(), other_build);
+    }
+
     #[test]
     fn keys_tell_code_stages_and_inputs_apart() {
         let (a, b) = (Cache::at(dir("keys"), 1), Cache::at(dir("keys"), 2));
@@ -479,6 +576,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(unix)]
     fn a_fifo_or_a_link_in_an_entrys_place_is_absent_at_once() {
         let cache = Cache::at(dir("special"), 5);
         let key = cache.key("pendulum", &[]);
@@ -489,9 +587,8 @@ mod tests {
         std::os::unix::fs::symlink(&whole, &path).unwrap();
         assert!(cache.load(&key).is_none(), "a link is not followed");
         std::fs::remove_file(&path).unwrap();
-        let fifo = std::ffi::CString::new(path.as_os_str().as_encoded_bytes()).unwrap();
-        // SAFETY: `fifo` is a NUL-terminated path that outlives the call.
-        assert_eq!(unsafe { libc::mkfifo(fifo.as_ptr(), 0o600) }, 0);
+        let made = std::process::Command::new("mkfifo").arg(&path).status();
+        assert!(made.unwrap().success(), "mkfifo {}", path.display());
         let started = std::time::Instant::now();
         assert!(cache.load(&key).is_none(), "a FIFO is not read");
         assert!(
