@@ -9,6 +9,15 @@
 //! directive, before any result is looked up. `\{{` escapes: `\{{res x}}`
 //! stands for the text `{{res x}}` itself, as mdBook's `\{{#include}}` does
 //! for its links.
+//!
+//! Conditions choose wording: `{{#if KEY}} … {{else}} … {{/if}}` keeps the
+//! first branch when the boolean result KEY is true and the second (which
+//! may be left out) when it is false; `{{#if not KEY}}` negates. They nest,
+//! and each `{{#if}}` must be closed by its `{{/if}}`, with at most one
+//! `{{else}}` between: a stray or missing one is malformed like a bad
+//! argument, wherever it stands, so a branch the build does not take must
+//! parse too. The preprocessor chooses the branches (see its
+//! `apply_conditions`).
 
 use crate::placeholders::Format;
 use std::ops::Range;
@@ -36,6 +45,14 @@ pub enum Directive {
     Cite { keys: Vec<String> },
     /// `{{bibliography}}`: the list of cited works.
     Bibliography,
+    /// `{{#if KEY}}` or `{{#if not KEY}}`: what follows, up to its
+    /// `{{else}}` or `{{/if}}`, is kept when the boolean KEY is true (false
+    /// with `not`), and what follows its `{{else}}` otherwise.
+    If { key: String, negated: bool },
+    /// `{{else}}`: the branch of the enclosing `{{#if}}` for the other value.
+    Else,
+    /// `{{/if}}`: the end of the enclosing `{{#if}}`.
+    EndIf,
     /// `\{{…}}`: the directive's text, shown as written.
     Escaped { text: String },
 }
@@ -60,8 +77,11 @@ pub struct Malformed {
     pub problem: String,
 }
 
+/// The word that negates a condition: `{{#if not KEY}}`.
+pub const NOT: &str = "not";
+
 /// The kinds of directive the book knows.
-const KINDS: [&str; 10] = [
+const KINDS: [&str; 13] = [
     "res",
     "figure",
     "fig",
@@ -72,6 +92,9 @@ const KINDS: [&str; 10] = [
     "needs",
     "cite",
     "bibliography",
+    "#if",
+    "else",
+    "/if",
 ];
 
 impl Directive {
@@ -128,6 +151,19 @@ impl Directive {
                     Ok(Directive::Cite { keys })
                 }
             }
+            "#if" => match args {
+                [key] if *key != NOT => Ok(Directive::If {
+                    key: key.to_string(),
+                    negated: false,
+                }),
+                [NOT, key] => Ok(Directive::If {
+                    key: key.to_string(),
+                    negated: true,
+                }),
+                _ => Err("expected `{{#if KEY}}` or `{{#if not KEY}}`".to_string()),
+            },
+            "else" => none(Directive::Else),
+            "/if" => none(Directive::EndIf),
             "questions" => none(Directive::Questions),
             "bibliography" => none(Directive::Bibliography),
             _ => Err(format!("`{kind}` is not a directive")),
@@ -135,8 +171,65 @@ impl Directive {
     }
 }
 
-/// Every directive of `text`, in order, or the first malformed one.
+/// Every directive of `text`, in order, or the first malformed one (a
+/// directive with wrong arguments, else a condition that is not closed or
+/// closes none).
 pub fn parse(text: &str) -> Result<Vec<Found>, Malformed> {
+    let found = parse_each(text)?;
+    check_conditions(text, &found)?;
+    Ok(found)
+}
+
+/// Checks that every `{{#if}}` has its `{{/if}}` and at most one `{{else}}`,
+/// and that no `{{else}}` or `{{/if}}` stands outside one.
+fn check_conditions(text: &str, found: &[Found]) -> Result<(), Malformed> {
+    let malformed = |range: &Range<usize>, problem: String| Malformed {
+        range: range.clone(),
+        text: text[range.clone()].to_string(),
+        problem,
+    };
+    // The open conditions: where each `{{#if}}` stands, and its `{{else}}`.
+    let mut open: Vec<(&Range<usize>, Option<&Range<usize>>)> = Vec::new();
+    for d in found {
+        match &d.directive {
+            Directive::If { .. } => open.push((&d.range, None)),
+            Directive::Else => match open.last_mut() {
+                None => {
+                    return Err(malformed(
+                        &d.range,
+                        "`{{else}}` outside any `{{#if}}`".to_string(),
+                    ));
+                }
+                Some((start, Some(_))) => {
+                    return Err(malformed(
+                        &d.range,
+                        format!("a second `{{{{else}}}}` for `{}`", &text[(*start).clone()]),
+                    ));
+                }
+                Some((_, other)) => *other = Some(&d.range),
+            },
+            Directive::EndIf => {
+                if open.pop().is_none() {
+                    return Err(malformed(
+                        &d.range,
+                        "`{{/if}}` closes no `{{#if}}`".to_string(),
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
+    match open.last() {
+        Some((start, _)) => Err(malformed(
+            start,
+            "this `{{#if}}` is not closed by a `{{/if}}`".to_string(),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Every directive of `text`, in order, or the first with wrong arguments.
+fn parse_each(text: &str) -> Result<Vec<Found>, Malformed> {
     let mut found = Vec::new();
     let mut from = 0;
     while let Some(start) = text[from..].find("{{").map(|i| i + from) {
@@ -245,5 +338,89 @@ mod tests {
                 keys: vec!["a".into(), "b".into()]
             }
         );
+    }
+
+    #[test]
+    fn conditions_parse_with_their_key_and_negation() {
+        let d = parse("{{#if a.b}}x{{else}}y{{/if}} {{#if not c.d}}z{{/if}}").unwrap();
+        let kinds: Vec<&Directive> = d.iter().map(|f| &f.directive).collect();
+        assert_eq!(
+            kinds,
+            [
+                &Directive::If {
+                    key: "a.b".into(),
+                    negated: false
+                },
+                &Directive::Else,
+                &Directive::EndIf,
+                &Directive::If {
+                    key: "c.d".into(),
+                    negated: true
+                },
+                &Directive::EndIf,
+            ]
+        );
+        assert_eq!(d[1].range, 12..20);
+    }
+
+    #[test]
+    fn conditions_must_be_balanced_and_well_formed() {
+        for (text, at, problem) in [
+            ("x {{#if}} {{/if}}", "{{#if}}", "expected `{{#if KEY}}`"),
+            (
+                "x {{#if a b}} {{/if}}",
+                "{{#if a b}}",
+                "expected `{{#if KEY}}`",
+            ),
+            (
+                "x {{#if not}} {{/if}}",
+                "{{#if not}}",
+                "expected `{{#if KEY}}`",
+            ),
+            (
+                "x {{#if a}} {{else b}} {{/if}}",
+                "{{else b}}",
+                "takes no arguments",
+            ),
+            ("x {{else}}", "{{else}}", "`{{else}}` outside any `{{#if}}`"),
+            (
+                "x {{#if a}}{{/if}} {{/if}}",
+                "{{/if}}",
+                "closes no `{{#if}}`",
+            ),
+            (
+                "x {{#if a}} {{#if b}} {{/if}}",
+                "{{#if a}}",
+                "is not closed by a `{{/if}}`",
+            ),
+            (
+                "x {{#if a}} {{else}} {{else}} {{/if}}",
+                "{{else}}",
+                "a second `{{else}}` for `{{#if a}}`",
+            ),
+        ] {
+            let e = parse(text).unwrap_err();
+            assert_eq!(e.text, at, "{text}");
+            assert!(e.problem.contains(problem), "{text}: {}", e.problem);
+            assert_eq!(&text[e.range.clone()], at, "{text}");
+        }
+        // The stray `{{/if}}` is the second, the extra `{{else}}` the second.
+        assert_eq!(
+            parse("x {{#if a}}{{/if}} {{/if}}").unwrap_err().range.start,
+            19
+        );
+        let e = parse("x {{#if a}} {{else}} {{else}} {{/if}}").unwrap_err();
+        assert_eq!(e.range.start, 21);
+    }
+
+    #[test]
+    fn escaped_conditions_are_text_and_not_counted() {
+        let d = parse(r"write \{{#if KEY}} … \{{else}} … \{{/if}}").unwrap();
+        assert!(
+            d.iter()
+                .all(|f| matches!(f.directive, Directive::Escaped { .. })),
+            "{d:?}"
+        );
+        assert!(parse(r"{{#if a}} \{{/if}}").is_err());
     }
 }

@@ -14,6 +14,9 @@
 //! results would be; looking up a key below it is an error that gives the
 //! reason (a chapter shows the reason instead with `{{needs KEY}}`, see the
 //! preprocessor).
+//!
+//! A condition `{{#if KEY}}` looks KEY up the same way; its value must be a
+//! JSON boolean ([`condition`]).
 
 use anyhow::{Result, anyhow, bail};
 use serde_json::Value;
@@ -125,6 +128,35 @@ pub fn lookup<'a>(results: &'a Value, key: &str) -> Result<&'a Value> {
     Ok(v)
 }
 
+/// The value of the condition KEY: the boolean at that dotted path, or an
+/// error naming the key and what stands there instead.
+pub fn condition(results: &Value, key: &str) -> Result<bool> {
+    match lookup(results, key)? {
+        Value::Bool(b) => Ok(*b),
+        other => bail!(
+            "a condition needs `true` or `false`, but `{key}` is {}",
+            describe(other)
+        ),
+    }
+}
+
+/// What a value is, in a few words, for an error message.
+fn describe(value: &Value) -> String {
+    /// Characters of a text shown.
+    const SHOWN: usize = 40;
+    match value {
+        Value::Null => "null".to_string(),
+        Value::Bool(b) => format!("the boolean {b}"),
+        Value::Number(n) => format!("the number {n}"),
+        Value::String(s) if s.chars().count() > SHOWN => {
+            format!("the text {:?}…", s.chars().take(SHOWN).collect::<String>())
+        }
+        Value::String(s) => format!("the text {s:?}"),
+        Value::Array(_) => "a list".to_string(),
+        Value::Object(_) => "a table".to_string(),
+    }
+}
+
 /// Writes a result value as text for the given context.
 pub fn render(value: &Value, format: Format, context: Context) -> Result<String> {
     let outside = matches!(format, Format::Code | Format::Text | Format::Field);
@@ -221,6 +253,32 @@ mod tests {
         assert!(render(&json!("x"), Format::Code, Context::Math).is_err());
         assert!(render(&json!(1.5), Format::Text, p).is_err());
         assert_eq!(Format::parse("code").unwrap(), Format::Code);
+    }
+
+    #[test]
+    fn a_condition_is_a_boolean_and_anything_else_is_named() {
+        let r = json!({"a": {"yes": true, "no": false, "n": 3, "s": "fine", "l": [1, 2],
+                             "z": null, "t": {"b": true}}});
+        assert!(condition(&r, "a.yes").unwrap());
+        assert!(!condition(&r, "a.no").unwrap());
+        for (key, found) in [
+            ("a.n", "the number 3"),
+            ("a.s", "the text \"fine\""),
+            ("a.l", "a list"),
+            ("a.z", "null"),
+            ("a.t", "a table"),
+        ] {
+            let err = condition(&r, key).unwrap_err().to_string();
+            assert!(
+                err.contains(&format!("`{key}` is {found}")) && err.contains("`true` or `false`"),
+                "{key}: {err}"
+            );
+        }
+        let err = condition(&r, "a.nope").unwrap_err().to_string();
+        assert!(err.contains("no value `a.nope`"), "{err}");
+        let long = json!({"s": "x".repeat(100)});
+        let err = condition(&long, "s").unwrap_err().to_string();
+        assert!(err.ends_with(&format!("{:?}…", "x".repeat(40))), "{err}");
     }
 
     #[test]

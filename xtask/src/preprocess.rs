@@ -3,7 +3,10 @@
 //! It runs after mdBook's `links` preprocessor (so included files are already
 //! in place). First it replaces every part of a chapter guarded by
 //! `{{needs KEY}}` whose results could not be computed by a notice giving
-//! the reason (see [`apply_guards`]). Then it does three things to every chapter: fills `{{res ...}}`
+//! the reason (see [`apply_guards`]), and then keeps the branch of each
+//! condition `{{#if KEY}} … {{else}} … {{/if}}` that the boolean result KEY
+//! chooses (see [`apply_conditions`]), so the branch not taken is never
+//! looked at again. Then it does three things to every chapter: fills `{{res ...}}`
 //! placeholders from `results.json`, turns `{{figure ID}}` into a numbered
 //! figure and `{{fig ID}}` into a "Figure N" link, numbers display equations
 //! that carry `\label{NAME}` (referenced as `{{eq NAME}}`), turns `{{cite KEY}}`
@@ -11,6 +14,11 @@
 //! fills (see `cite`), and renders `$...$` and `$$...$$` to MathML. `cargo xtask report` registers it in-process; the
 //! mdBook CLI (`mdbook serve book`) runs the same code as
 //! `cargo xtask mdbook-preprocessor`, declared in `book/book.toml`.
+//!
+//! Every error names the chapter's file, line and column as the author wrote
+//! them: each pass that rewrites a chapter records where the pieces of its
+//! output came from (an [`Origin`]), so a place in the rewritten text is
+//! traced back through removed branches and guarded sections.
 
 use crate::cite::{self, Bibliography};
 use crate::directive::{self, Directive, Found};
@@ -22,6 +30,7 @@ use mdbook_preprocessor::book::{Book, Chapter};
 use mdbook_preprocessor::{Preprocessor, PreprocessorContext};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
+use std::ops::Range;
 use std::path::Path;
 
 /// The preprocessor's name in `book.toml` (`[preprocessor.report]`).
@@ -85,22 +94,14 @@ impl Preprocessor for ReportPreprocessor {
             figures.iter().map(|f| (f.id.clone(), f)).collect();
 
         let mut error = None;
+        let mut origins = Vec::new();
         book.for_each_chapter_mut(|ch| {
             if error.is_some() {
                 return;
             }
-            // Every directive is checked before any is used, so a malformed
-            // one is reported with its line whatever pass would meet it.
-            let found = match directives(ch, &src) {
-                Ok(found) => found,
-                Err(e) => {
-                    error = Some(e);
-                    return;
-                }
-            };
-            match apply_guards(&ch.content, found, results) {
-                Ok(content) => ch.content = content,
-                Err(e) => error = Some(e.context(format!("chapter `{}`", ch.name))),
+            match choose(ch, &src, results) {
+                Ok(origin) => origins.push(origin),
+                Err(e) => error = Some(e),
             }
         });
         if let Some(e) = error {
@@ -121,12 +122,16 @@ impl Preprocessor for ReportPreprocessor {
         // contents are then put in place; the first error in that order is
         // the one reported.
         let mut copies = Vec::new();
-        book.for_each_chapter_mut(|ch| copies.push(ch.clone()));
+        let mut origins = origins.into_iter();
+        book.for_each_chapter_mut(|ch| copies.push((ch.clone(), origins.next())));
         let mut contents = crate::parallel::map(
             &copies,
-            |ch| ch.content.len(),
-            |ch| {
-                process_chapter(ch, &src, results, &figures, &labels)
+            |(ch, _)| ch.content.len(),
+            |(ch, origin)| {
+                let origin = origin
+                    .as_ref()
+                    .ok_or_else(|| anyhow!("chapter `{}` was not prepared", ch.name))?;
+                process_chapter(ch, &src, origin, results, &figures, &labels)
                     .map(|content| unlink_absent_chapters(&content, &chapters))
             },
         )
@@ -159,7 +164,7 @@ const UNAVAILABLE_NOTICE: &str = "Not computed for this build's data:";
 /// directive is removed and the part stays. A guard inside a removed part
 /// goes with it. A KEY that is not in the results at all is an error.
 /// `found` are the content's directives, parsed once by the caller.
-fn apply_guards(content: &str, found: Vec<Found>, results: &Value) -> Result<String> {
+fn apply_guards(content: &str, found: Vec<Found>, results: &Value) -> Result<Rewritten> {
     use pulldown_cmark::{Event, Parser, Tag};
     let headings: Vec<(usize, usize)> = Parser::new(content)
         .into_offset_iter()
@@ -168,7 +173,7 @@ fn apply_guards(content: &str, found: Vec<Found>, results: &Value) -> Result<Str
             _ => None,
         })
         .collect();
-    let mut out = String::with_capacity(content.len());
+    let mut out = Rewriter::new(content);
     let mut last = 0;
     for Found { range, directive } in found {
         let Directive::Needs { key } = directive else {
@@ -179,7 +184,7 @@ fn apply_guards(content: &str, found: Vec<Found>, results: &Value) -> Result<Str
         }
         let reason = placeholders::unavailable_reason(results, &key)
             .with_context(|| format!("`{{{{needs {key}}}}}`"))?;
-        out.push_str(&content[last..range.start]);
+        out.copy(last..range.start);
         match reason {
             None => last = range.end,
             Some(reason) => {
@@ -192,16 +197,298 @@ fn apply_guards(content: &str, found: Vec<Found>, results: &Value) -> Result<Str
                     .iter()
                     .find(|&&(at, l)| at > range.start && level > 0 && l <= level)
                     .map_or(content.len(), |&(at, _)| at);
-                out.push_str(&format!(
-                    "<div class=\"unavailable\">\n\n**{UNAVAILABLE_NOTICE}** {}\n\n</div>\n\n",
-                    crate::escape::text(&sentence(&reason))
-                ));
+                out.insert(
+                    &format!(
+                        "<div class=\"unavailable\">\n\n**{UNAVAILABLE_NOTICE}** {}\n\n</div>\n\n",
+                        crate::escape::text(&sentence(&reason))
+                    ),
+                    range.start,
+                );
                 last = end;
             }
         }
     }
-    out.push_str(&content[last..]);
-    Ok(out)
+    out.copy(last..content.len());
+    Ok(out.finish())
+}
+
+/// Keeps, of each condition `{{#if KEY}} A {{else}} B {{/if}}` in `text`,
+/// A when the result KEY is true and B when it is false (`{{#if not KEY}}`:
+/// the other way round; without `{{else}}`, B is empty), nested conditions
+/// inside the kept branch chosen in turn. The branch not taken is removed
+/// unread: its keys are not looked up, its placeholders not filled, so it
+/// may name results this build lacks (the parser has checked that it is well
+/// formed). A condition directive alone on its line takes the line with it,
+/// so branches may hold whole paragraphs, list items or display math without
+/// leaving blank lines; within a line, the branch is the text between the
+/// directives. A KEY that is not in the results, or whose value is not a
+/// JSON boolean, is an error naming the place `locate` gives for an offset
+/// of `text`. `found` are the directives of `text`, balanced.
+fn apply_conditions(
+    text: &str,
+    found: &[Found],
+    results: &Value,
+    locate: &dyn Fn(usize) -> String,
+) -> Result<Rewritten> {
+    /// An `{{#if}}` whose `{{/if}}` is still to come.
+    struct Open {
+        /// The text around the condition is kept.
+        outer: bool,
+        /// The condition holds (its value, negated by `not`).
+        holds: bool,
+        /// Past its `{{else}}`.
+        in_else: bool,
+    }
+    let kept = |open: &[Open]| {
+        open.last()
+            .is_none_or(|o| o.outer && (o.holds != o.in_else))
+    };
+    let mut out = Rewriter::new(text);
+    let mut open: Vec<Open> = Vec::new();
+    let mut last = 0;
+    for d in found {
+        if !matches!(
+            d.directive,
+            Directive::If { .. } | Directive::Else | Directive::EndIf
+        ) {
+            continue;
+        }
+        let cut = own_line(text, &d.range);
+        if kept(&open) && cut.start > last {
+            out.copy(last..cut.start);
+        }
+        last = cut.end;
+        match &d.directive {
+            Directive::If { key, negated } => {
+                let outer = kept(&open);
+                let holds = outer
+                    && placeholders::condition(results, key).map_err(|e| {
+                        anyhow!(
+                            "{}: `{}`: {e}",
+                            locate(d.range.start),
+                            &text[d.range.clone()]
+                        )
+                    })? != *negated;
+                open.push(Open {
+                    outer,
+                    holds,
+                    in_else: false,
+                });
+            }
+            Directive::Else => {
+                if let Some(o) = open.last_mut() {
+                    o.in_else = true;
+                }
+            }
+            _ => {
+                open.pop();
+            }
+        }
+    }
+    if last < text.len() {
+        out.copy(last..text.len());
+    }
+    Ok(out.finish())
+}
+
+/// The part of `text` a condition directive at `range` takes away: its line
+/// with the line end when nothing but blanks shares the line with it,
+/// otherwise the directive alone.
+fn own_line(text: &str, range: &Range<usize>) -> Range<usize> {
+    let start = text[..range.start].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[range.end..]
+        .find('\n')
+        .map_or(text.len(), |i| range.end + i + 1);
+    let blank = |s: &str| s.chars().all(|c| matches!(c, ' ' | '\t' | '\r' | '\n'));
+    if blank(&text[start..range.start]) && blank(&text[range.end..end]) {
+        start..end
+    } else {
+        range.clone()
+    }
+}
+
+/// How `{{#if` opens a condition; mdBook's `links` preprocessor, which runs
+/// before ours, takes the backslash off every `\{{#…}}`.
+const IF_OPEN: &str = "{{#if";
+
+/// Puts back the backslash that mdBook took off each `\{{#if` of the
+/// chapter's file `source`, so that the parser sees the escape in `content`
+/// (mdBook's output for it). The n-th `{{#if` of `content` is the n-th of
+/// `source`; when included files add some, that cannot be told and an escape
+/// in `source` is an error. `None`: nothing to put back.
+fn restore_escapes(content: &str, source: &str) -> Result<Option<Rewritten>> {
+    let places = |text: &str| -> Vec<(usize, bool)> {
+        text.match_indices(IF_OPEN)
+            .map(|(at, _)| (at, text[..at].ends_with('\\')))
+            .collect()
+    };
+    let written = places(source);
+    if !written.iter().any(|&(_, escaped)| escaped) {
+        return Ok(None);
+    }
+    let seen = places(content);
+    if seen.len() != written.len() {
+        bail!(
+            "it escapes a `\\{IF_OPEN}` and includes files that hold `{IF_OPEN}` too, so the \
+             escaped ones cannot be told apart (write the included text into the chapter)"
+        );
+    }
+    let mut out = Rewriter::new(content);
+    let mut last = 0;
+    for (&(at, already), &(_, escaped)) in seen.iter().zip(&written) {
+        if escaped && !already {
+            out.copy(last..at);
+            out.insert("\\", at);
+            last = at;
+        }
+    }
+    out.copy(last..content.len());
+    Ok(Some(out.finish()))
+}
+
+/// Applies the chapter's guards and conditions to its content (after
+/// checking every directive of it, so a malformed one is reported with its
+/// place whatever pass would meet it, and whichever branch is taken); returns
+/// where the new content came from.
+fn choose(ch: &mut Chapter, src: &Path, results: &Value) -> Result<Origin> {
+    let mut origin = Origin::new(&ch.content);
+    let source = ch
+        .source_path
+        .as_ref()
+        .filter(|_| ch.content.contains(IF_OPEN))
+        .and_then(|p| std::fs::read_to_string(src.join(p)).ok());
+    if let Some(source) = source {
+        let restored = restore_escapes(&ch.content, &source)
+            .with_context(|| format!("chapter `{}` ({})", ch.name, chapter_path(ch)))?;
+        if let Some(restored) = restored {
+            ch.content = origin.then(restored);
+        }
+    }
+    let found = directives(ch, src, &origin)?;
+    let guarded = apply_guards(&ch.content, found, results)
+        .with_context(|| format!("chapter `{}`", ch.name))?;
+    ch.content = origin.then(guarded);
+    // A guard may have cut a condition in two: parsed again.
+    let found = directives(ch, src, &origin)?;
+    let chosen = apply_conditions(&ch.content, &found, results, &|at| {
+        locate(ch, src, &origin, at, None)
+    })?;
+    ch.content = origin.then(chosen);
+    Ok(origin)
+}
+
+/// One piece of a rewritten text: from byte `at` of it on, a copy of the
+/// input from byte `from` (`copied`), or text put in place of the input at
+/// `from`.
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    at: usize,
+    from: usize,
+    copied: bool,
+}
+
+/// A text rewritten from an input, and where its pieces came from.
+#[derive(Debug, Clone, Default)]
+struct Rewritten {
+    text: String,
+    pieces: Vec<Piece>,
+}
+
+/// The input's offset for `offset` of a text rewritten in `pieces`.
+fn source_of(pieces: &[Piece], offset: usize) -> usize {
+    let i = pieces.partition_point(|p| p.at <= offset);
+    match i.checked_sub(1).map(|i| pieces[i]) {
+        Some(p) if p.copied => p.from + (offset - p.at),
+        Some(p) => p.from,
+        None => offset,
+    }
+}
+
+/// Builds a [`Rewritten`] from pieces of `input` and new text.
+struct Rewriter<'a> {
+    input: &'a str,
+    out: Rewritten,
+}
+
+impl<'a> Rewriter<'a> {
+    fn new(input: &'a str) -> Self {
+        Rewriter {
+            input,
+            out: Rewritten {
+                text: String::with_capacity(input.len()),
+                pieces: Vec::new(),
+            },
+        }
+    }
+
+    /// Appends `range` of the input.
+    fn copy(&mut self, range: Range<usize>) {
+        if range.is_empty() {
+            return;
+        }
+        self.out.pieces.push(Piece {
+            at: self.out.text.len(),
+            from: range.start,
+            copied: true,
+        });
+        self.out.text.push_str(&self.input[range]);
+    }
+
+    /// Appends `text`, which stands for the input at offset `from`.
+    fn insert(&mut self, text: &str, from: usize) {
+        if text.is_empty() {
+            return;
+        }
+        self.out.pieces.push(Piece {
+            at: self.out.text.len(),
+            from,
+            copied: false,
+        });
+        self.out.text.push_str(text);
+    }
+
+    fn finish(self) -> Rewritten {
+        self.out
+    }
+}
+
+/// A chapter's content as mdBook gave it to us, and the rewrites our passes
+/// made of it since, to trace an offset of the current text back to it.
+#[derive(Debug, Clone)]
+struct Origin {
+    content: String,
+    rewrites: Vec<Vec<Piece>>,
+}
+
+impl Origin {
+    fn new(content: &str) -> Self {
+        Origin {
+            content: content.to_string(),
+            rewrites: Vec::new(),
+        }
+    }
+
+    /// Records one more rewrite; returns its text.
+    fn then(&mut self, rewritten: Rewritten) -> String {
+        self.rewrites.push(rewritten.pieces);
+        rewritten.text
+    }
+
+    /// The offset in the original content for `offset` of the current text
+    /// (passed through `also`, a rewrite of the current text, first).
+    fn source(&self, offset: usize, also: Option<&Rewritten>) -> usize {
+        let at = also.map_or(offset, |r| source_of(&r.pieces, offset));
+        let at = self
+            .rewrites
+            .iter()
+            .rev()
+            .fold(at, |at, pieces| source_of(pieces, at));
+        let mut at = at.min(self.content.len());
+        while !self.content.is_char_boundary(at) {
+            at -= 1;
+        }
+        at
+    }
 }
 
 /// `reason` ended with a full stop (it follows the notice's colon, and may
@@ -214,56 +501,82 @@ fn sentence(reason: &str) -> String {
     s
 }
 
-/// Where `snippet`, found at byte `offset` of the chapter's content, stands:
-/// the chapter and the line in its own file (before mdBook's includes
-/// shifted it). The file is read only here, when there is an error.
-fn locate(ch: &Chapter, src: &Path, snippet: &str, offset: usize) -> String {
+/// Where byte `offset` of the chapter's current text (after `also`, a
+/// rewrite of it, when given) stands in the chapter's own file:
+/// `chapter `NAME` (FILE:LINE:COLUMN)`, the column counted in characters. The
+/// file is read only here, when there is an error.
+fn locate(
+    ch: &Chapter,
+    src: &Path,
+    origin: &Origin,
+    offset: usize,
+    also: Option<&Rewritten>,
+) -> String {
     let file = ch
         .source_path
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| ch.name.clone());
+    let at = origin.source(offset, also);
     let original = ch
         .source_path
         .as_ref()
-        .and_then(|p| std::fs::read_to_string(src.join(p)).ok())
-        .unwrap_or_default();
-    let line = original
-        .lines()
-        .position(|l| l.contains(snippet))
-        .map(|i| i + 1)
-        .unwrap_or_else(|| {
-            ch.content[..offset.min(ch.content.len())]
-                .lines()
-                .count()
-                .max(1)
-        });
-    format!("chapter `{}` ({}:{})", ch.name, file, line)
+        .and_then(|p| std::fs::read_to_string(src.join(p)).ok());
+    let (line, column) = original
+        .and_then(|f| same_place(&origin.content, at, &f).map(|q| line_column(&f, q)))
+        .unwrap_or_else(|| line_column(&origin.content, at));
+    format!("chapter `{}` ({file}:{line}:{column})", ch.name)
 }
 
-/// The chapter's directives, or the first malformed one with its line.
-fn directives(ch: &Chapter, src: &Path) -> Result<Vec<Found>> {
+/// The offset in `file`, a chapter as written, of byte `at` of `content`,
+/// what mdBook made of it (its includes in place): the text from `at` to
+/// the end of its line, found as often in `file` as in `content` before
+/// `at`. `None` when that text is not in `file` (it was included).
+fn same_place(content: &str, at: usize, file: &str) -> Option<usize> {
+    let rest = &content[at..];
+    let snippet = rest[..rest.find('\n').unwrap_or(rest.len())].trim_end();
+    if snippet.is_empty() {
+        return None;
+    }
+    let before = content
+        .match_indices(snippet)
+        .take_while(|&(i, _)| i < at)
+        .count();
+    file.match_indices(snippet).nth(before).map(|(i, _)| i)
+}
+
+/// The line and column (both from 1, the column in characters) of byte `at`.
+fn line_column(text: &str, at: usize) -> (usize, usize) {
+    let before = &text[..at];
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    (
+        before.matches('\n').count() + 1,
+        before[start..].chars().count() + 1,
+    )
+}
+
+/// The chapter's directives, or the first malformed one with its place.
+fn directives(ch: &Chapter, src: &Path, origin: &Origin) -> Result<Vec<Found>> {
     directive::parse(&ch.content)
-        .map_err(|e| anyhow!("{}: {e}", locate(ch, src, &e.text, e.range.start)))
+        .map_err(|e| anyhow!("{}: {e}", locate(ch, src, origin, e.range.start, None)))
 }
 
-/// Processes one chapter; errors name the chapter's file and line.
+/// Processes one chapter; errors name the chapter's file, line and column.
 fn process_chapter(
     ch: &Chapter,
     src: &Path,
+    origin: &Origin,
     results: &Value,
     figures: &BTreeMap<String, &FigureEntry>,
     labels: &Labels,
 ) -> Result<String> {
     let here = chapter_path(ch);
-    let locate = |snippet: &str, offset: usize| locate(ch, src, snippet, offset);
-
     let text = &ch.content;
     let math_spans = math::spans(text);
     let in_math = |at: usize| math_spans.iter().any(|s| s.range.contains(&at));
-    let mut out = String::with_capacity(text.len());
+    let mut out = Rewriter::new(text);
     let mut last = 0;
-    for d in directives(ch, src)? {
+    for d in directives(ch, src, origin)? {
         let snippet = &text[d.range.clone()];
         let replacement = render(
             &d.directive,
@@ -282,29 +595,33 @@ fn process_chapter(
                 .unwrap_or_default();
             anyhow!(
                 "{}: `{}`: {e}{data}",
-                locate(snippet, d.range.start),
+                locate(ch, src, origin, d.range.start, None),
                 snippet
             )
         })?;
-        out.push_str(&text[last..d.range.start]);
-        out.push_str(&replacement);
+        out.copy(last..d.range.start);
+        out.insert(&replacement, d.range.start);
         last = d.range.end;
     }
-    out.push_str(&text[last..]);
+    out.copy(last..text.len());
+    let filled = out.finish();
+    let locate = |offset: usize| locate(ch, src, origin, offset, Some(&filled));
+    let out = &filled.text;
 
     // Mathematics last, so numbers placed inside formulas are rendered too.
     let mut rendered = String::with_capacity(out.len() * 2);
     let mut last = 0;
-    for span in math::spans(&out) {
+    for span in math::spans(out) {
         let (latex, label) = math::take_label(&span.latex);
-        let mathml = math::render(&latex, span.display).map_err(|e| {
-            let first = span.latex.lines().next().unwrap_or("").trim();
-            anyhow!("{}: {e}", locate(first, span.range.start.min(text.len())))
-        })?;
+        let mathml = math::render(&latex, span.display)
+            .map_err(|e| anyhow!("{}: {e}", locate(span.range.start)))?;
         let mathml = match label {
             Some(label) if span.display => {
                 let (number, _) = labels.equations.get(&label).ok_or_else(|| {
-                    anyhow!("{}: equation `{label}` was not numbered", locate(&label, 0))
+                    anyhow!(
+                        "{}: equation `{label}` was not numbered",
+                        locate(span.range.start)
+                    )
                 })?;
                 format!(
                     "<span class=\"equation\" id=\"eq-{label}\">{mathml}\
@@ -313,7 +630,7 @@ fn process_chapter(
             }
             Some(label) => bail!(
                 "{}: `\\label{{{label}}}` only numbers display math ($$...$$)",
-                locate(&label, 0)
+                locate(span.range.start)
             ),
             None => mathml,
         };
@@ -683,6 +1000,9 @@ fn render(
         }
         // The text as written, without the escaping backslash.
         Directive::Escaped { text } => Ok(text.clone()),
+        Directive::If { .. } | Directive::Else | Directive::EndIf => {
+            bail!("a condition is left after the conditions were applied")
+        }
     }
 }
 
@@ -707,8 +1027,15 @@ mod tests {
     use super::*;
     use serde_json::json;
 
+    /// The results the test chapters use.
+    fn results() -> Value {
+        json!({"a": {"x": 0.000123, "s": "fine", "yes": true, "no": false}})
+    }
+
+    /// A chapter `test.md` with `content` through every pass (its file does
+    /// not exist, so places are found in its content).
     fn run(content: &str) -> Result<String> {
-        let ch = Chapter::new("Test chapter", content.to_string(), "test.md", vec![]);
+        let mut ch = Chapter::new("Test chapter", content.to_string(), "test.md", vec![]);
         let figure = FigureEntry {
             id: "f1".into(),
             title: "A figure".into(),
@@ -747,8 +1074,18 @@ mod tests {
             )
             .unwrap(),
         };
-        let results = json!({"a": {"x": 0.000123, "s": "fine"}});
-        process_chapter(&ch, Path::new("/nonexistent"), &results, &figures, &labels)
+        let results = results();
+        let src = Path::new("/nonexistent");
+        let origin = choose(&mut ch, src, &results)?;
+        process_chapter(&ch, src, &origin, &results, &figures, &labels)
+    }
+
+    /// `text` with its conditions applied on [`results`].
+    fn conditions(text: &str) -> String {
+        let found = directive::parse(text).unwrap();
+        apply_conditions(text, &found, &results(), &|at| format!("@{at}"))
+            .unwrap()
+            .text
     }
 
     #[test]
@@ -767,14 +1104,20 @@ mod tests {
         let err = run("one\ntwo\nthree {{res a.nope}}\n")
             .unwrap_err()
             .to_string();
-        assert!(err.contains("chapter `Test chapter` (test.md:3)"), "{err}");
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:3:7)"),
+            "{err}"
+        );
         assert!(err.contains("a.nope"), "{err}");
     }
 
     #[test]
     fn a_malformed_directive_names_chapter_and_line() {
         let err = run("one\ntwo {{table t1}}\n").unwrap_err().to_string();
-        assert!(err.contains("chapter `Test chapter` (test.md:2)"), "{err}");
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:2:5)"),
+            "{err}"
+        );
         assert!(err.contains("table `t1` has no caption"), "{err}");
     }
 
@@ -860,7 +1203,9 @@ mod tests {
             "# Next\n\nKept {{res a.x}}.\n"
         );
         let missing = json!({"a": {"x": 1, "forward": {"unavailable": "q3 is 0 at sample 37"}}});
-        let out = apply_guards(chapter, directive::parse(chapter).unwrap(), &missing).unwrap();
+        let out = apply_guards(chapter, directive::parse(chapter).unwrap(), &missing)
+            .unwrap()
+            .text;
         assert!(
             out.starts_with("# Title\n\nIntro.\n\n<div class=\"unavailable\">"),
             "{out}"
@@ -872,7 +1217,9 @@ mod tests {
         );
         assert!(out.ends_with("# Next\n\nKept {{res a.x}}.\n"), "{out}");
         let present = json!({"a": {"x": 1, "forward": {"m": 2}}});
-        let out = apply_guards(chapter, directive::parse(chapter).unwrap(), &present).unwrap();
+        let out = apply_guards(chapter, directive::parse(chapter).unwrap(), &present)
+            .unwrap()
+            .text;
         assert_eq!(out, chapter.replace("{{needs a.forward}}", ""));
         let err = apply_guards(
             "{{needs a.nope}}",
@@ -891,6 +1238,7 @@ mod tests {
         let err = process_chapter(
             &ch,
             Path::new("/nonexistent"),
+            &Origin::new(&ch.content),
             &results,
             &BTreeMap::new(),
             &labels,
@@ -926,7 +1274,10 @@ mod tests {
             r"[\[1\]](references.md#ref-book2006), [\[1\]](references.md#ref-book2006)"
         );
         let err = run("one\ntwo {{cite nope}}\n").unwrap_err().to_string();
-        assert!(err.contains("chapter `Test chapter` (test.md:2)"), "{err}");
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:2:5)"),
+            "{err}"
+        );
         assert!(err.contains("has no entry `nope`"), "{err}");
         let err = run("{{bibliography}}").unwrap_err().to_string();
         assert!(err.contains("only one chapter"), "{err}");
@@ -935,6 +1286,157 @@ mod tests {
     #[test]
     fn bad_latex_names_chapter_and_line() {
         let err = run("a\n\n$$\n\\frac{1}\n$$\n").unwrap_err().to_string();
-        assert!(err.contains("(test.md:"), "{err}");
+        assert!(err.contains("(test.md:3:1)"), "{err}");
+        let err = run("a\n\nb {{res a.x}} and $\\frac{1}$\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("(test.md:3:19)"), "{err}");
+    }
+
+    #[test]
+    fn a_condition_keeps_the_branch_its_boolean_chooses() {
+        assert_eq!(
+            conditions("A {{#if a.yes}}kept{{else}}dropped{{/if}}, {{#if a.no}}x{{else}}y{{/if}}."),
+            "A kept, y."
+        );
+        assert_eq!(
+            conditions("{{#if not a.no}}n{{/if}}{{#if not a.yes}}m{{/if}}{{#if a.no}}o{{/if}}."),
+            "n."
+        );
+    }
+
+    #[test]
+    fn conditions_nest() {
+        let text = concat!(
+            "{{#if a.yes}}1{{#if a.no}}2{{else}}3{{#if a.yes}}4{{/if}}{{/if}}5",
+            "{{else}}6{{#if a.yes}}7{{/if}}{{/if}}"
+        );
+        assert_eq!(conditions(text), "1345");
+        assert_eq!(conditions(&text.replace("if a.yes}}1", "if a.no}}1")), "67");
+    }
+
+    #[test]
+    fn a_condition_alone_on_its_line_takes_the_line_so_blocks_stay_as_written() {
+        let text = concat!(
+            "Intro.\n\n{{#if a.yes}}\nPara A.\n\n$$\nx = 1\n$$\n",
+            "  {{else}}  \nPara B.\n{{/if}}\n\nAfter.\n"
+        );
+        assert_eq!(
+            conditions(text),
+            "Intro.\n\nPara A.\n\n$$\nx = 1\n$$\n\nAfter.\n"
+        );
+        assert_eq!(
+            conditions(&text.replace("a.yes", "not a.yes")),
+            "Intro.\n\nPara B.\n\nAfter.\n"
+        );
+        // A list stays tight; CR LF line ends go with their line.
+        let list = "- one\r\n{{#if a.no}}\r\n- two\r\n{{else}}\r\n- 2\r\n{{/if}}\r\n- three\r\n";
+        assert_eq!(conditions(list), "- one\r\n- 2\r\n- three\r\n");
+        // Within a line the branch is the text between the directives.
+        assert_eq!(conditions("a {{#if a.yes}}\nb\n{{/if}} c"), "a \nb\n c");
+    }
+
+    #[test]
+    fn a_branch_not_taken_is_not_resolved_but_must_parse() {
+        let out = run(concat!(
+            "{{#if a.no}}{{res a.missing}} {{#if a.missing}}x{{/if}} {{fig nope}}",
+            "{{else}}ok {{res a.s}}{{/if}}"
+        ))
+        .unwrap();
+        assert_eq!(out, "ok fine");
+        let err = run("one\n{{#if a.yes}}{{else}}\ntwo {{table t1}}\n{{/if}}\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("(test.md:3:5)") && err.contains("no caption"),
+            "{err}"
+        );
+        let err = run("{{#if a.no}}\n{{else}}\n{{#if a.missing}}{{/if}}{{/if}}\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("(test.md:3:1)") && err.contains("no value `a.missing`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn an_unknown_or_non_boolean_condition_names_its_place_key_and_value() {
+        let err = run("one\ntwo {{#if a.nope}}x{{/if}}\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:2:5): `{{#if a.nope}}`")
+                && err.contains("no value `a.nope`"),
+            "{err}"
+        );
+        let err = run("é {{#if not a.s}}x{{/if}}").unwrap_err().to_string();
+        assert!(
+            err.contains("(test.md:1:3)") && err.contains("`a.s` is the text \"fine\""),
+            "{err}"
+        );
+        let err = run("{{#if a.x}}x{{/if}}").unwrap_err().to_string();
+        assert!(err.contains("`a.x` is the number 0.000123"), "{err}");
+    }
+
+    #[test]
+    fn unbalanced_conditions_name_their_place() {
+        for (text, place, problem) in [
+            ("one\n\n{{/if}}\n", "(test.md:3:1)", "closes no"),
+            ("one\n  {{else}}\n", "(test.md:2:3)", "outside any"),
+            (
+                "{{#if a.yes}}\n{{#if a.no}}\n{{/if}}",
+                "(test.md:1:1)",
+                "not closed",
+            ),
+            (
+                "{{#if a.yes}}{{else}}\nx {{else}}{{/if}}",
+                "(test.md:2:3)",
+                "a second `{{else}}`",
+            ),
+        ] {
+            let err = run(text).unwrap_err().to_string();
+            assert!(
+                err.contains(place) && err.contains(problem),
+                "{text}: {err}"
+            );
+        }
+    }
+
+    #[test]
+    fn escaped_conditions_are_shown_as_written() {
+        let out = run(r"write \{{#if a.nope}} … \{{else}} … \{{/if}} for wording").unwrap();
+        assert_eq!(out, "write {{#if a.nope}} … {{else}} … {{/if}} for wording");
+        // mdBook takes the backslash off `\{{#if`: the chapter's file says
+        // which to put back.
+        let source = r"a \{{#if x}} b {{#if y}} c \{{#if z}}";
+        let content = "a {{#if x}} b {{#if y}} c \\{{#if z}}";
+        let restored = restore_escapes(content, source).unwrap().unwrap();
+        assert_eq!(restored.text, r"a \{{#if x}} b {{#if y}} c \{{#if z}}");
+        assert_eq!(restored.pieces.len(), 3);
+        assert!(restore_escapes(content, "a {{#if x}}").unwrap().is_none());
+        let err = restore_escapes("{{#if x}} {{#if y}}", r"\{{#if x}} {{#include f}}")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("cannot be told apart"), "{err}");
+    }
+
+    #[test]
+    fn places_after_removed_branches_are_those_of_the_chapter_as_written() {
+        // The content holds the same placeholder in a removed branch, so
+        // only tracing the place back gives its line.
+        let text = "{{#if a.no}}\nx {{res a.nope}}\nmore\n{{/if}}\nline5 {{res a.nope}}\n";
+        let err = run(text).unwrap_err().to_string();
+        assert!(err.contains("(test.md:5:7)"), "{err}");
+        let text = "{{#if a.no}}\n$$\n\\frac{1}\n$$\n{{/if}}\n\nok\n\n$$\n\\frac{1}\n$$\n";
+        let err = run(text).unwrap_err().to_string();
+        assert!(err.contains("(test.md:9:1)"), "{err}");
+        // With the file: mdBook's includes do not shift the place.
+        let content = "inc1\ninc2\nx {{res k}}\ny {{res k}}\n";
+        let file = "{{#include f}}\nx {{res k}}\ny {{res k}}\n";
+        let at = content.rfind("{{res").unwrap();
+        let q = same_place(content, at, file).unwrap();
+        assert_eq!(line_column(file, q), (3, 3));
+        assert_eq!(same_place(content, 0, file), None);
     }
 }
