@@ -434,43 +434,25 @@ fn read_spinbot(path: &Path) -> Result<(SpinbotData, Vec<u8>)> {
     Ok((data, bytes))
 }
 
-/// Which data file this build uses, as the book says it.
+/// Which data file this build uses: the facts the book's wording about it
+/// is chosen by (`book/src/model-learning.md` and the introduction).
 #[derive(Debug, Clone, serde::Serialize)]
 struct DataSource {
     /// The file as the user named it (`spinbot.data_file`).
     data_file: String,
     /// It is byte for byte the simulation the project ships.
     data_is_shipped: bool,
-    /// The sentence that says so, Markdown.
-    data_source_sentence: String,
+    /// Its header states the true constants of the robot that made it (a
+    /// simulation).
+    data_declares_truth: bool,
 }
 
 impl DataSource {
     fn new(inputs: &Inputs, data: &SpinbotData, bytes: &[u8]) -> DataSource {
-        let data_is_shipped = std::fs::read(&inputs.shipped_spinbot).is_ok_and(|s| s == bytes);
-        let file = crate::escape::code_span(&inputs.spinbot_display);
-        let data_source_sentence = if data_is_shipped {
-            format!(
-                "This build uses the project's simulated Spinbot data, {file}, not a recording \
-                 of the real robot: its answers to Problem 2.1 describe the simulation. Name \
-                 another file in `report.toml` (`[data] spinbot = \"…\"`) or with \
-                 `--spinbot-data` to answer on it."
-            )
-        } else if data.truth().is_some() {
-            format!(
-                "This build uses the Spinbot data file {file}, a simulation whose header states \
-                 the true constants (not the one the project ships)."
-            )
-        } else {
-            format!(
-                "This build uses the Spinbot data file {file}, not the simulation the project \
-                 ships."
-            )
-        };
         DataSource {
             data_file: inputs.spinbot_display.clone(),
-            data_is_shipped,
-            data_source_sentence,
+            data_is_shipped: std::fs::read(&inputs.shipped_spinbot).is_ok_and(|s| s == bytes),
+            data_declares_truth: data.truth().is_some(),
         }
     }
 }

@@ -394,11 +394,25 @@ fn paths_mean_what_the_user_means() {
         other["spinbot"]["theta"], on_shipped["spinbot"]["theta"],
         "read the root's file"
     );
-    let sentence = other["spinbot"]["data_source_sentence"].as_str().unwrap();
-    assert!(
-        sentence.contains("`data/spinbotdata.txt`") && sentence.contains("not the"),
-        "{sentence}"
-    );
+    // The chapters' wording is chosen by the facts about the file: this one
+    // keeps the shipped header, which states the true constants.
+    assert_eq!(other["spinbot"]["data_declares_truth"], true);
+    let said = |page: &str| fs::read_to_string(ws.join("book/build").join(page)).unwrap();
+    let truth = "the Spinbot data file <code>data/spinbotdata.txt</code>, a simulation whose \
+                 header states the true constants (not the one the project ships).";
+    for page in ["introduction.html", "model-learning.html"] {
+        let html = said(page);
+        assert!(
+            html.contains(truth) && !html.contains("simulated Spinbot data"),
+            "{page}: {html}"
+        );
+    }
+    write_data(&tests.join("data/bare.txt"), &[], &rows);
+    assert_success(&xtask_in(&tests, &["--spinbot-data", "data/bare.txt"]));
+    assert_eq!(results(&ws)["spinbot"]["data_declares_truth"], false);
+    let bare = "<p>This build uses the Spinbot data file <code>data/bare.txt</code>, not the \
+                simulation the project ships.</p>";
+    assert!(said("model-learning.html").contains(bare));
 
     // report.toml names the data relative to itself; the option overrides it.
     fs::create_dir_all(ws.join("inputs")).unwrap();
