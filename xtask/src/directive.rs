@@ -16,8 +16,13 @@
 //! and each `{{#if}}` must be closed by its `{{/if}}`, with at most one
 //! `{{else}}` between: a stray or missing one is malformed like a bad
 //! argument, wherever it stands, so a branch the build does not take must
-//! parse too. The preprocessor chooses the branches (see its
-//! `apply_conditions`).
+//! parse too. A condition directive alone on its line takes its line with
+//! it, so a branch may hold paragraphs, list items or display math; within a
+//! line a branch is the text between the directives. The preprocessor
+//! chooses the branches (see its `apply_conditions`). mdBook's `links`
+//! preprocessor, which runs first, takes the backslash off `\{{#if …}}`
+//! (as off any `\{{#…}}`); ours puts it back from the chapter's file, so the
+//! escape works for conditions too.
 
 use crate::placeholders::Format;
 use std::ops::Range;
@@ -209,7 +214,8 @@ fn check_conditions(text: &str, found: &[Found]) -> Result<(), Malformed> {
                 Some((_, other)) => *other = Some(&d.range),
             },
             Directive::EndIf => {
-                if open.pop().is_none() {
+                let closed = open.pop();
+                if closed.is_none() {
                     return Err(malformed(
                         &d.range,
                         "`{{/if}}` closes no `{{#if}}`".to_string(),

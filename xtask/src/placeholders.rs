@@ -5,7 +5,9 @@
 //! (`spinbot.rmse.0`); FMT is `.N` (N decimals), `eN` (scientific, N
 //! decimals) or `sN` (N significant digits) for numbers. A string value
 //! without FMT is inserted verbatim: that is how the code chooses the
-//! sentences that judge a result. Text that comes from outside the book (a
+//! sentences that judge a result, where the chapter does not choose its
+//! wording itself with a condition on a boolean result (`{{#if KEY}}`, see
+//! the directive module). Text that comes from outside the book (a
 //! path, a name) takes a FMT that says where it lands, and is escaped for
 //! it: `code` (a code span), `text` (prose or a table cell), `field` (a
 //! title-page field: the text, or a blank to fill in by hand when empty).
