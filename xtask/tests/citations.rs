@@ -39,8 +39,8 @@ fn an_unknown_citation_key_fails_naming_chapter_and_line() {
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains(&format!("(dmp.md:{line})")) && stderr.contains("no entry `nobody1999`"),
-        "the error does not name the chapter, line and key: {stderr}"
+        stderr.contains(&format!("(dmp.md:{line}:10)")) && stderr.contains("no entry `nobody1999`"),
+        "the error does not name the chapter, line, column and key: {stderr}"
     );
     assert!(
         book_state(&sb) == before,
