@@ -40,6 +40,21 @@ pub struct Info {
     pub subject: String,
 }
 
+/// The switches every headless Chromium run of the project takes: no
+/// sandbox, GPU or QUIC, and none of the background traffic a first run
+/// would start (updates, sync, component downloads), since the machine may
+/// have no network. Each run adds a fresh `--user-data-dir`.
+pub const CHROMIUM_FLAGS: [&str; 8] = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+];
+
 /// Finds a Chromium executable on the `PATH`.
 pub fn find_chromium() -> Result<PathBuf> {
     if let Some(path) = std::env::var_os("CHROMIUM") {
@@ -75,18 +90,8 @@ pub fn print(page: &Path, pdf: &Path, info: &Info, timeout: Duration) -> Result<
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
     ));
     let mut child = Command::new(&chromium)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--no-pdf-header-footer",
-            "--generate-pdf-document-outline",
-        ])
+        .args(CHROMIUM_FLAGS)
+        .args(["--no-pdf-header-footer", "--generate-pdf-document-outline"])
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(format!("--print-to-pdf={}", pdf.display()))
         .arg(format!("file://{}", page.display()))

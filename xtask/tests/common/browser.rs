@@ -105,17 +105,8 @@ fn run(url: &str, extra: &[String]) -> String {
     let _ = fs::remove_dir_all(&profile);
     fs::create_dir_all(&profile).unwrap();
     let mut child = Command::new(chromium())
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--allow-file-access-from-files",
-        ])
+        .args(xtask::book::pdf::CHROMIUM_FLAGS)
+        .arg("--allow-file-access-from-files")
         .args(extra)
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(url)

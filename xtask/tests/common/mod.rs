@@ -96,10 +96,10 @@ pub fn xtask(dir: &Path) -> Command {
 pub const CACHE: &str = "stage-cache";
 
 /// The variable that names it to the xtask.
-pub const CACHE_VARIABLE: &str = "RLBOOK_CACHE_DIR";
+pub use xtask::report::cache::CACHE_DIR_VARIABLE as CACHE_VARIABLE;
 
 /// The note on the timing line of a stage whose outputs were loaded.
-pub const LOADED_NOTE: &str = "(kept: same code and inputs)";
+pub use xtask::report::cache::LOADED_NOTE;
 
 /// The stages whose timing lines in `out` carry [`LOADED_NOTE`].
 pub fn loaded_stages(out: &Output) -> Vec<String> {
