@@ -10,13 +10,15 @@
 //! [`promp`] and [`pendulum`] for Problem 2.2 and beyond; [`course`] holds
 //! the bit-faithful reproductions of the course's Python that make the
 //! demonstrations, [`linalg`] the decompositions and least squares they all
-//! share, [`error`] the shape and parameter errors they share, and [`report`]
+//! share, [`error`] the shape and parameter errors they share, [`parallel`]
+//! the one budget of threads every parallel section draws from, and [`report`]
 //! turns results into figures, numbers in prose and the short answers.
 
 pub mod course;
 pub mod dmp;
 pub mod error;
 pub mod linalg;
+pub mod parallel;
 pub mod pendulum;
 pub mod promp;
 pub mod report;
