@@ -22,6 +22,7 @@ use mdbook_preprocessor::book::{Book, Chapter};
 use mdbook_preprocessor::{Preprocessor, PreprocessorContext};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
+use std::ops::Range;
 use std::path::Path;
 
 /// The preprocessor's name in `book.toml` (`[preprocessor.report]`).
@@ -214,10 +215,12 @@ fn sentence(reason: &str) -> String {
     s
 }
 
-/// Where `snippet`, found at byte `offset` of the chapter's content, stands:
-/// the chapter and the line in its own file (before mdBook's includes
-/// shifted it). The file is read only here, when there is an error.
-fn locate(ch: &Chapter, src: &Path, snippet: &str, offset: usize) -> String {
+/// Where the text at `range` of the chapter's content stands: the chapter,
+/// and the line and column in the chapter's own file, which mdBook's
+/// includes and the guards had changed into the content. The file is read
+/// only here, when there is an error. Text that is not in the file (it came
+/// from an included one) is placed by its line and column in the content.
+fn locate(ch: &Chapter, src: &Path, range: Range<usize>) -> String {
     let file = ch
         .source_path
         .as_ref()
@@ -228,23 +231,81 @@ fn locate(ch: &Chapter, src: &Path, snippet: &str, offset: usize) -> String {
         .as_ref()
         .and_then(|p| std::fs::read_to_string(src.join(p)).ok())
         .unwrap_or_default();
-    let line = original
-        .lines()
-        .position(|l| l.contains(snippet))
-        .map(|i| i + 1)
-        .unwrap_or_else(|| {
-            ch.content[..offset.min(ch.content.len())]
-                .lines()
-                .count()
-                .max(1)
-        });
-    format!("chapter `{}` ({}:{})", ch.name, file, line)
+    let (line, column) = source_position(&original, &ch.content, range.clone())
+        .unwrap_or_else(|| line_and_column(&ch.content, range.start));
+    format!("chapter `{}` ({file}:{line}:{column})", ch.name)
+}
+
+/// The line and column in `original` of the text at `range` of `content`:
+/// of its occurrence whose surroundings agree longest with those in the
+/// content (the text next to it that no include or guard changed). `None`
+/// when `original` does not hold it.
+fn source_position(original: &str, content: &str, range: Range<usize>) -> Option<(usize, usize)> {
+    let snippet = content.get(range.clone()).filter(|s| !s.is_empty())?;
+    let (before, after) = (
+        &content.as_bytes()[..range.start],
+        &content.as_bytes()[range.end..],
+    );
+    let agreement = |at: usize| {
+        let left = original.as_bytes()[..at]
+            .iter()
+            .rev()
+            .zip(before.iter().rev())
+            .take_while(|(a, b)| a == b)
+            .count();
+        let right = original.as_bytes()[at + snippet.len()..]
+            .iter()
+            .zip(after)
+            .take_while(|(a, b)| a == b)
+            .count();
+        left + right
+    };
+    let at = original
+        .match_indices(snippet)
+        .map(|(at, _)| at)
+        .min_by_key(|&at| std::cmp::Reverse(agreement(at)))?;
+    Some(line_and_column(original, at))
+}
+
+/// The line and column of byte `at` of `text`, both from 1; the column
+/// counts characters, as editors do.
+fn line_and_column(text: &str, at: usize) -> (usize, usize) {
+    let mut at = at.min(text.len());
+    while !text.is_char_boundary(at) {
+        at -= 1;
+    }
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    (
+        text[..at].matches('\n').count() + 1,
+        text[line_start..at].chars().count() + 1,
+    )
+}
+
+/// The range of a chapter's text that `range` of its rewritten text was
+/// made from. `filled` pairs, in order, each range of the rewritten text
+/// that a directive filled with the directive's range in the chapter's; a
+/// bound inside a filled range moves out to the directive's bound.
+fn source_range(range: Range<usize>, filled: &[(Range<usize>, Range<usize>)]) -> Range<usize> {
+    let start = match filled
+        .iter()
+        .rev()
+        .find(|(out, _)| out.start <= range.start)
+    {
+        Some((out, text)) if range.start < out.end => text.start,
+        Some((out, text)) => text.end + (range.start - out.end),
+        None => range.start,
+    };
+    let end = match filled.iter().rev().find(|(out, _)| out.start < range.end) {
+        Some((out, text)) if range.end <= out.end => text.end,
+        Some((out, text)) => text.end + (range.end - out.end),
+        None => range.end,
+    };
+    start..end.max(start)
 }
 
 /// The chapter's directives, or the first malformed one with its line.
 fn directives(ch: &Chapter, src: &Path) -> Result<Vec<Found>> {
-    directive::parse(&ch.content)
-        .map_err(|e| anyhow!("{}: {e}", locate(ch, src, &e.text, e.range.start)))
+    directive::parse(&ch.content).map_err(|e| anyhow!("{}: {e}", locate(ch, src, e.range.clone())))
 }
 
 /// Processes one chapter; errors name the chapter's file and line.
@@ -256,13 +317,16 @@ fn process_chapter(
     labels: &Labels,
 ) -> Result<String> {
     let here = chapter_path(ch);
-    let locate = |snippet: &str, offset: usize| locate(ch, src, snippet, offset);
+    let locate = |range: Range<usize>| locate(ch, src, range);
 
     let text = &ch.content;
     let math_spans = math::spans(text);
     let in_math = |at: usize| math_spans.iter().any(|s| s.range.contains(&at));
     let mut out = String::with_capacity(text.len());
     let mut last = 0;
+    // Where each filled directive stands in `out` and in `text`, so that an
+    // error in a formula names its place in the chapter.
+    let mut filled = Vec::new();
     for d in directives(ch, src)? {
         let snippet = &text[d.range.clone()];
         let replacement = render(
@@ -280,14 +344,12 @@ fn process_chapter(
                 .filter(|_| matches!(d.directive, Directive::Res { .. }))
                 .map(|file| format!(" (this build's Spinbot data: {file})"))
                 .unwrap_or_default();
-            anyhow!(
-                "{}: `{}`: {e}{data}",
-                locate(snippet, d.range.start),
-                snippet
-            )
+            anyhow!("{}: `{snippet}`: {e}{data}", locate(d.range.clone()))
         })?;
         out.push_str(&text[last..d.range.start]);
+        let start = out.len();
         out.push_str(&replacement);
+        filled.push((start..out.len(), d.range.clone()));
         last = d.range.end;
     }
     out.push_str(&text[last..]);
@@ -297,14 +359,16 @@ fn process_chapter(
     let mut last = 0;
     for span in math::spans(&out) {
         let (latex, label) = math::take_label(&span.latex);
-        let mathml = math::render(&latex, span.display).map_err(|e| {
-            let first = span.latex.lines().next().unwrap_or("").trim();
-            anyhow!("{}: {e}", locate(first, span.range.start.min(text.len())))
-        })?;
+        let written = source_range(span.range.clone(), &filled);
+        let mathml = math::render(&latex, span.display)
+            .map_err(|e| anyhow!("{}: {e}", locate(written.clone())))?;
         let mathml = match label {
             Some(label) if span.display => {
                 let (number, _) = labels.equations.get(&label).ok_or_else(|| {
-                    anyhow!("{}: equation `{label}` was not numbered", locate(&label, 0))
+                    anyhow!(
+                        "{}: equation `{label}` was not numbered",
+                        locate(written.clone())
+                    )
                 })?;
                 format!(
                     "<span class=\"equation\" id=\"eq-{label}\">{mathml}\
@@ -313,7 +377,7 @@ fn process_chapter(
             }
             Some(label) => bail!(
                 "{}: `\\label{{{label}}}` only numbers display math ($$...$$)",
-                locate(&label, 0)
+                locate(written)
             ),
             None => mathml,
         };
@@ -708,6 +772,11 @@ mod tests {
     use serde_json::json;
 
     fn run(content: &str) -> Result<String> {
+        run_in(Path::new("/nonexistent"), content)
+    }
+
+    /// Processes `content` as the chapter `test.md` of the book source `src`.
+    fn run_in(src: &Path, content: &str) -> Result<String> {
         let ch = Chapter::new("Test chapter", content.to_string(), "test.md", vec![]);
         let figure = FigureEntry {
             id: "f1".into(),
@@ -748,7 +817,7 @@ mod tests {
             .unwrap(),
         };
         let results = json!({"a": {"x": 0.000123, "s": "fine"}});
-        process_chapter(&ch, Path::new("/nonexistent"), &results, &figures, &labels)
+        process_chapter(&ch, src, &results, &figures, &labels)
     }
 
     #[test]
@@ -767,14 +836,20 @@ mod tests {
         let err = run("one\ntwo\nthree {{res a.nope}}\n")
             .unwrap_err()
             .to_string();
-        assert!(err.contains("chapter `Test chapter` (test.md:3)"), "{err}");
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:3:7)"),
+            "{err}"
+        );
         assert!(err.contains("a.nope"), "{err}");
     }
 
     #[test]
     fn a_malformed_directive_names_chapter_and_line() {
         let err = run("one\ntwo {{table t1}}\n").unwrap_err().to_string();
-        assert!(err.contains("chapter `Test chapter` (test.md:2)"), "{err}");
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:2:5)"),
+            "{err}"
+        );
         assert!(err.contains("table `t1` has no caption"), "{err}");
     }
 
@@ -926,15 +1001,67 @@ mod tests {
             r"[\[1\]](references.md#ref-book2006), [\[1\]](references.md#ref-book2006)"
         );
         let err = run("one\ntwo {{cite nope}}\n").unwrap_err().to_string();
-        assert!(err.contains("chapter `Test chapter` (test.md:2)"), "{err}");
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:2:5)"),
+            "{err}"
+        );
         assert!(err.contains("has no entry `nope`"), "{err}");
         let err = run("{{bibliography}}").unwrap_err().to_string();
         assert!(err.contains("only one chapter"), "{err}");
     }
 
     #[test]
-    fn bad_latex_names_chapter_and_line() {
+    fn bad_latex_names_chapter_line_and_column() {
         let err = run("a\n\n$$\n\\frac{1}\n$$\n").unwrap_err().to_string();
-        assert!(err.contains("(test.md:"), "{err}");
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:3:1)"),
+            "{err}"
+        );
+        assert!(err.contains(r"cannot render `\frac{1}`"), "{err}");
+    }
+
+    #[test]
+    fn bad_latex_is_located_in_the_chapters_own_file() {
+        let src = std::env::temp_dir().join(format!("xtask-locate-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&src);
+        std::fs::create_dir_all(&src).unwrap();
+        // mdBook hands the chapter over with its include expanded.
+        let file = "one\n\n{{#include part.md}}\n\nText {{res a.s}}.\n\n$$\nx = \\frac{1}\n$$\n";
+        std::fs::write(src.join("test.md"), file).unwrap();
+        let content = file.replace("{{#include part.md}}", "two\nthree\nfour");
+        let err = run_in(&src, &content).unwrap_err().to_string();
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:7:1)"),
+            "{err}"
+        );
+        // Inline, after a filled directive on its line: columns count characters.
+        let file = "Tëxt {{res a.s}} and $\\frac{1}$.\n";
+        std::fs::write(src.join("test.md"), file).unwrap();
+        let err = run_in(&src, file).unwrap_err().to_string();
+        assert!(err.contains("(test.md:1:22)"), "{err}");
+        std::fs::remove_dir_all(&src).unwrap();
+    }
+
+    #[test]
+    fn bad_latex_after_multibyte_text_is_an_error_not_a_panic() {
+        // The filled directive is shorter than itself, so the formula
+        // stands 7 bytes earlier in the output: inside an `é` of the input.
+        let err = run("{{res a.s}} éééééééééé\n\n$$\\frac{1}$$\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("(test.md:3:1)"), "{err}");
+    }
+
+    #[test]
+    fn a_snippet_is_found_where_its_surroundings_match() {
+        // A guard took the first `{{res a.x}}` out of the content.
+        let original = "a {{res a.x}}\nkept\nb {{res a.x}} c\n";
+        let content = "notice\nkept\nb {{res a.x}} c\n";
+        let at = content.find("{{").unwrap();
+        assert_eq!(
+            source_position(original, content, at..at + 11),
+            Some((3, 3))
+        );
+        assert_eq!(source_position(original, "x {{res a.y}}", 2..13), None);
     }
 }

@@ -1,6 +1,6 @@
 //! Citations end to end: every `{{cite …}}` of the book resolves to an entry
 //! of the References chapter, and an unknown key stops the build with its
-//! chapter and line, leaving the previous book as it was.
+//! chapter, line and column, leaving the previous book as it was.
 
 mod common;
 
@@ -39,8 +39,9 @@ fn an_unknown_citation_key_fails_naming_chapter_and_line() {
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains(&format!("(dmp.md:{line})")) && stderr.contains("no entry `nobody1999`"),
-        "the error does not name the chapter, line and key: {stderr}"
+        // Column 10: after "As shown ".
+        stderr.contains(&format!("(dmp.md:{line}:10)")) && stderr.contains("no entry `nobody1999`"),
+        "the error does not name the chapter, line, column and key: {stderr}"
     );
     assert!(
         book_state(&sb) == before,
