@@ -48,33 +48,267 @@ fn checked_value(key: &str, value: &impl Serialize) -> Result<Value> {
 
 /// The dotted path and value of the first NaN or infinite `f64` in `value`.
 ///
-/// JSON has no NaN and writes it as `null`, like a missing value; TOML keeps
-/// NaN and infinity as numbers, so `value` is serialized to a TOML value
-/// tree (which leaves out `None` fields) and searched. A value TOML cannot
-/// represent (a bare number or list, `None` inside a list) is not searched;
-/// the stages' results are structs of numbers, strings, lists, optional
-/// fields and unit enums, which it represents.
+/// JSON has no NaN and writes it as `null`, like a missing value, so the
+/// search cannot read the JSON: `value` is serialized into [`NonFinite`],
+/// which sees every number and stops at the first that is not finite. The
+/// path names struct fields, map keys, list indices and enum variants, as
+/// the JSON nests them; `None` is passed over.
 fn first_non_finite(value: &impl Serialize) -> Option<(String, f64)> {
-    fn walk(v: &toml::Value, path: &mut Vec<String>) -> Option<(String, f64)> {
-        match v {
-            toml::Value::Float(x) if !x.is_finite() => Some((path.join("."), *x)),
-            toml::Value::Array(items) => items.iter().enumerate().find_map(|(i, item)| {
-                path.push(i.to_string());
-                let found = walk(item, path);
-                path.pop();
-                found
-            }),
-            toml::Value::Table(table) => table.iter().find_map(|(k, item)| {
-                path.push(k.clone());
-                let found = walk(item, path);
-                path.pop();
-                found
-            }),
-            _ => None,
+    match value.serialize(&mut NonFinite { path: Vec::new() }) {
+        Err(Stop::Found(path, x)) => Some((path, x)),
+        Ok(()) | Err(Stop::Unserializable(_)) => None,
+    }
+}
+
+/// A serializer that writes nothing: it walks a value and stops with
+/// [`Stop::Found`] at its first non-finite float.
+struct NonFinite {
+    /// The keys and indices from the value's root to where it is.
+    path: Vec<String>,
+}
+
+/// Why [`NonFinite`] stopped.
+#[derive(Debug)]
+enum Stop {
+    /// A non-finite float, at its dotted path.
+    Found(String, f64),
+    /// The value's own `Serialize` failed; serializing it to JSON will say why.
+    Unserializable(String),
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stop::Found(path, x) => write!(f, "`{path}` is {x}"),
+            Stop::Unserializable(why) => f.write_str(why),
         }
     }
-    let tree = toml::Value::try_from(value).ok()?;
-    walk(&tree, &mut Vec::new())
+}
+
+impl std::error::Error for Stop {}
+
+impl serde::ser::Error for Stop {
+    fn custom<T: std::fmt::Display>(msg: T) -> Self {
+        Stop::Unserializable(msg.to_string())
+    }
+}
+
+impl NonFinite {
+    /// Walks `value` one step further down, at `key`.
+    fn below<T: Serialize + ?Sized>(&mut self, key: String, value: &T) -> Result<(), Stop> {
+        self.path.push(key);
+        value.serialize(&mut *self)?;
+        self.path.pop();
+        Ok(())
+    }
+}
+
+/// The methods of a serializer for values that hold no number.
+macro_rules! ignore {
+    ($($method:ident($($t:ty),*);)*) => {
+        $(fn $method(self, $(_: $t),*) -> Result<(), Stop> {
+            Ok(())
+        })*
+    };
+}
+
+impl<'a> serde::Serializer for &'a mut NonFinite {
+    type Ok = ();
+    type Error = Stop;
+    type SerializeSeq = Items<'a>;
+    type SerializeTuple = Items<'a>;
+    type SerializeTupleStruct = Items<'a>;
+    type SerializeTupleVariant = Items<'a>;
+    type SerializeMap = Items<'a>;
+    type SerializeStruct = Items<'a>;
+    type SerializeStructVariant = Items<'a>;
+
+    ignore! {
+        serialize_bool(bool); serialize_i8(i8); serialize_i16(i16); serialize_i32(i32);
+        serialize_i64(i64); serialize_i128(i128); serialize_u8(u8); serialize_u16(u16);
+        serialize_u32(u32); serialize_u64(u64); serialize_u128(u128); serialize_char(char);
+        serialize_str(&str); serialize_bytes(&[u8]); serialize_none(); serialize_unit();
+        serialize_unit_struct(&'static str);
+        serialize_unit_variant(&'static str, u32, &'static str);
+    }
+
+    fn serialize_f32(self, x: f32) -> Result<(), Stop> {
+        self.serialize_f64(f64::from(x))
+    }
+
+    fn serialize_f64(self, x: f64) -> Result<(), Stop> {
+        if x.is_finite() {
+            Ok(())
+        } else {
+            Err(Stop::Found(self.path.join("."), x))
+        }
+    }
+
+    fn serialize_some<T: Serialize + ?Sized>(self, value: &T) -> Result<(), Stop> {
+        value.serialize(self)
+    }
+
+    fn serialize_newtype_struct<T: Serialize + ?Sized>(
+        self,
+        _: &'static str,
+        value: &T,
+    ) -> Result<(), Stop> {
+        value.serialize(self)
+    }
+
+    fn serialize_newtype_variant<T: Serialize + ?Sized>(
+        self,
+        _: &'static str,
+        _: u32,
+        variant: &'static str,
+        value: &T,
+    ) -> Result<(), Stop> {
+        self.below(variant.to_string(), value)
+    }
+
+    fn serialize_seq(self, _: Option<usize>) -> Result<Items<'a>, Stop> {
+        Ok(Items::new(self, false))
+    }
+
+    fn serialize_tuple(self, _: usize) -> Result<Items<'a>, Stop> {
+        Ok(Items::new(self, false))
+    }
+
+    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Items<'a>, Stop> {
+        Ok(Items::new(self, false))
+    }
+
+    fn serialize_tuple_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        variant: &'static str,
+        _: usize,
+    ) -> Result<Items<'a>, Stop> {
+        self.path.push(variant.to_string());
+        Ok(Items::new(self, true))
+    }
+
+    fn serialize_map(self, _: Option<usize>) -> Result<Items<'a>, Stop> {
+        Ok(Items::new(self, false))
+    }
+
+    fn serialize_struct(self, _: &'static str, _: usize) -> Result<Items<'a>, Stop> {
+        Ok(Items::new(self, false))
+    }
+
+    fn serialize_struct_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        variant: &'static str,
+        _: usize,
+    ) -> Result<Items<'a>, Stop> {
+        self.path.push(variant.to_string());
+        Ok(Items::new(self, true))
+    }
+}
+
+/// The elements, entries or fields of one list, map or struct being walked.
+struct Items<'a> {
+    walker: &'a mut NonFinite,
+    /// The next element's index.
+    index: usize,
+    /// The key of the map entry whose value comes next.
+    key: String,
+    /// Whether the path holds an enum variant's name, taken off at the end.
+    in_variant: bool,
+}
+
+impl<'a> Items<'a> {
+    fn new(walker: &'a mut NonFinite, in_variant: bool) -> Self {
+        Items {
+            walker,
+            index: 0,
+            key: String::new(),
+            in_variant,
+        }
+    }
+
+    fn element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), Stop> {
+        self.index += 1;
+        self.walker.below((self.index - 1).to_string(), value)
+    }
+
+    fn end(self) -> Result<(), Stop> {
+        if self.in_variant {
+            self.walker.path.pop();
+        }
+        Ok(())
+    }
+}
+
+/// Implements the serde traits of [`Items`] that walk elements by index.
+macro_rules! elements {
+    ($($tr:ident :: $method:ident),*) => {$(
+        impl serde::ser::$tr for Items<'_> {
+            type Ok = ();
+            type Error = Stop;
+            fn $method<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), Stop> {
+                self.element(value)
+            }
+            fn end(self) -> Result<(), Stop> {
+                Items::end(self)
+            }
+        }
+    )*};
+}
+
+elements!(
+    SerializeSeq::serialize_element,
+    SerializeTuple::serialize_element,
+    SerializeTupleStruct::serialize_field,
+    SerializeTupleVariant::serialize_field
+);
+
+/// Implements the serde traits of [`Items`] that walk named fields.
+macro_rules! fields {
+    ($($tr:ident),*) => {$(
+        impl serde::ser::$tr for Items<'_> {
+            type Ok = ();
+            type Error = Stop;
+            fn serialize_field<T: Serialize + ?Sized>(
+                &mut self,
+                key: &'static str,
+                value: &T,
+            ) -> Result<(), Stop> {
+                self.walker.below(key.to_string(), value)
+            }
+            fn end(self) -> Result<(), Stop> {
+                Items::end(self)
+            }
+        }
+    )*};
+}
+
+fields!(SerializeStruct, SerializeStructVariant);
+
+impl serde::ser::SerializeMap for Items<'_> {
+    type Ok = ();
+    type Error = Stop;
+
+    fn serialize_key<T: Serialize + ?Sized>(&mut self, key: &T) -> Result<(), Stop> {
+        // A key is written as JSON writes it: a string as itself.
+        self.key = match serde_json::to_value(key) {
+            Ok(Value::String(key)) => key,
+            Ok(key) => key.to_string(),
+            Err(e) => return Err(Stop::Unserializable(e.to_string())),
+        };
+        Ok(())
+    }
+
+    fn serialize_value<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), Stop> {
+        self.walker.below(std::mem::take(&mut self.key), value)
+    }
+
+    fn end(self) -> Result<(), Stop> {
+        Items::end(self)
+    }
 }
 
 /// What the book is built from: the values of `results.json` (its
@@ -377,6 +611,36 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("`forward.0` is inf"), "{err}");
+    }
+
+    #[test]
+    fn a_non_finite_number_beside_a_missing_value_is_found() {
+        #[derive(Serialize)]
+        struct Summary {
+            settle_time: Vec<Option<f64>>,
+            overshoot: f64,
+        }
+        #[derive(Serialize)]
+        enum Fit {
+            Linear { slope: f64 },
+        }
+        let mut out = Outputs::default();
+        let beside = Summary {
+            settle_time: vec![Some(0.4), None],
+            overshoot: f64::NAN,
+        };
+        let err = out.result("dmp", &beside).unwrap_err().to_string();
+        assert!(err.contains("`dmp.overshoot` is NaN"), "{err}");
+        let inside = Summary {
+            settle_time: vec![None, Some(f64::NEG_INFINITY)],
+            overshoot: 0.1,
+        };
+        let err = out.result("dmp", &inside).unwrap_err().to_string();
+        assert!(err.contains("`dmp.settle_time.1` is -inf"), "{err}");
+        let fits = BTreeMap::from([("q1", Fit::Linear { slope: f64::NAN })]);
+        let err = out.result("fits", &fits).unwrap_err().to_string();
+        assert!(err.contains("`fits.q1.Linear.slope` is NaN"), "{err}");
+        out.result("dmp", vec![Some(1.0), None]).unwrap();
     }
 
     #[test]
