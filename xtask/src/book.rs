@@ -607,22 +607,15 @@ fn build(root: &Path, build_dir: &Path, results: Results, variant: Variant) -> R
         keep_submission_chapters(&mut book.book)?;
         let mut css: Vec<String> = book
             .config
-            .get("output.html.additional-css")
-            .map_err(|e| anyhow::anyhow!("{e:#}"))?
+            .get("output.html.additional-css")?
             .unwrap_or_default();
         css.push(SUBMISSION_CSS.to_string());
-        book.config
-            .set("output.html.additional-css", css)
-            .map_err(|e| anyhow::anyhow!("{e:#}"))?;
-        book.config
-            .set("output.html.search.enable", false)
-            .map_err(|e| anyhow::anyhow!("{e:#}"))?;
+        book.config.set("output.html.additional-css", css)?;
+        book.config.set("output.html.search.enable", false)?;
     }
     book.with_preprocessor(ReportPreprocessor::with_results(results));
-    book.build().map_err(|e| {
-        // mdBook's error chain says where; keep all of it.
-        anyhow::anyhow!("{e:#}")
-    })?;
+    // mdBook's errors are anyhow's: their chain, which says where, goes on as it is.
+    book.build()?;
     Ok(book.config.book.title.clone().unwrap_or_default())
 }
 
@@ -722,6 +715,25 @@ mod tests {
             let left = crate::directive::parse(&print).unwrap();
             assert!(left.is_empty(), "{variant:?}: {left:?}");
         }
+        fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_preprocessor_error_keeps_its_causes() {
+        let root = std::env::temp_dir().join(format!("xtask-chain-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&root);
+        fs::create_dir_all(root.join("src")).unwrap();
+        fs::write(root.join("book.toml"), "[book]\ntitle = \"T\"\n").unwrap();
+        fs::write(root.join("src/SUMMARY.md"), "# S\n\n- [C](c.md)\n").unwrap();
+        fs::write(root.join("src/c.md"), "# C\n\n{{needs a.nope}}\n").unwrap();
+        let results = Results::from_json(r#"{"a": {}}"#, "results.json").unwrap();
+        let err = build(&root, &root.join("build"), results, Variant::Full).unwrap_err();
+        let chain: Vec<String> = err.chain().map(ToString::to_string).collect();
+        assert_eq!(chain[0], "chapter `C`", "{chain:?}");
+        assert!(
+            chain.len() >= 3 && err.root_cause().to_string().contains("`nope`"),
+            "{chain:?}"
+        );
         fs::remove_dir_all(&root).unwrap();
     }
 

@@ -309,17 +309,14 @@ fn mdbook_preprocessor(supports: Option<Supports>) -> Result<()> {
     use mdbook_preprocessor::Preprocessor;
     let pre = preprocess::ReportPreprocessor::from_disk();
     if let Some(Supports::Supports { renderer }) = supports {
-        if pre
-            .supports_renderer(&renderer)
-            .map_err(|e| anyhow::anyhow!("{e}"))?
-        {
+        if pre.supports_renderer(&renderer)? {
             return Ok(());
         }
         bail!("renderer `{renderer}` is not supported");
     }
-    let (ctx, book) =
-        mdbook_preprocessor::parse_input(std::io::stdin()).map_err(|e| anyhow::anyhow!("{e:#}"))?;
-    let book = pre.run(&ctx, book).map_err(|e| anyhow::anyhow!("{e:#}"))?;
+    // mdBook's errors are anyhow's, and keep their chain.
+    let (ctx, book) = mdbook_preprocessor::parse_input(std::io::stdin())?;
+    let book = pre.run(&ctx, book)?;
     serde_json::to_writer(std::io::stdout(), &book)?;
     Ok(())
 }
