@@ -14,8 +14,21 @@
 //! and the prose must not write mathematics as plain text with underscores
 //! (`q_tau`). Every homework question opens with its answer box, and every
 //! table has a numbered caption.
+//!
+//! Pages are read with html5ever's tokenizer (the HTML parser mdBook
+//! builds): tags with their attributes, and text with its character
+//! references decoded. Scripts, styles and titles are raw text, as a
+//! browser reads them; the checks walk that token stream.
 
 use anyhow::{Context, Result};
+use html5ever::tendril::StrTendril;
+use html5ever::tokenizer::states::RawKind;
+use html5ever::tokenizer::{
+    BufferQueue, Tag, TagKind, Token as HtmlToken, TokenSink, TokenSinkResult, Tokenizer,
+    TokenizerOpts,
+};
+use html5ever::{LocalName, local_name};
+use std::cell::RefCell;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -57,40 +70,104 @@ fn files(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Removes everything from each `open` to the next `close`, both included.
-fn without_between(html: &str, open: &str, close: &str) -> String {
-    let mut out = String::with_capacity(html.len());
-    let mut rest = html;
-    while let Some(start) = rest.find(open) {
-        out.push_str(&rest[..start]);
-        match rest[start..].find(close) {
-            Some(end) => rest = &rest[start + end + close.len()..],
-            None => return out,
-        }
-    }
-    out.push_str(rest);
-    out
+/// One piece of an HTML page: a start tag with its attributes, an end tag,
+/// or the text between tags (a run of it, character references decoded).
+/// Comments and doctypes are left out.
+#[derive(Debug, Clone, PartialEq)]
+enum Token {
+    Start(Tag),
+    End(LocalName),
+    Text(StrTendril),
 }
 
-/// Values of `attr="..."` in the HTML, with the tag each stands in.
-fn attributes<'a>(html: &'a str, attr: &str) -> Vec<(&'a str, &'a str)> {
-    let needle = format!(" {attr}=\"");
-    let mut found = Vec::new();
-    let mut from = 0;
-    while let Some(i) = html[from..].find(&needle).map(|i| i + from) {
-        let start = i + needle.len();
-        let Some(len) = html[start..].find('"') else {
-            break;
-        };
-        let tag_start = html[..i].rfind('<').unwrap_or(0);
-        let tag = html[tag_start + 1..i]
-            .split_whitespace()
-            .next()
-            .unwrap_or("");
-        found.push((tag, &html[start..start + len]));
-        from = start + len;
+/// Collects the tokenizer's tokens, and switches it to raw text after the
+/// start tags whose content is not HTML, as a browser's tree builder does.
+#[derive(Default)]
+struct Collect {
+    tokens: RefCell<Vec<Token>>,
+}
+
+impl Collect {
+    /// Adds `text` to the run of text the tokens end with, or starts one.
+    fn text(&self, text: StrTendril) {
+        let mut tokens = self.tokens.borrow_mut();
+        match tokens.last_mut() {
+            Some(Token::Text(run)) => run.push_tendril(&text),
+            _ => tokens.push(Token::Text(text)),
+        }
     }
-    found
+}
+
+impl TokenSink for Collect {
+    type Handle = ();
+
+    fn process_token(&self, token: HtmlToken, _line: u64) -> TokenSinkResult<()> {
+        match token {
+            HtmlToken::TagToken(tag) if tag.kind == TagKind::EndTag => {
+                self.tokens.borrow_mut().push(Token::End(tag.name));
+            }
+            HtmlToken::TagToken(tag) => {
+                let raw = match tag.name {
+                    local_name!("script") => Some(RawKind::ScriptData),
+                    local_name!("style")
+                    | local_name!("xmp")
+                    | local_name!("iframe")
+                    | local_name!("noembed")
+                    | local_name!("noframes") => Some(RawKind::Rawtext),
+                    local_name!("title") | local_name!("textarea") => Some(RawKind::Rcdata),
+                    _ => None,
+                };
+                self.tokens.borrow_mut().push(Token::Start(tag));
+                if let Some(kind) = raw {
+                    return TokenSinkResult::RawData(kind);
+                }
+            }
+            HtmlToken::CharacterTokens(text) => self.text(text),
+            HtmlToken::NullCharacterToken => self.text(StrTendril::from_char('\0')),
+            HtmlToken::CommentToken(_)
+            | HtmlToken::DoctypeToken(_)
+            | HtmlToken::ParseError(_)
+            | HtmlToken::EOFToken => {}
+        }
+        TokenSinkResult::Continue
+    }
+}
+
+/// The tokens of an HTML page (see [`Token`]).
+fn tokens(html: &str) -> Vec<Token> {
+    let tokenizer = Tokenizer::new(Collect::default(), TokenizerOpts::default());
+    let input = BufferQueue::default();
+    input.push_back(StrTendril::from_slice(html));
+    // The sink never asks to run a script, so one feed reads everything.
+    let _ = tokenizer.feed(&input);
+    tokenizer.end();
+    tokenizer.sink.tokens.take()
+}
+
+/// The value of attribute `name` of `tag`.
+fn attribute<'a>(tag: &'a Tag, name: &str) -> Option<&'a str> {
+    tag.attrs
+        .iter()
+        .find(|a| &*a.name.local == name)
+        .map(|a| &*a.value)
+}
+
+/// `token` as a start tag named `name`.
+fn start<'a>(token: &'a Token, name: &LocalName) -> Option<&'a Tag> {
+    match token {
+        Token::Start(tag) if tag.name == *name => Some(tag),
+        _ => None,
+    }
+}
+
+/// Whether `token` is a start tag whose `class` is exactly `class`.
+fn has_class(token: &Token, class: &str) -> bool {
+    matches!(token, Token::Start(tag) if attribute(tag, "class") == Some(class))
+}
+
+/// Whether `token` is the end tag `name`.
+fn is_end(token: &Token, name: &LocalName) -> bool {
+    matches!(token, Token::End(n) if n == name)
 }
 
 /// mdBook's own scripts, by file name without the content hash mdBook adds
@@ -123,60 +200,54 @@ fn is_mdbook_script(src: &str) -> bool {
     !name.contains('/') && MDBOOK_SCRIPTS.contains(&base)
 }
 
-/// The tags of `html` (`<name attr=…>`, closing tags and comments excluded),
-/// each as its lower-cased name and its text between `<` and `>`.
-fn tags(html: &str) -> Vec<(String, &str)> {
-    let mut found = Vec::new();
-    let mut rest = html;
-    while let Some(start) = rest.find('<') {
-        let after = &rest[start + 1..];
-        let Some(end) = after.find('>') else { break };
-        let inner = &after[..end];
-        if inner.starts_with(|c: char| c.is_ascii_alphabetic()) {
-            let name = inner
-                .split(|c: char| c.is_whitespace() || c == '/')
-                .next()
-                .unwrap_or("")
-                .to_ascii_lowercase();
-            found.push((name, inner));
-        }
-        rest = &after[end..];
-    }
-    found
+/// Where the page's `<main>` element starts and ends, as token indices.
+fn main_element(tokens: &[Token]) -> Option<(usize, usize)> {
+    let open = tokens
+        .iter()
+        .position(|t| start(t, &local_name!("main")).is_some())?;
+    let close = tokens
+        .iter()
+        .position(|t| is_end(t, &local_name!("main")))?;
+    (open < close).then_some((open, close))
 }
 
-/// Problems with scripts on one page (see the module docs).
-fn script_problems(html: &str) -> Vec<String> {
+/// Problems with scripts on one page, given as its tokens (see the module
+/// docs).
+fn script_problems(tokens: &[Token]) -> Vec<String> {
     let mut problems = Vec::new();
-    let (before, main, after) = match (html.find("<main>"), html.find("</main>")) {
-        (Some(a), Some(b)) if a < b => (&html[..a], &html[a..b], &html[b..]),
-        _ => (html, "", ""),
+    let (main, outside) = match main_element(tokens) {
+        Some((open, close)) => (&tokens[open..close], [&tokens[..open], &tokens[close..]]),
+        None => (&tokens[..0], [tokens, &tokens[..0]]),
     };
-    for (name, inner) in tags(main) {
+    for tag in main.iter().filter_map(|t| match t {
+        Token::Start(tag) => Some(tag),
+        _ => None,
+    }) {
+        let name = &*tag.name;
         let own_animation = name == "object"
-            && inner.contains(&format!(" data=\"{}/", crate::preprocess::GENERATED))
-            && inner.contains(" type=\"image/svg+xml\"");
-        if matches!(name.as_str(), "script" | "iframe" | "object" | "embed") && !own_animation {
+            && attribute(tag, "data")
+                .is_some_and(|d| d.starts_with(&format!("{}/", crate::preprocess::GENERATED)))
+            && attribute(tag, "type") == Some("image/svg+xml");
+        if matches!(name, "script" | "iframe" | "object" | "embed") && !own_animation {
             problems.push(format!(
                 "the content holds a <{name}> the book did not put there"
             ));
         }
-        let lower = inner.to_ascii_lowercase();
-        let attrs = lower.split_whitespace().skip(1);
-        for attr in attrs {
-            let key = attr.split('=').next().unwrap_or("");
+        for attr in &tag.attrs {
+            let key = &*attr.name.local;
             if key.starts_with("on") && key.len() > 2 {
                 problems.push(format!("<{name}> has the event handler `{key}`"));
             }
-            if attr.contains("javascript:") {
+            if attr.value.to_ascii_lowercase().contains("javascript:") {
                 problems.push(format!("<{name}> has a `javascript:` URL"));
             }
         }
     }
-    for (_, src) in attributes(before, "src")
+    for src in outside
         .into_iter()
-        .chain(attributes(after, "src"))
-        .filter(|(tag, _)| *tag == "script")
+        .flatten()
+        .filter_map(|t| start(t, &local_name!("script")))
+        .filter_map(|tag| attribute(tag, "src"))
     {
         if !is_mdbook_script(src) {
             problems.push(format!(
@@ -189,6 +260,17 @@ fn script_problems(html: &str) -> Vec<String> {
 
 fn is_external(url: &str) -> bool {
     url.starts_with("http:") || url.starts_with("https:") || url.starts_with("//")
+}
+
+/// What one page holds for the checks that need the other pages: its ids,
+/// and the URLs its tags load or link to.
+struct PageFacts {
+    ids: BTreeSet<String>,
+    /// `(tag, URL)` of every `src`, then every `href`, then every `data`
+    /// attribute, each in the page's order.
+    urls: Vec<(String, String)>,
+    /// The problems found in the page alone.
+    problems: Vec<String>,
 }
 
 /// Checks the book built in `build`; an empty list means all is well.
@@ -205,32 +287,36 @@ pub fn book(build: &Path) -> Result<Vec<Problem>> {
     {
         pages.insert(p.to_string_lossy().into_owned(), read(&build.join(p))?);
     }
-    let ids = |html: &str| -> BTreeSet<String> {
-        attributes(html, "id")
-            .into_iter()
-            .map(|(_, v)| v.to_string())
-            .collect()
-    };
-    let page_ids: BTreeMap<&str, BTreeSet<String>> = pages
-        .iter()
-        .map(|(name, html)| (name.as_str(), ids(html)))
-        .collect();
 
+    // Each page is read once, on its own; only its ids and URLs wait for
+    // the other pages' ids.
     let order: Vec<(&String, &String)> = pages.iter().collect();
-    let found = crate::parallel::map(
+    let facts = crate::parallel::map(
         &order,
         |(_, html)| html.len(),
-        |(name, html)| (*name, page_problems(name, html, &existing, &page_ids)),
+        |(name, html)| (name.as_str(), page_facts(name, html)),
     );
-    let mut problems: Vec<Problem> = found
-        .into_iter()
-        .flat_map(|(name, messages)| {
-            messages.into_iter().map(|message| Problem {
-                file: name.clone(),
-                message,
-            })
-        })
-        .collect();
+    let page_ids: BTreeMap<&str, &BTreeSet<String>> =
+        facts.iter().map(|(name, f)| (*name, &f.ids)).collect();
+    let mut problems: Vec<Problem> = Vec::new();
+    for (name, facts) in &facts {
+        let links = if skipped_page(name) {
+            Vec::new()
+        } else {
+            link_problems(name, &facts.urls, &existing, &page_ids)
+        };
+        problems.extend(
+            facts
+                .problems
+                .iter()
+                .cloned()
+                .chain(links)
+                .map(|message| Problem {
+                    file: name.to_string(),
+                    message,
+                }),
+        );
+    }
     let mut problem = |file: &str, message: String| {
         problems.push(Problem {
             file: file.to_string(),
@@ -268,44 +354,84 @@ pub fn book(build: &Path) -> Result<Vec<Problem>> {
     Ok(problems)
 }
 
-/// Problems of one page `name` of the book (see the module docs); `existing`
-/// holds every file of the build and `page_ids` every page's ids.
-fn page_problems(
-    name: &str,
-    html: &str,
-    existing: &BTreeSet<String>,
-    page_ids: &BTreeMap<&str, BTreeSet<String>>,
-) -> Vec<String> {
+/// Pages that are mdBook's own and not checked (their ids still count).
+fn skipped_page(name: &str) -> bool {
+    name == "toc.html" || name == "404.html"
+}
+
+/// The ids and URLs of page `name`, and the problems it has on its own
+/// (see the module docs).
+fn page_facts(name: &str, html: &str) -> PageFacts {
+    let tokens = tokens(html);
+    let tags = || {
+        tokens.iter().filter_map(|t| match t {
+            Token::Start(tag) => Some(tag),
+            _ => None,
+        })
+    };
+    let ids = tags()
+        .filter_map(|tag| attribute(tag, "id"))
+        .map(str::to_string)
+        .collect();
+    let urls = ["src", "href", "data"]
+        .into_iter()
+        .flat_map(|attr| {
+            tags().filter_map(move |tag| {
+                attribute(tag, attr).map(|url| (tag.name.to_string(), url.to_string()))
+            })
+        })
+        .collect();
+    let problems = if skipped_page(name) {
+        Vec::new()
+    } else {
+        page_problems(&tokens)
+    };
+    PageFacts {
+        ids,
+        urls,
+        problems,
+    }
+}
+
+/// Problems of one page, given as its tokens, that need no other page.
+fn page_problems(tokens: &[Token]) -> Vec<String> {
     let mut problems = Vec::new();
     let mut problem = |message: String| problems.push(message);
-    if name == "toc.html" || name == "404.html" {
-        return problems;
-    }
-    let body = html.split_once("<main>").map_or(html, |(_, b)| b);
-    let page_tokens = tokens(body);
+    let body = tokens
+        .iter()
+        .position(|t| start(t, &local_name!("main")).is_some())
+        .map_or(tokens, |open| &tokens[open + 1..]);
     // Outside text (a name, a path) may hold `$`, `{{` or `_` as written.
-    let verbatim = format!("<span class=\"{}\">", crate::escape::VERBATIM_CLASS);
-    let prose = prose_text(&tokens(&without_between(body, &verbatim, "</span>")));
+    let prose = prose_text(body);
     for marker in ["{{", "}}", "$$", "\\frac", "\\begin", "\\mathbf", "\\alpha"] {
         if prose.contains(marker) {
             problem(format!("raw `{marker}` left in the page"));
         }
     }
-    for bad in ["<merror", "&amp;nbsp;"] {
-        if body.contains(bad) {
+    let merror = body
+        .iter()
+        .any(|t| start(t, &local_name!("merror")).is_some());
+    // `\ ` written as an escaped entity, which shows as `&nbsp;`.
+    let escaped_space = body.iter().any(|t| match t {
+        Token::Text(text) => text.contains("&nbsp;"),
+        Token::Start(tag) => tag.attrs.iter().any(|a| a.value.contains("&nbsp;")),
+        Token::End(_) => false,
+    });
+    for (bad, found) in [("<merror", merror), ("&amp;nbsp;", escaped_space)] {
+        if found {
             problem(format!("a formula did not render (`{bad}`)"));
         }
     }
-    for p in script_problems(html) {
+    for p in script_problems(tokens) {
         problem(p);
     }
-    if text_inside(&page_tokens, "math").contains('\\') {
+    if text_inside(body, &local_name!("math")).contains('\\') {
         problem("a formula shows a raw `\\` command".into());
     }
-    if prose.matches('$').count() > 0 {
+    if prose.contains('$') {
         problem("a `$` is left in the prose (unrendered TeX?)".into());
     }
-    for message in mathml_problems(&page_tokens) {
+    for message in mathml_problems(body) {
         problem(message);
     }
     for snippet in pseudo_math(&prose) {
@@ -319,35 +445,46 @@ fn page_problems(
     for message in uncaptioned_tables(body) {
         problem(message);
     }
+    problems
+}
+
+/// Problems of the URLs of page `name` (see [`PageFacts`]): an outside
+/// resource, a missing file, an anchor that is not an id of its page.
+/// `existing` holds every file of the build and `page_ids` every page's ids.
+fn link_problems(
+    name: &str,
+    urls: &[(String, String)],
+    existing: &BTreeSet<String>,
+    page_ids: &BTreeMap<&str, &BTreeSet<String>>,
+) -> Vec<String> {
+    let mut problems = Vec::new();
     let dir = Path::new(name).parent().unwrap_or(Path::new(""));
-    for attr in ["src", "href", "data"] {
-        for (tag, url) in attributes(html, attr) {
-            if is_external(url) {
-                if tag != "a" {
-                    problem(format!("<{tag}> loads `{url}` from outside the book"));
-                }
-                continue;
+    for (tag, url) in urls {
+        if is_external(url) {
+            if tag != "a" {
+                problems.push(format!("<{tag}> loads `{url}` from outside the book"));
             }
-            if url.starts_with("mailto:") || url.starts_with("data:") {
-                continue;
-            }
-            let (path, anchor) = url.split_once('#').unwrap_or((url, ""));
-            let path = path.split('?').next().unwrap_or("");
-            let target = if path.is_empty() {
-                name.to_string()
-            } else {
-                normalize(&dir.join(path))
-            };
-            if !path.is_empty() && !existing.contains(&target) {
-                problem(format!("<{tag}> refers to missing `{url}`"));
-                continue;
-            }
-            if !anchor.is_empty()
-                && let Some(ids) = page_ids.get(target.as_str())
-                && !ids.contains(anchor)
-            {
-                problem(format!("link `{url}`: no anchor `#{anchor}`"));
-            }
+            continue;
+        }
+        if url.starts_with("mailto:") || url.starts_with("data:") {
+            continue;
+        }
+        let (path, anchor) = url.split_once('#').unwrap_or((url, ""));
+        let path = path.split('?').next().unwrap_or("");
+        let target = if path.is_empty() {
+            name.to_string()
+        } else {
+            normalize(&dir.join(path))
+        };
+        if !path.is_empty() && !existing.contains(&target) {
+            problems.push(format!("<{tag}> refers to missing `{url}`"));
+            continue;
+        }
+        if !anchor.is_empty()
+            && let Some(ids) = page_ids.get(target.as_str())
+            && !ids.contains(anchor)
+        {
+            problems.push(format!("link `{url}`: no anchor `#{anchor}`"));
         }
     }
     problems
@@ -357,61 +494,81 @@ fn page_problems(
 /// verdict in one to three sentences (formulas count as one word each).
 pub const ANSWER_WORDS: usize = 90;
 
-/// The words of an HTML fragment's text: tags removed, each `<math>` one word.
-fn words(html: &str) -> usize {
-    let mut text = String::with_capacity(html.len());
-    let mut rest = html;
-    while let Some(start) = rest.find("<math") {
-        text.push_str(&rest[..start]);
-        text.push_str(" formula ");
-        rest = rest[start..]
-            .find("</math>")
-            .map_or("", |end| &rest[start + end + "</math>".len()..]);
-    }
-    text.push_str(rest);
-    let mut plain = String::with_capacity(text.len());
-    let mut in_tag = false;
-    for c in text.chars() {
-        match c {
-            '<' => in_tag = true,
-            '>' => {
-                in_tag = false;
-                plain.push(' ');
+/// The words of some tokens' text, each `<math>` one word.
+fn words(tokens: &[Token]) -> usize {
+    let mut text = String::new();
+    let mut in_math = false;
+    for token in tokens {
+        match token {
+            Token::Start(tag) if !in_math && tag.name == local_name!("math") => {
+                in_math = true;
+                text.push_str(" formula ");
             }
-            c if !in_tag => plain.push(c),
-            _ => {}
+            Token::End(name) if in_math && *name == local_name!("math") => in_math = false,
+            _ if in_math => {}
+            Token::Start(_) | Token::End(_) => text.push(' '),
+            Token::Text(t) => text.push_str(t),
         }
     }
-    plain
-        .split_whitespace()
+    text.split_whitespace()
         .filter(|w| w.chars().any(char::is_alphanumeric))
         .count()
 }
 
+/// The index of the end tag that closes the element opened at `open`, or
+/// `tokens.len()` if none does.
+fn closing(tokens: &[Token], open: usize) -> usize {
+    let Token::Start(tag) = &tokens[open] else {
+        return open;
+    };
+    let mut depth = 0usize;
+    for (i, token) in tokens.iter().enumerate().skip(open + 1) {
+        match token {
+            Token::Start(t) if t.name == tag.name && !t.self_closing => depth += 1,
+            Token::End(name) if *name == tag.name => {
+                if depth == 0 {
+                    return i;
+                }
+                depth -= 1;
+            }
+            _ => {}
+        }
+    }
+    tokens.len()
+}
+
 /// Every homework question (a heading with an id `q-…`) must open with its
 /// answer box (`<div class="answer">`) of at most [`ANSWER_WORDS`] words.
-fn answer_boxes(body: &str) -> Vec<String> {
+fn answer_boxes(body: &[Token]) -> Vec<String> {
     let mut problems = Vec::new();
-    for (at, _) in body.match_indices(" id=\"q-") {
-        let Some(tag_start) = body[..at].rfind('<') else {
+    for (at, token) in body.iter().enumerate() {
+        let Token::Start(tag) = token else {
             continue;
         };
-        if !body[tag_start..].starts_with("<h") {
+        let heading = matches!(
+            tag.name,
+            local_name!("h1")
+                | local_name!("h2")
+                | local_name!("h3")
+                | local_name!("h4")
+                | local_name!("h5")
+                | local_name!("h6")
+        );
+        let Some(id) = attribute(tag, "id").filter(|id| heading && id.starts_with("q-")) else {
             continue;
-        }
-        let id_start = at + " id=\"".len();
-        let id = &body[id_start..id_start + body[id_start..].find('"').unwrap_or(0)];
-        let after_heading = body[at..]
-            .find("</h")
-            .and_then(|i| body[at + i..].find('>').map(|j| at + i + j + 1))
-            .unwrap_or(body.len());
-        let next = body[after_heading..].trim_start();
-        if !next.starts_with("<div class=\"answer\">") {
+        };
+        let after_heading = (closing(body, at) + 1).min(body.len());
+        let next = body[after_heading..]
+            .iter()
+            .position(|t| !matches!(t, Token::Text(text) if text.trim().is_empty()))
+            .map(|i| after_heading + i);
+        let Some(open) = next.filter(|&i| {
+            start(&body[i], &local_name!("div")).is_some() && has_class(&body[i], "answer")
+        }) else {
             problems.push(format!("question `{id}` does not open with its answer box"));
             continue;
-        }
-        let end = next.find("</div>").unwrap_or(next.len());
-        let n = words(&next[..end]);
+        };
+        let n = words(&body[open + 1..closing(body, open)]);
         if n > ANSWER_WORDS {
             problems.push(format!(
                 "the answer box of `{id}` has {n} words, more than {ANSWER_WORDS}"
@@ -424,25 +581,30 @@ fn answer_boxes(body: &str) -> Vec<String> {
 /// Every table but the title page's form carries a numbered caption
 /// (`{{table ID caption}}`, rendered as `<div class="table-caption">` right
 /// before it).
-fn uncaptioned_tables(body: &str) -> Vec<String> {
+fn uncaptioned_tables(body: &[Token]) -> Vec<String> {
     let mut problems = Vec::new();
     let mut previous_table = 0;
-    for (at, _) in body.match_indices("<table") {
+    for at in (0..body.len()).filter(|&i| start(&body[i], &local_name!("table")).is_some()) {
         let before = &body[previous_table..at];
         previous_table = at;
-        let captioned = before.contains("class=\"table-caption\"");
+        let captioned = before.iter().any(|t| has_class(t, "table-caption"));
         let title_page = before
-            .rfind("class=\"title-page\"")
-            .is_some_and(|open| !before[open..].contains("</div>"));
+            .iter()
+            .rposition(|t| has_class(t, "title-page"))
+            .is_some_and(|open| {
+                !before[open..]
+                    .iter()
+                    .any(|t| is_end(t, &local_name!("div")))
+            });
         if !captioned && !title_page {
-            let row = &body[at..];
-            let first_cell = row
-                .find("<th>")
-                .or_else(|| row.find("<th "))
-                .and_then(|i| row[i..].find('>').map(|j| i + j + 1))
-                .map_or("", |start| {
-                    &row[start..start + row[start..].find('<').unwrap_or(0)]
-                });
+            let first_cell = body[at..]
+                .iter()
+                .position(|t| start(t, &local_name!("th")).is_some())
+                .and_then(|i| match body.get(at + i + 1) {
+                    Some(Token::Text(text)) => Some(&**text),
+                    _ => None,
+                })
+                .unwrap_or("");
             problems.push(format!(
                 "a table (first header `{}`) has no caption: put `{{{{table ID caption}}}}` before it",
                 first_cell.trim()
@@ -450,75 +612,6 @@ fn uncaptioned_tables(body: &str) -> Vec<String> {
         }
     }
     problems
-}
-
-/// One piece of an HTML text: a start tag, an end tag or the text between.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Token<'a> {
-    /// `<name ...>`, or `<name .../>` when `empty`.
-    Start {
-        name: &'a str,
-        empty: bool,
-    },
-    /// `</name>`
-    End(&'a str),
-    Text(&'a str),
-}
-
-/// Splits HTML into tags and text. Comments, doctypes and processing
-/// instructions are skipped; a `>` inside a quoted attribute value does not
-/// end its tag.
-fn tokens(html: &str) -> Vec<Token<'_>> {
-    // Every delimiter is ASCII, so byte positions are character boundaries.
-    let bytes = html.as_bytes();
-    let find = |from: usize, byte: u8| bytes[from..].iter().position(|&b| b == byte);
-    let mut out = Vec::new();
-    let mut pos = 0;
-    while pos < bytes.len() {
-        let Some(open) = find(pos, b'<').map(|i| pos + i) else {
-            out.push(Token::Text(&html[pos..]));
-            break;
-        };
-        if open > pos {
-            out.push(Token::Text(&html[pos..open]));
-        }
-        if bytes[open..].starts_with(b"<!--") {
-            pos = html[open + 4..]
-                .find("-->")
-                .map_or(bytes.len(), |end| open + 4 + end + 3);
-            continue;
-        }
-        let mut quote = None;
-        let end = bytes[open + 1..].iter().position(|&b| {
-            match (quote, b) {
-                (None, b'"' | b'\'') => quote = Some(b),
-                (Some(q), b) if b == q => quote = None,
-                (None, b'>') => return true,
-                _ => {}
-            }
-            false
-        });
-        let Some(end) = end.map(|i| open + 1 + i) else {
-            // An unterminated `<` is text.
-            out.push(Token::Text(&html[open..]));
-            break;
-        };
-        let inner = &html[open + 1..end];
-        pos = end + 1;
-        if let Some(name) = inner.strip_prefix('/') {
-            out.push(Token::End(name.trim()));
-        } else if !inner.starts_with(['!', '?']) {
-            let name = inner
-                .split(|c: char| c.is_whitespace() || c == '/')
-                .next()
-                .unwrap_or("");
-            out.push(Token::Start {
-                name,
-                empty: inner.ends_with('/'),
-            });
-        }
-    }
-    out
 }
 
 /// How many children a MathML element must have, where that is fixed.
@@ -538,8 +631,9 @@ fn is_mathml_token(name: &str) -> bool {
     )
 }
 
-/// Problems of the `<math>` elements in `html`: elements with the wrong
-/// number of children, text outside token elements, tags that do not nest.
+/// Problems of the `<math>` elements among `tokens`: elements with the
+/// wrong number of children, text outside token elements, tags that do not
+/// nest.
 fn mathml_problems(tokens: &[Token]) -> Vec<String> {
     /// An open element and the children it has so far.
     struct Open<'a> {
@@ -550,25 +644,27 @@ fn mathml_problems(tokens: &[Token]) -> Vec<String> {
     // The open elements of the current formula; empty outside `<math>`.
     let mut stack: Vec<Open> = Vec::new();
     // Where the current formula starts, to quote it in a message.
-    let mut formula: Vec<Token> = Vec::new();
+    let mut formula: Vec<&Token> = Vec::new();
     let mut bad: Vec<String> = Vec::new();
-    for &token in tokens {
-        if stack.is_empty() && !matches!(token, Token::Start { name: "math", .. }) {
+    for token in tokens {
+        if stack.is_empty() && start(token, &local_name!("math")).is_none() {
             continue;
         }
         formula.push(token);
         match token {
-            Token::Start { name, empty } => {
+            Token::Start(tag) => {
+                let name = &*tag.name;
                 if let Some(parent) = stack.last_mut() {
                     parent.children += 1;
                 }
-                if !empty {
+                if !tag.self_closing {
                     stack.push(Open { name, children: 0 });
                 } else if let Some(n) = mathml_arity(name) {
                     bad.push(format!("<{name}/> has no children, not {n}"));
                 }
             }
             Token::End(name) => {
+                let name = &**name;
                 if !stack.iter().any(|open| open.name == name) {
                     bad.push(format!("</{name}> closes nothing"));
                     continue;
@@ -620,7 +716,7 @@ fn mathml_problems(tokens: &[Token]) -> Vec<String> {
 }
 
 /// The text of a formula's tokens, space-separated, for messages.
-fn formula_text(tokens: &[Token]) -> String {
+fn formula_text(tokens: &[&Token]) -> String {
     let words: Vec<&str> = tokens
         .iter()
         .filter_map(|t| match t {
@@ -632,40 +728,52 @@ fn formula_text(tokens: &[Token]) -> String {
 }
 
 /// The visible prose of a page (given as its tokens): its text outside code,
-/// preformatted text, formulas, scripts and styles, with the entities of `_`
-/// decoded.
+/// preformatted text, formulas, scripts, styles and the verbatim spans of
+/// outside text ([`crate::escape::text`]); each other tag becomes a space.
 fn prose_text(tokens: &[Token]) -> String {
-    text_outside(tokens, &["pre", "code", "math", "script", "style"])
-        .replace("&#95;", "_")
-        .replace("&lowbar;", "_")
-}
-
-/// The text of `html` outside the elements named in `skipped`; each tag
-/// becomes a space.
-fn text_outside(tokens: &[Token], skipped: &[&str]) -> String {
     let mut text = String::new();
-    let mut skipping: Vec<&str> = Vec::new();
-    for &token in tokens {
-        match token {
-            Token::Start { name, empty: false } if skipped.contains(&name) => skipping.push(name),
+    let mut skipping: Vec<&LocalName> = Vec::new();
+    let mut at = 0;
+    while at < tokens.len() {
+        match &tokens[at] {
+            Token::Start(tag)
+                if tag.name == local_name!("span")
+                    && attribute(tag, "class") == Some(crate::escape::VERBATIM_CLASS) =>
+            {
+                at = closing(tokens, at);
+            }
+            Token::Start(tag)
+                if !tag.self_closing
+                    && matches!(
+                        tag.name,
+                        local_name!("pre")
+                            | local_name!("code")
+                            | local_name!("math")
+                            | local_name!("script")
+                            | local_name!("style")
+                    ) =>
+            {
+                skipping.push(&tag.name);
+            }
             Token::End(name) if skipping.last() == Some(&name) => {
                 skipping.pop();
             }
-            Token::Start { .. } | Token::End(_) => text.push(' '),
+            Token::Start(_) | Token::End(_) => text.push(' '),
             Token::Text(t) if skipping.is_empty() => text.push_str(t),
             Token::Text(_) => {}
         }
+        at += 1;
     }
     text
 }
 
-/// The text inside the elements `tag` (tags removed).
-fn text_inside(tokens: &[Token], tag: &str) -> String {
+/// The text inside the elements `tag` among `tokens`.
+fn text_inside(tokens: &[Token], tag: &LocalName) -> String {
     let mut text = String::new();
     let mut depth = 0usize;
-    for &token in tokens {
+    for token in tokens {
         match token {
-            Token::Start { name, empty: false } if name == tag => depth += 1,
+            Token::Start(t) if !t.self_closing && t.name == *tag => depth += 1,
             Token::End(name) if name == tag => depth = depth.saturating_sub(1),
             Token::Text(t) if depth > 0 => text.push_str(t),
             _ => {}
@@ -734,13 +842,13 @@ mod tests {
     fn tables_need_captions_except_the_title_form() {
         let captioned = r#"<div class="table-caption" id="tab-a"><p>Table 1.</p></div>
 <div class="table-wrapper"><table><thead><tr><th>x</th></tr></thead></table></div>"#;
-        assert!(uncaptioned_tables(captioned).is_empty());
+        assert!(uncaptioned_tables(&tokens(captioned)).is_empty());
         let form = r#"<div class="title-page"><p>Hi</p><div class="table-wrapper"><table><tr><th>Name</th></tr></table></div></div>"#;
-        assert!(uncaptioned_tables(form).is_empty());
+        assert!(uncaptioned_tables(&tokens(form)).is_empty());
         let two = format!(
             "{captioned}<p>text</p><div class=\"table-wrapper\"><table><thead><tr><th>joint</th></tr></thead></table></div>"
         );
-        let found = uncaptioned_tables(&two);
+        let found = uncaptioned_tables(&tokens(&two));
         assert_eq!(found.len(), 1);
         assert!(found[0].contains("`joint`"), "{found:?}");
     }
@@ -749,11 +857,14 @@ mod tests {
     fn questions_open_with_a_short_answer() {
         let good = r##"<h2 id="q-2-1-a"><a href="#q-2-1-a">a) Q</a></h2>
 <div class="answer"><p>Yes: <math><mi>x</mi><mo>=</mo><mn>1</mn></math>, it is.</p></div>"##;
-        assert_eq!(answer_boxes(good), Vec::<String>::new());
-        assert_eq!(words("<p>Yes: <math><mi>x</mi></math>, it is.</p>"), 4);
+        assert_eq!(answer_boxes(&tokens(good)), Vec::<String>::new());
+        assert_eq!(
+            words(&tokens("<p>Yes: <math><mi>x</mi></math>, it is.</p>")),
+            4
+        );
         let missing = r#"<h2 id="q-2-1-b">b) Q</h2><p>Text first.</p>"#;
         assert_eq!(
-            answer_boxes(missing),
+            answer_boxes(&tokens(missing)),
             vec!["question `q-2-1-b` does not open with its answer box".to_string()]
         );
         let long = format!(
@@ -761,12 +872,12 @@ mod tests {
             "word ".repeat(ANSWER_WORDS + 1)
         );
         assert!(
-            answer_boxes(&long)[0].contains("91 words"),
+            answer_boxes(&tokens(&long))[0].contains("91 words"),
             "{:?}",
-            answer_boxes(&long)
+            answer_boxes(&tokens(&long))
         );
         // Other ids are not questions.
-        assert!(answer_boxes(r#"<h2 id="results">R</h2><p>x</p>"#).is_empty());
+        assert!(answer_boxes(&tokens(r#"<h2 id="results">R</h2><p>x</p>"#)).is_empty());
     }
 
     #[test]
@@ -812,7 +923,7 @@ mod tests {
         };
         let mdbook = r#"<script src="book-609e4cb8.js"></script><script src="clipboard-1626706a.min.js"></script><script>const path_to_root = "";</script>"#;
         assert_eq!(
-            script_problems(&page(mdbook, "<p>fine &lt;script&gt;</p>")),
+            script_problems(&tokens(&page(mdbook, "<p>fine &lt;script&gt;</p>"))),
             Vec::<String>::new()
         );
         for (main, says) in [
@@ -822,36 +933,41 @@ mod tests {
             (r#"<a href="javascript:alert(1)">x</a>"#, "`javascript:`"),
             ("<iframe src=x></iframe>", "<iframe>"),
         ] {
-            let problems = script_problems(&page(mdbook, main));
+            let problems = script_problems(&tokens(&page(mdbook, main)));
             assert!(
                 problems.iter().any(|p| p.contains(says)),
                 "{main}: {problems:?}"
             );
         }
-        let foreign = script_problems(&page(r#"<script src="generated/evil.js"></script>"#, ""));
+        let foreign = script_problems(&tokens(&page(
+            r#"<script src="generated/evil.js"></script>"#,
+            "",
+        )));
         assert!(foreign[0].contains("generated/evil.js"), "{foreign:?}");
         assert!(is_mdbook_script("toc-446ff925.js") && is_mdbook_script("highlight.js"));
         assert!(!is_mdbook_script("tocx-446ff925.js") && !is_mdbook_script("a/book.js"));
     }
 
+    /// Tokens as `<p>`, `<br/>`, `</p>` and text.
+    fn written(tokens: &[Token]) -> Vec<String> {
+        tokens
+            .iter()
+            .map(|t| match t {
+                Token::Start(tag) if tag.self_closing => format!("<{}/>", tag.name),
+                Token::Start(tag) => format!("<{}>", tag.name),
+                Token::End(name) => format!("</{name}>"),
+                Token::Text(text) => text.to_string(),
+            })
+            .collect()
+    }
+
     #[test]
     fn tokens_split_tags_and_text() {
         let t = tokens(r#"<p class="a>b">x<!-- <i> --><br/>y</p>"#);
+        assert_eq!(written(&t), ["<p>", "x", "<br/>", "y", "</p>"]);
         assert_eq!(
-            t,
-            vec![
-                Token::Start {
-                    name: "p",
-                    empty: false
-                },
-                Token::Text("x"),
-                Token::Start {
-                    name: "br",
-                    empty: true
-                },
-                Token::Text("y"),
-                Token::End("p"),
-            ]
+            attribute(start(&t[0], &local_name!("p")).unwrap(), "class"),
+            Some("a>b")
         );
     }
 
