@@ -1,6 +1,6 @@
 //! Citations end to end: every `{{cite …}}` of the book resolves to an entry
 //! of the References chapter, and an unknown key stops the build with its
-//! chapter and line, leaving the previous book as it was.
+//! chapter, line and column, leaving the previous book as it was.
 
 mod common;
 
@@ -39,6 +39,7 @@ fn an_unknown_citation_key_fails_naming_chapter_and_line() {
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
+        // Column 10: after "As shown ".
         stderr.contains(&format!("(dmp.md:{line}:10)")) && stderr.contains("no entry `nobody1999`"),
         "the error does not name the chapter, line, column and key: {stderr}"
     );

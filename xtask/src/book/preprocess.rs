@@ -1035,6 +1035,12 @@ mod tests {
     /// A chapter `test.md` with `content` through every pass (its file does
     /// not exist, so places are found in its content).
     fn run(content: &str) -> Result<String> {
+        run_in(Path::new("/nonexistent"), content)
+    }
+
+    /// The same for the chapter `test.md` of the book source `src`, whose
+    /// file may differ from `content` (mdBook expands includes).
+    fn run_in(src: &Path, content: &str) -> Result<String> {
         let mut ch = Chapter::new("Test chapter", content.to_string(), "test.md", vec![]);
         let figure = FigureEntry {
             id: "f1".into(),
@@ -1075,7 +1081,6 @@ mod tests {
             .unwrap(),
         };
         let results = results();
-        let src = Path::new("/nonexistent");
         let origin = choose(&mut ch, src, &results)?;
         process_chapter(&ch, src, &origin, &results, &figures, &labels)
     }
@@ -1438,5 +1443,37 @@ mod tests {
         let q = same_place(content, at, file).unwrap();
         assert_eq!(line_column(file, q), (3, 3));
         assert_eq!(same_place(content, 0, file), None);
+    }
+
+    #[test]
+    fn bad_latex_is_located_in_the_chapters_own_file() {
+        let src = std::env::temp_dir().join(format!("xtask-locate-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&src);
+        std::fs::create_dir_all(&src).unwrap();
+        // mdBook hands the chapter over with its include expanded.
+        let file = "one\n\n{{#include part.md}}\n\nText {{res a.s}}.\n\n$$\nx = \\frac{1}\n$$\n";
+        std::fs::write(src.join("test.md"), file).unwrap();
+        let content = file.replace("{{#include part.md}}", "two\nthree\nfour");
+        let err = run_in(&src, &content).unwrap_err().to_string();
+        assert!(
+            err.contains("chapter `Test chapter` (test.md:7:1)"),
+            "{err}"
+        );
+        // Inline, after a filled directive on its line: columns count characters.
+        let file = "Tëxt {{res a.s}} and $\\frac{1}$.\n";
+        std::fs::write(src.join("test.md"), file).unwrap();
+        let err = run_in(&src, file).unwrap_err().to_string();
+        assert!(err.contains("(test.md:1:22)"), "{err}");
+        std::fs::remove_dir_all(&src).unwrap();
+    }
+
+    #[test]
+    fn bad_latex_after_multibyte_text_is_an_error_not_a_panic() {
+        // The filled directive is shorter than itself, so the formula
+        // stands 7 bytes earlier in the output: inside an `é` of the input.
+        let err = run("{{res a.s}} éééééééééé\n\n$$\\frac{1}$$\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("(test.md:3:1)"), "{err}");
     }
 }
