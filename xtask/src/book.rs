@@ -1,55 +1,52 @@
-//! Writing the generated files and building the book, all or nothing.
+//! Building the book in a run's own directory and publishing it with one rename.
 //!
-//! `BOOK/src/generated/` (the computed files) and `BOOK/build/` (the book
-//! built from them) are published as one unit: after any run, however it
-//! ended, a next run finds both from one and the same run. Each run writes a
-//! run id into both ([`RUN_ID_FILE`]), so this can be checked.
+//! A run works in `BOOK/.stage/RUN/` (RUN is its run id, also written into
+//! [`RUN_ID_FILE`]). It copies the book's sources to `RUN/book/`, writes the
+//! generated tables, figures and `results.json` from memory into that copy's
+//! `src/generated/`, and builds and checks the copy (and prints its PDFs)
+//! into `RUN/build/`. So mdBook reads every include, image and stylesheet of
+//! the run from the run's own copy, never from `BOOK/src/generated/`; an
+//! include outside `generated/` (the library code the chapters quote by
+//! relative path) is pointed at the book's own sources.
 //!
-//! # The journal
+//! `BOOK/build` is a symbolic link to the published run's `build/`. A run
+//! publishes by renaming a new link onto it: rename(2) replaces a link in one
+//! atomic step (a directory it cannot replace, and swapping two directories
+//! needs Linux's renameat2, which std lacks), so whenever a run is killed,
+//! `BOOK/build` is the old book or the new one, whole. Then the run writes
+//! `BOOK/src/generated/`, a copy of its own for readers and for `mdbook
+//! serve`, with the run id last, and removes the other runs' directories.
+//! The steps, which the test hooks name: `stage`, `build`, `aside`,
+//! `publish`, `copy`, `tidy`.
 //!
-//! mdBook reads the chapters' includes and images from `src/generated/`, so
-//! the new `generated/` must be in place while the book is built. A run
-//! therefore stages everything in `BOOK/.stage/` and keeps a journal there:
+//! Every run first calls [`recover`], under the book's lock (see
+//! [`crate::lock`]): it removes every directory of `.stage/` but the
+//! published run's, and copies `src/generated/` again when its run id is not
+//! the published run's. A failure before the rename, Ctrl-C and SIGTERM do
+//! the same at once (then exit with [`INTERRUPTED_STATUS`]), which puts the
+//! previous book back; after the rename it completes the new one.
 //!
-//! 1. create `.stage/` and write the journal (run id; whether `generated/`
-//!    and `build/` existed), atomically;
-//! 2. write the new files to `.stage/generated.new/`;
-//! 3. move `src/generated/` to `.stage/generated.old/` (if it existed);
-//! 4. move `.stage/generated.new/` to `src/generated/`;
-//! 5. build and check the book (and print its PDF) into `.stage/build.new/`;
-//! 6. move `build/` to `.stage/build.old/` (if it existed);
-//! 7. move `.stage/build.new/` to `build/`;
-//! 8. append `committed` to the journal;
-//! 9. remove the old copies;
-//! 10. remove `.stage/`.
+//! A `build/` that is a directory (from before the link, or made by hand) is
+//! moved to `.stage/aside/build` just before the first link replaces it
+//! (step `aside`), and [`recover`] moves it back if the run ends in between:
+//! the only moment at which `BOOK/build` is missing.
 //!
-//! Before anything else (under the book's lock, see [`crate::lock`]) every
-//! run calls [`recover`]: if `.stage/` exists, a predecessor was
-//! interrupted. Committed, its new pair stands and `.stage/` is removed.
-//! Not committed, the previous pair is moved back from `.stage/` and
-//! `.stage/` removed. A failure in any of steps 1–8 (a rename refused with
-//! EBUSY or EPERM, a full disk, a book check that fails) does the same
-//! rollback at once and names the path; Ctrl-C and SIGTERM do it too, then
-//! exit with status 130. Only a kill that cannot be handled (SIGKILL, power
-//! loss) leaves the rollback to the next run. Nothing is deleted that is the
-//! only copy of a published file.
-//!
-//! Test hooks: with `RLBOOK_TEST_STOP_AFTER_STEP=k` the process aborts
-//! right after step k, as a kill would stop it; with
-//! `RLBOOK_TEST_PAUSE_AFTER_STEP=k` it pauses there, for a signal to
-//! arrive; with `RLBOOK_TEST_FAIL_STEP=k` step k fails as a refused rename
-//! would.
+//! Test hooks, compiled only with the `test-hooks` feature (which the tests
+//! enable): with `RLBOOK_TEST_STOP_AFTER=STEP` the process aborts right after
+//! that step, as a kill would stop it; with `RLBOOK_TEST_PAUSE_AFTER=STEP` it
+//! pauses there, for a signal to arrive; with `RLBOOK_TEST_FAIL=STEP` the
+//! step fails before it starts, as a refused rename would.
 
+use crate::lock::LOCK_FILE;
 use crate::outputs::Results;
 use crate::preprocess::{GENERATED, ReportPreprocessor};
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result};
 use mdbook_driver::MDBook;
 use std::collections::BTreeMap;
 use std::fs;
-use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{LazyLock, Mutex};
 
 /// The math stylesheet and fonts shipped in the `pulldown-latex` crate.
 const MATH_ASSETS: [(&str, &[u8]); 5] = [
@@ -134,8 +131,12 @@ pub struct PdfJob {
 /// The file in `generated/` and in `build/` holding the id of the run that wrote it.
 pub const RUN_ID_FILE: &str = ".run-id";
 
-/// The staging directory's name in the book directory.
+/// The directory in the book directory that holds one directory per run.
 pub const STAGE: &str = ".stage";
+
+/// Where a `build/` that is a directory waits, in [`STAGE`], while the
+/// first link replaces it (no run id is this name).
+const ASIDE: &str = "aside";
 
 /// Paths of the book.
 pub struct BookDirs {
@@ -156,60 +157,25 @@ impl BookDirs {
     fn stage(&self) -> PathBuf {
         self.root.join(STAGE)
     }
-    fn journal(&self) -> PathBuf {
-        self.stage().join("journal")
+    /// The copy of the book's sources that run `run` builds.
+    fn staged_book(&self, run: &str) -> PathBuf {
+        self.stage().join(run).join("book")
     }
-    fn generated_new(&self) -> PathBuf {
-        self.stage().join("generated.new")
+    fn staged_generated(&self, run: &str) -> PathBuf {
+        self.staged_book(run).join("src").join(GENERATED)
     }
-    fn generated_old(&self) -> PathBuf {
-        self.stage().join("generated.old")
+    fn aside(&self) -> PathBuf {
+        self.stage().join(ASIDE).join("build")
     }
-    fn build_new(&self) -> PathBuf {
-        self.stage().join("build.new")
+    /// What `build` links to, relative to the book: `.stage/RUN/build`.
+    fn link_target(run: &str) -> PathBuf {
+        Path::new(STAGE).join(run).join("build")
     }
-    fn build_old(&self) -> PathBuf {
-        self.stage().join("build.old")
-    }
-}
-
-/// What the journal records (see the [module docs](self)).
-#[derive(Debug, Clone, PartialEq)]
-struct Journal {
-    run: String,
-    had_generated: bool,
-    had_build: bool,
-    committed: bool,
-}
-
-impl Journal {
-    fn to_text(&self) -> String {
-        format!(
-            "run {}\nhad_generated {}\nhad_build {}\n",
-            self.run, self.had_generated, self.had_build
-        )
-    }
-
-    /// Parses a journal; `None` when it is incomplete (then nothing was
-    /// moved yet, since step 1 writes it atomically before step 3).
-    fn parse(text: &str) -> Option<Journal> {
-        let mut lines = text.lines();
-        let mut field = |key: &str| {
-            lines
-                .next()?
-                .strip_prefix(key)?
-                .strip_prefix(' ')
-                .map(str::to_string)
-        };
-        let run = field("run")?;
-        let had_generated = field("had_generated")?.parse().ok()?;
-        let had_build = field("had_build")?.parse().ok()?;
-        Some(Journal {
-            run,
-            had_generated,
-            had_build,
-            committed: text.lines().any(|l| l == "committed"),
-        })
+    /// The run whose book `build` links to, if it is a link of ours.
+    fn published(&self) -> Option<String> {
+        let target = fs::read_link(self.build()).ok()?;
+        let run = target.iter().nth(1)?.to_str()?.to_string();
+        (target == Self::link_target(&run)).then_some(run)
     }
 }
 
@@ -218,14 +184,14 @@ impl Journal {
 enum Publishing {
     /// Nothing published (yet, or a failed publish was rolled back).
     Idle,
-    /// A publish of the book at this directory is under way.
-    Active(PathBuf),
+    /// Run `run` is publishing the book at `root`.
+    Active { root: PathBuf, run: String },
     /// The new book is published.
     Done,
 }
 
 /// The state of the publish, for the interrupt handler. Every step runs
-/// while holding it, so the handler never rolls back half a step (nor races
+/// while holding it, so the handler never undoes half a step (nor races
 /// mdBook writing into `.stage/`); a Ctrl-C during the book's build takes
 /// effect when the build is done.
 static PUBLISHING: Mutex<Publishing> = Mutex::new(Publishing::Idle);
@@ -237,27 +203,27 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 /// Exit status after Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
 pub const INTERRUPTED_STATUS: i32 = 130;
 
+/// What the interrupt handler says when the new book stays.
+const STAYS: &str = "interrupted after the new book was published: it stays";
+
 /// Installs the Ctrl-C / SIGTERM handler: it rolls back a publish in
-/// progress (or, if it had committed, finishes it), says which, and exits
-/// with [`INTERRUPTED_STATUS`].
+/// progress (or, once the new book is published, completes it), says
+/// which, and exits with [`INTERRUPTED_STATUS`].
 pub fn handle_interrupts() -> Result<()> {
     ctrlc::set_handler(|| {
         INTERRUPTED.store(true, Ordering::SeqCst);
         let state = PUBLISHING.lock().unwrap_or_else(|e| e.into_inner());
         let message = match &*state {
             Publishing::Idle => "interrupted: this run published nothing".to_string(),
-            Publishing::Done => {
-                "interrupted after the new book was published: it stays".to_string()
+            Publishing::Done => STAYS.to_string(),
+            Publishing::Active { root, run } => {
+                let dirs = BookDirs::new(root);
+                match recover(&dirs) {
+                    Ok(_) if dirs.published().as_ref() == Some(run) => STAYS.to_string(),
+                    Ok(_) => "interrupted: the book is as it was before this run".to_string(),
+                    Err(e) => format!("interrupted, and tidying the book failed: {e:#}"),
+                }
             }
-            Publishing::Active(root) => match recover(&BookDirs::new(root)) {
-                Ok(Recovery::RolledBack) | Ok(Recovery::Nothing) => {
-                    "interrupted: the book is as it was before this run".to_string()
-                }
-                Ok(Recovery::Completed) => {
-                    "interrupted after the new book was published: it stays".to_string()
-                }
-                Err(e) => format!("interrupted, and restoring the book failed: {e:#}"),
-            },
         };
         eprintln!("{message}");
         std::process::exit(INTERRUPTED_STATUS);
@@ -268,173 +234,52 @@ pub fn handle_interrupts() -> Result<()> {
 /// What [`recover`] found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Recovery {
-    /// No interrupted run.
+    /// Nothing left by an interrupted run.
     Nothing,
-    /// An uncommitted run: the previous pair is back.
-    RolledBack,
-    /// A committed run: its pair stands, the leftovers are gone.
-    Completed,
+    /// An interrupted run's leftovers are gone: the book is the one
+    /// published last, with its `src/generated/`.
+    Repaired,
 }
 
-/// Restores a consistent pair after an interrupted run (see the [module
+/// Finishes or undoes what an interrupted run left (see the [module
 /// docs](self)). Idempotent: interrupted itself, it is simply run again.
 pub fn recover(dirs: &BookDirs) -> Result<Recovery> {
+    let mut repaired = false;
+    if fs::symlink_metadata(dirs.build()).is_err() && dirs.aside().is_dir() {
+        rename(&dirs.aside(), &dirs.build())?;
+        repaired = true;
+    }
+    let published = dirs.published();
+    if let Some(run) = &published {
+        let id = |dir: &Path| fs::read(dir.join(RUN_ID_FILE)).ok();
+        let staged = id(&dirs.staged_generated(run));
+        if staged.is_some() && staged != id(&dirs.generated()) {
+            copy_generated(dirs, run)?;
+            repaired = true;
+        }
+    }
     let stage = dirs.stage();
-    if !stage.exists() {
-        return Ok(Recovery::Nothing);
-    }
-    let journal = fs::read_to_string(dirs.journal())
-        .ok()
-        .and_then(|t| Journal::parse(&t));
-    let outcome = match journal {
-        Some(j) if j.committed => Recovery::Completed,
-        Some(j) => {
-            restore(&dirs.build(), &dirs.build_old(), j.had_build)?;
-            restore(&dirs.generated(), &dirs.generated_old(), j.had_generated)?;
-            Recovery::RolledBack
-        }
-        None => {
-            // Step 1 writes the journal before anything is moved, so without
-            // one nothing was; old copies here mean the journal was lost and
-            // they may be the only ones.
-            let old: Vec<PathBuf> = [dirs.generated_old(), dirs.build_old()]
-                .into_iter()
-                .filter(|d| d.exists())
-                .collect();
-            if !old.is_empty() {
-                let list: Vec<String> = old.iter().map(|d| d.display().to_string()).collect();
-                anyhow::bail!(
-                    "{} has no readable journal but holds {}: move them back to {} and {} \
-                     by hand (or delete them), then remove {}",
-                    stage.display(),
-                    list.join(" and "),
-                    dirs.generated().display(),
-                    dirs.build().display(),
-                    stage.display()
-                );
+    if stage.is_dir() {
+        let entries = fs::read_dir(&stage).with_context(|| format!("reading {}", stage.display()))?;
+        for entry in entries {
+            let entry = entry.with_context(|| format!("reading {}", stage.display()))?;
+            if published.as_deref().is_some_and(|run| entry.file_name() == run) {
+                continue;
             }
-            Recovery::RolledBack
-        }
-    };
-    remove_dir(&stage)?;
-    Ok(outcome)
-}
-
-/// Puts the previous `live` directory back from `old`: the one at `live`,
-/// if any, is the interrupted run's (removed). Without `old`, `live` was
-/// never moved and stays, unless there was none before the run.
-fn restore(live: &Path, old: &Path, existed: bool) -> Result<()> {
-    if old.exists() {
-        if live.exists() {
-            remove_dir(live)?;
-        }
-        rename(old, live)?;
-    } else if !existed && live.exists() {
-        remove_dir(live)?;
-    }
-    Ok(())
-}
-
-fn rename(from: &Path, to: &Path) -> Result<()> {
-    fs::rename(from, to)
-        .with_context(|| format!("moving {} to {}", from.display(), to.display()))?;
-    sync_dir(to.parent());
-    Ok(())
-}
-
-fn remove_dir(dir: &Path) -> Result<()> {
-    fs::remove_dir_all(dir).with_context(|| format!("removing {}", dir.display()))
-}
-
-/// Flushes a directory's entries to disk, so that a rename survives a power
-/// loss in the order the journal assumes. Best effort: not every file system
-/// lets a directory be opened for this.
-fn sync_dir(dir: Option<&Path>) {
-    if let Some(dir) = dir
-        && let Ok(d) = fs::File::open(dir)
-    {
-        let _ = d.sync_all();
-    }
-}
-
-/// How long `RLBOOK_TEST_PAUSE_AFTER_STEP` pauses: time for a test to send
-/// a signal between two steps.
-const TEST_PAUSE: std::time::Duration = std::time::Duration::from_secs(3);
-
-/// The test hooks of the [module docs](self): the step after which to
-/// abort or pause, and the step that fails.
-fn test_hook(name: &str) -> Option<usize> {
-    std::env::var(name).ok()?.parse().ok()
-}
-
-/// Runs publish step `k` under the interrupt lock, honouring the test hooks.
-fn step<T>(k: usize, f: impl FnOnce() -> Result<T>) -> Result<T> {
-    let guard = publishing();
-    if test_hook("RLBOOK_TEST_FAIL_STEP") == Some(k) {
-        return Err(anyhow!(
-            "step {k} failed (RLBOOK_TEST_FAIL_STEP={k}, a stand-in for a refused rename)"
-        ));
-    }
-    let value = f()?;
-    drop(guard);
-    if test_hook("RLBOOK_TEST_STOP_AFTER_STEP") == Some(k) {
-        eprintln!("RLBOOK_TEST_STOP_AFTER_STEP={k}: aborting");
-        std::process::abort();
-    }
-    if test_hook("RLBOOK_TEST_PAUSE_AFTER_STEP") == Some(k) {
-        eprintln!("RLBOOK_TEST_PAUSE_AFTER_STEP={k}: pausing");
-        std::thread::sleep(TEST_PAUSE);
-    }
-    Ok(value)
-}
-
-/// A fresh run id: the time and this process's id.
-fn new_run_id() -> String {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos());
-    format!("{nanos:x}-{}", std::process::id())
-}
-
-/// Writes `files` as the new `generated/`, builds the book with `results`
-/// and publishes both (see the [module docs](self)). On failure the
-/// previous pair is restored.
-///
-/// Returns the path of the built `index.html` and the run id.
-pub fn write_and_build(
-    dirs: &BookDirs,
-    files: &BTreeMap<String, Vec<u8>>,
-    results: Results,
-    pdf: Option<&PdfJob>,
-) -> Result<(PathBuf, String)> {
-    // Normally done by the run already; a leftover here must not be built on.
-    recover_now(dirs)?;
-    let journal = Journal {
-        run: new_run_id(),
-        had_generated: dirs.generated().exists(),
-        had_build: dirs.build().exists(),
-        committed: false,
-    };
-    *publishing() = Publishing::Active(dirs.root.clone());
-    let published = publish(dirs, files, results, pdf, &journal);
-    match published {
-        Ok(()) => {
-            let finished = finish(dirs);
-            *publishing() = Publishing::Done;
-            finished.map(|()| (dirs.build().join("index.html"), journal.run.clone()))
-        }
-        Err(e) => {
-            let mut state = publishing();
-            let undone = recover(dirs);
-            *state = Publishing::Idle;
-            match undone {
-                Ok(_) => Err(e),
-                Err(undo) => Err(e.context(format!(
-                    "and restoring the previous book failed too: {undo:#}; the next run retries"
-                ))),
+            let path = entry.path();
+            if entry.file_type()?.is_dir() {
+                remove_dir(&path)?;
+            } else {
+                fs::remove_file(&path).with_context(|| format!("removing {}", path.display()))?;
             }
+            repaired = true;
         }
     }
+    Ok(if repaired {
+        Recovery::Repaired
+    } else {
+        Recovery::Nothing
+    })
 }
 
 /// [`recover`], safe from the interrupt handler: a Ctrl-C during it waits
@@ -455,96 +300,245 @@ fn publishing() -> std::sync::MutexGuard<'static, Publishing> {
     PUBLISHING.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Steps 1–8.
-fn publish(
+/// Writes `files` into a copy of the book's sources, builds it with
+/// `results` and publishes it (see the [module docs](self)). On failure the
+/// previous book stays.
+///
+/// Returns the run id.
+pub fn write_and_build(
     dirs: &BookDirs,
     files: &BTreeMap<String, Vec<u8>>,
     results: Results,
     pdf: Option<&PdfJob>,
-    journal: &Journal,
+) -> Result<String> {
+    // Normally done by the run already; a leftover here must not stay.
+    recover_now(dirs)?;
+    let run = new_run_id();
+    *publishing() = Publishing::Active {
+        root: dirs.root.clone(),
+        run: run.clone(),
+    };
+    let outcome = publish(dirs, &run, files, results, pdf);
+    let mut state = publishing();
+    let outcome = outcome.or_else(|e| match recover(dirs) {
+        Ok(_) => Err(e),
+        Err(undo) => Err(e.context(format!(
+            "and tidying the book failed too: {undo:#}; the next run retries"
+        ))),
+    });
+    *state = match dirs.published() == Some(run.clone()) {
+        true => Publishing::Done,
+        false => Publishing::Idle,
+    };
+    outcome.map(|()| run)
+}
+
+/// The steps of [`write_and_build`].
+fn publish(
+    dirs: &BookDirs,
+    run: &str,
+    files: &BTreeMap<String, Vec<u8>>,
+    results: Results,
+    pdf: Option<&PdfJob>,
 ) -> Result<()> {
-    let stage = dirs.stage();
-    step(1, || {
-        fs::create_dir_all(&stage).with_context(|| format!("creating {}", stage.display()))?;
-        write_durably(&dirs.journal(), journal.to_text().as_bytes())?;
-        sync_dir(Some(&dirs.root));
-        Ok(())
-    })?;
-    step(2, || {
-        let new = dirs.generated_new();
-        let run_id = (
-            RUN_ID_FILE.to_string(),
-            format!("{}\n", journal.run).into_bytes(),
-        );
-        for (name, bytes) in files.iter().chain([(&run_id.0, &run_id.1)]) {
-            let path = new.join(name);
-            let dir = path.parent().expect("a file has a directory");
-            fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-            fs::write(&path, bytes).with_context(|| format!("writing {}", path.display()))?;
+    let sources = absolute(&dirs.root.join("src"))?;
+    let book = absolute(&dirs.staged_book(run))?;
+    let new_build = absolute(&dirs.stage().join(run).join("build"))?;
+    let run_id = format!("{run}\n");
+    step("stage", || {
+        copy_sources(&dirs.root, &book)?;
+        let generated = book.join("src").join(GENERATED);
+        for (name, bytes) in files {
+            write_file(&generated.join(name), bytes)?;
         }
-        Ok(())
+        write_file(&generated.join(RUN_ID_FILE), run_id.as_bytes())
     })?;
-    step(3, || match journal.had_generated {
-        true => rename(&dirs.generated(), &dirs.generated_old()),
-        false => Ok(()),
-    })?;
-    step(4, || rename(&dirs.generated_new(), &dirs.generated()))?;
-    step(5, || {
-        // mdBook resolves a relative build directory against the book's root.
-        let new_build = std::path::absolute(dirs.build_new())
-            .with_context(|| format!("resolving {}", dirs.build_new().display()))?;
-        build(&dirs.root, &new_build, results.clone(), Variant::Full)?;
+    step("build", || {
+        build(&book, &sources, &new_build, results.clone(), Variant::Full)?;
         check(&new_build)?;
         if let Some(job) = pdf {
-            print_pdfs(dirs, &new_build, results.clone(), job)?;
+            print_pdfs(dirs, &book, &sources, &new_build, results.clone(), job)?;
         }
-        let id = new_build.join(RUN_ID_FILE);
-        fs::write(&id, format!("{}\n", journal.run))
-            .with_context(|| format!("writing {}", id.display()))
+        write_file(&new_build.join(RUN_ID_FILE), run_id.as_bytes())
     })?;
-    step(6, || match journal.had_build {
-        true => rename(&dirs.build(), &dirs.build_old()),
-        false => Ok(()),
+    step("aside", || match fs::symlink_metadata(dirs.build()) {
+        Ok(meta) if meta.is_dir() => {
+            let aside = dirs.aside();
+            let parent = aside.parent().expect("aside is in the stage");
+            fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+            rename(&dirs.build(), &aside)
+        }
+        _ => Ok(()),
     })?;
-    step(7, || rename(&dirs.build_new(), &dirs.build()))?;
-    step(8, || {
-        let path = dirs.journal();
-        let mut file = fs::OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .with_context(|| format!("opening {}", path.display()))?;
-        file.write_all(b"committed\n")
-            .and_then(|()| file.sync_all())
-            .with_context(|| format!("writing {}", path.display()))
-    })
+    step("publish", || {
+        let link = dirs.stage().join(run).join("build.link");
+        std::os::unix::fs::symlink(BookDirs::link_target(run), &link)
+            .with_context(|| format!("creating the link {}", link.display()))?;
+        rename(&link, &dirs.build())
+    })?;
+    step("copy", || copy_generated(dirs, run))?;
+    step("tidy", || recover(dirs).map(drop))
 }
 
-/// Steps 9–10: the new pair is published; the old copies go. A failure here
-/// leaves `.stage/` for the next run's [`recover`] and is an error all the
-/// same (the disk may be full or read-only).
-fn finish(dirs: &BookDirs) -> Result<()> {
-    step(9, || {
-        for old in [dirs.generated_old(), dirs.build_old()] {
-            if old.exists() {
-                remove_dir(&old)?;
-            }
+/// Writes `src/generated/` as a copy of run `run`'s, its run id last: a
+/// copy with the published run's id is whole.
+fn copy_generated(dirs: &BookDirs, run: &str) -> Result<()> {
+    let from = dirs.staged_generated(run);
+    let to = dirs.generated();
+    if fs::symlink_metadata(&to).is_ok() {
+        remove_dir(&to)?;
+    }
+    copy_tree(&from, &to, &[RUN_ID_FILE])?;
+    let id = from.join(RUN_ID_FILE);
+    fs::copy(&id, to.join(RUN_ID_FILE)).with_context(|| format!("copying {}", id.display()))?;
+    Ok(())
+}
+
+fn rename(from: &Path, to: &Path) -> Result<()> {
+    fs::rename(from, to)
+        .with_context(|| format!("moving {} to {}", from.display(), to.display()))?;
+    sync_dir(to.parent());
+    Ok(())
+}
+
+fn remove_dir(dir: &Path) -> Result<()> {
+    fs::remove_dir_all(dir).with_context(|| format!("removing {}", dir.display()))
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().expect("a file has a directory");
+    fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+/// mdBook resolves a relative build directory against the book's root.
+fn absolute(path: &Path) -> Result<PathBuf> {
+    std::path::absolute(path).with_context(|| format!("resolving {}", path.display()))
+}
+
+/// Flushes a directory's entries to disk, so that a rename survives a power
+/// loss. Best effort: not every file system lets a directory be opened for
+/// this.
+fn sync_dir(dir: Option<&Path>) {
+    if let Some(dir) = dir
+        && let Ok(d) = fs::File::open(dir)
+    {
+        let _ = d.sync_all();
+    }
+}
+
+/// A fresh run id: the time and this process's id.
+fn new_run_id() -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    format!("{nanos:x}-{}", std::process::id())
+}
+
+/// Runs publish step `name` under the interrupt lock, with the test hooks.
+fn step<T>(name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    let guard = publishing();
+    hooks::before(name)?;
+    let value = f()?;
+    drop(guard);
+    hooks::after(name);
+    Ok(value)
+}
+
+/// The test hooks of the [module docs](self).
+#[cfg(feature = "test-hooks")]
+mod hooks {
+    /// How long a pause lasts: time for a test to send a signal.
+    const PAUSE: std::time::Duration = std::time::Duration::from_secs(3);
+
+    fn set(variable: &str, step: &str) -> bool {
+        std::env::var(variable).is_ok_and(|v| v == step)
+    }
+
+    pub fn before(step: &str) -> anyhow::Result<()> {
+        match set("RLBOOK_TEST_FAIL", step) {
+            true => anyhow::bail!(
+                "step `{step}` failed (RLBOOK_TEST_FAIL={step}, a stand-in for a refused rename)"
+            ),
+            false => Ok(()),
         }
+    }
+
+    pub fn after(step: &str) {
+        if set("RLBOOK_TEST_STOP_AFTER", step) {
+            eprintln!("RLBOOK_TEST_STOP_AFTER={step}: aborting");
+            std::process::abort();
+        }
+        if set("RLBOOK_TEST_PAUSE_AFTER", step) {
+            eprintln!("RLBOOK_TEST_PAUSE_AFTER={step}: pausing");
+            std::thread::sleep(PAUSE);
+        }
+    }
+}
+
+/// Without the `test-hooks` feature the steps just run.
+#[cfg(not(feature = "test-hooks"))]
+mod hooks {
+    pub fn before(_step: &str) -> anyhow::Result<()> {
         Ok(())
-    })?;
-    step(10, || remove_dir(&dirs.stage()))
+    }
+    pub fn after(_step: &str) {}
 }
 
-/// Writes `bytes` to `path` via a temporary file and a rename, flushed to
-/// disk: a reader sees the old file, nothing, or all of the new one.
-fn write_durably(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    let mut file = fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-    file.write_all(bytes)
-        .and_then(|()| file.sync_all())
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    rename(&tmp, path)
+/// mdBook's include directives as its `links` preprocessor finds them (its
+/// own pattern): an escaped `\{{#…}}`, or `{{#KIND TARGET …}}`.
+static LINK: LazyLock<regex::Regex> = LazyLock::new(|| {
+    regex::Regex::new(r"\\\{\{\#.*\}\}|\{\{\s*\#([a-zA-Z0-9_]+)\s+([^}]+)\}\}")
+        .expect("the pattern is valid")
+});
+
+/// Points every relative include of the chapters whose file is not under
+/// `generated/` at the book's own sources `sources` (absolute): the staged
+/// copy holds the run's generated files, but what lies outside the book
+/// (the library code the chapters quote) only the book's own place reaches.
+fn include_from(book: &mut mdbook_preprocessor::book::Book, sources: &Path) {
+    book.for_each_chapter_mut(|ch| {
+        let Some(dir) = ch.path.as_deref().and_then(Path::parent) else {
+            return;
+        };
+        let mut content = String::with_capacity(ch.content.len());
+        let mut last = 0;
+        for cap in LINK.captures_iter(&ch.content) {
+            let (Some(kind), Some(rest)) = (cap.get(1), cap.get(2)) else {
+                continue;
+            };
+            let token = rest.as_str().split_whitespace().next().unwrap_or("");
+            let path = match kind.as_str() {
+                "include" | "rustdoc_include" => token.split(':').next().unwrap_or(""),
+                "playground" | "playpen" => token,
+                _ => continue,
+            };
+            if path.is_empty() || Path::new(path).is_absolute() || generated(&dir.join(path)) {
+                continue;
+            }
+            let at = rest.start() + rest.as_str().find(path).unwrap_or(0);
+            content.push_str(&ch.content[last..at]);
+            content.push_str(&sources.join(dir).join(path).to_string_lossy());
+            last = at + path.len();
+        }
+        content.push_str(&ch.content[last..]);
+        ch.content = content;
+    });
 }
 
+/// Whether `path`, relative to `src/`, names a file below `generated/`.
+fn generated(path: &Path) -> bool {
+    let mut parts: Vec<&std::ffi::OsStr> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::Normal(name) => parts.push(name),
+            Component::CurDir => {}
+            Component::ParentDir if parts.pop().is_some() => {}
+            _ => return false,
+        }
+    }
+    parts.len() > 1 && parts[0] == GENERATED
+}
 /// The book check of [`crate::check`], as an error listing every problem.
 fn check(build: &Path) -> Result<()> {
     let problems = crate::check::book(build)?;
@@ -561,10 +555,17 @@ fn check(build: &Path) -> Result<()> {
 
 /// Prints the submission (from a book of the homework's chapters built
 /// beside the new build, then removed) and the whole book into `new_build`.
-fn print_pdfs(dirs: &BookDirs, new_build: &Path, results: Results, job: &PdfJob) -> Result<()> {
+fn print_pdfs(
+    dirs: &BookDirs,
+    book: &Path,
+    sources: &Path,
+    new_build: &Path,
+    results: Results,
+    job: &PdfJob,
+) -> Result<()> {
     let start = std::time::Instant::now();
-    let submission = std::path::absolute(dirs.stage().join("submission"))?;
-    let title = build(&dirs.root, &submission, results, Variant::Submission)?;
+    let submission = new_build.with_file_name("submission");
+    let title = build(book, sources, &submission, results, Variant::Submission)?;
     let info = |subject: &str| crate::pdf::Info {
         title: title.clone(),
         author: job.author.clone(),
@@ -598,11 +599,19 @@ fn print_pdfs(dirs: &BookDirs, new_build: &Path, results: Results, job: &PdfJob)
 }
 
 /// Builds the book at `root` into `build_dir` with our preprocessor
-/// in-process; returns the book's title.
-fn build(root: &Path, build_dir: &Path, results: Results, variant: Variant) -> Result<String> {
+/// in-process, its includes outside `generated/` taken from `sources` (see
+/// [`include_from`]); returns the book's title.
+fn build(
+    root: &Path,
+    sources: &Path,
+    build_dir: &Path,
+    results: Results,
+    variant: Variant,
+) -> Result<String> {
     let mut book =
         MDBook::load(root).with_context(|| format!("loading the book {}", root.display()))?;
     book.config.build.build_dir = build_dir.to_path_buf();
+    include_from(&mut book.book, sources);
     if variant == Variant::Submission {
         keep_submission_chapters(&mut book.book)?;
         let mut css: Vec<String> = book
@@ -653,21 +662,27 @@ fn keep_submission_chapters(book: &mut mdbook_preprocessor::book::Book) -> Resul
     Ok(())
 }
 
-/// What a build writes into a book directory, left out of [`copy_sources`].
-const BOOK_OUTPUTS: [&str; 3] = ["build", STAGE, GENERATED];
+/// What a build writes into a book directory, and its lock, left out of
+/// [`copy_sources`].
+const BOOK_OUTPUTS: [&str; 4] = ["build", STAGE, GENERATED, LOCK_FILE];
 
 /// Copies a book's sources, not what a build writes, from `from` to `to`.
 pub fn copy_sources(from: &Path, to: &Path) -> Result<()> {
+    copy_tree(from, to, &BOOK_OUTPUTS)
+}
+
+/// Copies the directory `from` to `to`, but no file or directory named in `skip`.
+fn copy_tree(from: &Path, to: &Path, skip: &[&str]) -> Result<()> {
     fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
     for entry in fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
         let entry = entry?;
         let name = entry.file_name();
-        if BOOK_OUTPUTS.iter().any(|s| name == *s) {
+        if skip.iter().any(|s| name == *s) {
             continue;
         }
         let target = to.join(&name);
         if entry.file_type()?.is_dir() {
-            copy_sources(&entry.path(), &target)?;
+            copy_tree(&entry.path(), &target, skip)?;
         } else {
             fs::copy(entry.path(), &target)
                 .with_context(|| format!("copying {}", entry.path().display()))?;
@@ -675,7 +690,6 @@ pub fn copy_sources(from: &Path, to: &Path) -> Result<()> {
     }
     Ok(())
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -717,7 +731,8 @@ mod tests {
         for variant in [Variant::Full, Variant::Submission] {
             let results = Results::from_json(&json, "results.json").unwrap();
             let build_dir = root.join(format!("build-{variant:?}"));
-            build(&root, &build_dir, results, variant).unwrap_or_else(|e| panic!("{e:#}"));
+            build(&root, &root.join("src"), &build_dir, results, variant)
+                .unwrap_or_else(|e| panic!("{e:#}"));
             let print = fs::read_to_string(build_dir.join("print.html")).unwrap();
             let left = crate::directive::parse(&print).unwrap();
             assert!(left.is_empty(), "{variant:?}: {left:?}");
@@ -725,14 +740,23 @@ mod tests {
         fs::remove_dir_all(&root).unwrap();
     }
 
-    /// A book directory with `generated/` and `build/` of run `id`.
+    /// A book directory whose published run is `id`, with its copy of
+    /// `generated/`.
     fn published(dir: &Path, id: &str) -> BookDirs {
         let dirs = BookDirs::new(dir);
-        for d in [dirs.generated(), dirs.build()] {
+        staged(&dirs, id);
+        std::os::unix::fs::symlink(BookDirs::link_target(id), dirs.build()).unwrap();
+        copy_generated(&dirs, id).unwrap();
+        dirs
+    }
+
+    /// Run `id`'s directory, as it is after step `build`.
+    fn staged(dirs: &BookDirs, id: &str) {
+        let build = dirs.stage().join(id).join("build");
+        for d in [dirs.staged_generated(id), build] {
             fs::create_dir_all(&d).unwrap();
             fs::write(d.join(RUN_ID_FILE), id).unwrap();
         }
-        dirs
     }
 
     fn ids(dirs: &BookDirs) -> (String, String) {
@@ -740,48 +764,106 @@ mod tests {
         (read(dirs.generated()), read(dirs.build()))
     }
 
-    /// Moves `live` to `to`, putting the new run's copy in its place.
-    fn swap(live: &Path, to: &Path, id: &str) {
-        fs::rename(live, to).unwrap();
-        fs::create_dir_all(live).unwrap();
-        fs::write(live.join(RUN_ID_FILE), id).unwrap();
+    fn stage_holds(dirs: &BookDirs) -> Vec<String> {
+        let mut names: Vec<String> = fs::read_dir(dirs.stage())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    /// Each state a kill can leave between the steps of a publish of run
+    /// `new` over run `old`: the next run's recovery leaves the book of one
+    /// run, `generated/` from the same run, and nothing else staged.
+    #[test]
+    fn recovery_leaves_the_published_book_with_its_generated_files() {
+        let root = std::env::temp_dir().join(format!("xtask-recover-{}", std::process::id()));
+        type Kill = fn(&BookDirs);
+        let states: [(&str, Kill, &str); 5] = [
+            ("stage", |d| fs::create_dir_all(d.staged_generated("new")).unwrap(), "old"),
+            ("build", |d| staged(d, "new"), "old"),
+            ("publish", |d| {
+                staged(d, "new");
+                fs::remove_file(d.build()).unwrap();
+                std::os::unix::fs::symlink(BookDirs::link_target("new"), d.build()).unwrap();
+            }, "new"),
+            ("copy, halfway", |d| {
+                staged(d, "new");
+                fs::remove_file(d.build()).unwrap();
+                std::os::unix::fs::symlink(BookDirs::link_target("new"), d.build()).unwrap();
+                fs::remove_file(d.generated().join(RUN_ID_FILE)).unwrap();
+            }, "new"),
+            ("aside", |d| {
+                // `build/` a directory of run old, moved aside.
+                staged(d, "new");
+                let real = d.stage().join("old").join("build");
+                fs::remove_file(d.build()).unwrap();
+                fs::create_dir_all(d.aside().parent().unwrap()).unwrap();
+                fs::rename(real, d.aside()).unwrap();
+            }, "old"),
+        ];
+        for (after, kill, expected) in states {
+            let _ = fs::remove_dir_all(&root);
+            let dirs = published(&root, "old");
+            kill(&dirs);
+            assert_eq!(recover(&dirs).unwrap(), Recovery::Repaired, "{after}");
+            assert_eq!(ids(&dirs), (expected.into(), expected.into()), "{after}");
+            let left: Vec<String> = dirs.published().into_iter().collect();
+            assert_eq!(stage_holds(&dirs), left, "{after}");
+            assert_eq!(recover(&dirs).unwrap(), Recovery::Nothing, "{after}: idempotent");
+        }
+        fs::remove_dir_all(&root).unwrap();
     }
 
     #[test]
-    fn recovery_restores_the_old_pair_until_the_journal_commits() {
-        let root = std::env::temp_dir().join(format!("xtask-recover-{}", std::process::id()));
+    fn only_a_link_of_the_stage_names_the_published_run() {
+        let root = std::env::temp_dir().join(format!("xtask-link-{}", std::process::id()));
         let _ = fs::remove_dir_all(&root);
-        // Each state a kill can leave between the steps of a publish.
-        for stopped_after in 1..=8 {
-            let dirs = published(&root, "old");
-            let journal = Journal {
-                run: "new".into(),
-                had_generated: true,
-                had_build: true,
-                committed: false,
+        let dirs = published(&root, "abc-1");
+        assert_eq!(dirs.published().as_deref(), Some("abc-1"));
+        for other in ["elsewhere/abc-1/build", ".stage/abc-1", ".stage/abc-1/build/x"] {
+            fs::remove_file(dirs.build()).unwrap();
+            std::os::unix::fs::symlink(other, dirs.build()).unwrap();
+            assert_eq!(dirs.published(), None, "{other}");
+        }
+        fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn includes_outside_generated_are_taken_from_the_books_own_sources() {
+        use mdbook_preprocessor::book::{Book, BookItem, Chapter};
+        let cases = [
+            ("c.md", "{{#include generated/t.md}}", None),
+            ("c.md", "{{#include generated/../generated/u.md}}", None),
+            ("c.md", "{{#title T}} \\{{#include ../../src/e.rs}}", None),
+            (
+                "c.md",
+                "{{#include ../../src/a.rs:anchor}}",
+                Some("{{#include /real/src/../../src/a.rs:anchor}}"),
+            ),
+            (
+                "c.md",
+                "{{ #rustdoc_include  ./generated/../b.rs:2:3 }}",
+                Some("{{ #rustdoc_include  /real/src/./generated/../b.rs:2:3 }}"),
+            ),
+            (
+                "part/c.md",
+                "{{#include generated/t.md}} {{#playground c.rs editable}}",
+                Some(
+                    "{{#include /real/src/part/generated/t.md}} \
+                     {{#playground /real/src/part/c.rs editable}}",
+                ),
+            ),
+        ];
+        for (path, text, expected) in cases {
+            let chapter = Chapter::new("c", text.to_string(), path, vec![]);
+            let mut book = Book::new_with_items(vec![BookItem::Chapter(chapter)]);
+            include_from(&mut book, Path::new("/real/src"));
+            let BookItem::Chapter(ch) = &book.items[0] else {
+                unreachable!()
             };
-            fs::create_dir_all(dirs.stage()).unwrap();
-            fs::write(dirs.journal(), journal.to_text()).unwrap();
-            if stopped_after >= 3 {
-                swap(&dirs.generated(), &dirs.generated_old(), "new");
-            }
-            if stopped_after >= 6 {
-                swap(&dirs.build(), &dirs.build_old(), "new");
-            }
-            if stopped_after >= 8 {
-                fs::write(dirs.journal(), format!("{}committed\n", journal.to_text())).unwrap();
-            }
-            let expected = if stopped_after >= 8 { "new" } else { "old" };
-            let outcome = recover(&dirs).unwrap();
-            assert_eq!(
-                ids(&dirs),
-                (expected.into(), expected.into()),
-                "after {stopped_after}"
-            );
-            assert!(!dirs.stage().exists());
-            assert_eq!(outcome == Recovery::Completed, stopped_after >= 8);
-            assert_eq!(recover(&dirs).unwrap(), Recovery::Nothing, "idempotent");
-            fs::remove_dir_all(&root).unwrap();
+            assert_eq!(ch.content, expected.unwrap_or(text), "{path}: {text}");
         }
     }
 
@@ -796,40 +878,5 @@ mod tests {
             err.contains("xtask-absent-source") && err.contains("/nonexistent/target"),
             "{err}"
         );
-    }
-
-    #[test]
-    fn a_first_run_rolled_back_leaves_no_book_and_an_unreadable_journal_moved_nothing() {
-        let root = std::env::temp_dir().join(format!("xtask-first-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&root);
-        let dirs = BookDirs::new(&root);
-        fs::create_dir_all(dirs.stage()).unwrap();
-        let journal = Journal {
-            run: "new".into(),
-            had_generated: false,
-            had_build: false,
-            committed: false,
-        };
-        fs::write(dirs.journal(), journal.to_text()).unwrap();
-        let first = published(&root, "new");
-        assert_eq!(recover(&first).unwrap(), Recovery::RolledBack);
-        assert!(!first.generated().exists() && !first.build().exists());
-        // A torn journal: step 1 had not finished, nothing was moved.
-        let dirs = published(&root, "old");
-        fs::create_dir_all(dirs.stage()).unwrap();
-        fs::write(dirs.journal(), "run ne").unwrap();
-        recover(&dirs).unwrap();
-        assert_eq!(ids(&dirs), ("old".into(), "old".into()));
-        assert_eq!(Journal::parse(&journal.to_text()), Some(journal));
-        // A lost journal beside old copies: they are kept, and named.
-        let dirs = published(&root, "new");
-        fs::create_dir_all(dirs.generated_old()).unwrap();
-        let err = format!("{:#}", recover(&dirs).unwrap_err());
-        assert!(
-            err.contains("generated.old") && err.contains("by hand"),
-            "{err}"
-        );
-        assert!(dirs.generated_old().exists());
-        fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -29,6 +29,7 @@ mod student;
 mod watch;
 
 use anyhow::{Context, Result, bail};
+use book::BookDirs;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -250,7 +251,7 @@ fn report(root: &Path, args: &ReportArgs) -> Result<()> {
             book_dir.display()
         );
     }
-    let dirs = book::BookDirs::new(&book_dir);
+    let dirs = BookDirs::new(&book_dir);
     let wait = if args.no_wait {
         lock::Wait::No
     } else {
@@ -259,14 +260,9 @@ fn report(root: &Path, args: &ReportArgs) -> Result<()> {
     let _lock = lock::BookLock::acquire(&dirs.root, wait)?;
     match book::recover_now(&dirs)? {
         book::Recovery::Nothing => {}
-        book::Recovery::RolledBack => eprintln!(
-            "note: an earlier run on {} was interrupted; its book is rolled back to the one \
-             before it",
-            dirs.root.display()
-        ),
-        book::Recovery::Completed => eprintln!(
-            "note: an earlier run on {} was interrupted after publishing; its leftovers are \
-             removed",
+        book::Recovery::Repaired => eprintln!(
+            "note: an earlier run on {} was interrupted; the book is the one published last, \
+             and the run's leftovers are removed",
             dirs.root.display()
         ),
     }
@@ -283,7 +279,7 @@ fn report(root: &Path, args: &ReportArgs) -> Result<()> {
     let had_pdf = [pdf::SUBMISSION_PDF, pdf::BOOK_PDF]
         .iter()
         .any(|name| dirs.build().join(name).exists());
-    let (index, run) = stage("book", || {
+    let run = stage("book", || {
         book::write_and_build(&dirs, &files, results, pdf.as_ref())
     })?;
     if pdf.is_none() && had_pdf {
@@ -298,9 +294,11 @@ fn report(root: &Path, args: &ReportArgs) -> Result<()> {
     }
     print_timing("total", start.elapsed());
     say(format_args!("{:>24}  {run}", "run"));
+    // `build` is a link to the run's directory: the path to open goes through it.
+    let root = std::fs::canonicalize(&dirs.root).unwrap_or_else(|_| dirs.root.clone());
     say(format_args!(
         "open {}",
-        std::fs::canonicalize(&index).unwrap_or(index).display()
+        BookDirs::new(root).build().join("index.html").display()
     ));
     Ok(())
 }

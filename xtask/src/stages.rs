@@ -85,7 +85,9 @@ impl Inputs {
     }
 }
 
-/// Test hook: the stage of this name panics (see [`crate::panics`]).
+/// Test hook (the `test-hooks` feature only): the stage of this name
+/// panics (see [`crate::panics`]).
+#[cfg(feature = "test-hooks")]
 const PANIC_HOOK: &str = "RLBOOK_TEST_PANIC_IN_STAGE";
 
 /// Whether the book can do without a stage.
@@ -326,6 +328,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                     let mut own = Outputs::default();
                     let result = crate::panics::catching(|| {
                         // Test hook: a stage that panics, as a bug would make it.
+                        #[cfg(feature = "test-hooks")]
                         if std::env::var(PANIC_HOOK).is_ok_and(|stage| stage == name) {
                             panic!("{PANIC_HOOK}={name}");
                         }
