@@ -381,17 +381,17 @@ fn publish(
 }
 
 /// Writes `src/generated/` as a copy of run `run`'s, its run id last: a
-/// copy with the published run's id is whole.
+/// copy with the published run's id is whole. Its files are hard links to
+/// the run's where the file system allows (the run's are never written
+/// again), which spares writing them twice.
 fn copy_generated(dirs: &BookDirs, run: &str) -> Result<()> {
     let from = dirs.staged_generated(run);
     let to = dirs.generated();
     if fs::symlink_metadata(&to).is_ok() {
         remove_dir(&to)?;
     }
-    copy_tree(&from, &to, &[RUN_ID_FILE])?;
-    let id = from.join(RUN_ID_FILE);
-    fs::copy(&id, to.join(RUN_ID_FILE)).with_context(|| format!("copying {}", id.display()))?;
-    Ok(())
+    copy_tree(&from, &to, &[RUN_ID_FILE], Copy::Link)?;
+    copy_file(&from.join(RUN_ID_FILE), &to.join(RUN_ID_FILE), Copy::Link)
 }
 
 fn rename(from: &Path, to: &Path) -> Result<()> {
@@ -668,11 +668,19 @@ const BOOK_OUTPUTS: [&str; 4] = ["build", STAGE, GENERATED, LOCK_FILE];
 
 /// Copies a book's sources, not what a build writes, from `from` to `to`.
 pub fn copy_sources(from: &Path, to: &Path) -> Result<()> {
-    copy_tree(from, to, &BOOK_OUTPUTS)
+    copy_tree(from, to, &BOOK_OUTPUTS, Copy::Bytes)
+}
+
+/// How [`copy_tree`] copies a file.
+#[derive(Clone, Copy, PartialEq)]
+enum Copy {
+    Bytes,
+    /// A hard link, else the bytes.
+    Link,
 }
 
 /// Copies the directory `from` to `to`, but no file or directory named in `skip`.
-fn copy_tree(from: &Path, to: &Path, skip: &[&str]) -> Result<()> {
+fn copy_tree(from: &Path, to: &Path, skip: &[&str], how: Copy) -> Result<()> {
     fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
     for entry in fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
         let entry = entry?;
@@ -682,14 +690,22 @@ fn copy_tree(from: &Path, to: &Path, skip: &[&str]) -> Result<()> {
         }
         let target = to.join(&name);
         if entry.file_type()?.is_dir() {
-            copy_tree(&entry.path(), &target, skip)?;
+            copy_tree(&entry.path(), &target, skip, how)?;
         } else {
-            fs::copy(entry.path(), &target)
-                .with_context(|| format!("copying {}", entry.path().display()))?;
+            copy_file(&entry.path(), &target, how)?;
         }
     }
     Ok(())
 }
+
+fn copy_file(from: &Path, to: &Path, how: Copy) -> Result<()> {
+    if how == Copy::Link && fs::hard_link(from, to).is_ok() {
+        return Ok(());
+    }
+    fs::copy(from, to).with_context(|| format!("copying {}", from.display()))?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

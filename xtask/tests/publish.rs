@@ -1,7 +1,9 @@
 //! End-to-end tests of publishing: one run at a time per book, and
-//! `book/build` with `book/src/generated` always from one and the same run,
-//! whether runs overlap, fail in any step, are killed after any step, or
-//! are interrupted with Ctrl-C.
+//! `book/build` with `book/src/generated` always from one and the same run
+//! once a run has ended or the next has started, whether runs overlap, fail
+//! in any step, are killed after any step, or are interrupted with Ctrl-C.
+//! The steps are stopped, paused and failed by the xtask's test hooks (its
+//! `test-hooks` feature, which the dev-dependency on itself turns on).
 
 mod common;
 
@@ -15,10 +17,21 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
-/// Steps of a publish (see the module docs of `xtask/src/book.rs`).
-const STEPS: usize = 10;
-/// The last step before the journal says `committed`.
-const LAST_UNCOMMITTED: usize = 7;
+/// The steps of a publish (see the module docs of `xtask/src/book.rs`).
+const STEPS: [&str; 6] = ["stage", "build", "aside", "publish", "copy", "tidy"];
+/// The step whose rename publishes the new book: a run stopped before it
+/// leaves the old book.
+const PUBLISH: usize = 3;
+
+/// Makes `book/build` a directory, as a build from before the link left it
+/// (with nothing staged), so that step `aside` has it to move.
+fn build_as_directory(sb: &Path) {
+    let build = sb.join("book/build");
+    let target = fs::canonicalize(&build).unwrap();
+    fs::remove_file(&build).unwrap();
+    common::copy_dir(&target, &build, &[]);
+    fs::remove_dir_all(sb.join("book/.stage")).unwrap();
+}
 
 fn xtask(sb: &Path, data: &Path, extra: &[&str]) -> Command {
     let mut c = common::xtask(sb);
@@ -136,77 +149,81 @@ fn two_runs_at_once_never_mix_their_books() {
 }
 
 /// Kills a run right after each step of its publish; the next run, even one
-/// that fails at once on bad data, restores a pair from one run: the one
-/// before the killed run when it had not committed, the killed run's when
-/// it had. Then every step fails once, as a refused rename would: the error
-/// names the step and the book stays as it was.
+/// that fails at once on bad data, leaves a pair from one run: the one
+/// before the killed run when it had not published, the killed run's when
+/// it had. Then every step up to the publish fails once, as a refused rename
+/// would: the error names the step and the book stays as it was.
 #[test]
 fn a_kill_or_a_failure_at_any_step_leaves_a_consistent_pair() {
     let sb = sandbox("kill");
     let good = sb.join("data/spinbotdata.txt");
     let bad = bad_data(&sb);
     assert_success(&report_with(&sb, &good, &[]));
-    for k in 1..=STEPS {
+    for (k, step) in STEPS.into_iter().enumerate() {
+        if step == "aside" {
+            build_as_directory(&sb);
+        }
         let before = consistent_pair(&sb);
         let before_state = book_state(&sb);
-        let killed = run(xtask(&sb, &good, &["--name", &format!("killed after {k}")])
-            .env("RLBOOK_TEST_STOP_AFTER_STEP", k.to_string()));
+        let killed = run(xtask(&sb, &good, &["--name", &format!("killed after {step}")])
+            .env("RLBOOK_TEST_STOP_AFTER", step));
         assert!(
             !killed.status.success(),
-            "step {k}: the run was not stopped"
+            "{step}: the run was not stopped"
         );
-        assert!(stderr(&killed).contains(&format!("RLBOOK_TEST_STOP_AFTER_STEP={k}")));
+        assert!(stderr(&killed).contains(&format!("RLBOOK_TEST_STOP_AFTER={step}")));
         // The next run repairs the book before it fails on its own input.
         let next = report_with(&sb, &bad, &[]);
-        assert_eq!(next.status.code(), Some(1), "step {k}: {}", stderr(&next));
+        assert_eq!(next.status.code(), Some(1), "{step}: {}", stderr(&next));
         // After the last step there is nothing left to repair.
         assert_eq!(
             stderr(&next).contains("was interrupted"),
-            k < STEPS,
-            "step {k}: {}",
+            k + 1 < STEPS.len(),
+            "{step}: {}",
             stderr(&next)
         );
         let after = consistent_pair(&sb);
-        if k <= LAST_UNCOMMITTED {
-            assert_eq!(after, before, "step {k}: not rolled back");
+        if k < PUBLISH {
+            assert_eq!(after, before, "{step}: not rolled back");
             assert!(
                 book_state(&sb) == before_state,
-                "step {k}: the old book changed"
+                "{step}: the old book changed"
             );
         } else {
-            assert_ne!(after, before, "step {k}: a committed run was rolled back");
+            assert_ne!(after, before, "{step}: a published run was rolled back");
             let intro = fs::read_to_string(sb.join("book/build/introduction.html")).unwrap();
-            assert!(intro.contains(&format!("killed after {k}")), "step {k}");
+            assert!(intro.contains(&format!("killed after {step}")), "{step}");
         }
     }
-    for k in 1..=LAST_UNCOMMITTED + 1 {
+    for step in &STEPS[..=PUBLISH] {
+        if *step == "publish" {
+            build_as_directory(&sb);
+        }
         let before = book_state(&sb);
-        let out =
-            run(xtask(&sb, &good, &["--name", "failing"])
-                .env("RLBOOK_TEST_FAIL_STEP", k.to_string()));
+        let out = run(xtask(&sb, &good, &["--name", "failing"]).env("RLBOOK_TEST_FAIL", step));
         let err = stderr(&out);
-        assert_eq!(out.status.code(), Some(1), "step {k}: {err}");
-        assert!(err.contains(&format!("step {k} failed")), "step {k}: {err}");
-        assert!(book_state(&sb) == before, "step {k}: not rolled back");
+        assert_eq!(out.status.code(), Some(1), "{step}: {err}");
+        assert!(err.contains(&format!("step `{step}` failed")), "{err}");
+        assert!(book_state(&sb) == before, "{step}: not rolled back");
         consistent_pair(&sb);
     }
 }
 
 /// Ctrl-C (SIGINT) between any two steps: the handler rolls back (or, once
-/// committed, completes) by itself and exits with 130.
+/// published, completes) by itself and exits with 130.
 #[test]
 fn ctrl_c_between_any_two_steps_cleans_up() {
     let sb = sandbox("ctrl-c");
     let good = sb.join("data/spinbotdata.txt");
     assert_success(&report_with(&sb, &good, &[]));
-    for k in 1..STEPS {
+    for (k, step) in STEPS[..STEPS.len() - 1].iter().enumerate() {
         let before = consistent_pair(&sb);
-        let mut child = xtask(&sb, &good, &["--name", &format!("interrupted after {k}")])
-            .env("RLBOOK_TEST_PAUSE_AFTER_STEP", k.to_string())
+        let mut child = xtask(&sb, &good, &["--name", &format!("interrupted after {step}")])
+            .env("RLBOOK_TEST_PAUSE_AFTER", step)
             .spawn()
             .unwrap();
         // Read standard error as it comes, to signal once the run says it
-        // pauses after step k (for 3 s).
+        // pauses after the step (for 3 s).
         let stderr_pipe = child.stderr.take().unwrap();
         let (lines, received) = std::sync::mpsc::channel();
         let reader = std::thread::spawn(move || {
@@ -218,12 +235,12 @@ fn ctrl_c_between_any_two_steps_cleans_up() {
                 }
             }
         });
-        let pausing = format!("RLBOOK_TEST_PAUSE_AFTER_STEP={k}: pausing");
+        let pausing = format!("RLBOOK_TEST_PAUSE_AFTER={step}: pausing");
         let mut err = String::new();
         loop {
             let line = received
                 .recv_timeout(common::RUN_LIMIT)
-                .unwrap_or_else(|_| panic!("step {k}: no pause: {err}"));
+                .unwrap_or_else(|_| panic!("{step}: no pause: {err}"));
             err.push_str(&line);
             err.push('\n');
             if line == pausing {
@@ -237,16 +254,17 @@ fn ctrl_c_between_any_two_steps_cleans_up() {
         let out = wait_bounded(child);
         reader.join().unwrap();
         err.extend(received.try_iter().map(|l| l + "\n"));
-        assert_eq!(out.status.code(), Some(130), "step {k}: {err}");
+        assert_eq!(out.status.code(), Some(130), "{step}: {err}");
         let after = consistent_pair(&sb);
-        if k <= LAST_UNCOMMITTED {
-            assert_eq!(after, before, "step {k}: not rolled back: {err}");
+        if k < PUBLISH {
+            assert_eq!(after, before, "{step}: not rolled back: {err}");
             assert!(
                 err.contains("the book is as it was before this run"),
                 "{err}"
             );
         } else {
-            assert_ne!(after, before, "step {k}: the committed run was undone");
+            assert_ne!(after, before, "{step}: the published run was undone");
+            assert!(err.contains("it stays"), "{err}");
         }
     }
 }

@@ -140,10 +140,7 @@ fn data_beyond_what_f64_can_compute_with_fail_clearly() {
         }
         assert!(!err.contains("panicked"), "{name}: {err}");
         assert!(before == book_state(&sb), "{name}: the book changed");
-        assert!(
-            !sb.join("book/.stage").exists(),
-            "{name}: .stage left behind"
-        );
+        consistent_pair(&sb);
     }
 }
 

@@ -174,7 +174,23 @@ pub fn consistent_pair(sandbox: &Path) -> String {
         build, generated,
         "build/ and generated/ come from different runs"
     );
-    assert!(!book.join(".stage").exists(), "book/.stage is left behind");
+    // Nothing is staged but the published run, which `build` links to.
+    let published: Vec<String> = fs::read_link(book.join("build"))
+        .iter()
+        .filter_map(|target| target.iter().nth(1))
+        .map(|run| run.to_string_lossy().into_owned())
+        .collect();
+    let mut staged: Vec<String> = fs::read_dir(book.join(".stage"))
+        .map(|d| {
+            d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    staged.sort();
+    assert_eq!(staged, published, "book/.stage holds more than the published run");
+    if let [run] = &published[..] {
+        assert_eq!(run, build.trim(), "book/build links to another run's book");
+    }
     // mdBook copies generated/ into the build: the copy is the same run's.
     assert_eq!(
         fs::read(book.join("build/generated/results.json")).unwrap(),
