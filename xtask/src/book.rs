@@ -179,22 +179,11 @@ impl BookDirs {
     }
 }
 
-/// What this process has done to the book, for the interrupt handler.
-#[derive(Debug, Clone, PartialEq)]
-enum Publishing {
-    /// Nothing published (yet, or a failed publish was rolled back).
-    Idle,
-    /// Run `run` is publishing the book at `root`.
-    Active { root: PathBuf, run: String },
-    /// The new book is published.
-    Done,
-}
-
-/// The state of the publish, for the interrupt handler. Every step runs
-/// while holding it, so the handler never undoes half a step (nor races
-/// mdBook writing into `.stage/`); a Ctrl-C during the book's build takes
-/// effect when the build is done.
-static PUBLISHING: Mutex<Publishing> = Mutex::new(Publishing::Idle);
+/// The book and the run this process is publishing, for the interrupt
+/// handler. Every step runs while holding it, so the handler never undoes
+/// half a step (nor races mdBook writing into `.stage/`); a Ctrl-C during
+/// the book's build takes effect when the build is done.
+static PUBLISHING: Mutex<Option<(PathBuf, String)>> = Mutex::new(None);
 
 /// Set by the interrupt handler before it waits for [`PUBLISHING`]: the
 /// publishing thread then takes no further step and leaves the lock to it.
@@ -202,9 +191,6 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// Exit status after Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
 pub const INTERRUPTED_STATUS: i32 = 130;
-
-/// What the interrupt handler says when the new book stays.
-const STAYS: &str = "interrupted after the new book was published: it stays";
 
 /// Installs the Ctrl-C / SIGTERM handler: it rolls back a publish in
 /// progress (or, once the new book is published, completes it), says
@@ -214,12 +200,13 @@ pub fn handle_interrupts() -> Result<()> {
         INTERRUPTED.store(true, Ordering::SeqCst);
         let state = PUBLISHING.lock().unwrap_or_else(|e| e.into_inner());
         let message = match &*state {
-            Publishing::Idle => "interrupted: this run published nothing".to_string(),
-            Publishing::Done => STAYS.to_string(),
-            Publishing::Active { root, run } => {
+            None => "interrupted: this run published nothing".to_string(),
+            Some((root, run)) => {
                 let dirs = BookDirs::new(root);
                 match recover(&dirs) {
-                    Ok(_) if dirs.published().as_ref() == Some(run) => STAYS.to_string(),
+                    Ok(_) if dirs.published().as_ref() == Some(run) => {
+                        "interrupted after the new book was published: it stays".to_string()
+                    }
                     Ok(_) => "interrupted: the book is as it was before this run".to_string(),
                     Err(e) => format!("interrupted, and tidying the book failed: {e:#}"),
                 }
@@ -231,19 +218,10 @@ pub fn handle_interrupts() -> Result<()> {
     .context("installing the Ctrl-C handler")
 }
 
-/// What [`recover`] found.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Recovery {
-    /// Nothing left by an interrupted run.
-    Nothing,
-    /// An interrupted run's leftovers are gone: the book is the one
-    /// published last, with its `src/generated/`.
-    Repaired,
-}
-
 /// Finishes or undoes what an interrupted run left (see the [module
-/// docs](self)). Idempotent: interrupted itself, it is simply run again.
-pub fn recover(dirs: &BookDirs) -> Result<Recovery> {
+/// docs](self)); `true` when there was something. Idempotent: interrupted
+/// itself, it is simply run again.
+pub fn recover(dirs: &BookDirs) -> Result<bool> {
     let mut repaired = false;
     if fs::symlink_metadata(dirs.build()).is_err() && dirs.aside().is_dir() {
         rename(&dirs.aside(), &dirs.build())?;
@@ -275,16 +253,12 @@ pub fn recover(dirs: &BookDirs) -> Result<Recovery> {
             repaired = true;
         }
     }
-    Ok(if repaired {
-        Recovery::Repaired
-    } else {
-        Recovery::Nothing
-    })
+    Ok(repaired)
 }
 
 /// [`recover`], safe from the interrupt handler: a Ctrl-C during it waits
 /// until it is done.
-pub fn recover_now(dirs: &BookDirs) -> Result<Recovery> {
+pub fn recover_now(dirs: &BookDirs) -> Result<bool> {
     let _state = publishing();
     recover(dirs)
 }
@@ -293,7 +267,7 @@ pub fn recover_now(dirs: &BookDirs) -> Result<Recovery> {
 /// once the handler has asked for it, this thread waits for the handler to
 /// end the process instead. A thread that panicked holding the lock left
 /// nothing half done that it protects, so poisoning is ignored.
-fn publishing() -> std::sync::MutexGuard<'static, Publishing> {
+fn publishing() -> std::sync::MutexGuard<'static, Option<(PathBuf, String)>> {
     while INTERRUPTED.load(Ordering::SeqCst) {
         std::thread::park();
     }
@@ -314,23 +288,18 @@ pub fn write_and_build(
     // Normally done by the run already; a leftover here must not stay.
     recover_now(dirs)?;
     let run = new_run_id();
-    *publishing() = Publishing::Active {
-        root: dirs.root.clone(),
-        run: run.clone(),
-    };
+    *publishing() = Some((dirs.root.clone(), run.clone()));
     let outcome = publish(dirs, &run, files, results, pdf);
-    let mut state = publishing();
-    let outcome = outcome.or_else(|e| match recover(dirs) {
-        Ok(_) => Err(e),
-        Err(undo) => Err(e.context(format!(
-            "and tidying the book failed too: {undo:#}; the next run retries"
-        ))),
-    });
-    *state = match dirs.published() == Some(run.clone()) {
-        true => Publishing::Done,
-        false => Publishing::Idle,
-    };
-    outcome.map(|()| run)
+    let _state = publishing();
+    match outcome {
+        Ok(()) => Ok(run),
+        Err(e) => match recover(dirs) {
+            Ok(_) => Err(e),
+            Err(undo) => Err(e.context(format!(
+                "and tidying the book failed too: {undo:#}; the next run retries"
+            ))),
+        },
+    }
 }
 
 /// The steps of [`write_and_build`].
@@ -435,54 +404,34 @@ fn new_run_id() -> String {
     format!("{nanos:x}-{}", std::process::id())
 }
 
-/// Runs publish step `name` under the interrupt lock, with the test hooks.
+/// Runs publish step `name` under the interrupt lock, with the test hooks
+/// of the [module docs](self) when they are compiled in.
+#[cfg_attr(not(feature = "test-hooks"), allow(unused_variables))]
 fn step<T>(name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
     let guard = publishing();
-    hooks::before(name)?;
+    #[cfg(feature = "test-hooks")]
+    anyhow::ensure!(
+        !hook("RLBOOK_TEST_FAIL", name),
+        "step `{name}` failed (RLBOOK_TEST_FAIL={name}, a stand-in for a refused rename)"
+    );
     let value = f()?;
     drop(guard);
-    hooks::after(name);
+    #[cfg(feature = "test-hooks")]
+    if hook("RLBOOK_TEST_STOP_AFTER", name) {
+        eprintln!("RLBOOK_TEST_STOP_AFTER={name}: aborting");
+        std::process::abort();
+    } else if hook("RLBOOK_TEST_PAUSE_AFTER", name) {
+        // Time for a test to send a signal.
+        eprintln!("RLBOOK_TEST_PAUSE_AFTER={name}: pausing");
+        std::thread::sleep(std::time::Duration::from_secs(3));
+    }
     Ok(value)
 }
 
-/// The test hooks of the [module docs](self).
+/// Whether the test hook `variable` names step `step`.
 #[cfg(feature = "test-hooks")]
-mod hooks {
-    /// How long a pause lasts: time for a test to send a signal.
-    const PAUSE: std::time::Duration = std::time::Duration::from_secs(3);
-
-    fn set(variable: &str, step: &str) -> bool {
-        std::env::var(variable).is_ok_and(|v| v == step)
-    }
-
-    pub fn before(step: &str) -> anyhow::Result<()> {
-        match set("RLBOOK_TEST_FAIL", step) {
-            true => anyhow::bail!(
-                "step `{step}` failed (RLBOOK_TEST_FAIL={step}, a stand-in for a refused rename)"
-            ),
-            false => Ok(()),
-        }
-    }
-
-    pub fn after(step: &str) {
-        if set("RLBOOK_TEST_STOP_AFTER", step) {
-            eprintln!("RLBOOK_TEST_STOP_AFTER={step}: aborting");
-            std::process::abort();
-        }
-        if set("RLBOOK_TEST_PAUSE_AFTER", step) {
-            eprintln!("RLBOOK_TEST_PAUSE_AFTER={step}: pausing");
-            std::thread::sleep(PAUSE);
-        }
-    }
-}
-
-/// Without the `test-hooks` feature the steps just run.
-#[cfg(not(feature = "test-hooks"))]
-mod hooks {
-    pub fn before(_step: &str) -> anyhow::Result<()> {
-        Ok(())
-    }
-    pub fn after(_step: &str) {}
+fn hook(variable: &str, step: &str) -> bool {
+    std::env::var(variable).is_ok_and(|v| v == step)
 }
 
 /// mdBook's include directives as its `links` preprocessor finds them (its
@@ -823,11 +772,11 @@ mod tests {
             let _ = fs::remove_dir_all(&root);
             let dirs = published(&root, "old");
             kill(&dirs);
-            assert_eq!(recover(&dirs).unwrap(), Recovery::Repaired, "{after}");
+            assert!(recover(&dirs).unwrap(), "{after}");
             assert_eq!(ids(&dirs), (expected.into(), expected.into()), "{after}");
             let left: Vec<String> = dirs.published().into_iter().collect();
             assert_eq!(stage_holds(&dirs), left, "{after}");
-            assert_eq!(recover(&dirs).unwrap(), Recovery::Nothing, "{after}: idempotent");
+            assert!(!recover(&dirs).unwrap(), "{after}: idempotent");
         }
         fs::remove_dir_all(&root).unwrap();
     }

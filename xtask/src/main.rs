@@ -258,13 +258,12 @@ fn report(root: &Path, args: &ReportArgs) -> Result<()> {
         lock::Wait::Yes
     };
     let _lock = lock::BookLock::acquire(&dirs.root, wait)?;
-    match book::recover_now(&dirs)? {
-        book::Recovery::Nothing => {}
-        book::Recovery::Repaired => eprintln!(
+    if book::recover_now(&dirs)? {
+        eprintln!(
             "note: an earlier run on {} was interrupted; the book is the one published last, \
              and the run's leftovers are removed",
             dirs.root.display()
-        ),
+        );
     }
     let config = config::Config::from_file(&root.join(config::REPORT_TOML))?;
     let inputs = stages::Inputs::resolve(root, args, &config);
