@@ -238,10 +238,14 @@ pub fn recover(dirs: &BookDirs) -> Result<bool> {
     }
     let stage = dirs.stage();
     if stage.is_dir() {
-        let entries = fs::read_dir(&stage).with_context(|| format!("reading {}", stage.display()))?;
+        let entries =
+            fs::read_dir(&stage).with_context(|| format!("reading {}", stage.display()))?;
         for entry in entries {
             let entry = entry.with_context(|| format!("reading {}", stage.display()))?;
-            if published.as_deref().is_some_and(|run| entry.file_name() == run) {
+            if published
+                .as_deref()
+                .is_some_and(|run| entry.file_name() == run)
+            {
                 continue;
             }
             let path = entry.path();
@@ -746,27 +750,43 @@ mod tests {
         let root = std::env::temp_dir().join(format!("xtask-recover-{}", std::process::id()));
         type Kill = fn(&BookDirs);
         let states: [(&str, Kill, &str); 5] = [
-            ("stage", |d| fs::create_dir_all(d.staged_generated("new")).unwrap(), "old"),
+            (
+                "stage",
+                |d| fs::create_dir_all(d.staged_generated("new")).unwrap(),
+                "old",
+            ),
             ("build", |d| staged(d, "new"), "old"),
-            ("publish", |d| {
-                staged(d, "new");
-                fs::remove_file(d.build()).unwrap();
-                std::os::unix::fs::symlink(BookDirs::link_target("new"), d.build()).unwrap();
-            }, "new"),
-            ("copy, halfway", |d| {
-                staged(d, "new");
-                fs::remove_file(d.build()).unwrap();
-                std::os::unix::fs::symlink(BookDirs::link_target("new"), d.build()).unwrap();
-                fs::remove_file(d.generated().join(RUN_ID_FILE)).unwrap();
-            }, "new"),
-            ("aside", |d| {
-                // `build/` a directory of run old, moved aside.
-                staged(d, "new");
-                let real = d.stage().join("old").join("build");
-                fs::remove_file(d.build()).unwrap();
-                fs::create_dir_all(d.aside().parent().unwrap()).unwrap();
-                fs::rename(real, d.aside()).unwrap();
-            }, "old"),
+            (
+                "publish",
+                |d| {
+                    staged(d, "new");
+                    fs::remove_file(d.build()).unwrap();
+                    std::os::unix::fs::symlink(BookDirs::link_target("new"), d.build()).unwrap();
+                },
+                "new",
+            ),
+            (
+                "copy, halfway",
+                |d| {
+                    staged(d, "new");
+                    fs::remove_file(d.build()).unwrap();
+                    std::os::unix::fs::symlink(BookDirs::link_target("new"), d.build()).unwrap();
+                    fs::remove_file(d.generated().join(RUN_ID_FILE)).unwrap();
+                },
+                "new",
+            ),
+            (
+                "aside",
+                |d| {
+                    // `build/` a directory of run old, moved aside.
+                    staged(d, "new");
+                    let real = d.stage().join("old").join("build");
+                    fs::remove_file(d.build()).unwrap();
+                    fs::create_dir_all(d.aside().parent().unwrap()).unwrap();
+                    fs::rename(real, d.aside()).unwrap();
+                },
+                "old",
+            ),
         ];
         for (after, kill, expected) in states {
             let _ = fs::remove_dir_all(&root);
@@ -787,7 +807,11 @@ mod tests {
         let _ = fs::remove_dir_all(&root);
         let dirs = published(&root, "abc-1");
         assert_eq!(dirs.published().as_deref(), Some("abc-1"));
-        for other in ["elsewhere/abc-1/build", ".stage/abc-1", ".stage/abc-1/build/x"] {
+        for other in [
+            "elsewhere/abc-1/build",
+            ".stage/abc-1",
+            ".stage/abc-1/build/x",
+        ] {
             fs::remove_file(dirs.build()).unwrap();
             std::os::unix::fs::symlink(other, dirs.build()).unwrap();
             assert_eq!(dirs.published(), None, "{other}");

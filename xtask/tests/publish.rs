@@ -165,12 +165,11 @@ fn a_kill_or_a_failure_at_any_step_leaves_a_consistent_pair() {
         }
         let before = consistent_pair(&sb);
         let before_state = book_state(&sb);
-        let killed = run(xtask(&sb, &good, &["--name", &format!("killed after {step}")])
-            .env("RLBOOK_TEST_STOP_AFTER", step));
-        assert!(
-            !killed.status.success(),
-            "{step}: the run was not stopped"
+        let killed = run(
+            xtask(&sb, &good, &["--name", &format!("killed after {step}")])
+                .env("RLBOOK_TEST_STOP_AFTER", step),
         );
+        assert!(!killed.status.success(), "{step}: the run was not stopped");
         assert!(stderr(&killed).contains(&format!("RLBOOK_TEST_STOP_AFTER={step}")));
         // The next run repairs the book before it fails on its own input.
         let next = report_with(&sb, &bad, &[]);
@@ -218,10 +217,14 @@ fn ctrl_c_between_any_two_steps_cleans_up() {
     assert_success(&report_with(&sb, &good, &[]));
     for (k, step) in STEPS[..STEPS.len() - 1].iter().enumerate() {
         let before = consistent_pair(&sb);
-        let mut child = xtask(&sb, &good, &["--name", &format!("interrupted after {step}")])
-            .env("RLBOOK_TEST_PAUSE_AFTER", step)
-            .spawn()
-            .unwrap();
+        let mut child = xtask(
+            &sb,
+            &good,
+            &["--name", &format!("interrupted after {step}")],
+        )
+        .env("RLBOOK_TEST_PAUSE_AFTER", step)
+        .spawn()
+        .unwrap();
         // Read standard error as it comes, to signal once the run says it
         // pauses after the step (for 3 s).
         let stderr_pipe = child.stderr.take().unwrap();

@@ -187,7 +187,10 @@ pub fn consistent_pair(sandbox: &Path) -> String {
         })
         .unwrap_or_default();
     staged.sort();
-    assert_eq!(staged, published, "book/.stage holds more than the published run");
+    assert_eq!(
+        staged, published,
+        "book/.stage holds more than the published run"
+    );
     if let [run] = &published[..] {
         assert_eq!(run, build.trim(), "book/build links to another run's book");
     }
