@@ -327,10 +327,17 @@ fn publish(
         write_file(&generated.join(RUN_ID_FILE), run_id.as_bytes())
     })?;
     step("build", || {
-        build(&book, &sources, &new_build, results.clone(), Variant::Full)?;
+        // mdBook's errors name the copy, which is removed with the run: they
+        // are to name the book's own files.
+        let own_paths = |e: anyhow::Error| {
+            let (copy, own) = (book.display().to_string(), dirs.root.display().to_string());
+            anyhow::anyhow!("{}", format!("{e:#}").replace(&copy, &own))
+        };
+        build(&book, &sources, &new_build, results.clone(), Variant::Full).map_err(own_paths)?;
         check(&new_build)?;
         if let Some(job) = pdf {
-            print_pdfs(dirs, &book, &sources, &new_build, results.clone(), job)?;
+            print_pdfs(dirs, &book, &sources, &new_build, results.clone(), job)
+                .map_err(own_paths)?;
         }
         write_file(&new_build.join(RUN_ID_FILE), run_id.as_bytes())
     })?;

@@ -30,7 +30,7 @@ fn build_as_directory(sb: &Path) {
     let target = fs::canonicalize(&build).unwrap();
     fs::remove_file(&build).unwrap();
     common::copy_dir(&target, &build, &[]);
-    fs::remove_dir_all(sb.join("book/.stage")).unwrap();
+    fs::remove_dir_all(sb.join("book").join(common::STAGE)).unwrap();
 }
 
 fn xtask(sb: &Path, data: &Path, extra: &[&str]) -> Command {
@@ -339,4 +339,22 @@ fn signals_at_arbitrary_moments_leave_a_consistent_pair() {
         }
     }
     eprintln!("outcomes: {outcomes:?}");
+}
+
+/// A book that fails to build names the book's own files, not those of the
+/// copy the run builds (which is gone with the run).
+#[test]
+fn a_failed_build_names_the_books_own_files() {
+    let sb = sandbox("own-paths");
+    let summary = sb.join("book/src/SUMMARY.md");
+    let mut text = fs::read_to_string(&summary).unwrap();
+    text.push_str("- [Missing](missing.md)\n");
+    fs::write(&summary, text).unwrap();
+    let out = report_with(&sb, &sb.join("data/spinbotdata.txt"), &[]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let own = format!("loading the book {}: ", sb.join("book").display());
+    assert!(err.contains(&own) && err.contains("missing.md"), "{err}");
+    assert!(!err.contains(common::STAGE), "{err}");
+    assert!(!sb.join("book/build").exists(), "a book was published");
 }

@@ -19,6 +19,9 @@ pub const RUN_LIMIT: Duration = Duration::from_secs(120);
 /// The file holding a run's id in `generated/` and in `build/`.
 pub const RUN_ID_FILE: &str = ".run-id";
 
+/// The book's directory of the runs' own directories.
+pub const STAGE: &str = ".stage";
+
 /// The measurements a sandbox's appendix is built from: a fixed copy of
 /// `bench/bench.json` (see `tests/fixtures/README.md`), so the sandbox's book
 /// stays the same when the bench is run again.
@@ -62,7 +65,7 @@ pub fn sandbox(name: &str) -> PathBuf {
     copy_dir(
         &ws.join("book"),
         &dir.join("book"),
-        &["build", "generated", ".stage", ".lock"],
+        &["build", "generated", STAGE, ".lock"],
     );
     copy_dir(&ws.join("src"), &dir.join("src"), &[]);
     copy_dir(&ws.join("data"), &dir.join("data"), &[]);
@@ -180,7 +183,7 @@ pub fn consistent_pair(sandbox: &Path) -> String {
         .filter_map(|target| target.iter().nth(1))
         .map(|run| run.to_string_lossy().into_owned())
         .collect();
-    let mut staged: Vec<String> = fs::read_dir(book.join(".stage"))
+    let mut staged: Vec<String> = fs::read_dir(book.join(STAGE))
         .map(|d| {
             d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
                 .collect()
