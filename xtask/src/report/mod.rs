@@ -118,18 +118,12 @@ pub fn run(root: &Path, args: &Options) -> Result<()> {
         lock::Wait::Yes
     };
     let _lock = lock::BookLock::acquire(&dirs.root, wait)?;
-    match publish::recover_now(&dirs)? {
-        publish::Recovery::Nothing => {}
-        publish::Recovery::RolledBack => eprintln!(
-            "note: an earlier run on {} was interrupted; its book is rolled back to the one \
-             before it",
+    if publish::recover_now(&dirs)? {
+        eprintln!(
+            "note: an earlier run on {} was interrupted; the book is the one published last, \
+             and the run's leftovers are removed",
             dirs.root.display()
-        ),
-        publish::Recovery::Completed => eprintln!(
-            "note: an earlier run on {} was interrupted after publishing; its leftovers are \
-             removed",
-            dirs.root.display()
-        ),
+        );
     }
     let config = config::Config::from_file(&root.join(config::REPORT_TOML))?;
     let inputs = stages::Inputs::resolve(root, args, &config);
@@ -144,7 +138,7 @@ pub fn run(root: &Path, args: &Options) -> Result<()> {
     let had_pdf = [pdf::SUBMISSION_PDF, pdf::BOOK_PDF]
         .iter()
         .any(|name| dirs.build().join(name).exists());
-    let (index, run) = stage("book", || {
+    let run = stage("book", || {
         publish::write_and_build(&dirs, &files, results, job.as_ref())
     })?;
     if job.is_none() && had_pdf {
@@ -159,9 +153,14 @@ pub fn run(root: &Path, args: &Options) -> Result<()> {
     }
     print_timing("total", start.elapsed());
     say(format_args!("{:>24}  {run}", "run"));
+    // `build` is a link to the run's directory: the path to open goes through it.
+    let root = std::fs::canonicalize(&dirs.root).unwrap_or_else(|_| dirs.root.clone());
     say(format_args!(
         "open {}",
-        std::fs::canonicalize(&index).unwrap_or(index).display()
+        publish::BookDirs::new(root)
+            .build()
+            .join("index.html")
+            .display()
     ));
     Ok(())
 }

@@ -19,6 +19,9 @@ pub const RUN_LIMIT: Duration = Duration::from_secs(120);
 /// The file holding a run's id in `generated/` and in `build/`.
 pub const RUN_ID_FILE: &str = ".run-id";
 
+/// The book's directory of the runs' own directories.
+pub const STAGE: &str = ".stage";
+
 /// The measurements a sandbox's appendix is built from: a fixed copy of
 /// `bench/bench.json` (see `tests/fixtures/README.md`), so the sandbox's book
 /// stays the same when the bench is run again.
@@ -62,7 +65,7 @@ pub fn sandbox(name: &str) -> PathBuf {
     copy_dir(
         &ws.join("book"),
         &dir.join("book"),
-        &["build", "generated", ".stage", ".lock"],
+        &["build", "generated", STAGE, ".lock"],
     );
     copy_dir(&ws.join("src"), &dir.join("src"), &[]);
     copy_dir(&ws.join("data"), &dir.join("data"), &[]);
@@ -174,7 +177,26 @@ pub fn consistent_pair(sandbox: &Path) -> String {
         build, generated,
         "build/ and generated/ come from different runs"
     );
-    assert!(!book.join(".stage").exists(), "book/.stage is left behind");
+    // Nothing is staged but the published run, which `build` links to.
+    let published: Vec<String> = fs::read_link(book.join("build"))
+        .iter()
+        .filter_map(|target| target.iter().nth(1))
+        .map(|run| run.to_string_lossy().into_owned())
+        .collect();
+    let mut staged: Vec<String> = fs::read_dir(book.join(STAGE))
+        .map(|d| {
+            d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    staged.sort();
+    assert_eq!(
+        staged, published,
+        "book/.stage holds more than the published run"
+    );
+    if let [run] = &published[..] {
+        assert_eq!(run, build.trim(), "book/build links to another run's book");
+    }
     // mdBook copies generated/ into the build: the copy is the same run's.
     assert_eq!(
         fs::read(book.join("build/generated/results.json")).unwrap(),
