@@ -510,12 +510,6 @@ fn feasible_runs(
     (runs, plain_series)
 }
 
-/// Resumes a panic of a worker thread in the caller (a panic is a bug, not
-/// an input error: the stage reports it with its message).
-fn joined<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
-    h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
-}
-
 /// How far the report's step moves the plain variant's limited run from the
 /// environment's step.
 fn step_check(
@@ -546,7 +540,7 @@ fn step_check(
 ///
 /// `demo` is the single demonstration (`imitation::single_demo()`); the DMP
 /// is trained on it with the homework's configuration. The simulations are
-/// independent and run on their own threads.
+/// independent and share the process's threads ([`crate::parallel`]).
 pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
     let arm = DoubleLink::COURSE;
     let settings = ControlSettings::REPORT;
@@ -555,61 +549,72 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
     let plain_ref = trained.open_loop(n_steps)?;
     let (arm, trained, plain_ref) = (&arm, &trained, &plain_ref);
 
-    let (variant_runs, gain_study, path_runs, energy, step) = std::thread::scope(|scope| {
-        let variants: Vec<_> = VARIANTS
-            .iter()
-            .map(|&v| scope.spawn(move || variant(arm, trained, v, n_steps, &settings)))
-            .collect();
-        let gains: Vec<_> = GAIN_STUDY_OMEGAS
-            .iter()
-            .map(|&omega| {
-                scope.spawn(move || {
-                    let gains = Gains::critically_damped(omega);
-                    let run = |limit_torque| {
-                        let s = ControlSettings {
-                            gains,
-                            limit_torque,
-                            ..settings
-                        };
-                        track(arm, plain_ref, &s).map(|r| rmse(&r))
-                    };
-                    Ok(GainStudyRow {
-                        omega,
-                        rmse_unlimited: run(false)?,
-                        rmse_limited: run(true)?,
-                    })
+    let goals: Vec<Option<[f64; 2]>> = VARIANTS
+        .iter()
+        .filter(|v| v.2 == 1.0)
+        .map(|v| v.1)
+        .collect();
+    // Every simulation is independent: each task fills its own slot, on the
+    // process's one budget of threads.
+    let mut variant_runs: Vec<Option<Result<(VariantReport, VariantSeries), PendulumError>>> =
+        VARIANTS.iter().map(|_| None).collect();
+    let mut gain_runs: Vec<Option<Result<GainStudyRow, PendulumError>>> =
+        GAIN_STUDY_OMEGAS.iter().map(|_| None).collect();
+    type PathRun = (Option<[f64; 2]>, FeasibleRun, Option<FeasibleSeries>);
+    let mut path_runs: Vec<Option<Result<PathRun, PendulumError>>> =
+        goals.iter().map(|_| None).collect();
+    let (mut energy, mut step) = (None, None);
+    let mut tasks: Vec<crate::parallel::Task<'_>> = Vec::new();
+    let mut sizes = Vec::new();
+    for (&v, slot) in VARIANTS.iter().zip(variant_runs.iter_mut()) {
+        tasks.push(Box::new(move || {
+            *slot = Some(variant(arm, trained, v, n_steps, &settings));
+        }));
+        sizes.push(2);
+    }
+    for (&omega, slot) in GAIN_STUDY_OMEGAS.iter().zip(gain_runs.iter_mut()) {
+        tasks.push(Box::new(move || {
+            let gains = Gains::critically_damped(omega);
+            let run = |limit_torque| {
+                let s = ControlSettings {
+                    gains,
+                    limit_torque,
+                    ..settings
+                };
+                track(arm, plain_ref, &s).map(|r| rmse(&r))
+            };
+            *slot = Some((|| {
+                Ok(GainStudyRow {
+                    omega,
+                    rmse_unlimited: run(false)?,
+                    rmse_limited: run(true)?,
                 })
-            })
-            .collect();
-        let goals: Vec<Option<[f64; 2]>> = VARIANTS
-            .iter()
-            .filter(|v| v.2 == 1.0)
-            .map(|v| v.1)
-            .collect();
-        let paths: Vec<_> = goals
-            .into_iter()
-            .map(|goal| {
-                scope.spawn(move || {
-                    feasible_path(arm, trained, goal, n_steps, &settings).map(|(r, s)| (goal, r, s))
-                })
-            })
-            .collect();
-        let energy = scope.spawn(|| energy_check(arm));
-        let step = scope.spawn(move || {
-            let coarse = track(arm, plain_ref, &settings)?;
-            step_check(arm, plain_ref, &coarse)
-        });
-        (
-            variants.into_iter().map(joined).collect::<Vec<_>>(),
-            gains
-                .into_iter()
-                .map(joined)
-                .collect::<Result<Vec<_>, PendulumError>>(),
-            paths.into_iter().map(joined).collect::<Vec<_>>(),
-            joined(energy),
-            joined(step),
-        )
-    });
+            })());
+        }));
+        sizes.push(2);
+    }
+    for (&goal, slot) in goals.iter().zip(path_runs.iter_mut()) {
+        tasks.push(Box::new(move || {
+            *slot = Some(
+                feasible_path(arm, trained, goal, n_steps, &settings).map(|(r, s)| (goal, r, s)),
+            );
+        }));
+        // The slowed runs are the longest: up to 50 times the homework's.
+        sizes.push(20);
+    }
+    tasks.push(Box::new(|| energy = Some(energy_check(arm))));
+    sizes.push(1);
+    tasks.push(Box::new(|| {
+        step = Some(track(arm, plain_ref, &settings).and_then(|c| step_check(arm, plain_ref, &c)));
+    }));
+    sizes.push(4);
+    crate::parallel::run(tasks, &sizes);
+    let filled = "every simulation task fills its slot";
+    let variant_runs: Vec<_> = variant_runs.into_iter().map(|r| r.expect(filled)).collect();
+    let gain_study: Result<Vec<_>, PendulumError> =
+        gain_runs.into_iter().map(|r| r.expect(filled)).collect();
+    let path_runs: Vec<_> = path_runs.into_iter().map(|r| r.expect(filled)).collect();
+    let (energy, step) = (energy.expect(filled), step.expect(filled));
     let (variants, series): (Vec<_>, Vec<_>) = variant_runs
         .into_iter()
         .collect::<Result<Vec<_>, _>>()?

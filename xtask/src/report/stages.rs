@@ -118,6 +118,9 @@ enum Kept<'a> {
 /// whether its outputs are kept, and what it computes.
 struct Job<'a> {
     name: &'static str,
+    /// Its work relative to the others' (its share of a run's CPU time, in
+    /// percent), so that the longest stages start first.
+    size: usize,
     need: Need,
     kept: Kept<'a>,
     run: Run<'a>,
@@ -132,10 +135,24 @@ impl<'a> Job<'a> {
     ) -> Self {
         Job {
             name,
+            size: share_of_work(name),
             need,
             kept,
             run: Box::new(run),
         }
+    }
+}
+
+/// A stage's share of a run's CPU time, in percent, as the stages' timing
+/// lines show it: the order the stages start in. A stage not named here is
+/// quick.
+fn share_of_work(name: &str) -> usize {
+    match name {
+        "pendulum" => 30,
+        "promp" => 25,
+        "model comparison" => 25,
+        "dmp" => 10,
+        _ => 1,
     }
 }
 
@@ -310,72 +327,71 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     // A cache that cannot be written says so once, not once per stage.
     let store_failed = std::sync::Once::new();
     let (cache, store_failed) = (&cache, &store_failed);
-    let finished: Vec<_> = std::thread::scope(|scope| {
-        let handles: Vec<_> = jobs
-            .into_iter()
-            .map(|job| {
-                let Job {
-                    name,
-                    need,
-                    kept,
-                    run,
-                } = job;
-                let handle = scope.spawn(move || {
-                    let start = std::time::Instant::now();
-                    let key = match (cache, kept) {
-                        (Some(cache), Kept::By(inputs)) => Some((cache, cache.key(name, &inputs))),
-                        _ => None,
-                    };
-                    let mut own = Outputs::default();
-                    let result = crate::report::panics::catching(|| {
-                        // Test hook: a stage that panics, as a bug would make it.
-                        #[cfg(feature = "test-hooks")]
-                        if std::env::var(PANIC_HOOK).is_ok_and(|stage| stage == name) {
-                            panic!("{PANIC_HOOK}={name}");
-                        }
-                        if let Some(kept) = key
-                            .as_ref()
-                            .filter(|_| load)
-                            .and_then(|(cache, key)| cache.load(key))
-                        {
-                            own = kept;
-                            return Ok(true);
-                        }
-                        run(&mut own).map(|()| false)
-                    });
-                    // The timing line is the stage's own work: the
-                    // computation or the load, not the store after it.
-                    let elapsed = start.elapsed();
-                    if let (Ok(false), Some((cache, key))) = (&result, &key)
-                        && let Err(e) = cache.store(key, &own)
-                    {
-                        store_failed.call_once(|| {
-                            eprintln!(
-                                "note: the stages' outputs are not kept for the next run \
-                                 (stage `{name}`: {e:#})"
-                            )
-                        });
+    // Each stage leaves what it did in its own slot; the stages run on the
+    // process's one budget of threads, the longest first.
+    type Finished = (Result<bool>, Outputs, std::time::Duration);
+    let mut slots: Vec<Option<Finished>> = jobs.iter().map(|_| None).collect();
+    let labels: Vec<(&'static str, Need)> = jobs.iter().map(|j| (j.name, j.need)).collect();
+    let sizes: Vec<usize> = jobs.iter().map(|j| j.size).collect();
+    let tasks: Vec<crate::parallel::Task<'_>> = jobs
+        .into_iter()
+        .zip(slots.iter_mut())
+        .map(|(job, slot)| {
+            let Job {
+                name, kept, run, ..
+            } = job;
+            let task = move || {
+                let start = std::time::Instant::now();
+                let key = match (cache, kept) {
+                    (Some(cache), Kept::By(inputs)) => Some((cache, cache.key(name, &inputs))),
+                    _ => None,
+                };
+                let mut own = Outputs::default();
+                let result = crate::report::panics::catching(|| {
+                    // Test hook: a stage that panics, as a bug would make it.
+                    #[cfg(feature = "test-hooks")]
+                    if std::env::var(PANIC_HOOK).is_ok_and(|stage| stage == name) {
+                        panic!("{PANIC_HOOK}={name}");
                     }
-                    (result, own, elapsed)
+                    if let Some(kept) = key
+                        .as_ref()
+                        .filter(|_| load)
+                        .and_then(|(cache, key)| cache.load(key))
+                    {
+                        own = kept;
+                        return Ok(true);
+                    }
+                    run(&mut own).map(|()| false)
                 });
-                (name, need, handle)
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|(name, need, h)| {
-                // `catching` leaves no panic to propagate; a failed join
-                // would be a panic in the bookkeeping around it.
-                let joined = h.join().unwrap_or_else(|_| {
-                    (
-                        Err(anyhow!("panicked")),
-                        Outputs::default(),
-                        Default::default(),
-                    )
-                });
-                (name, need, joined)
-            })
-            .collect()
+                // The timing line is the stage's own work: the
+                // computation or the load, not the store after it.
+                let elapsed = start.elapsed();
+                if let (Ok(false), Some((cache, key))) = (&result, &key)
+                    && let Err(e) = cache.store(key, &own)
+                {
+                    store_failed.call_once(|| {
+                        eprintln!(
+                            "note: the stages' outputs are not kept for the next run \
+                             (stage `{name}`: {e:#})"
+                        )
+                    });
+                }
+                *slot = Some((result, own, elapsed));
+            };
+            Box::new(task) as crate::parallel::Task<'_>
+        })
+        .collect();
+    crate::parallel::run(tasks, &sizes);
+    let finished = labels.into_iter().zip(slots).map(|((name, need), slot)| {
+        // `catching` leaves no panic to propagate: every slot is filled.
+        let done = slot.unwrap_or_else(|| {
+            (
+                Err(anyhow!("panicked")),
+                Outputs::default(),
+                Default::default(),
+            )
+        });
+        (name, need, done)
     });
     let mut failed = None;
     let mut unavailable = Vec::new();
