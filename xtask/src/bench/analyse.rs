@@ -7,10 +7,10 @@
 //! time targets on long logs. The result, a [`BenchReport`], is the key
 //! `bench` of `results.json`.
 
-use super::BENCH_COMMAND;
 use super::catalogue::{LS_BATCH, LS_STREAMING, REPORT, STAGES, StageInfo, stage_info};
+use super::file::BENCH_COMMAND;
 use super::file::{BenchFile, RELEASE, Skipped};
-use super::render::{bytes, capitalized, count, duration, exponent};
+use super::units::{bytes, capitalized, count, duration, exponent};
 use anyhow::{Result, bail, ensure};
 use rlbook::report::prose::{Notation, Place, number};
 use rlbook::stats::slope;

@@ -5,11 +5,20 @@
 //! operation counts the appendix derives for least squares (Problem 2.1 d),
 //! DMP training (2.2 c) and ProMP fitting and conditioning (2.2 g, i).
 
-use super::workloads::{DMP_BASIS_STEPS, PROMP_BASIS, SPINBOT_JOINTS};
 use rlbook::course::numpy::promp_time_grid;
 use rlbook::dmp::DmpConfig;
 use rlbook::spinbot::learning::PARAMETERS;
 use std::sync::LazyLock;
+
+/// ProMP basis functions in the sweep over demonstrations (the homework's N).
+pub(super) const PROMP_BASIS: usize = 30;
+
+/// Steps of the DMP basis sweep: well above the largest N, so that the
+/// QR's `2TN² − 2N³/3` flops stay close to their leading term `2TN²`.
+pub(super) const DMP_BASIS_STEPS: usize = 5000;
+
+/// Joints of the Spinbot: each sample gives this many rows of Φ.
+pub(super) const SPINBOT_JOINTS: usize = 3;
 
 /// Stage id of the batch least-squares solver.
 pub(super) const LS_BATCH: &str = "ls-batch";

@@ -6,6 +6,12 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Where `cargo xtask bench` writes and the report reads the measurements.
+pub const BENCH_FILE: &str = "bench/bench.json";
+
+/// The command that produces [`BENCH_FILE`] with optimizations.
+pub const BENCH_COMMAND: &str = "cargo run --release -p xtask -- bench";
+
 /// `bench/bench.json`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub(super) struct BenchFile {
@@ -133,7 +139,6 @@ fn civil_from_days(days: i64) -> (i64, u32, u32) {
 #[cfg(test)]
 pub(super) mod fixtures {
     use super::*;
-    use crate::bench::BENCH_COMMAND;
 
     /// A release run on a test machine with these measurements.
     pub(in crate::bench) fn file(measurements: Vec<Measurement>) -> BenchFile {

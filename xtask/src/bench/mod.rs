@@ -16,32 +16,30 @@
 
 mod alloc;
 mod analyse;
+pub mod appendix;
 mod catalogue;
-mod file;
+pub mod file;
 mod harness;
 mod render;
+mod units;
 mod workloads;
 
 pub use alloc::CountingAllocator;
 pub use analyse::BenchReport;
-pub use render::{figures, measurement_table, summary_table};
 
 use anyhow::{Context, Result, bail, ensure};
 use file::{BenchFile, Machine};
 use harness::Bench;
 use std::ffi::OsString;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// The bench's default time budget, s: the whole run stays within a few
 /// minutes on two cores.
 pub const DEFAULT_BUDGET: f64 = 240.0;
 
-/// Where `cargo xtask bench` writes and the report reads the measurements.
-pub const BENCH_FILE: &str = "bench/bench.json";
-
-/// The command that produces [`BENCH_FILE`] with optimizations.
-pub const BENCH_COMMAND: &str = "cargo run --release -p xtask -- bench";
+pub use appendix::read_report;
+pub use file::{BENCH_COMMAND, BENCH_FILE};
 
 /// Options of the bench.
 #[derive(Debug, Clone)]
@@ -137,30 +135,9 @@ pub fn run(options: &Options) -> Result<()> {
     Ok(())
 }
 
-/// Reads [`BENCH_FILE`] (or another path) and fits the growth of every stage.
-///
-/// # Errors
-/// The file exists but cannot be read, is not valid JSON of the expected
-/// shape, names an unknown stage, or holds a non-positive size or time; the
-/// message names the file. An absent file is no error: the report then
-/// says that the bench has not been run.
-pub fn read_report(path: &Path) -> Result<BenchReport> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(text) => text,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(analyse::not_run(path)),
-        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
-    };
-    let file: BenchFile = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{} is malformed (expected the output of `cargo xtask bench`)",
-            path.display()
-        )
-    })?;
-    analyse::analyse(&file).with_context(|| format!("in {}", path.display()))
-}
-
 #[cfg(test)]
 mod tests {
+    use super::appendix::figures;
     use super::catalogue::{FIGURES, LS_STREAMING};
     use super::file::fixtures::{file, power_law};
     use super::*;

@@ -2,12 +2,12 @@
 //! (time against size, one measured line per stage with a dashed line of the
 //! theory's slope through its largest point, and the peak heap of the two
 //! least-squares solvers), the [`summary_table`] of fitted exponents, the
-//! [`measurement_table`] of every measurement, and the units the sentences
-//! and tables write counts, bytes and durations in, all built on
-//! [`rlbook::report::prose::number`].
+//! [`measurement_table`] of every measurement, written with the units of
+//! [`super::units`].
 
 use super::analyse::{BenchReport, StageGrowth, UPPER_SIZES};
 use super::catalogue::{FIGURES, FigureInfo, Quantity, STAGES, stage_info};
+use super::units::{bytes, count, duration, exponent};
 use rlbook::report::plot::{Figure, Style};
 use rlbook::report::prose::{Notation, Place, number};
 use rlbook::report::table::{Align, Table};
@@ -133,89 +133,12 @@ pub fn measurement_table(report: &BenchReport) -> String {
     t.to_markdown()
 }
 
-/// Decimals of a fitted exponent.
-const EXPONENT_DECIMALS: usize = 2;
-
-/// A fitted exponent with [`EXPONENT_DECIMALS`] decimals for `place`; one
-/// that rounds to zero is written without a sign (no "−0.00").
-pub(super) fn exponent(e: f64, place: Place) -> String {
-    let text = number(e, Notation::Decimals(EXPONENT_DECIMALS), place);
-    let unsigned = text.trim_start_matches(['-', '\u{2212}']);
-    if unsigned.chars().all(|c| matches!(c, '0' | '.')) {
-        unsigned.to_string()
-    } else {
-        text
-    }
-}
-
-/// Counts with more digits than this are grouped in thousands.
-const UNGROUPED_DIGITS: usize = 4;
-/// Digits in a group.
-const GROUP_DIGITS: usize = 3;
-/// The separator of thousands groups: a narrow no-break space.
-const GROUP_SEPARATOR: char = '\u{202f}';
-
-/// A count as digits, grouped in thousands when it has more than
-/// [`UNGROUPED_DIGITS`] digits (1000, 10 000, 1 000 000).
-pub(super) fn count(v: f64) -> String {
-    let digits = number(v.round(), Notation::Decimals(0), Place::Text);
-    let len = digits.chars().count();
-    let mut out = String::new();
-    for (i, ch) in digits.chars().enumerate() {
-        if i > 0 && (len - i).is_multiple_of(GROUP_DIGITS) && len > UNGROUPED_DIGITS {
-            out.push(GROUP_SEPARATOR);
-        }
-        out.push(ch);
-    }
-    out
-}
-
-/// Bytes with a binary unit: whole bytes, else one decimal.
-pub(super) fn bytes(b: f64) -> String {
-    const UNITS: [&str; 4] = ["B", "KiB", "MiB", "GiB"];
-    const STEP: f64 = 1024.0;
-    let mut v = b;
-    let mut unit = 0;
-    while v >= STEP && unit + 1 < UNITS.len() {
-        v /= STEP;
-        unit += 1;
-    }
-    let decimals = if unit == 0 { 0 } else { 1 };
-    format!(
-        "{} {}",
-        number(v, Notation::Decimals(decimals), Place::Text),
-        UNITS[unit]
-    )
-}
-
-/// Seconds in the largest of s, ms and µs that keeps the number at least 1.
-pub(super) fn duration(s: f64) -> String {
-    let (value, unit, decimals) = if s >= 1.0 {
-        (s, "s", 2)
-    } else if s >= 1e-3 {
-        (s * 1e3, "ms", 2)
-    } else {
-        (s * 1e6, "µs", 1)
-    };
-    format!(
-        "{} {unit}",
-        number(value, Notation::Decimals(decimals), Place::Text)
-    )
-}
-
-/// `s` with its first letter in upper case.
-pub(super) fn capitalized(s: &str) -> String {
-    let mut c = s.chars();
-    c.next()
-        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
-        .unwrap_or_default()
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::analyse::analyse;
     use super::super::catalogue::{LS_BATCH, LS_STREAMING, MEMORY_FIGURE};
     use super::super::file::fixtures::{file, power_law};
+    use super::super::units::capitalized;
     use super::*;
 
     #[test]

@@ -8,7 +8,8 @@
 //! of the book.
 
 use super::catalogue::{
-    DMP_TRAIN_BASIS, DMP_TRAIN_STEPS, LS_BATCH, LS_STREAMING, PROMP_CONDITION, PROMP_FIT, REPORT,
+    DMP_BASIS_STEPS, DMP_TRAIN_BASIS, DMP_TRAIN_STEPS, LS_BATCH, LS_STREAMING, PROMP_BASIS,
+    PROMP_CONDITION, PROMP_FIT, REPORT, SPINBOT_JOINTS,
 };
 use super::harness::Bench;
 use anyhow::{Context, Result, ensure};
@@ -22,9 +23,6 @@ use rlbook::promp::{At, ProMp, ProMpBasis};
 use rlbook::spinbot::data::SpinbotParameters;
 use rlbook::spinbot::learning::{PARAMETERS, features_transposed, least_squares, theta_of};
 use std::path::Path;
-
-/// Joints of the Spinbot: each sample gives this many rows of Φ.
-pub(super) const SPINBOT_JOINTS: usize = 3;
 
 /// Spinbot-like constants the synthetic torques are computed with.
 const SYNTHETIC_SPINBOT: SpinbotParameters = SpinbotParameters {
@@ -143,10 +141,6 @@ fn smooth_demo(steps: usize) -> Demonstration {
     Demonstration::from_positions(dt, t, vec![q1, q2])
 }
 
-/// Steps of the DMP basis sweep: well above the largest N, so that the
-/// QR's `2TN² − 2N³/3` flops stay close to their leading term `2TN²`.
-pub(super) const DMP_BASIS_STEPS: usize = 5000;
-
 /// DMP training with 10 … 1000 basis functions on [`DMP_BASIS_STEPS`] steps.
 pub(super) fn dmp_basis_sweep(bench: &mut Bench, share: f64) -> Result<()> {
     let mut sweep = bench.sweep(&[DMP_TRAIN_BASIS], share)?;
@@ -203,9 +197,6 @@ fn sine_demos(m: usize) -> DemoSet {
         q,
     }
 }
-
-/// ProMP basis functions in the sweep over demonstrations (the homework's N).
-pub(super) const PROMP_BASIS: usize = 30;
 
 /// Fitting a ProMP to 10 … 10⁴ demonstrations, and conditioning it on the
 /// homework's via point.

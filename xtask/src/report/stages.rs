@@ -224,7 +224,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     let source = DataSource::new(inputs, &data, &bytes);
     let (data, source) = (&data, &source);
     let student = &inputs.student;
-    let bench_file = inputs.root.join(crate::bench::BENCH_FILE);
+    let bench_file = inputs.root.join(crate::bench::file::BENCH_FILE);
     let bench_file = &bench_file;
     // The Spinbot stages are computed from the data file's bytes alone
     // (hashed only for a run that uses the cache).
@@ -481,7 +481,7 @@ impl DataSource {
 /// `cargo xtask bench` (never measures: the report stays quick and
 /// deterministic), fits the growth exponents, draws the log–log figures.
 fn bench(out: &mut Outputs, path: &Path) -> Result<()> {
-    let report = crate::bench::read_report(path)?;
+    let report = crate::bench::appendix::read_report(path)?;
     if report.ran {
         // The measurements ({stage, size, seconds, peak_bytes}, with the
         // machine and date) are published beside the book's other data.
@@ -490,16 +490,16 @@ fn bench(out: &mut Outputs, path: &Path) -> Result<()> {
             std::fs::read(path).with_context(|| format!("reading {}", path.display()))?,
         );
     }
-    for fig in crate::bench::figures(&report) {
+    for fig in crate::bench::appendix::figures(&report) {
         out.figure(&fig)?;
     }
     out.file(
         "bench-summary.md",
-        crate::bench::summary_table(&report).into_bytes(),
+        crate::bench::appendix::summary_table(&report).into_bytes(),
     );
     out.file(
         "bench-table.md",
-        crate::bench::measurement_table(&report).into_bytes(),
+        crate::bench::appendix::measurement_table(&report).into_bytes(),
     );
     out.result("bench", &report)
 }

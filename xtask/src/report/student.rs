@@ -2,13 +2,12 @@
 //! and ID number) and whether every run prints the PDFs.
 //!
 //! The homework asks for them on the first page. They come from
-//! `[student]` of `report.toml` ([`crate::report::config`]), overridden by
+//! `[student]` of `report.toml` (read by `crate::report::config`), overridden by
 //! command-line options; a missing value stays a blank field, never a
 //! made-up or someone else's name. The values are kept as written: the
 //! title page escapes them (`{{res meta.student.name field}}`), so a name
 //! may hold any text.
 
-use crate::report::config::REPORT_TOML;
 use serde::{Deserialize, Serialize};
 
 /// The student's details; empty strings are blanks.
@@ -24,7 +23,8 @@ pub struct Student {
 }
 
 impl Student {
-    /// The PDFs' author: `Name Surname, ID`, or a request to fill it in.
+    /// The PDFs' author: `Name Surname, ID`, or empty when none is given (a
+    /// submission names nobody rather than a placeholder).
     pub fn author(&self) -> String {
         let name = [self.name.trim(), self.surname.trim()]
             .iter()
@@ -33,7 +33,7 @@ impl Student {
             .collect::<Vec<_>>()
             .join(" ");
         match (name.is_empty(), self.id.trim()) {
-            (true, "") => format!("(no name: fill in [student] of {REPORT_TOML})"),
+            (true, "") => String::new(),
             (true, id) => id.to_string(),
             (false, "") => name,
             (false, id) => format!("{name}, {id}"),
@@ -68,7 +68,9 @@ mod tests {
     fn the_author_is_name_surname_and_id() {
         let s = Student::default().with_overrides(Some("Ada"), Some("Lovelace"), Some("1815"));
         assert_eq!(s.author(), "Ada Lovelace, 1815");
-        assert!(Student::default().author().contains(REPORT_TOML));
+        assert_eq!(Student::default().author(), "");
+        let id_only = Student::default().with_overrides(None, None, Some("1815"));
+        assert_eq!(id_only.author(), "1815");
     }
 
     #[test]

@@ -12,7 +12,7 @@
 //! The files of the book are not changed by any of this: the script is
 //! added to pages as they are sent.
 
-use crate::bench::BENCH_FILE;
+use crate::bench::file::BENCH_FILE;
 use crate::book::preprocess::GENERATED;
 use crate::book::publish::BookDirs;
 use crate::report::Options;
