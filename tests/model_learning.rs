@@ -14,8 +14,8 @@ use nalgebra::DVector;
 use rlbook::course::numpy::RandomState;
 use rlbook::spinbot::data::SpinbotData;
 use rlbook::spinbot::learning::{
-    AGREEMENT_STANDARD_ERRORS, EXTENDED_NAMES, ModelError, R2_ACCEPTABLE, SpinbotReport,
-    bias_table, homework, joint_rows, least_squares, stacked_system, theta_table,
+    EXTENDED_NAMES, ModelError, R2_ACCEPTABLE, SpinbotReport, homework, joint_rows, least_squares,
+    stacked_system,
 };
 use rlbook::spinbot::sim::{SimConfig, Unmodelled, simulate, simulate_data};
 
@@ -148,7 +148,12 @@ fn course_standard_errors_match_per_block_closed_forms_and_g_is_well_determined(
         "{}",
         report.g_std_error
     );
-    assert!(!report.plausibility_verdict.contains("poorly determined"));
+    // So g is well determined: its standard error is within the tolerance.
+    assert!(
+        report.g_std_error
+            <= rlbook::spinbot::learning::G_RELATIVE_TOLERANCE
+                * rlbook::spinbot::learning::STANDARD_GRAVITY
+    );
 }
 
 /// Monte-Carlo check of the per-equation covariance: on the shipped
@@ -226,9 +231,6 @@ fn shipped_data_show_the_failure_of_the_course_file() {
         "{:?}",
         r.residual_autocorrelation
     );
-    assert!(r.truth_verdict.contains(&format!(
-        "more than {AGREEMENT_STANDARD_ERRORS} standard errors"
-    )));
 }
 
 /// The results keys a grader reads agree between the shipped simulation and
@@ -251,7 +253,7 @@ fn verdicts_agree_between_shipped_and_course_data() {
         )
     };
     assert_eq!(verdicts(&shipped), verdicts(&course));
-    assert_eq!(shipped.accuracy_verdict, course.accuracy_verdict);
+    assert_eq!(shipped.residual_kinds(), course.residual_kinds());
 }
 
 #[test]
@@ -275,9 +277,8 @@ fn course_theta_matches_closed_form_and_its_verdicts_are_the_known_ones() {
 
     // Per-joint RMSE and R² recomputed from the series the figures plot.
     for j in 0..3 {
-        let figure = &report.exhibits.figures[j];
-        let measured = figure.column("measured").unwrap();
-        let predicted = figure.column("predicted").unwrap();
+        let measured = &data.u()[j];
+        let predicted = &report.prediction[j];
         let r: Vec<f64> = measured.iter().zip(predicted).map(|(m, p)| m - p).collect();
         let rmse = (r.iter().map(|x| x * x).sum::<f64>() / r.len() as f64).sqrt();
         let m = mean(measured);
@@ -288,7 +289,7 @@ fn course_theta_matches_closed_form_and_its_verdicts_are_the_known_ones() {
             abs_diff_eq!(report.r2[j], r2, epsilon = 1e-12),
             "R² of joint {j}"
         );
-        assert_eq!(figure.t[1], 0.002);
+        assert_eq!(data.time()[1], 0.002);
     }
 
     // What the course's file shows, verdict by verdict: m1 comes out
@@ -297,32 +298,18 @@ fn course_theta_matches_closed_form_and_its_verdicts_are_the_known_ones() {
     assert!(!report.masses_plausible && report.gravity_plausible);
     assert!(report.r2[0] >= R2_ACCEPTABLE && report.r2[1] < 0.0 && report.r2[2] < R2_ACCEPTABLE);
     assert!(!report.accuracy_acceptable);
-    assert!(!report.plausibility_verdict.starts_with("Yes"));
-    assert!(!report.accuracy_verdict.contains("is acceptable"));
     // What the course's file actually shows: m1 comes out negative and the
     // two equations holding m2 disagree, so the model is judged implausible.
     assert!(report.m1 < 0.0 && !report.m2_consistent && !report.model_plausible);
-    assert!(
-        report
-            .plausibility_verdict
-            .contains("$m_1 = \\theta_1 - \\theta_2$ comes out negative")
-    );
-    assert!(report.truth.is_none() && report.truth_verdict.is_empty());
+    assert!(report.truth.is_none() && report.truth_relative_error.is_none());
     // With joint-2 inertia and friction features the constants become
     // plausible, and m2 agrees with the u3 equation's.
     let extended = report.extended.as_ref().unwrap();
     assert!(extended.plausible && extended.improves[1], "{extended:?}");
     assert!(abs_diff_eq!(extended.m2, report.m2_from_u3, epsilon = 0.01));
-    assert!(extended.verdict.contains("become physically plausible"));
-    assert!(!theta_table(&report).to_markdown().contains("true value"));
-    // Without truth nothing is explained, and the section says so.
-    assert!(report.explanation.is_none() && bias_table(&report).rows.is_empty());
-    assert!(
-        report
-            .explanation_verdict
-            .contains("declares no ground truth")
-    );
-    assert!(extended.truth.is_none() && extended.truth_verdict.is_empty());
+    // Without truth nothing is explained.
+    assert!(report.explanation.is_none());
+    assert!(extended.truth.is_none() && extended.truth_deviation.is_none());
 }
 
 /// The extended model recovers the shipped robot's parameters. Measured
@@ -361,7 +348,9 @@ fn extended_model_recovers_the_shipped_robots_parameters() {
     assert_relative(e.g, p.g, 0.01, "g");
     assert!(abs_diff_eq!(e.m1, p.m1, epsilon = 3.0 * e.m1_std_error));
     assert!(abs_diff_eq!(e.g, p.g, epsilon = 3.0 * e.g_std_error));
-    assert!(e.plausible && e.truth_verdict.contains("recovers all 10 parameters"));
+    assert!(e.plausible);
+    let deviation = e.truth_deviation.as_ref().unwrap();
+    assert!(deviation.len() == 10 && deviation.iter().all(|z| z.abs() <= 3.0));
 }
 
 /// The homework's own robot ([`SimConfig::ideal`]): the homework's model is
@@ -386,28 +375,13 @@ fn homework_model_recovers_the_ideal_robot() {
         assert_relative(value, true_value, 0.01, name);
     }
     assert!(report.model_plausible && report.accuracy_acceptable);
-    assert!(report.truth_verdict.contains(&format!(
-        "within {AGREEMENT_STANDARD_ERRORS} standard errors"
-    )));
-    let table = theta_table(&report).to_markdown();
-    assert!(
-        table.contains("true value") && table.lines().count() == 5,
-        "{table}"
-    );
-    // No declared effect: nothing to split, and the sentence says so.
+    assert!(report.truth.is_some());
+    // No declared effect: nothing to split.
     let x = report.explanation.as_ref().unwrap();
     assert!(x.effects.is_empty());
-    assert!(
-        report
-            .explanation_verdict
-            .contains("no effect beyond the homework's model")
-    );
+    // The friction the robot does not have is zero in the truth.
     let e = report.extended.as_ref().unwrap();
-    assert!(
-        e.truth_verdict.contains("which this robot does not have"),
-        "{}",
-        e.truth_verdict
-    );
+    assert!(e.truth.as_ref().unwrap()[4..].iter().all(|&v| v == 0.0));
 }
 
 /// The explanation splits the homework model's errors exactly, and each
@@ -465,14 +439,6 @@ fn explanation_splits_the_errors_by_effect() {
     assert_eq!(i2.key, "I2");
     assert!(i2.bias[1] > 0.5 * x.error[1] && -i2.bias[1] < report.m1 + 0.0);
     assert!(i2.m2_single_bias[0] > 2.0 && i2.m2_single_bias[1] == 0.0);
-    let verdict = &report.explanation_verdict;
-    assert!(verdict.contains("The largest error of $m_2$ comes from the rotational inertia"));
-    assert!(verdict.contains("which is why it comes out negative"));
-    assert!(verdict.contains(&format!(
-        "within {AGREEMENT_STANDARD_ERRORS} standard errors"
-    )));
-    let table = bias_table(&report).to_markdown();
-    assert_eq!(table.lines().count(), 2 + 7 + 4, "{table}");
 }
 
 /// A file without a `# truth` line gets no explanation, only the sentence
@@ -489,13 +455,8 @@ fn data_without_truth_are_not_explained() {
     )
     .unwrap();
     let report = homework(&bare).unwrap();
-    assert!(report.explanation.is_none() && bias_table(&report).rows.is_empty());
-    assert!(
-        report
-            .explanation_verdict
-            .contains("declares no ground truth")
-    );
-    assert!(report.extended.unwrap().truth_verdict.is_empty());
+    assert!(report.explanation.is_none());
+    assert!(report.extended.unwrap().truth.is_none());
     assert!(homework(&d).unwrap().explanation.is_some());
 }
 

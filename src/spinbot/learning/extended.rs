@@ -1,7 +1,7 @@
 //! The extended model of Problem 2.1 f ("how would you improve the model"):
 //! the homework's features plus a rotational inertia about joint 2 and
 //! viscous and Coulomb friction in every joint, fitted like the homework's
-//! model and judged against it joint by joint.
+//! model and measured against it joint by joint.
 
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -99,24 +99,15 @@ pub struct ExtendedModel {
     pub truth_relative_error: Option<Vec<Option<f64>>>,
     /// `(θ̂ − θ) / se` per parameter; null without truth.
     pub truth_deviation: Option<Vec<f64>>,
-    /// Sentence comparing with the truth; empty without truth.
-    pub truth_verdict: String,
     /// Both masses positive and g within tolerance.
     pub plausible: bool,
     /// Per joint: the extended model at least halves the unexplained variance 1 − R².
     pub improves: [bool; 3],
-    /// Sentence judging the extension, chosen from the numbers.
-    pub verdict: String,
 }
 
 /// Fits the extended model; `None` when the data do not identify its ten
 /// parameters.
-pub(super) fn extended_model(
-    data: &SpinbotData,
-    basic_r2: &[f64; 3],
-    rho_max: f64,
-    basic_plausible: bool,
-) -> Option<ExtendedModel> {
+pub(super) fn extended_model(data: &SpinbotData, basic_r2: &[f64; 3]) -> Option<ExtendedModel> {
     let (phi, u) = extended_system(data);
     let fit = least_squares(&phi, &u).ok()?;
     let [rmse, r2, rho] = joint_metrics(data.u(), &fit.residual);
@@ -124,23 +115,6 @@ pub(super) fn extended_model(
     let improves = std::array::from_fn(|j| {
         basic_r2[j] < 1.0 - 1e-9 && 1.0 - r2[j] <= 0.5 * (1.0 - basic_r2[j])
     });
-    let better = joint_list(|j| improves[j]);
-    let still_structured = joint_list(|j| classify(rho[j], rho_max) == ResidualKind::Systematic);
-    let mut verdict = if better.is_empty() {
-        "The extra features change the fit little: the homework's features already capture \
-         what the data can show."
-            .to_owned()
-    } else {
-        format!(
-            "The extra features pay off: they remove at least half of the unexplained variance \
-             of {better}."
-        )
-    };
-    if !still_structured.is_empty() {
-        verdict.push_str(&format!(
-            " The residuals of {still_structured} are still positively correlated in time."
-        ));
-    }
     let grouped = fit.grouped_covariance(&joint_rows(data.len()));
     let theta_std_error = grouped.std_errors();
     let (recovered, recovered_se) = constants_with_std_errors(
@@ -150,14 +124,6 @@ pub(super) fn extended_model(
     let plausible = recovered.m1 > 0.0
         && recovered.m2 > 0.0
         && (recovered.g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
-    verdict.push_str(match (basic_plausible, plausible) {
-        (false, true) => {
-            " With them the recovered masses are positive and g is close to Earth's gravity: \
-             the constants become physically plausible."
-        }
-        (true, false) => " With them, though, the recovered constants are no longer plausible.",
-        _ => "",
-    });
     let theta: Vec<f64> = fit.theta.iter().copied().collect();
     let check = data
         .truth()
@@ -172,9 +138,6 @@ pub(super) fn extended_model(
         plausible,
         parameters: EXTENDED_PARAMETERS,
         theta_names: EXTENDED_NAMES,
-        truth_verdict: check
-            .as_ref()
-            .map_or_else(String::new, |c| c.verdict.clone()),
         truth: check.as_ref().map(|c| c.truth.clone()),
         truth_relative_error: check.as_ref().map(|c| c.relative_error.clone()),
         truth_deviation: check.map(|c| c.deviation),
@@ -184,6 +147,5 @@ pub(super) fn extended_model(
         r2,
         residual_autocorrelation: rho,
         improves,
-        verdict,
     })
 }

@@ -5,17 +5,15 @@
 //! Stacking every sample gives the overdetermined system `Φ θ ≈ U` (2.1 d),
 //! solved here by a singular value decomposition; the masses and `g` are read
 //! back from `θ` (2.1 e) and the fit is judged per joint by RMSE, R² and the
-//! residuals' autocorrelation (2.1 f). [`homework`] computes everything the
-//! chapter and its figures need.
+//! residuals' autocorrelation (2.1 f), each residual classified by that
+//! autocorrelation ([`ResidualKind`]). [`homework`] computes everything the
+//! chapter and its figures need, as numbers, series and facts.
 //!
 //! # References
 //!
 //! * C. H. An, C. G. Atkeson and J. M. Hollerbach, *Model-Based Control of a
 //!   Robot Manipulator*, MIT Press, 1988 (parameters linear in the dynamics).
 
-use crate::report::Exhibits;
-use crate::report::prose::{Notation, Place, number, significant};
-use crate::spinbot::{FORCE_SYMBOLS, FORCE_UNITS};
 use crate::stats;
 
 use nalgebra::{DVector, Matrix3, Vector3};
@@ -25,24 +23,16 @@ use crate::spinbot::data::{SAMPLE_PERIOD, SpinbotData, SpinbotParameters};
 
 mod extended;
 mod model;
-mod tables;
 mod truth;
-mod verdicts;
 
 pub use extended::{EXTENDED_NAMES, EXTENDED_PARAMETERS, ExtendedModel, extended_system, sign};
 pub use model::{
-    GroupedCovariance, LeastSquaresFit, ModelError, PARAMETERS, THETA_NAMES, features_transposed,
-    joint_rows, least_squares, parameters_of, stacked_system, theta_of,
+    GroupedCovariance, LeastSquaresFit, ModelError, PARAMETERS, THETA_NAMES, THETA_UNITS,
+    features_transposed, joint_rows, least_squares, parameters_of, stacked_system, theta_of,
 };
-pub use tables::{bias_table, fit_table, theta_table};
 pub use truth::{OmittedEffect, TruthExplanation};
 
 use extended::extended_model;
-use model::{THETA_LATEX, THETA_UNITS};
-use verdicts::{
-    ResidualKind, and_list, classify, joint_list, judge_accuracy, judge_plausibility, judge_truth,
-    suggest_improvement,
-};
 
 /// Earth's standard gravity, m/s², the value a plausible model must recover.
 pub const STANDARD_GRAVITY: f64 = 9.80665;
@@ -127,20 +117,13 @@ pub struct SpinbotReport {
     pub g_reference: f64,
     /// Masses positive, gravity within tolerance and m2 consistent.
     pub model_plausible: bool,
-    /// Sentence judging 2.1 e, chosen from the numbers.
-    pub plausibility_verdict: String,
     /// The file's ground truth ({m1, m2, g}), null for the course's file.
     pub truth: Option<SpinbotParameters>,
     /// Relative errors of the recovered [m1, m2, g] against the truth; null without truth.
     pub truth_relative_error: Option<[f64; 3]>,
-    /// Sentence comparing with the ground truth; empty without truth.
-    pub truth_verdict: String,
     /// The errors of m1, m2, g split by the effects the file's truth
     /// declares beyond the homework's model; null without truth.
     pub explanation: Option<TruthExplanation>,
-    /// Sentences explaining the homework model's errors from the truth, or
-    /// saying that the file declares none.
-    pub explanation_verdict: String,
     /// Root-mean-square error per joint, [N, N m, N].
     pub rmse: [f64; 3],
     /// Coefficient of determination per joint (NaN, serialized null, for a constant signal).
@@ -154,24 +137,48 @@ pub struct SpinbotReport {
     pub r2_threshold: f64,
     /// Every joint reaches [`R2_ACCEPTABLE`].
     pub accuracy_acceptable: bool,
-    /// Sentence judging 2.1 f, chosen from the numbers.
-    pub accuracy_verdict: String,
-    /// How to improve the model, chosen from the numbers.
-    pub improvement: String,
     /// The homework's features plus inertia and friction terms; null when not identifiable.
     pub extended: Option<ExtendedModel>,
-    /// Figures `spinbot-u1` … `spinbot-u3` and the tables `spinbot-theta`
-    /// and `spinbot-bias`.
+    /// The model's prediction of u1, u2, u3 at every sample, for the
+    /// figures (not serialized).
     #[serde(skip)]
-    pub exhibits: Exhibits,
+    pub prediction: [Vec<f64>; 3],
 }
 
-const JOINT_TITLES: [&str; 3] = [
-    "Force u₁ on the linear axis q₁",
-    "Torque u₂ on the rotational axis q₂",
-    "Force u₃ on the linear axis q₃",
-];
-const JOINT_AXES: [&str; 3] = ["u₁ [N]", "u₂ [N m]", "u₃ [N]"];
+/// What the lag-1 autocorrelation ρ₁ of a joint's residual says about it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ResidualKind {
+    /// |ρ₁| ≤ 2/√n: white, like sensor noise.
+    White,
+    /// ρ₁ > 2/√n: slowly varying, an unmodelled effect.
+    Systematic,
+    /// ρ₁ < −2/√n: alternating sign, the signature of noise in accelerations
+    /// obtained by differencing velocities (a forward difference of white
+    /// noise has ρ₁ = −½).
+    Differenced,
+}
+
+impl ResidualKind {
+    /// The kind of a residual with lag-1 autocorrelation `rho`, against the
+    /// band `±threshold` of independent samples.
+    pub fn classify(rho: f64, threshold: f64) -> ResidualKind {
+        if rho > threshold {
+            ResidualKind::Systematic
+        } else if rho < -threshold {
+            ResidualKind::Differenced
+        } else {
+            ResidualKind::White
+        }
+    }
+}
+
+impl SpinbotReport {
+    /// The kind of each joint's residual ([`ResidualKind::classify`]).
+    pub fn residual_kinds(&self) -> [ResidualKind; 3] {
+        self.residual_autocorrelation
+            .map(|r| ResidualKind::classify(r, self.autocorrelation_threshold))
+    }
+}
 
 /// Per-joint RMSE, R² and residual lag-1 autocorrelation of a stacked fit.
 pub(super) fn joint_metrics(u: &[Vec<f64>; 3], residual: &DVector<f64>) -> [[f64; 3]; 3] {
@@ -213,8 +220,8 @@ pub(super) fn constants_with_std_errors(
     )
 }
 
-/// Solves Problem 2.1 d–f on `data`: θ̂, the masses and g, the verdicts, the
-/// extended model and the figure series.
+/// Solves Problem 2.1 d–f on `data`: θ̂, the masses and g, the facts that
+/// judge them, the extended model and the figure series.
 pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     data.check_magnitudes().map_err(ModelError::TooLarge)?;
     let n = data.len();
@@ -241,15 +248,12 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
     let g_band = G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
     let gravity_plausible = (recovered.g - STANDARD_GRAVITY).abs() <= g_band;
     let model_plausible = masses_plausible && gravity_plausible && m2_consistent;
-    let plausibility_verdict =
-        judge_plausibility(&recovered, gravity_plausible, m2_consistent, g_se > g_band);
 
     let [rmse, r2, rho] = joint_metrics(data.u(), &fit.residual);
     let autocorrelation_threshold = 2.0 / (n as f64).sqrt();
     let accuracy_acceptable = r2.iter().all(|&r| r >= R2_ACCEPTABLE);
-    let kinds = rho.map(|r| classify(r, autocorrelation_threshold));
 
-    let extended = extended_model(data, &r2, autocorrelation_threshold, model_plausible);
+    let extended = extended_model(data, &r2);
     let explanation = data.truth().map(|t| {
         let learned = truth::Learned {
             phi: &phi,
@@ -260,14 +264,6 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
         };
         truth::explain(t, data, &learned)
     });
-    let explanation_verdict = truth::judge_explanation(explanation.as_ref());
-    let accuracy_verdict = judge_accuracy(&r2, &kinds, accuracy_acceptable);
-    let improvement = suggest_improvement(
-        &kinds,
-        accuracy_acceptable,
-        m2_consistent,
-        extended.as_ref().map(|e| e.improves),
-    );
 
     let truth = data.truth().map(|t| t.parameters);
     let truth_relative_error = truth.map(|t| {
@@ -277,26 +273,8 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
             (recovered.g - t.g) / t.g,
         ]
     });
-    let truth_verdict = judge_truth(truth.as_ref(), &recovered, recovered_se);
 
-    let t = data.time();
-    let figures = (0..3)
-        .map(|j| {
-            super::measured_vs_predicted(
-                &format!("spinbot-u{}", j + 1),
-                JOINT_TITLES[j],
-                JOINT_AXES[j],
-                t.clone(),
-                (
-                    data.u()[j].clone(),
-                    fit.prediction.rows(j * n, n).iter().copied().collect(),
-                ),
-                "predicted by the model",
-            )
-        })
-        .collect();
-
-    let mut report = SpinbotReport {
+    Ok(SpinbotReport {
         samples: n,
         sample_period: SAMPLE_PERIOD,
         sample_rate: 1.0 / SAMPLE_PERIOD,
@@ -325,30 +303,18 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
         agreement_standard_errors: AGREEMENT_STANDARD_ERRORS,
         g_reference: STANDARD_GRAVITY,
         model_plausible,
-        plausibility_verdict,
         truth,
         truth_relative_error,
-        truth_verdict,
         explanation,
-        explanation_verdict,
         rmse,
         r2,
         residual_autocorrelation: rho,
         autocorrelation_threshold,
         r2_threshold: R2_ACCEPTABLE,
         accuracy_acceptable,
-        accuracy_verdict,
-        improvement,
         extended,
-        exhibits: Exhibits {
-            figures,
-            ..Exhibits::default()
-        },
-    };
-    report.exhibits.tables = vec![
-        theta_table(&report),
-        fit_table(&report),
-        bias_table(&report),
-    ];
-    Ok(report)
+        prediction: std::array::from_fn(|j| {
+            fit.prediction.rows(j * n, n).iter().copied().collect()
+        }),
+    })
 }

@@ -17,11 +17,8 @@ pub const PARAMETERS: usize = 3;
 /// What each entry of θ stands for, in plain text.
 pub const THETA_NAMES: [&str; PARAMETERS] = ["m1 + m2", "m2", "(m1 + m2) g"];
 
-/// What each entry of θ stands for, in LaTeX (for the chapter's table).
-pub(super) const THETA_LATEX: [&str; PARAMETERS] = ["m_1 + m_2", "m_2", "(m_1 + m_2)\\,g"];
-
 /// Units of the entries of θ.
-pub(super) const THETA_UNITS: [&str; PARAMETERS] = ["kg", "kg", "N"];
+pub const THETA_UNITS: [&str; PARAMETERS] = ["kg", "kg", "N"];
 
 /// φ(q, q̇, q̈)ᵀ: row `j` holds the features of `u_j`, so that `u = φᵀ θ`.
 ///

@@ -164,7 +164,7 @@ fn truth_cause(s: &SpinbotReport) -> String {
     format!(
         " The simulation's known robot traces this to {}, which alone moves $m_2$ by {} kg and \
          $m_1$ by {} kg.",
-        main.name,
+        super::spinbot::learning::effect_words(main.key).0,
         signed(main.bias[1]),
         signed(main.bias[0])
     )

@@ -12,6 +12,7 @@ pub mod answers;
 pub mod dmp;
 pub mod pendulum;
 pub mod promp;
+pub mod spinbot;
 
 pub use rlbook::report::{Drawing, Exhibits};
 use serde_json::Value;

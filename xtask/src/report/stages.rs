@@ -221,9 +221,11 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
         Job::new("model learning", Need::Homework, by_data(), move |o| {
             let report = rlbook::spinbot::learning::homework(data)
                 .with_context(|| format!("learning the model from {}", source.data_file))?;
-            o.exhibits(&report.exhibits)?;
+            o.exhibits(&exhibits::spinbot::learning::exhibits(&report, data))?;
             Part::ModelLearningAnswers.leave(o, answers::model_learning(&report))?;
-            Part::Learning.leave(o, report)
+            let mut results = serde_json::to_value(&report)?;
+            exhibits::overlay(&mut results, exhibits::spinbot::learning::prose(&report));
+            Part::Learning.leave(o, results)
         }),
         Job::new(
             "model comparison",

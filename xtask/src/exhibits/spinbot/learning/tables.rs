@@ -2,8 +2,14 @@
 //! and the split of the homework model's errors by the effects the data
 //! declare.
 
-use super::*;
-use crate::report::table::{Align, Table};
+use super::truth;
+use crate::exhibits::spinbot::{FORCE_SYMBOLS, FORCE_UNITS};
+use rlbook::report::prose::{Notation, Place, number, significant};
+use rlbook::report::table::{Align, Table};
+use rlbook::spinbot::learning::{PARAMETERS, SpinbotReport, THETA_UNITS, theta_of};
+
+/// What each entry of θ stands for, in TeX.
+const THETA_LATEX: [&str; PARAMETERS] = ["m_1 + m_2", "m_2", "(m_1 + m_2)\\,g"];
 
 /// The learned θ (2.1 d), with standard errors and, when the data declare
 /// it, the true value: table `spinbot-theta`.

@@ -2,7 +2,11 @@
 //! from the numbers: are the masses plausible, is the fit accurate, what do
 //! the residuals say, and how would a richer model do.
 
-use super::*;
+use crate::exhibits::spinbot::FORCE_SYMBOLS;
+use rlbook::spinbot::data::SpinbotParameters;
+use rlbook::spinbot::learning::{
+    AGREEMENT_STANDARD_ERRORS, EXTENDED_PARAMETERS, ExtendedModel, R2_ACCEPTABLE, ResidualKind,
+};
 
 /// "u₁", "u₁ and u₃", "u₁, u₂ and u₃" for the joints `pick` selects.
 pub(super) fn joint_list(pick: impl Fn(usize) -> bool) -> String {
@@ -103,29 +107,6 @@ pub(super) fn judge_truth(
     }
 }
 
-/// What the lag-1 autocorrelation ρ₁ of a joint's residual says about it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum ResidualKind {
-    /// |ρ₁| ≤ 2/√n: white, like sensor noise.
-    White,
-    /// ρ₁ > 2/√n: slowly varying, an unmodelled effect.
-    Systematic,
-    /// ρ₁ < −2/√n: alternating sign, the signature of noise in accelerations
-    /// obtained by differencing velocities (a forward difference of white
-    /// noise has ρ₁ = −½).
-    Differenced,
-}
-
-pub(super) fn classify(rho: f64, threshold: f64) -> ResidualKind {
-    if rho > threshold {
-        ResidualKind::Systematic
-    } else if rho < -threshold {
-        ResidualKind::Differenced
-    } else {
-        ResidualKind::White
-    }
-}
-
 pub(super) fn judge_accuracy(r2: &[f64; 3], kinds: &[ResidualKind; 3], acceptable: bool) -> String {
     let percent = 100.0 * R2_ACCEPTABLE;
     let poor = joint_list(|j| r2[j] < R2_ACCEPTABLE || r2[j].is_nan());
@@ -221,4 +202,39 @@ pub(super) fn suggest_improvement(
         });
     }
     advice.join(" ")
+}
+
+/// How the extended model compares with the homework's, from the joints it
+/// improves, the residuals still correlated in time (beyond `threshold`)
+/// and whether its constants are plausible where the homework's
+/// (`basic_plausible`) are or are not.
+pub(super) fn extended_verdict(e: &ExtendedModel, threshold: f64, basic_plausible: bool) -> String {
+    let better = joint_list(|j| e.improves[j]);
+    let still_structured = joint_list(|j| {
+        ResidualKind::classify(e.residual_autocorrelation[j], threshold) == ResidualKind::Systematic
+    });
+    let mut verdict = if better.is_empty() {
+        "The extra features change the fit little: the homework's features already capture \
+         what the data can show."
+            .to_owned()
+    } else {
+        format!(
+            "The extra features pay off: they remove at least half of the unexplained variance \
+             of {better}."
+        )
+    };
+    if !still_structured.is_empty() {
+        verdict.push_str(&format!(
+            " The residuals of {still_structured} are still positively correlated in time."
+        ));
+    }
+    verdict.push_str(match (basic_plausible, e.plausible) {
+        (false, true) => {
+            " With them the recovered masses are positive and g is close to Earth's gravity: \
+             the constants become physically plausible."
+        }
+        (true, false) => " With them, though, the recovered constants are no longer plausible.",
+        _ => "",
+    });
+    verdict
 }
