@@ -9,8 +9,8 @@ mod common;
 use approx::{abs_diff_eq, assert_abs_diff_eq, relative_eq};
 use nalgebra::DMatrix;
 use rlbook::spinbot::comparison::{
-    FOLDS, GaussianProcess, GpHyper, InverseModel, TIE_TOLERANCE, comparison_table, consistent_fit,
-    cross_validate, fit_forward, forward_model, random_folds, report,
+    FOLDS, GaussianProcess, GpHyper, InverseModel, TIE_TOLERANCE, consistent_fit, cross_validate,
+    fit_forward, forward_model, random_folds, report,
 };
 use rlbook::spinbot::data::{SpinbotData, SpinbotParameters};
 use rlbook::spinbot::sim::{SimConfig, inverse_dynamics, simulate_data};
@@ -223,11 +223,10 @@ fn report_lists_the_homework_model_first_and_judges_every_joint() {
     assert_eq!(semi["name"], "semi-parametric model");
     assert_eq!(semi["cv_rmse"].as_array().unwrap().len(), 3);
     assert_eq!(semi["cv_rmse_random"].as_array().unwrap().len(), 3);
-    for joint in ["$u_1$", "$u_2$", "$u_3$"] {
-        assert!(
-            r.comparison.verdict.contains(joint),
-            "{joint} is not judged"
-        );
+    // A winner per joint, and the homework model's error against it.
+    for j in 0..3 {
+        assert!(r.comparison.best[j] < r.models.len());
+        assert!(r.comparison.improvement_factor[j] >= 1.0);
     }
     // Cross-validated error is never below the training error of a least-squares model.
     for m in &r.models[..3] {
@@ -235,18 +234,11 @@ fn report_lists_the_homework_model_first_and_judges_every_joint() {
             assert!(m.cv_rmse[j] >= m.train_rmse[j], "{} u{}", m.name, j + 1);
         }
     }
-    let table = comparison_table(&r).to_markdown();
-    assert_eq!(table.lines().count(), 2 + InverseModel::ALL.len());
-    assert_eq!(
-        table.matches("**").count(),
-        2 * 6,
-        "one bold cell per joint and fold kind"
-    );
     let forward = forward_model(&data).unwrap();
     let rel = forward.truth_relative_error.unwrap();
     assert!(rel.iter().all(|e| e.abs() < 0.01), "{rel:?}");
     assert!(forward.cv_r2.iter().all(|&r2| r2 > 0.99));
-    assert_eq!(forward.exhibits.figures[2].id, "spinbot-forward-3");
+    assert!(forward.held_out.iter().all(|a| a.len() == data.len()));
 }
 
 #[test]
@@ -312,7 +304,7 @@ fn random_folds_partition_the_samples_and_are_not_blocks() {
 fn on_data_of_the_homework_model_the_semi_parametric_model_adds_nothing_on_blocks() {
     // Forces of exactly the homework's physics plus white noise: no
     // systematic residual exists, so the GP on the friction model's residuals cannot improve the
-    // held-out blocks by more than the tie tolerance, and the verdict says why.
+    // held-out blocks by more than the tie tolerance.
     let p = SpinbotParameters {
         m1: 2.0,
         m2: 1.0,
@@ -352,11 +344,4 @@ fn on_data_of_the_homework_model_the_semi_parametric_model_adds_nothing_on_block
             best_parametric(j)
         );
     }
-    assert!(
-        r.comparison
-            .semi_parametric_verdict
-            .contains("does not beat every parametric model"),
-        "{}",
-        r.comparison.semi_parametric_verdict
-    );
 }

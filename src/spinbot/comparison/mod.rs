@@ -15,7 +15,8 @@
 //! streaming QR ([`crate::linalg::streaming`]), so their memory does not grow with
 //! the samples. The forward model `q̈ = f(q, q̇, u)` is linear in the inverse
 //! masses and g and is scored the same way.
-//! [`report`] computes everything the chapter and its figures need.
+//! [`report`] and [`forward_model`] compute everything the chapter and its
+//! figures need, as numbers and series.
 //!
 //! # References
 //!
@@ -24,15 +25,15 @@
 //! * D. Nguyen-Tuong and J. Peters, "Model learning for robot control: a
 //!   survey", Cognitive Processing 12(4), 2011 (semi-parametric models).
 
+mod evaluate;
 mod forward;
 mod gp;
 mod nnls;
-mod report;
 
+pub use evaluate::*;
 pub use forward::*;
 pub use gp::*;
 pub use nnls::*;
-pub use report::*;
 
 use crate::stats;
 use std::fmt;

@@ -235,8 +235,10 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                 let report = rlbook::spinbot::comparison::report(data).with_context(|| {
                     format!("comparing the Spinbot models on {}", source.data_file)
                 })?;
-                o.exhibits(&report.exhibits)?;
-                Part::Comparison.leave(o, report)
+                o.exhibits(&exhibits::spinbot::comparison::exhibits(&report))?;
+                let mut results = serde_json::to_value(&report)?;
+                exhibits::overlay(&mut results, exhibits::spinbot::comparison::prose(&report));
+                Part::Comparison.leave(o, results)
             },
         ),
         Job::new(
@@ -246,8 +248,15 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             move |o| {
                 let forward = rlbook::spinbot::comparison::forward_model(data)
                     .with_context(|| format!("the forward model on {}", source.data_file))?;
-                o.exhibits(&forward.exhibits)?;
-                Part::Forward.leave(o, forward)
+                o.exhibits(&exhibits::spinbot::comparison::forward_exhibits(
+                    &forward, data,
+                ))?;
+                let mut results = serde_json::to_value(&forward)?;
+                exhibits::overlay(
+                    &mut results,
+                    exhibits::spinbot::comparison::forward_prose(&forward),
+                );
+                Part::Forward.leave(o, results)
             },
         ),
         Job::new("dmp", Need::Homework, Kept::By(vec![]), move |o| {

@@ -1,9 +1,11 @@
 //! The Spinbot chapters' exhibits and words: Problem 2.1's figures, tables
-//! and judging sentences ([`learning`]), from the typed results of
+//! and judging sentences ([`learning`]) and those of the model comparison
+//! and the forward model ([`comparison`]), from the typed results of
 //! [`rlbook::spinbot`], and what its topics share: the symbols and units of
 //! the forces and accelerations, and the figure of a logged signal against
 //! a model's prediction.
 
+pub mod comparison;
 pub mod learning;
 
 use rlbook::report::plot::{Figure, Style};

@@ -1,0 +1,409 @@
+//! The comparison's evaluation: every inverse model scored by
+//! cross-validation on both fold kinds, the winners per joint, the
+//! constrained fit, the Gaussian processes' choice and the size of their
+//! approximation, and the forward model's scores with its held-out
+//! predictions.
+
+use super::*;
+
+/// One row of the comparison table, an entry of `spinbot.models`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelScore {
+    /// Which model.
+    pub model: InverseModel,
+    /// Its name ([`InverseModel::name`]).
+    pub name: &'static str,
+    /// Number of parameters (GP: hyper-parameters per joint).
+    pub parameters: usize,
+    /// Cross-validated RMSE per joint, [N, N m, N].
+    pub cv_rmse: [f64; 3],
+    /// `cv_rmse` divided by the standard deviation of each u_j (dimensionless).
+    pub cv_nrmse: [f64; 3],
+    /// Cross-validated R² per joint.
+    pub cv_r2: [f64; 3],
+    /// Cross-validated RMSE per joint on random folds ([`random_folds`]).
+    pub cv_rmse_random: [f64; 3],
+    /// `cv_rmse_random` divided by the standard deviation of each u_j.
+    pub cv_nrmse_random: [f64; 3],
+    /// Cross-validated R² per joint on random folds.
+    pub cv_r2_random: [f64; 3],
+    /// RMSE per joint of the fit on all samples, evaluated on them.
+    pub train_rmse: [f64; 3],
+    /// Folds whose training fit was rank deficient (0 for the GP).
+    pub rank_deficient_folds: usize,
+}
+
+/// Hyper-parameters the Gaussian processes chose on all samples, and their approximation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GpChoice {
+    /// Per joint, the plain GP's nine lengthscales (standard deviations of each input).
+    pub lengthscales: [Vec<f64>; 3],
+    /// Per joint, the plain GP's noise ratio σ_n²/σ_f².
+    pub noise_ratio: [f64; 3],
+    /// Per joint, the lengthscales of the semi-parametric model's residual GP.
+    pub residual_lengthscales: [Vec<f64>; 3],
+    /// Per joint, the residual GP's noise ratio σ_n²/σ_f².
+    pub residual_noise_ratio: [f64; 3],
+    /// Per joint, the residual GP's signal standard deviation σ_f, in the
+    /// units of u_j: how large a systematic residual it found.
+    pub residual_signal_std: [f64; 3],
+    /// Largest number of L-BFGS iterations any fit may take.
+    pub max_iterations: u64,
+    /// Where every fit starts: the lengthscale, in standard deviations of
+    /// the standardized inputs, and the noise variance over the signal's.
+    pub start_lengthscale: f64,
+    pub start_noise_ratio: f64,
+    /// The bound `L` of the log-hyper-parameters, `ϑ = L tanh(φ / L)`.
+    pub log_limit: f64,
+    /// Most L-BFGS iterations a fit on all samples took.
+    pub iterations: u64,
+    /// Samples the posterior is conditioned on at most ([`GP_SUBSET`]).
+    pub subset: usize,
+    /// Samples the hyper-parameters are fitted on at most ([`GP_HYPER_SUBSET`]).
+    pub hyper_subset: usize,
+    /// Noise-variance floor ([`GP_NOISE_FLOOR`]), standardized units.
+    pub noise_floor: f64,
+    /// Whether every fit of this data set is exact (all training samples
+    /// used for both the hyper-parameters and the posterior).
+    pub exact: bool,
+    /// Per joint, RMS change of the semi-parametric model's predictions at
+    /// all samples when the conditioning subset is halved, divided by the
+    /// standard deviation of u_j (null when the fit is exact).
+    pub halving_change: Option<[f64; 3]>,
+    /// Samples the Gaussian processes were fitted to (not serialized).
+    #[serde(skip)]
+    pub samples: usize,
+}
+
+/// Summary of the comparison, under `spinbot.comparison`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ComparisonSummary {
+    /// Number of folds k (blocks and random alike).
+    pub folds: usize,
+    /// Seed of the random folds' shuffle.
+    pub random_fold_seed: u32,
+    /// Samples per fold (the shortest fold).
+    pub fold_samples: usize,
+    /// Duration of the shortest fold, s.
+    pub fold_seconds: f64,
+    /// Per joint, the index into `models` of the lowest CV RMSE.
+    pub best: [usize; 3],
+    /// Per joint, the name of that model.
+    pub best_name: [&'static str; 3],
+    /// Per joint, the homework model's CV RMSE divided by the best one's.
+    pub improvement_factor: [f64; 3],
+    /// Per joint, the index into `models` of the lowest random-fold CV RMSE.
+    pub best_random: [usize; 3],
+    /// The constrained fit on all samples.
+    pub consistent: ConsistentFit,
+    /// The GP's hyper-parameters on all samples.
+    pub gp: GpChoice,
+}
+
+/// The forward model's scores, under `spinbot.forward`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ForwardModel {
+    /// [`FORWARD_NAMES`].
+    pub names: [&'static str; 3],
+    /// The fit on all samples.
+    pub fit: ForwardFit,
+    /// The data's ground truth `[1/(m1 + m2), g, 1/m2]`, null for the course's file.
+    pub truth_psi: Option<[f64; 3]>,
+    /// Relative errors of the recovered `[m1, m2, g]`; null without truth.
+    pub truth_relative_error: Option<[f64; 3]>,
+    /// Cross-validated RMSE of q̈ per joint, [m/s², rad/s², m/s²].
+    pub cv_rmse: [f64; 3],
+    /// Cross-validated R² of q̈ per joint.
+    pub cv_r2: [f64; 3],
+    /// R² per joint of the fit on all samples.
+    pub train_r2: [f64; 3],
+    /// Per joint, the accelerations predicted by the fits on the other
+    /// folds, at every sample, for the figures (not serialized).
+    #[serde(skip)]
+    pub held_out: [Vec<f64>; 3],
+}
+
+/// The inverse models' part of the chapter "Beyond the homework: better
+/// models of the Spinbot". The stage stores `models` under `spinbot.models`
+/// and `comparison` under `spinbot.comparison`; the forward model
+/// ([`forward_model`]) is computed on its own, so that data it cannot use
+/// (q3 = 0) leave this part standing.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ComparisonReport {
+    /// One entry per [`InverseModel::ALL`], the homework's first.
+    pub models: Vec<ModelScore>,
+    /// Folds, winners, the constrained fit and the GP's choice.
+    pub comparison: ComparisonSummary,
+}
+
+/// Two CV errors within this relative distance count as a tie: with 100
+/// correlated samples, a few percent is within the scatter of the estimate.
+pub const TIE_TOLERANCE: f64 = 0.05;
+
+/// One model's scores: its cross-validations on both fold kinds and its
+/// fit on all samples.
+struct Scored {
+    blocks: CrossValidation,
+    random: CrossValidation,
+    fit: FittedInverse,
+}
+
+fn score(model: InverseModel, data: &SpinbotData) -> Result<Scored, ComparisonError> {
+    let all: Vec<usize> = (0..data.len()).collect();
+    Ok(Scored {
+        blocks: cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?,
+        random: cross_validate_on(model, data, FoldKind::Random, FOLDS)?,
+        fit: fit_inverse(model, data, &all)?,
+    })
+}
+
+/// Resumes a worker's panic in the caller (a panic is a bug, not bad input).
+fn joined<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+}
+
+/// Compares the inverse models on `data` (the forward model is [`forward_model`]).
+///
+/// The models are independent, so each is scored on its own thread; the
+/// Gaussian processes, which cost the most, split their work per fold kind.
+pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
+    data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
+    let n = data.len();
+    let all: Vec<usize> = (0..n).collect();
+    let folds = contiguous_folds(n, FOLDS)?;
+    let u_spread = spread(data.u());
+    if let Some(j) = (0..3).find(|&j| u_spread[j] == 0.0) {
+        return Err(ComparisonError::ConstantSignal {
+            // u1, u2, u3 are the last three rows.
+            signal: crate::spinbot::data::ROW_NAMES[9 + j],
+            value: data.u()[j][0],
+        });
+    }
+
+    let scored = std::thread::scope(|scope| {
+        let jobs: Vec<_> = InverseModel::ALL
+            .iter()
+            .map(|&model| {
+                if model.is_parametric() {
+                    let h = scope.spawn(move || score(model, data));
+                    (h, None, None)
+                } else {
+                    let fit = scope.spawn(move || {
+                        let all: Vec<usize> = (0..data.len()).collect();
+                        let fit = fit_inverse(model, data, &all)?;
+                        let blocks = cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?;
+                        Ok(Scored {
+                            random: blocks.clone(),
+                            blocks,
+                            fit,
+                        })
+                    });
+                    let random = scope
+                        .spawn(move || cross_validate_on(model, data, FoldKind::Random, FOLDS));
+                    (fit, Some(random), Some(()))
+                }
+            })
+            .collect();
+        jobs.into_iter()
+            .map(|(h, random, _)| {
+                let mut s = joined(h)?;
+                if let Some(r) = random {
+                    s.random = joined(r)?;
+                }
+                Ok(s)
+            })
+            .collect::<Vec<Result<Scored, ComparisonError>>>()
+    });
+    let scored = scored.into_iter().collect::<Result<Vec<_>, _>>()?;
+
+    let mut models = Vec::new();
+    for (model, s) in InverseModel::ALL.iter().zip(&scored) {
+        let train: [Vec<f64>; 3] = std::array::from_fn(|j| {
+            all.iter()
+                .map(|&k| {
+                    let (q, qd, qdd) = sample(data, k);
+                    s.fit.predict(q, qd, qdd)[j]
+                })
+                .collect()
+        });
+        let (train_rmse, _) = scores(data.u(), &train);
+        models.push(ModelScore {
+            model: *model,
+            name: model.name(),
+            parameters: model.parameters(),
+            cv_rmse: s.blocks.rmse,
+            cv_nrmse: std::array::from_fn(|j| s.blocks.rmse[j] / u_spread[j]),
+            cv_r2: s.blocks.r2,
+            cv_rmse_random: s.random.rmse,
+            cv_nrmse_random: std::array::from_fn(|j| s.random.rmse[j] / u_spread[j]),
+            cv_r2_random: s.random.r2,
+            train_rmse,
+            rank_deficient_folds: s.blocks.rank_deficient_folds,
+        });
+    }
+
+    let lowest = |key: fn(&ModelScore) -> [f64; 3]| -> [usize; 3] {
+        std::array::from_fn(|j| {
+            (0..models.len())
+                .min_by(|&a, &b| key(&models[a])[j].total_cmp(&key(&models[b])[j]))
+                .unwrap_or(0)
+        })
+    };
+    let best = lowest(|m| m.cv_rmse);
+    let best_random = lowest(|m| m.cv_rmse_random);
+    let improvement_factor =
+        std::array::from_fn(|j| models[0].cv_rmse[j] / models[best[j]].cv_rmse[j]);
+
+    let consistent = consistent_fit(data)?;
+
+    let index_of = |m: InverseModel| InverseModel::ALL.iter().position(|&x| x == m).unwrap_or(0);
+    let gp = gp_choice(
+        data,
+        &scored[index_of(InverseModel::GaussianProcess)].fit,
+        &scored[index_of(InverseModel::SemiParametric)].fit,
+        &u_spread,
+    )?;
+
+    let fold_samples = folds.iter().map(|b| b.len()).min().unwrap_or(0);
+    let comparison = ComparisonSummary {
+        folds: FOLDS,
+        random_fold_seed: RANDOM_FOLD_SEED,
+        fold_samples,
+        fold_seconds: fold_samples as f64 * crate::spinbot::data::SAMPLE_PERIOD,
+        best,
+        best_name: best.map(|b| models[b].name),
+        best_random,
+        improvement_factor,
+        consistent,
+        gp,
+    };
+
+    Ok(ComparisonReport { models, comparison })
+}
+
+/// The GPs' hyper-parameters on all samples and the size of their approximation.
+fn gp_choice(
+    data: &SpinbotData,
+    plain: &FittedInverse,
+    semi: &FittedInverse,
+    u_spread: &[f64; 3],
+) -> Result<GpChoice, ComparisonError> {
+    let gps = |f: &FittedInverse| match f {
+        FittedInverse::Gp { gps, .. } => Some(gps.clone()),
+        FittedInverse::Linear { .. } => None,
+    };
+    let (Some(plain_gps), Some(semi_gps)) = (gps(plain), gps(semi)) else {
+        unreachable!("the GP models are fitted as GPs")
+    };
+    let n = data.len();
+    let exact = n <= GP_HYPER_SUBSET.min(GP_SUBSET);
+    let ratio = |g: &GaussianProcess| g.hyper.noise_variance / g.hyper.signal_variance;
+    let iterations = plain_gps
+        .iter()
+        .chain(semi_gps.iter())
+        .map(|g| g.iterations)
+        .max()
+        .unwrap_or(0);
+    let halving_change = if n <= GP_SUBSET {
+        None
+    } else {
+        // The semi-parametric fit conditioned on half the subset, same hyper-parameters.
+        let all: Vec<usize> = (0..n).collect();
+        let FittedInverse::Gp {
+            mean: Some(mean), ..
+        } = semi
+        else {
+            unreachable!("the semi-parametric model has a mean")
+        };
+        let x = DMatrix::from_fn(n, 9, |r, c| gp_input(data, r)[c]);
+        let mut change = [0.0; 3];
+        for j in 0..3 {
+            let y: Vec<f64> = all
+                .iter()
+                .map(|&k| {
+                    let (q, qd, qdd) = sample(data, k);
+                    data.u()[j][k] - mean.predict(q, qd, qdd)[j]
+                })
+                .collect();
+            let half =
+                GaussianProcess::fit(&x, &y, semi_gps[j].hyper.clone(), semi_gps[j].subset / 2)?;
+            let ss: f64 = all
+                .iter()
+                .map(|&k| {
+                    let xk = gp_input(data, k);
+                    (semi_gps[j].predict(&xk) - half.predict(&xk)).powi(2)
+                })
+                .sum();
+            change[j] = (ss / n as f64).sqrt() / u_spread[j];
+        }
+        Some(change)
+    };
+    Ok(GpChoice {
+        lengthscales: std::array::from_fn(|j| plain_gps[j].hyper.lengthscales.clone()),
+        noise_ratio: std::array::from_fn(|j| ratio(&plain_gps[j])),
+        residual_lengthscales: std::array::from_fn(|j| semi_gps[j].hyper.lengthscales.clone()),
+        residual_noise_ratio: std::array::from_fn(|j| ratio(&semi_gps[j])),
+        residual_signal_std: std::array::from_fn(|j| {
+            semi_gps[j].hyper.signal_variance.sqrt() * semi_gps[j].target_scale()
+        }),
+        max_iterations: GP_MAX_ITERATIONS,
+        start_lengthscale: super::gp::START_LOG_LENGTHSCALE.exp(),
+        start_noise_ratio: super::gp::START_LOG_NOISE.exp(),
+        log_limit: super::gp::LOG_LIMIT,
+        iterations,
+        subset: GP_SUBSET,
+        hyper_subset: GP_HYPER_SUBSET,
+        noise_floor: GP_NOISE_FLOOR,
+        exact,
+        halving_change,
+        samples: n,
+    })
+}
+
+/// Fits and cross-validates the forward model on `data` (the same blocks as
+/// [`report`]), with its held-out predictions for the figures.
+pub fn forward_model(data: &SpinbotData) -> Result<ForwardModel, ComparisonError> {
+    data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
+    let n = data.len();
+    let folds = contiguous_folds(n, FOLDS)?;
+    let all: Vec<usize> = (0..n).collect();
+    let predict_with = |fit: &ForwardFit, k: usize| {
+        let (q, qd, _) = sample(data, k);
+        fit.predict(q, qd, [data.u()[0][k], data.u()[1][k], data.u()[2][k]])
+    };
+    let mut held_out: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
+    for block in &folds {
+        let train: Vec<usize> = all.iter().copied().filter(|k| !block.contains(k)).collect();
+        let fit = fit_forward(data, &train)?;
+        for k in block.clone() {
+            let a = predict_with(&fit, k);
+            for j in 0..3 {
+                held_out[j][k] = a[j];
+            }
+        }
+    }
+    let fit = fit_forward(data, &all)?;
+    let in_sample: [Vec<f64>; 3] =
+        std::array::from_fn(|j| all.iter().map(|&k| predict_with(&fit, k)[j]).collect());
+    let (cv_rmse, cv_r2) = scores(data.qdd(), &held_out);
+    let (_, train_r2) = scores(data.qdd(), &in_sample);
+    let truth = data.truth().map(|t| t.parameters);
+    let truth_psi = truth.map(|p: SpinbotParameters| [1.0 / (p.m1 + p.m2), p.g, 1.0 / p.m2]);
+    let truth_relative_error = truth.map(|p| {
+        [
+            (fit.m1 - p.m1) / p.m1,
+            (fit.m2 - p.m2) / p.m2,
+            (fit.g - p.g) / p.g,
+        ]
+    });
+    Ok(ForwardModel {
+        names: FORWARD_NAMES,
+        fit,
+        truth_psi,
+        truth_relative_error,
+        cv_rmse,
+        cv_r2,
+        train_r2,
+        held_out,
+    })
+}

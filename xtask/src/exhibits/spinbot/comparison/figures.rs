@@ -1,0 +1,178 @@
+//! The comparison's figure and tables: the cross-validated errors of every
+//! model per joint (`spinbot-models`, figure and table), their R²
+//! (`spinbot-models-r2`), and the forward model's figures and table
+//! (`spinbot-forward-1` … `-3`, `spinbot-forward`).
+
+use crate::exhibits::spinbot::{ACCELERATION_SYMBOLS, ACCELERATION_UNITS, measured_vs_predicted};
+use rlbook::report::plot::{Figure, Style};
+use rlbook::report::prose::{Notation, Place, fixed, number, significant};
+use rlbook::report::table::{Align, Table};
+use rlbook::spinbot::comparison::{ComparisonReport, ForwardModel, ModelScore};
+use rlbook::spinbot::data::SpinbotData;
+
+/// The forward model's figures' titles, one per joint.
+const FORWARD_TITLES: [&str; 3] = [
+    "Acceleration of q1: measured and predicted by the forward model (held-out folds)",
+    "Acceleration of q2: measured and predicted by the forward model (held-out folds)",
+    "Acceleration of q3: measured and predicted by the forward model (held-out folds)",
+];
+/// Their vertical axes.
+const FORWARD_AXES: [&str; 3] = ["q̈₁ [m/s²]", "q̈₂ [rad/s²]", "q̈₃ [m/s²]"];
+
+/// Figures `spinbot-forward-1` … `-3`: the measured accelerations and the
+/// held-out predictions.
+pub(super) fn forward_figures(forward: &ForwardModel, data: &SpinbotData) -> Vec<Figure> {
+    let t = data.time();
+    (0..3)
+        .map(|j| {
+            measured_vs_predicted(
+                &format!("spinbot-forward-{}", j + 1),
+                FORWARD_TITLES[j],
+                FORWARD_AXES[j],
+                t.clone(),
+                (data.qdd()[j].clone(), forward.held_out[j].clone()),
+                "forward model, held-out fold",
+            )
+        })
+        .collect()
+}
+
+/// Table `spinbot-forward`: per joint the cross-validated RMSE and R² of
+/// the accelerations and the R² on the training data.
+pub(super) fn forward_table(forward: &ForwardModel) -> Table {
+    let mut t = Table::new("spinbot-forward")
+        .column("joint", Align::Left)
+        .column("CV RMSE", Align::Right)
+        .column("CV $R^2$", Align::Right)
+        .column("$R^2$ on the training data", Align::Right);
+    let cell = |x: f64, notation| number(x, notation, Place::Text);
+    for j in 0..3 {
+        t.push(vec![
+            ACCELERATION_SYMBOLS[j].to_string(),
+            format!(
+                "{} {}",
+                cell(forward.cv_rmse[j], Notation::Significant(3)),
+                ACCELERATION_UNITS[j]
+            ),
+            cell(forward.cv_r2[j], Notation::Decimals(3)),
+            cell(forward.train_r2[j], Notation::Decimals(3)),
+        ]);
+    }
+    t
+}
+
+/// Figure `spinbot-models`: each model's cross-validated RMSE per joint
+/// relative to the signal's spread, on a log scale, models numbered as in
+/// the tables.
+pub(super) fn scores_figure(models: &[ModelScore]) -> Figure {
+    let index: Vec<f64> = (1..=models.len()).map(|i| i as f64).collect();
+    let numbered: Vec<String> = models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| format!("{} {}", i + 1, m.name))
+        .collect();
+    let mut fig = Figure::new(
+        "spinbot-models",
+        &format!(
+            "Cross-validated RMSE on held-out blocks per joint, relative to the signal's \
+             standard deviation (log10); models {}",
+            numbered.join(", ")
+        ),
+        "model (numbered as in the tables)",
+        "log₁₀(CV RMSE / std(uⱼ)) [–]",
+        index,
+    )
+    .x_name("model");
+    for j in 0..3 {
+        let name = format!("u{}", j + 1);
+        let values = models.iter().map(|m| m.cv_nrmse[j].log10()).collect();
+        fig = fig
+            .line(&name, values, &name, Style::solid(j))
+            .points(&name, j);
+    }
+    fig
+}
+
+/// Table `spinbot-models`: per model the cross-validated RMSE per joint on
+/// contiguous blocks and on random folds, the best of each column in bold.
+pub fn comparison_table(report: &ComparisonReport) -> Table {
+    score_table(
+        report,
+        "spinbot-models",
+        "CV RMSE",
+        ["[N]", "[N m]", "[N]"],
+        |m| m.cv_rmse,
+        |m| m.cv_rmse_random,
+        |v| significant(v, 3),
+        true,
+    )
+}
+
+/// Table `spinbot-models-r2`: the cross-validated R² of both fold kinds,
+/// same layout.
+pub fn r2_table(report: &ComparisonReport) -> Table {
+    score_table(
+        report,
+        "spinbot-models-r2",
+        "CV $R^2$",
+        ["", "", ""],
+        |m| m.cv_r2,
+        |m| m.cv_r2_random,
+        |v| fixed(v, 3),
+        false,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn score_table(
+    report: &ComparisonReport,
+    id: &str,
+    what: &str,
+    units: [&str; 3],
+    blocks: fn(&ModelScore) -> [f64; 3],
+    random: fn(&ModelScore) -> [f64; 3],
+    show: fn(f64) -> String,
+    lowest_best: bool,
+) -> Table {
+    let mut t = Table::new(id)
+        .column("#", Align::Right)
+        .column("model", Align::Left)
+        .column("parameters", Align::Right);
+    for kind in ["blocks", "random"] {
+        for (j, unit) in units.iter().enumerate() {
+            let heading = format!("{what} $u_{}$ {unit} {kind}", j + 1).replace("  ", " ");
+            t = t.column(&heading, Align::Right);
+        }
+    }
+    let best = |key: fn(&ModelScore) -> [f64; 3], j: usize| {
+        (0..report.models.len())
+            .min_by(|&a, &b| {
+                let (x, y) = (key(&report.models[a])[j], key(&report.models[b])[j]);
+                if lowest_best {
+                    x.total_cmp(&y)
+                } else {
+                    y.total_cmp(&x)
+                }
+            })
+            .unwrap_or(0)
+    };
+    for (i, m) in report.models.iter().enumerate() {
+        let mut row = vec![
+            (i + 1).to_string(),
+            m.name.to_string(),
+            m.parameters.to_string(),
+        ];
+        for key in [blocks, random] {
+            for j in 0..3 {
+                let v = show(key(m)[j]);
+                row.push(if best(key, j) == i {
+                    format!("**{v}**")
+                } else {
+                    v
+                });
+            }
+        }
+        t.push(row);
+    }
+    t
+}

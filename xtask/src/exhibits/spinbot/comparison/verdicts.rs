@@ -1,0 +1,449 @@
+//! The sentences that judge the model comparison and the forward model,
+//! each chosen from the numbers of [`rlbook::spinbot::comparison`]'s
+//! results: which model wins per joint, what the physical constraints, the
+//! Gaussian process and the semi-parametric model change, what the fold
+//! kinds show, and how well the forward model predicts.
+
+use crate::exhibits::spinbot::{FORCE_SYMBOLS as U_SYMBOLS, FORCE_UNITS as U_UNITS};
+use rlbook::report::prose::{factor, signed, significant};
+use rlbook::spinbot::comparison::{
+    ConsistentFit, FOLDS, ForwardFit, GP_HYPER_SUBSET, GP_SUBSET, InverseModel, ModelScore,
+    TIE_TOLERANCE,
+};
+
+/// The Gaussian processes' approximation on `n` samples: exact, or fitted
+/// and conditioned on subsets, with what halving the subset changes.
+pub(super) fn judge_approximation(n: usize, exact: bool, halving: Option<[f64; 3]>) -> String {
+    if exact {
+        return format!(
+            "With {n} samples every training set fits both subsets, so these Gaussian \
+             processes are exact: no sample is left out of either the likelihood or the \
+             posterior."
+        );
+    }
+    let mut s = format!(
+        "With {n} samples the hyper-parameters are fitted on {} and the posterior is \
+         conditioned on {} samples spaced evenly along the trajectory.",
+        GP_HYPER_SUBSET.min(n),
+        GP_SUBSET.min(n)
+    );
+    if let Some(h) = halving {
+        let worst = h.iter().copied().fold(0.0, f64::max);
+        s.push_str(&format!(
+            " Halving the posterior's subset moves the semi-parametric predictions by at most \
+             {:.2} % of the signal's standard deviation, {}.",
+            100.0 * worst,
+            if worst < 0.01 {
+                "so the neighbouring samples it leaves out add almost nothing"
+            } else {
+                "so the samples it leaves out still carry information: the approximation \
+                 costs accuracy here"
+            }
+        ));
+    }
+    s
+}
+
+pub(super) fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
+    let mut sentences = Vec::new();
+    for j in 0..3 {
+        let winner = &models[best[j]];
+        let e = winner.cv_rmse[j];
+        let runner_up = (0..models.len())
+            .filter(|&i| i != best[j])
+            .min_by(|&a, &b| models[a].cv_rmse[j].total_cmp(&models[b].cv_rmse[j]))
+            .map(|i| &models[i]);
+        let homework = models[0].cv_rmse[j];
+        let mut s = format!(
+            "On {} the {} predicts held-out blocks best ({} {}",
+            U_SYMBOLS[j],
+            winner.name,
+            significant(e, 3),
+            U_UNITS[j]
+        );
+        if best[j] == 0 {
+            s.push(')');
+        } else if homework <= e * (1.0 + TIE_TOLERANCE) {
+            s.push_str(&format!(
+                ", hardly better than the homework model's {} {})",
+                significant(homework, 3),
+                U_UNITS[j]
+            ));
+        } else {
+            s.push_str(&format!(
+                ", {} times smaller than the homework model's {} {})",
+                factor(homework / e),
+                significant(homework, 3),
+                U_UNITS[j]
+            ));
+        }
+        if let Some(r) = runner_up
+            && r.cv_rmse[j] <= e * (1.0 + TIE_TOLERANCE)
+        {
+            {
+                s.push_str(&format!(
+                    ", practically tied with the {} ({} {})",
+                    r.name,
+                    significant(r.cv_rmse[j], 3),
+                    U_UNITS[j]
+                ));
+            }
+        }
+        s.push('.');
+        sentences.push(s);
+    }
+    for m in models.iter().filter(|m| m.rank_deficient_folds > 0) {
+        sentences.push(format!(
+            "In {} of the {FOLDS} folds the training blocks do not determine every parameter \
+             of the {}{}, and its held-out predictions rest on the minimum-norm solution.",
+            count_word(m.rank_deficient_folds),
+            m.name,
+            if m.model == InverseModel::Friction {
+                ": where a joint velocity keeps one sign, its Coulomb feature $\\operatorname{sign}(\\dot q_j)$ is a \
+                 constant, indistinguishable from gravity"
+            } else {
+                ""
+            }
+        ));
+    }
+    sentences.join(" ")
+}
+
+pub(super) fn judge_consistent(fit: &ConsistentFit, models: &[ModelScore]) -> String {
+    const BOUNDS: [&str; 3] = ["$m_1 \\ge 0$", "$m_2 \\ge 0$", "$(m_1 + m_2) g \\ge 0$"];
+    let active: Vec<&str> = (0..3)
+        .filter(|&i| fit.active[i])
+        .map(|i| BOUNDS[i])
+        .collect();
+    if active.is_empty() {
+        return "The unconstrained fit already has positive masses and gravity, so the \
+                physically consistent fit is the same fit: the constraints cost nothing and \
+                change nothing."
+            .to_owned();
+    }
+    let (free, bound) = (&models[0], &models[3]);
+    let change: Vec<String> = (0..3)
+        .map(|j| {
+            format!(
+                "{} %",
+                signed(100.0 * (bound.cv_rmse[j] / free.cv_rmse[j] - 1.0), 0)
+            )
+        })
+        .collect();
+    format!(
+        "The unconstrained fit violates {}; the constrained fit holds it at the bound \
+         ($m_1$ = {}, $m_2$ = {} kg, $g$ = {} m/s²). This changes the CV RMSE by {}, {} and {} on \
+         $u_1, u_2, u_3$: physical consistency makes the constants meaningful but cannot repair a \
+         model whose structure misses part of the physics.",
+        active.join(" and "),
+        significant(fit.m1, 3),
+        significant(fit.m2, 3),
+        significant(fit.g, 3),
+        change[0],
+        change[1],
+        change[2]
+    )
+}
+
+pub(super) fn judge_gp(models: &[ModelScore]) -> String {
+    let Some(gp) = models
+        .iter()
+        .find(|m| m.model == InverseModel::GaussianProcess)
+    else {
+        return String::new();
+    };
+    let physical: Vec<&ModelScore> = models.iter().filter(|m| m.model.is_parametric()).collect();
+    let beats: Vec<&str> = (0..3)
+        .filter(|&j| physical.iter().all(|m| gp.cv_rmse[j] < m.cv_rmse[j]))
+        .map(|j| U_SYMBOLS[j])
+        .collect();
+    let overfits = (0..3).any(|j| gp.train_rmse[j] < 0.5 * gp.cv_rmse[j]);
+    let mut s = if beats.is_empty() {
+        "The Gaussian process, which knows no physics, loses to the best physical model on \
+         every joint: each held-out block is a stretch of the motion whose states it has not \
+         seen, and away from its training data it falls back to the mean."
+            .to_owned()
+    } else {
+        format!(
+            "The Gaussian process, which knows no physics, beats every physical model on {}: \
+             there the physical models miss an effect that the data nonetheless constrain.",
+            list(&beats)
+        )
+    };
+    if overfits {
+        s.push_str(
+            " Its error on its own training samples is far below its cross-validated error, \
+             which is why a model must be scored on data it was not fitted to.",
+        );
+    }
+    s
+}
+
+/// How one score compares with another: clearly lower, within the tie, or higher.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Outcome {
+    Wins,
+    Ties,
+    Loses,
+}
+
+fn outcome(mine: f64, theirs: f64) -> Outcome {
+    if mine * (1.0 + TIE_TOLERANCE) < theirs {
+        Outcome::Wins
+    } else if mine <= theirs * (1.0 + TIE_TOLERANCE) {
+        Outcome::Ties
+    } else {
+        Outcome::Loses
+    }
+}
+
+/// The semi-parametric model against the best parametric model of each
+/// joint, on both fold kinds, and the reason the numbers give when it does
+/// not win on the held-out blocks.
+pub(super) fn judge_semi_parametric(models: &[ModelScore]) -> String {
+    let (Some(semi), Some(mean)) = (
+        models
+            .iter()
+            .find(|m| m.model == InverseModel::SemiParametric),
+        models.iter().find(|m| m.model == InverseModel::Friction),
+    ) else {
+        return String::new();
+    };
+    let parametric: Vec<&ModelScore> = models.iter().filter(|m| m.model.is_parametric()).collect();
+    let best_of = |j: usize, key: fn(&ModelScore) -> [f64; 3]| {
+        parametric
+            .iter()
+            .copied()
+            .min_by(|a, b| key(a)[j].total_cmp(&key(b)[j]))
+            .expect("there are parametric models")
+    };
+    let mut blocks = [Outcome::Ties; 3];
+    let mut random = [Outcome::Ties; 3];
+    for j in 0..3 {
+        blocks[j] = outcome(semi.cv_rmse[j], best_of(j, |m| m.cv_rmse).cv_rmse[j]);
+        random[j] = outcome(
+            semi.cv_rmse_random[j],
+            best_of(j, |m| m.cv_rmse_random).cv_rmse_random[j],
+        );
+    }
+    let joints = |o: &[Outcome; 3], want: Outcome| -> Vec<&str> {
+        (0..3)
+            .filter(|&j| o[j] == want)
+            .map(|j| U_SYMBOLS[j])
+            .collect()
+    };
+    let number = |j: usize, v: f64| format!("{} {}", significant(v, 3), U_UNITS[j]);
+    let pairs = |js: &[&str], key: fn(&ModelScore) -> [f64; 3]| -> String {
+        let items: Vec<String> = js
+            .iter()
+            .map(|name| {
+                let j = U_SYMBOLS.iter().position(|s| s == name).unwrap_or(0);
+                let b = best_of(j, key);
+                format!(
+                    "{} on {name} against the {}'s {}",
+                    number(j, key(semi)[j]),
+                    b.name,
+                    number(j, key(b)[j])
+                )
+            })
+            .collect();
+        items.join(", ")
+    };
+    let won = joints(&blocks, Outcome::Wins);
+    let mut s = if won.len() == 3 {
+        format!(
+            "The semi-parametric model beats every parametric model on held-out blocks of \
+             every joint ({}): the friction model's residuals hold a systematic effect that \
+             carries over to stretches of the motion the fit has not seen, and the Gaussian \
+             process learns it.",
+            pairs(&won, |m| m.cv_rmse)
+        )
+    } else {
+        let mut parts = Vec::new();
+        if !won.is_empty() {
+            parts.push(format!("beats them on {}", pairs(&won, |m| m.cv_rmse)));
+        }
+        let tied = joints(&blocks, Outcome::Ties);
+        if !tied.is_empty() {
+            parts.push(format!("ties on {}", list(&tied)));
+        }
+        let lost = joints(&blocks, Outcome::Loses);
+        if !lost.is_empty() {
+            parts.push(format!("loses on {}", pairs(&lost, |m| m.cv_rmse)));
+        }
+        format!(
+            "On held-out blocks the semi-parametric model does not beat every parametric \
+             model: against the best of them per joint it {}.",
+            parts.join("; it ")
+        )
+    };
+    // Why not, joint by joint, from the friction model's own numbers.
+    let noise_like: Vec<&str> = (0..3)
+        .filter(|&j| blocks[j] != Outcome::Wins)
+        .filter(|&j| mean.cv_rmse[j] <= mean.train_rmse[j] * (1.0 + 2.0 * TIE_TOLERANCE))
+        .map(|j| U_SYMBOLS[j])
+        .collect();
+    if !noise_like.is_empty() {
+        let ratios: Vec<String> = noise_like
+            .iter()
+            .map(|name| {
+                let j = U_SYMBOLS.iter().position(|s| s == name).unwrap_or(0);
+                format!("{:.2}", mean.cv_rmse[j] / mean.train_rmse[j])
+            })
+            .collect();
+        s.push_str(&format!(
+            " On {} the friction model predicts held-out blocks almost as well as its own \
+             training samples (ratios {} of held-out to training RMSE): what it leaves is \
+             noise, which no model of the state can predict, so a Gaussian process on the \
+             residuals has nothing to learn there.",
+            list(&noise_like),
+            ratios.join(", ")
+        ));
+    }
+    let inherited: Vec<&str> = (0..3)
+        .filter(|&j| blocks[j] == Outcome::Loses)
+        .filter(|&j| outcome(semi.cv_rmse[j], mean.cv_rmse[j]) != Outcome::Wins)
+        .filter(|&j| {
+            outcome(mean.cv_rmse[j], best_of(j, |m| m.cv_rmse).cv_rmse[j]) == Outcome::Loses
+        })
+        .map(|j| U_SYMBOLS[j])
+        .collect();
+    if !inherited.is_empty() {
+        s.push_str(&format!(
+            " On {} it inherits the error of its mean: the friction model itself predicts \
+             held-out blocks there worse than a simpler parametric model, and a Gaussian process \
+             on its residuals cannot repair an extrapolation error of the mean it has never \
+             seen in training.",
+            list(&inherited)
+        ));
+    }
+    let local: Vec<&str> = (0..3)
+        .filter(|&j| blocks[j] != Outcome::Wins && random[j] == Outcome::Wins)
+        .map(|j| U_SYMBOLS[j])
+        .collect();
+    if !local.is_empty() {
+        s.push_str(&format!(
+            " On random folds it does win on {} ({}): the residual has structure that the \
+             Gaussian process learns from neighbouring samples but that does not carry over \
+             to a stretch of the motion it has not seen, so it interpolates but cannot \
+             extrapolate.",
+            list(&local),
+            pairs(&local, |m| m.cv_rmse_random)
+        ));
+    }
+    s
+}
+
+/// Blocked against random folds: how much easier interpolation is.
+pub(super) fn judge_folds(models: &[ModelScore]) -> String {
+    let ratio = |m: &ModelScore| -> f64 {
+        (0..3)
+            .map(|j| m.cv_rmse[j] / m.cv_rmse_random[j])
+            .fold(0.0, f64::max)
+    };
+    let (flexible, rigid): (Vec<&ModelScore>, Vec<&ModelScore>) =
+        models.iter().partition(|m| !m.model.is_parametric());
+    let top = |ms: &[&ModelScore]| ms.iter().map(|m| ratio(m)).fold(0.0, f64::max);
+    let (r_flex, r_rigid) = (top(&flexible), top(&rigid));
+    format!(
+        "Random folds flatter the flexible models most: the Gaussian processes' held-out \
+         error on blocks is up to {} times their error on random folds, the parametric \
+         models' up to {} times. {}",
+        factor(r_flex),
+        factor(r_rigid),
+        if r_flex > r_rigid * (1.0 + TIE_TOLERANCE) {
+            "A model with few physical parameters extrapolates along the trajectory about as \
+             well as it interpolates between neighbours; a flexible one interpolates far \
+             better than it extrapolates."
+        } else {
+            "Here the flexible models extrapolate about as well as the parametric ones, \
+             relative to how they interpolate."
+        }
+    )
+}
+
+pub(super) fn judge_forward(
+    cv_r2: &[f64; 3],
+    fit: &ForwardFit,
+    truth_error: Option<[f64; 3]>,
+) -> String {
+    let good: Vec<&str> = (0..3)
+        .filter(|&j| cv_r2[j] >= rlbook::spinbot::learning::R2_ACCEPTABLE)
+        .map(|j| ["$\\ddot q_1$", "$\\ddot q_2$", "$\\ddot q_3$"][j])
+        .collect();
+    let poor: Vec<&str> = (0..3)
+        .filter(|&j| cv_r2[j].is_nan() || cv_r2[j] < rlbook::spinbot::learning::R2_ACCEPTABLE)
+        .map(|j| ["$\\ddot q_1$", "$\\ddot q_2$", "$\\ddot q_3$"][j])
+        .collect();
+    let mut s = if poor.is_empty() {
+        format!(
+            "The forward model predicts the held-out accelerations well on every joint \
+             (cross-validated R² ≥ {:.2}).",
+            rlbook::spinbot::learning::R2_ACCEPTABLE
+        )
+    } else if good.is_empty() {
+        "The forward model predicts none of the held-out accelerations well.".to_owned()
+    } else {
+        format!(
+            "The forward model predicts {} well but not {}.",
+            list(&good),
+            list(&poor)
+        )
+    };
+    let plausible = fit.m1 > 0.0 && fit.m2 > 0.0 && fit.g > 0.0;
+    s.push_str(if plausible {
+        " Its constants are physically plausible."
+    } else {
+        " Its recovered constants are not all positive, so it inherits the inverse model's \
+         structural error."
+    });
+    if let Some(e) = truth_error {
+        let worst = e.iter().fold(0.0_f64, |w, x| w.max(x.abs()));
+        s.push_str(&if worst <= rlbook::spinbot::learning::G_RELATIVE_TOLERANCE {
+            format!(
+                " The data were simulated, and the forward model recovers $m_1$, $m_2$ and $g$ to \
+                 within {:.1} % of the truth.",
+                100.0 * worst
+            )
+        } else {
+            format!(
+                " The data were simulated, and the forward model misses the true $m_1$, $m_2$ and $g$ \
+                 by up to {:.0} %: the robot's effects that its features lack bias it.",
+                100.0 * worst
+            )
+        });
+    }
+    s
+}
+
+fn count_word(n: usize) -> String {
+    match n {
+        1 => "one".to_owned(),
+        2 => "two".to_owned(),
+        3 => "three".to_owned(),
+        4 => "four".to_owned(),
+        _ => n.to_string(),
+    }
+}
+
+fn list(items: &[&str]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => (*one).to_owned(),
+        [init @ .., last] => format!("{} and {}", init.join(", "), last),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn number_formats() {
+        assert_eq!(significant(0.012345, 3), "0.0123");
+        assert_eq!(significant(12.345, 3), "12.3");
+        assert_eq!(significant(1234.5, 3), "1234");
+        assert_eq!(factor(3.04159), "3.0");
+        assert_eq!(factor(30.4159), "30");
+    }
+}
