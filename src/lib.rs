@@ -4,14 +4,16 @@
 //! learning of the Spinbot's inverse dynamics (Problem 2.1), Dynamic Movement
 //! Primitives on the double-link pendulum (Problem 2.2 a–e) and Probabilistic
 //! Movement Primitives (Problem 2.2 f–i). The crate does no I/O beyond parsing
-//! text it is handed; the `xtask` binary runs it and writes the book.
+//! text it is handed, and it returns numbers, series and facts, never
+//! words of the book: the `xtask` crate runs it, draws the figures and
+//! tables, writes the sentences and builds the book.
 //!
 //! The modules follow the homework: [`spinbot`] for Problem 2.1, [`dmp`],
 //! [`promp`] and [`pendulum`] for Problem 2.2 and beyond; [`course`] holds
 //! the bit-faithful reproductions of the course's Python that make the
 //! demonstrations, [`linalg`] the decompositions and least squares they all
-//! share, [`error`] the shape and parameter errors they share, and [`report`]
-//! turns results into figures, numbers in prose and the short answers.
+//! share, [`error`] the shape and parameter errors they share, and [`stats`]
+//! the statistics they measure with.
 
 pub mod course;
 pub mod dmp;
@@ -19,7 +21,6 @@ pub mod error;
 pub mod linalg;
 pub mod pendulum;
 pub mod promp;
-pub mod report;
 pub mod spinbot;
 pub mod stats;
 

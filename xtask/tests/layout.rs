@@ -14,10 +14,10 @@ use common::{assert_success, report, sandbox};
 const PHONE: u32 = 390;
 /// The print column: A4's 210 mm less the stylesheet's two 16 mm margins, in CSS px.
 const A4_COLUMN: u32 = ((210.0 - 2.0 * 16.0) * 96.0 / 25.4) as u32;
-/// Size of a figure's text in its SVG (`rlbook::report::plot::TEXT_PX`), px.
-const FIGURE_TEXT_PX: f64 = rlbook::report::plot::TEXT_PX;
-/// Width of every figure's SVG (`rlbook::report::plot::WIDTH`), px.
-const SVG_WIDTH: u32 = rlbook::report::plot::WIDTH;
+/// Size of a figure's text in its SVG (`xtask::exhibits::plot::TEXT_PX`), px.
+const FIGURE_TEXT_PX: f64 = xtask::exhibits::plot::TEXT_PX;
+/// Width of every figure's SVG (`xtask::exhibits::plot::WIDTH`), px.
+const SVG_WIDTH: u32 = xtask::exhibits::plot::WIDTH;
 /// Smallest figure text a phone may show, px.
 const MIN_TEXT_PX: f64 = 9.0;
 

@@ -9,8 +9,8 @@
 use super::alloc::{peak_above, reset_peak};
 use super::catalogue::{StageInfo, stage_info};
 use super::file::{Measurement, Skipped};
+use crate::exhibits::prose::{Notation, Place, number};
 use anyhow::{Context, Result};
-use rlbook::report::prose::{Notation, Place, number};
 use rlbook::stats::median;
 use std::hint::black_box;
 use std::time::Instant;

@@ -4,13 +4,13 @@
 //! least-squares solvers), the [`summary_table`] of fitted exponents, the
 //! [`measurement_table`] of every measurement, and the units the sentences
 //! and tables write counts, bytes and durations in, all built on
-//! [`rlbook::report::prose::number`].
+//! [`crate::exhibits::prose::number`].
 
 use super::analyse::{BenchReport, StageGrowth, UPPER_SIZES};
 use super::catalogue::{FIGURES, FigureInfo, Quantity, STAGES, stage_info};
-use rlbook::report::plot::{Figure, Style};
-use rlbook::report::prose::{Notation, Place, number};
-use rlbook::report::table::{Align, Table};
+use crate::exhibits::plot::{Figure, Style};
+use crate::exhibits::prose::{Notation, Place, number};
+use crate::exhibits::table::{Align, Table};
 
 /// The figures, in the order of [`FIGURES`].
 pub fn figures(report: &BenchReport) -> Vec<Figure> {

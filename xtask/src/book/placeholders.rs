@@ -159,9 +159,9 @@ pub fn render(value: &Value, format: Format, context: Context) -> Result<String>
 }
 
 /// Formats one number with the book's formatter
-/// ([`rlbook::report::prose::number`]).
+/// ([`crate::exhibits::prose::number`]).
 pub fn number(x: f64, format: Format, context: Context) -> String {
-    use rlbook::report::prose::{Notation, Place};
+    use crate::exhibits::prose::{Notation, Place};
     let notation = match format {
         Format::Shortest | Format::Code | Format::Text | Format::Field => Notation::Shortest,
         Format::Decimals(d) => Notation::Decimals(d),
@@ -172,7 +172,7 @@ pub fn number(x: f64, format: Format, context: Context) -> String {
         Context::Prose => Place::Text,
         Context::Math => Place::Math,
     };
-    rlbook::report::prose::number(x, notation, place)
+    crate::exhibits::prose::number(x, notation, place)
 }
 
 #[cfg(test)]

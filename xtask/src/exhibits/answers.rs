@@ -10,10 +10,10 @@
 
 use serde::Serialize;
 
+use crate::exhibits::prose::fixed;
 use rlbook::dmp::{Damping, DmpReport};
 use rlbook::promp::ProMpReport;
 use rlbook::promp::report::SAMPLE_SIGMAS;
-use rlbook::report::prose::fixed;
 use rlbook::spinbot::learning::SpinbotReport;
 
 /// The judging sentences of Problem 2.1's answer boxes (results keys
@@ -261,7 +261,7 @@ fn goals(d: &DmpReport) -> String {
     let ends = if reached {
         format!(
             "Both rollouts end at their new goals (within {} rad).",
-            rlbook::report::prose::Sci(worst, 1)
+            crate::exhibits::prose::Sci(worst, 1)
         )
     } else {
         "Not every rollout reaches its new goal within the horizon.".to_string()
@@ -330,7 +330,7 @@ fn fewer_basis_functions(p: &ProMpReport) -> String {
     let fits = [&p.n30, &p.n20, &p.n10];
     let rmse: Vec<String> = fits
         .iter()
-        .map(|f| rlbook::report::prose::Sci(f.rmse, 1).to_string())
+        .map(|f| crate::exhibits::prose::Sci(f.rmse, 1).to_string())
         .collect();
     let sizes: Vec<String> = fits.iter().map(|f| f.n_basis.to_string()).collect();
     let monotone = fits.windows(2).all(|w| w[0].rmse <= w[1].rmse);

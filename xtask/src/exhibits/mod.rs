@@ -6,16 +6,62 @@
 //! and tables of its chapter in chapter order, and a `prose` function, the
 //! words its chapter takes from `results.json`, laid over the serialized
 //! results with [`overlay`]. [`answers`] writes the sentences that open
-//! each homework question.
+//! each homework question. The means of presentation are shared: [`plot`]
+//! draws figures as SVG and CSV, [`table`] writes tables, [`prose`] writes
+//! numbers the way the sentences print them, and [`Exhibits`] holds what a
+//! chapter shows, in its order.
 
 pub mod answers;
 pub mod dmp;
 pub mod pendulum;
+pub mod plot;
 pub mod promp;
+pub mod prose;
 pub mod spinbot;
+pub mod table;
 
-pub use rlbook::report::{Drawing, Exhibits};
+use plot::Figure;
 use serde_json::Value;
+use table::Table;
+
+/// A figure whose picture is drawn by other means than [`Figure::to_svg`]
+/// (the pendulum's stick figures and animations): the SVG, and the data
+/// behind it as a figure without layers, for its id, caption and CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Drawing {
+    /// Id, caption and the columns written as CSV; draws nothing itself.
+    pub data: Figure,
+    /// The picture.
+    pub svg: String,
+    /// For an animation: the strip of still frames that print shows instead.
+    pub frames: Option<String>,
+}
+
+/// What a chapter shows besides its numbers: figures, drawings and tables,
+/// in the order the chapter shows them.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Exhibits {
+    /// Line plots, drawn by [`Figure::to_svg`].
+    pub figures: Vec<Figure>,
+    /// Pictures drawn otherwise.
+    pub drawings: Vec<Drawing>,
+    /// Tables, written as Markdown.
+    pub tables: Vec<Table>,
+}
+
+impl Exhibits {
+    /// Adds the exhibits of `other` after those of `self`.
+    pub fn extend(&mut self, other: Exhibits) {
+        self.figures.extend(other.figures);
+        self.drawings.extend(other.drawings);
+        self.tables.extend(other.tables);
+    }
+
+    /// The figure with this id.
+    pub fn figure(&self, id: &str) -> Option<&Figure> {
+        self.figures.iter().find(|f| f.id == id)
+    }
+}
 
 /// Lays `top` over `base`: objects key by key (recursively), arrays item by
 /// item, anything else replaced. The words a topic adds to its results go

@@ -4,9 +4,9 @@
 //! (Markdown) here; nothing touches the disk until every stage has finished,
 //! so a failed computation leaves the previous book as it was.
 
+use crate::exhibits::plot::Figure;
+use crate::exhibits::{Drawing, Exhibits};
 use anyhow::{Context, Result};
-use rlbook::report::plot::Figure;
-use rlbook::report::{Drawing, Exhibits};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::collections::BTreeMap;

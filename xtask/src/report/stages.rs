@@ -2,7 +2,7 @@
 //!
 //! Each stage calls the library for one homework problem and writes what
 //! its report returns: the figures, drawings and tables of its
-//! [`Exhibits`](rlbook::report::Exhibits), and its numbers under its key of
+//! [`Exhibits`](crate::exhibits::Exhibits), and its numbers under its key of
 //! `results.json` (the time series behind the figures stay in the figures'
 //! CSV files). The sections that several stages fill, `spinbot` and
 //! `answers`, are built in one place once all stages are done.

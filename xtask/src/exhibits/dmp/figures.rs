@@ -4,10 +4,10 @@
 //! beside the reproduction at τ = 1).
 
 use super::goal_label;
+use crate::exhibits::plot::{Figure, Panel, Style};
+use crate::exhibits::prose::subscript;
 use rlbook::course::imitation::Demonstration;
 use rlbook::dmp::{Dmp, GOAL_VARIANTS, Rollout, TAU_VARIANTS};
-use rlbook::report::plot::{Figure, Panel, Style};
-use rlbook::report::prose::subscript;
 
 /// Label of the horizontal axis of every DMP figure.
 const TIME_LABEL: &str = "t [s]";

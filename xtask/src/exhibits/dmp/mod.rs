@@ -9,9 +9,9 @@ mod tables;
 mod verdicts;
 
 use super::Exhibits;
+use crate::exhibits::prose::{Notation, Place, number, vector};
 use rlbook::course::imitation::Demonstration;
 use rlbook::dmp::{DmpReport, RolloutSummary, SETTLE_FRACTION};
-use rlbook::report::prose::{Notation, Place, number, vector};
 use serde_json::{Value, json};
 
 /// [`SETTLE_FRACTION`] as the prose writes it, in percent ("1").

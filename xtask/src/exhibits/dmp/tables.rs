@@ -4,9 +4,9 @@
 //! new variant is a new row.
 
 use super::{goal_label, reproduction_label, settle_percent, settle_text};
+use crate::exhibits::prose::{Notation, Place, number};
+use crate::exhibits::table::{Align, Table};
 use rlbook::dmp::{DmpReport, RolloutSummary};
-use rlbook::report::prose::{Notation, Place, number};
-use rlbook::report::table::{Align, Table};
 
 /// A number in a table cell.
 fn cell(x: f64, notation: Notation) -> String {

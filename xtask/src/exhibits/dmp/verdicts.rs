@@ -5,9 +5,9 @@
 //! numbers in the sentences are formatted from the same measurements.
 
 use super::{goal_label, settle_percent};
+use crate::exhibits::prose::{Sci, fixed, signed};
 use rlbook::course::imitation::Demonstration;
 use rlbook::dmp::{Damping, GoalVariant, RolloutSummary, StabilitySummary, TauVariant};
-use rlbook::report::prose::{Sci, fixed, signed};
 use rlbook::stats::range;
 
 pub(super) fn stability_verdict(stability: &[StabilitySummary]) -> String {

@@ -15,8 +15,8 @@
 
 use std::fmt::Write;
 
+use crate::exhibits::plot;
 use rlbook::pendulum::DoubleLink;
-use rlbook::report::plot;
 
 /// Colour of the simulated arm (Okabe–Ito blue, as palette colour 1 of the plots).
 const ARM: &str = "#0072B2";

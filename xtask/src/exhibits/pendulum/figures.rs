@@ -7,11 +7,11 @@
 //! (`pendulum-anim-NAME`).
 
 use super::{anim, label};
+use crate::exhibits::plot::{Figure, Style};
+use crate::exhibits::prose::{Notation, Place, Sci, number, subscript};
+use crate::exhibits::table::{Align, Table};
 use crate::exhibits::{Drawing, Exhibits};
 use rlbook::pendulum::{FeasibleSeries, PendulumReport, VariantSeries};
-use rlbook::report::plot::{Figure, Style};
-use rlbook::report::prose::{Notation, Place, Sci, number, subscript};
-use rlbook::report::table::{Align, Table};
 
 /// Label of the horizontal axis of every pendulum figure.
 const TIME_LABEL: &str = "t [s]";

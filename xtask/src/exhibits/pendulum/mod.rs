@@ -10,8 +10,8 @@ mod verdicts;
 pub use figures::feasible_table;
 
 use super::Exhibits;
+use crate::exhibits::prose::vector;
 use rlbook::pendulum::{PendulumReport, VARIANTS};
-use rlbook::report::prose::vector;
 use serde_json::{Value, json};
 
 /// The integrator as the chapter names it.

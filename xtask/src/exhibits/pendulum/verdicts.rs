@@ -4,8 +4,8 @@
 //! [`rlbook::pendulum::homework`]'s measurements.
 
 use super::label;
+use crate::exhibits::prose::{Sci, factor};
 use rlbook::pendulum::{FeasibleRun, GainStudyRow, PendulumReport, TRACKED_RMSE, VariantReport};
-use rlbook::report::prose::{Sci, factor};
 
 /// One variant's run under the torque limit.
 pub(super) fn variant_verdict(v: &VariantReport, limit: f64) -> String {

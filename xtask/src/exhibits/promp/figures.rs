@@ -6,10 +6,10 @@
 //! window around the via point.
 
 use crate::exhibits::Exhibits;
+use crate::exhibits::plot::{Corner, Figure, Style};
+use crate::exhibits::prose::{Notation, Place, number};
+use crate::exhibits::table::{Align, Table};
 use rlbook::promp::ProMpReport;
-use rlbook::report::plot::{Corner, Figure, Style};
-use rlbook::report::prose::{Notation, Place, number};
-use rlbook::report::table::{Align, Table};
 
 /// Label of the horizontal axis of every ProMP figure.
 const TIME_LABEL: &str = "t [s]";

@@ -8,7 +8,7 @@
 pub mod comparison;
 pub mod learning;
 
-use rlbook::report::plot::{Figure, Style};
+use crate::exhibits::plot::{Figure, Style};
 
 /// The forces and torques u1, u2, u3 in the chapters' TeX, and their units.
 pub const FORCE_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];

@@ -3,10 +3,10 @@
 //! (`spinbot-models-r2`), and the forward model's figures and table
 //! (`spinbot-forward-1` … `-3`, `spinbot-forward`).
 
+use crate::exhibits::plot::{Figure, Style};
+use crate::exhibits::prose::{Notation, Place, fixed, number, significant};
 use crate::exhibits::spinbot::{ACCELERATION_SYMBOLS, ACCELERATION_UNITS, measured_vs_predicted};
-use rlbook::report::plot::{Figure, Style};
-use rlbook::report::prose::{Notation, Place, fixed, number, significant};
-use rlbook::report::table::{Align, Table};
+use crate::exhibits::table::{Align, Table};
 use rlbook::spinbot::comparison::{ComparisonReport, ForwardModel, ModelScore};
 use rlbook::spinbot::data::SpinbotData;
 

@@ -4,8 +4,8 @@
 //! Gaussian process and the semi-parametric model change, what the fold
 //! kinds show, and how well the forward model predicts.
 
+use crate::exhibits::prose::{factor, signed, significant};
 use crate::exhibits::spinbot::{FORCE_SYMBOLS as U_SYMBOLS, FORCE_UNITS as U_UNITS};
-use rlbook::report::prose::{factor, signed, significant};
 use rlbook::spinbot::comparison::{
     ConsistentFit, FOLDS, ForwardFit, GP_HYPER_SUBSET, GP_SUBSET, InverseModel, ModelScore,
     TIE_TOLERANCE,

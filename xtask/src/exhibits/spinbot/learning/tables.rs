@@ -3,9 +3,9 @@
 //! declare.
 
 use super::truth;
+use crate::exhibits::prose::{Notation, Place, number, significant};
 use crate::exhibits::spinbot::{FORCE_SYMBOLS, FORCE_UNITS};
-use rlbook::report::prose::{Notation, Place, number, significant};
-use rlbook::report::table::{Align, Table};
+use crate::exhibits::table::{Align, Table};
 use rlbook::spinbot::learning::{PARAMETERS, SpinbotReport, THETA_UNITS, theta_of};
 
 /// What each entry of θ stands for, in TeX.

@@ -5,9 +5,9 @@
 //! [`rlbook::spinbot::learning::TruthExplanation`].
 
 use super::verdicts::and_list;
+use crate::exhibits::prose::{self, signed_significant, significant};
 use crate::exhibits::spinbot::FORCE_UNITS;
-use rlbook::report::prose::{self, signed_significant, significant};
-use rlbook::report::table::{Align, Table};
+use crate::exhibits::table::{Align, Table};
 use rlbook::spinbot::learning::{
     AGREEMENT_STANDARD_ERRORS, EXTENDED_NAMES, ExtendedModel, OmittedEffect, TruthExplanation,
 };

@@ -47,7 +47,7 @@ pub(super) fn scaled_label(label: &str, exponent: i32) -> String {
     if exponent == 0 {
         return label.to_string();
     }
-    let power = format!("10{}", crate::report::prose::superscript(exponent));
+    let power = format!("10{}", crate::exhibits::prose::superscript(exponent));
     match label.rsplit_once('[') {
         Some((name, unit)) if unit.ends_with(']') => {
             let unit = unit.trim_end_matches(']').trim();
@@ -63,7 +63,7 @@ pub(super) fn scaled_label(label: &str, exponent: i32) -> String {
 
 /// A tick label: fixed decimals, a true minus sign, and never "−0".
 pub(super) fn tick(v: f64, decimals: usize) -> String {
-    crate::report::prose::fixed(v, decimals)
+    crate::exhibits::prose::fixed(v, decimals)
 }
 
 /// The points of a series to draw: all of them when there are few, else per
@@ -155,7 +155,7 @@ pub(super) fn simplified(pixels: &[(f64, f64)], tolerance: f64) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::plot::TICKS;
+    use crate::exhibits::plot::TICKS;
 
     /// Every point of `pixels` lies within the tolerance of the segment
     /// between the kept points around it.

@@ -4,7 +4,7 @@
 //! Problem 2.1 e, the model comparison, the per-variant tables of the DMP,
 //! ProMP and pendulum chapters, the bench) is one [`Table`]: headings with
 //! their alignment and rows of cells that are already Markdown (numbers
-//! written by [`crate::report::prose`], symbols as `$…$`). The preprocessor
+//! written by [`crate::exhibits::prose`], symbols as `$…$`). The preprocessor
 //! numbers and captions it where a chapter places it.
 
 /// How a column's cells line up.
