@@ -11,8 +11,8 @@ use super::catalogue::{LS_BATCH, LS_STREAMING, REPORT, STAGES, StageInfo, stage_
 use super::file::BENCH_COMMAND;
 use super::file::{BenchFile, RELEASE, Skipped};
 use super::units::{bytes, capitalized, count, duration, exponent};
+use crate::exhibits::prose::{Notation, Place, number};
 use anyhow::{Result, bail, ensure};
-use rlbook::report::prose::{Notation, Place, number};
 use rlbook::stats::slope;
 use serde::Serialize;
 use std::collections::BTreeMap;

@@ -8,9 +8,9 @@
 use super::analyse::{BenchReport, StageGrowth, UPPER_SIZES};
 use super::catalogue::{FIGURES, FigureInfo, Quantity, STAGES, stage_info};
 use super::units::{bytes, count, duration, exponent};
-use rlbook::report::plot::{Figure, Style};
-use rlbook::report::prose::{Notation, Place, number};
-use rlbook::report::table::{Align, Table};
+use crate::exhibits::plot::{Figure, Style};
+use crate::exhibits::prose::{Notation, Place, number};
+use crate::exhibits::table::{Align, Table};
 
 /// The figures, in the order of [`FIGURES`].
 pub fn figures(report: &BenchReport) -> Vec<Figure> {

@@ -1,8 +1,8 @@
 //! How the appendix writes what the bench measured: fitted exponents,
 //! counts grouped in thousands, bytes in binary units and durations in s, ms
-//! or µs, all built on [`rlbook::report::prose::number`].
+//! or µs, all built on [`crate::exhibits::prose::number`].
 
-use rlbook::report::prose::{Notation, Place, number};
+use crate::exhibits::prose::{Notation, Place, number};
 
 /// Decimals of a fitted exponent.
 const EXPONENT_DECIMALS: usize = 2;

@@ -2,7 +2,7 @@
 //!
 //! Each stage calls the library for one homework problem and writes what
 //! its report returns: the figures, drawings and tables of its
-//! [`Exhibits`](rlbook::report::Exhibits), and its numbers under its key of
+//! [`Exhibits`](crate::exhibits::Exhibits), and its numbers under its key of
 //! `results.json` (the time series behind the figures stay in the figures'
 //! CSV files). The sections that several stages fill, `spinbot` and
 //! `answers`, are built in one place once all stages are done.
@@ -240,9 +240,11 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
         Job::new("model learning", Need::Homework, by_data(), move |o| {
             let report = rlbook::spinbot::learning::homework(data)
                 .with_context(|| format!("learning the model from {}", source.data_file))?;
-            o.exhibits(&report.exhibits)?;
+            o.exhibits(&exhibits::spinbot::learning::exhibits(&report, data))?;
             Part::ModelLearningAnswers.leave(o, answers::model_learning(&report))?;
-            Part::Learning.leave(o, report)
+            let mut results = serde_json::to_value(&report)?;
+            exhibits::overlay(&mut results, exhibits::spinbot::learning::prose(&report));
+            Part::Learning.leave(o, results)
         }),
         Job::new(
             "model comparison",
@@ -252,8 +254,10 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                 let report = rlbook::spinbot::comparison::report(data).with_context(|| {
                     format!("comparing the Spinbot models on {}", source.data_file)
                 })?;
-                o.exhibits(&report.exhibits)?;
-                Part::Comparison.leave(o, report)
+                o.exhibits(&exhibits::spinbot::comparison::exhibits(&report))?;
+                let mut results = serde_json::to_value(&report)?;
+                exhibits::overlay(&mut results, exhibits::spinbot::comparison::prose(&report));
+                Part::Comparison.leave(o, results)
             },
         ),
         Job::new(
@@ -263,8 +267,15 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             move |o| {
                 let forward = rlbook::spinbot::comparison::forward_model(data)
                     .with_context(|| format!("the forward model on {}", source.data_file))?;
-                o.exhibits(&forward.exhibits)?;
-                Part::Forward.leave(o, forward)
+                o.exhibits(&exhibits::spinbot::comparison::forward_exhibits(
+                    &forward, data,
+                ))?;
+                let mut results = serde_json::to_value(&forward)?;
+                exhibits::overlay(
+                    &mut results,
+                    exhibits::spinbot::comparison::forward_prose(&forward),
+                );
+                Part::Forward.leave(o, results)
             },
         ),
         Job::new("dmp", Need::Homework, Kept::By(vec![]), move |o| {
