@@ -157,15 +157,11 @@ fn score(model: InverseModel, data: &SpinbotData) -> Result<Scored, ComparisonEr
     })
 }
 
-/// Resumes a worker's panic in the caller (a panic is a bug, not bad input).
-fn joined<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
-    h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
-}
-
 /// Compares the inverse models on `data` (the forward model is [`forward_model`]).
 ///
-/// The models are independent, so each is scored on its own thread; the
-/// Gaussian processes, which cost the most, split their work per fold kind.
+/// The models are independent, so each is scored in a task of its own
+/// ([`crate::parallel`]); the Gaussian processes, which cost the most, split
+/// their work per fold kind.
 pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
     data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
     let n = data.len();
@@ -180,40 +176,54 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
         });
     }
 
-    let scored = std::thread::scope(|scope| {
-        let jobs: Vec<_> = InverseModel::ALL
-            .iter()
-            .map(|&model| {
-                if model.is_parametric() {
-                    let h = scope.spawn(move || score(model, data));
-                    (h, None, None)
-                } else {
-                    let fit = scope.spawn(move || {
-                        let all: Vec<usize> = (0..data.len()).collect();
-                        let fit = fit_inverse(model, data, &all)?;
-                        let blocks = cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?;
-                        Ok(Scored {
-                            random: blocks.clone(),
-                            blocks,
-                            fit,
-                        })
-                    });
-                    let random = scope
-                        .spawn(move || cross_validate_on(model, data, FoldKind::Random, FOLDS));
-                    (fit, Some(random), Some(()))
-                }
-            })
-            .collect();
-        jobs.into_iter()
-            .map(|(h, random, _)| {
-                let mut s = joined(h)?;
-                if let Some(r) = random {
-                    s.random = joined(r)?;
-                }
-                Ok(s)
-            })
-            .collect::<Vec<Result<Scored, ComparisonError>>>()
-    });
+    // Each model is scored in a task of its own (a Gaussian process in two:
+    // its fit with the blocked folds, and its random folds), on the
+    // process's one budget of threads; each task fills its own slot.
+    type Slot<T> = Option<Result<T, ComparisonError>>;
+    let mut scored: Vec<Slot<Scored>> = InverseModel::ALL.iter().map(|_| None).collect();
+    let mut random: Vec<Slot<CrossValidation>> = InverseModel::ALL.iter().map(|_| None).collect();
+    let mut tasks: Vec<crate::parallel::Task<'_>> = Vec::new();
+    let mut sizes = Vec::new();
+    for ((&model, slot), random_slot) in InverseModel::ALL
+        .iter()
+        .zip(scored.iter_mut())
+        .zip(random.iter_mut())
+    {
+        if model.is_parametric() {
+            tasks.push(Box::new(move || *slot = Some(score(model, data))));
+            sizes.push(1);
+        } else {
+            tasks.push(Box::new(move || {
+                *slot = Some((|| {
+                    let all: Vec<usize> = (0..data.len()).collect();
+                    let fit = fit_inverse(model, data, &all)?;
+                    let blocks = cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?;
+                    Ok(Scored {
+                        random: blocks.clone(),
+                        blocks,
+                        fit,
+                    })
+                })());
+            }));
+            tasks.push(Box::new(move || {
+                *random_slot = Some(cross_validate_on(model, data, FoldKind::Random, FOLDS));
+            }));
+            sizes.extend([10, 8]);
+        }
+    }
+    crate::parallel::run(tasks, &sizes);
+    let filled = "every scoring task fills its slot";
+    let scored: Vec<Result<Scored, ComparisonError>> = scored
+        .into_iter()
+        .zip(random)
+        .map(|(s, r)| {
+            let mut s = s.expect(filled)?;
+            if let Some(r) = r {
+                s.random = r?;
+            }
+            Ok(s)
+        })
+        .collect();
     let scored = scored.into_iter().collect::<Result<Vec<_>, _>>()?;
 
     let mut models = Vec::new();

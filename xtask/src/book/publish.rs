@@ -530,7 +530,7 @@ fn print_pdfs(
         &info(crate::book::pdf::BOOK_SUBJECT),
         job.timeout,
     )?;
-    crate::report::print_timing_with(
+    crate::report::console::print_timing_with(
         "pdf",
         start.elapsed(),
         &format!(

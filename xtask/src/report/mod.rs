@@ -10,6 +10,7 @@
 
 pub mod cache;
 pub mod config;
+pub mod console;
 pub mod outputs;
 pub mod panics;
 pub mod stages;
@@ -18,6 +19,7 @@ pub mod watch;
 
 use crate::book::{lock, pdf, publish};
 use anyhow::{Context, Result, bail};
+pub use console::{print_timing, print_timing_with, say};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -72,28 +74,6 @@ pub fn stage<T>(name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
     let value = f().with_context(|| format!("stage `{name}` failed"))?;
     print_timing(name, start.elapsed());
     Ok(value)
-}
-
-/// The line a stage prints: its name and how long it took.
-pub fn print_timing(name: &str, elapsed: std::time::Duration) {
-    print_timing_with(name, elapsed, "");
-}
-
-/// The same line with a note after the time.
-pub fn print_timing_with(name: &str, elapsed: std::time::Duration, note: &str) {
-    let line = format!(
-        "{name:>24}  {:>8.1} ms  {note}",
-        elapsed.as_secs_f64() * 1e3
-    );
-    say(format_args!("{}", line.trim_end()));
-}
-
-/// Writes a line of the run's report to standard output. A closed output
-/// (`cargo xtask report | head -1`) is no reason to stop the run, which
-/// goes on and publishes the book: the line is dropped.
-pub fn say(line: std::fmt::Arguments<'_>) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stdout().lock(), "{line}");
 }
 
 /// Computes every result and publishes the book built from them, in the

@@ -5,11 +5,14 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt;
 
-use super::svg::DOT;
 use super::{
     BAND_OPACITY, Figure, Layer, PlotError, Style, TEXT_PX, WIDTH, Y_LABEL_AREA, backend, color,
     font,
 };
+
+/// Dash and gap lengths of a dashed line, and of a dotted one, px.
+pub(super) const DASH: (u32, u32) = (8, 5);
+pub(super) const DOT: (u32, u32) = (2, 3);
 
 /// Height of one legend row, px.
 const LEGEND_ROW: i32 = 22;

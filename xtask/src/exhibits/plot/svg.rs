@@ -9,7 +9,7 @@ use plotters::series::DashedLineSeries;
 use super::axis::{
     SIMPLIFY_TOLERANCE_PX, axis_exponent, decimals, scaled_label, simplified, thinned, tick,
 };
-use super::legend::Legend;
+use super::legend::{DASH, DOT, Legend};
 use super::{
     AXES_HEIGHT, BAND_OPACITY, Corner, Figure, Inset, Layer, PANEL_HEIGHT, PlotError, Range, Style,
     TEXT_PX, TICKS, WIDTH, X_LABEL_AREA, Y_LABEL_AREA, backend, color, font,
@@ -418,10 +418,6 @@ fn draw_marker(
         .map_err(|e| backend(&e))?;
     Ok(())
 }
-
-/// Dash and gap lengths of a dashed line, and of a dotted one, px.
-pub(super) const DASH: (u32, u32) = (8, 5);
-pub(super) const DOT: (u32, u32) = (2, 3);
 
 /// The points of `points` that change the drawn line by more than
 /// [`SIMPLIFY_TOLERANCE_PX`] of the chart's pixels (measured before the
