@@ -72,7 +72,7 @@ fn generated_and_reference_demonstrations_give_the_same_dmp() {
         epsilon = 1e-6 * a.weights().amax()
     );
     let (ra, rb) = (homework(&ours).unwrap(), homework(&file).unwrap());
-    let runs = |r: &rlbook::dmp::DmpReport| {
+    let runs = |r: &rlbook::dmp::DmpResults| {
         let mut all = vec![r.runs.reproduction.clone()];
         all.extend(r.runs.goals.iter().cloned());
         all.extend(r.runs.taus.iter().cloned());

@@ -7,7 +7,7 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
-use rlbook::spinbot::comparison::{forward_model, report};
+use rlbook::spinbot::comparison::{evaluate, forward_model};
 use rlbook::spinbot::data::{ROW_NAMES, SpinbotData};
 use rlbook::spinbot::learning::homework;
 use std::sync::mpsc;
@@ -213,7 +213,7 @@ fn pipeline(rows: Vec<Vec<f64>>) -> Result<[bool; 3], TestCaseError> {
     let data = SpinbotData::new(q, qd, qdd, u, None).unwrap();
     let outcome = within("the pipeline", move || {
         let learned = homework(&data).map(|r| serde_json::to_value(&r).unwrap());
-        let compared = report(&data).map(|r| serde_json::to_value(&r.models).unwrap());
+        let compared = evaluate(&data).map(|r| serde_json::to_value(&r.models).unwrap());
         let forward = forward_model(&data).map(|f| serde_json::to_value(f).unwrap());
         [
             learned.err().map(|e| e.to_string()),

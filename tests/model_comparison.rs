@@ -10,7 +10,7 @@ use approx::{abs_diff_eq, assert_abs_diff_eq, relative_eq};
 use nalgebra::DMatrix;
 use rlbook::spinbot::comparison::{
     FOLDS, GaussianProcess, GpHyper, InverseModel, TIE_TOLERANCE, consistent_fit, cross_validate,
-    fit_forward, forward_model, random_folds, report,
+    evaluate, fit_forward, forward_model, random_folds,
 };
 use rlbook::spinbot::data::{SpinbotData, SpinbotParameters};
 use rlbook::spinbot::sim::{SimConfig, inverse_dynamics, simulate_data};
@@ -214,7 +214,7 @@ fn forward_model_recovers_the_simulated_constants() {
 #[test]
 fn report_lists_the_homework_model_first_and_judges_every_joint() {
     let data = simulate_data(&SimConfig::ideal()).unwrap();
-    let r = report(&data).unwrap();
+    let r = evaluate(&data).unwrap();
     assert_eq!(r.models.len(), InverseModel::ALL.len());
     assert_eq!(r.models[0].model, InverseModel::Homework);
     let json = serde_json::to_value(&r.models).unwrap();
@@ -265,7 +265,7 @@ fn the_forward_model_names_a_sample_where_q3_squared_is_zero() {
             "{e}"
         );
         // The inverse models multiply by q3 and still run.
-        assert!(report(&bad).is_ok());
+        assert!(evaluate(&bad).is_ok());
     }
 }
 
@@ -326,7 +326,7 @@ fn on_data_of_the_homework_model_the_semi_parametric_model_adds_nothing_on_block
         None,
     )
     .unwrap();
-    let r = report(&data).unwrap();
+    let r = evaluate(&data).unwrap();
     let semi = &r.models[5];
     let best_parametric = |j: usize| {
         r.models

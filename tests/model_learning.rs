@@ -14,7 +14,7 @@ use nalgebra::DVector;
 use rlbook::course::numpy::RandomState;
 use rlbook::spinbot::data::SpinbotData;
 use rlbook::spinbot::learning::{
-    EXTENDED_NAMES, ModelError, R2_ACCEPTABLE, SpinbotReport, homework, joint_rows, least_squares,
+    EXTENDED_NAMES, ModelError, R2_ACCEPTABLE, SpinbotResults, homework, joint_rows, least_squares,
     stacked_system,
 };
 use rlbook::spinbot::sim::{SimConfig, Unmodelled, simulate, simulate_data};
@@ -110,7 +110,7 @@ fn closed_form(d: &SpinbotData) -> ClosedForm {
 }
 
 /// The report's θ̂ and standard errors agree with [`closed_form`].
-fn assert_matches_closed_form(report: &SpinbotReport, data: &SpinbotData) {
+fn assert_matches_closed_form(report: &SpinbotResults, data: &SpinbotData) {
     let c = closed_form(data);
     for i in 0..3 {
         assert_relative(report.theta[i], c.theta[i], 1e-9, &format!("θ{}", i + 1));
@@ -242,7 +242,7 @@ fn verdicts_agree_between_shipped_and_course_data() {
         homework(&shipped_data()).unwrap(),
         homework(&course_data()).unwrap(),
     );
-    let verdicts = |r: &SpinbotReport| {
+    let verdicts = |r: &SpinbotResults| {
         (
             r.masses_plausible,
             r.model_plausible,

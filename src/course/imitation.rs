@@ -183,7 +183,7 @@ pub fn multi_demos_with_draws() -> (DemoSet, Vec<DemoDraw>) {
 /// The numbers the book's chapter "How the demonstrations are made" states,
 /// each used there as `{{res imitation.KEY}}`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ImitationReport {
+pub struct ImitationSummary {
     /// Points of either grid (1499).
     pub grid_len: usize,
     /// `(3 - 2 dt) / dt` as NumPy computes it; its ceiling is the DMP grid's length.
@@ -240,9 +240,9 @@ pub struct ImitationReport {
     pub cubic_reproduction_error: f64,
 }
 
-/// Computes every number of [`ImitationReport`].
+/// Computes every number of [`ImitationSummary`].
 #[must_use]
-pub fn report() -> ImitationReport {
+pub fn summary() -> ImitationSummary {
     let single = single_demo();
     let (set, draws) = multi_demos_with_draws();
     let t = &single.t;
@@ -258,7 +258,7 @@ pub fn report() -> ImitationReport {
         .iter()
         .map(|&v| (spline.eval(v).expect("inside the knots") - cubic(v)).abs())
         .fold(0.0, f64::max);
-    ImitationReport {
+    ImitationSummary {
         grid_len: t.len(),
         dmp_length_quotient: (3.0 - DT - DT) / DT,
         t_first: t[0],
@@ -322,7 +322,7 @@ mod tests {
 
     #[test]
     fn report_numbers() {
-        let r = report();
+        let r = summary();
         assert_eq!((r.grid_len, r.n_knots, r.n_sine_knots), (1499, 505, 501));
         assert_eq!(r.t_1150, 2.302);
         assert_eq!((r.sine_start, r.sine_end), (1.002, 2.002));

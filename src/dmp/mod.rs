@@ -16,7 +16,7 @@
 //!   behaviors", Neural Computation 25(2), 2013.
 
 mod basis;
-mod report;
+mod results;
 mod stability;
 
 use nalgebra::{DMatrix, DVector};
@@ -26,10 +26,10 @@ use crate::course::imitation::Demonstration;
 use crate::error::{ParameterError, ShapeError};
 
 pub use basis::{DmpBasis, phase};
-pub use report::{
-    DmpParameters, DmpReport, DmpRuns, GOAL_VARIANTS, GoalVariant, RolloutSummary, SETTLE_FRACTION,
-    SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant, TrainingSummary, homework,
-    settle_time,
+pub use results::{
+    DmpParameters, DmpResults, DmpRuns, GOAL_VARIANTS, GoalVariant, RolloutSummary,
+    SETTLE_FRACTION, SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant, TrainingSummary,
+    homework, settle_time,
 };
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 

@@ -23,16 +23,16 @@
 
 pub mod control;
 pub mod feasible;
-mod report;
+mod results;
 
 use nalgebra::{Matrix2, Vector2};
 
 use crate::error::{ParameterError, ShapeError};
 
 pub use control::{ControlSettings, Gains, REPORT_STEP, Tracking, track};
-pub use report::{
-    FeasibleRun, FeasibleSeries, GainStudyRow, PendulumReport, StepCheck, TRACKED_RMSE, VARIANTS,
-    VariantReport, VariantSeries, energy_drift, homework,
+pub use results::{
+    FeasibleRun, FeasibleSeries, GainStudyRow, PendulumResults, StepCheck, TRACKED_RMSE, VARIANTS,
+    VariantResults, VariantSeries, energy_drift, homework,
 };
 
 /// Everything that can be wrong with the input of this module.

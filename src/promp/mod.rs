@@ -16,11 +16,11 @@
 
 pub mod basis;
 pub mod model;
-pub mod report;
+pub mod results;
 
 pub use basis::{HOMEWORK_BANDWIDTH, ProMpBasis};
 pub use model::{At, ProMp, fit_weights};
-pub use report::{BasisSeries, ConditioningSummary, FitSummary, ProMpReport, homework};
+pub use results::{BasisSeries, ConditioningSummary, FitSummary, ProMpResults, homework};
 
 /// What can go wrong building, fitting, conditioning or sampling a ProMP.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

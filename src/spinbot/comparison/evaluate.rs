@@ -129,7 +129,7 @@ pub struct ForwardModel {
 /// ([`forward_model`]) is computed on its own, so that data it cannot use
 /// (q3 = 0) leave this part standing.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ComparisonReport {
+pub struct ComparisonResults {
     /// One entry per [`InverseModel::ALL`], the homework's first.
     pub models: Vec<ModelScore>,
     /// Folds, winners, the constrained fit and the GP's choice.
@@ -162,7 +162,7 @@ fn score(model: InverseModel, data: &SpinbotData) -> Result<Scored, ComparisonEr
 /// The models are independent, so each is scored in a task of its own
 /// ([`crate::parallel`]); the Gaussian processes, which cost the most, split
 /// their work per fold kind.
-pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
+pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError> {
     data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
     let n = data.len();
     let all: Vec<usize> = (0..n).collect();
@@ -288,7 +288,7 @@ pub fn report(data: &SpinbotData) -> Result<ComparisonReport, ComparisonError> {
         gp,
     };
 
-    Ok(ComparisonReport { models, comparison })
+    Ok(ComparisonResults { models, comparison })
 }
 
 /// The GPs' hyper-parameters on all samples and the size of their approximation.

@@ -15,7 +15,7 @@
 //! streaming QR ([`crate::linalg::streaming`]), so their memory does not grow with
 //! the samples. The forward model `q̈ = f(q, q̇, u)` is linear in the inverse
 //! masses and g and is scored the same way.
-//! [`report`] and [`forward_model`] compute everything the chapter and its
+//! [`evaluate`] and [`forward_model`] compute everything the chapter and its
 //! figures need, as numbers and series.
 //!
 //! # References

@@ -56,7 +56,7 @@ pub const R2_ACCEPTABLE: f64 = 0.95;
 ///
 /// Arrays indexed by joint hold joints 1, 2, 3 in that order.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SpinbotReport {
+pub struct SpinbotResults {
     /// Number of samples n.
     pub samples: usize,
     /// Time between samples, s.
@@ -172,7 +172,7 @@ impl ResidualKind {
     }
 }
 
-impl SpinbotReport {
+impl SpinbotResults {
     /// The kind of each joint's residual ([`ResidualKind::classify`]).
     pub fn residual_kinds(&self) -> [ResidualKind; 3] {
         self.residual_autocorrelation
@@ -222,7 +222,7 @@ pub(super) fn constants_with_std_errors(
 
 /// Solves Problem 2.1 d–f on `data`: θ̂, the masses and g, the facts that
 /// judge them, the extended model and the figure series.
-pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
+pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
     data.check_magnitudes().map_err(ModelError::TooLarge)?;
     let n = data.len();
     let (phi, u) = stacked_system(data);
@@ -274,7 +274,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotReport, ModelError> {
         ]
     });
 
-    Ok(SpinbotReport {
+    Ok(SpinbotResults {
         samples: n,
         sample_period: SAMPLE_PERIOD,
         sample_rate: 1.0 / SAMPLE_PERIOD,

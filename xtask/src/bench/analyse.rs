@@ -4,7 +4,7 @@
 //! dominate), and chooses the sentences that judge it against the theory's
 //! exponent, whether the streaming least-squares solver's memory stays flat
 //! while the batch solver's grows, and whether the whole report meets its
-//! time targets on long logs. The result, a [`BenchReport`], is the key
+//! time targets on long logs. The result, a [`BenchAnalysis`], is the key
 //! `bench` of `results.json`.
 
 use super::catalogue::{LS_BATCH, LS_STREAMING, REPORT, STAGES, StageInfo, stage_info};
@@ -20,7 +20,7 @@ use std::path::Path;
 
 /// The appendix's results (key `bench` of `results.json`).
 #[derive(Debug, Clone, Serialize)]
-pub struct BenchReport {
+pub struct BenchAnalysis {
     /// Whether [`BENCH_FILE`](super::BENCH_FILE) was found.
     pub ran: bool,
     /// A sentence on when and where the numbers were measured, or that the
@@ -103,12 +103,12 @@ const FLAT_MEMORY_SLACK: f64 = 1024.0;
 pub(super) const REPORT_TARGETS: [(f64, f64); 2] = [(1e4, 10.0), (1e5, 60.0)];
 
 /// The report of a bench that has not been run: no file at `path`.
-pub(super) fn not_run(path: &Path) -> BenchReport {
+pub(super) fn not_run(path: &Path) -> BenchAnalysis {
     let stages = STAGES
         .iter()
         .map(|s| (s.id.to_string(), growth(s, Vec::new())))
         .collect();
-    BenchReport {
+    BenchAnalysis {
         ran: false,
         status: format!(
             "**The bench has not been run:** there is no `{}`. Run `{BENCH_COMMAND}` to \
@@ -124,7 +124,7 @@ pub(super) fn not_run(path: &Path) -> BenchReport {
 }
 
 /// Fits the growth of every stage in a bench file.
-pub(super) fn analyse(file: &BenchFile) -> Result<BenchReport> {
+pub(super) fn analyse(file: &BenchFile) -> Result<BenchAnalysis> {
     let mut points: BTreeMap<&str, Vec<(f64, f64, f64)>> = BTreeMap::new();
     for (i, m) in file.measurements.iter().enumerate() {
         let Some(info) = stage_info(&m.stage) else {
@@ -150,7 +150,7 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchReport> {
             (s.id.to_string(), growth(s, p))
         })
         .collect();
-    Ok(BenchReport {
+    Ok(BenchAnalysis {
         ran: true,
         status: status(file),
         memory_verdict: memory_verdict(&stages),

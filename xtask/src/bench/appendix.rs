@@ -3,7 +3,7 @@
 //! tables drawn from them. The report's stage uses this module alone, never
 //! the sweeps that measure.
 
-use super::analyse::{self, BenchReport};
+use super::analyse::{self, BenchAnalysis};
 #[cfg(doc)]
 use super::file::BENCH_FILE;
 use super::file::BenchFile;
@@ -19,7 +19,7 @@ pub use super::render::{figures, measurement_table, summary_table};
 /// shape, names an unknown stage, or holds a non-positive size or time; the
 /// message names the file. An absent file is no error: the report then
 /// says that the bench has not been run.
-pub fn read_report(path: &Path) -> Result<BenchReport> {
+pub fn read_report(path: &Path) -> Result<BenchAnalysis> {
     let text = match std::fs::read_to_string(path) {
         Ok(text) => text,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(analyse::not_run(path)),

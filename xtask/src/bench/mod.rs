@@ -25,7 +25,7 @@ mod units;
 mod workloads;
 
 pub use alloc::CountingAllocator;
-pub use analyse::BenchReport;
+pub use analyse::BenchAnalysis;
 
 use anyhow::{Context, Result, bail, ensure};
 use file::{BenchFile, Machine};

@@ -1,11 +1,11 @@
-//! The appendix's exhibits from a [`BenchReport`]: the log–log [`figures`]
+//! The appendix's exhibits from a [`BenchAnalysis`]: the log–log [`figures`]
 //! (time against size, one measured line per stage with a dashed line of the
 //! theory's slope through its largest point, and the peak heap of the two
 //! least-squares solvers), the [`summary_table`] of fitted exponents, the
 //! [`measurement_table`] of every measurement, written with the units of
 //! [`super::units`].
 
-use super::analyse::{BenchReport, StageGrowth, UPPER_SIZES};
+use super::analyse::{BenchAnalysis, StageGrowth, UPPER_SIZES};
 use super::catalogue::{FIGURES, FigureInfo, Quantity, STAGES, stage_info};
 use super::units::{bytes, count, duration, exponent};
 use crate::exhibits::plot::{Figure, Style};
@@ -13,13 +13,13 @@ use crate::exhibits::prose::{Notation, Place, number};
 use crate::exhibits::table::{Align, Table};
 
 /// The figures, in the order of [`FIGURES`].
-pub fn figures(report: &BenchReport) -> Vec<Figure> {
+pub fn figures(report: &BenchAnalysis) -> Vec<Figure> {
     FIGURES.iter().map(|info| figure(report, info)).collect()
 }
 
 /// One figure: log10 of its quantity against log10 of the size, at the
 /// sizes every stage of the figure has.
-fn figure(report: &BenchReport, info: &FigureInfo) -> Figure {
+fn figure(report: &BenchAnalysis, info: &FigureInfo) -> Figure {
     let ids = info.stages;
     let first = &report.stages[ids[0]];
     let symbol = stage_info(ids[0]).map_or("n", |s| s.symbol);
@@ -84,7 +84,7 @@ fn at_sizes(g: &StageGrowth, sizes: &[f64], values: &[f64]) -> Vec<f64> {
 }
 
 /// The per-stage summary: theory, fitted exponents.
-pub fn summary_table(report: &BenchReport) -> String {
+pub fn summary_table(report: &BenchAnalysis) -> String {
     let mut t = Table::new("bench-summary")
         .column("stage", Align::Left)
         .column("sizes", Align::Left)
@@ -110,7 +110,7 @@ pub fn summary_table(report: &BenchReport) -> String {
 }
 
 /// Every measurement: stage, size, median time, peak heap.
-pub fn measurement_table(report: &BenchReport) -> String {
+pub fn measurement_table(report: &BenchAnalysis) -> String {
     if !report.ran {
         return "*No measurements: the bench has not been run.*\n".into();
     }

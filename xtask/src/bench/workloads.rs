@@ -18,7 +18,7 @@ use rlbook::course::imitation::{DemoSet, Demonstration};
 use rlbook::course::numpy::{RandomState, promp_time_grid};
 use rlbook::dmp::{Dmp, DmpConfig};
 use rlbook::linalg::streaming::StreamingLeastSquares;
-use rlbook::promp::report::{VIA_INDEX, VIA_POSITION, VIA_VARIANCE};
+use rlbook::promp::results::{VIA_INDEX, VIA_POSITION, VIA_VARIANCE};
 use rlbook::promp::{At, ProMp, ProMpBasis};
 use rlbook::spinbot::data::SpinbotParameters;
 use rlbook::spinbot::learning::{PARAMETERS, features_transposed, least_squares, theta_of};

@@ -27,7 +27,7 @@ use anyhow::{Result, bail};
 /// input and writes the processed book to standard output.
 pub fn run_as_mdbook_preprocessor(supports: Option<&str>) -> Result<()> {
     use mdbook_preprocessor::Preprocessor;
-    let pre = preprocess::ReportPreprocessor::from_disk();
+    let pre = preprocess::BookPreprocessor::from_disk();
     if let Some(renderer) = supports {
         if pre.supports_renderer(renderer)? {
             return Ok(());

@@ -43,25 +43,25 @@ pub const GENERATED: &str = "generated";
 pub const DATA_FILE_KEY: &str = "spinbot.data_file";
 
 /// Our preprocessor, holding the results when run in-process.
-pub struct ReportPreprocessor {
+pub struct BookPreprocessor {
     results: Option<Results>,
 }
 
-impl ReportPreprocessor {
+impl BookPreprocessor {
     /// With results computed in this process.
     pub fn with_results(results: Results) -> Self {
-        ReportPreprocessor {
+        BookPreprocessor {
             results: Some(results),
         }
     }
 
     /// Reading `src/generated/results.json` of the book when run.
     pub fn from_disk() -> Self {
-        ReportPreprocessor { results: None }
+        BookPreprocessor { results: None }
     }
 }
 
-impl Preprocessor for ReportPreprocessor {
+impl Preprocessor for BookPreprocessor {
     fn name(&self) -> &str {
         NAME
     }

@@ -38,7 +38,7 @@
 //! step fails before it starts, as a refused rename would.
 
 use crate::book::lock::LOCK_FILE;
-use crate::book::preprocess::{GENERATED, ReportPreprocessor};
+use crate::book::preprocess::{BookPreprocessor, GENERATED};
 use crate::report::outputs::Results;
 use anyhow::{Context, Result};
 use mdbook_driver::MDBook;
@@ -568,7 +568,7 @@ fn build(
         book.config.set("output.html.additional-css", css)?;
         book.config.set("output.html.search.enable", false)?;
     }
-    book.with_preprocessor(ReportPreprocessor::with_results(results));
+    book.with_preprocessor(BookPreprocessor::with_results(results));
     // mdBook's errors are anyhow's: their chain, which says where, goes on as it is.
     book.build()?;
     Ok(book.config.book.title.clone().unwrap_or_default())

@@ -11,10 +11,10 @@
 use serde::Serialize;
 
 use crate::exhibits::prose::fixed;
-use rlbook::dmp::{Damping, DmpReport};
-use rlbook::promp::ProMpReport;
-use rlbook::promp::report::SAMPLE_SIGMAS;
-use rlbook::spinbot::learning::SpinbotReport;
+use rlbook::dmp::{Damping, DmpResults};
+use rlbook::promp::ProMpResults;
+use rlbook::promp::results::SAMPLE_SIGMAS;
+use rlbook::spinbot::learning::SpinbotResults;
 
 /// The judging sentences of Problem 2.1's answer boxes (results keys
 /// `answers.q_2_1_…`).
@@ -61,7 +61,7 @@ fn list(items: &[String]) -> String {
 }
 
 /// The answers of Problem 2.1 from its report.
-pub fn model_learning(spinbot: &SpinbotReport) -> ModelLearningAnswers {
+pub fn model_learning(spinbot: &SpinbotResults) -> ModelLearningAnswers {
     ModelLearningAnswers {
         q_2_1_b: dependence(spinbot),
         q_2_1_e: plausibility(spinbot),
@@ -70,7 +70,7 @@ pub fn model_learning(spinbot: &SpinbotReport) -> ModelLearningAnswers {
 }
 
 /// The answers of Problem 2.2 a–e from its report.
-pub fn dmp(dmp: &DmpReport) -> DmpAnswers {
+pub fn dmp(dmp: &DmpResults) -> DmpAnswers {
     DmpAnswers {
         q_2_2_b: damping(dmp),
         q_2_2_d: goals(dmp),
@@ -79,14 +79,14 @@ pub fn dmp(dmp: &DmpReport) -> DmpAnswers {
 }
 
 /// The answers of Problem 2.2 f–i from its report.
-pub fn promp(promp: &ProMpReport) -> ProMpAnswers {
+pub fn promp(promp: &ProMpResults) -> ProMpAnswers {
     ProMpAnswers {
         q_2_2_h: fewer_basis_functions(promp),
         q_2_2_i: conditioning(promp),
     }
 }
 
-fn dependence(s: &SpinbotReport) -> String {
+fn dependence(s: &SpinbotResults) -> String {
     let rho: Vec<String> = s
         .residual_autocorrelation
         .iter()
@@ -113,7 +113,7 @@ fn dependence(s: &SpinbotReport) -> String {
     }
 }
 
-fn plausibility(s: &SpinbotReport) -> String {
+fn plausibility(s: &SpinbotResults) -> String {
     let mut problems = Vec::new();
     if s.m1 <= 0.0 || s.m1.is_nan() {
         problems.push("$m_1$ is not positive".to_string());
@@ -146,7 +146,7 @@ fn plausibility(s: &SpinbotReport) -> String {
 
 /// On data whose robot is known: the omitted effect that moves the masses
 /// most, and by how much.
-fn truth_cause(s: &SpinbotReport) -> String {
+fn truth_cause(s: &SpinbotResults) -> String {
     let Some(explanation) = &s.explanation else {
         return String::new();
     };
@@ -170,7 +170,7 @@ fn truth_cause(s: &SpinbotReport) -> String {
     )
 }
 
-fn accuracy(s: &SpinbotReport) -> String {
+fn accuracy(s: &SpinbotResults) -> String {
     let r2: Vec<String> = s.r2.iter().map(|r| fixed(*r, 3)).collect();
     let threshold = fixed(s.r2_threshold, 2);
     let verdict = if s.accuracy_acceptable {
@@ -213,7 +213,7 @@ fn accuracy(s: &SpinbotReport) -> String {
     verdict + &better
 }
 
-fn damping(d: &DmpReport) -> String {
+fn damping(d: &DmpResults) -> String {
     let nominal = &d.stability[0];
     let l = nominal.eigenvalues[0];
     match nominal.damping {
@@ -239,7 +239,7 @@ fn damping(d: &DmpReport) -> String {
     }
 }
 
-fn goals(d: &DmpReport) -> String {
+fn goals(d: &DmpResults) -> String {
     let reached = d
         .goal_variants
         .iter()
@@ -281,7 +281,7 @@ fn goals(d: &DmpReport) -> String {
     ends + &shape
 }
 
-fn tau(d: &DmpReport) -> String {
+fn tau(d: &DmpResults) -> String {
     let rep = &d.reproduction;
     let mut parts = Vec::new();
     for v in &d.tau_variants {
@@ -326,7 +326,7 @@ fn tau(d: &DmpReport) -> String {
     parts.join(" ")
 }
 
-fn fewer_basis_functions(p: &ProMpReport) -> String {
+fn fewer_basis_functions(p: &ProMpResults) -> String {
     let fits = [&p.n30, &p.n20, &p.n10];
     let rmse: Vec<String> = fits
         .iter()
@@ -361,7 +361,7 @@ fn fewer_basis_functions(p: &ProMpReport) -> String {
     }
 }
 
-fn conditioning(p: &ProMpReport) -> String {
+fn conditioning(p: &ProMpResults) -> String {
     let c = &p.conditioning;
     let samples = if c.samples_max_dev_at_via <= SAMPLE_SIGMAS * c.cond_std_at_via {
         format!(

@@ -251,7 +251,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             Need::Beyond(&["spinbot.models", "spinbot.comparison"]),
             by_data(),
             move |o| {
-                let report = rlbook::spinbot::comparison::report(data).with_context(|| {
+                let report = rlbook::spinbot::comparison::evaluate(data).with_context(|| {
                     format!("comparing the Spinbot models on {}", source.data_file)
                 })?;
                 o.exhibits(&exhibits::spinbot::comparison::exhibits(&report))?;
@@ -307,7 +307,7 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             "demonstrations",
             Need::Beyond(&["imitation"]),
             Kept::By(vec![]),
-            |o| o.result("imitation", rlbook::course::imitation::report()),
+            |o| o.result("imitation", rlbook::course::imitation::summary()),
         ),
         Job::new("bench", Need::Beyond(&["bench"]), Kept::Never, move |o| {
             bench(o, bench_file)

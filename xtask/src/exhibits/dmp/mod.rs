@@ -11,7 +11,7 @@ mod verdicts;
 use super::Exhibits;
 use crate::exhibits::prose::{Notation, Place, number, vector};
 use rlbook::course::imitation::Demonstration;
-use rlbook::dmp::{DmpReport, RolloutSummary, SETTLE_FRACTION};
+use rlbook::dmp::{DmpResults, RolloutSummary, SETTLE_FRACTION};
 use serde_json::{Value, json};
 
 /// [`SETTLE_FRACTION`] as the prose writes it, in percent ("1").
@@ -48,7 +48,7 @@ pub fn settle_text(rollout: &RolloutSummary) -> Vec<String> {
 }
 
 /// The figures and tables of the chapter, in chapter order.
-pub fn exhibits(report: &DmpReport, demo: &Demonstration) -> Exhibits {
+pub fn exhibits(report: &DmpResults, demo: &Demonstration) -> Exhibits {
     let runs = &report.runs;
     Exhibits {
         figures: figures::figures(demo, &runs.dmp, &runs.reproduction, &runs.goals, &runs.taus),
@@ -60,7 +60,7 @@ pub fn exhibits(report: &DmpReport, demo: &Demonstration) -> Exhibits {
 /// The chapter's words under its results key: the verdicts, and each
 /// rollout's legend text and settling times, laid over the serialized
 /// results ([`super::overlay`]; a variant's summary is flattened into it).
-pub fn prose(report: &DmpReport, demo: &Demonstration) -> Value {
+pub fn prose(report: &DmpResults, demo: &Demonstration) -> Value {
     let rollout = |r: &RolloutSummary, label: String| json!({ "label": label, "settle_text": settle_text(r) });
     json!({
         "stability_verdict": verdicts::stability_verdict(&report.stability),

@@ -6,7 +6,7 @@
 use super::{goal_label, reproduction_label, settle_percent, settle_text};
 use crate::exhibits::prose::{Notation, Place, number};
 use crate::exhibits::table::{Align, Table};
-use rlbook::dmp::{DmpReport, RolloutSummary};
+use rlbook::dmp::{DmpResults, RolloutSummary};
 
 /// A number in a table cell.
 fn cell(x: f64, notation: Notation) -> String {
@@ -14,11 +14,11 @@ fn cell(x: f64, notation: Notation) -> String {
 }
 
 /// Every table of the chapter, in chapter order.
-pub(super) fn tables(report: &DmpReport) -> Vec<Table> {
+pub(super) fn tables(report: &DmpResults) -> Vec<Table> {
     vec![stability(report), goals(report), taus(report)]
 }
 
-fn stability(report: &DmpReport) -> Table {
+fn stability(report: &DmpResults) -> Table {
     let mut t = Table::new("dmp-stability");
     for heading in [
         "$\\tau$",
@@ -58,7 +58,7 @@ fn settle_headings() -> [String; 2] {
     std::array::from_fn(|j| format!("joint {} within {percent} %", j + 1))
 }
 
-fn goals(report: &DmpReport) -> Table {
+fn goals(report: &DmpResults) -> Table {
     let mut t = Table::new("dmp-goals");
     for heading in [
         "goal $g$",
@@ -92,7 +92,7 @@ fn goals(report: &DmpReport) -> Table {
     t
 }
 
-fn taus(report: &DmpReport) -> Table {
+fn taus(report: &DmpResults) -> Table {
     let mut t = Table::new("dmp-tau");
     for heading in ["$\\tau$", "phase at the end", "final distance to $g$ [rad]"] {
         t = t.column(heading, Align::Left);

@@ -11,7 +11,7 @@ use crate::exhibits::plot::{Figure, Style};
 use crate::exhibits::prose::{Notation, Place, Sci, number, subscript};
 use crate::exhibits::table::{Align, Table};
 use crate::exhibits::{Drawing, Exhibits};
-use rlbook::pendulum::{FeasibleSeries, PendulumReport, VariantSeries};
+use rlbook::pendulum::{FeasibleSeries, PendulumResults, VariantSeries};
 
 /// Label of the horizontal axis of every pendulum figure.
 const TIME_LABEL: &str = "t [s]";
@@ -27,7 +27,7 @@ const ANIMATION_FPS: f64 = 50.0;
 const LIMIT_LABEL: &str = "torque limit";
 
 /// Everything the chapter shows, in chapter order.
-pub(super) fn exhibits(report: &PendulumReport) -> Exhibits {
+pub(super) fn exhibits(report: &PendulumResults) -> Exhibits {
     let mut figures: Vec<Figure> = (0..2).map(|joint| tracking(report, joint)).collect();
     figures.push(torques(
         "pendulum-torques",
@@ -52,7 +52,7 @@ pub(super) fn exhibits(report: &PendulumReport) -> Exhibits {
 
 /// Figure `pendulum-tracking-qJ`: every variant's arm (solid) and reference
 /// (dashed, same colour) for one joint.
-fn tracking(report: &PendulumReport, joint: usize) -> Figure {
+fn tracking(report: &PendulumResults, joint: usize) -> Figure {
     let mut fig = Figure::new(
         &format!("pendulum-tracking-q{}", joint + 1),
         &format!(
@@ -97,7 +97,7 @@ fn torques(id: &str, title: &str, t: &[f64], tau: &[Vec<f64>], limit: f64) -> Fi
 
 /// Figures `pendulum-feasible` and `pendulum-feasible-torques`: the
 /// variant slowed to its feasible τ, its tracking and its torques.
-fn feasible(report: &PendulumReport, f: &FeasibleSeries) -> Vec<Figure> {
+fn feasible(report: &PendulumResults, f: &FeasibleSeries) -> Vec<Figure> {
     let limit = report.arm.arm.torque_limit[0];
     let Some(run) = report.feasible.iter().find(|r| r.name == f.name) else {
         return Vec::new();
@@ -145,7 +145,7 @@ fn feasible(report: &PendulumReport, f: &FeasibleSeries) -> Vec<Figure> {
 
 /// The strip of the plain variant and one animation per variant, each with
 /// the angles it draws as its data.
-fn drawings(report: &PendulumReport) -> Vec<Drawing> {
+fn drawings(report: &PendulumResults) -> Vec<Drawing> {
     let t = &report.t;
     let arm = &report.arm.arm;
     let angles = |id: &str, title: &str, v: &VariantSeries| {
@@ -187,7 +187,7 @@ fn pair(v: [f64; 2], notation: Notation) -> String {
 }
 
 /// Table `pendulum-variants`: every variant with and without the limit.
-fn variants_table(report: &PendulumReport) -> Table {
+fn variants_table(report: &PendulumResults) -> Table {
     let mut t = Table::new("pendulum-variants");
     for heading in [
         "variant",
@@ -213,7 +213,7 @@ fn variants_table(report: &PendulumReport) -> Table {
 }
 
 /// Table `pendulum-gains`: the plain variant at every gain of the study.
-fn gains_table(report: &PendulumReport) -> Table {
+fn gains_table(report: &PendulumResults) -> Table {
     let mut t = Table::new("pendulum-gains")
         .column("$\\omega$ [rad/s]", Align::Left)
         .column("RMSE without limit $q_1$, $q_2$ [rad]", Align::Left)
@@ -230,7 +230,7 @@ fn gains_table(report: &PendulumReport) -> Table {
 
 /// Table `pendulum-feasible`: per variant the τ at which the arm follows it
 /// within the limits, how much slower that is, and how well it tracks.
-pub fn feasible_table(report: &PendulumReport) -> Table {
+pub fn feasible_table(report: &PendulumResults) -> Table {
     let mut t = Table::new("pendulum-feasible")
         .column("variant", Align::Left)
         .column("its $\\tau$", Align::Right)

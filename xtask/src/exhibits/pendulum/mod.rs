@@ -11,7 +11,7 @@ pub use figures::feasible_table;
 
 use super::Exhibits;
 use crate::exhibits::prose::vector;
-use rlbook::pendulum::{PendulumReport, VARIANTS};
+use rlbook::pendulum::{PendulumResults, VARIANTS};
 use serde_json::{Value, json};
 
 /// The integrator as the chapter names it.
@@ -28,12 +28,12 @@ pub fn label(name: &str) -> String {
 }
 
 /// The figures, drawings and table of the chapter, in chapter order.
-pub fn exhibits(report: &PendulumReport) -> Exhibits {
+pub fn exhibits(report: &PendulumResults) -> Exhibits {
     figures::exhibits(report)
 }
 
 /// The chapter's words under its results key ([`super::overlay`]).
-pub fn prose(report: &PendulumReport) -> Value {
+pub fn prose(report: &PendulumResults) -> Value {
     let arm = &report.arm.arm;
     let limit = arm.torque_limit[0].max(arm.torque_limit[1]);
     json!({

@@ -5,10 +5,10 @@
 
 use super::label;
 use crate::exhibits::prose::{Sci, factor};
-use rlbook::pendulum::{FeasibleRun, GainStudyRow, PendulumReport, TRACKED_RMSE, VariantReport};
+use rlbook::pendulum::{FeasibleRun, GainStudyRow, PendulumResults, TRACKED_RMSE, VariantResults};
 
 /// One variant's run under the torque limit.
-pub(super) fn variant_verdict(v: &VariantReport, limit: f64) -> String {
+pub(super) fn variant_verdict(v: &VariantResults, limit: f64) -> String {
     let worst = v.rmse[0].max(v.rmse[1]);
     // What the movement itself needs is the unlimited run's torque; the
     // demanded torque under saturation is inflated by the error it caused.
@@ -163,7 +163,7 @@ pub(super) fn feasible_verdict(runs: &[FeasibleRun], limit: f64) -> String {
 }
 
 /// The chapter's overall sentence: how many variants the arm follows.
-pub(super) fn verdict(report: &PendulumReport) -> String {
+pub(super) fn verdict(report: &PendulumResults) -> String {
     let (variants, arm) = (&report.variants, &report.arm.arm);
     match (report.n_tracked, report.n_limit_hit) {
         (n, 0) if n == variants.len() => "Every DMP variant is physically feasible on the arm: \

@@ -9,7 +9,7 @@ use crate::exhibits::Exhibits;
 use crate::exhibits::plot::{Corner, Figure, Style};
 use crate::exhibits::prose::{Notation, Place, number};
 use crate::exhibits::table::{Align, Table};
-use rlbook::promp::ProMpReport;
+use rlbook::promp::ProMpResults;
 
 /// Label of the horizontal axis of every ProMP figure.
 const TIME_LABEL: &str = "t [s]";
@@ -19,14 +19,14 @@ const ANGLE_LABEL: &str = "q [rad]";
 const BAND_SIGMAS: f64 = 2.0;
 /// Half-width of the magnified window around the via point, s and rad:
 /// wide enough to show the samples converge on the via point, narrow enough
-/// that its ±σ error bar (σ = √[`VIA_VARIANCE`](rlbook::promp::report::VIA_VARIANCE)) is plainly visible.
+/// that its ±σ error bar (σ = √[`VIA_VARIANCE`](rlbook::promp::results::VIA_VARIANCE)) is plainly visible.
 const VIA_INSET_SECONDS: f64 = 0.04;
 const VIA_INSET_RAD: f64 = 0.08;
 /// Colours cycled through by the basis functions.
 const BASIS_COLOURS: usize = 6;
 
 /// Every figure of the chapter, in chapter order.
-pub(super) fn exhibits(report: &ProMpReport) -> Exhibits {
+pub(super) fn exhibits(report: &ProMpResults) -> Exhibits {
     let mut figures = vec![basis(report)];
     figures.extend([&report.n30, &report.n20, &report.n10].map(|fit| {
         let fig = Figure::new(
@@ -60,7 +60,7 @@ pub(super) fn exhibits(report: &ProMpReport) -> Exhibits {
 }
 
 /// Table `promp-fits`: one row per basis size.
-fn fits(report: &ProMpReport) -> Table {
+fn fits(report: &ProMpResults) -> Table {
     let mut t = Table::new("promp-fits");
     for heading in [
         "$N$",
@@ -89,7 +89,7 @@ fn fits(report: &ProMpReport) -> Table {
 }
 
 /// Figure `promp-basis`: the normalized Gaussians.
-fn basis(report: &ProMpReport) -> Figure {
+fn basis(report: &ProMpResults) -> Figure {
     let mut fig = Figure::new(
         "promp-basis",
         &format!(
@@ -111,7 +111,7 @@ fn basis(report: &ProMpReport) -> Figure {
 
 /// Figure `promp-conditioned`: prior and posterior with their bands, the
 /// samples, and the via point with its standard deviation.
-fn conditioned(report: &ProMpReport) -> Figure {
+fn conditioned(report: &ProMpResults) -> Figure {
     let c = &report.conditioning;
     let mut fig = Figure::new(
         "promp-conditioned",
@@ -164,7 +164,7 @@ fn conditioned(report: &ProMpReport) -> Figure {
 }
 
 /// Adds every demonstration as a faint line, one legend entry for all.
-fn with_demos(mut fig: Figure, report: &ProMpReport) -> Figure {
+fn with_demos(mut fig: Figure, report: &ProMpResults) -> Figure {
     for (i, d) in report.demos.iter().enumerate() {
         let name = format!("demo_{}", i + 1);
         let label = (i == 0).then_some("demonstrations");

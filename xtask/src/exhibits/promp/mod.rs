@@ -7,18 +7,18 @@ mod figures;
 mod verdicts;
 
 use super::Exhibits;
-use rlbook::promp::{FitSummary, ProMpReport};
+use rlbook::promp::{FitSummary, ProMpResults};
 use serde_json::{Value, json};
 
 /// The figures and the table of the chapter, in chapter order.
-pub fn exhibits(report: &ProMpReport) -> Exhibits {
+pub fn exhibits(report: &ProMpResults) -> Exhibits {
     figures::exhibits(report)
 }
 
 /// The chapter's words under its results key ([`super::overlay`]): each
 /// fit's verdict, the comparison of the basis sizes, and the conditioning's
 /// analysis with the side of the prior mean the via point lies on.
-pub fn prose(report: &ProMpReport) -> Value {
+pub fn prose(report: &ProMpResults) -> Value {
     let fit = |f: &FitSummary| json!({ "verdict": verdicts::fit_verdict(f.rmse, f.spread) });
     let c = &report.conditioning;
     json!({

@@ -5,7 +5,7 @@
 //! by thresholds stated here.
 
 use rlbook::promp::FitSummary;
-use rlbook::promp::report::{N_SAMPLES, SAMPLE_SIGMAS};
+use rlbook::promp::results::{N_SAMPLES, SAMPLE_SIGMAS};
 
 /// Judge a fit by its RMSE relative to the demonstrations' mean spread.
 pub(super) fn fit_verdict(rmse: f64, spread: f64) -> &'static str {

@@ -7,7 +7,7 @@ use crate::exhibits::plot::{Figure, Style};
 use crate::exhibits::prose::{Notation, Place, fixed, number, significant};
 use crate::exhibits::spinbot::{ACCELERATION_SYMBOLS, ACCELERATION_UNITS, measured_vs_predicted};
 use crate::exhibits::table::{Align, Table};
-use rlbook::spinbot::comparison::{ComparisonReport, ForwardModel, ModelScore};
+use rlbook::spinbot::comparison::{ComparisonResults, ForwardModel, ModelScore};
 use rlbook::spinbot::data::SpinbotData;
 
 /// The forward model's figures' titles, one per joint.
@@ -95,7 +95,7 @@ pub(super) fn scores_figure(models: &[ModelScore]) -> Figure {
 
 /// Table `spinbot-models`: per model the cross-validated RMSE per joint on
 /// contiguous blocks and on random folds, the best of each column in bold.
-pub fn comparison_table(report: &ComparisonReport) -> Table {
+pub fn comparison_table(report: &ComparisonResults) -> Table {
     score_table(
         report,
         "spinbot-models",
@@ -110,7 +110,7 @@ pub fn comparison_table(report: &ComparisonReport) -> Table {
 
 /// Table `spinbot-models-r2`: the cross-validated R² of both fold kinds,
 /// same layout.
-pub fn r2_table(report: &ComparisonReport) -> Table {
+pub fn r2_table(report: &ComparisonResults) -> Table {
     score_table(
         report,
         "spinbot-models-r2",
@@ -125,7 +125,7 @@ pub fn r2_table(report: &ComparisonReport) -> Table {
 
 #[allow(clippy::too_many_arguments)]
 fn score_table(
-    report: &ComparisonReport,
+    report: &ComparisonResults,
     id: &str,
     what: &str,
     units: [&str; 3],

@@ -9,7 +9,7 @@ mod verdicts;
 pub use figures::{comparison_table, r2_table};
 
 use crate::exhibits::Exhibits;
-use rlbook::spinbot::comparison::{ComparisonReport, ForwardModel};
+use rlbook::spinbot::comparison::{ComparisonResults, ForwardModel};
 use rlbook::spinbot::data::SpinbotData;
 use serde_json::{Value, json};
 
@@ -29,7 +29,7 @@ const GP_INPUT_NAMES: [&str; 9] = [
 
 /// Figure `spinbot-models` and the tables `spinbot-models` and
 /// `spinbot-models-r2`, in chapter order.
-pub fn exhibits(report: &ComparisonReport) -> Exhibits {
+pub fn exhibits(report: &ComparisonResults) -> Exhibits {
     Exhibits {
         figures: vec![figures::scores_figure(&report.models)],
         drawings: Vec::new(),
@@ -41,7 +41,7 @@ pub fn exhibits(report: &ComparisonReport) -> Exhibits {
 /// the verdicts on the winners, the constrained fit, the Gaussian process,
 /// the semi-parametric model, the fold kinds and the approximation, and
 /// the names of the Gaussian processes' inputs.
-pub fn prose(report: &ComparisonReport) -> Value {
+pub fn prose(report: &ComparisonResults) -> Value {
     let (models, c) = (&report.models, &report.comparison);
     let main_input = c.gp.residual_lengthscales.clone().map(|l| {
         let i = (0..l.len())
@@ -93,14 +93,14 @@ pub fn forward_prose(forward: &ForwardModel) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rlbook::spinbot::comparison::{InverseModel, forward_model, report};
+    use rlbook::spinbot::comparison::{InverseModel, evaluate, forward_model};
     use rlbook::spinbot::data::SpinbotParameters;
     use rlbook::spinbot::sim::{SimConfig, inverse_dynamics, simulate_data};
 
     #[test]
     fn every_joint_is_judged_and_the_tables_mark_each_column_s_best() {
         let data = simulate_data(&SimConfig::ideal()).unwrap();
-        let r = report(&data).unwrap();
+        let r = evaluate(&data).unwrap();
         let words = prose(&r);
         let verdict = words["comparison"]["verdict"].as_str().unwrap();
         for joint in ["$u_1$", "$u_2$", "$u_3$"] {
@@ -158,7 +158,7 @@ mod tests {
             None,
         )
         .unwrap();
-        let words = prose(&report(&data).unwrap());
+        let words = prose(&evaluate(&data).unwrap());
         let verdict = words["comparison"]["semi_parametric_verdict"]
             .as_str()
             .unwrap();

@@ -14,7 +14,7 @@ pub use truth::effect_words;
 use super::measured_vs_predicted;
 use crate::exhibits::Exhibits;
 use rlbook::spinbot::data::SpinbotData;
-use rlbook::spinbot::learning::{G_RELATIVE_TOLERANCE, STANDARD_GRAVITY, SpinbotReport};
+use rlbook::spinbot::learning::{G_RELATIVE_TOLERANCE, STANDARD_GRAVITY, SpinbotResults};
 use serde_json::{Map, Value, json};
 
 /// The figures' titles, one per joint.
@@ -29,7 +29,7 @@ const JOINT_AXES: [&str; 3] = ["u₁ [N]", "u₂ [N m]", "u₃ [N]"];
 /// The figures `spinbot-u1` … `spinbot-u3` of the measured forces against
 /// the model's, and the tables `spinbot-theta`, `spinbot-fit` and
 /// `spinbot-bias`, in chapter order.
-pub fn exhibits(report: &SpinbotReport, data: &SpinbotData) -> Exhibits {
+pub fn exhibits(report: &SpinbotResults, data: &SpinbotData) -> Exhibits {
     let t = data.time();
     let figures = (0..3)
         .map(|j| {
@@ -53,7 +53,7 @@ pub fn exhibits(report: &SpinbotReport, data: &SpinbotData) -> Exhibits {
 /// The chapter's words under its results key ([`super::super::overlay`]):
 /// the verdicts of 2.1 e and f, the advice, the comparison with the truth,
 /// the extended model's verdicts, and each declared effect's name and term.
-pub fn prose(report: &SpinbotReport) -> Value {
+pub fn prose(report: &SpinbotResults) -> Value {
     let recovered = rlbook::spinbot::data::SpinbotParameters {
         m1: report.m1,
         m2: report.m2,

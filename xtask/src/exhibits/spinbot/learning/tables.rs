@@ -6,14 +6,14 @@ use super::truth;
 use crate::exhibits::prose::{Notation, Place, number, significant};
 use crate::exhibits::spinbot::{FORCE_SYMBOLS, FORCE_UNITS};
 use crate::exhibits::table::{Align, Table};
-use rlbook::spinbot::learning::{PARAMETERS, SpinbotReport, THETA_UNITS, theta_of};
+use rlbook::spinbot::learning::{PARAMETERS, SpinbotResults, THETA_UNITS, theta_of};
 
 /// What each entry of θ stands for, in TeX.
 const THETA_LATEX: [&str; PARAMETERS] = ["m_1 + m_2", "m_2", "(m_1 + m_2)\\,g"];
 
 /// The learned θ (2.1 d), with standard errors and, when the data declare
 /// it, the true value: table `spinbot-theta`.
-pub fn theta_table(report: &SpinbotReport) -> Table {
+pub fn theta_table(report: &SpinbotResults) -> Table {
     let truth = report.truth.as_ref().map(theta_of);
     let mut table = Table::new("spinbot-theta")
         .column("parameter", Align::Left)
@@ -40,7 +40,7 @@ pub fn theta_table(report: &SpinbotReport) -> Table {
 }
 
 /// How well the model fits each joint (2.1 f): table `spinbot-fit`.
-pub fn fit_table(report: &SpinbotReport) -> Table {
+pub fn fit_table(report: &SpinbotResults) -> Table {
     let mut t = Table::new("spinbot-fit")
         .column("joint", Align::Left)
         .column("RMSE", Align::Right)
@@ -65,7 +65,7 @@ pub fn fit_table(report: &SpinbotReport) -> Table {
 /// The split of the homework model's errors by the truth's effects (the
 /// section after 2.1 f): table `spinbot-bias`, without rows when the data
 /// declare no truth.
-pub fn bias_table(report: &SpinbotReport) -> Table {
+pub fn bias_table(report: &SpinbotResults) -> Table {
     truth::bias_table(
         report.explanation.as_ref(),
         [report.m1_std_error, report.m2_std_error, report.g_std_error],

@@ -24,7 +24,7 @@ pub const SETTLE_FRACTION: f64 = 0.01;
 
 /// The report of Problem 2.2 a–e (serialized under the chapter's key, e.g. `dmp`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct DmpReport {
+pub struct DmpResults {
     /// The trained DMP's parameters.
     pub parameters: DmpParameters,
     /// `weights[j][i]`: weight `w_i` of joint `j` (`N` per joint).
@@ -229,7 +229,7 @@ pub struct TauVariant {
 }
 
 /// Problem 2.2 c–e on the course's single demonstration (two joints).
-pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
+pub fn homework(demo: &Demonstration) -> Result<DmpResults, DmpError> {
     let config = DmpConfig::HOMEWORK;
     let dmp = Dmp::imitate(demo, &config)?;
     if dmp.n_dof() != COURSE_START.len() {
@@ -274,7 +274,7 @@ pub fn homework(demo: &Demonstration) -> Result<DmpReport, DmpError> {
 
     let final_phase = reproduction_run.z[n - 1];
     let duration = n as f64 * demo.dt - demo.dt;
-    Ok(DmpReport {
+    Ok(DmpResults {
         parameters: DmpParameters {
             alpha: dmp.alpha(),
             beta: dmp.beta(),

@@ -4,7 +4,7 @@
 //! and 10 basis functions and measures how well each reproduces the 45
 //! demonstrations (g, h), and conditions the N = 30 ProMP on the via point
 //! y* = 3 at index 1150 (t = 2.302 s) with variance 0.0002, sampling 10
-//! trajectories from the result (i). The returned [`ProMpReport`] serializes
+//! trajectories from the result (i). The returned [`ProMpResults`] serializes
 //! to the chapter's `{{res promp.…}}` keys; its field names are stable.
 
 use serde::Serialize;
@@ -32,7 +32,7 @@ pub const SAMPLE_SIGMAS: f64 = 3.0;
 /// The whole chapter's numbers and series. Keys under `promp.` in
 /// results.json; the series stay out of it (they are in the figures' CSV).
 #[derive(Debug, Clone, Serialize)]
-pub struct ProMpReport {
+pub struct ProMpResults {
     /// Time grid, s (`t` column of every figure).
     #[serde(skip)]
     pub t: Vec<f64>,
@@ -199,7 +199,7 @@ pub struct ConditioningSummary {
 pub fn homework(
     demos: &DemoSet,
     normal: &mut dyn FnMut() -> f64,
-) -> Result<ProMpReport, ProMpError> {
+) -> Result<ProMpResults, ProMpError> {
     let t = demos.t.clone();
     let [n30, n20, n10] = HOMEWORK_BASIS_SIZES.map(|n| fit_summary(demos, n));
     let (n30, n20, n10) = (n30?, n20?, n10?);
@@ -223,7 +223,7 @@ pub fn homework(
     let demo_half_period = median_turning_point_spacing(demos);
     let rmse_ratio_10_to_30 = n10.rmse / n30.rmse;
     let demo_std_max = sample_std_over_demos(demos).into_iter().fold(0.0, f64::max);
-    Ok(ProMpReport {
+    Ok(ProMpResults {
         n_demos: demos.q.len(),
         demos: demos.q.clone(),
         t_end: *t.last().expect("a ProMP grid is never empty"),

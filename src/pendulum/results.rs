@@ -34,7 +34,7 @@ pub const TRACKED_RMSE: f64 = 0.01;
 
 /// The report, serialized under `pendulum`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PendulumReport {
+pub struct PendulumResults {
     /// The simulated arm's constants.
     pub arm: ArmConstants,
     /// Controller and integration settings.
@@ -55,7 +55,7 @@ pub struct PendulumReport {
     /// The plain variant's feasible run; its series are the figure's data.
     pub feasible_series: Option<FeasibleSeries>,
     /// One entry per variant, in the order of [`VARIANTS`].
-    pub variants: Vec<VariantReport>,
+    pub variants: Vec<VariantResults>,
     /// The time series of each variant, in the same order (the figures'
     /// data, not results).
     #[serde(skip)]
@@ -209,7 +209,7 @@ pub struct GainStudyRow {
 
 /// One DMP variant driven on the simulated arm.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct VariantReport {
+pub struct VariantResults {
     /// File-safe identifier (`plain`, `goal-a`, `goal-b`, `slow`, `fast`).
     pub name: String,
     /// Goal of the DMP, rad.
@@ -236,10 +236,10 @@ pub struct VariantReport {
     pub unlimited_peak_torque: [f64; 2],
 }
 
-/// The time series of one variant (the figures' data), on [`PendulumReport::t`].
+/// The time series of one variant (the figures' data), on [`PendulumResults::t`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct VariantSeries {
-    /// The variant's [`VariantReport::name`].
+    /// The variant's [`VariantResults::name`].
     pub name: String,
     /// Reference positions per joint (the DMP rollout), rad.
     pub q_ref: Vec<Vec<f64>>,
@@ -306,7 +306,7 @@ fn variant(
     (name, goal, tau): (&str, Option<[f64; 2]>, f64),
     n_steps: usize,
     settings: &ControlSettings,
-) -> Result<(VariantReport, VariantSeries), PendulumError> {
+) -> Result<(VariantResults, VariantSeries), PendulumError> {
     let mut dmp = trained.with_tau(tau)?;
     if let Some(g) = goal {
         dmp = dmp.with_goal(&g)?;
@@ -329,7 +329,7 @@ fn variant(
         .filter(|&k| clipped(0, k) || clipped(1, k))
         .count() as f64
         / n;
-    let v = VariantReport {
+    let v = VariantResults {
         name: name.to_string(),
         goal: dmp.goal().to_vec(),
         tau,
@@ -541,7 +541,7 @@ fn step_check(
 /// `demo` is the single demonstration (`imitation::single_demo()`); the DMP
 /// is trained on it with the homework's configuration. The simulations are
 /// independent and share the process's threads ([`crate::parallel`]).
-pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
+pub fn homework(demo: &Demonstration) -> Result<PendulumResults, PendulumError> {
     let arm = DoubleLink::COURSE;
     let settings = ControlSettings::REPORT;
     let trained = Dmp::imitate(demo, &DmpConfig::HOMEWORK)?;
@@ -556,7 +556,7 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
         .collect();
     // Every simulation is independent: each task fills its own slot, on the
     // process's one budget of threads.
-    let mut variant_runs: Vec<Option<Result<(VariantReport, VariantSeries), PendulumError>>> =
+    let mut variant_runs: Vec<Option<Result<(VariantResults, VariantSeries), PendulumError>>> =
         VARIANTS.iter().map(|_| None).collect();
     let mut gain_runs: Vec<Option<Result<GainStudyRow, PendulumError>>> =
         GAIN_STUDY_OMEGAS.iter().map(|_| None).collect();
@@ -634,7 +634,7 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumReport, PendulumError> {
     let c = arm.com();
     let horizontal_gravity_torque =
         arm.gravity * (arm.mass[0] * c[0] + arm.mass[1] * (arm.length[0] + c[1]));
-    Ok(PendulumReport {
+    Ok(PendulumResults {
         arm: ArmConstants {
             arm,
             horizontal_gravity_torque,
