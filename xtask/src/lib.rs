@@ -5,7 +5,8 @@
 //! holds in memory, `report.toml`, and the watch that repeats it. [`book`]
 //! turns those outputs into the book: the preprocessor and its directives,
 //! the check of the built pages, the publish, the book's lock and the PDFs.
-//! [`bench`] times the computations at growing sizes for the appendix on
+//! [`exhibits`] makes the figures, tables and judging sentences from the
+//! library's typed results. [`bench`] times the computations at growing sizes for the appendix on
 //! how the cost grows. [`parallel`] spreads independent work over the cores.
 //! The binaries are thin: `xtask` parses the command line, `bench` installs
 //! the counting allocator and runs the bench.

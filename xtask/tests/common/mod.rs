@@ -16,11 +16,9 @@ use std::time::{Duration, Instant};
 /// (a warm run takes about a second; the machine may be busy).
 pub const RUN_LIMIT: Duration = Duration::from_secs(120);
 
-/// The file holding a run's id in `generated/` and in `build/`.
-pub const RUN_ID_FILE: &str = ".run-id";
-
-/// The book's directory of the runs' own directories.
-pub const STAGE: &str = ".stage";
+/// The file holding a run's id in `generated/` and in `build/`, and the
+/// book's directory of the runs' own directories.
+pub use xtask::book::publish::{RUN_ID_FILE, STAGE};
 
 /// The measurements a sandbox's appendix is built from: a fixed copy of
 /// `bench/bench.json` (see `tests/fixtures/README.md`), so the sandbox's book
@@ -35,6 +33,8 @@ pub fn workspace() -> PathBuf {
         .to_path_buf()
 }
 
+/// Copies the tree `from` to `to`, leaving out entries named in `skip`
+/// (a book's sources are copied with `xtask::book::publish::copy_sources`).
 pub fn copy_dir(from: &Path, to: &Path, skip: &[&str]) {
     fs::create_dir_all(to).unwrap();
     for entry in fs::read_dir(from).unwrap() {
@@ -62,11 +62,7 @@ pub fn sandbox(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = fs::remove_dir_all(&dir);
     let ws = workspace();
-    copy_dir(
-        &ws.join("book"),
-        &dir.join("book"),
-        &["build", "generated", STAGE, ".lock"],
-    );
+    xtask::book::publish::copy_sources(&ws.join("book"), &dir.join("book")).unwrap();
     copy_dir(&ws.join("src"), &dir.join("src"), &[]);
     copy_dir(&ws.join("data"), &dir.join("data"), &[]);
     fs::create_dir_all(dir.join("bench")).unwrap();
