@@ -358,6 +358,30 @@ fn variant(
     Ok((v, series))
 }
 
+/// The plain variant tracked with critically damped gains of natural
+/// frequency `omega`, without and with the torque limit.
+fn gain_study_row(
+    arm: &DoubleLink,
+    reference: &crate::dmp::Rollout,
+    settings: &ControlSettings,
+    omega: f64,
+) -> Result<GainStudyRow, PendulumError> {
+    let gains = Gains::critically_damped(omega);
+    let run = |limit_torque| {
+        let s = ControlSettings {
+            gains,
+            limit_torque,
+            ..*settings
+        };
+        track(arm, reference, &s).map(|r| rmse(&r))
+    };
+    Ok(GainStudyRow {
+        omega,
+        rmse_unlimited: run(false)?,
+        rmse_limited: run(true)?,
+    })
+}
+
 /// Fastest `τ` the feasibility search tries: the homework's fastest variant.
 const FEASIBLE_TAU_MAX: f64 = TAU_VARIANTS[1];
 
@@ -574,22 +598,7 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumResults, PendulumError> 
     }
     for (&omega, slot) in GAIN_STUDY_OMEGAS.iter().zip(gain_runs.iter_mut()) {
         tasks.push(Box::new(move || {
-            let gains = Gains::critically_damped(omega);
-            let run = |limit_torque| {
-                let s = ControlSettings {
-                    gains,
-                    limit_torque,
-                    ..settings
-                };
-                track(arm, plain_ref, &s).map(|r| rmse(&r))
-            };
-            *slot = Some((|| {
-                Ok(GainStudyRow {
-                    omega,
-                    rmse_unlimited: run(false)?,
-                    rmse_limited: run(true)?,
-                })
-            })());
+            *slot = Some(gain_study_row(arm, plain_ref, &settings, omega));
         }));
         sizes.push(2);
     }

@@ -157,6 +157,23 @@ fn score(model: InverseModel, data: &SpinbotData) -> Result<Scored, ComparisonEr
     })
 }
 
+/// [`score`] but for the random folds, which are left equal to the blocked
+/// ones for the caller to replace: a Gaussian process's random folds cost as
+/// much as the rest, so they run as a task of their own.
+fn score_without_random_folds(
+    model: InverseModel,
+    data: &SpinbotData,
+) -> Result<Scored, ComparisonError> {
+    let all: Vec<usize> = (0..data.len()).collect();
+    let fit = fit_inverse(model, data, &all)?;
+    let blocks = cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?;
+    Ok(Scored {
+        random: blocks.clone(),
+        blocks,
+        fit,
+    })
+}
+
 /// Compares the inverse models on `data` (the forward model is [`forward_model`]).
 ///
 /// The models are independent, so each is scored in a task of its own
@@ -194,16 +211,7 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
             sizes.push(1);
         } else {
             tasks.push(Box::new(move || {
-                *slot = Some((|| {
-                    let all: Vec<usize> = (0..data.len()).collect();
-                    let fit = fit_inverse(model, data, &all)?;
-                    let blocks = cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?;
-                    Ok(Scored {
-                        random: blocks.clone(),
-                        blocks,
-                        fit,
-                    })
-                })());
+                *slot = Some(score_without_random_folds(model, data));
             }));
             tasks.push(Box::new(move || {
                 *random_slot = Some(cross_validate_on(model, data, FoldKind::Random, FOLDS));
