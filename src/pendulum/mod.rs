@@ -31,8 +31,9 @@ use crate::error::{ParameterError, ShapeError};
 
 pub use control::{ControlSettings, Gains, REPORT_STEP, Tracking, track};
 pub use results::{
-    FeasibleRun, FeasibleSeries, GainStudyRow, PendulumResults, StepCheck, TRACKED_RMSE, VARIANTS,
-    VariantResults, VariantSeries, energy_drift, homework,
+    FeasibleRun, FeasibleSeries, FeasibleSummary, GainStudyRow, GainStudySummary, LIMIT_BOUND_RMSE,
+    NARROW_TAU_RANGE, PendulumResults, StepCheck, TRACKED_RMSE, VARIANTS, VariantResults,
+    VariantSeries, VariantTally, energy_drift, homework,
 };
 
 /// Everything that can be wrong with the input of this module.

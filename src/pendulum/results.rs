@@ -5,7 +5,10 @@
 //! with and without the torque limit, checks the integrator on the energy of
 //! the frictionless arm and on the hanging equilibrium, runs a small gain
 //! study, and measures each: errors, torques, saturation, and the slowdown
-//! each path needs to stay within the limits.
+//! each path needs to stay within the limits. It also states the facts the
+//! chapter's sentences choose their wording by (which variants are tracked,
+//! whether higher gains help, which paths some slowing makes feasible), each
+//! against a threshold named here.
 
 use crate::stats::{max_abs, rms};
 use nalgebra::Vector2;
@@ -31,6 +34,13 @@ pub const VARIANTS: [(&str, Option<[f64; 2]>, f64); 5] = [
 const GAIN_STUDY_OMEGAS: [f64; 4] = [5.0, 10.0, 20.0, 40.0];
 /// Tracking RMSE (rad, worst joint) below which a run counts as "tracked".
 pub const TRACKED_RMSE: f64 = 0.01;
+/// Best RMSE under the torque limit (rad, worse joint) of the gain study
+/// above which no gain rescues the movement: ten times [`TRACKED_RMSE`],
+/// so the motors, not the controller, set the error.
+pub const LIMIT_BOUND_RMSE: f64 = 10.0 * TRACKED_RMSE;
+/// Feasible `τ` of the paths that differ by less than this (half the last
+/// of the three decimals the chapter shows) are stated as one value.
+pub const NARROW_TAU_RANGE: f64 = 0.005;
 
 /// The report, serialized under `pendulum`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -45,11 +55,15 @@ pub struct PendulumResults {
     pub hanging_acceleration: f64,
     /// The plain variant tracked with increasing gains, torques limited and not.
     pub gain_study: Vec<GainStudyRow>,
+    /// What the gain study shows.
+    pub gain_summary: GainStudySummary,
     /// The report's integration step against the environment's.
     pub step_check: StepCheck,
     /// Per variant, the slowest-needed `τ` at which the arm follows it
     /// within the torque limits, verified by simulation.
     pub feasible: Vec<FeasibleRun>,
+    /// What the slowed runs of the paths show.
+    pub feasible_summary: FeasibleSummary,
     /// Time simulated after each slowed horizon `T/τ`, s ([`SETTLE_SECONDS`]).
     pub feasible_settle_seconds: f64,
     /// The plain variant's feasible run; its series are the figure's data.
@@ -60,15 +74,155 @@ pub struct PendulumResults {
     /// data, not results).
     #[serde(skip)]
     pub series: Vec<VariantSeries>,
-    /// How many variants hit the torque limit.
-    pub n_limit_hit: usize,
-    /// How many variants are tracked within 0.01 rad RMSE on both joints under the limit.
-    pub n_tracked: usize,
+    /// How the variants fare under the limit, counted.
+    #[serde(flatten)]
+    pub tally: VariantTally,
     /// Samples per run (the DMP grid's 1499).
     pub n_samples: usize,
     /// Sample times of every series, s.
     #[serde(skip)]
     pub t: Vec<f64>,
+}
+
+/// How many variants the arm follows under the torque limit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VariantTally {
+    /// How many variants were run.
+    pub n_variants: usize,
+    /// How many variants hit the torque limit.
+    pub n_limit_hit: usize,
+    /// How many variants are tracked ([`VariantResults::is_tracked`]).
+    pub n_tracked: usize,
+    /// The RMSE bound of a tracked run, rad ([`TRACKED_RMSE`]).
+    pub tracked_rmse: f64,
+    /// Whether every variant is tracked and none hits the limit.
+    pub all_tracked_without_limit: bool,
+    /// Whether no variant is tracked.
+    pub none_tracked: bool,
+    /// Largest `|q_ref − q|` under the limit of any variant and joint, rad.
+    pub worst_max_error: f64,
+}
+
+impl VariantTally {
+    /// The tally of `variants`.
+    pub fn of(variants: &[VariantResults]) -> Self {
+        let n_variants = variants.len();
+        let n_limit_hit = variants.iter().filter(|v| v.limit_hit).count();
+        let n_tracked = variants.iter().filter(|v| v.is_tracked).count();
+        Self {
+            n_variants,
+            n_limit_hit,
+            n_tracked,
+            tracked_rmse: TRACKED_RMSE,
+            all_tracked_without_limit: n_tracked == n_variants && n_limit_hit == 0,
+            none_tracked: n_tracked == 0,
+            worst_max_error: variants
+                .iter()
+                .flat_map(|v| v.max_error)
+                .fold(0.0, f64::max),
+        }
+    }
+}
+
+/// What the gain study shows about the plain variant's tracking error.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GainStudySummary {
+    /// The natural frequency of the study's first and last row, rad/s.
+    pub omega_range: [f64; 2],
+    /// The worse joint's RMSE without the limit at those two rows, rad.
+    pub worst_rmse_range: [f64; 2],
+    /// Whether each row's higher gains lower both joints' RMSE without the limit.
+    pub every_step_helps_both_joints: bool,
+    /// Whether each row's higher gains lower the worse joint's RMSE without the limit.
+    pub every_step_helps_worse_joint: bool,
+    /// Lowest RMSE (worse joint) of any row under the limit, rad.
+    pub best_limited_rmse: f64,
+    /// Whether even that is above [`LIMIT_BOUND_RMSE`]: no gain rescues
+    /// the movement under the limit.
+    pub limit_sets_error: bool,
+}
+
+impl GainStudySummary {
+    /// The summary of `rows`, in order of increasing gains (NaN, serialized
+    /// as null, for the ends of an empty study).
+    pub fn of(rows: &[GainStudyRow]) -> Self {
+        let falls =
+            |err: &dyn Fn(&GainStudyRow) -> f64| rows.windows(2).all(|w| err(&w[1]) < err(&w[0]));
+        let ends = |f: &dyn Fn(&GainStudyRow) -> f64| {
+            [rows.first(), rows.last()].map(|r| r.map_or(f64::NAN, f))
+        };
+        let best_limited_rmse = rows
+            .iter()
+            .map(|r| worse(r.rmse_limited))
+            .fold(f64::INFINITY, f64::min);
+        Self {
+            omega_range: ends(&|r| r.omega),
+            worst_rmse_range: ends(&|r| worse(r.rmse_unlimited)),
+            every_step_helps_both_joints: falls(&|r| r.rmse_unlimited[0])
+                && falls(&|r| r.rmse_unlimited[1]),
+            every_step_helps_worse_joint: falls(&|r| worse(r.rmse_unlimited)),
+            best_limited_rmse,
+            limit_sets_error: best_limited_rmse > LIMIT_BOUND_RMSE,
+        }
+    }
+}
+
+/// What the slowed runs show about the paths: the variants with a path of
+/// their own ([`FeasibleRun::path_of`] is their name), not the `τ` variants
+/// that replay one.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FeasibleSummary {
+    /// How many paths some `τ` makes feasible.
+    pub n_feasible_paths: usize,
+    /// Whether at least one is.
+    pub any_path_feasible: bool,
+    /// Whether every path is.
+    pub all_paths_feasible: bool,
+    /// Whether exactly one is.
+    pub single_path_feasible: bool,
+    /// Smallest and largest feasible `τ` of the feasible paths (NaN,
+    /// serialized as null, when none is).
+    pub tau_range: [f64; 2],
+    /// Whether the two differ by less than [`NARROW_TAU_RANGE`].
+    pub tau_range_is_narrow: bool,
+    /// Largest torque over joints and feasible paths that the path needs at
+    /// the demonstration's speed (`τ = 1`), N m.
+    pub peak_torque_at_unit_tau: f64,
+    /// Largest gravity torque over joints and feasible paths, N m.
+    pub gravity_peak_torque: f64,
+    /// Largest tracking RMSE over joints and feasible paths at their `τ`, rad.
+    pub worst_rmse: f64,
+}
+
+impl FeasibleSummary {
+    /// The summary of the paths among `runs`.
+    pub fn of(runs: &[FeasibleRun]) -> Self {
+        let paths: Vec<&FeasibleRun> = runs.iter().filter(|r| r.path_of == r.name).collect();
+        let ok: Vec<&FeasibleRun> = paths.iter().copied().filter(|r| r.feasible).collect();
+        let largest = |f: &dyn Fn(&FeasibleRun) -> [f64; 2]| {
+            ok.iter().map(|r| worse(f(r))).fold(0.0, f64::max)
+        };
+        let taus: Vec<f64> = ok.iter().filter_map(|r| r.tau).collect();
+        let tau_range = if taus.is_empty() {
+            [f64::NAN; 2]
+        } else {
+            [
+                taus.iter().copied().fold(f64::INFINITY, f64::min),
+                taus.iter().copied().fold(0.0, f64::max),
+            ]
+        };
+        Self {
+            n_feasible_paths: ok.len(),
+            any_path_feasible: !ok.is_empty(),
+            all_paths_feasible: ok.len() == paths.len(),
+            single_path_feasible: ok.len() == 1,
+            tau_range,
+            tau_range_is_narrow: tau_range[1] - tau_range[0] < NARROW_TAU_RANGE,
+            peak_torque_at_unit_tau: largest(&|r| r.peak_torque_at_unit_tau),
+            gravity_peak_torque: largest(&|r| r.gravity_peak_torque),
+            worst_rmse: largest(&|r| r.rmse),
+        }
+    }
 }
 
 /// The environment's constants as simulated.
@@ -234,6 +388,21 @@ pub struct VariantResults {
     pub unlimited_rmse: [f64; 2],
     /// Largest torque per joint of the unlimited run, N m.
     pub unlimited_peak_torque: [f64; 2],
+    /// The worse joint's RMSE under the limit, rad.
+    pub worst_rmse: f64,
+    /// The worse joint's `max |q_ref − q|` under the limit, rad.
+    pub worst_max_error: f64,
+    /// The worse joint's RMSE with unlimited torque, rad.
+    pub worst_unlimited_rmse: f64,
+    /// What the movement itself needs: the unlimited run's peak torque over
+    /// both joints, N m (under the limit the demanded torque is inflated by
+    /// the error the clipping caused).
+    pub needed_torque: f64,
+    /// [`VariantResults::saturated_fraction_any`] in percent.
+    pub saturated_percent: f64,
+    /// Whether the arm follows the DMP under the limit: `worst_rmse` below
+    /// [`TRACKED_RMSE`].
+    pub is_tracked: bool,
 }
 
 /// The time series of one variant (the figures' data), on [`PendulumResults::t`].
@@ -253,6 +422,11 @@ pub struct VariantSeries {
 
 fn per_joint(f: impl Fn(usize) -> f64) -> [f64; 2] {
     [f(0), f(1)]
+}
+
+/// The worse (larger) of a value's two joints.
+fn worse(v: [f64; 2]) -> f64 {
+    v[0].max(v[1])
 }
 
 fn rmse(run: &Tracking) -> [f64; 2] {
@@ -300,6 +474,55 @@ fn energy_check(arm: &DoubleLink) -> Result<EnergyCheck, PendulumError> {
     })
 }
 
+/// A variant's measurements from its runs with and without the torque
+/// `limit` (per joint, N m).
+fn measure(
+    name: &str,
+    goal: Vec<f64>,
+    tau: f64,
+    limited: &Tracking,
+    unlimited: &Tracking,
+    limit: &[f64; 2],
+) -> VariantResults {
+    let n = limited.t.len() as f64;
+    let clipped = |j: usize, k: usize| limited.tau_demanded[j][k].abs() > limit[j];
+    let saturated_fraction =
+        per_joint(|j| (0..limited.t.len()).filter(|&k| clipped(j, k)).count() as f64 / n);
+    let saturated_fraction_any = (0..limited.t.len())
+        .filter(|&k| clipped(0, k) || clipped(1, k))
+        .count() as f64
+        / n;
+    let rmse_limited = rmse(limited);
+    let max_error = per_joint(|j| {
+        limited.q_ref[j]
+            .iter()
+            .zip(&limited.q[j])
+            .fold(0.0, |m, (r, q)| m.max((r - q).abs()))
+    });
+    let unlimited_rmse = rmse(unlimited);
+    let unlimited_peak_torque = per_joint(|j| max_abs(&unlimited.tau_applied[j]));
+    VariantResults {
+        name: name.to_string(),
+        goal,
+        tau,
+        rmse: rmse_limited,
+        max_error,
+        peak_demanded_torque: per_joint(|j| max_abs(&limited.tau_demanded[j])),
+        peak_applied_torque: per_joint(|j| max_abs(&limited.tau_applied[j])),
+        limit_hit: saturated_fraction_any > 0.0,
+        saturated_fraction,
+        saturated_fraction_any,
+        unlimited_rmse,
+        unlimited_peak_torque,
+        worst_rmse: worse(rmse_limited),
+        worst_max_error: worse(max_error),
+        worst_unlimited_rmse: worse(unlimited_rmse),
+        needed_torque: worse(unlimited_peak_torque),
+        saturated_percent: 100.0 * saturated_fraction_any,
+        is_tracked: worse(rmse_limited) < TRACKED_RMSE,
+    }
+}
+
 fn variant(
     arm: &DoubleLink,
     trained: &Dmp,
@@ -321,33 +544,14 @@ fn variant(
             ..*settings
         },
     )?;
-    let n = limited.t.len() as f64;
-    let clipped = |j: usize, k: usize| limited.tau_demanded[j][k].abs() > arm.torque_limit[j];
-    let saturated_fraction =
-        per_joint(|j| (0..limited.t.len()).filter(|&k| clipped(j, k)).count() as f64 / n);
-    let saturated_fraction_any = (0..limited.t.len())
-        .filter(|&k| clipped(0, k) || clipped(1, k))
-        .count() as f64
-        / n;
-    let v = VariantResults {
-        name: name.to_string(),
-        goal: dmp.goal().to_vec(),
+    let v = measure(
+        name,
+        dmp.goal().to_vec(),
         tau,
-        rmse: rmse(&limited),
-        max_error: per_joint(|j| {
-            limited.q_ref[j]
-                .iter()
-                .zip(&limited.q[j])
-                .fold(0.0, |m, (r, q)| m.max((r - q).abs()))
-        }),
-        peak_demanded_torque: per_joint(|j| max_abs(&limited.tau_demanded[j])),
-        peak_applied_torque: per_joint(|j| max_abs(&limited.tau_applied[j])),
-        limit_hit: saturated_fraction_any > 0.0,
-        saturated_fraction,
-        saturated_fraction_any,
-        unlimited_rmse: rmse(&unlimited),
-        unlimited_peak_torque: per_joint(|j| max_abs(&unlimited.tau_applied[j])),
-    };
+        &limited,
+        &unlimited,
+        &arm.torque_limit,
+    );
     let series = VariantSeries {
         name: name.to_string(),
         q_ref: limited.q_ref,
@@ -548,14 +752,13 @@ fn step_check(
             .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()))
             .fold(0.0, f64::max)
     };
-    let worst = |r: [f64; 2]| r[0].max(r[1]);
     Ok(StepCheck {
         reference_step: ControlSettings::REFERENCE.sim_step,
         step: ControlSettings::REPORT.sim_step,
         speedup: ControlSettings::REPORT.sim_step / ControlSettings::REFERENCE.sim_step,
         max_position_difference: max_diff(&coarse.q, &fine.q),
         max_torque_difference: max_diff(&coarse.tau_applied, &fine.tau_applied),
-        rmse_difference: (worst(rmse(coarse)) - worst(rmse(&fine))).abs(),
+        rmse_difference: (worse(rmse(coarse)) - worse(rmse(&fine))).abs(),
     })
 }
 
@@ -635,11 +838,9 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumResults, PendulumError> 
     let arm = *arm;
 
     let hanging = arm.acceleration(&State::HANGING, &Vector2::zeros())?;
-    let n_limit_hit = variants.iter().filter(|v| v.limit_hit).count();
-    let n_tracked = variants
-        .iter()
-        .filter(|v| v.rmse[0].max(v.rmse[1]) < TRACKED_RMSE)
-        .count();
+    let tally = VariantTally::of(&variants);
+    let gain_summary = GainStudySummary::of(&gain_study);
+    let feasible_summary = FeasibleSummary::of(&feasible);
     let c = arm.com();
     let horizontal_gravity_torque =
         arm.gravity * (arm.mass[0] * c[0] + arm.mass[1] * (arm.length[0] + c[1]));
@@ -659,15 +860,217 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumResults, PendulumError> 
         energy: energy?,
         hanging_acceleration: hanging.amax(),
         gain_study,
+        gain_summary,
         step_check: step?,
         feasible,
+        feasible_summary,
         feasible_settle_seconds: SETTLE_SECONDS,
         feasible_series,
-        n_limit_hit,
-        n_tracked,
+        tally,
         n_samples: plain_ref.t.len(),
         t: plain_ref.t.clone(),
         variants,
         series,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A limit of 20 N m on both joints.
+    const LIMIT: [f64; 2] = [20.0; 2];
+
+    /// Two joints over four samples: a constant tracking error `error`, the
+    /// demanded torque `demanded` (clipped to the limit when applied), and
+    /// the unlimited run's torque `unlimited`.
+    fn runs(error: f64, demanded: [[f64; 4]; 2], unlimited: [[f64; 4]; 2]) -> (Tracking, Tracking) {
+        let zeros = vec![vec![0.0; 4]; 2];
+        let q = vec![vec![error; 4]; 2];
+        let rows = |v: [[f64; 4]; 2]| v.iter().map(|r| r.to_vec()).collect::<Vec<_>>();
+        let clip = |v: [[f64; 4]; 2]| {
+            rows(v)
+                .into_iter()
+                .zip(LIMIT)
+                .map(|(r, l)| r.into_iter().map(|x| x.clamp(-l, l)).collect())
+                .collect()
+        };
+        let limited = Tracking {
+            t: vec![0.0, 1.0, 2.0, 3.0],
+            q_ref: zeros.clone(),
+            q: q.clone(),
+            qd: zeros.clone(),
+            tau_demanded: rows(demanded),
+            tau_applied: clip(demanded),
+        };
+        let free = Tracking {
+            q: vec![vec![error / 2.0; 4]; 2],
+            tau_demanded: rows(unlimited),
+            tau_applied: rows(unlimited),
+            ..limited.clone()
+        };
+        (limited, free)
+    }
+
+    /// A variant whose worse joint's RMSE is `error`, clipped on the share
+    /// `clipped` (0, 1/4 or 1/2) of its samples.
+    fn variant_with(error: f64, clipped: usize) -> VariantResults {
+        let mut demanded = [[1.0; 4], [-2.0; 4]];
+        if clipped >= 1 {
+            demanded[0][1] = 25.0;
+        }
+        if clipped >= 2 {
+            demanded[1][2] = -21.0;
+        }
+        let (limited, free) = runs(error, demanded, [[3.0, -30.0, 4.0, 0.0], [25.0; 4]]);
+        measure("v", vec![0.0, 0.0], 1.0, &limited, &free, &LIMIT)
+    }
+
+    #[test]
+    fn a_variant_is_tracked_below_the_rmse_bound_and_measured_on_its_worse_joint() {
+        let below = variant_with(0.9 * TRACKED_RMSE, 0);
+        assert!(below.is_tracked && !below.limit_hit);
+        assert!((below.worst_rmse - 0.9 * TRACKED_RMSE).abs() < 1e-15);
+        assert!((below.worst_max_error - 0.9 * TRACKED_RMSE).abs() < 1e-15);
+        assert!((below.worst_unlimited_rmse - 0.45 * TRACKED_RMSE).abs() < 1e-15);
+        // The unlimited run's peak over both joints, whatever its sign.
+        assert_eq!(below.needed_torque, 30.0);
+        assert_eq!(below.saturated_percent, 0.0);
+        let above = variant_with(1.1 * TRACKED_RMSE, 2);
+        assert!(!above.is_tracked && above.limit_hit);
+        // Joint 1 is clipped on one sample, joint 2 on another: half the time.
+        assert_eq!(above.saturated_fraction, [0.25, 0.25]);
+        assert_eq!(above.saturated_percent, 50.0);
+    }
+
+    #[test]
+    fn the_tally_counts_tracked_variants_and_the_worst_error() {
+        let free = VariantTally::of(&[variant_with(0.001, 0), variant_with(0.002, 0)]);
+        assert!(free.all_tracked_without_limit && !free.none_tracked);
+        assert_eq!(
+            (free.n_variants, free.n_tracked, free.n_limit_hit),
+            (2, 2, 0)
+        );
+        assert_eq!(free.tracked_rmse, TRACKED_RMSE);
+        // Tracked, but at the limit: not "without the limit".
+        let at_limit = VariantTally::of(&[variant_with(0.001, 1), variant_with(0.002, 0)]);
+        assert!(!at_limit.all_tracked_without_limit && !at_limit.none_tracked);
+        assert_eq!((at_limit.n_tracked, at_limit.n_limit_hit), (2, 1));
+        let lost = VariantTally::of(&[variant_with(0.5, 2), variant_with(3.0, 1)]);
+        assert!(lost.none_tracked && !lost.all_tracked_without_limit);
+        assert_eq!(lost.worst_max_error, 3.0);
+    }
+
+    fn row(omega: f64, unlimited: [f64; 2], limited: [f64; 2]) -> GainStudyRow {
+        GainStudyRow {
+            omega,
+            rmse_unlimited: unlimited,
+            rmse_limited: limited,
+        }
+    }
+
+    #[test]
+    fn the_gain_summary_says_which_joints_every_step_helps() {
+        let limited = [1.5, 1.4];
+        let both = GainStudySummary::of(&[
+            row(5.0, [8e-3, 4e-3], limited),
+            row(10.0, [6e-3, 3e-3], limited),
+            row(40.0, [3e-3, 1e-3], limited),
+        ]);
+        assert!(both.every_step_helps_both_joints && both.every_step_helps_worse_joint);
+        assert_eq!(both.omega_range, [5.0, 40.0]);
+        assert_eq!(both.worst_rmse_range, [8e-3, 3e-3]);
+        // Joint 2 gets worse on the second step; the worse joint still improves.
+        let worse_only = GainStudySummary::of(&[
+            row(5.0, [8e-3, 4e-3], limited),
+            row(10.0, [6e-3, 3e-3], limited),
+            row(40.0, [3e-3, 3.5e-3], limited),
+        ]);
+        assert!(!worse_only.every_step_helps_both_joints);
+        assert!(worse_only.every_step_helps_worse_joint);
+        let neither = GainStudySummary::of(&[
+            row(5.0, [8e-3, 4e-3], limited),
+            row(10.0, [9e-3, 3e-3], limited),
+        ]);
+        assert!(!neither.every_step_helps_both_joints && !neither.every_step_helps_worse_joint);
+    }
+
+    #[test]
+    fn the_limit_sets_the_error_when_no_gain_brings_it_below_the_bound() {
+        let unlimited = [1e-3, 1e-3];
+        let summary = |best: f64| {
+            GainStudySummary::of(&[
+                row(5.0, unlimited, [2.0, best]),
+                row(10.0, unlimited, [best, 0.5 * best]),
+            ])
+        };
+        let stuck = summary(1.1 * LIMIT_BOUND_RMSE);
+        assert!(stuck.limit_sets_error);
+        assert_eq!(stuck.best_limited_rmse, 1.1 * LIMIT_BOUND_RMSE);
+        assert!(!summary(0.9 * LIMIT_BOUND_RMSE).limit_sets_error);
+    }
+
+    /// A run of variant `name` on the path of `path_of`, feasible at `tau`.
+    fn run(name: &str, path_of: &str, tau: Option<f64>, peak: f64) -> FeasibleRun {
+        FeasibleRun {
+            name: name.to_string(),
+            variant_tau: 1.0,
+            feasible: tau.is_some(),
+            tau,
+            slowdown: tau.map(|t| 1.0 / t),
+            horizon: 1.0,
+            horizon_samples: 10,
+            predicted_peak_torque: [0.0; 2],
+            peak_torque: [0.0; 2],
+            peak_torque_at_unit_tau: [peak, 0.5 * peak],
+            gravity_peak_torque: [0.1 * peak, 0.2 * peak],
+            rmse: [1e-5, 0.001 / peak],
+            settle_time: [0.5; 2],
+            verification_runs: 1,
+            path_of: path_of.to_string(),
+        }
+    }
+
+    #[test]
+    fn the_feasible_summary_covers_the_paths_not_their_replays() {
+        let s = FeasibleSummary::of(&[
+            run("plain", "plain", Some(0.019), 400.0),
+            run("goal", "goal", Some(0.061), 100.0),
+            // A replay of the plain path: not a path of its own.
+            run("fast", "plain", Some(0.5), 5000.0),
+        ]);
+        assert!(s.any_path_feasible && s.all_paths_feasible && !s.single_path_feasible);
+        assert_eq!(s.n_feasible_paths, 2);
+        assert_eq!(s.tau_range, [0.019, 0.061]);
+        assert!(!s.tau_range_is_narrow);
+        assert_eq!(s.peak_torque_at_unit_tau, 400.0);
+        assert_eq!(s.gravity_peak_torque, 80.0);
+        assert_eq!(s.worst_rmse, 1e-5);
+    }
+
+    #[test]
+    fn feasible_taus_closer_than_the_narrow_range_are_one_value() {
+        let range = |a: f64, b: f64| {
+            FeasibleSummary::of(&[run("a", "a", Some(a), 1.0), run("b", "b", Some(b), 1.0)])
+                .tau_range_is_narrow
+        };
+        assert!(range(0.020, 0.020 + 0.9 * NARROW_TAU_RANGE));
+        assert!(!range(0.020, 0.020 + 1.1 * NARROW_TAU_RANGE));
+    }
+
+    #[test]
+    fn paths_no_slowing_makes_feasible_are_counted_out() {
+        let one = FeasibleSummary::of(&[
+            run("plain", "plain", None, 400.0),
+            run("goal", "goal", Some(0.03), 100.0),
+        ]);
+        assert!(one.any_path_feasible && one.single_path_feasible && !one.all_paths_feasible);
+        assert_eq!(one.tau_range, [0.03, 0.03]);
+        assert!(one.tau_range_is_narrow);
+        assert_eq!(one.peak_torque_at_unit_tau, 100.0);
+        let none = FeasibleSummary::of(&[run("plain", "plain", None, 400.0)]);
+        assert!(!none.any_path_feasible && !none.all_paths_feasible && !none.single_path_feasible);
+        assert!(none.tau_range.iter().all(|t| t.is_nan()));
+        assert!(!none.tau_range_is_narrow);
+    }
 }

@@ -1,11 +1,11 @@
-//! The pendulum chapter's exhibits and judging sentences: the tracking
-//! figures, the stick-figure strip and the animations ([`figures`],
-//! [`anim`]), the table of the slowed runs, and the sentences that judge
-//! every run ([`verdicts`]), from [`rlbook::pendulum::homework`]'s results.
+//! The pendulum chapter's exhibits and names: the tracking figures, the
+//! stick-figure strip and the animations ([`figures`], [`anim`]), the table
+//! of the slowed runs, and the labels of the variants and the integrator's
+//! name, from [`rlbook::pendulum::homework`]'s results. The chapter's
+//! sentences choose their wording by the facts of those results.
 
 pub mod anim;
 mod figures;
-mod verdicts;
 
 pub use figures::feasible_table;
 
@@ -32,17 +32,12 @@ pub fn exhibits(report: &PendulumResults) -> Exhibits {
     figures::exhibits(report)
 }
 
-/// The chapter's words under its results key ([`super::overlay`]).
+/// The chapter's names under its results key ([`super::overlay`]).
 pub fn prose(report: &PendulumResults) -> Value {
-    let arm = &report.arm.arm;
-    let limit = arm.torque_limit[0].max(arm.torque_limit[1]);
     json!({
         "control": { "integrator": INTEGRATOR },
-        "gain_verdict": verdicts::gain_verdict(&report.gain_study),
-        "feasible_verdict": verdicts::feasible_verdict(&report.feasible, limit),
-        "verdict": verdicts::verdict(report),
         "variants": report.variants.iter()
-            .map(|v| json!({ "label": label(&v.name), "verdict": verdicts::variant_verdict(v, limit) }))
+            .map(|v| json!({ "label": label(&v.name) }))
             .collect::<Vec<_>>(),
         "feasible": report.feasible.iter()
             .map(|r| json!({ "label": label(&r.name) }))
