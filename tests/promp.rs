@@ -364,3 +364,24 @@ fn homework_report_is_consistent() {
     // N = 10 errs by a quarter or more of the demonstrations' spread.
     assert!(r.n10.rmse / r.n10.spread >= 0.25);
 }
+
+#[test]
+fn the_homework_s_facts_judge_its_fits_and_its_conditioning() {
+    let mut rng = RandomState::new(0);
+    let r = homework(&multi_demos(), &mut || rng.standard_normal()).unwrap();
+    assert!(r.rmse_grows_steadily);
+    // N = 30 reproduces the demonstrations, N = 20 only follows them, and
+    // N = 10 is too coarse, with every shortcoming.
+    assert!(r.n30.reproduces_closely && !r.n30.too_coarse && !r.n30.has_shortcoming);
+    assert!(!r.n20.reproduces_closely && !r.n20.too_coarse && !r.n20.has_shortcoming);
+    assert!(r.n10.too_coarse && !r.n10.reproduces_closely);
+    assert!(r.n30.centres_resolve_oscillation && r.n20.centres_resolve_oscillation);
+    assert!(!r.n10.centres_resolve_oscillation);
+    assert!(r.n10.flattens_movement && r.n10.band_width_off && r.n10.has_shortcoming);
+    let c = &r.conditioning;
+    assert!(c.via_above_prior_mean && c.via_is_likely && c.via_is_plausible);
+    assert!(c.observation_decides);
+    assert!(c.narrows_far_from_via);
+    assert!(c.samples_pass_via);
+    assert_eq!(c.sample_sigmas, 3.0);
+}

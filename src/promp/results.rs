@@ -4,7 +4,9 @@
 //! and 10 basis functions and measures how well each reproduces the 45
 //! demonstrations (g, h), and conditions the N = 30 ProMP on the via point
 //! y* = 3 at index 1150 (t = 2.302 s) with variance 0.0002, sampling 10
-//! trajectories from the result (i). The returned [`ProMpResults`] serializes
+//! trajectories from the result (i). Next to the measurements it states the
+//! facts the chapter's wording depends on (`{{#if promp.…}}`), each judged
+//! against a threshold named below. The returned [`ProMpResults`] serializes
 //! to the chapter's `{{res promp.…}}` keys; its field names are stable.
 
 use serde::Serialize;
@@ -28,6 +30,31 @@ pub const FAR_FROM_VIA: f64 = 0.5;
 /// standard deviations of it: ten normal draws all do with probability
 /// 0.997¹⁰ ≈ 97 %.
 pub const SAMPLE_SIGMAS: f64 = 3.0;
+/// A fit whose RMSE is below this fraction of the demonstrations' mean
+/// spread reproduces them closely.
+pub const CLOSE_FIT_RATIO: f64 = 0.05;
+/// A fit whose RMSE is this fraction of the demonstrations' mean spread or
+/// more is too coarse for them.
+pub const COARSE_FIT_RATIO: f64 = 0.25;
+/// A mean trajectory whose path is shorter than this fraction of the
+/// demonstrations' average path flattens the movement.
+pub const FLAT_TRAVEL_RATIO: f64 = 0.8;
+/// A band whose 1σ differs somewhere from the demonstrations' std by more
+/// than this fraction of their largest std has the wrong width.
+pub const BAND_GAP_FRACTION: f64 = 0.25;
+/// A via point within this many prior standard deviations of the prior
+/// mean is a likely position.
+pub const LIKELY_Z: f64 = 1.0;
+/// A via point within this many prior standard deviations of the prior
+/// mean is plausible; beyond it, conditioning extrapolates.
+pub const PLAUSIBLE_Z: f64 = 2.0;
+/// When the prior variance at the via point exceeds the observation's
+/// variance by more than this factor, the observation decides the
+/// conditioned position.
+pub const DECISIVE_VARIANCE_RATIO: f64 = 10.0;
+/// A band that keeps less than this fraction of its prior width after
+/// conditioning has narrowed.
+pub const NARROWED_STD_RATIO: f64 = 0.9;
 
 /// The whole chapter's numbers and series. Keys under `promp.` in
 /// results.json; the series stay out of it (they are in the figures' CSV).
@@ -58,6 +85,9 @@ pub struct ProMpResults {
     pub n10: FitSummary,
     /// `n10.rmse / n30.rmse`.
     pub rmse_ratio_10_to_30: f64,
+    /// The RMSE never falls as basis functions are removed
+    /// (N = 30, 20, 10 in turn).
+    pub rmse_grows_steadily: bool,
     /// The largest std across the demonstrations over time, rad.
     #[serde(skip)]
     pub demo_std_max: f64,
@@ -124,6 +154,25 @@ pub struct FitSummary {
     /// error is judged against.
     #[serde(skip)]
     pub spread: f64,
+    /// The RMSE is below [`CLOSE_FIT_RATIO`] of the spread: the band
+    /// describes the demonstrations themselves.
+    pub reproduces_closely: bool,
+    /// The RMSE is [`COARSE_FIT_RATIO`] of the spread or more: neither the
+    /// mean nor the band describes the demonstrations.
+    pub too_coarse: bool,
+    /// The centres are closer together than the demonstrations' median
+    /// time between turning points, so every half-oscillation gets a basis
+    /// function.
+    pub centres_resolve_oscillation: bool,
+    /// The mean's path is shorter than [`FLAT_TRAVEL_RATIO`] of the
+    /// demonstrations' average path.
+    pub flattens_movement: bool,
+    /// The band's 1σ is off somewhere by more than [`BAND_GAP_FRACTION`] of
+    /// the demonstrations' largest std.
+    pub band_width_off: bool,
+    /// Any of the three shortcomings: the centres do not resolve the
+    /// oscillation, the mean flattens the movement, or the band's width is off.
+    pub has_shortcoming: bool,
 }
 
 /// Conditioning the N = 30 ProMP on a via point (figure `promp-conditioned`).
@@ -158,6 +207,16 @@ pub struct ConditioningSummary {
     /// |prior_z|, for prose that says whether y* lies above or below the
     /// prior mean.
     pub prior_z_abs: f64,
+    /// y* lies at or above the prior mean (`prior_z ≥ 0`).
+    pub via_above_prior_mean: bool,
+    /// y* lies within [`LIKELY_Z`] prior standard deviations of the prior mean.
+    pub via_is_likely: bool,
+    /// y* lies within [`PLAUSIBLE_Z`] prior standard deviations of the prior mean.
+    pub via_is_plausible: bool,
+    /// The prior variance at the via point exceeds Σ_y* by more than
+    /// [`DECISIVE_VARIANCE_RATIO`]: the band collapses to the observation's
+    /// own uncertainty.
+    pub observation_decides: bool,
     /// Conditioned mean at the via point, rad.
     pub cond_mean_at_via: f64,
     /// Conditioned std at the via point, rad.
@@ -174,6 +233,9 @@ pub struct ConditioningSummary {
     pub min_std_ratio_far: f64,
     /// Where that happens, s.
     pub min_std_ratio_far_t: f64,
+    /// The band keeps less than [`NARROWED_STD_RATIO`] of its prior width at
+    /// the start or somewhere far from the via point.
+    pub narrows_far_from_via: bool,
     /// Most negative eigenvalue of the conditioned Σ_w (clamped to 0 when sampling).
     pub cond_min_eigenvalue: f64,
     /// Largest eigenvalue of the conditioned Σ_w.
@@ -187,6 +249,12 @@ pub struct ConditioningSummary {
     pub samples: Vec<Vec<f64>>,
     /// max_i |sample_i(t*) − y*|, rad.
     pub samples_max_dev_at_via: f64,
+    /// [`SAMPLE_SIGMAS`]: how many conditioned standard deviations a sample
+    /// may miss the via point by.
+    pub sample_sigmas: f64,
+    /// Every sample passes within [`SAMPLE_SIGMAS`] conditioned standard
+    /// deviations of the via point.
+    pub samples_pass_via: bool,
 }
 
 /// Compute everything the ProMP chapter needs from the 45 demonstrations.
@@ -201,7 +269,8 @@ pub fn homework(
     normal: &mut dyn FnMut() -> f64,
 ) -> Result<ProMpResults, ProMpError> {
     let t = demos.t.clone();
-    let [n30, n20, n10] = HOMEWORK_BASIS_SIZES.map(|n| fit_summary(demos, n));
+    let demo_half_period = median_turning_point_spacing(demos);
+    let [n30, n20, n10] = HOMEWORK_BASIS_SIZES.map(|n| fit_summary(demos, n, demo_half_period));
     let (n30, n20, n10) = (n30?, n20?, n10?);
 
     let basis = ProMpBasis::homework(&t, 30)?;
@@ -220,8 +289,8 @@ pub fn homework(
     let prior = ProMp::imitate(basis, demos)?;
     let conditioning = conditioning_summary(&prior, normal)?;
 
-    let demo_half_period = median_turning_point_spacing(demos);
     let rmse_ratio_10_to_30 = n10.rmse / n30.rmse;
+    let rmse_grows_steadily = never_falls(&[n30.rmse, n20.rmse, n10.rmse]);
     let demo_std_max = sample_std_over_demos(demos).into_iter().fold(0.0, f64::max);
     Ok(ProMpResults {
         n_demos: demos.q.len(),
@@ -235,13 +304,15 @@ pub fn homework(
         n20,
         n10,
         rmse_ratio_10_to_30,
+        rmse_grows_steadily,
         demo_std_max,
         conditioning,
     })
 }
 
-/// Fit N basis functions and measure the fit against the demonstrations.
-fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
+/// Fit N basis functions and measure the fit against the demonstrations,
+/// whose median time between turning points is `demo_half_period`.
+fn fit_summary(demos: &DemoSet, n: usize, demo_half_period: f64) -> Result<FitSummary, ProMpError> {
     let basis = ProMpBasis::homework(&demos.t, n)?;
     let weights = fit_weights(&basis, demos)?;
     let fitted = basis.phi() * &weights;
@@ -290,10 +361,14 @@ fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     let spread = demo_std.iter().sum::<f64>() / n_t as f64;
+    let spread_max = demo_std.iter().copied().fold(0.0, f64::max);
     let demo_mean: Vec<f64> = (0..n_t)
         .map(|k| demos.q.iter().map(|q| q[k]).sum::<f64>() / demos.q.len() as f64)
         .collect();
     let travel_ratio = path_length(&mean) / path_length(&demo_mean);
+    let centres_resolve_oscillation = centre_spacing < demo_half_period;
+    let flattens_movement = flattens(travel_ratio);
+    let band_width_off = band_is_off(max_std_gap, spread_max);
 
     Ok(FitSummary {
         n_basis: n,
@@ -314,6 +389,12 @@ fn fit_summary(demos: &DemoSet, n: usize) -> Result<FitSummary, ProMpError> {
         max_std_gap,
         travel_ratio,
         spread,
+        reproduces_closely: fits_closely(rmse, spread),
+        too_coarse: is_too_coarse(rmse, spread),
+        centres_resolve_oscillation,
+        flattens_movement,
+        band_width_off,
+        has_shortcoming: !centres_resolve_oscillation || flattens_movement || band_width_off,
     })
 }
 
@@ -370,6 +451,7 @@ fn conditioning_summary(
         .fold(0.0, f64::max);
 
     let std_ratio_at_start = cond_std[0] / prior_std[0];
+    let narrows_far_from_via = has_narrowed(std_ratio_at_start) || has_narrowed(min_std_ratio_far);
     Ok(ConditioningSummary {
         index: VIA_INDEX,
         t: t_via,
@@ -385,19 +467,72 @@ fn conditioning_summary(
         prior_std_at_via,
         prior_z,
         prior_z_abs: prior_z.abs(),
+        via_above_prior_mean: prior_z >= 0.0,
+        via_is_likely: within_sigmas(prior_z, LIKELY_Z),
+        via_is_plausible: within_sigmas(prior_z, PLAUSIBLE_Z),
+        observation_decides: observation_dominates(prior_var, VIA_VARIANCE),
         cond_mean_at_via,
         cond_std_at_via,
         expected_cond_std_at_via,
         far_distance: FAR_FROM_VIA,
         min_std_ratio_far,
         min_std_ratio_far_t,
+        narrows_far_from_via,
         cond_min_eigenvalue: eig.min(),
         cond_max_eigenvalue: eig.max(),
         eigenvalue_roundoff_level: eig.len() as f64 * f64::EPSILON * eig.amax(),
         n_samples: samples.len(),
         samples,
         samples_max_dev_at_via,
+        sample_sigmas: SAMPLE_SIGMAS,
+        samples_pass_via: within_sigmas(samples_max_dev_at_via / cond_std_at_via, SAMPLE_SIGMAS),
     })
+}
+
+/// A fit with this RMSE against demonstrations of this mean spread
+/// reproduces them closely ([`CLOSE_FIT_RATIO`]).
+fn fits_closely(rmse: f64, spread: f64) -> bool {
+    rmse / spread < CLOSE_FIT_RATIO
+}
+
+/// A fit with this RMSE is too coarse for demonstrations of this mean
+/// spread ([`COARSE_FIT_RATIO`]).
+fn is_too_coarse(rmse: f64, spread: f64) -> bool {
+    rmse / spread >= COARSE_FIT_RATIO
+}
+
+/// A mean whose path is this fraction of the demonstrations' average path
+/// flattens the movement ([`FLAT_TRAVEL_RATIO`]).
+fn flattens(travel_ratio: f64) -> bool {
+    travel_ratio < FLAT_TRAVEL_RATIO
+}
+
+/// A band off by `max_std_gap` somewhere has the wrong width for
+/// demonstrations whose largest std is `spread_max` ([`BAND_GAP_FRACTION`]).
+fn band_is_off(max_std_gap: f64, spread_max: f64) -> bool {
+    max_std_gap > BAND_GAP_FRACTION * spread_max
+}
+
+/// `z` standard deviations lie within `sigmas` of the mean, on either side.
+fn within_sigmas(z: f64, sigmas: f64) -> bool {
+    z.abs() <= sigmas
+}
+
+/// The observation's variance is so much smaller than the prior's that it
+/// decides the conditioned position ([`DECISIVE_VARIANCE_RATIO`]).
+fn observation_dominates(prior_var: f64, observation_var: f64) -> bool {
+    prior_var / observation_var > DECISIVE_VARIANCE_RATIO
+}
+
+/// A band that keeps this fraction of its prior width has narrowed
+/// ([`NARROWED_STD_RATIO`]).
+fn has_narrowed(std_ratio: f64) -> bool {
+    std_ratio < NARROWED_STD_RATIO
+}
+
+/// Each value at least its predecessor.
+fn never_falls(values: &[f64]) -> bool {
+    values.windows(2).all(|w| w[0] <= w[1])
 }
 
 /// `Σ_k |y_{k+1} − y_k|`.
@@ -441,4 +576,63 @@ fn median_turning_point_spacing(demos: &DemoSet) -> f64 {
     }
     gaps.sort_by(f64::total_cmp);
     gaps[gaps.len() / 2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fit_is_close_below_five_percent_of_the_spread_and_coarse_from_a_quarter() {
+        let spread = 0.2;
+        assert!(fits_closely(0.009, spread));
+        assert!(!fits_closely(0.011, spread));
+        assert!(!is_too_coarse(0.049, spread));
+        assert!(is_too_coarse(0.06, spread));
+        // Between the two, a fit is neither close nor coarse.
+        assert!(!fits_closely(0.03, spread) && !is_too_coarse(0.03, spread));
+    }
+
+    #[test]
+    fn the_mean_flattens_below_eight_tenths_of_the_path() {
+        assert!(flattens(0.79));
+        assert!(!flattens(0.81));
+    }
+
+    #[test]
+    fn the_band_is_off_beyond_a_quarter_of_the_largest_spread() {
+        assert!(band_is_off(0.26, 1.0));
+        assert!(!band_is_off(0.24, 1.0));
+    }
+
+    #[test]
+    fn a_via_point_is_likely_within_one_sigma_and_plausible_within_two() {
+        for z in [0.5, -1.0] {
+            assert!(within_sigmas(z, LIKELY_Z), "{z}");
+        }
+        for z in [1.5, -1.01] {
+            assert!(!within_sigmas(z, LIKELY_Z), "{z}");
+            assert!(within_sigmas(z, PLAUSIBLE_Z), "{z}");
+        }
+        assert!(!within_sigmas(-2.5, PLAUSIBLE_Z));
+    }
+
+    #[test]
+    fn the_observation_decides_beyond_ten_times_its_variance() {
+        assert!(observation_dominates(0.42, 0.0002));
+        assert!(!observation_dominates(0.0019, 0.0002));
+    }
+
+    #[test]
+    fn a_band_has_narrowed_below_nine_tenths_of_its_width() {
+        assert!(has_narrowed(0.89));
+        assert!(!has_narrowed(0.91));
+    }
+
+    #[test]
+    fn an_error_that_never_falls_may_stay_equal() {
+        assert!(never_falls(&[0.007, 0.04, 0.5]));
+        assert!(never_falls(&[0.1, 0.1, 0.2]));
+        assert!(!never_falls(&[0.007, 0.5, 0.04]));
+    }
 }

@@ -13,7 +13,6 @@ use serde::Serialize;
 use crate::exhibits::prose::fixed;
 use rlbook::dmp::{Damping, DmpResults};
 use rlbook::promp::ProMpResults;
-use rlbook::promp::results::SAMPLE_SIGMAS;
 use rlbook::spinbot::learning::SpinbotResults;
 
 /// The judging sentences of Problem 2.1's answer boxes (results keys
@@ -39,14 +38,11 @@ pub struct DmpAnswers {
     pub q_2_2_e: String,
 }
 
-/// The judging sentences of Problem 2.2 f–i's answer boxes.
+/// The judging sentences of Problem 2.2 f–i's answer boxes: none, since
+/// the chapter writes them from the facts of the ProMP results. It
+/// serializes as an empty object, adding no key to `answers`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ProMpAnswers {
-    /// 2.2 h: what fewer basis functions cost.
-    pub q_2_2_h: String,
-    /// 2.2 i: what conditioning does.
-    pub q_2_2_i: String,
-}
+pub struct ProMpAnswers {}
 
 /// The joints' symbols in sentences.
 const U: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
@@ -78,12 +74,9 @@ pub fn dmp(dmp: &DmpResults) -> DmpAnswers {
     }
 }
 
-/// The answers of Problem 2.2 f–i from its report.
-pub fn promp(promp: &ProMpResults) -> ProMpAnswers {
-    ProMpAnswers {
-        q_2_2_h: fewer_basis_functions(promp),
-        q_2_2_i: conditioning(promp),
-    }
+/// The answers of Problem 2.2 f–i from its report: none ([`ProMpAnswers`]).
+pub fn promp(_promp: &ProMpResults) -> ProMpAnswers {
+    ProMpAnswers {}
 }
 
 fn dependence(s: &SpinbotResults) -> String {
@@ -324,63 +317,4 @@ fn tau(d: &DmpResults) -> String {
         ));
     }
     parts.join(" ")
-}
-
-fn fewer_basis_functions(p: &ProMpResults) -> String {
-    let fits = [&p.n30, &p.n20, &p.n10];
-    let rmse: Vec<String> = fits
-        .iter()
-        .map(|f| crate::exhibits::prose::Sci(f.rmse, 1).to_string())
-        .collect();
-    let sizes: Vec<String> = fits.iter().map(|f| f.n_basis.to_string()).collect();
-    let monotone = fits.windows(2).all(|w| w[0].rmse <= w[1].rmse);
-    let head = format!(
-        "{} basis functions fit worse: the RMSE is {} rad for $N$ = {}.",
-        if monotone {
-            "Fewer"
-        } else {
-            "Fewer (not steadily)"
-        },
-        list(&rmse),
-        list(&sizes)
-    );
-    let coarse: Vec<String> = fits
-        .iter()
-        .filter(|f| f.centre_spacing >= p.demo_half_period)
-        .map(|f| format!("$N$ = {}", f.n_basis))
-        .collect();
-    if coarse.is_empty() {
-        head + " Every basis is still fine enough for the demonstrations' oscillation."
-    } else {
-        head + &format!(
-            " With {} the centres are farther apart than the demonstrations' turning points \
-             ({} s), so the mean flattens the movement and the band misstates the spread.",
-            list(&coarse),
-            fixed(p.demo_half_period, 3)
-        )
-    }
-}
-
-fn conditioning(p: &ProMpResults) -> String {
-    let c = &p.conditioning;
-    let samples = if c.samples_max_dev_at_via <= SAMPLE_SIGMAS * c.cond_std_at_via {
-        format!(
-            "all {} samples pass within {} rad of it",
-            c.n_samples,
-            fixed(c.samples_max_dev_at_via, 3)
-        )
-    } else {
-        format!(
-            "some of the {} samples miss it by more than {SAMPLE_SIGMAS} standard deviations",
-            c.n_samples
-        )
-    };
-    let far = if c.min_std_ratio_far < 0.9 || c.std_ratio_at_start < 0.9 {
-        "and since the weights are correlated the band narrows far from the via point too"
-    } else {
-        "and far from it the band keeps its prior width"
-    };
-    format!(
-        "At the via point the distribution narrows to the observation's uncertainty, {samples}, {far}."
-    )
 }
