@@ -27,9 +27,10 @@ use crate::error::{ParameterError, ShapeError};
 
 pub use basis::{DmpBasis, phase};
 pub use results::{
-    DmpParameters, DmpResults, DmpRuns, GOAL_VARIANTS, GoalVariant, RolloutSummary,
-    SETTLE_FRACTION, SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant, TrainingSummary,
-    homework, settle_time,
+    APPROXIMATE_REPRODUCTION, CLOSE_REPRODUCTION, DmpParameters, DmpResults, DmpRuns,
+    GOAL_VARIANTS, GoalVariant, ReproductionFit, RolloutSummary, SETTLE_FRACTION,
+    SUPERPOSITION_TOLERANCE, SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant,
+    TrainingSummary, homework, power_of_ten_above, settle_time,
 };
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 

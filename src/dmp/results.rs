@@ -4,10 +4,15 @@
 //! reproduction, the goal variants `[0, 0.2]` and `[0.8, 0.5]` and the time
 //! scalings `τ = 0.5, 1.5`, and measures them: the spring–damper's
 //! eigenvalues per τ, each rollout's end, errors and settling, and how the
-//! variants relate to the reproduction (superposition, time scaling). The
-//! rollouts themselves come with the results, for the figures.
+//! variants relate to the reproduction (superposition, time scaling). It
+//! also states the facts the chapter's wording depends on (whether the
+//! spring–damper and its Euler rollout are stable, whether the reproduction
+//! follows the demonstration closely, whether each rollout settles or traces
+//! its whole path), each by a named threshold, with the derived numbers its
+//! sentences cite. The rollouts themselves come with the results, for the
+//! figures.
 
-use crate::stats::{max_abs, rms};
+use crate::stats::{max_abs, range, rms};
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -21,6 +26,15 @@ pub const GOAL_VARIANTS: [[f64; 2]; 2] = [[0.0, 0.2], [0.8, 0.5]];
 pub const TAU_VARIANTS: [f64; 2] = [0.5, 1.5];
 /// The settling band: 1 % of each joint's start-to-goal distance.
 pub const SETTLE_FRACTION: f64 = 0.01;
+/// A reproduction follows its demonstration closely when no joint's largest
+/// deviation exceeds this fraction of that joint's range of motion.
+pub const CLOSE_REPRODUCTION: f64 = 0.01;
+/// A reproduction follows its demonstration approximately when no joint's
+/// largest deviation exceeds this fraction of its range of motion.
+pub const APPROXIMATE_REPRODUCTION: f64 = 0.05;
+/// Largest superposition residual, rad, that counts as rounding error: up to
+/// it a goal variant is the reproduction plus the spring–damper's step.
+pub const SUPERPOSITION_TOLERANCE: f64 = 1e-9;
 
 /// The report of Problem 2.2 a–e (serialized under the chapter's key, e.g. `dmp`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -41,9 +55,86 @@ pub struct DmpResults {
     pub tau_variants: Vec<TauVariant>,
     /// What the sheet's basis layout would have done instead of the code's.
     pub sheet: SheetLayout,
+    /// Every `τ`'s spring–damper is asymptotically stable.
+    pub all_stable: bool,
+    /// Every `τ`'s Euler rollout converges (spectral radius < 1).
+    pub euler_stable: bool,
+    /// Every `τ` has the nominal `τ`'s kind of damping.
+    pub same_damping_for_every_tau: bool,
+    /// The largest Euler spectral radius over the `τ`s.
+    pub max_euler_spectral_radius: f64,
+    /// How closely the reproduction follows the demonstration.
+    pub reproduction_fit: ReproductionFit,
+    /// Every joint of every goal variant settles at its goal.
+    pub all_goals_reached: bool,
+    /// The largest `‖q(T) − g‖` over the goal variants, rad.
+    pub max_goal_final_distance: f64,
+    /// The largest superposition residual over the goal variants, rad.
+    pub max_superposition_residual: f64,
+    /// Every goal variant is the reproduction plus the spring–damper's step,
+    /// up to [`SUPERPOSITION_TOLERANCE`].
+    pub goals_superpose: bool,
+    /// The power of ten just above [`Self::max_superposition_residual`], rad:
+    /// the bound the chapter states for that rounding noise.
+    pub superposition_residual_bound: f64,
+    /// The last time, s, at which a goal variant's shift `q_new − q_rep`
+    /// enters its 1 % band for good, over variants and joints; `null` when
+    /// some shift has not settled within the horizon.
+    pub goal_shift_settle_time: Option<f64>,
+    /// Every goal variant's shift settles within the horizon.
+    pub goal_shifts_settle: bool,
     /// The trained DMP and its rollouts, for the figures (not serialized).
     #[serde(skip)]
     pub runs: DmpRuns,
+}
+
+/// The reproduction's largest deviations from the demonstration, relative
+/// to each joint's range of motion.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReproductionFit {
+    /// `max |q − q_demo| / range(q_demo)` per joint.
+    pub relative_max_error: Vec<f64>,
+    /// The joint with the largest relative deviation, numbered from 1.
+    pub worst_joint: usize,
+    /// That joint's `max |q − q_demo|`, rad.
+    pub worst_max_error: f64,
+    /// That joint's relative deviation in percent of its range of motion.
+    pub worst_percent: f64,
+    /// The largest relative deviation is below [`CLOSE_REPRODUCTION`].
+    pub follows_closely: bool,
+    /// The largest relative deviation is below [`APPROXIMATE_REPRODUCTION`]
+    /// (true as well when it follows closely).
+    pub follows_approximately: bool,
+}
+
+impl ReproductionFit {
+    /// The fit of a reproduction whose largest deviation from the
+    /// demonstrated positions `demo_q` (per joint) is `max_error`: the worst
+    /// joint is the first with the largest relative deviation.
+    pub fn of(max_error: &[f64], demo_q: &[Vec<f64>]) -> Self {
+        let relative_max_error: Vec<f64> = max_error
+            .iter()
+            .zip(demo_q)
+            .map(|(e, q)| e / range(q))
+            .collect();
+        let (worst, largest) =
+            relative_max_error
+                .iter()
+                .copied()
+                .enumerate()
+                .fold(
+                    (0, 0.0),
+                    |best, (j, r)| if r > best.1 { (j, r) } else { best },
+                );
+        Self {
+            worst_joint: worst + 1,
+            worst_max_error: max_error[worst],
+            worst_percent: 100.0 * largest,
+            follows_closely: largest < CLOSE_REPRODUCTION,
+            follows_approximately: largest < APPROXIMATE_REPRODUCTION,
+            relative_max_error,
+        }
+    }
 }
 
 /// The trained DMP and the rollouts [`homework`] measured.
@@ -123,6 +214,8 @@ pub struct DmpParameters {
     pub final_phase_exact: f64,
     /// The settling band as a fraction of the start-to-goal distance (0.01).
     pub settle_fraction: f64,
+    /// The same band in percent (1).
+    pub settle_percent: f64,
 }
 
 /// The least-squares fit of the forcing term.
@@ -159,6 +252,16 @@ pub struct StabilitySummary {
     pub euler_eigenvalues: [Eigenvalue; 2],
     /// Their largest modulus (< 1: the discrete rollout converges).
     pub euler_spectral_radius: f64,
+    /// Both eigenvalues have a negative real part.
+    pub asymptotically_stable: bool,
+    /// `damping` is critical.
+    pub critically_damped: bool,
+    /// `damping` is underdamped.
+    pub underdamped: bool,
+    /// `damping` is overdamped.
+    pub overdamped: bool,
+    /// The Euler rollout converges: `euler_spectral_radius < 1`.
+    pub euler_stable: bool,
 }
 
 /// Measurements of one rollout against its goal and the demonstration.
@@ -184,6 +287,12 @@ pub struct RolloutSummary {
     /// start-to-goal distance of its goal until the horizon ends;
     /// `null` when it is outside that band at the last sample.
     pub settle_time: Vec<Option<f64>>,
+    /// Joint `j` settles within the horizon (`settle_time[j]` is a number).
+    pub settles: Vec<bool>,
+    /// Every joint settles within the horizon.
+    pub reaches_goal: bool,
+    /// Joint `j` ends above its goal: `q(T) − g > 0`.
+    pub ends_above_goal: Vec<bool>,
     /// `max |q̈|` per joint, rad/s².
     pub peak_acceleration: Vec<f64>,
     /// Phase at the last sample.
@@ -193,6 +302,8 @@ pub struct RolloutSummary {
     /// `f_w(z_T) / (αβ)`: where that forcing term would hold the joint at
     /// rest, relative to `g` (Eq. (1) with `ÿ = ẏ = 0`), rad.
     pub forcing_offset: Vec<f64>,
+    /// The forcing term holds joint `j` above its goal: `forcing_offset > 0`.
+    pub forcing_holds_above_goal: Vec<bool>,
 }
 
 /// A goal variant (Problem 2.2 d) and how it relates to the reproduction.
@@ -209,6 +320,8 @@ pub struct GoalVariant {
     pub superposition_residual: f64,
     /// Seconds until `q_new − q_rep` stays within 1 % of `Δg`, per joint.
     pub shift_settle_time: Vec<Option<f64>>,
+    /// The residual is rounding error, at most [`SUPERPOSITION_TOLERANCE`].
+    pub superposes: bool,
 }
 
 /// A time-scaling variant (Problem 2.2 e) against the reproduction.
@@ -226,6 +339,23 @@ pub struct TauVariant {
     pub settle_ratio: Vec<Option<f64>>,
     /// `peak_acceleration / peak_acceleration(reproduction)` per joint (≈ τ² when the whole movement fits).
     pub acceleration_ratio: Vec<f64>,
+    /// The largest of `acceleration_ratio`.
+    pub max_acceleration_ratio: f64,
+    /// The largest of `time_scaling_rmse`, rad.
+    pub max_time_scaling_rmse: f64,
+    /// `τ` is larger than the reproduction's: the phase runs faster.
+    pub speeds_up: bool,
+    /// `τ t` reaches the horizon `T` before `t` does (by more than half a
+    /// step): the rollout traces the whole demonstrated path.
+    pub traces_whole_path: bool,
+    /// `T / τ`, s: when the whole path has been traced.
+    pub duration_over_tau: f64,
+    /// `τ T`, s: the reproduction's time the rollout has reached at the horizon.
+    pub replayed_until: f64,
+    /// `1 / τ`: the expected settling-time ratio.
+    pub inverse_tau: f64,
+    /// `τ²`: the expected acceleration ratio.
+    pub tau_squared: f64,
 }
 
 /// Problem 2.2 c–e on the course's single demonstration (two joints).
@@ -269,11 +399,23 @@ pub fn homework(demo: &Demonstration) -> Result<DmpResults, DmpError> {
 
     let stability: Vec<StabilitySummary> = [config.tau, TAU_VARIANTS[0], TAU_VARIANTS[1]]
         .iter()
-        .map(|&tau| stability_summary(&dmp, tau))
+        .map(|&tau| {
+            let sd = SpringDamper::of_dmp(dmp.alpha(), dmp.beta(), tau);
+            stability_summary(sd, tau, dmp.dt())
+        })
         .collect();
 
     let final_phase = reproduction_run.z[n - 1];
     let duration = n as f64 * demo.dt - demo.dt;
+    let nominal_damping = stability[0].damping;
+    let max_superposition_residual = goal_variants
+        .iter()
+        .map(|v| v.superposition_residual)
+        .fold(0.0, f64::max);
+    let goal_shift_settle_time = goal_variants
+        .iter()
+        .flat_map(|v| v.shift_settle_time.iter().copied())
+        .try_fold(0.0, |m: f64, t| t.map(|t| m.max(t)));
     Ok(DmpResults {
         parameters: DmpParameters {
             alpha: dmp.alpha(),
@@ -291,6 +433,7 @@ pub fn homework(demo: &Demonstration) -> Result<DmpResults, DmpError> {
             final_phase,
             final_phase_exact: (-dmp.alpha_z() * duration).exp(),
             settle_fraction: SETTLE_FRACTION,
+            settle_percent: 100.0 * SETTLE_FRACTION,
         },
         weights: dmp
             .weights()
@@ -298,7 +441,25 @@ pub fn homework(demo: &Demonstration) -> Result<DmpResults, DmpError> {
             .map(|c| c.iter().copied().collect())
             .collect(),
         training: training_summary(&dmp, demo)?,
+        all_stable: stability.iter().all(|s| s.asymptotically_stable),
+        euler_stable: stability.iter().all(|s| s.euler_stable),
+        same_damping_for_every_tau: stability.iter().all(|s| s.damping == nominal_damping),
+        max_euler_spectral_radius: stability
+            .iter()
+            .map(|s| s.euler_spectral_radius)
+            .fold(0.0, f64::max),
         stability,
+        reproduction_fit: ReproductionFit::of(&reproduction.max_error, &demo.q),
+        all_goals_reached: goal_variants.iter().all(|v| v.summary.reaches_goal),
+        max_goal_final_distance: goal_variants
+            .iter()
+            .map(|v| v.summary.final_distance)
+            .fold(0.0, f64::max),
+        goals_superpose: superposes(max_superposition_residual),
+        superposition_residual_bound: power_of_ten_above(max_superposition_residual),
+        max_superposition_residual,
+        goal_shifts_settle: goal_shift_settle_time.is_some(),
+        goal_shift_settle_time,
         goal_variants,
         tau_variants,
         reproduction,
@@ -310,6 +471,12 @@ pub fn homework(demo: &Demonstration) -> Result<DmpResults, DmpError> {
             taus: tau_runs,
         },
     })
+}
+
+/// The smallest power of ten at or above `x` (`x` = 0 counts as the
+/// smallest positive number): the bound a sentence states for rounding noise.
+pub fn power_of_ten_above(x: f64) -> f64 {
+    10f64.powf(x.max(f64::MIN_POSITIVE).log10().ceil())
 }
 
 /// Seconds from `t[0]` after which `|q − goal|` stays within
@@ -343,24 +510,36 @@ fn summarize(name: &str, dmp: &Dmp, run: &Rollout, demo: &Demonstration) -> Roll
     let settle_time: Vec<Option<f64>> = (0..dmp.n_dof())
         .map(|j| settle_time(&run.t, &run.q[j], run.q[j][0], dmp.goal()[j]))
         .collect();
+    let settles: Vec<bool> = settle_time.iter().map(Option::is_some).collect();
+    let forcing_offset: Vec<f64> = final_forcing
+        .iter()
+        .map(|f| f / (dmp.alpha() * dmp.beta()))
+        .collect();
     RolloutSummary {
         name: name.to_string(),
         goal: dmp.goal().to_vec(),
         tau: dmp.tau(),
         final_position,
+        ends_above_goal: final_error.iter().map(|e| *e > 0.0).collect(),
         final_error,
         final_distance,
         rmse: errors.iter().map(|e| rms(e.iter().copied())).collect(),
         max_error: errors.iter().map(max_abs).collect(),
         settle_time,
+        reaches_goal: settles.iter().all(|&s| s),
+        settles,
         peak_acceleration: run.qdd.iter().map(max_abs).collect(),
         final_phase: run.z[last],
-        forcing_offset: final_forcing
-            .iter()
-            .map(|f| f / (dmp.alpha() * dmp.beta()))
-            .collect(),
+        forcing_holds_above_goal: forcing_offset.iter().map(|o| *o > 0.0).collect(),
+        forcing_offset,
         final_forcing,
     }
+}
+
+/// A superposition residual (rad) is rounding error: at most
+/// [`SUPERPOSITION_TOLERANCE`].
+fn superposes(residual: f64) -> bool {
+    residual <= SUPERPOSITION_TOLERANCE
 }
 
 fn goal_variant(
@@ -397,6 +576,7 @@ fn goal_variant(
         summary,
         goal_shift,
         superposition_residual: residual,
+        superposes: superposes(residual),
         shift_settle_time,
     })
 }
@@ -429,7 +609,7 @@ fn tau_variant(
             *acc += (run.q[j][k] - rep).powi(2);
         }
     }
-    let time_scaling_rmse = sq.iter().map(|s| (s / count as f64).sqrt()).collect();
+    let time_scaling_rmse: Vec<f64> = sq.iter().map(|s| (s / count as f64).sqrt()).collect();
     let settle_ratio = summary
         .settle_time
         .iter()
@@ -439,13 +619,23 @@ fn tau_variant(
             _ => None,
         })
         .collect();
-    let acceleration_ratio = summary
+    let acceleration_ratio: Vec<f64> = summary
         .peak_acceleration
         .iter()
         .zip(&reproduction_summary.peak_acceleration)
         .map(|(a, b)| a / b)
         .collect();
     TauVariant {
+        speeds_up: tau > reproduction_summary.tau,
+        // The last compared time falls short of the horizon (by more than
+        // half a step) only when τ t reached it first.
+        traces_whole_path: compared_until < horizon - 0.5 * dt,
+        duration_over_tau: horizon / tau,
+        replayed_until: tau * horizon,
+        inverse_tau: 1.0 / tau,
+        tau_squared: tau * tau,
+        max_acceleration_ratio: acceleration_ratio.iter().copied().fold(0.0, f64::max),
+        max_time_scaling_rmse: time_scaling_rmse.iter().copied().fold(0.0, f64::max),
         summary,
         time_scaling_rmse,
         compared_until,
@@ -454,23 +644,31 @@ fn tau_variant(
     }
 }
 
-fn stability_summary(dmp: &Dmp, tau: f64) -> StabilitySummary {
-    let sd = SpringDamper::of_dmp(dmp.alpha(), dmp.beta(), tau);
+/// The spring–damper `sd` of time scale `tau`, and its Euler rollout with
+/// step `dt`.
+fn stability_summary(sd: SpringDamper, tau: f64, dt: f64) -> StabilitySummary {
     let eigenvalues = sd.eigenvalues();
     let slowest = eigenvalues
         .iter()
         .map(|l| l.re)
         .fold(f64::NEG_INFINITY, f64::max);
+    let damping = sd.damping_kind();
+    let euler_spectral_radius = sd.euler_spectral_radius(dt);
     StabilitySummary {
         tau,
         spring_damper: sd,
         eigenvalues,
         natural_frequency: sd.natural_frequency(),
         damping_ratio: sd.damping_ratio(),
-        damping: sd.damping_kind(),
+        damping,
         time_constant: 1.0 / slowest.abs(),
-        euler_eigenvalues: sd.euler_eigenvalues(dmp.dt()),
-        euler_spectral_radius: sd.euler_spectral_radius(dmp.dt()),
+        euler_eigenvalues: sd.euler_eigenvalues(dt),
+        euler_spectral_radius,
+        asymptotically_stable: slowest < 0.0,
+        critically_damped: damping == Damping::Critical,
+        underdamped: damping == Damping::Underdamped,
+        overdamped: damping == Damping::Overdamped,
+        euler_stable: euler_spectral_radius < 1.0,
     }
 }
 
@@ -511,5 +709,96 @@ mod tests {
             Some(1.0)
         );
         assert_eq!(settle_time(&t, &[0.0, 0.5, 1.0, 1.0, 0.9], 0.0, 1.0), None);
+    }
+
+    #[test]
+    fn a_reproduction_is_judged_by_its_worst_joint_relative_to_its_range() {
+        // Ranges of motion 1 and 2 rad.
+        let demo_q = vec![vec![0.0, 1.0], vec![-1.0, 1.0]];
+        let approximate = ReproductionFit::of(&[0.005, 0.03], &demo_q);
+        assert_eq!(approximate.relative_max_error, vec![0.005, 0.015]);
+        assert_eq!(approximate.worst_joint, 2);
+        assert_eq!(approximate.worst_max_error, 0.03);
+        assert!((approximate.worst_percent - 1.5).abs() < 1e-12);
+        assert!(!approximate.follows_closely && approximate.follows_approximately);
+        let close = ReproductionFit::of(&[0.009, 0.01], &demo_q);
+        assert_eq!(close.worst_joint, 1);
+        assert!(close.follows_closely && close.follows_approximately);
+        let visible = ReproductionFit::of(&[0.0, 0.12], &demo_q);
+        assert!(!visible.follows_closely && !visible.follows_approximately);
+    }
+
+    #[test]
+    fn the_spring_damper_s_facts_follow_its_eigenvalues() {
+        let critical = stability_summary(SpringDamper::of_dmp(25.0, 6.25, 1.0), 1.0, 0.002);
+        assert!(critical.asymptotically_stable && critical.euler_stable);
+        assert!(critical.critically_damped && !critical.underdamped && !critical.overdamped);
+        // Double root 1 − DΔt/2 leaves the unit circle for Δt > 4/D = 0.16 s.
+        let coarse = stability_summary(SpringDamper::of_dmp(25.0, 6.25, 1.0), 1.0, 0.2);
+        assert!(coarse.asymptotically_stable && !coarse.euler_stable);
+        let under = SpringDamper {
+            stiffness: 4.0,
+            damping: 1.0,
+        };
+        let under = stability_summary(under, 1.0, 0.002);
+        assert!(under.underdamped && !under.critically_damped && !under.overdamped);
+        let over = SpringDamper {
+            stiffness: 1.0,
+            damping: 5.0,
+        };
+        assert!(stability_summary(over, 1.0, 0.002).overdamped);
+        // Negative damping pushes both eigenvalues into the right half-plane.
+        let unstable = SpringDamper {
+            stiffness: 1.0,
+            damping: -1.0,
+        };
+        assert!(!stability_summary(unstable, 1.0, 0.002).asymptotically_stable);
+    }
+
+    #[test]
+    fn rounding_noise_is_bounded_by_the_power_of_ten_above_it() {
+        assert_eq!(power_of_ten_above(3.2e-15), 1e-14);
+        assert_eq!(power_of_ten_above(0.05), 0.1);
+        assert_eq!(power_of_ten_above(1.0), 1.0);
+        assert!(power_of_ten_above(0.0) > 0.0);
+        assert!(superposes(SUPERPOSITION_TOLERANCE));
+        assert!(!superposes(2.0 * SUPERPOSITION_TOLERANCE));
+    }
+
+    #[test]
+    fn the_homework_s_variants_state_how_they_end() {
+        let report = homework(&crate::course::imitation::single_demo()).unwrap();
+        assert!(report.all_stable && report.euler_stable && report.same_damping_for_every_tau);
+        assert!(report.max_euler_spectral_radius < 1.0);
+        assert!(report.reproduction.reaches_goal);
+        assert!(report.reproduction_fit.follows_closely);
+        assert_eq!(report.reproduction_fit.worst_joint, 1);
+        // A new goal only adds the spring–damper's step, which settles.
+        assert!(report.all_goals_reached && report.goals_superpose);
+        assert!(report.goal_variants.iter().all(|v| v.superposes));
+        assert!(report.max_superposition_residual <= report.superposition_residual_bound);
+        let shift = report.goal_shift_settle_time.unwrap();
+        assert!(report.goal_shifts_settle && shift > 0.0 && shift < 1.0);
+        assert_eq!(report.parameters.settle_percent, 1.0);
+        // τ = 0.5 covers half the path, τ = 1.5 all of it; only the fast
+        // rollout's second joint settles.
+        let [slow, fast] = [&report.tau_variants[0], &report.tau_variants[1]];
+        assert!(!slow.speeds_up && fast.speeds_up);
+        assert!(!slow.traces_whole_path && fast.traces_whole_path);
+        assert_eq!(slow.summary.settles, vec![false, false]);
+        assert_eq!(fast.summary.settles, vec![false, true]);
+        assert!(!slow.summary.reaches_goal && !fast.summary.reaches_goal);
+        // The slow rollout is still below the first goal and above the second.
+        assert_eq!(slow.summary.ends_above_goal, vec![false, true]);
+        for v in [slow, fast] {
+            for (above, e) in v.summary.ends_above_goal.iter().zip(&v.summary.final_error) {
+                assert_eq!(*above, *e > 0.0);
+            }
+            assert_eq!(v.tau_squared, v.summary.tau * v.summary.tau);
+            assert!(
+                (v.replayed_until * v.duration_over_tau - report.parameters.duration.powi(2)).abs()
+                    < 1e-9
+            );
+        }
     }
 }

@@ -11,7 +11,7 @@
 use serde::Serialize;
 
 use crate::exhibits::prose::fixed;
-use rlbook::dmp::{Damping, DmpResults};
+use rlbook::dmp::DmpResults;
 use rlbook::promp::ProMpResults;
 use rlbook::promp::results::SAMPLE_SIGMAS;
 use rlbook::spinbot::learning::SpinbotResults;
@@ -28,16 +28,10 @@ pub struct ModelLearningAnswers {
     pub q_2_1_f: String,
 }
 
-/// The judging sentences of Problem 2.2 a–e's answer boxes.
+/// Problem 2.2 a–e's part of the answers: empty, since its answer boxes
+/// are written in the chapter under the facts of [`DmpResults`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct DmpAnswers {
-    /// 2.2 b: how the spring–damper approaches the goal.
-    pub q_2_2_b: String,
-    /// 2.2 d: what a new goal does to the movement.
-    pub q_2_2_d: String,
-    /// 2.2 e: what τ does to the movement.
-    pub q_2_2_e: String,
-}
+pub struct DmpAnswers {}
 
 /// The judging sentences of Problem 2.2 f–i's answer boxes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -69,13 +63,10 @@ pub fn model_learning(spinbot: &SpinbotResults) -> ModelLearningAnswers {
     }
 }
 
-/// The answers of Problem 2.2 a–e from its report.
-pub fn dmp(dmp: &DmpResults) -> DmpAnswers {
-    DmpAnswers {
-        q_2_2_b: damping(dmp),
-        q_2_2_d: goals(dmp),
-        q_2_2_e: tau(dmp),
-    }
+/// The answers of Problem 2.2 a–e from its report: none are sentences of
+/// this module.
+pub fn dmp(_dmp: &DmpResults) -> DmpAnswers {
+    DmpAnswers {}
 }
 
 /// The answers of Problem 2.2 f–i from its report.
@@ -211,119 +202,6 @@ fn accuracy(s: &SpinbotResults) -> String {
             .to_string(),
     };
     verdict + &better
-}
-
-fn damping(d: &DmpResults) -> String {
-    let nominal = &d.stability[0];
-    let l = nominal.eigenvalues[0];
-    match nominal.damping {
-        Damping::Critical => format!(
-            "With $\\alpha$ = {}, $\\beta$ = {} the spring–damper is critically damped, a double \
-             eigenvalue $\\lambda$ = {} s⁻¹ at $\\tau$ = {}: the fastest approach to $g$ without \
-             overshoot.",
-            fixed(d.parameters.alpha, 0),
-            fixed(d.parameters.beta, 2),
-            fixed(l.re, 2),
-            fixed(nominal.tau, 0)
-        ),
-        Damping::Underdamped => format!(
-            "With these gains it is underdamped ($\\zeta$ = {}): it converges to $g$ but \
-             overshoots.",
-            fixed(nominal.damping_ratio, 3)
-        ),
-        Damping::Overdamped => format!(
-            "With these gains it is overdamped ($\\zeta$ = {}): it creeps to $g$ without \
-             overshoot.",
-            fixed(nominal.damping_ratio, 3)
-        ),
-    }
-}
-
-fn goals(d: &DmpResults) -> String {
-    let reached = d
-        .goal_variants
-        .iter()
-        .all(|v| v.summary.settle_time.iter().all(Option::is_some));
-    let worst = d
-        .goal_variants
-        .iter()
-        .map(|v| v.summary.final_distance)
-        .fold(0.0, f64::max);
-    let shift_time = d
-        .goal_variants
-        .iter()
-        .flat_map(|v| v.shift_settle_time.iter().copied())
-        .try_fold(0.0, |m: f64, t| t.map(|t| m.max(t)));
-    let linear = d
-        .goal_variants
-        .iter()
-        .all(|v| v.superposition_residual <= 1e-9);
-    let ends = if reached {
-        format!(
-            "Both rollouts end at their new goals (within {} rad).",
-            crate::exhibits::prose::Sci(worst, 1)
-        )
-    } else {
-        "Not every rollout reaches its new goal within the horizon.".to_string()
-    };
-    let shape = match (linear, shift_time) {
-        (true, Some(ts)) => format!(
-            " The learned shape is kept, not rescaled: each rollout is the reproduction plus a \
-             smooth step of the spring–damper towards the new goal, within {} % of it after {} s.",
-            super::dmp::settle_percent(),
-            fixed(ts, 2)
-        ),
-        (true, None) => " Each rollout is the reproduction plus the spring–damper's step towards \
-             the new goal, which has not settled within the horizon."
-            .to_string(),
-        (false, _) => " The goal change also altered the learned shape.".to_string(),
-    };
-    ends + &shape
-}
-
-fn tau(d: &DmpResults) -> String {
-    let rep = &d.reproduction;
-    let mut parts = Vec::new();
-    for v in &d.tau_variants {
-        let tau = v.summary.tau;
-        let acc = v.acceleration_ratio.iter().copied().fold(0.0, f64::max);
-        let pace = if tau > 1.0 {
-            format!("$\\tau$ = {tau} plays the movement {tau} times faster")
-        } else {
-            format!("$\\tau$ = {tau} plays it at {tau} of the speed")
-        };
-        let end = if v.summary.settle_time.iter().all(Option::is_some) {
-            let times: Vec<String> = v
-                .summary
-                .settle_time
-                .iter()
-                .zip(&rep.settle_time)
-                .map(|(s, r)| match (s, r) {
-                    (Some(s), Some(r)) => {
-                        format!("{} s instead of {} s", fixed(*s, 2), fixed(*r, 2))
-                    }
-                    _ => String::new(),
-                })
-                .collect();
-            format!("it settles after {}", list(&times))
-        } else if v.compared_until >= d.parameters.duration - 0.5 * d.parameters.dt {
-            format!(
-                "it has not finished when the horizon ends, {} rad from the goal",
-                fixed(v.summary.final_distance, 2)
-            )
-        } else {
-            format!(
-                "it traces the whole path but ends {} rad from the goal, where the phase has run \
-                 past its trained range",
-                fixed(v.summary.final_distance, 2)
-            )
-        };
-        parts.push(format!(
-            "{pace}: {end}; its peak acceleration is {} times the reproduction's.",
-            fixed(acc, 2)
-        ));
-    }
-    parts.join(" ")
 }
 
 fn fewer_basis_functions(p: &ProMpResults) -> String {

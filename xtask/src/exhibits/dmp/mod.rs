@@ -1,12 +1,12 @@
-//! The DMP chapter's exhibits and judging sentences (Problem 2.2 b–e): the
-//! figures of the reproduction, the new goals and the new time scales
-//! ([`figures`]), the tables of the spring–damper and of how each variant
-//! ends ([`tables`]), and the sentences that interpret them ([`verdicts`]),
-//! all from [`rlbook::dmp::homework`]'s results.
+//! The DMP chapter's exhibits (Problem 2.2 b–e): the figures of the
+//! reproduction, the new goals and the new time scales ([`figures`]), the
+//! tables of the spring–damper and of how each variant ends ([`tables`]),
+//! and each rollout's legend text and settling times, all from
+//! [`rlbook::dmp::homework`]'s results. The sentences that interpret them
+//! are the chapter's, chosen by the facts of [`DmpResults`].
 
 mod figures;
 mod tables;
-mod verdicts;
 
 use super::Exhibits;
 use crate::exhibits::prose::{Notation, Place, number, vector};
@@ -57,21 +57,12 @@ pub fn exhibits(report: &DmpResults, demo: &Demonstration) -> Exhibits {
     }
 }
 
-/// The chapter's words under its results key: the verdicts, and each
-/// rollout's legend text and settling times, laid over the serialized
-/// results ([`super::overlay`]; a variant's summary is flattened into it).
-pub fn prose(report: &DmpResults, demo: &Demonstration) -> Value {
+/// Each rollout's legend text and settling times under the chapter's
+/// results key, laid over the serialized results ([`super::overlay`]; a
+/// variant's summary is flattened into it).
+pub fn prose(report: &DmpResults, _demo: &Demonstration) -> Value {
     let rollout = |r: &RolloutSummary, label: String| json!({ "label": label, "settle_text": settle_text(r) });
     json!({
-        "stability_verdict": verdicts::stability_verdict(&report.stability),
-        "reproduction_verdict": verdicts::reproduction_verdict(&report.reproduction, demo),
-        "goal_interpretation": verdicts::goal_interpretation(&report.goal_variants),
-        "tau_interpretation": verdicts::tau_interpretation(
-            &report.tau_variants,
-            &report.reproduction,
-            report.parameters.duration,
-            demo.dt,
-        ),
         "reproduction": rollout(&report.reproduction, reproduction_label(&report.reproduction)),
         "goal_variants": report.goal_variants.iter()
             .map(|v| rollout(&v.summary, goal_label(&v.summary.goal)))
@@ -88,14 +79,11 @@ mod tests {
     use rlbook::course::imitation::single_demo;
 
     #[test]
-    fn the_sentences_judge_the_homework_s_rollouts() {
+    fn the_rollouts_are_labelled_with_their_goals_and_settling_times() {
         let demo = single_demo();
         let report = rlbook::dmp::homework(&demo).unwrap();
         let words = prose(&report, &demo);
-        let text = |key: &str| words[key].as_str().unwrap().to_string();
-        assert!(text("stability_verdict").contains("critically damped"));
-        assert!(text("reproduction_verdict").contains("closely"));
-        assert!(text("goal_interpretation").starts_with("Both rollouts reach"));
+        assert_eq!(words["reproduction"]["settle_text"][1], "2.82 s");
         // The slow rollout covers half its path: it settles nowhere.
         assert_eq!(
             words["tau_variants"][0]["settle_text"],
