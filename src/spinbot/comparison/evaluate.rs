@@ -31,6 +31,10 @@ pub struct ModelScore {
     pub train_rmse: [f64; 3],
     /// Folds whose training fit was rank deficient (0 for the GP).
     pub rank_deficient_folds: usize,
+    /// Some fold's training fit was rank deficient.
+    pub rank_deficient: bool,
+    /// Exactly one fold's training fit was rank deficient.
+    pub rank_deficient_in_one_fold: bool,
 }
 
 /// Hyper-parameters the Gaussian processes chose on all samples, and their approximation.
@@ -70,9 +74,23 @@ pub struct GpChoice {
     /// all samples when the conditioning subset is halved, divided by the
     /// standard deviation of u_j (null when the fit is exact).
     pub halving_change: Option<[f64; 3]>,
-    /// Samples the Gaussian processes were fitted to (not serialized).
-    #[serde(skip)]
+    /// Samples the Gaussian processes were fitted to.
     pub samples: usize,
+    /// Samples the hyper-parameters are fitted on: `hyper_subset`, or all
+    /// samples when there are fewer.
+    pub hyper_samples: usize,
+    /// Samples the posterior is conditioned on: `subset`, or all samples
+    /// when there are fewer.
+    pub posterior_samples: usize,
+    /// The posterior is conditioned on a subset that leaves samples out
+    /// (and `halving_change` is measured).
+    pub posterior_is_subset: bool,
+    /// The largest `halving_change` over the joints, in percent (null when
+    /// the posterior uses every sample).
+    pub halving_worst_percent: Option<f64>,
+    /// Halving the subset moves no joint's predictions by as much as
+    /// [`HALVING_NEGLIGIBLE`] of its signal's spread (false when not measured).
+    pub halving_is_negligible: bool,
 }
 
 /// Summary of the comparison, under `spinbot.comparison`.
@@ -98,6 +116,44 @@ pub struct ComparisonSummary {
     pub consistent: ConsistentFit,
     /// The GP's hyper-parameters on all samples.
     pub gp: GpChoice,
+    /// Per joint, the best model's CV RMSE.
+    pub best_cv_rmse: [f64; 3],
+    /// Per joint, the homework model has the lowest CV RMSE.
+    pub homework_is_best: [bool; 3],
+    /// Per joint, the homework model's CV RMSE is within [`TIE_TOLERANCE`]
+    /// of the best one's.
+    pub homework_ties_best: [bool; 3],
+    /// Per joint, the index into `models` of the second-lowest CV RMSE.
+    pub runner_up: [usize; 3],
+    /// Per joint, the name of that model.
+    pub runner_up_name: [&'static str; 3],
+    /// Per joint, its CV RMSE.
+    pub runner_up_cv_rmse: [f64; 3],
+    /// Per joint, the runner-up's CV RMSE is within [`TIE_TOLERANCE`] of the best one's.
+    pub runner_up_ties: [bool; 3],
+    /// Per joint, how much the constraints change the homework model's CV
+    /// RMSE, `100 (consistent / homework − 1)`, in percent.
+    pub consistent_rmse_change_percent: [f64; 3],
+    /// Per joint, the constraints raise the CV RMSE by at least
+    /// [`RISE_PERCENT`] percent.
+    pub consistent_raises_rmse: [bool; 3],
+    /// Per joint, the Gaussian process's CV RMSE is below every parametric model's.
+    pub gp_beats_physical: [bool; 3],
+    /// `gp_beats_physical` on some joint.
+    pub gp_beats_physical_somewhere: bool,
+    /// On some joint the Gaussian process's training RMSE is below
+    /// [`OVERFIT_FRACTION`] of its CV RMSE.
+    pub gp_overfits: bool,
+    /// The largest ratio of blocked to random-fold CV RMSE over the joints
+    /// and the Gaussian processes.
+    pub flexible_fold_ratio: f64,
+    /// The same over the parametric models.
+    pub parametric_fold_ratio: f64,
+    /// `flexible_fold_ratio` exceeds `parametric_fold_ratio` by more than
+    /// [`TIE_TOLERANCE`]: random folds flatter the flexible models most.
+    pub flexible_flattered_most: bool,
+    /// The semi-parametric model against the parametric ones.
+    pub semi_parametric: SemiParametricFacts,
 }
 
 /// The forward model's scores, under `spinbot.forward`.
@@ -117,6 +173,22 @@ pub struct ForwardModel {
     pub cv_r2: [f64; 3],
     /// R² per joint of the fit on all samples.
     pub train_r2: [f64; 3],
+    /// Per joint, the cross-validated R² reaches
+    /// [`crate::spinbot::learning::R2_ACCEPTABLE`] (false for NaN).
+    pub predicts_well: [bool; 3],
+    /// `predicts_well` on every joint.
+    pub predicts_every_joint_well: bool,
+    /// `predicts_well` on no joint.
+    pub predicts_no_joint_well: bool,
+    /// The recovered m1, m2 and g are all positive.
+    pub constants_plausible: bool,
+    /// The data state their true constants (`truth_relative_error` is set).
+    pub truth_known: bool,
+    /// The largest magnitude of `truth_relative_error`, in percent; null without truth.
+    pub truth_worst_error_percent: Option<f64>,
+    /// The worst relative error is within
+    /// [`crate::spinbot::learning::G_RELATIVE_TOLERANCE`] (false without truth).
+    pub recovers_truth: bool,
     /// Per joint, the accelerations predicted by the fits on the other
     /// folds, at every sample, for the figures (not serialized).
     #[serde(skip)]
@@ -257,6 +329,8 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
             cv_r2_random: s.random.r2,
             train_rmse,
             rank_deficient_folds: s.blocks.rank_deficient_folds,
+            rank_deficient: s.blocks.rank_deficient_folds > 0,
+            rank_deficient_in_one_fold: s.blocks.rank_deficient_folds == 1,
         });
     }
 
@@ -283,6 +357,11 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
     )?;
 
     let fold_samples = folds.iter().map(|b| b.len()).min().unwrap_or(0);
+    let winners = Winners::of(&models, &best);
+    let fold_ratios = FoldRatios::of(&models);
+    let gp_facts = GpFacts::of(&models);
+    let consistent_change = ConsistentChange::of(&models);
+    let semi_parametric = SemiParametricFacts::of(&models);
     let comparison = ComparisonSummary {
         folds: FOLDS,
         random_fold_seed: RANDOM_FOLD_SEED,
@@ -294,6 +373,22 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
         improvement_factor,
         consistent,
         gp,
+        best_cv_rmse: winners.best_cv_rmse,
+        homework_is_best: winners.homework_is_best,
+        homework_ties_best: winners.homework_ties_best,
+        runner_up: winners.runner_up,
+        runner_up_name: winners.runner_up.map(|r| models[r].name),
+        runner_up_cv_rmse: winners.runner_up_cv_rmse,
+        runner_up_ties: winners.runner_up_ties,
+        consistent_rmse_change_percent: consistent_change.percent,
+        consistent_raises_rmse: consistent_change.raises,
+        gp_beats_physical: gp_facts.beats_physical,
+        gp_beats_physical_somewhere: gp_facts.beats_physical.iter().any(|&b| b),
+        gp_overfits: gp_facts.overfits,
+        flexible_fold_ratio: fold_ratios.flexible,
+        parametric_fold_ratio: fold_ratios.parametric,
+        flexible_flattered_most: fold_ratios.flexible_flattered_most(),
+        semi_parametric,
     };
 
     Ok(ComparisonResults { models, comparison })
@@ -375,6 +470,11 @@ fn gp_choice(
         exact,
         halving_change,
         samples: n,
+        hyper_samples: GP_HYPER_SUBSET.min(n),
+        posterior_samples: GP_SUBSET.min(n),
+        posterior_is_subset: halving_change.is_some(),
+        halving_worst_percent: halving_change.map(|h| 100.0 * worst_magnitude(&h)),
+        halving_is_negligible: halving_change.is_some_and(|h| halving_is_negligible(&h)),
     })
 }
 
@@ -414,14 +514,22 @@ pub fn forward_model(data: &SpinbotData) -> Result<ForwardModel, ComparisonError
             (fit.g - p.g) / p.g,
         ]
     });
+    let predicts_well = cv_r2.map(predicts_well);
     Ok(ForwardModel {
         names: FORWARD_NAMES,
+        constants_plausible: constants_plausible(&fit),
         fit,
         truth_psi,
+        truth_known: truth_relative_error.is_some(),
+        truth_worst_error_percent: truth_relative_error.map(|e| 100.0 * worst_magnitude(&e)),
+        recovers_truth: truth_relative_error.is_some_and(|e| recovers_truth(&e)),
         truth_relative_error,
         cv_rmse,
         cv_r2,
         train_r2,
+        predicts_well,
+        predicts_every_joint_well: predicts_well.iter().all(|&w| w),
+        predicts_no_joint_well: !predicts_well.iter().any(|&w| w),
         held_out,
     })
 }

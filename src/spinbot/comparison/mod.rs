@@ -16,7 +16,8 @@
 //! the samples. The forward model `q̈ = f(q, q̇, u)` is linear in the inverse
 //! masses and g and is scored the same way.
 //! [`evaluate`] and [`forward_model`] compute everything the chapter and its
-//! figures need, as numbers and series.
+//! figures need, as numbers and series, and the facts that choose the
+//! chapter's wording (in `facts`).
 //!
 //! # References
 //!
@@ -26,11 +27,13 @@
 //!   survey", Cognitive Processing 12(4), 2011 (semi-parametric models).
 
 mod evaluate;
+mod facts;
 mod forward;
 mod gp;
 mod nnls;
 
 pub use evaluate::*;
+pub use facts::*;
 pub use forward::*;
 pub use gp::*;
 pub use nnls::*;

@@ -113,6 +113,9 @@ pub struct ConsistentFit {
     pub g: f64,
     /// Which bounds are active, for `[m1, m2, (m1 + m2) g]`.
     pub active: [bool; 3],
+    /// No bound is active: the unconstrained fit is already physical, and
+    /// the two fits coincide.
+    pub unconstrained_is_physical: bool,
     /// The unconstrained (homework) θ on the same samples, for comparison.
     pub unconstrained_theta: [f64; 3],
 }
@@ -150,6 +153,7 @@ pub fn consistent_fit(data: &SpinbotData) -> Result<ConsistentFit, ComparisonErr
         m2: theta[1],
         g: theta[2] / theta[0],
         active,
+        unconstrained_is_physical: !active.iter().any(|&a| a),
         unconstrained_theta: [free[0], free[1], free[2]],
     })
 }
