@@ -55,7 +55,6 @@ pub fn prose(report: &ComparisonResults) -> Value {
             "consistent_verdict": verdicts::judge_consistent(&c.consistent, models),
             "gp_verdict": verdicts::judge_gp(models),
             "semi_parametric_verdict": verdicts::judge_semi_parametric(models),
-            "fold_verdict": verdicts::judge_folds(models),
             "gp": {
                 "inputs": GP_INPUT_NAMES,
                 "residual_main_input": main_input,

@@ -334,34 +334,6 @@ pub(super) fn judge_semi_parametric(models: &[ModelScore]) -> String {
     s
 }
 
-/// Blocked against random folds: how much easier interpolation is.
-pub(super) fn judge_folds(models: &[ModelScore]) -> String {
-    let ratio = |m: &ModelScore| -> f64 {
-        (0..3)
-            .map(|j| m.cv_rmse[j] / m.cv_rmse_random[j])
-            .fold(0.0, f64::max)
-    };
-    let (flexible, rigid): (Vec<&ModelScore>, Vec<&ModelScore>) =
-        models.iter().partition(|m| !m.model.is_parametric());
-    let top = |ms: &[&ModelScore]| ms.iter().map(|m| ratio(m)).fold(0.0, f64::max);
-    let (r_flex, r_rigid) = (top(&flexible), top(&rigid));
-    format!(
-        "Random folds flatter the flexible models most: the Gaussian processes' held-out \
-         error on blocks is up to {} times their error on random folds, the parametric \
-         models' up to {} times. {}",
-        factor(r_flex),
-        factor(r_rigid),
-        if r_flex > r_rigid * (1.0 + TIE_TOLERANCE) {
-            "A model with few physical parameters extrapolates along the trajectory about as \
-             well as it interpolates between neighbours; a flexible one interpolates far \
-             better than it extrapolates."
-        } else {
-            "Here the flexible models extrapolate about as well as the parametric ones, \
-             relative to how they interpolate."
-        }
-    )
-}
-
 pub(super) fn judge_forward(
     cv_r2: &[f64; 3],
     fit: &ForwardFit,
