@@ -52,7 +52,6 @@ pub fn prose(report: &ComparisonResults) -> Value {
     json!({
         "comparison": {
             "verdict": verdicts::judge_winners(models, &c.best),
-            "consistent_verdict": verdicts::judge_consistent(&c.consistent, models),
             "gp_verdict": verdicts::judge_gp(models),
             "semi_parametric_verdict": verdicts::judge_semi_parametric(models),
             "gp": {

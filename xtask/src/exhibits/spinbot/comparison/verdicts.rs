@@ -4,11 +4,10 @@
 //! Gaussian process and the semi-parametric model change, what the fold
 //! kinds show, and how well the forward model predicts.
 
-use crate::exhibits::prose::{factor, signed, significant};
+use crate::exhibits::prose::{factor, significant};
 use crate::exhibits::spinbot::{FORCE_SYMBOLS as U_SYMBOLS, FORCE_UNITS as U_UNITS};
 use rlbook::spinbot::comparison::{
-    ConsistentFit, FOLDS, ForwardFit, GP_HYPER_SUBSET, GP_SUBSET, InverseModel, ModelScore,
-    TIE_TOLERANCE,
+    FOLDS, ForwardFit, GP_HYPER_SUBSET, GP_SUBSET, InverseModel, ModelScore, TIE_TOLERANCE,
 };
 
 /// The Gaussian processes' approximation on `n` samples: exact, or fitted
@@ -107,42 +106,6 @@ pub(super) fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String 
         ));
     }
     sentences.join(" ")
-}
-
-pub(super) fn judge_consistent(fit: &ConsistentFit, models: &[ModelScore]) -> String {
-    const BOUNDS: [&str; 3] = ["$m_1 \\ge 0$", "$m_2 \\ge 0$", "$(m_1 + m_2) g \\ge 0$"];
-    let active: Vec<&str> = (0..3)
-        .filter(|&i| fit.active[i])
-        .map(|i| BOUNDS[i])
-        .collect();
-    if active.is_empty() {
-        return "The unconstrained fit already has positive masses and gravity, so the \
-                physically consistent fit is the same fit: the constraints cost nothing and \
-                change nothing."
-            .to_owned();
-    }
-    let (free, bound) = (&models[0], &models[3]);
-    let change: Vec<String> = (0..3)
-        .map(|j| {
-            format!(
-                "{} %",
-                signed(100.0 * (bound.cv_rmse[j] / free.cv_rmse[j] - 1.0), 0)
-            )
-        })
-        .collect();
-    format!(
-        "The unconstrained fit violates {}; the constrained fit holds it at the bound \
-         ($m_1$ = {}, $m_2$ = {} kg, $g$ = {} m/s²). This changes the CV RMSE by {}, {} and {} on \
-         $u_1, u_2, u_3$: physical consistency makes the constants meaningful but cannot repair a \
-         model whose structure misses part of the physics.",
-        active.join(" and "),
-        significant(fit.m1, 3),
-        significant(fit.m2, 3),
-        significant(fit.g, 3),
-        change[0],
-        change[1],
-        change[2]
-    )
 }
 
 pub(super) fn judge_gp(models: &[ModelScore]) -> String {
