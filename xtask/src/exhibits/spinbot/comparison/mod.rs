@@ -52,7 +52,6 @@ pub fn prose(report: &ComparisonResults) -> Value {
     json!({
         "comparison": {
             "verdict": verdicts::judge_winners(models, &c.best),
-            "gp_verdict": verdicts::judge_gp(models),
             "semi_parametric_verdict": verdicts::judge_semi_parametric(models),
             "gp": {
                 "inputs": GP_INPUT_NAMES,

@@ -108,40 +108,6 @@ pub(super) fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String 
     sentences.join(" ")
 }
 
-pub(super) fn judge_gp(models: &[ModelScore]) -> String {
-    let Some(gp) = models
-        .iter()
-        .find(|m| m.model == InverseModel::GaussianProcess)
-    else {
-        return String::new();
-    };
-    let physical: Vec<&ModelScore> = models.iter().filter(|m| m.model.is_parametric()).collect();
-    let beats: Vec<&str> = (0..3)
-        .filter(|&j| physical.iter().all(|m| gp.cv_rmse[j] < m.cv_rmse[j]))
-        .map(|j| U_SYMBOLS[j])
-        .collect();
-    let overfits = (0..3).any(|j| gp.train_rmse[j] < 0.5 * gp.cv_rmse[j]);
-    let mut s = if beats.is_empty() {
-        "The Gaussian process, which knows no physics, loses to the best physical model on \
-         every joint: each held-out block is a stretch of the motion whose states it has not \
-         seen, and away from its training data it falls back to the mean."
-            .to_owned()
-    } else {
-        format!(
-            "The Gaussian process, which knows no physics, beats every physical model on {}: \
-             there the physical models miss an effect that the data nonetheless constrain.",
-            list(&beats)
-        )
-    };
-    if overfits {
-        s.push_str(
-            " Its error on its own training samples is far below its cross-validated error, \
-             which is why a model must be scored on data it was not fitted to.",
-        );
-    }
-    s
-}
-
 /// How one score compares with another: clearly lower, within the tie, or higher.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Outcome {
