@@ -56,11 +56,6 @@ pub fn prose(report: &ComparisonResults) -> Value {
             "gp": {
                 "inputs": GP_INPUT_NAMES,
                 "residual_main_input": main_input,
-                "approximation_verdict": verdicts::judge_approximation(
-                    c.gp.samples,
-                    c.gp.exact,
-                    c.gp.halving_change,
-                ),
             },
         },
     })

@@ -6,42 +6,7 @@
 
 use crate::exhibits::prose::{factor, significant};
 use crate::exhibits::spinbot::{FORCE_SYMBOLS as U_SYMBOLS, FORCE_UNITS as U_UNITS};
-use rlbook::spinbot::comparison::{
-    FOLDS, ForwardFit, GP_HYPER_SUBSET, GP_SUBSET, InverseModel, ModelScore, TIE_TOLERANCE,
-};
-
-/// The Gaussian processes' approximation on `n` samples: exact, or fitted
-/// and conditioned on subsets, with what halving the subset changes.
-pub(super) fn judge_approximation(n: usize, exact: bool, halving: Option<[f64; 3]>) -> String {
-    if exact {
-        return format!(
-            "With {n} samples every training set fits both subsets, so these Gaussian \
-             processes are exact: no sample is left out of either the likelihood or the \
-             posterior."
-        );
-    }
-    let mut s = format!(
-        "With {n} samples the hyper-parameters are fitted on {} and the posterior is \
-         conditioned on {} samples spaced evenly along the trajectory.",
-        GP_HYPER_SUBSET.min(n),
-        GP_SUBSET.min(n)
-    );
-    if let Some(h) = halving {
-        let worst = h.iter().copied().fold(0.0, f64::max);
-        s.push_str(&format!(
-            " Halving the posterior's subset moves the semi-parametric predictions by at most \
-             {:.2} % of the signal's standard deviation, {}.",
-            100.0 * worst,
-            if worst < 0.01 {
-                "so the neighbouring samples it leaves out add almost nothing"
-            } else {
-                "so the samples it leaves out still carry information: the approximation \
-                 costs accuracy here"
-            }
-        ));
-    }
-    s
-}
+use rlbook::spinbot::comparison::{FOLDS, ForwardFit, InverseModel, ModelScore, TIE_TOLERANCE};
 
 pub(super) fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
     let mut sentences = Vec::new();
