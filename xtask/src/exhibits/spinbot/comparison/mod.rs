@@ -51,7 +51,6 @@ pub fn prose(report: &ComparisonResults) -> Value {
     });
     json!({
         "comparison": {
-            "verdict": verdicts::judge_winners(models, &c.best),
             "semi_parametric_verdict": verdicts::judge_semi_parametric(models),
             "gp": {
                 "inputs": GP_INPUT_NAMES,
@@ -94,9 +93,11 @@ mod tests {
         let data = simulate_data(&SimConfig::ideal()).unwrap();
         let r = evaluate(&data).unwrap();
         let words = prose(&r);
-        let verdict = words["comparison"]["verdict"].as_str().unwrap();
-        for joint in ["$u_1$", "$u_2$", "$u_3$"] {
-            assert!(verdict.contains(joint), "{joint} is not judged: {verdict}");
+        let c = &r.comparison;
+        for j in 0..3 {
+            assert_ne!(c.runner_up[j], c.best[j], "joint {j}");
+            assert!(c.runner_up_cv_rmse[j] >= c.best_cv_rmse[j], "joint {j}");
+            assert_eq!(c.best_cv_rmse[j], r.models[c.best[j]].cv_rmse[j]);
         }
         assert_eq!(words["comparison"]["gp"]["inputs"][8], "$\\ddot q_3$");
         let table = comparison_table(&r).to_markdown();

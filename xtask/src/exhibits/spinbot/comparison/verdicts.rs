@@ -4,74 +4,9 @@
 //! Gaussian process and the semi-parametric model change, what the fold
 //! kinds show, and how well the forward model predicts.
 
-use crate::exhibits::prose::{factor, significant};
+use crate::exhibits::prose::significant;
 use crate::exhibits::spinbot::{FORCE_SYMBOLS as U_SYMBOLS, FORCE_UNITS as U_UNITS};
-use rlbook::spinbot::comparison::{FOLDS, ForwardFit, InverseModel, ModelScore, TIE_TOLERANCE};
-
-pub(super) fn judge_winners(models: &[ModelScore], best: &[usize; 3]) -> String {
-    let mut sentences = Vec::new();
-    for j in 0..3 {
-        let winner = &models[best[j]];
-        let e = winner.cv_rmse[j];
-        let runner_up = (0..models.len())
-            .filter(|&i| i != best[j])
-            .min_by(|&a, &b| models[a].cv_rmse[j].total_cmp(&models[b].cv_rmse[j]))
-            .map(|i| &models[i]);
-        let homework = models[0].cv_rmse[j];
-        let mut s = format!(
-            "On {} the {} predicts held-out blocks best ({} {}",
-            U_SYMBOLS[j],
-            winner.name,
-            significant(e, 3),
-            U_UNITS[j]
-        );
-        if best[j] == 0 {
-            s.push(')');
-        } else if homework <= e * (1.0 + TIE_TOLERANCE) {
-            s.push_str(&format!(
-                ", hardly better than the homework model's {} {})",
-                significant(homework, 3),
-                U_UNITS[j]
-            ));
-        } else {
-            s.push_str(&format!(
-                ", {} times smaller than the homework model's {} {})",
-                factor(homework / e),
-                significant(homework, 3),
-                U_UNITS[j]
-            ));
-        }
-        if let Some(r) = runner_up
-            && r.cv_rmse[j] <= e * (1.0 + TIE_TOLERANCE)
-        {
-            {
-                s.push_str(&format!(
-                    ", practically tied with the {} ({} {})",
-                    r.name,
-                    significant(r.cv_rmse[j], 3),
-                    U_UNITS[j]
-                ));
-            }
-        }
-        s.push('.');
-        sentences.push(s);
-    }
-    for m in models.iter().filter(|m| m.rank_deficient_folds > 0) {
-        sentences.push(format!(
-            "In {} of the {FOLDS} folds the training blocks do not determine every parameter \
-             of the {}{}, and its held-out predictions rest on the minimum-norm solution.",
-            count_word(m.rank_deficient_folds),
-            m.name,
-            if m.model == InverseModel::Friction {
-                ": where a joint velocity keeps one sign, its Coulomb feature $\\operatorname{sign}(\\dot q_j)$ is a \
-                 constant, indistinguishable from gravity"
-            } else {
-                ""
-            }
-        ));
-    }
-    sentences.join(" ")
-}
+use rlbook::spinbot::comparison::{ForwardFit, InverseModel, ModelScore, TIE_TOLERANCE};
 
 /// How one score compares with another: clearly lower, within the tie, or higher.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -282,34 +217,10 @@ pub(super) fn judge_forward(
     s
 }
 
-fn count_word(n: usize) -> String {
-    match n {
-        1 => "one".to_owned(),
-        2 => "two".to_owned(),
-        3 => "three".to_owned(),
-        4 => "four".to_owned(),
-        _ => n.to_string(),
-    }
-}
-
 fn list(items: &[&str]) -> String {
     match items {
         [] => String::new(),
         [one] => (*one).to_owned(),
         [init @ .., last] => format!("{} and {}", init.join(", "), last),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn number_formats() {
-        assert_eq!(significant(0.012345, 3), "0.0123");
-        assert_eq!(significant(12.345, 3), "12.3");
-        assert_eq!(significant(1234.5, 3), "1234");
-        assert_eq!(factor(3.04159), "3.0");
-        assert_eq!(factor(30.4159), "30");
     }
 }
