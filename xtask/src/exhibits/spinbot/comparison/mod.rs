@@ -37,12 +37,12 @@ pub fn exhibits(report: &ComparisonResults) -> Exhibits {
     }
 }
 
-/// The comparison's words under `spinbot` ([`crate::exhibits::overlay`]):
-/// the verdicts on the winners, the constrained fit, the Gaussian process,
-/// the semi-parametric model, the fold kinds and the approximation, and
-/// the names of the Gaussian processes' inputs.
+/// The comparison's names under `spinbot` ([`crate::exhibits::overlay`]):
+/// the Gaussian processes' inputs, and per joint the input the residual
+/// Gaussian process depends on most (its shortest lengthscale). The chapter
+/// words every verdict itself, from the facts of the library's results.
 pub fn prose(report: &ComparisonResults) -> Value {
-    let (models, c) = (&report.models, &report.comparison);
+    let c = &report.comparison;
     let main_input = c.gp.residual_lengthscales.clone().map(|l| {
         let i = (0..l.len())
             .min_by(|&a, &b| l[a].total_cmp(&l[b]))
@@ -51,7 +51,6 @@ pub fn prose(report: &ComparisonResults) -> Value {
     });
     json!({
         "comparison": {
-            "semi_parametric_verdict": verdicts::judge_semi_parametric(models),
             "gp": {
                 "inputs": GP_INPUT_NAMES,
                 "residual_main_input": main_input,
@@ -120,7 +119,7 @@ mod tests {
     }
 
     #[test]
-    fn on_the_homework_s_physics_the_semi_parametric_model_is_said_not_to_win() {
+    fn on_the_homework_s_physics_the_semi_parametric_model_does_not_win() {
         // Forces of exactly the homework's physics plus white noise: no
         // systematic residual exists for the Gaussian process to learn.
         let p = SpinbotParameters {
@@ -151,13 +150,7 @@ mod tests {
             None,
         )
         .unwrap();
-        let words = prose(&evaluate(&data).unwrap());
-        let verdict = words["comparison"]["semi_parametric_verdict"]
-            .as_str()
-            .unwrap();
-        assert!(
-            verdict.contains("does not beat every parametric model"),
-            "{verdict}"
-        );
+        let semi = evaluate(&data).unwrap().comparison.semi_parametric;
+        assert!(!semi.wins_every_block, "{semi:?}");
     }
 }
