@@ -1,10 +1,10 @@
-//! The model comparison's exhibits and words (beyond Problem 2.1 f and g):
+//! The model comparison's exhibits and names (beyond Problem 2.1 f and g):
 //! the figure and tables of the cross-validated errors, the forward
-//! model's figures and table ([`figures`]), and the sentences that judge
-//! them ([`verdicts`]), from [`rlbook::spinbot::comparison`]'s results.
+//! model's figures and table ([`figures`]), and the names of the Gaussian
+//! processes' inputs, from [`rlbook::spinbot::comparison`]'s results. The
+//! chapter words its verdicts itself, from the facts of those results.
 
 mod figures;
-mod verdicts;
 
 pub use figures::{comparison_table, r2_table};
 
@@ -69,15 +69,10 @@ pub fn forward_exhibits(forward: &ForwardModel, data: &SpinbotData) -> Exhibits 
     }
 }
 
-/// The forward model's words under `spinbot.forward`: its verdict.
-pub fn forward_prose(forward: &ForwardModel) -> Value {
-    json!({
-        "verdict": verdicts::judge_forward(
-            &forward.cv_r2,
-            &forward.fit,
-            forward.truth_relative_error,
-        ),
-    })
+/// The forward model's words under `spinbot.forward`: none, the chapter
+/// words its verdict from the facts of [`ForwardModel`]; an empty overlay.
+pub fn forward_prose(_forward: &ForwardModel) -> Value {
+    json!({})
 }
 
 #[cfg(test)]
@@ -111,11 +106,12 @@ mod tests {
             forward_exhibits(&forward, &data).figures[2].id,
             "spinbot-forward-3"
         );
-        let says = forward_prose(&forward)["verdict"]
-            .as_str()
-            .unwrap()
-            .to_string();
-        assert!(says.contains("recovers $m_1$, $m_2$ and $g$"), "{says}");
+        assert!(
+            forward.truth_known && forward.recovers_truth,
+            "{:?}",
+            forward.truth_relative_error
+        );
+        assert_eq!(forward_prose(&forward), json!({}));
     }
 
     #[test]
