@@ -1,10 +1,10 @@
-//! The model comparison's exhibits and words (beyond Problem 2.1 f and g):
+//! The model comparison's exhibits and names (beyond Problem 2.1 f and g):
 //! the figure and tables of the cross-validated errors, the forward
-//! model's figures and table ([`figures`]), and the sentences that judge
-//! them ([`verdicts`]), from [`rlbook::spinbot::comparison`]'s results.
+//! model's figures and table ([`figures`]), and the names of the Gaussian
+//! processes' inputs, from [`rlbook::spinbot::comparison`]'s results. The
+//! chapter words its verdicts itself, from the facts of those results.
 
 mod figures;
-mod verdicts;
 
 pub use figures::{comparison_table, r2_table};
 
@@ -37,12 +37,12 @@ pub fn exhibits(report: &ComparisonResults) -> Exhibits {
     }
 }
 
-/// The comparison's words under `spinbot` ([`crate::exhibits::overlay`]):
-/// the verdicts on the winners, the constrained fit, the Gaussian process,
-/// the semi-parametric model, the fold kinds and the approximation, and
-/// the names of the Gaussian processes' inputs.
+/// The comparison's names under `spinbot` ([`crate::exhibits::overlay`]):
+/// the Gaussian processes' inputs, and per joint the input the residual
+/// Gaussian process depends on most (its shortest lengthscale). The chapter
+/// words every verdict itself, from the facts of the library's results.
 pub fn prose(report: &ComparisonResults) -> Value {
-    let (models, c) = (&report.models, &report.comparison);
+    let c = &report.comparison;
     let main_input = c.gp.residual_lengthscales.clone().map(|l| {
         let i = (0..l.len())
             .min_by(|&a, &b| l[a].total_cmp(&l[b]))
@@ -51,19 +51,9 @@ pub fn prose(report: &ComparisonResults) -> Value {
     });
     json!({
         "comparison": {
-            "verdict": verdicts::judge_winners(models, &c.best),
-            "consistent_verdict": verdicts::judge_consistent(&c.consistent, models),
-            "gp_verdict": verdicts::judge_gp(models),
-            "semi_parametric_verdict": verdicts::judge_semi_parametric(models),
-            "fold_verdict": verdicts::judge_folds(models),
             "gp": {
                 "inputs": GP_INPUT_NAMES,
                 "residual_main_input": main_input,
-                "approximation_verdict": verdicts::judge_approximation(
-                    c.gp.samples,
-                    c.gp.exact,
-                    c.gp.halving_change,
-                ),
             },
         },
     })
@@ -79,15 +69,10 @@ pub fn forward_exhibits(forward: &ForwardModel, data: &SpinbotData) -> Exhibits 
     }
 }
 
-/// The forward model's words under `spinbot.forward`: its verdict.
-pub fn forward_prose(forward: &ForwardModel) -> Value {
-    json!({
-        "verdict": verdicts::judge_forward(
-            &forward.cv_r2,
-            &forward.fit,
-            forward.truth_relative_error,
-        ),
-    })
+/// The forward model's words under `spinbot.forward`: none, the chapter
+/// words its verdict from the facts of [`ForwardModel`]; an empty overlay.
+pub fn forward_prose(_forward: &ForwardModel) -> Value {
+    json!({})
 }
 
 #[cfg(test)]
@@ -102,9 +87,11 @@ mod tests {
         let data = simulate_data(&SimConfig::ideal()).unwrap();
         let r = evaluate(&data).unwrap();
         let words = prose(&r);
-        let verdict = words["comparison"]["verdict"].as_str().unwrap();
-        for joint in ["$u_1$", "$u_2$", "$u_3$"] {
-            assert!(verdict.contains(joint), "{joint} is not judged: {verdict}");
+        let c = &r.comparison;
+        for j in 0..3 {
+            assert_ne!(c.runner_up[j], c.best[j], "joint {j}");
+            assert!(c.runner_up_cv_rmse[j] >= c.best_cv_rmse[j], "joint {j}");
+            assert_eq!(c.best_cv_rmse[j], r.models[c.best[j]].cv_rmse[j]);
         }
         assert_eq!(words["comparison"]["gp"]["inputs"][8], "$\\ddot q_3$");
         let table = comparison_table(&r).to_markdown();
@@ -119,15 +106,16 @@ mod tests {
             forward_exhibits(&forward, &data).figures[2].id,
             "spinbot-forward-3"
         );
-        let says = forward_prose(&forward)["verdict"]
-            .as_str()
-            .unwrap()
-            .to_string();
-        assert!(says.contains("recovers $m_1$, $m_2$ and $g$"), "{says}");
+        assert!(
+            forward.truth_known && forward.recovers_truth,
+            "{:?}",
+            forward.truth_relative_error
+        );
+        assert_eq!(forward_prose(&forward), json!({}));
     }
 
     #[test]
-    fn on_the_homework_s_physics_the_semi_parametric_model_is_said_not_to_win() {
+    fn on_the_homework_s_physics_the_semi_parametric_model_does_not_win() {
         // Forces of exactly the homework's physics plus white noise: no
         // systematic residual exists for the Gaussian process to learn.
         let p = SpinbotParameters {
@@ -158,13 +146,7 @@ mod tests {
             None,
         )
         .unwrap();
-        let words = prose(&evaluate(&data).unwrap());
-        let verdict = words["comparison"]["semi_parametric_verdict"]
-            .as_str()
-            .unwrap();
-        assert!(
-            verdict.contains("does not beat every parametric model"),
-            "{verdict}"
-        );
+        let semi = evaluate(&data).unwrap().comparison.semi_parametric;
+        assert!(!semi.wins_every_block, "{semi:?}");
     }
 }
