@@ -1,17 +1,18 @@
 //! What the appendix concludes from a bench file: [`analyse`] fits, for
 //! every stage, the [`slope`] of log time against log size over all sizes
 //! and over the largest ones (where the leading term of the cost should
-//! dominate), and chooses the sentences that judge it against the theory's
-//! exponent, whether the streaming least-squares solver's memory stays flat
-//! while the batch solver's grows, and whether the whole report meets its
-//! time targets on long logs. The result, a [`BenchAnalysis`], is the key
-//! `bench` of `results.json`.
+//! dominate), and states as facts whether that agrees with the theory's
+//! exponent ([`Growth`]), whether the streaming least-squares solver's memory
+//! stays flat while the batch solver's grows ([`MemoryGrowth`]), and whether
+//! the whole report meets its time targets on long logs ([`ReportTarget`]),
+//! with the numbers the appendix quotes written in the bench's units
+//! ([`super::units`]). The chapter `bench.md` words the sentences from these
+//! facts. The result, a [`BenchAnalysis`], is the key `bench` of
+//! `results.json`.
 
 use super::catalogue::{LS_BATCH, LS_STREAMING, REPORT, STAGES, StageInfo, stage_info};
-use super::file::BENCH_COMMAND;
-use super::file::{BenchFile, RELEASE, Skipped};
-use super::units::{bytes, capitalized, count, duration, exponent};
-use crate::exhibits::prose::{Notation, Place, number};
+use super::file::{BENCH_COMMAND, BenchFile, Machine, RELEASE, Skipped};
+use super::units::{bytes, count, duration};
 use anyhow::{Result, bail, ensure};
 use rlbook::stats::slope;
 use serde::Serialize;
@@ -21,23 +22,43 @@ use std::path::Path;
 /// The appendix's results (key `bench` of `results.json`).
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchAnalysis {
-    /// Whether [`BENCH_FILE`](super::BENCH_FILE) was found.
+    /// Whether the bench file was found.
     pub ran: bool,
-    /// A sentence on when and where the numbers were measured, or that the
-    /// bench has not been run.
-    pub status: String,
+    /// The path the bench file was read from (or looked for).
+    pub file: String,
+    /// The command that measures ([`BENCH_COMMAND`]).
+    pub bench_command: &'static str,
+    /// When, where and how long the bench ran; `None` when it has not.
+    pub run: Option<Run>,
     /// Per stage id: sizes, times and the fitted growth.
     pub stages: BTreeMap<String, StageGrowth>,
-    /// Whether the streaming solver's memory stays flat while the batch
-    /// solver's grows (a sentence from the numbers).
-    pub memory_verdict: String,
-    /// Sizes the budget left out, as a sentence (empty if none).
-    pub skipped: String,
-    /// The whole report's time and peak heap at the long-log sizes, as a sentence.
-    pub report_verdict: String,
+    /// The two least-squares solvers' peak heap against the samples.
+    pub memory: MemoryGrowth,
+    /// The whole report at each of [`REPORT_TARGETS`], in that order.
+    pub report_targets: Vec<ReportTarget>,
     /// How the bench measures and fits, for the appendix's description.
     #[serde(flatten)]
     pub method: Method,
+}
+
+/// When, where and how long a bench ran.
+#[derive(Debug, Clone, Serialize)]
+pub struct Run {
+    /// UTC date of the run, `YYYY-MM-DD`.
+    pub date: String,
+    /// The command that wrote the file.
+    pub command: String,
+    /// The machine it ran on.
+    pub machine: Machine,
+    /// Wall time of the whole run, s.
+    pub total_seconds: f64,
+    /// The time budget of the whole run, s.
+    pub budget_seconds: f64,
+    /// Whether it was built optimized (profile [`RELEASE`]): the times of
+    /// an unoptimized build are not representative.
+    pub is_release: bool,
+    /// Whether the machine's load average at the start was recorded.
+    pub load_average_known: bool,
 }
 
 /// The bench's fixed rules, as the appendix states them.
@@ -66,7 +87,9 @@ impl Method {
 /// One stage's measurements and growth.
 #[derive(Debug, Clone, Serialize)]
 pub struct StageGrowth {
+    /// What one call computes, as a name that may open a sentence.
     pub what: String,
+    /// The size that varies, with its symbol (`samples n`).
     pub size_name: String,
     /// The theory's cost, LaTeX.
     pub theory: String,
@@ -82,8 +105,94 @@ pub struct StageGrowth {
     pub exponent: Option<f64>,
     /// The same slope over the [`UPPER_SIZES`] largest sizes: the leading term.
     pub upper_exponent: Option<f64>,
-    /// The measured growth judged against the theory (a sentence).
-    pub verdict: String,
+    /// Both exponents were fitted: at least two sizes were measured.
+    pub is_fitted: bool,
+    /// The upper exponent is within [`EXPONENT_TOLERANCE`] of the theory's
+    /// ([`Growth::AsPredicted`]).
+    pub agrees_with_theory: bool,
+    /// It is further than that below ([`Growth::Slower`]).
+    pub slower_than_theory: bool,
+    /// It is further than that above ([`Growth::Faster`]).
+    pub faster_than_theory: bool,
+    /// The smallest size measured, as a count ([`count`]; empty when none).
+    pub smallest_size_text: String,
+    /// The largest size measured, as a count (empty when none).
+    pub largest_size_text: String,
+    /// The peak heap at the largest size, in binary units ([`bytes`];
+    /// empty when none).
+    pub largest_peak_text: String,
+    /// Whether the time budget left out a size of this stage.
+    pub budget_left_out: bool,
+    /// The smallest size the budget left out, as a count (empty when none).
+    pub first_left_out_text: String,
+}
+
+/// How a stage's time grows over its largest sizes, against the theory's exponent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Growth {
+    /// Within [`EXPONENT_TOLERANCE`] of the theory's exponent.
+    AsPredicted,
+    /// More than [`EXPONENT_TOLERANCE`] below it.
+    Slower,
+    /// More than [`EXPONENT_TOLERANCE`] above it.
+    Faster,
+}
+
+impl Growth {
+    /// The growth of a measured exponent against the theory's.
+    pub(super) fn judge(measured: f64, theory: f64) -> Growth {
+        let gap = measured - theory;
+        if gap.abs() <= EXPONENT_TOLERANCE {
+            Growth::AsPredicted
+        } else if gap < 0.0 {
+            Growth::Slower
+        } else {
+            Growth::Faster
+        }
+    }
+}
+
+/// The peak heap of the two least-squares solvers against the samples n.
+#[derive(Debug, Clone, Serialize)]
+pub struct MemoryGrowth {
+    /// At least two streaming sizes from [`FLAT_MEMORY_FROM`] samples on
+    /// were measured, so flatness can be judged.
+    pub is_judged: bool,
+    /// The streaming solver's peak heap varies by at most
+    /// [`FLAT_MEMORY_SLACK`] over those sizes.
+    pub streaming_is_flat: bool,
+    /// It is the same at every one of them.
+    pub streaming_is_constant: bool,
+    /// Its lowest value over those sizes, in binary units (empty unless judged).
+    pub streaming_lowest_text: String,
+    /// Its highest value over those sizes, in binary units (empty unless judged).
+    pub streaming_highest_text: String,
+    /// [`FLAT_MEMORY_FROM`] as a count.
+    pub flat_from_text: String,
+    /// Slope of log10(peak heap) against log10(n) of the batch solver over
+    /// all sizes (null with fewer than two sizes).
+    pub batch_exponent: Option<f64>,
+    /// Whether [`Self::batch_exponent`] was fitted.
+    pub batch_is_fitted: bool,
+}
+
+/// The whole report at one of [`REPORT_TARGETS`].
+#[derive(Debug, Clone, Serialize)]
+pub struct ReportTarget {
+    /// Simulated Spinbot samples n.
+    pub samples: f64,
+    /// The same as a count.
+    pub samples_text: String,
+    /// The longest time the report may take there, s.
+    pub limit_seconds: f64,
+    /// Whether the report was measured at this size.
+    pub is_measured: bool,
+    /// Its median time there, in s, ms or µs ([`duration`]; empty unless measured).
+    pub seconds_text: String,
+    /// Its peak heap there, in binary units (empty unless measured).
+    pub peak_text: String,
+    /// Measured, and within [`Self::limit_seconds`].
+    pub within_target: bool,
 }
 
 /// How many of the largest sizes [`StageGrowth::upper_exponent`] is fitted over.
@@ -104,27 +213,24 @@ pub(super) const REPORT_TARGETS: [(f64, f64); 2] = [(1e4, 10.0), (1e5, 60.0)];
 
 /// The report of a bench that has not been run: no file at `path`.
 pub(super) fn not_run(path: &Path) -> BenchAnalysis {
-    let stages = STAGES
+    let stages: BTreeMap<String, StageGrowth> = STAGES
         .iter()
-        .map(|s| (s.id.to_string(), growth(s, Vec::new())))
+        .map(|s| (s.id.to_string(), growth(s, Vec::new(), None)))
         .collect();
     BenchAnalysis {
         ran: false,
-        status: format!(
-            "**The bench has not been run:** there is no `{}`. Run `{BENCH_COMMAND}` to \
-             measure, then rebuild the report.",
-            path.display()
-        ),
+        file: path.display().to_string(),
+        bench_command: BENCH_COMMAND,
+        run: None,
+        memory: memory_growth(&stages),
+        report_targets: report_targets(&stages),
         stages,
-        memory_verdict: "Not measured yet.".into(),
-        skipped: String::new(),
-        report_verdict: "Not measured yet.".into(),
         method: Method::CURRENT,
     }
 }
 
-/// Fits the growth of every stage in a bench file.
-pub(super) fn analyse(file: &BenchFile) -> Result<BenchAnalysis> {
+/// Fits the growth of every stage in a bench file read from `path`.
+pub(super) fn analyse(file: &BenchFile, path: &Path) -> Result<BenchAnalysis> {
     let mut points: BTreeMap<&str, Vec<(f64, f64, f64)>> = BTreeMap::new();
     for (i, m) in file.measurements.iter().enumerate() {
         let Some(info) = stage_info(&m.stage) else {
@@ -142,60 +248,39 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchAnalysis> {
             .or_default()
             .push((m.size as f64, m.seconds, m.peak_bytes as f64));
     }
+    let left_out = first_left_out(&file.skipped)?;
     let stages: BTreeMap<String, StageGrowth> = STAGES
         .iter()
         .map(|s| {
             let mut p = points.remove(s.id).unwrap_or_default();
             p.sort_by(|a, b| a.0.total_cmp(&b.0));
-            (s.id.to_string(), growth(s, p))
+            (s.id.to_string(), growth(s, p, left_out.get(s.id).copied()))
         })
         .collect();
+    let machine = file.machine.clone();
     Ok(BenchAnalysis {
         ran: true,
-        status: status(file),
-        memory_verdict: memory_verdict(&stages),
-        skipped: skipped_sentence(&file.skipped),
-        report_verdict: report_verdict(&stages),
+        file: path.display().to_string(),
+        bench_command: BENCH_COMMAND,
+        run: Some(Run {
+            date: file.date.clone(),
+            command: file.command.clone(),
+            is_release: machine.profile == RELEASE,
+            load_average_known: !machine.load_average.is_empty(),
+            machine,
+            total_seconds: file.total_seconds,
+            budget_seconds: file.budget_seconds,
+        }),
+        memory: memory_growth(&stages),
+        report_targets: report_targets(&stages),
         stages,
         method: Method::CURRENT,
     })
 }
 
-/// When, where and how long the bench ran, in a sentence, with a warning
-/// for an unoptimized build.
-fn status(file: &BenchFile) -> String {
-    let machine = &file.machine;
-    let profile = if machine.profile == RELEASE {
-        String::new()
-    } else {
-        format!(
-            " **Warning:** this run was built `{}`, unoptimized; its times are not representative.",
-            machine.profile
-        )
-    };
-    let seconds = |s: f64| number(s, Notation::Decimals(0), Place::Text);
-    format!(
-        "Measured on {} with `{}` on {} ({}, {} logical CPUs, `{}` `{}`); the whole run took \
-         {} s of a {} s budget, with a load average of {} at its start.{profile}",
-        file.date,
-        file.command,
-        machine.cpu,
-        machine.profile,
-        machine.cpus,
-        machine.os,
-        machine.arch,
-        seconds(file.total_seconds),
-        seconds(file.budget_seconds),
-        if machine.load_average.is_empty() {
-            "(unknown)"
-        } else {
-            &machine.load_average
-        },
-    )
-}
-
-/// A stage's growth from its `(size, seconds, peak bytes)` points, ascending in size.
-fn growth(s: &StageInfo, points: Vec<(f64, f64, f64)>) -> StageGrowth {
+/// A stage's growth from its `(size, seconds, peak bytes)` points, ascending
+/// in size, and the smallest size the budget left out of it.
+fn growth(s: &StageInfo, points: Vec<(f64, f64, f64)>, left_out: Option<u64>) -> StageGrowth {
     let sizes: Vec<f64> = points.iter().map(|p| p.0).collect();
     let seconds: Vec<f64> = points.iter().map(|p| p.1).collect();
     let peak_bytes: Vec<f64> = points.iter().map(|p| p.2).collect();
@@ -204,221 +289,251 @@ fn growth(s: &StageInfo, points: Vec<(f64, f64, f64)>) -> StageGrowth {
     let exponent = slope(&lx, &ly);
     let top = lx.len().saturating_sub(UPPER_SIZES);
     let upper_exponent = slope(&lx[top..], &ly[top..]);
-    let verdict = stage_verdict(s, &sizes, &peak_bytes, exponent, upper_exponent);
+    let judged = match (exponent, upper_exponent) {
+        (Some(_), Some(e)) => Some(Growth::judge(e, s.theory_exponent)),
+        _ => None,
+    };
+    let text =
+        |v: Option<&f64>, write: fn(f64) -> String| v.copied().map(write).unwrap_or_default();
     StageGrowth {
         what: s.what.clone(),
         size_name: s.size_name.into(),
         theory: s.theory.into(),
         theory_exponent: s.theory_exponent,
+        is_fitted: judged.is_some(),
+        agrees_with_theory: judged == Some(Growth::AsPredicted),
+        slower_than_theory: judged == Some(Growth::Slower),
+        faster_than_theory: judged == Some(Growth::Faster),
+        smallest_size_text: text(sizes.first(), count),
+        largest_size_text: text(sizes.last(), count),
+        largest_peak_text: text(peak_bytes.last(), bytes),
+        budget_left_out: left_out.is_some(),
+        first_left_out_text: left_out.map(|n| count(n as f64)).unwrap_or_default(),
         sizes,
         seconds,
         peak_bytes,
         exponent,
         upper_exponent,
-        verdict,
-    }
-}
-
-/// The measured growth against the theory, in one sentence.
-fn stage_verdict(
-    s: &StageInfo,
-    sizes: &[f64],
-    peak_bytes: &[f64],
-    all: Option<f64>,
-    upper: Option<f64>,
-) -> String {
-    let (Some(all), Some(e)) = (all, upper) else {
-        return format!(
-            "{}: too few sizes measured to fit a growth exponent.",
-            capitalized(&s.what)
-        );
-    };
-    let (lo, hi) = (sizes[0], sizes[sizes.len() - 1]);
-    let range = format!("from {} = {} to {}", s.symbol, count(lo), count(hi));
-    let v = s.symbol;
-    let measured = format!(
-        "over the {UPPER_SIZES} largest sizes the time grows as ${v}^{{{}}}$ \
-         (${v}^{{{}}}$ over all sizes {range})",
-        exponent(e, Place::Math),
-        exponent(all, Place::Math)
-    );
-    let theory = format!("${}$", s.theory);
-    let gap = e - s.theory_exponent;
-    if gap.abs() <= EXPONENT_TOLERANCE {
-        if s.theory_exponent == 0.0 {
-            format!(
-                "The time does not depend on {v}: {measured}, as {theory} says, since the \
-                 data enter only through the fitted Gaussian."
-            )
-        } else {
-            format!(
-                "{}: {measured}, as the leading term of {theory} predicts.",
-                capitalized(&s.what)
-            )
-        }
-    } else if gap < 0.0 {
-        format!(
-            "{}: {measured}, more slowly than the leading term of {theory}: {}.",
-            capitalized(&s.what),
-            s.below
-        )
-    } else {
-        format!(
-            "{}: {measured}, faster than {theory} predicts. The likely cause is memory \
-             traffic: at the largest size one call uses {} of heap, far more than the \
-             caches hold, so each operation waits longer for its data.",
-            capitalized(&s.what),
-            bytes(peak_bytes.last().copied().unwrap_or(0.0))
-        )
     }
 }
 
 /// Whether the streaming solver's peak heap stays flat from
 /// [`FLAT_MEMORY_FROM`] samples on, and how the batch solver's grows.
-fn memory_verdict(stages: &BTreeMap<String, StageGrowth>) -> String {
-    let (Some(stream), Some(batch)) = (stages.get(LS_STREAMING), stages.get(LS_BATCH)) else {
-        return "Not measured.".into();
-    };
-    let streamed: Vec<f64> = stream
-        .sizes
-        .iter()
-        .zip(&stream.peak_bytes)
-        .filter(|(n, _)| **n >= FLAT_MEMORY_FROM)
-        .map(|(_, b)| *b)
-        .collect();
-    if streamed.len() < 2 {
-        return "Too few least-squares sizes were measured to judge memory.".into();
-    }
+fn memory_growth(stages: &BTreeMap<String, StageGrowth>) -> MemoryGrowth {
+    let streamed: Vec<f64> = stages.get(LS_STREAMING).map_or_else(Vec::new, |s| {
+        s.sizes
+            .iter()
+            .zip(&s.peak_bytes)
+            .filter(|(n, _)| **n >= FLAT_MEMORY_FROM)
+            .map(|(_, b)| *b)
+            .collect()
+    });
+    let is_judged = streamed.len() >= 2;
     let (lo, hi) = (
         streamed.iter().copied().fold(f64::INFINITY, f64::min),
         streamed.iter().copied().fold(0.0, f64::max),
     );
-    let n_max = stream.sizes[stream.sizes.len() - 1];
-    let stream_part = if hi <= lo + FLAT_MEMORY_SLACK {
-        let level = if hi == lo {
-            bytes(lo)
-        } else {
-            format!("{}–{}", bytes(lo), bytes(hi))
-        };
-        format!(
-            "The streaming solver's peak heap stays flat at {level} from n = {} to n = {}: \
-             its state is R, c and one row, $O(p^2)$ whatever n.",
-            count(FLAT_MEMORY_FROM),
-            count(n_max)
-        )
-    } else {
-        format!(
-            "The streaming solver's peak heap is **not** flat: it grows from {} to {} between \
-             n = {} and n = {}.",
-            bytes(lo),
-            bytes(hi),
-            count(FLAT_MEMORY_FROM),
-            count(n_max)
-        )
-    };
-    let lx: Vec<f64> = batch.sizes.iter().map(|v| v.log10()).collect();
-    let lb: Vec<f64> = batch
-        .peak_bytes
-        .iter()
-        .map(|v| v.max(1.0).log10())
-        .collect();
-    let batch_part = match (slope(&lx, &lb), batch.peak_bytes.last()) {
-        (Some(e), Some(&last)) => format!(
-            " The batch solver's grows as $n^{{{}}}$, to {} at n = {}: it holds Φ, its \
-             copy for the SVD, the left singular vectors and the residuals.",
-            exponent(e, Place::Math),
-            bytes(last),
-            count(batch.sizes[batch.sizes.len() - 1])
-        ),
-        _ => String::new(),
-    };
-    stream_part + &batch_part
+    let batch_exponent = stages.get(LS_BATCH).and_then(|b| {
+        let lx: Vec<f64> = b.sizes.iter().map(|v| v.log10()).collect();
+        let lb: Vec<f64> = b.peak_bytes.iter().map(|v| v.max(1.0).log10()).collect();
+        slope(&lx, &lb)
+    });
+    let judged_text = |v: f64| if is_judged { bytes(v) } else { String::new() };
+    MemoryGrowth {
+        is_judged,
+        streaming_is_flat: is_judged && hi <= lo + FLAT_MEMORY_SLACK,
+        streaming_is_constant: is_judged && hi == lo,
+        streaming_lowest_text: judged_text(lo),
+        streaming_highest_text: judged_text(hi),
+        flat_from_text: count(FLAT_MEMORY_FROM),
+        batch_is_fitted: batch_exponent.is_some(),
+        batch_exponent,
+    }
 }
 
 /// The whole report's time and peak heap at each of [`REPORT_TARGETS`].
-fn report_verdict(stages: &BTreeMap<String, StageGrowth>) -> String {
-    let Some(r) = stages.get(REPORT) else {
-        return "Not measured.".into();
-    };
-    let parts: Vec<String> = REPORT_TARGETS
+fn report_targets(stages: &BTreeMap<String, StageGrowth>) -> Vec<ReportTarget> {
+    REPORT_TARGETS
         .iter()
-        .map(|&(n, limit)| match r.sizes.iter().position(|&m| m == n) {
-            Some(i) => format!(
-                "at n = {} it takes {} with a peak heap of {} ({} the target of {} s)",
-                count(n),
-                duration(r.seconds[i]),
-                bytes(r.peak_bytes[i]),
-                if r.seconds[i] <= limit {
-                    "within"
-                } else {
-                    "**over**"
-                },
-                number(limit, Notation::Decimals(0), Place::Text)
-            ),
-            None => format!("n = {} was not measured", count(n)),
+        .map(|&(n, limit)| {
+            let at = stages
+                .get(REPORT)
+                .and_then(|r| r.sizes.iter().position(|&m| m == n).map(|i| (r, i)));
+            ReportTarget {
+                samples: n,
+                samples_text: count(n),
+                limit_seconds: limit,
+                is_measured: at.is_some(),
+                seconds_text: at.map(|(r, i)| duration(r.seconds[i])).unwrap_or_default(),
+                peak_text: at.map(|(r, i)| bytes(r.peak_bytes[i])).unwrap_or_default(),
+                within_target: at.is_some_and(|(r, i)| r.seconds[i] <= limit),
+            }
         })
-        .collect();
-    format!("The whole report on long logs: {}.", parts.join("; "))
+        .collect()
 }
 
-/// The smallest size the budget left out of each stage, as a sentence
-/// (empty when nothing was left out).
-fn skipped_sentence(skipped: &[Skipped]) -> String {
-    if skipped.is_empty() {
-        return String::new();
-    }
-    let mut first: BTreeMap<&str, u64> = BTreeMap::new();
-    for s in skipped {
-        let e = first.entry(s.stage.as_str()).or_insert(s.size);
+/// The smallest size the budget left out, per stage id.
+///
+/// # Errors
+/// A left-out size names a stage the catalogue does not know.
+fn first_left_out(skipped: &[Skipped]) -> Result<BTreeMap<&'static str, u64>> {
+    let mut first: BTreeMap<&'static str, u64> = BTreeMap::new();
+    for (i, s) in skipped.iter().enumerate() {
+        let Some(info) = stage_info(&s.stage) else {
+            bail!("skipped size {i} names an unknown stage `{}`", s.stage);
+        };
+        let e = first.entry(info.id).or_insert(s.size);
         *e = (*e).min(s.size);
     }
-    let list: Vec<String> = first
-        .iter()
-        .map(|(stage, size)| format!("{stage} from size {}", count(*size as f64)))
-        .collect();
-    format!("The time budget left out {}.", list.join(", "))
+    Ok(first)
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::catalogue::PROMP_FIT;
     use super::super::file::fixtures::{file, power_law};
     use super::*;
 
-    #[test]
-    fn verdicts_follow_the_numbers() {
-        let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
-        m.extend(power_law(LS_BATCH, 1.6, |n| 120.0 * n));
-        let r = analyse(&file(m)).unwrap();
-        let s = &r.stages[LS_STREAMING];
-        assert!((s.exponent.unwrap() - 1.0).abs() < 1e-12);
-        assert!(s.verdict.contains("as the leading term"), "{}", s.verdict);
-        let b = &r.stages[LS_BATCH];
-        assert!(b.verdict.contains("faster than"), "{}", b.verdict);
-        assert!(
-            r.memory_verdict.contains("stays flat"),
-            "{}",
-            r.memory_verdict
-        );
-        assert!(
-            r.memory_verdict.contains("n^{1.00}"),
-            "{}",
-            r.memory_verdict
-        );
-        assert!(
-            r.stages[super::super::catalogue::PROMP_FIT]
-                .verdict
-                .contains("too few sizes")
-        );
+    /// The analysis of a bench file at a test path.
+    fn analysed(file: &BenchFile) -> Result<BenchAnalysis> {
+        analyse(file, Path::new("bench/bench.json"))
     }
 
     #[test]
-    fn growing_streaming_memory_is_called_out() {
-        let m = power_law(LS_STREAMING, 1.0, |n| 8.0 * n);
-        let r = analyse(&file(m)).unwrap();
+    fn growth_is_judged_on_both_sides_of_the_tolerance() {
+        let near = 0.9 * EXPONENT_TOLERANCE;
+        let far = 1.1 * EXPONENT_TOLERANCE;
+        assert_eq!(Growth::judge(1.0 + near, 1.0), Growth::AsPredicted);
+        assert_eq!(Growth::judge(1.0 - near, 1.0), Growth::AsPredicted);
+        assert_eq!(Growth::judge(1.0 + far, 1.0), Growth::Faster);
+        assert_eq!(Growth::judge(1.0 - far, 1.0), Growth::Slower);
+        assert_eq!(Growth::judge(-near, 0.0), Growth::AsPredicted);
+    }
+
+    #[test]
+    fn stage_facts_follow_the_numbers() {
+        let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
+        m.extend(power_law(LS_BATCH, 1.6, |n| 120.0 * n));
+        m.extend(power_law(REPORT, 0.5, |_| 1.0));
+        let r = analysed(&file(m)).unwrap();
+        let s = &r.stages[LS_STREAMING];
+        assert!((s.exponent.unwrap() - 1.0).abs() < 1e-12);
+        assert!(s.is_fitted && s.agrees_with_theory);
+        assert!(!s.slower_than_theory && !s.faster_than_theory);
+        assert_eq!(s.smallest_size_text, "100");
+        assert_eq!(s.largest_size_text, "1\u{202f}000\u{202f}000");
+        assert_eq!(s.largest_peak_text, "200 B");
+        let b = &r.stages[LS_BATCH];
+        assert!(b.faster_than_theory && !b.agrees_with_theory);
+        assert_eq!(b.largest_peak_text, "114.4 MiB");
+        let report = &r.stages[REPORT];
+        assert!(report.slower_than_theory && !report.agrees_with_theory);
+        let p = &r.stages[PROMP_FIT];
+        assert!(!p.is_fitted && !p.agrees_with_theory && !p.slower_than_theory);
+        assert!(p.exponent.is_none() && p.smallest_size_text.is_empty());
+    }
+
+    #[test]
+    fn flat_streaming_memory_and_the_batch_solvers_growth() {
+        let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
+        m.extend(power_law(LS_BATCH, 1.0, |n| 120.0 * n));
+        let memory = analysed(&file(m)).unwrap().memory;
+        assert!(memory.is_judged && memory.streaming_is_flat && memory.streaming_is_constant);
+        assert_eq!(memory.streaming_lowest_text, "200 B");
+        assert_eq!(memory.flat_from_text, "10\u{202f}000");
+        assert!(memory.batch_is_fitted);
+        assert!((memory.batch_exponent.unwrap() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn streaming_memory_is_flat_within_its_slack() {
+        let peak = |extra: f64| move |n: f64| if n >= 1e5 { 200.0 + extra } else { 200.0 };
+        let within = analysed(&file(power_law(LS_STREAMING, 1.0, peak(FLAT_MEMORY_SLACK))));
+        let memory = within.unwrap().memory;
+        assert!(memory.streaming_is_flat && !memory.streaming_is_constant);
+        assert_eq!(memory.streaming_highest_text, "1.2 KiB");
+        let beyond = file(power_law(LS_STREAMING, 1.0, peak(FLAT_MEMORY_SLACK + 1.0)));
+        let memory = analysed(&beyond).unwrap().memory;
+        assert!(memory.is_judged && !memory.streaming_is_flat);
+        assert!(!memory.batch_is_fitted && memory.batch_exponent.is_none());
+    }
+
+    #[test]
+    fn memory_needs_two_sizes_from_where_it_is_judged() {
+        let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
+        m.retain(|m| (m.size as f64) <= FLAT_MEMORY_FROM);
+        let memory = analysed(&file(m)).unwrap().memory;
+        assert!(!memory.is_judged && !memory.streaming_is_flat);
+        assert!(memory.streaming_lowest_text.is_empty());
+    }
+
+    #[test]
+    fn report_targets_on_both_sides_of_their_limits() {
+        // 1e-6 · n s: 0.01 s at 10⁴ samples, 0.1 s at 10⁵, both within.
+        let fast = analysed(&file(power_law(REPORT, 1.0, |_| 2048.0))).unwrap();
+        let [small, large] = &fast.report_targets[..] else {
+            panic!("{} targets", fast.report_targets.len());
+        };
+        assert!(small.is_measured && small.within_target && large.within_target);
+        assert_eq!(small.samples_text, "10\u{202f}000");
+        assert_eq!(small.seconds_text, "10.00 ms");
+        assert_eq!(large.peak_text, "2.0 KiB");
+        assert_eq!(small.limit_seconds, REPORT_TARGETS[0].1);
+        // 1e-6 · n² s: 100 s at 10⁴ samples, over its 10 s.
+        let mut slow = power_law(REPORT, 2.0, |_| 1.0);
+        slow.retain(|m| m.size != 100_000);
+        let slow = analysed(&file(slow)).unwrap();
+        let [small, large] = &slow.report_targets[..] else {
+            panic!("{} targets", slow.report_targets.len());
+        };
+        assert!(small.is_measured && !small.within_target);
+        assert!(!large.is_measured && !large.within_target && large.seconds_text.is_empty());
+    }
+
+    #[test]
+    fn the_smallest_size_left_out_per_stage() {
+        let mut f = file(power_law(LS_BATCH, 1.0, |_| 1.0));
+        let skip = |stage: &str, size| Skipped {
+            stage: stage.into(),
+            size,
+            reason: "budget".into(),
+        };
+        f.skipped = vec![skip(LS_BATCH, 1_000_000), skip(LS_BATCH, 100_000)];
+        let r = analysed(&f).unwrap();
+        let b = &r.stages[LS_BATCH];
+        assert!(b.budget_left_out);
+        assert_eq!(b.first_left_out_text, "100\u{202f}000");
+        assert!(!r.stages[LS_STREAMING].budget_left_out);
+        f.skipped.push(skip("warp-drive", 10));
+        let e = format!("{:#}", analysed(&f).unwrap_err());
+        assert!(e.contains("warp-drive"), "{e}");
+    }
+
+    #[test]
+    fn the_run_and_its_build() {
+        let mut f = file(Vec::new());
+        let r = analysed(&f).unwrap();
+        let run = r.run.unwrap();
+        assert!(r.ran && run.is_release && run.load_average_known);
+        assert_eq!(r.file, "bench/bench.json");
+        f.machine.profile = "debug".into();
+        f.machine.load_average = String::new();
+        let run = analysed(&f).unwrap().run.unwrap();
+        assert!(!run.is_release && !run.load_average_known);
+    }
+
+    #[test]
+    fn a_bench_not_run_has_no_facts() {
+        let r = not_run(Path::new("none.json"));
+        assert!(!r.ran && r.run.is_none());
+        assert_eq!(r.file, "none.json");
+        assert_eq!(r.bench_command, BENCH_COMMAND);
         assert!(
-            r.memory_verdict.contains("**not** flat"),
-            "{}",
-            r.memory_verdict
+            r.stages
+                .values()
+                .all(|s| !s.is_fitted && !s.budget_left_out)
         );
+        assert!(!r.memory.is_judged && !r.memory.batch_is_fitted);
+        assert!(r.report_targets.iter().all(|t| !t.is_measured));
     }
 }

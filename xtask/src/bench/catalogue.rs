@@ -1,6 +1,6 @@
 //! What the bench measures: every timed computation as a [`StageInfo`] (what
-//! one call computes, the size that varies, the theory's cost and why small
-//! sizes may grow more slowly than it says) and the appendix's figures, each
+//! one call computes, the size that varies and the theory's cost) and the
+//! appendix's figures, each
 //! a set of stages drawn against their shared size. The costs are the
 //! operation counts the appendix derives for least squares (Problem 2.1 d),
 //! DMP training (2.2 c) and ProMP fitting and conditioning (2.2 g, i).
@@ -40,7 +40,7 @@ pub(super) const REPORT: &str = "report";
 pub(super) struct StageInfo {
     /// Id in `bench.json` and key under `bench.stages` of `results.json`.
     pub id: &'static str,
-    /// What one call computes.
+    /// What one call computes, as a name that may open a sentence.
     pub what: String,
     /// The size that varies, with its symbol (`samples n`).
     pub size_name: &'static str,
@@ -50,8 +50,6 @@ pub(super) struct StageInfo {
     pub theory: &'static str,
     /// The exponent of the size in the leading term.
     pub theory_exponent: f64,
-    /// Why a measured exponent below the theory's is expected at small sizes.
-    pub below: &'static str,
 }
 
 /// The stages, in the order of the appendix's table.
@@ -59,21 +57,19 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
     [
         StageInfo {
             id: LS_BATCH,
-            what: format!("batch least squares (stack Φ of {SPINBOT_JOINTS}n × {PARAMETERS}, SVD)"),
+            what: format!("Batch least squares (stack Φ of {SPINBOT_JOINTS}n × {PARAMETERS}, SVD)"),
             size_name: "samples n",
             symbol: "n",
             theory: r"O(n\,p^2)",
             theory_exponent: 1.0,
-            below: "fixed costs (the SVD's small p × p part, allocation) still matter at small n",
         },
         StageInfo {
             id: LS_STREAMING,
-            what: "streaming least squares (Givens QR update per row)".into(),
+            what: "Streaming least squares (Givens QR update per row)".into(),
             size_name: "samples n",
             symbol: "n",
             theory: r"O(n\,p^2)",
             theory_exponent: 1.0,
-            below: "the fixed cost of the final p × p solve still matters at small n",
         },
         StageInfo {
             id: DMP_TRAIN_BASIS,
@@ -82,8 +78,6 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             symbol: "N",
             theory: r"O(T N^2)",
             theory_exponent: 2.0,
-            below: "lower-order terms (building Ψ, T·N exponentials; the QR's −2N³/3 flops) and \
-                    a cost per flop that changes with the matrix size bend the line",
         },
         StageInfo {
             id: DMP_TRAIN_STEPS,
@@ -95,7 +89,6 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             symbol: "T",
             theory: r"O(T N^2)",
             theory_exponent: 1.0,
-            below: "fixed costs (the N × N triangular solve) still matter at small T",
         },
         StageInfo {
             id: PROMP_FIT,
@@ -107,8 +100,6 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             symbol: "M",
             theory: r"O(M T N) + O(T N^2) + O(M N^2)",
             theory_exponent: 1.0,
-            below: "for few demonstrations the single QR of Φ, O(T N²) and independent of M, \
-                    outweighs the per-demonstration work",
         },
         StageInfo {
             id: PROMP_CONDITION,
@@ -117,19 +108,16 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             symbol: "M",
             theory: r"O(N^2)",
             theory_exponent: 0.0,
-            below: "",
         },
         StageInfo {
             id: REPORT,
-            what: "the whole report (every stage, the figures and the book) on n simulated \
+            what: "The whole report (every stage, the figures and the book) on n simulated \
                    Spinbot samples"
                 .into(),
             size_name: "samples n",
             symbol: "n",
             theory: r"O(n)",
             theory_exponent: 1.0,
-            below: "the stages that do not depend on n (DMPs, ProMPs, the pendulum, the book) \
-                    dominate at small n",
         },
     ]
 });

@@ -34,7 +34,7 @@ pub(super) struct BenchFile {
 
 /// The machine a bench ran on.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub(super) struct Machine {
+pub struct Machine {
     pub os: String,
     pub arch: String,
     /// Logical CPUs the process may use (the bench itself is single-threaded).

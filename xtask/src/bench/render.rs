@@ -138,14 +138,13 @@ mod tests {
     use super::super::analyse::analyse;
     use super::super::catalogue::{LS_BATCH, LS_STREAMING, MEMORY_FIGURE};
     use super::super::file::fixtures::{file, power_law};
-    use super::super::units::capitalized;
     use super::*;
 
     #[test]
     fn figures_plot_log10_of_the_measurements() {
         let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
         m.extend(power_law(LS_BATCH, 1.0, |n| 48.0 * n));
-        let r = analyse(&file(m)).unwrap();
+        let r = analyse(&file(m), std::path::Path::new("bench.json")).unwrap();
         let figs = figures(&r);
         let ls = figs.iter().find(|f| f.id == "bench-ls").unwrap();
         assert_eq!(ls.t, vec![2.0, 3.0, 4.0, 5.0, 6.0]);
@@ -172,6 +171,5 @@ mod tests {
         assert_eq!(exponent(-0.001, Place::Math), "0.00");
         assert_eq!(exponent(-0.5, Place::Math), "-0.50");
         assert_eq!(exponent(-0.5, Place::Text), "\u{2212}0.50");
-        assert_eq!(capitalized("batch"), "Batch");
     }
 }

@@ -73,11 +73,3 @@ pub(super) fn duration(s: f64) -> String {
         number(value, Notation::Decimals(decimals), Place::Text)
     )
 }
-
-/// `s` with its first letter in upper case.
-pub(super) fn capitalized(s: &str) -> String {
-    let mut c = s.chars();
-    c.next()
-        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
-        .unwrap_or_default()
-}
