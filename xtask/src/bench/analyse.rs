@@ -24,8 +24,8 @@ use std::path::Path;
 pub struct BenchAnalysis {
     /// Whether the bench file was found.
     pub ran: bool,
-    /// The path the bench file was read from (or looked for).
-    pub file: String,
+    /// The path the bench file was looked for at, when it was absent.
+    pub missing_file: Option<String>,
     /// The command that measures ([`BENCH_COMMAND`]).
     pub bench_command: &'static str,
     /// When, where and how long the bench ran; `None` when it has not.
@@ -219,7 +219,7 @@ pub(super) fn not_run(path: &Path) -> BenchAnalysis {
         .collect();
     BenchAnalysis {
         ran: false,
-        file: path.display().to_string(),
+        missing_file: Some(path.display().to_string()),
         bench_command: BENCH_COMMAND,
         run: None,
         memory: memory_growth(&stages),
@@ -229,8 +229,8 @@ pub(super) fn not_run(path: &Path) -> BenchAnalysis {
     }
 }
 
-/// Fits the growth of every stage in a bench file read from `path`.
-pub(super) fn analyse(file: &BenchFile, path: &Path) -> Result<BenchAnalysis> {
+/// Fits the growth of every stage in a bench file.
+pub(super) fn analyse(file: &BenchFile) -> Result<BenchAnalysis> {
     let mut points: BTreeMap<&str, Vec<(f64, f64, f64)>> = BTreeMap::new();
     for (i, m) in file.measurements.iter().enumerate() {
         let Some(info) = stage_info(&m.stage) else {
@@ -260,7 +260,7 @@ pub(super) fn analyse(file: &BenchFile, path: &Path) -> Result<BenchAnalysis> {
     let machine = file.machine.clone();
     Ok(BenchAnalysis {
         ran: true,
-        file: path.display().to_string(),
+        missing_file: None,
         bench_command: BENCH_COMMAND,
         run: Some(Run {
             date: file.date.clone(),
@@ -394,11 +394,6 @@ mod tests {
     use super::super::file::fixtures::{file, power_law};
     use super::*;
 
-    /// The analysis of a bench file at a test path.
-    fn analysed(file: &BenchFile) -> Result<BenchAnalysis> {
-        analyse(file, Path::new("bench/bench.json"))
-    }
-
     #[test]
     fn growth_is_judged_on_both_sides_of_the_tolerance() {
         let near = 0.9 * EXPONENT_TOLERANCE;
@@ -415,7 +410,7 @@ mod tests {
         let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
         m.extend(power_law(LS_BATCH, 1.6, |n| 120.0 * n));
         m.extend(power_law(REPORT, 0.5, |_| 1.0));
-        let r = analysed(&file(m)).unwrap();
+        let r = analyse(&file(m)).unwrap();
         let s = &r.stages[LS_STREAMING];
         assert!((s.exponent.unwrap() - 1.0).abs() < 1e-12);
         assert!(s.is_fitted && s.agrees_with_theory);
@@ -437,7 +432,7 @@ mod tests {
     fn flat_streaming_memory_and_the_batch_solvers_growth() {
         let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
         m.extend(power_law(LS_BATCH, 1.0, |n| 120.0 * n));
-        let memory = analysed(&file(m)).unwrap().memory;
+        let memory = analyse(&file(m)).unwrap().memory;
         assert!(memory.is_judged && memory.streaming_is_flat && memory.streaming_is_constant);
         assert_eq!(memory.streaming_lowest_text, "200 B");
         assert_eq!(memory.flat_from_text, "10\u{202f}000");
@@ -448,12 +443,12 @@ mod tests {
     #[test]
     fn streaming_memory_is_flat_within_its_slack() {
         let peak = |extra: f64| move |n: f64| if n >= 1e5 { 200.0 + extra } else { 200.0 };
-        let within = analysed(&file(power_law(LS_STREAMING, 1.0, peak(FLAT_MEMORY_SLACK))));
+        let within = analyse(&file(power_law(LS_STREAMING, 1.0, peak(FLAT_MEMORY_SLACK))));
         let memory = within.unwrap().memory;
         assert!(memory.streaming_is_flat && !memory.streaming_is_constant);
         assert_eq!(memory.streaming_highest_text, "1.2 KiB");
         let beyond = file(power_law(LS_STREAMING, 1.0, peak(FLAT_MEMORY_SLACK + 1.0)));
-        let memory = analysed(&beyond).unwrap().memory;
+        let memory = analyse(&beyond).unwrap().memory;
         assert!(memory.is_judged && !memory.streaming_is_flat);
         assert!(!memory.batch_is_fitted && memory.batch_exponent.is_none());
     }
@@ -462,7 +457,7 @@ mod tests {
     fn memory_needs_two_sizes_from_where_it_is_judged() {
         let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
         m.retain(|m| (m.size as f64) <= FLAT_MEMORY_FROM);
-        let memory = analysed(&file(m)).unwrap().memory;
+        let memory = analyse(&file(m)).unwrap().memory;
         assert!(!memory.is_judged && !memory.streaming_is_flat);
         assert!(memory.streaming_lowest_text.is_empty());
     }
@@ -470,7 +465,7 @@ mod tests {
     #[test]
     fn report_targets_on_both_sides_of_their_limits() {
         // 1e-6 · n s: 0.01 s at 10⁴ samples, 0.1 s at 10⁵, both within.
-        let fast = analysed(&file(power_law(REPORT, 1.0, |_| 2048.0))).unwrap();
+        let fast = analyse(&file(power_law(REPORT, 1.0, |_| 2048.0))).unwrap();
         let [small, large] = &fast.report_targets[..] else {
             panic!("{} targets", fast.report_targets.len());
         };
@@ -482,7 +477,7 @@ mod tests {
         // 1e-6 · n² s: 100 s at 10⁴ samples, over its 10 s.
         let mut slow = power_law(REPORT, 2.0, |_| 1.0);
         slow.retain(|m| m.size != 100_000);
-        let slow = analysed(&file(slow)).unwrap();
+        let slow = analyse(&file(slow)).unwrap();
         let [small, large] = &slow.report_targets[..] else {
             panic!("{} targets", slow.report_targets.len());
         };
@@ -499,26 +494,26 @@ mod tests {
             reason: "budget".into(),
         };
         f.skipped = vec![skip(LS_BATCH, 1_000_000), skip(LS_BATCH, 100_000)];
-        let r = analysed(&f).unwrap();
+        let r = analyse(&f).unwrap();
         let b = &r.stages[LS_BATCH];
         assert!(b.budget_left_out);
         assert_eq!(b.first_left_out_text, "100\u{202f}000");
         assert!(!r.stages[LS_STREAMING].budget_left_out);
         f.skipped.push(skip("warp-drive", 10));
-        let e = format!("{:#}", analysed(&f).unwrap_err());
+        let e = format!("{:#}", analyse(&f).unwrap_err());
         assert!(e.contains("warp-drive"), "{e}");
     }
 
     #[test]
     fn the_run_and_its_build() {
         let mut f = file(Vec::new());
-        let r = analysed(&f).unwrap();
+        let r = analyse(&f).unwrap();
         let run = r.run.unwrap();
         assert!(r.ran && run.is_release && run.load_average_known);
-        assert_eq!(r.file, "bench/bench.json");
+        assert!(r.missing_file.is_none());
         f.machine.profile = "debug".into();
         f.machine.load_average = String::new();
-        let run = analysed(&f).unwrap().run.unwrap();
+        let run = analyse(&f).unwrap().run.unwrap();
         assert!(!run.is_release && !run.load_average_known);
     }
 
@@ -526,7 +521,7 @@ mod tests {
     fn a_bench_not_run_has_no_facts() {
         let r = not_run(Path::new("none.json"));
         assert!(!r.ran && r.run.is_none());
-        assert_eq!(r.file, "none.json");
+        assert_eq!(r.missing_file.as_deref(), Some("none.json"));
         assert_eq!(r.bench_command, BENCH_COMMAND);
         assert!(
             r.stages

@@ -31,5 +31,5 @@ pub fn read_report(path: &Path) -> Result<BenchAnalysis> {
             path.display()
         )
     })?;
-    analyse::analyse(&file, path).with_context(|| format!("in {}", path.display()))
+    analyse::analyse(&file).with_context(|| format!("in {}", path.display()))
 }

@@ -11,8 +11,8 @@
 //! committed with the machine and the date, because `cargo xtask report` must
 //! stay quick and deterministic: its `bench` stage only reads that file
 //! ([`read_report`]), fits the growth exponents and states how they compare
-//! with the theory ([`analyse`]), for the chapter to word, and draws the figures and tables ([`render`]) of the stages
-//! the [`catalogue`] describes.
+//! with the theory ([`analyse`]), for the chapter to word, and draws the
+//! figures and tables ([`render`]) of the stages the [`catalogue`] describes.
 
 mod alloc;
 mod analyse;
@@ -149,7 +149,8 @@ mod tests {
         let absent = dir.join("none.json");
         let r = read_report(&absent).unwrap();
         assert!(!r.ran);
-        assert!(r.run.is_none() && r.file.ends_with("none.json"));
+        assert!(r.run.is_none());
+        assert!(r.missing_file.is_some_and(|f| f.ends_with("none.json")));
         assert_eq!(figures(&r).len(), FIGURES.len());
         for f in figures(&r) {
             f.to_svg().unwrap();

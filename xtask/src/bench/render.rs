@@ -144,7 +144,7 @@ mod tests {
     fn figures_plot_log10_of_the_measurements() {
         let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
         m.extend(power_law(LS_BATCH, 1.0, |n| 48.0 * n));
-        let r = analyse(&file(m), std::path::Path::new("bench.json")).unwrap();
+        let r = analyse(&file(m)).unwrap();
         let figs = figures(&r);
         let ls = figs.iter().find(|f| f.id == "bench-ls").unwrap();
         assert_eq!(ls.t, vec![2.0, 3.0, 4.0, 5.0, 6.0]);
