@@ -150,7 +150,11 @@ mod tests {
         let r = read_report(&absent).unwrap();
         assert!(!r.ran);
         assert!(r.run.is_none());
-        assert!(r.missing_file.is_some_and(|f| f.ends_with("none.json")));
+        assert!(
+            r.missing_file
+                .as_ref()
+                .is_some_and(|f| f.ends_with("none.json"))
+        );
         assert_eq!(figures(&r).len(), FIGURES.len());
         for f in figures(&r) {
             f.to_svg().unwrap();
