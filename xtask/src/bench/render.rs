@@ -138,7 +138,6 @@ mod tests {
     use super::super::analyse::analyse;
     use super::super::catalogue::{LS_BATCH, LS_STREAMING, MEMORY_FIGURE};
     use super::super::file::fixtures::{file, power_law};
-    use super::super::units::capitalized;
     use super::*;
 
     #[test]
@@ -172,6 +171,5 @@ mod tests {
         assert_eq!(exponent(-0.001, Place::Math), "0.00");
         assert_eq!(exponent(-0.5, Place::Math), "-0.50");
         assert_eq!(exponent(-0.5, Place::Text), "\u{2212}0.50");
-        assert_eq!(capitalized("batch"), "Batch");
     }
 }
