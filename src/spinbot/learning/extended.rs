@@ -81,6 +81,11 @@ pub struct ExtendedModel {
     pub r2: [f64; 3],
     /// Lag-1 autocorrelation of the residuals per joint.
     pub residual_autocorrelation: [f64; 3],
+    /// Per joint: the residual is still positively correlated in time
+    /// ([`ResidualKind::Systematic`] against the homework's band).
+    pub residual_systematic: [bool; 3],
+    /// Some joint's residual is still [`ResidualKind::Systematic`].
+    pub any_residual_systematic: bool,
     /// m1 = θ1 − θ2 of the extended model, kg.
     pub m1: f64,
     /// m2 = θ2 of the extended model, kg.
@@ -99,22 +104,46 @@ pub struct ExtendedModel {
     pub truth_relative_error: Option<Vec<Option<f64>>>,
     /// `(θ̂ − θ) / se` per parameter; null without truth.
     pub truth_deviation: Option<Vec<f64>>,
+    /// How well these recover the truth; null without truth.
+    pub truth_recovery: Option<truth::TruthRecovery>,
     /// Both masses positive and g within tolerance.
     pub plausible: bool,
-    /// Per joint: the extended model at least halves the unexplained variance 1 − R².
+    /// Per joint: the extended model at least halves the unexplained
+    /// variance 1 − R² ([`improves`]).
     pub improves: [bool; 3],
+    /// It improves some joint.
+    pub improves_any: bool,
+}
+
+/// Share of the homework model's unexplained variance 1 − R² that the
+/// extended model must remove on a joint to count as an improvement there.
+pub const IMPROVEMENT_SHARE: f64 = 0.5;
+
+/// Below this unexplained variance 1 − R² a joint is fitted up to rounding
+/// and has nothing left to improve.
+pub const R2_ROUNDING: f64 = 1e-9;
+
+/// Whether the extended model's `extended_r2` on a joint improves on the
+/// homework's `basic_r2` there: the joint had something left to explain and
+/// at least [`IMPROVEMENT_SHARE`] of it is gone.
+pub fn improves(basic_r2: f64, extended_r2: f64) -> bool {
+    basic_r2 < 1.0 - R2_ROUNDING && 1.0 - extended_r2 <= IMPROVEMENT_SHARE * (1.0 - basic_r2)
 }
 
 /// Fits the extended model; `None` when the data do not identify its ten
-/// parameters.
-pub(super) fn extended_model(data: &SpinbotData, basic_r2: &[f64; 3]) -> Option<ExtendedModel> {
+/// parameters. `basic_r2` is the homework model's R² per joint and
+/// `autocorrelation_threshold` its band of white residuals.
+pub(super) fn extended_model(
+    data: &SpinbotData,
+    basic_r2: &[f64; 3],
+    autocorrelation_threshold: f64,
+) -> Option<ExtendedModel> {
     let (phi, u) = extended_system(data);
     let fit = least_squares(&phi, &u).ok()?;
     let [rmse, r2, rho] = joint_metrics(data.u(), &fit.residual);
-    // Only a joint with something left to explain (1 − R² above rounding) can improve.
-    let improves = std::array::from_fn(|j| {
-        basic_r2[j] < 1.0 - 1e-9 && 1.0 - r2[j] <= 0.5 * (1.0 - basic_r2[j])
-    });
+    let improves: [bool; 3] = std::array::from_fn(|j| improves(basic_r2[j], r2[j]));
+    let residual_systematic = rho
+        .map(|r| ResidualKind::classify(r, autocorrelation_threshold) == ResidualKind::Systematic);
     let grouped = fit.grouped_covariance(&joint_rows(data.len()));
     let theta_std_error = grouped.std_errors();
     let (recovered, recovered_se) = constants_with_std_errors(
@@ -140,12 +169,31 @@ pub(super) fn extended_model(data: &SpinbotData, basic_r2: &[f64; 3]) -> Option<
         theta_names: EXTENDED_NAMES,
         truth: check.as_ref().map(|c| c.truth.clone()),
         truth_relative_error: check.as_ref().map(|c| c.relative_error.clone()),
+        truth_recovery: check.as_ref().map(|c| c.recovery.clone()),
         truth_deviation: check.map(|c| c.deviation),
         theta,
         theta_std_error,
         rmse,
         r2,
         residual_autocorrelation: rho,
+        residual_systematic,
+        any_residual_systematic: residual_systematic.contains(&true),
         improves,
+        improves_any: improves.contains(&true),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_improvement_halves_what_is_left_to_explain() {
+        assert!(improves(0.8, 0.9));
+        assert!(improves(0.8, 0.95));
+        assert!(!improves(0.8, 0.85));
+        // A joint fitted up to rounding has nothing to improve.
+        assert!(!improves(1.0, 1.0));
+        assert!(!improves(0.9, f64::NAN));
+    }
 }

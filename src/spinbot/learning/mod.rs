@@ -25,12 +25,18 @@ mod extended;
 mod model;
 mod truth;
 
-pub use extended::{EXTENDED_NAMES, EXTENDED_PARAMETERS, ExtendedModel, extended_system, sign};
+pub use extended::{
+    EXTENDED_NAMES, EXTENDED_PARAMETERS, ExtendedModel, IMPROVEMENT_SHARE, R2_ROUNDING,
+    extended_system, improves, sign,
+};
 pub use model::{
     GroupedCovariance, LeastSquaresFit, ModelError, PARAMETERS, THETA_NAMES, THETA_UNITS,
     features_transposed, joint_rows, least_squares, parameters_of, stacked_system, theta_of,
 };
-pub use truth::{OmittedEffect, TruthExplanation};
+pub use truth::{
+    DEVIATION_FLOOR, GravityCause, INERTIAL_PARAMETERS, M2Cause, NOTABLE_STANDARD_ERRORS,
+    OmittedEffect, TruthExplanation, TruthRecovery,
+};
 
 use extended::extended_model;
 
@@ -105,10 +111,18 @@ pub struct SpinbotResults {
     pub m2_from_u3_std_error: f64,
     /// The two agree within [`AGREEMENT_STANDARD_ERRORS`] combined standard errors.
     pub m2_consistent: bool,
+    /// m1 > 0 (false when undefined).
+    pub m1_positive: bool,
+    /// m2 > 0 (false when undefined).
+    pub m2_positive: bool,
     /// Both masses positive.
     pub masses_plausible: bool,
     /// |g − 9.80665| ≤ 5 % of 9.80665.
     pub gravity_plausible: bool,
+    /// The standard error of g exceeds the tolerance band
+    /// [`G_RELATIVE_TOLERANCE`] · [`STANDARD_GRAVITY`]: the data hardly
+    /// determine g ([`g_poorly_determined`]).
+    pub g_poorly_determined: bool,
     /// [`G_RELATIVE_TOLERANCE`] in percent, for the prose.
     pub g_tolerance_percent: f64,
     /// [`AGREEMENT_STANDARD_ERRORS`], for the chapter's statement of the rule.
@@ -121,6 +135,10 @@ pub struct SpinbotResults {
     pub truth: Option<SpinbotParameters>,
     /// Relative errors of the recovered [m1, m2, g] against the truth; null without truth.
     pub truth_relative_error: Option<[f64; 3]>,
+    /// Every recovered constant lies within [`AGREEMENT_STANDARD_ERRORS`] of
+    /// its standard errors from the truth ([`agrees_with_truth`]); null
+    /// without truth.
+    pub agrees_with_truth: Option<bool>,
     /// The errors of m1, m2, g split by the effects the file's truth
     /// declares beyond the homework's model; null without truth.
     pub explanation: Option<TruthExplanation>,
@@ -133,8 +151,33 @@ pub struct SpinbotResults {
     /// 2/√n: autocorrelation above it marks a systematic residual, below its
     /// negative the alternating noise of differentiated accelerations.
     pub autocorrelation_threshold: f64,
+    /// Per joint: the residual is positively correlated in time
+    /// ([`ResidualKind::Systematic`]).
+    pub residual_systematic: [bool; 3],
+    /// Per joint: the residual alternates in sign
+    /// ([`ResidualKind::Differenced`]).
+    pub residual_alternating: [bool; 3],
+    /// Per joint: the residual is correlated in time either way, not
+    /// [`ResidualKind::White`].
+    pub residual_correlated: [bool; 3],
+    /// Some joint's residual is [`ResidualKind::Systematic`].
+    pub any_residual_systematic: bool,
+    /// Some joint's residual is [`ResidualKind::Differenced`].
+    pub any_residual_alternating: bool,
+    /// Per joint: the residual is [`ResidualKind::Systematic`] and the
+    /// extended model's inertia and friction do not improve the joint's fit
+    /// ([`ExtendedModel::improves`]; every systematic joint without it).
+    pub systematic_unexplained: [bool; 3],
+    /// Some joint's systematic residual is left unexplained so.
+    pub any_systematic_unexplained: bool,
+    /// Every joint's residual is [`ResidualKind::White`].
+    pub residuals_white: bool,
     /// [`R2_ACCEPTABLE`].
     pub r2_threshold: f64,
+    /// [`R2_ACCEPTABLE`] in percent, for the prose.
+    pub r2_threshold_percent: f64,
+    /// Per joint: R² below [`R2_ACCEPTABLE`] or undefined.
+    pub r2_poor: [bool; 3],
     /// Every joint reaches [`R2_ACCEPTABLE`].
     pub accuracy_acceptable: bool,
     /// The homework's features plus inertia and friction terms; null when not identifiable.
@@ -178,6 +221,36 @@ impl SpinbotResults {
         self.residual_autocorrelation
             .map(|r| ResidualKind::classify(r, self.autocorrelation_threshold))
     }
+}
+
+/// Whether a standard error `g_std_error` of g, m/s², exceeds the band of
+/// [`G_RELATIVE_TOLERANCE`] around [`STANDARD_GRAVITY`]: then even a right
+/// model could not show that g is Earth's.
+pub fn g_poorly_determined(g_std_error: f64) -> bool {
+    g_std_error > G_RELATIVE_TOLERANCE * STANDARD_GRAVITY
+}
+
+/// Whether each of the recovered `constants` lies within
+/// [`AGREEMENT_STANDARD_ERRORS`] of its standard error `std_error` from the
+/// `truth` (false for an undefined one).
+pub fn agrees_with_truth(
+    constants: &SpinbotParameters,
+    std_error: [f64; 3],
+    truth: &SpinbotParameters,
+) -> bool {
+    let deviation = [
+        (constants.m1 - truth.m1) / std_error[0],
+        (constants.m2 - truth.m2) / std_error[1],
+        (constants.g - truth.g) / std_error[2],
+    ];
+    deviation
+        .iter()
+        .all(|z| z.abs() <= AGREEMENT_STANDARD_ERRORS)
+}
+
+/// Whether a joint's R² falls short of [`R2_ACCEPTABLE`] (or is undefined).
+pub fn r2_poor(r2: f64) -> bool {
+    r2 < R2_ACCEPTABLE || r2.is_nan()
 }
 
 /// Per-joint RMSE, R² and residual lag-1 autocorrelation of a stacked fit.
@@ -251,9 +324,10 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
 
     let [rmse, r2, rho] = joint_metrics(data.u(), &fit.residual);
     let autocorrelation_threshold = 2.0 / (n as f64).sqrt();
-    let accuracy_acceptable = r2.iter().all(|&r| r >= R2_ACCEPTABLE);
+    let accuracy_acceptable = !r2.iter().any(|&r| r2_poor(r));
 
-    let extended = extended_model(data, &r2);
+    let extended = extended_model(data, &r2, autocorrelation_threshold);
+    let improved = extended.as_ref().map_or([false; 3], |e| e.improves);
     let explanation = data.truth().map(|t| {
         let learned = truth::Learned {
             phi: &phi,
@@ -266,6 +340,11 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
     });
 
     let truth = data.truth().map(|t| t.parameters);
+    let kinds = rho.map(|r| ResidualKind::classify(r, autocorrelation_threshold));
+    let residual_systematic = kinds.map(|k| k == ResidualKind::Systematic);
+    let residual_alternating = kinds.map(|k| k == ResidualKind::Differenced);
+    let systematic_unexplained: [bool; 3] =
+        std::array::from_fn(|j| residual_systematic[j] && !improved[j]);
     let truth_relative_error = truth.map(|t| {
         [
             (recovered.m1 - t.m1) / t.m1,
@@ -297,24 +376,105 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         m2_from_u3,
         m2_from_u3_std_error: m2_from_u3_se,
         m2_consistent,
+        m1_positive: recovered.m1 > 0.0,
+        m2_positive: recovered.m2 > 0.0,
         masses_plausible,
         gravity_plausible,
+        g_poorly_determined: g_poorly_determined(g_se),
         g_tolerance_percent: 100.0 * G_RELATIVE_TOLERANCE,
         agreement_standard_errors: AGREEMENT_STANDARD_ERRORS,
         g_reference: STANDARD_GRAVITY,
         model_plausible,
         truth,
         truth_relative_error,
+        agrees_with_truth: truth.map(|t| agrees_with_truth(&recovered, recovered_se, &t)),
         explanation,
         rmse,
         r2,
         residual_autocorrelation: rho,
         autocorrelation_threshold,
+        residual_systematic,
+        residual_alternating,
+        residual_correlated: kinds.map(|k| k != ResidualKind::White),
+        any_residual_systematic: residual_systematic.contains(&true),
+        any_residual_alternating: residual_alternating.contains(&true),
+        systematic_unexplained,
+        any_systematic_unexplained: systematic_unexplained.contains(&true),
+        residuals_white: kinds.iter().all(|&k| k == ResidualKind::White),
         r2_threshold: R2_ACCEPTABLE,
+        r2_threshold_percent: 100.0 * R2_ACCEPTABLE,
+        r2_poor: r2.map(r2_poor),
         accuracy_acceptable,
         extended,
         prediction: std::array::from_fn(|j| {
             fit.prediction.rows(j * n, n).iter().copied().collect()
         }),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn g_is_poorly_determined_only_beyond_the_tolerance_band() {
+        let band = G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
+        assert!(!g_poorly_determined(0.9 * band));
+        assert!(g_poorly_determined(1.1 * band));
+    }
+
+    #[test]
+    fn constants_agree_with_the_truth_within_the_agreement_band() {
+        let truth = SpinbotParameters {
+            m1: 2.0,
+            m2: 1.0,
+            g: 9.81,
+        };
+        let se = [0.1, 0.1, 0.1];
+        let off = |dg: f64| SpinbotParameters {
+            g: truth.g + dg,
+            ..truth
+        };
+        let band = AGREEMENT_STANDARD_ERRORS * 0.1;
+        assert!(agrees_with_truth(&off(0.9 * band), se, &truth));
+        assert!(!agrees_with_truth(&off(-1.1 * band), se, &truth));
+        let nan = SpinbotParameters {
+            m1: f64::NAN,
+            ..truth
+        };
+        assert!(!agrees_with_truth(&nan, se, &truth));
+    }
+
+    #[test]
+    fn r2_is_poor_below_the_threshold_and_when_undefined() {
+        assert!(!r2_poor(R2_ACCEPTABLE));
+        assert!(!r2_poor(0.99));
+        assert!(r2_poor(R2_ACCEPTABLE - 0.01));
+        assert!(r2_poor(f64::NAN));
+    }
+
+    #[test]
+    fn residual_facts_follow_their_kinds() {
+        let data =
+            crate::spinbot::sim::simulate_data(&crate::spinbot::sim::SimConfig::default()).unwrap();
+        let r = homework(&data).unwrap();
+        for (j, kind) in r.residual_kinds().into_iter().enumerate() {
+            assert_eq!(r.residual_systematic[j], kind == ResidualKind::Systematic);
+            assert_eq!(r.residual_alternating[j], kind == ResidualKind::Differenced);
+            assert_eq!(r.residual_correlated[j], kind != ResidualKind::White);
+            assert_eq!(r.r2_poor[j], r.r2[j] < R2_ACCEPTABLE);
+        }
+        assert_eq!(r.residuals_white, !r.residual_correlated.contains(&true));
+        let e = r.extended.as_ref().unwrap();
+        for j in 0..3 {
+            assert_eq!(
+                r.systematic_unexplained[j],
+                r.residual_systematic[j] && !e.improves[j]
+            );
+            assert_eq!(e.improves[j], improves(r.r2[j], e.r2[j]));
+        }
+        assert_eq!(e.improves_any, e.improves.contains(&true));
+        assert_eq!(r.accuracy_acceptable, !r.r2_poor.contains(&true));
+        assert_eq!(r.m1_positive && r.m2_positive, r.masses_plausible);
+    }
 }

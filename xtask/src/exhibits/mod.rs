@@ -1,17 +1,16 @@
-//! What the book shows besides its sentences' numbers: each topic's figures
-//! and tables, and the sentences that judge its results, made from the
-//! library's typed results.
+//! What the book shows besides its chapters' words: each topic's figures
+//! and tables, made from the library's typed results.
 //!
 //! Each topic module ([`dmp`], …) has an `exhibits` function, the figures
-//! and tables of its chapter in chapter order, and a `prose` function, the
-//! words its chapter takes from `results.json`, laid over the serialized
-//! results with [`overlay`]. [`answers`] writes the sentences that open
-//! each homework question. The means of presentation are shared: [`plot`]
+//! and tables of its chapter in chapter order, and, where its chapter needs
+//! them, a `prose` function: the short names and labels (a variant's goal,
+//! an effect's name) its chapter takes from `results.json`, laid over the
+//! serialized results with [`overlay`]. Every sentence is the chapter's own,
+//! chosen there by conditions on the results' facts. The means of presentation are shared: [`plot`]
 //! draws figures as SVG and CSV, [`table`] writes tables, [`prose`] writes
 //! numbers the way the sentences print them, and [`Exhibits`] holds what a
 //! chapter shows, in its order.
 
-pub mod answers;
 pub mod dmp;
 pub mod pendulum;
 pub mod plot;

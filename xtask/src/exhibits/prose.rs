@@ -1,8 +1,8 @@
 //! Numbers as the book writes them: the one number formatter of the report.
 //!
 //! Every number the reader sees goes through here: the `{{res KEY FMT}}`
-//! placeholders of the chapters, the verdicts [`crate::exhibits`] chooses from the
-//! library's results (Problem 2.1 e–f, 2.2 c–e, h–i), the tables and the bench.
+//! placeholders of the chapters (the numbers inside their conditional
+//! wordings too), the tables and figures of [`crate::exhibits`] and the bench.
 //! [`number`] writes a number in a [`Notation`] for its [`Place`]: in text
 //! with a true minus sign (U+2212) and scientific notation as
 //! `3.49 × 10<sup>−3</sup>` (the HTML the book's Markdown passes through,

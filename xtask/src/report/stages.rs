@@ -4,8 +4,8 @@
 //! its report returns: the figures, drawings and tables of its
 //! [`Exhibits`](crate::exhibits::Exhibits), and its numbers under its key of
 //! `results.json` (the time series behind the figures stay in the figures'
-//! CSV files). The sections that several stages fill, `spinbot` and
-//! `answers`, are built in one place once all stages are done.
+//! CSV files). The section that several stages fill, `spinbot`, is built
+//! in one place once all stages are done.
 //!
 //! A stage of the homework that fails (an error or a panic) fails the run.
 //! A stage beyond the homework that fails leaves `{"unavailable": REASON}`
@@ -19,7 +19,7 @@
 //! with the same key loads them and says so on the stage's timing line.
 //! Failures are never kept.
 
-use crate::exhibits::{self, answers};
+use crate::exhibits;
 use crate::report::config::Config;
 use crate::report::outputs::{Outputs, merged_objects};
 use crate::report::student::Student;
@@ -156,8 +156,8 @@ fn share_of_work(name: &str) -> usize {
     }
 }
 
-/// The parts of the sections of `results.json` that several stages fill,
-/// `spinbot` and `answers`: each stage leaves its part in its [`Outputs`]
+/// The parts of the section of `results.json` that several stages fill,
+/// `spinbot`: each stage leaves its part in its [`Outputs`]
 /// ([`Outputs::part`]), and [`run_all`] builds the sections from them in one
 /// place once every stage has finished.
 #[derive(Debug, Clone, Copy)]
@@ -168,12 +168,6 @@ enum Part {
     Comparison,
     /// The forward model (`spinbot.forward`).
     Forward,
-    /// Problem 2.1's short answers (`answers`).
-    ModelLearningAnswers,
-    /// Problem 2.2 a–e's short answers (`answers`).
-    DmpAnswers,
-    /// Problem 2.2 f–i's short answers (`answers`).
-    ProMpAnswers,
 }
 
 impl Part {
@@ -183,9 +177,6 @@ impl Part {
             Part::Learning => "learning",
             Part::Comparison => "comparison",
             Part::Forward => "forward",
-            Part::ModelLearningAnswers => "model learning answers",
-            Part::DmpAnswers => "dmp answers",
-            Part::ProMpAnswers => "promp answers",
         }
     }
 
@@ -194,7 +185,6 @@ impl Part {
         match self {
             Part::Learning | Part::Comparison => "spinbot",
             Part::Forward => "spinbot.forward",
-            Part::ModelLearningAnswers | Part::DmpAnswers | Part::ProMpAnswers => "answers",
         }
     }
 
@@ -241,7 +231,6 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             let report = rlbook::spinbot::learning::homework(data)
                 .with_context(|| format!("learning the model from {}", source.data_file))?;
             o.exhibits(&exhibits::spinbot::learning::exhibits(&report, data))?;
-            Part::ModelLearningAnswers.leave(o, answers::model_learning(&report))?;
             let mut results = serde_json::to_value(&report)?;
             exhibits::overlay(&mut results, exhibits::spinbot::learning::prose(&report));
             Part::Learning.leave(o, results)
@@ -270,28 +259,21 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
                 o.exhibits(&exhibits::spinbot::comparison::forward_exhibits(
                     &forward, data,
                 ))?;
-                let mut results = serde_json::to_value(&forward)?;
-                exhibits::overlay(
-                    &mut results,
-                    exhibits::spinbot::comparison::forward_prose(&forward),
-                );
-                Part::Forward.leave(o, results)
+                Part::Forward.leave(o, &forward)
             },
         ),
         Job::new("dmp", Need::Homework, Kept::By(vec![]), move |o| {
             let demo = rlbook::course::imitation::single_demo();
             let report = rlbook::dmp::homework(&demo)?;
             o.exhibits(&exhibits::dmp::exhibits(&report, &demo))?;
-            Part::DmpAnswers.leave(o, answers::dmp(&report))?;
-            o.result_with_words("dmp", &report, exhibits::dmp::prose(&report, &demo))
+            o.result_with_words("dmp", &report, exhibits::dmp::prose(&report))
         }),
         Job::new("promp", Need::Homework, Kept::By(vec![]), move |o| {
             let demos = rlbook::course::imitation::multi_demos();
             let mut rng = RandomState::new(PROMP_SAMPLE_SEED);
             let report = rlbook::promp::homework(&demos, &mut || rng.standard_normal())?;
             o.exhibits(&exhibits::promp::exhibits(&report))?;
-            Part::ProMpAnswers.leave(o, answers::promp(&report))?;
-            o.result_with_words("promp", &report, exhibits::promp::prose(&report))
+            o.result("promp", &report)
         }),
         Job::new(
             "pendulum",
@@ -426,15 +408,6 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     if let Some(e) = failed {
         return Err(e);
     }
-    let answers = merged_objects(
-        "answers",
-        [
-            Part::ModelLearningAnswers.required(out)?,
-            Part::DmpAnswers.required(out)?,
-            Part::ProMpAnswers.required(out)?,
-        ],
-    )?;
-    out.result_value("answers", answers);
     // `spinbot`: Problem 2.1's report, the data file it was computed from,
     // and the models beyond the homework (absent when their stage could not
     // run, which then marks them unavailable).

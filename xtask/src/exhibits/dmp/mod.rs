@@ -60,7 +60,7 @@ pub fn exhibits(report: &DmpResults, demo: &Demonstration) -> Exhibits {
 /// Each rollout's legend text and settling times under the chapter's
 /// results key, laid over the serialized results ([`super::overlay`]; a
 /// variant's summary is flattened into it).
-pub fn prose(report: &DmpResults, _demo: &Demonstration) -> Value {
+pub fn prose(report: &DmpResults) -> Value {
     let rollout = |r: &RolloutSummary, label: String| json!({ "label": label, "settle_text": settle_text(r) });
     json!({
         "reproduction": rollout(&report.reproduction, reproduction_label(&report.reproduction)),
@@ -82,7 +82,7 @@ mod tests {
     fn the_rollouts_are_labelled_with_their_goals_and_settling_times() {
         let demo = single_demo();
         let report = rlbook::dmp::homework(&demo).unwrap();
-        let words = prose(&report, &demo);
+        let words = prose(&report);
         assert_eq!(words["reproduction"]["settle_text"][1], "2.82 s");
         // The slow rollout covers half its path: it settles nowhere.
         assert_eq!(

@@ -8,16 +8,8 @@ mod figures;
 
 use super::Exhibits;
 use rlbook::promp::ProMpResults;
-use serde_json::{Map, Value};
 
 /// The figures and the table of the chapter, in chapter order.
 pub fn exhibits(report: &ProMpResults) -> Exhibits {
     figures::exhibits(report)
-}
-
-/// The chapter's words under its results key ([`super::overlay`]): none,
-/// since the chapter writes them itself from the results' facts. An empty
-/// object, which leaves the results as they are.
-pub fn prose(_report: &ProMpResults) -> Value {
-    Value::Object(Map::new())
 }

@@ -69,12 +69,6 @@ pub fn forward_exhibits(forward: &ForwardModel, data: &SpinbotData) -> Exhibits 
     }
 }
 
-/// The forward model's words under `spinbot.forward`: none, the chapter
-/// words its verdict from the facts of [`ForwardModel`]; an empty overlay.
-pub fn forward_prose(_forward: &ForwardModel) -> Value {
-    json!({})
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -111,7 +105,6 @@ mod tests {
             "{:?}",
             forward.truth_relative_error
         );
-        assert_eq!(forward_prose(&forward), json!({}));
     }
 
     #[test]

@@ -1,12 +1,12 @@
-//! Problem 2.1's exhibits and judging sentences: the measured and predicted
-//! forces per joint, the tables of θ, of the fit and of the truth's split
-//! ([`tables`]), the sentences that judge the learned model ([`verdicts`])
-//! and those that explain its errors from a simulated file's truth
-//! ([`truth`]), all from [`rlbook::spinbot::learning::homework`]'s results.
+//! Problem 2.1's exhibits and words: the measured and predicted forces per
+//! joint, the tables of θ, of the fit and of the truth's split ([`tables`]),
+//! and the sentences that explain the model's errors from a simulated
+//! file's truth with the names of its effects ([`truth`]), all from
+//! [`rlbook::spinbot::learning::homework`]'s results. The chapter writes
+//! the verdicts itself, chosen by the results' facts.
 
 mod tables;
 mod truth;
-mod verdicts;
 
 pub use tables::{bias_table, fit_table, theta_table};
 pub use truth::effect_words;
@@ -14,7 +14,7 @@ pub use truth::effect_words;
 use super::measured_vs_predicted;
 use crate::exhibits::Exhibits;
 use rlbook::spinbot::data::SpinbotData;
-use rlbook::spinbot::learning::{G_RELATIVE_TOLERANCE, STANDARD_GRAVITY, SpinbotResults};
+use rlbook::spinbot::learning::{OmittedEffect, SpinbotResults};
 use serde_json::{Map, Value, json};
 
 /// The figures' titles, one per joint.
@@ -50,87 +50,40 @@ pub fn exhibits(report: &SpinbotResults, data: &SpinbotData) -> Exhibits {
     }
 }
 
-/// The chapter's words under its results key ([`super::super::overlay`]):
-/// the verdicts of 2.1 e and f, the advice, the comparison with the truth,
-/// the extended model's verdicts, and each declared effect's name and term.
+/// The names the chapter's sentences use, under its results key
+/// ([`super::super::overlay`]): each effect's name and term where the
+/// explanation lists it (every declared effect, the largest error of m2,
+/// the cause of m2's and of g's error).
 pub fn prose(report: &SpinbotResults) -> Value {
-    let recovered = rlbook::spinbot::data::SpinbotParameters {
-        m1: report.m1,
-        m2: report.m2,
-        g: report.g,
+    let Some(x) = &report.explanation else {
+        return json!({});
     };
-    let se = [report.m1_std_error, report.m2_std_error, report.g_std_error];
-    let kinds = report.residual_kinds();
-    let g_uncertain = report.g_std_error > G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
+    let named = |e: &OmittedEffect| {
+        let (name, term) = effect_words(e.key);
+        json!({ "name": name, "term": term })
+    };
     let mut words = Map::new();
-    let mut put = |key: &str, value: Value| {
-        words.insert(key.to_string(), value);
-    };
-    put(
-        "plausibility_verdict",
-        json!(verdicts::judge_plausibility(
-            &recovered,
-            report.gravity_plausible,
-            report.m2_consistent,
-            g_uncertain,
-        )),
-    );
-    put(
-        "truth_verdict",
-        json!(verdicts::judge_truth(report.truth.as_ref(), &recovered, se)),
-    );
-    put(
-        "explanation_verdict",
-        json!(truth::judge_explanation(report.explanation.as_ref())),
-    );
-    put(
-        "accuracy_verdict",
-        json!(verdicts::judge_accuracy(
-            &report.r2,
-            &kinds,
-            report.accuracy_acceptable
-        )),
-    );
-    put(
-        "improvement",
-        json!(verdicts::suggest_improvement(
-            &kinds,
-            report.accuracy_acceptable,
-            report.m2_consistent,
-            report.extended.as_ref().map(|e| e.improves),
-        )),
-    );
-    if let Some(x) = &report.explanation {
-        let effects: Vec<Value> = x
-            .effects
-            .iter()
-            .map(|e| {
-                let (name, term) = effect_words(e.key);
-                json!({ "name": name, "term": term })
-            })
-            .collect();
-        put("explanation", json!({ "effects": effects }));
+    words.insert("effects".to_string(), x.effects.iter().map(named).collect());
+    if let Some(e) = &x.largest_m2_effect {
+        words.insert("largest_m2_effect".to_string(), named(e));
     }
-    if let Some(e) = &report.extended {
-        put(
-            "extended",
-            json!({
-                "truth_verdict": truth::extended_truth_verdict(e).unwrap_or_default(),
-                "verdict": verdicts::extended_verdict(
-                    e,
-                    report.autocorrelation_threshold,
-                    report.model_plausible,
-                ),
-            }),
+    if let Some(c) = &x.m2_cause {
+        words.insert(
+            "m2_cause".to_string(),
+            json!({ "effect": named(&c.effect) }),
         );
     }
-    Value::Object(words)
+    if let Some(c) = &x.g_cause {
+        let effects: Vec<Value> = c.effects.iter().map(named).collect();
+        words.insert("g_cause".to_string(), json!({ "effects": effects }));
+    }
+    json!({ "explanation": words })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rlbook::spinbot::learning::{AGREEMENT_STANDARD_ERRORS, homework};
+    use rlbook::spinbot::learning::homework;
     use rlbook::spinbot::sim::{SimConfig, simulate_data};
 
     /// The data file the book ships.
@@ -148,71 +101,66 @@ mod tests {
         SpinbotData::parse(&text, &path).expect("the course's file parses")
     }
 
-    fn text<'a>(words: &'a Value, path: &[&str]) -> &'a str {
-        path.iter()
-            .fold(words, |v, key| &v[*key])
-            .as_str()
-            .unwrap_or_else(|| panic!("no sentence at {path:?}: {words}"))
-    }
-
     #[test]
-    fn the_shipped_robot_s_bias_and_the_extended_model_s_recovery_are_said() {
+    fn the_shipped_robot_s_bias_and_the_extended_model_s_recovery_are_facts() {
         let report = homework(&shipped_data()).unwrap();
+        assert_eq!(report.agrees_with_truth, Some(false));
+        let recovery = report
+            .extended
+            .as_ref()
+            .unwrap()
+            .truth_recovery
+            .as_ref()
+            .unwrap();
+        assert!(recovery.within_agreement && recovery.has_friction);
         let words = prose(&report);
-        assert!(text(&words, &["truth_verdict"]).contains(&format!(
-            "more than {AGREEMENT_STANDARD_ERRORS} standard errors"
-        )));
-        assert!(
-            text(&words, &["extended", "truth_verdict"]).contains("recovers all 10 parameters")
-        );
         // Each declared effect is named where the results list it.
-        let effects = &words["explanation"]["effects"];
+        let x = &words["explanation"];
         assert_eq!(
-            effects[0]["name"],
+            x["effects"][0]["name"],
             "the rotational inertia $I_2$ about joint 2"
         );
-        assert_eq!(effects[0]["term"], "I_2\\ddot q_2");
+        assert_eq!(x["effects"][0]["term"], "I_2\\ddot q_2");
+        assert_eq!(x["largest_m2_effect"], x["effects"][0]);
+        assert_eq!(x["m2_cause"]["effect"], x["effects"][0]);
+        assert_eq!(x["g_cause"]["effects"][0]["term"], "b_1\\dot q_1");
     }
 
     #[test]
-    fn the_ideal_robot_is_judged_right_and_its_missing_friction_is_said() {
+    fn the_ideal_robot_is_judged_right_and_lacks_friction() {
         let report = homework(&simulate_data(&SimConfig::ideal()).unwrap()).unwrap();
-        let words = prose(&report);
-        assert!(text(&words, &["truth_verdict"]).contains(&format!(
-            "within {AGREEMENT_STANDARD_ERRORS} standard errors"
-        )));
+        assert_eq!(report.agrees_with_truth, Some(true));
         let table = theta_table(&report).to_markdown();
         assert!(
             table.contains("true value") && table.lines().count() == 5,
             "{table}"
         );
-        assert!(
-            text(&words, &["explanation_verdict"])
-                .contains("no effect beyond the homework's model")
-        );
-        let extended = text(&words, &["extended", "truth_verdict"]);
-        assert!(
-            extended.contains("which this robot does not have"),
-            "{extended}"
-        );
+        assert!(!report.explanation.as_ref().unwrap().declares_effects);
+        let recovery = report
+            .extended
+            .as_ref()
+            .unwrap()
+            .truth_recovery
+            .as_ref()
+            .unwrap();
+        assert!(!recovery.has_friction);
+        assert_eq!(prose(&report)["explanation"]["effects"], json!([]));
     }
 
     #[test]
     fn the_explanation_names_the_inertia_as_the_cause_of_the_negative_mass() {
         let report = homework(&simulate_data(&SimConfig::default()).unwrap()).unwrap();
-        let words = prose(&report);
-        let verdict = text(&words, &["explanation_verdict"]);
-        assert!(verdict.contains("The largest error of $m_2$ comes from the rotational inertia"));
-        assert!(verdict.contains("which is why it comes out negative"));
-        assert!(verdict.contains(&format!(
-            "within {AGREEMENT_STANDARD_ERRORS} standard errors"
-        )));
+        let x = report.explanation.as_ref().unwrap();
+        let cause = x.m2_cause.as_ref().unwrap();
+        assert_eq!(cause.effect.key, "I2");
+        assert!(cause.in_u2 && x.learned_m1_negative);
+        assert!(x.rest_within_noise);
         let table = bias_table(&report).to_markdown();
         assert_eq!(table.lines().count(), 2 + 7 + 4, "{table}");
     }
 
     #[test]
-    fn data_without_truth_get_the_sentence_that_says_so() {
+    fn data_without_truth_have_no_explanation_and_no_names() {
         let d = shipped_data();
         let bare = SpinbotData::new(
             d.q().clone(),
@@ -223,33 +171,26 @@ mod tests {
         )
         .unwrap();
         let report = homework(&bare).unwrap();
-        let words = prose(&report);
         assert!(bias_table(&report).rows.is_empty());
-        assert!(text(&words, &["explanation_verdict"]).contains("declares no ground truth"));
-        assert_eq!(text(&words, &["truth_verdict"]), "");
-        assert_eq!(text(&words, &["extended", "truth_verdict"]), "");
-        assert!(words.get("explanation").is_none());
+        assert_eq!(report.agrees_with_truth, None);
+        assert!(report.explanation.is_none());
+        assert!(report.extended.as_ref().unwrap().truth_recovery.is_none());
+        assert_eq!(prose(&report), json!({}));
     }
 
     #[test]
     #[ignore = "needs the course's spinbotdata.txt: set RLBOOK_COURSE_DATA"]
     fn the_course_s_model_is_judged_implausible_and_inaccurate() {
         let report = homework(&course_data()).unwrap();
-        let words = prose(&report);
-        let plausibility = text(&words, &["plausibility_verdict"]);
-        assert!(!plausibility.starts_with("Yes"));
-        assert!(plausibility.contains("$m_1 = \\theta_1 - \\theta_2$ comes out negative"));
-        assert!(!plausibility.contains("poorly determined"));
-        assert!(!text(&words, &["accuracy_verdict"]).contains("is acceptable"));
-        assert_eq!(text(&words, &["truth_verdict"]), "");
-        assert!(text(&words, &["extended", "verdict"]).contains("become physically plausible"));
-        assert_eq!(text(&words, &["extended", "truth_verdict"]), "");
+        assert!(!report.model_plausible && !report.m1_positive);
+        assert!(!report.g_poorly_determined);
+        assert!(!report.accuracy_acceptable);
+        assert_eq!(report.agrees_with_truth, None);
+        assert!(!report.model_plausible && report.extended.as_ref().unwrap().plausible);
         assert!(!theta_table(&report).to_markdown().contains("true value"));
-        assert!(text(&words, &["explanation_verdict"]).contains("declares no ground truth"));
-        let shipped = prose(&homework(&shipped_data()).unwrap());
-        assert_eq!(
-            text(&shipped, &["accuracy_verdict"]),
-            text(&words, &["accuracy_verdict"])
-        );
+        assert!(report.explanation.is_none());
+        let shipped = homework(&shipped_data()).unwrap();
+        assert_eq!(shipped.r2_poor, report.r2_poor);
+        assert_eq!(shipped.residual_systematic, report.residual_systematic);
     }
 }
