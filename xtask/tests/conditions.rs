@@ -1,10 +1,12 @@
 //! Conditions end to end, in a chapter of a sandbox's book (after mdBook's
 //! includes, which shift its lines): `{{#if KEY}} … {{else}} … {{/if}}`
 //! keeps the branch its boolean chooses, across blocks and within a line,
-//! and an escaped one is shown as written although mdBook takes the
-//! backslash off `\{{#…}}`. A bad condition stops the build naming the
-//! chapter's file, line and column as written, and leaves the previous book
-//! as it was.
+//! a sentence written over many lines with `~` (which strips the whitespace
+//! beside a directive) reads as one line, and an escaped one is shown as
+//! written although mdBook takes the backslash off `\{{#…}}`. A bad
+//! condition stops the build naming the chapter's file, line and column as
+//! written, after stripped lines too, and leaves the previous book as it
+//! was.
 
 mod common;
 
@@ -35,7 +37,35 @@ Not shipped: {{res spinbot.no_such_value}}.
 Inline: the data {{#if spinbot.data_declares_truth}}state{{else}}hide{{/if}} the constants{{#if spinbot.data_is_shipped}}{{#if not spinbot.data_declares_truth}} never{{/if}}{{/if}}.
 
 Written as `\{{#if spinbot.nope}} … \{{/if}}` in a chapter.
+
+Stripped: the data
+{{~#if spinbot.data_is_shipped}} are shipped
+  {{~#if not spinbot.data_declares_truth}} and hide
+  {{~else}} and state
+  {{~/if}} the constants
+{{~else~}}
+  {{res spinbot.no_such_value}}
+{{~/if}} (
+{{~#if spinbot.data_is_shipped~}}
+  {{res spinbot.data_file code}}
+{{~/if~}}
+).
+
+Kept: `\{{~#if spinbot.nope~}}`, `\{{#if spinbot.nope~}}`.
 ";
+
+/// A sentence over many lines with `~`, whose last line is [`STRIPPED_LINES`]
+/// below the first.
+const STRIPPED_BLOCK: &str = "Data
+{{~#if spinbot.data_is_shipped~}}
+  {{~#if not spinbot.data_declares_truth}} without truth
+  {{~else}} with truth
+  {{~/if}}
+{{~/if}}.
+";
+
+/// How many lines [`STRIPPED_BLOCK`] spans below its first.
+const STRIPPED_LINES: usize = 5;
 
 /// The chapter as the sandbox has it, with `more` at its end; the line
 /// `more` starts on.
@@ -70,6 +100,9 @@ fn conditions_choose_wording_and_bad_ones_name_their_place() {
         "<ul>\n<li>first</li>\n<li>last</li>\n</ul>",
         "<p>Inline: the data state the constants.</p>",
         "Written as <code>{{#if spinbot.nope}} … {{/if}}</code> in a chapter.",
+        "<p>Stripped: the data are shipped and state the constants (<code>",
+        "/data/spinbotdata.txt</code>).</p>",
+        "<p>Kept: <code>{{~#if spinbot.nope~}}</code>, <code>{{#if spinbot.nope~}}</code>.</p>",
     ] {
         assert!(html.contains(shown), "dmp.html lacks {shown:?}");
     }
@@ -108,9 +141,30 @@ fn conditions_choose_wording_and_bad_ones_name_their_place() {
             (3, 6),
             "no value `spinbot.nope`",
         ),
-    ] {
+    ]
+    .into_iter()
+    .map(|(more, at, says)| (more.to_string(), at, says))
+    .chain([
+        // After and inside a sentence over many stripped lines, the places
+        // are those of the chapter as written.
+        (
+            format!("{STRIPPED_BLOCK}Then {{{{res spinbot.nope}}}}.\n"),
+            (STRIPPED_LINES + 1, 6),
+            "no value `spinbot.nope`",
+        ),
+        (
+            STRIPPED_BLOCK.replace("not spinbot.data_declares_truth", "spinbot.nope"),
+            (2, 3),
+            "no value `spinbot.nope`",
+        ),
+        (
+            format!("{STRIPPED_BLOCK}{{{{#if ~spinbot.nope}}}}{{{{/if}}}}\n"),
+            (STRIPPED_LINES + 1, 1),
+            "only right inside the braces",
+        ),
+    ]) {
         fs::write(sb.join(CHAPTER), &original).unwrap();
-        let first = with_end(&sb, more);
+        let first = with_end(&sb, &more);
         let out = report(&sb, &data);
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(1), "{more:?} built: {err}");

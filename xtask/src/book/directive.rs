@@ -23,6 +23,44 @@
 //! preprocessor, which runs first, takes the backslash off `\{{#if …}}`
 //! (as off any `\{{#…}}`); ours puts it back from the chapter's file, so the
 //! escape works for conditions too.
+//!
+//! Whitespace control, as in Handlebars: a [`STRIP`] (`~`) right inside a
+//! condition's braces strips the whitespace beside the directive on that
+//! side, so that a sentence of many conditions may be written one clause a
+//! line, nested branches indented, and still read as one line:
+//!
+//! ```text
+//! The fit {{#if fit.close~}}
+//!   follows the data
+//! {{~else~}}
+//!   misses the data
+//!   {{~#if fit.biased}} by a bias
+//!   {{~/if}}
+//! {{~/if}}.
+//! ```
+//!
+//! is `The fit {{#if fit.close}}follows the data{{else}}misses the
+//! data{{#if fit.biased}} by a bias{{/if}}{{/if}}.` on one line. The rule:
+//! `{{~` removes the run of [`WHITESPACE`] (spaces, tabs, line feeds and
+//! carriage returns, not other spaces such as U+00A0 or U+202F) that ends
+//! right before the directive, `~}}` the run that starts right after it, up
+//! to the first other character, which may be another directive's brace (a
+//! run ends at a directive, so stripping never crosses one). The `~` stands
+//! right after `{{` or right before `}}` (`{{~#if not KEY~}}`,
+//! `{{~else~}}`, `{{~/if}}`); whitespace between it and the words is
+//! allowed as without it. The whitespace is removed from the chapter as
+//! written (its includes in place), before any branch is chosen, so it goes
+//! whichever branch is kept, whether it lies inside a branch or outside the
+//! condition; the rule that a condition alone on its line takes its line
+//! then applies to the text that is left. A `~` elsewhere in a
+//! directive (`{{ ~#if KEY}}`, `{{#if ~KEY}}`, `{{#if KEY~ }}`) is
+//! malformed, and so is a `~` stripping the whitespace between a `\` or `{`
+//! and the directive, which would then be escaped or read as a brace of
+//! its own. Only conditions take it: a `{{res …}}` or any other directive
+//! stands inline in its text, its whitespace is the text's own, and a `~`
+//! in its braces is malformed too (a table's caption is free text, where
+//! `~` is TeX's non-breaking space). An escaped `\{{~#if KEY}}` is text and
+//! strips nothing.
 
 use crate::book::placeholders::Format;
 use std::ops::Range;
@@ -68,6 +106,17 @@ pub struct Found {
     /// Byte range in the text, from `{{` (or the escaping `\`) to `}}`.
     pub range: Range<usize>,
     pub directive: Directive,
+    /// The sides whose whitespace its `~` strips (only a condition's may).
+    pub strip: Strip,
+}
+
+/// The sides of a condition directive whose whitespace it strips.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Strip {
+    /// `{{~…}}`: the whitespace right before the directive.
+    pub before: bool,
+    /// `{{…~}}`: the whitespace right after it.
+    pub after: bool,
 }
 
 /// A directive whose arguments are wrong.
@@ -84,6 +133,20 @@ pub struct Malformed {
 
 /// The word that negates a condition: `{{#if not KEY}}`.
 pub const NOT: &str = "not";
+
+/// Right inside a condition's braces, strips the whitespace on its side:
+/// `{{~#if KEY~}}`.
+pub const STRIP: char = '~';
+
+/// What [`STRIP`] strips: spaces, tabs and line breaks.
+pub const WHITESPACE: [char; 4] = [' ', '\t', '\n', '\r'];
+
+/// The kinds of directive that may strip the whitespace beside them.
+const STRIPPING: [&str; 3] = ["#if", "else", "/if"];
+
+/// The kind whose arguments after its id are free text (a caption, where
+/// `~` is TeX's non-breaking space) rather than words a `~` cannot be in.
+const FREE_TEXT_KIND: &str = "table";
 
 /// The kinds of directive the book knows.
 const KINDS: [&str; 13] = [
@@ -177,12 +240,91 @@ impl Directive {
 }
 
 /// Every directive of `text`, in order, or the first malformed one (a
-/// directive with wrong arguments, else a condition that is not closed or
-/// closes none).
+/// directive with wrong arguments or a misplaced `~`, else a condition that
+/// is not closed or closes none, else a `~` that strips the whitespace
+/// after a `\` or `{`).
 pub fn parse(text: &str) -> Result<Vec<Found>, Malformed> {
     let found = parse_each(text)?;
     check_conditions(text, &found)?;
+    check_strips(text, &found)?;
     Ok(found)
+}
+
+/// The whitespace of `text` that the `~`s of its directives `found` strip,
+/// in order, without empty ranges: for `{{~`, the run of [`WHITESPACE`]
+/// that ends where the directive starts; for `~}}`, the run that starts
+/// where it ends. Two directives may strip the same run from either side,
+/// so consecutive ranges may overlap.
+pub fn stripped(text: &str, found: &[Found]) -> Vec<Range<usize>> {
+    let mut runs = Vec::new();
+    for d in found {
+        if d.strip.before {
+            runs.push(whitespace_before(text, d.range.start)..d.range.start);
+        }
+        if d.strip.after {
+            runs.push(d.range.end..whitespace_after(text, d.range.end));
+        }
+    }
+    runs.retain(|r| !r.is_empty());
+    runs
+}
+
+/// Where the run of [`WHITESPACE`] that ends at byte `at` of `text` starts.
+fn whitespace_before(text: &str, at: usize) -> usize {
+    text[..at].trim_end_matches(WHITESPACE).len()
+}
+
+/// Where the run of [`WHITESPACE`] that starts at byte `at` of `text` ends.
+fn whitespace_after(text: &str, at: usize) -> usize {
+    text.len() - text[at..].trim_start_matches(WHITESPACE).len()
+}
+
+/// Checks that no `{{~` strips the whitespace between a `\` or `{` and its
+/// directive, which would then be escaped (`\{{`) or start a brace later
+/// (`{{{`) and no longer be the directive it is.
+fn check_strips(text: &str, found: &[Found]) -> Result<(), Malformed> {
+    for d in found.iter().filter(|d| d.strip.before) {
+        let start = whitespace_before(text, d.range.start);
+        if start == d.range.start {
+            continue;
+        }
+        if let Some(joined @ ('\\' | '{')) = text[..start].chars().next_back() {
+            return Err(Malformed {
+                range: d.range.clone(),
+                text: text[d.range.clone()].to_string(),
+                problem: format!(
+                    "its `{STRIP}` strips the whitespace after a `{joined}`, which would then \
+                     stand right before the `{{{{` (keep the whitespace or drop the `{STRIP}`)"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The sides a directive of `kind` with these `words` (its kind first, then
+/// its arguments) strips, given whether its braces open with `~` and close
+/// with one, or what is wrong with its `~`s.
+fn strip_sides(kind: &str, words: &[&str], before: bool, after: bool) -> Result<Strip, String> {
+    let checked = if kind == FREE_TEXT_KIND {
+        &words[..words.len().min(2)]
+    } else {
+        words
+    };
+    if checked.iter().any(|w| w.contains(STRIP)) {
+        return Err(format!(
+            "a `{STRIP}` strips whitespace only right inside the braces, as in \
+             `{{{{{STRIP}#if KEY{STRIP}}}}}`, `{{{{{STRIP}else{STRIP}}}}}` or `{{{{{STRIP}/if{STRIP}}}}}`"
+        ));
+    }
+    if (before || after) && !STRIPPING.contains(&kind) {
+        return Err(format!(
+            "`{{{{{kind}}}}}` takes no `{STRIP}`: only conditions strip the whitespace beside \
+             them (`{{{{{STRIP}#if KEY{STRIP}}}}}`, `{{{{{STRIP}else{STRIP}}}}}`, \
+             `{{{{{STRIP}/if{STRIP}}}}}`)"
+        ));
+    }
+    Ok(Strip { before, after })
 }
 
 /// Checks that every `{{#if}}` has its `{{/if}}` and at most one `{{else}}`,
@@ -242,9 +384,18 @@ fn parse_each(text: &str) -> Result<Vec<Found>, Malformed> {
         let rest = &text[start + 2..];
         let Some(end) = rest.find("}}") else { break };
         let after = start + 2 + end + 2;
-        let inner = rest[..end].trim();
+        let inner = &rest[..end];
+        let (before_strip, inner) = match inner.strip_prefix(STRIP) {
+            Some(inner) => (true, inner),
+            None => (false, inner),
+        };
+        let (after_strip, inner) = match inner.strip_suffix(STRIP) {
+            Some(inner) => (true, inner),
+            None => (false, inner),
+        };
         let words: Vec<&str> = inner.split_whitespace().collect();
-        let kind = words.first().copied().unwrap_or("");
+        // A misplaced `~` does not hide the kind: it is reported below.
+        let kind = words.first().map_or("", |w| w.trim_matches(STRIP));
         from = after;
         if !KINDS.contains(&kind) {
             continue;
@@ -256,17 +407,21 @@ fn parse_each(text: &str) -> Result<Vec<Found>, Malformed> {
                 directive: Directive::Escaped {
                     text: text[start..after].to_string(),
                 },
+                strip: Strip::default(),
             });
             continue;
         }
-        let directive = Directive::new(kind, &words[1..]).map_err(|problem| Malformed {
+        let malformed = |problem| Malformed {
             range: start..after,
             text: text[start..after].to_string(),
             problem,
-        })?;
+        };
+        let strip = strip_sides(kind, &words, before_strip, after_strip).map_err(malformed)?;
+        let directive = Directive::new(kind, &words[1..]).map_err(malformed)?;
         found.push(Found {
             range: start..after,
             directive,
+            strip,
         });
     }
     Ok(found)
@@ -428,5 +583,185 @@ mod tests {
             "{d:?}"
         );
         assert!(parse(r"{{#if a}} \{{/if}}").is_err());
+    }
+
+    /// The sides each directive of `text` strips.
+    fn strips(text: &str) -> Vec<(bool, bool)> {
+        parse(text)
+            .unwrap()
+            .iter()
+            .map(|f| (f.strip.before, f.strip.after))
+            .collect()
+    }
+
+    /// `text` without what [`stripped`] finds.
+    fn strip_all(text: &str) -> String {
+        let found = parse(text).unwrap();
+        let mut out = String::new();
+        let mut last = 0;
+        for run in stripped(text, &found) {
+            out.push_str(&text[last.min(run.start)..run.start]);
+            last = last.max(run.end);
+        }
+        out.push_str(&text[last..]);
+        out
+    }
+
+    #[test]
+    fn a_tilde_right_inside_a_conditions_braces_marks_its_side() {
+        let text = "{{~#if a~}}{{~#if not b}}{{else~}}{{~/if}}{{/if}}{{#if c}}{{~ else ~}}{{/if}}";
+        assert_eq!(
+            strips(text),
+            [
+                (true, true),
+                (true, false),
+                (false, true),
+                (true, false),
+                (false, false),
+                (false, false),
+                (true, true),
+                (false, false),
+            ]
+        );
+        // The `~` is not part of the key or the kind.
+        let d = parse("{{~#if not a.b~}}x{{~/if~}}").unwrap();
+        assert_eq!(
+            d[0].directive,
+            Directive::If {
+                key: "a.b".into(),
+                negated: true
+            }
+        );
+        assert_eq!(d[1].directive, Directive::EndIf);
+        assert_eq!(d[0].range, 0..17);
+    }
+
+    #[test]
+    fn a_tilde_strips_the_whitespace_on_its_side_up_to_the_first_other_character() {
+        // Spaces, tabs and line breaks, CR LF too, on the marked side only.
+        let text = "One. \t\r\n  {{~#if a}} two\n {{~else~}}\n\t  three {{~/if}}\n\nFour.";
+        assert_eq!(
+            strip_all(text),
+            "One.{{~#if a}} two{{~else~}}three{{~/if}}\n\nFour."
+        );
+        let found = parse(text).unwrap();
+        assert_eq!(stripped(text, &found), [4..10, 24..26, 36..40, 45..46]);
+        // Other spaces (no-break, narrow no-break) are text and stay.
+        assert_eq!(
+            strip_all("5\u{a0} {{~#if a~}} \u{202f}%{{/if}}"),
+            "5\u{a0}{{~#if a~}}\u{202f}%{{/if}}"
+        );
+        // A run ends at another directive, and two directives may strip the
+        // same run from either side.
+        assert_eq!(
+            strip_all("{{res x}}  {{~#if a~}}  {{res y}}{{/if~}}\n \n{{~#if b}}{{/if}}"),
+            "{{res x}}{{~#if a~}}{{res y}}{{/if~}}{{~#if b}}{{/if}}"
+        );
+        // Nothing to strip at the ends of the text.
+        assert_eq!(strip_all("{{~#if a}}{{/if~}}"), "{{~#if a}}{{/if~}}");
+        assert!(
+            stripped(
+                "{{#if a}} x {{/if}}",
+                &parse("{{#if a}} x {{/if}}").unwrap()
+            )
+            .is_empty()
+        );
+    }
+
+    #[test]
+    fn a_tilde_elsewhere_or_on_another_directive_is_malformed() {
+        for text in [
+            "{{ ~#if a}}",
+            "{{#if ~a}}",
+            "{{#if a~ }}",
+            "{{#if not~ a}}",
+            "{{~~#if a}}",
+            "{{#if a~~}}",
+            "{{#if a~b}}",
+            "{{res a~b}}",
+        ] {
+            let e = parse(&format!("x {text} {{{{/if}}}}")).unwrap_err();
+            assert_eq!(e.text, text);
+            assert_eq!(e.range.start, 2, "{text}");
+            assert!(
+                e.problem.contains("only right inside the braces"),
+                "{text}: {}",
+                e.problem
+            );
+        }
+        for (text, kind) in [
+            ("{{~res a}}", "`{{res}}` takes no `~`"),
+            ("{{res a .2~}}", "`{{res}}` takes no `~`"),
+            ("{{~figure f1~}}", "`{{figure}}` takes no `~`"),
+            ("{{needs a~}}", "`{{needs}}` takes no `~`"),
+        ] {
+            let e = parse(&format!("x {text}")).unwrap_err();
+            assert_eq!(e.text, text);
+            assert!(
+                e.problem.contains(kind) && e.problem.contains("only conditions strip"),
+                "{text}: {}",
+                e.problem
+            );
+        }
+        // A table's caption is text, where `~` is TeX's non-breaking space.
+        let d = parse("{{table t1 Fits of $m~2$.}}").unwrap();
+        assert_eq!(
+            d[0].directive,
+            Directive::Table {
+                id: "t1".into(),
+                caption: "Fits of $m~2$.".into()
+            }
+        );
+        assert!(parse("{{table t~1 Fits.}}").is_err());
+        // A condition keeps its other checks.
+        let e = parse("x {{~#if a b~}}{{/if}}").unwrap_err();
+        assert!(
+            e.problem.contains("expected `{{#if KEY}}`"),
+            "{}",
+            e.problem
+        );
+        let e = parse("x {{~else~}}").unwrap_err();
+        assert!(e.problem.contains("outside any"), "{}", e.problem);
+        // Other braces are not ours, with or without a `~`.
+        assert!(parse("{{~#include f.rs}} {{~}} {{x~}}").unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_tilde_may_not_join_a_directive_to_a_backslash_or_brace() {
+        for (text, joined) in [
+            ("a \\\n{{~#if b}}{{/if}}", '\\'),
+            ("{ {{~#if b}}{{/if}}", '{'),
+        ] {
+            let e = parse(text).unwrap_err();
+            assert_eq!(e.text, "{{~#if b}}", "{text:?}");
+            assert!(
+                e.problem.contains(&format!("after a `{joined}`")),
+                "{text:?}: {}",
+                e.problem
+            );
+        }
+        // Without whitespace between, nothing is stripped and nothing joined.
+        assert!(parse("{{#if b}}}{{~/if}}").is_ok());
+    }
+
+    #[test]
+    fn an_escaped_condition_with_a_tilde_is_text_and_strips_nothing() {
+        let text = "write \\{{~#if KEY~}} … \\{{~else~}} … \\{{~/if}} as is";
+        let d = parse(text).unwrap();
+        assert_eq!(
+            d[0].directive,
+            Directive::Escaped {
+                text: "{{~#if KEY~}}".into()
+            }
+        );
+        assert!(
+            d.iter()
+                .all(|f| matches!(f.directive, Directive::Escaped { .. })
+                    && f.strip == Strip::default()),
+            "{d:?}"
+        );
+        assert!(stripped(text, &d).is_empty());
+        // Escaped, a misplaced `~` is text too.
+        assert!(parse("\\{{#if ~x}}").is_ok());
     }
 }

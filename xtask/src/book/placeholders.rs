@@ -19,6 +19,10 @@
 //!
 //! A condition `{{#if KEY}}` looks KEY up the same way; its value must be a
 //! JSON boolean ([`condition`]).
+//!
+//! A placeholder stands inline in its sentence, and the whitespace around
+//! it is the sentence's own: unlike a condition, it strips none, and a `~`
+//! in its braces (`{{~res KEY}}`) is malformed (see the directive module).
 
 use anyhow::{Result, anyhow, bail};
 use serde_json::Value;

@@ -1,12 +1,14 @@
 //! The book's preprocessor: results into prose, figures into pages, LaTeX into MathML.
 //!
 //! It runs after mdBook's `links` preprocessor (so included files are already
-//! in place). First it replaces every part of a chapter guarded by
-//! `{{needs KEY}}` whose results could not be computed by a notice giving
-//! the reason (see [`apply_guards`]), and then keeps the branch of each
-//! condition `{{#if KEY}} … {{else}} … {{/if}}` that the boolean result KEY
-//! chooses (see [`apply_conditions`]), so the branch not taken is never
-//! looked at again. Then it does three things to every chapter: fills `{{res ...}}`
+//! in place). First it removes the whitespace that the `~` of condition
+//! directives strip (`{{~#if KEY~}}`, see [`strip_whitespace`]). Then it
+//! replaces every part of a chapter guarded by `{{needs KEY}}` whose results
+//! could not be computed by a notice giving the reason (see
+//! [`apply_guards`]), and then keeps the branch of each condition
+//! `{{#if KEY}} … {{else}} … {{/if}}` that the boolean result KEY chooses
+//! (see [`apply_conditions`]), so the branch not taken is never looked at
+//! again. Then it does three things to every chapter: fills `{{res ...}}`
 //! placeholders from `results.json`, turns `{{figure ID}}` into a numbered
 //! figure and `{{fig ID}}` into a "Figure N" link, numbers display equations
 //! that carry `\label{NAME}` (referenced as `{{eq NAME}}`), turns `{{cite KEY}}`
@@ -18,7 +20,8 @@
 //! Every error names the chapter's file, line and column as the author wrote
 //! them: each pass that rewrites a chapter records where the pieces of its
 //! output came from (an [`Origin`]), so a place in the rewritten text is
-//! traced back through removed branches and guarded sections.
+//! traced back through stripped whitespace, removed branches and guarded
+//! sections.
 
 use crate::book::cite::{self, Bibliography};
 use crate::book::directive::{self, Directive, Found};
@@ -175,7 +178,10 @@ fn apply_guards(content: &str, found: Vec<Found>, results: &Value) -> Result<Rew
         .collect();
     let mut out = Rewriter::new(content);
     let mut last = 0;
-    for Found { range, directive } in found {
+    for Found {
+        range, directive, ..
+    } in found
+    {
         let Directive::Needs { key } = directive else {
             continue;
         };
@@ -221,9 +227,10 @@ fn apply_guards(content: &str, found: Vec<Found>, results: &Value) -> Result<Rew
 /// formed). A condition directive alone on its line takes the line with it,
 /// so branches may hold whole paragraphs, list items or display math without
 /// leaving blank lines; within a line, the branch is the text between the
-/// directives. A KEY that is not in the results, or whose value is not a
-/// JSON boolean, is an error naming the place `locate` gives for an offset
-/// of `text`. `found` are the directives of `text`, balanced.
+/// directives (without the whitespace a `~` strips, removed before: see
+/// [`strip_whitespace`]). A KEY that is not in the results, or whose value
+/// is not a JSON boolean, is an error naming the place `locate` gives for an
+/// offset of `text`. `found` are the directives of `text`, balanced.
 fn apply_conditions(
     text: &str,
     found: &[Found],
@@ -292,19 +299,43 @@ fn apply_conditions(
 }
 
 /// The part of `text` a condition directive at `range` takes away: its line
-/// with the line end when nothing but blanks shares the line with it,
-/// otherwise the directive alone.
+/// with the line end when nothing but blanks (the [`directive::WHITESPACE`]
+/// a `~` strips) shares the line with it, otherwise the directive alone.
 fn own_line(text: &str, range: &Range<usize>) -> Range<usize> {
     let start = text[..range.start].rfind('\n').map_or(0, |i| i + 1);
     let end = text[range.end..]
         .find('\n')
         .map_or(text.len(), |i| range.end + i + 1);
-    let blank = |s: &str| s.chars().all(|c| matches!(c, ' ' | '\t' | '\r' | '\n'));
+    let blank = |s: &str| s.chars().all(|c| directive::WHITESPACE.contains(&c));
     if blank(&text[start..range.start]) && blank(&text[range.end..end]) {
         start..end
     } else {
         range.clone()
     }
+}
+
+/// `text` without the whitespace that the `~` of its condition directives
+/// `found` strip ([`directive::stripped`]: the run of spaces, tabs and line
+/// breaks right before a `{{~` and right after a `~}}`), the directives
+/// themselves kept as written; `None` when none strips any. It runs on the
+/// chapter as written, before guards and conditions, so the whitespace goes
+/// whichever branch is chosen, and the rule that a condition alone on its
+/// line takes its line ([`apply_conditions`]) sees the text that is left.
+fn strip_whitespace(text: &str, found: &[Found]) -> Option<Rewritten> {
+    let runs = directive::stripped(text, found);
+    if runs.is_empty() {
+        return None;
+    }
+    let mut out = Rewriter::new(text);
+    let mut last = 0;
+    for run in runs {
+        if run.start > last {
+            out.copy(last..run.start);
+        }
+        last = last.max(run.end);
+    }
+    out.copy(last..text.len());
+    Some(out.finish())
 }
 
 /// How `{{#if` opens a condition; mdBook's `links` preprocessor, which runs
@@ -346,10 +377,10 @@ fn restore_escapes(content: &str, source: &str) -> Result<Option<Rewritten>> {
     Ok(Some(out.finish()))
 }
 
-/// Applies the chapter's guards and conditions to its content (after
-/// checking every directive of it, so a malformed one is reported with its
-/// place whatever pass would meet it, and whichever branch is taken); returns
-/// where the new content came from.
+/// Strips the whitespace its `~`s mark and applies the chapter's guards and
+/// conditions to its content (after checking every directive of it, so a
+/// malformed one is reported with its place whatever pass would meet it,
+/// and whichever branch is taken); returns where the new content came from.
 fn choose(ch: &mut Chapter, src: &Path, results: &Value) -> Result<Origin> {
     let mut origin = Origin::new(&ch.content);
     let source = ch
@@ -364,7 +395,12 @@ fn choose(ch: &mut Chapter, src: &Path, results: &Value) -> Result<Origin> {
             ch.content = origin.then(restored);
         }
     }
-    let found = directives(ch, src, &origin)?;
+    let mut found = directives(ch, src, &origin)?;
+    if let Some(stripped) = strip_whitespace(&ch.content, &found) {
+        ch.content = origin.then(stripped);
+        // Stripping shifts the directives: they are parsed again.
+        found = directives(ch, src, &origin)?;
+    }
     let guarded = apply_guards(&ch.content, found, results)
         .with_context(|| format!("chapter `{}`", ch.name))?;
     ch.content = origin.then(guarded);
@@ -1085,10 +1121,13 @@ mod tests {
         process_chapter(&ch, src, &origin, &results, &figures, &labels)
     }
 
-    /// `text` with its conditions applied on [`results`].
+    /// `text` with the whitespace its `~`s mark stripped and its conditions
+    /// applied on [`results`].
     fn conditions(text: &str) -> String {
         let found = directive::parse(text).unwrap();
-        apply_conditions(text, &found, &results(), &|at| format!("@{at}"))
+        let stripped = strip_whitespace(text, &found).map_or(text.to_string(), |s| s.text);
+        let found = directive::parse(&stripped).unwrap();
+        apply_conditions(&stripped, &found, &results(), &|at| format!("@{at}"))
             .unwrap()
             .text
     }
@@ -1475,5 +1514,128 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("(test.md:3:1)"), "{err}");
+    }
+
+    #[test]
+    fn each_tilde_strips_its_side_whichever_branch_is_kept() {
+        for (text, yes, no) in [
+            ("A\n{{~#if a.yes}} b{{/if}}.", "A b.", "A."),
+            ("A {{#if a.yes~}}\n  b{{/if}}.", "A b.", "A ."),
+            ("A {{#if a.yes}}b\n{{~/if}}.", "A b.", "A ."),
+            ("A {{#if a.yes}}b {{~/if~}}\n.", "A b.", "A ."),
+            ("A {{#if a.yes}}b {{~else~}}\n  c{{/if}}.", "A b.", "A c."),
+            ("A {{#if a.yes}}b {{~ else ~}}\n  c{{/if}}.", "A b.", "A c."),
+            (
+                "A\n  {{~#if not a.yes~}}\n  c{{else}}b{{/if}}.",
+                "Ab.",
+                "Ac.",
+            ),
+        ] {
+            assert_eq!(conditions(text), yes, "{text:?}");
+            let other = text.replace("a.yes", "a.no");
+            assert_eq!(conditions(&other), no, "{other:?}");
+        }
+        // The whitespace between a directive and text outside any branch
+        // goes too, and so does a branch's, kept or not.
+        assert_eq!(conditions("a\n{{~#if a.no}}x\n{{~/if}}\nb"), "a\nb");
+        assert_eq!(
+            conditions("a {{#if a.no}}x{{else}}y\n  {{~/if}} b"),
+            "a y b"
+        );
+    }
+
+    #[test]
+    fn stripped_conditions_nest_one_clause_a_line() {
+        let text = concat!(
+            "The fit {{#if a.yes~}}\n",
+            "  follows the data\n",
+            "  {{~#if a.no}} closely\n",
+            "  {{~else}} roughly\n",
+            "    {{~#if a.yes}}, with a bias\n",
+            "    {{~/if}}\n",
+            "  {{~/if}}\n",
+            "{{~else~}}\n",
+            "  misses the data\n",
+            "{{~/if}}.\n",
+            "\n",
+            "Next paragraph.\n"
+        );
+        assert_eq!(
+            conditions(text),
+            "The fit follows the data roughly, with a bias.\n\nNext paragraph.\n"
+        );
+        assert_eq!(
+            conditions(&text.replacen("a.yes", "a.no", 1)),
+            "The fit misses the data.\n\nNext paragraph.\n"
+        );
+        // The same as the one line it stands for.
+        let line = concat!(
+            "The fit {{#if a.yes}}follows the data{{#if a.no}} closely{{else}} roughly",
+            "{{#if a.yes}}, with a bias{{/if}}{{/if}}{{else}}misses the data{{/if}}.\n",
+            "\n",
+            "Next paragraph.\n"
+        );
+        assert_eq!(conditions(text), conditions(line));
+    }
+
+    #[test]
+    fn a_condition_alone_on_its_line_after_stripping_takes_its_line() {
+        // `{{#if}}` is alone on its line; `{{~/if}}` joins `Para.`.
+        assert_eq!(
+            conditions("Intro.\n\n{{#if a.yes}}\nPara.\n{{~/if}}\n\nAfter.\n"),
+            "Intro.\n\nPara.\n\nAfter.\n"
+        );
+        // Stripped, `{{#if}}` no longer is alone on its line.
+        assert_eq!(conditions("x\n  {{~#if a.yes}}\ny\n{{/if}}\n"), "x\ny\n");
+        assert_eq!(conditions("x\n{{#if a.yes~}}\n  y\n{{/if}}\n"), "x\ny\n");
+    }
+
+    #[test]
+    fn places_after_and_inside_stripped_blocks_are_those_of_the_chapter_as_written() {
+        let block = concat!(
+            "one\n",
+            "{{#if a.yes~}}\n",
+            "  two\n",
+            "  {{~#if a.no}} x {{res a.nope}}\n",
+            "  {{~else}} y\n",
+            "  {{~/if}}\n",
+            "{{~/if}}.\n",
+        );
+        let err = run(&format!("{block}three {{{{res a.nope}}}}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("(test.md:8:7)") && err.contains("a.nope"),
+            "{err}"
+        );
+        let err = run(&format!("{block}\n$$\n\\frac{{1}}\n$$\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("(test.md:9:1)"), "{err}");
+        let err = run(&block.replace("{{~else}} y", "{{~else}} y {{res a.nope}}"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("(test.md:5:15)"), "{err}");
+        let err = run(&block.replace("{{~#if a.no}}", "{{~#if a.nope}}"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("(test.md:4:3): `{{~#if a.nope}}`") && err.contains("no value `a.nope`"),
+            "{err}"
+        );
+        let err = run(&format!("{block}four {{{{~res a.x}}}}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("(test.md:8:6)") && err.contains("takes no `~`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn escaped_conditions_with_tildes_are_shown_as_written() {
+        let out =
+            run("write \\{{~#if a.nope~}} …\n\\{{~/if}} as is\n{{~#if a.yes}}!{{/if}}").unwrap();
+        assert_eq!(out, "write {{~#if a.nope~}} …\n{{~/if}} as is!");
     }
 }
