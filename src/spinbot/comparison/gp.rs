@@ -172,7 +172,7 @@ fn gram(
     let mut k = DMatrix::zeros(n, n);
     for i in 0..n {
         for j in 0..i {
-            let v = hyper.signal_variance * (-scaled(i, j, &w)).exp();
+            let v = hyper.signal_variance * exp_of_negative(scaled(i, j, &w));
             k[(i, j)] = v;
             k[(j, i)] = v;
         }
@@ -195,6 +195,18 @@ fn gram_of_rows(data: &Standardized, hyper: &GpHyper) -> DMatrix<f64> {
     gram(data.len(), hyper, |i, j, w| {
         scaled_distance(data.row(i), data.row(j), w)
     })
+}
+
+/// Exponents `s` beyond which `e^{−s}` rounds to 0 in f64: `e^{−746}` is
+/// below 2⁻¹⁰⁷⁵, half the smallest subnormal.
+const EXP_UNDERFLOW: f64 = 746.0;
+
+/// `e^{−s}`, with 0 and no call to `exp` where the result underflows to 0:
+/// libm's `exp` takes a slow path for those arguments (it sets `errno`), and
+/// for most pairs of a prediction's input and the conditioning samples the
+/// kernel is that far out in its tail. The values are `exp`'s own.
+fn exp_of_negative(s: f64) -> f64 {
+    if s > EXP_UNDERFLOW { 0.0 } else { (-s).exp() }
 }
 
 /// `Σ_d w_d (a_d − b_d)²`.
@@ -563,7 +575,7 @@ impl GaussianProcess {
             .inputs
             .chunks_exact(self.dims)
             .zip(&self.alpha)
-            .map(|(xi, a)| a * (-scaled_distance(xi, &z, &self.half_inverse_square)).exp())
+            .map(|(xi, a)| a * exp_of_negative(scaled_distance(xi, &z, &self.half_inverse_square)))
             .sum();
         self.target_mean + self.target_scale * self.hyper.signal_variance * mean
     }
@@ -649,6 +661,35 @@ mod tests {
         // The target varies fast along input 0 and barely along input 1.
         let h = GpHyper::from_log(&best.log_hyper);
         assert!(h.lengthscales[1] > 2.0 * h.lengthscales[0], "{h:?}");
+    }
+
+    #[test]
+    fn the_kernel_s_exponential_is_exp_s_own_value_on_both_sides_of_the_cutoff() {
+        let mut s = 0.0;
+        while s < 2.0 * EXP_UNDERFLOW {
+            assert_eq!(
+                exp_of_negative(s).to_bits(),
+                (-s).exp().to_bits(),
+                "s = {s}"
+            );
+            s += 0.173;
+        }
+        for s in [
+            745.0,
+            745.1,
+            745.2,
+            745.9,
+            EXP_UNDERFLOW,
+            746.1,
+            f64::INFINITY,
+        ] {
+            assert_eq!(
+                exp_of_negative(s).to_bits(),
+                (-s).exp().to_bits(),
+                "s = {s}"
+            );
+        }
+        assert!(exp_of_negative(f64::NAN).is_nan());
     }
 
     #[test]
