@@ -326,8 +326,6 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
     let autocorrelation_threshold = 2.0 / (n as f64).sqrt();
     let accuracy_acceptable = !r2.iter().any(|&r| r2_poor(r));
 
-    let extended = extended_model(data, &r2, autocorrelation_threshold);
-    let improved = extended.as_ref().map_or([false; 3], |e| e.improves);
     let explanation = data.truth().map(|t| {
         let learned = truth::Learned {
             phi: &phi,
@@ -338,6 +336,16 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         };
         truth::explain(t, data, &learned)
     });
+    let (phi_rows, phi_cols, u_rows) = (phi.nrows(), phi.ncols(), u.len());
+    let condition_number = fit.singular_values[0] / fit.singular_values[PARAMETERS - 1];
+    let prediction: [Vec<f64>; 3] =
+        std::array::from_fn(|j| fit.prediction.rows(j * n, n).iter().copied().collect());
+    // Φ, U and the fit's factors (3n rows each) go before the extended
+    // model builds its own, wider system: the two are never held at once.
+    drop((phi, u, fit));
+
+    let extended = extended_model(data, &r2, autocorrelation_threshold);
+    let improved = extended.as_ref().map_or([false; 3], |e| e.improves);
 
     let truth = data.truth().map(|t| t.parameters);
     let kinds = rho.map(|r| ResidualKind::classify(r, autocorrelation_threshold));
@@ -357,14 +365,14 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         samples: n,
         sample_period: SAMPLE_PERIOD,
         sample_rate: 1.0 / SAMPLE_PERIOD,
-        phi_rows: phi.nrows(),
-        phi_cols: phi.ncols(),
-        u_rows: u.len(),
+        phi_rows,
+        phi_cols,
+        u_rows,
         theta: theta.into(),
         theta_names: THETA_NAMES,
         theta_std_error: std::array::from_fn(|i| cov[(i, i)].sqrt()),
         residual_std: std::array::from_fn(|j| grouped.variance[j].sqrt()),
-        condition_number: fit.singular_values[0] / fit.singular_values[PARAMETERS - 1],
+        condition_number,
         g: recovered.g,
         m1: recovered.m1,
         m2: recovered.m2,
@@ -406,9 +414,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         r2_poor: r2.map(r2_poor),
         accuracy_acceptable,
         extended,
-        prediction: std::array::from_fn(|j| {
-            fit.prediction.rows(j * n, n).iter().copied().collect()
-        }),
+        prediction,
     })
 }
 

@@ -225,6 +225,8 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
             .finish()
             .to_le_bytes(),
     };
+    // The file's text is as large as the data again: gone before any stage runs.
+    drop(bytes);
     let by_data = || Kept::By(vec![&data_digest]);
     let jobs = vec![
         Job::new("model learning", Need::Homework, by_data(), move |o| {
@@ -484,6 +486,10 @@ fn bench(out: &mut Outputs, path: &Path) -> Result<()> {
     out.file(
         "bench-table.md",
         crate::bench::appendix::measurement_table(&report).into_bytes(),
+    );
+    out.file(
+        "bench-report-stages.md",
+        crate::bench::appendix::report_stages_table(&report).into_bytes(),
     );
     out.result("bench", &report)
 }
