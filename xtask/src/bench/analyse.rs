@@ -11,7 +11,7 @@
 //! `results.json`.
 
 use super::catalogue::{LS_BATCH, LS_STREAMING, REPORT, STAGES, StageInfo, stage_info};
-use super::file::{BENCH_COMMAND, BenchFile, Machine, RELEASE, Skipped};
+use super::file::{BENCH_COMMAND, BenchFile, Machine, RELEASE, Skipped, StageTime};
 use super::units::{bytes, count, duration};
 use anyhow::{Result, bail, ensure};
 use rlbook::stats::slope;
@@ -36,6 +36,11 @@ pub struct BenchAnalysis {
     pub memory: MemoryGrowth,
     /// The whole report at each of [`REPORT_TARGETS`], in that order.
     pub report_targets: Vec<ReportTarget>,
+    /// The whole report's stages against the samples, in the order of
+    /// their timing lines.
+    pub report_stages: Vec<ReportStage>,
+    /// Some report stage was measured at two sizes or more.
+    pub report_stages_measured: bool,
     /// How the bench measures and fits, for the appendix's description.
     #[serde(flatten)]
     pub method: Method,
@@ -72,6 +77,23 @@ pub struct Method {
     pub max_repetitions: usize,
     /// The default time budget of a run, s.
     pub default_budget: f64,
+    /// A first call at least this long is the measurement itself, s.
+    pub single_call_seconds: f64,
+}
+
+/// One stage of the whole report (a timing line of `cargo xtask report`)
+/// against the Spinbot samples.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReportStage {
+    /// Its name, as its timing line prints it.
+    pub name: String,
+    /// Samples measured, ascending.
+    pub sizes: Vec<f64>,
+    /// Its median wall time at each, s.
+    pub seconds: Vec<f64>,
+    /// Slope of log time against log samples over the [`UPPER_SIZES`]
+    /// largest sizes (`None` with fewer than two sizes or a time of 0).
+    pub upper_exponent: Option<f64>,
 }
 
 impl Method {
@@ -81,6 +103,7 @@ impl Method {
         min_repetition_ms: 1000.0 * super::harness::MIN_REPETITION,
         max_repetitions: super::harness::MAX_REPETITIONS,
         default_budget: super::DEFAULT_BUDGET,
+        single_call_seconds: super::harness::SINGLE_CALL,
     };
 }
 
@@ -209,7 +232,7 @@ const FLAT_MEMORY_FROM: f64 = 1e4;
 const FLAT_MEMORY_SLACK: f64 = 1024.0;
 
 /// Longest whole-report times the long logs may take: (samples, seconds).
-pub(super) const REPORT_TARGETS: [(f64, f64); 2] = [(1e4, 10.0), (1e5, 60.0)];
+pub(super) const REPORT_TARGETS: [(f64, f64); 2] = [(1e5, 15.0), (1e6, 120.0)];
 
 /// The report of a bench that has not been run: no file at `path`.
 pub(super) fn not_run(path: &Path) -> BenchAnalysis {
@@ -224,6 +247,8 @@ pub(super) fn not_run(path: &Path) -> BenchAnalysis {
         run: None,
         memory: memory_growth(&stages),
         report_targets: report_targets(&stages),
+        report_stages: Vec::new(),
+        report_stages_measured: false,
         stages,
         method: Method::CURRENT,
     }
@@ -258,6 +283,7 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchAnalysis> {
         })
         .collect();
     let machine = file.machine.clone();
+    let report_stages = report_stages(&file.report_stages)?;
     Ok(BenchAnalysis {
         ran: true,
         missing_file: None,
@@ -273,9 +299,51 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchAnalysis> {
         }),
         memory: memory_growth(&stages),
         report_targets: report_targets(&stages),
+        report_stages_measured: report_stages.iter().any(|s| s.sizes.len() >= 2),
+        report_stages,
         stages,
         method: Method::CURRENT,
     })
+}
+
+/// Each report stage's times from the bench file, by name in the order
+/// first seen, sizes ascending.
+fn report_stages(times: &[StageTime]) -> Result<Vec<ReportStage>> {
+    let mut stages: Vec<ReportStage> = Vec::new();
+    for (i, t) in times.iter().enumerate() {
+        ensure!(
+            t.size > 0 && t.seconds.is_finite() && t.seconds >= 0.0,
+            "report stage time {i} ({}, size {}) needs a positive size and a time of 0 or more, \
+             has {} s",
+            t.stage,
+            t.size,
+            t.seconds
+        );
+        let at = match stages.iter().position(|s| s.name == t.stage) {
+            Some(at) => at,
+            None => {
+                stages.push(ReportStage {
+                    name: t.stage.clone(),
+                    sizes: Vec::new(),
+                    seconds: Vec::new(),
+                    upper_exponent: None,
+                });
+                stages.len() - 1
+            }
+        };
+        stages[at].sizes.push(t.size as f64);
+        stages[at].seconds.push(t.seconds);
+    }
+    for s in &mut stages {
+        let mut points: Vec<(f64, f64)> = s.sizes.iter().copied().zip(s.seconds.clone()).collect();
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        (s.sizes, s.seconds) = points.into_iter().unzip();
+        let top = s.sizes.len().saturating_sub(UPPER_SIZES);
+        let lx: Vec<f64> = s.sizes[top..].iter().map(|v| v.log10()).collect();
+        let ly: Vec<f64> = s.seconds[top..].iter().map(|v| v.log10()).collect();
+        s.upper_exponent = slope(&lx, &ly).filter(|e| e.is_finite());
+    }
+    Ok(stages)
 }
 
 /// A stage's growth from its `(size, seconds, peak bytes)` points, ascending
@@ -395,6 +463,31 @@ mod tests {
     use super::*;
 
     #[test]
+    fn report_stages_are_grouped_by_name_and_fitted_over_the_largest_sizes() {
+        let mut f = file(Vec::new());
+        for n in [1_000_000u64, 100, 10_000, 1_000, 100_000] {
+            for (stage, seconds) in [("parse", 1e-6 * n as f64), ("meta", 0.0)] {
+                f.report_stages.push(StageTime {
+                    stage: stage.into(),
+                    size: n,
+                    seconds,
+                });
+            }
+        }
+        let r = analyse(&f).unwrap();
+        assert!(r.report_stages_measured);
+        let names: Vec<&str> = r.report_stages.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["parse", "meta"]);
+        let parse = &r.report_stages[0];
+        assert_eq!(parse.sizes, [1e2, 1e3, 1e4, 1e5, 1e6]);
+        assert!((parse.upper_exponent.unwrap() - 1.0).abs() < 1e-12);
+        // A stage that takes no measurable time has no exponent.
+        assert_eq!(r.report_stages[1].upper_exponent, None);
+        f.report_stages[0].seconds = f64::NAN;
+        assert!(analyse(&f).is_err());
+    }
+
+    #[test]
     fn growth_is_judged_on_both_sides_of_the_tolerance() {
         let near = 0.9 * EXPONENT_TOLERANCE;
         let far = 1.1 * EXPONENT_TOLERANCE;
@@ -464,19 +557,19 @@ mod tests {
 
     #[test]
     fn report_targets_on_both_sides_of_their_limits() {
-        // 1e-6 · n s: 0.01 s at 10⁴ samples, 0.1 s at 10⁵, both within.
+        // 1e-6 · n s: 0.1 s at 10⁵ samples, 1 s at 10⁶, both within.
         let fast = analyse(&file(power_law(REPORT, 1.0, |_| 2048.0))).unwrap();
         let [small, large] = &fast.report_targets[..] else {
             panic!("{} targets", fast.report_targets.len());
         };
         assert!(small.is_measured && small.within_target && large.within_target);
-        assert_eq!(small.samples_text, "10\u{202f}000");
-        assert_eq!(small.seconds_text, "10.00 ms");
+        assert_eq!(small.samples_text, "100\u{202f}000");
+        assert_eq!(small.seconds_text, "100.00 ms");
         assert_eq!(large.peak_text, "2.0 KiB");
         assert_eq!(small.limit_seconds, REPORT_TARGETS[0].1);
-        // 1e-6 · n² s: 100 s at 10⁴ samples, over its 10 s.
+        // 1e-6 · n² s: 10⁴ s at 10⁵ samples, over its 15 s.
         let mut slow = power_law(REPORT, 2.0, |_| 1.0);
-        slow.retain(|m| m.size != 100_000);
+        slow.retain(|m| m.size != 1_000_000);
         let slow = analyse(&file(slow)).unwrap();
         let [small, large] = &slow.report_targets[..] else {
             panic!("{} targets", slow.report_targets.len());

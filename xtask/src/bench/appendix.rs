@@ -10,7 +10,7 @@ use super::file::BenchFile;
 use anyhow::{Context, Result};
 use std::path::Path;
 
-pub use super::render::{figures, measurement_table, summary_table};
+pub use super::render::{figures, measurement_table, report_stages_table, summary_table};
 
 /// Reads [`BENCH_FILE`] (or another path) and fits the growth of every stage.
 ///

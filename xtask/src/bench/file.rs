@@ -30,6 +30,21 @@ pub(super) struct BenchFile {
     /// Sizes left out because they would not fit the budget.
     #[serde(default)]
     pub skipped: Vec<Skipped>,
+    /// The whole report's stages at each size it was measured at.
+    #[serde(default)]
+    pub report_stages: Vec<StageTime>,
+}
+
+/// One stage of the whole report (its timing line) at one number of samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(super) struct StageTime {
+    /// The stage's name, as its timing line prints it.
+    pub stage: String,
+    /// Samples of the Spinbot log.
+    pub size: u64,
+    /// Median wall time of the stage over the report's calls, s. The stages
+    /// run in parallel, so they share the machine's cores meanwhile.
+    pub seconds: f64,
 }
 
 /// The machine a bench ran on.
@@ -157,6 +172,7 @@ pub(super) mod fixtures {
             total_seconds: 10.0,
             measurements,
             skipped: Vec::new(),
+            report_stages: Vec::new(),
         }
     }
 

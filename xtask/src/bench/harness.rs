@@ -8,7 +8,7 @@
 
 use super::alloc::{peak_above, reset_peak};
 use super::catalogue::{StageInfo, stage_info};
-use super::file::{Measurement, Skipped};
+use super::file::{Measurement, Skipped, StageTime};
 use crate::exhibits::prose::{Notation, Place, number};
 use anyhow::{Context, Result};
 use rlbook::stats::median;
@@ -27,12 +27,26 @@ const LEAST_CALLS: f64 = 2.0;
 /// Share of what is left of a sweep's budget the repetitions of one size
 /// may take, so that the larger sizes still find room.
 const REPETITIONS_SHARE: f64 = 0.25;
+/// A call at least this long, s, is timed once, by the first call: its time
+/// varies far less than a repetition would cost (the heap counting it runs
+/// with costs a few allocations' bookkeeping, nothing next to its work).
+pub(super) const SINGLE_CALL: f64 = 20.0;
+
+/// Calls a size whose one call is predicted to take `seconds` costs.
+fn calls_of(seconds: f64) -> f64 {
+    if seconds >= SINGLE_CALL {
+        1.0
+    } else {
+        LEAST_CALLS
+    }
+}
 
 /// Collects measurements and keeps each sweep within its share of the budget.
 pub(super) struct Bench {
     budget: f64,
     pub measurements: Vec<Measurement>,
     pub skipped: Vec<Skipped>,
+    pub report_stages: Vec<StageTime>,
 }
 
 /// One sweep: its stages, measured together at each size, and its budget.
@@ -52,6 +66,7 @@ impl Bench {
             budget,
             measurements: Vec::new(),
             skipped: Vec::new(),
+            report_stages: Vec::new(),
         }
     }
 
@@ -70,8 +85,8 @@ impl Bench {
     }
 
     /// Whether `size` fits the sweep's budget: the time of the last size is
-    /// scaled by the theory's growth (at least linear), times the
-    /// [`LEAST_CALLS`] a size costs.
+    /// scaled by the theory's growth (at least linear), times the calls a
+    /// size costs ([`LEAST_CALLS`], one from [`SINGLE_CALL`] on).
     pub(super) fn fits(&mut self, sweep: &mut Sweep, size: u64) -> bool {
         if !sweep.stopped {
             if let Some((last, seconds)) = sweep.last {
@@ -80,7 +95,8 @@ impl Bench {
                     .iter()
                     .map(|s| s.theory_exponent)
                     .fold(1.0, f64::max);
-                let predicted = LEAST_CALLS * seconds * (size as f64 / last as f64).powf(growth);
+                let call = seconds * (size as f64 / last as f64).powf(growth);
+                let predicted = calls_of(call) * call;
                 if predicted > sweep.left {
                     sweep.stopped = true;
                     let seconds = |s: f64| number(s, Notation::Decimals(1), Place::Text);
@@ -116,7 +132,8 @@ impl Bench {
     ///
     /// A first call measures the peak and estimates the time; the
     /// repetitions then get at most [`REPETITIONS_SHARE`] of what is left of
-    /// the sweep's budget.
+    /// the sweep's budget. A first call of [`SINGLE_CALL`] or longer is the
+    /// measurement itself.
     pub(super) fn measure<T>(
         &mut self,
         sweep: &mut Sweep,
@@ -150,10 +167,14 @@ impl Bench {
             }
         }
         let allowance = (sweep.left - first) * REPETITIONS_SHARE;
-        let repetitions =
-            ((allowance / (per_call * calls as f64)).floor() as usize).clamp(1, MAX_REPETITIONS);
-        let mut times = Vec::with_capacity(repetitions);
-        for _ in 0..repetitions {
+        let (repetitions, mut times) = if first >= SINGLE_CALL {
+            (1, vec![first])
+        } else {
+            let repetitions = ((allowance / (per_call * calls as f64)).floor() as usize)
+                .clamp(1, MAX_REPETITIONS);
+            (repetitions, Vec::with_capacity(repetitions))
+        };
+        for _ in times.len()..repetitions {
             let start = Instant::now();
             for _ in 0..calls {
                 black_box(call()?);

@@ -3,8 +3,8 @@
 //! 10² … 10⁶ Spinbot-like samples (batch SVD and the streaming QR of
 //! [`rlbook::linalg::streaming`]), DMP training for 10 … 1000 basis functions
 //! and 10³ … 10⁶ steps, ProMP fitting and conditioning for 10 … 10⁴
-//! demonstrations, and the whole report on 10² … 10⁵ simulated samples
-//! ([`workloads`]). Each size reports the median time of a few repetitions and
+//! demonstrations, and the whole report on 10² … 10⁶ simulated samples,
+//! with the time of each of its stages ([`workloads`]). Each size reports the median time of a few repetitions and
 //! the peak heap above the baseline, counted by the binary's global allocator
 //! ([`CountingAllocator`]); a time budget per sweep skips the sizes that would
 //! not fit ([`harness`]). The measurements go to `bench/bench.json` ([`file`]),
@@ -35,8 +35,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// The bench's default time budget, s: the whole run stays within a few
-/// minutes on two cores.
-pub const DEFAULT_BUDGET: f64 = 240.0;
+/// minutes on two cores, the report at 10⁶ samples included.
+pub const DEFAULT_BUDGET: f64 = 360.0;
 
 pub use appendix::read_report;
 pub use file::{BENCH_COMMAND, BENCH_FILE};
@@ -101,7 +101,7 @@ pub fn run(options: &Options) -> Result<()> {
     let start = Instant::now();
     let mut bench = Bench::new(options.budget);
     // Shares of the budget; the largest sizes of each sweep dominate, and
-    // the whole report at 10⁵ samples takes the most.
+    // the whole report at 10⁶ samples takes the most.
     workloads::least_squares_sweep(&mut bench, 0.07)?;
     workloads::dmp_basis_sweep(&mut bench, 0.08)?;
     workloads::dmp_steps_sweep(&mut bench, 0.13)?;
@@ -115,6 +115,7 @@ pub fn run(options: &Options) -> Result<()> {
         total_seconds: start.elapsed().as_secs_f64(),
         measurements: bench.measurements,
         skipped: bench.skipped,
+        report_stages: bench.report_stages,
     };
     let mut json = serde_json::to_string_pretty(&file)?;
     json.push('\n');
@@ -155,7 +156,8 @@ mod tests {
                 .as_ref()
                 .is_some_and(|f| f.ends_with("none.json"))
         );
-        assert_eq!(figures(&r).len(), FIGURES.len());
+        // The catalogue's figures and the report's stages.
+        assert_eq!(figures(&r).len(), FIGURES.len() + 1);
         for f in figures(&r) {
             f.to_svg().unwrap();
         }

@@ -5,16 +5,125 @@
 //! [`measurement_table`] of every measurement, written with the units of
 //! [`super::units`].
 
-use super::analyse::{BenchAnalysis, StageGrowth, UPPER_SIZES};
+use super::analyse::{BenchAnalysis, ReportStage, StageGrowth, UPPER_SIZES};
 use super::catalogue::{FIGURES, FigureInfo, Quantity, STAGES, stage_info};
 use super::units::{bytes, count, duration, exponent};
 use crate::exhibits::plot::{Figure, Style};
 use crate::exhibits::prose::{Notation, Place, number};
 use crate::exhibits::table::{Align, Table};
 
-/// The figures, in the order of [`FIGURES`].
+/// The figures, in the order of [`FIGURES`], then the whole report's
+/// stages ([`report_stages_figure`]).
 pub fn figures(report: &BenchAnalysis) -> Vec<Figure> {
-    FIGURES.iter().map(|info| figure(report, info)).collect()
+    FIGURES
+        .iter()
+        .map(|info| figure(report, info))
+        .chain(std::iter::once(report_stages_figure(report)))
+        .collect()
+}
+
+/// Id of the figure and the table of the whole report's stages.
+pub(super) const REPORT_STAGES_ID: &str = "bench-report-stages";
+
+/// A report stage is drawn when it takes at least this long, s, at its
+/// largest size: the shorter ones are flat lines near the bottom that hide
+/// each other.
+const DRAWN_STAGE_SECONDS: f64 = 0.05;
+
+/// Figure `bench-report-stages`: log10 of each report stage's time against
+/// log10 of the samples, with a dotted line of slope 1 through the largest
+/// time measured.
+fn report_stages_figure(report: &BenchAnalysis) -> Figure {
+    let drawn: Vec<&ReportStage> = report
+        .report_stages
+        .iter()
+        .filter(|s| {
+            s.sizes.len() >= 2
+                && s.seconds.iter().all(|&t| t > 0.0)
+                && s.seconds.last().is_some_and(|&t| t >= DRAWN_STAGE_SECONDS)
+        })
+        .collect();
+    let sizes: Vec<f64> = drawn.first().map_or_else(Vec::new, |first| {
+        first
+            .sizes
+            .iter()
+            .copied()
+            .filter(|n| drawn.iter().all(|s| s.sizes.contains(n)))
+            .collect()
+    });
+    let title = "The whole report's stages: time against Spinbot samples (log–log)";
+    let title = if sizes.len() < 2 {
+        format!("{title}: not measured yet")
+    } else {
+        title.to_string()
+    };
+    let x: Vec<f64> = sizes.iter().map(|n| n.log10()).collect();
+    let mut fig = Figure::new(
+        REPORT_STAGES_ID,
+        &title,
+        "log₁₀(samples n) [–]",
+        "log₁₀(time / s) [–]",
+        x.clone(),
+    )
+    .x_name("log10(samples n)");
+    if sizes.len() < 2 {
+        return fig;
+    }
+    let mut highest: Option<(f64, f64)> = None;
+    for (i, s) in drawn.iter().enumerate() {
+        let y: Vec<f64> = sizes
+            .iter()
+            .map(|n| s.seconds[s.sizes.iter().position(|m| m == n).unwrap_or(0)].log10())
+            .collect();
+        if let (Some(&xl), Some(&yl)) = (x.last(), y.last())
+            && highest.is_none_or(|(_, h)| yl > h)
+        {
+            highest = Some((xl, yl));
+        }
+        fig = fig.line(&s.name, y, &s.name, Style::solid(i));
+    }
+    if let Some((xl, yl)) = highest {
+        let reference = x.iter().map(|xi| yl + (xi - xl)).collect();
+        fig = fig.line("slope_1", reference, "slope 1 (n¹)", Style::reference());
+    }
+    fig
+}
+
+/// Table `bench-report-stages`: each report stage's median time at every
+/// number of samples and its exponent over the largest sizes.
+pub fn report_stages_table(report: &BenchAnalysis) -> String {
+    if report.report_stages.is_empty() {
+        return "*No per-stage times: the bench has not timed the report's stages.*\n".into();
+    }
+    let mut sizes: Vec<f64> = report
+        .report_stages
+        .iter()
+        .flat_map(|s| s.sizes.iter().copied())
+        .collect();
+    sizes.sort_by(f64::total_cmp);
+    sizes.dedup();
+    let mut t = Table::new(REPORT_STAGES_ID).column("stage", Align::Left);
+    for n in &sizes {
+        t = t.column(&format!("n = {}", count(*n)), Align::Right);
+    }
+    t = t.column(&format!("exponent, {UPPER_SIZES} largest"), Align::Right);
+    for s in &report.report_stages {
+        let mut row = vec![s.name.clone()];
+        for n in &sizes {
+            row.push(
+                s.sizes
+                    .iter()
+                    .position(|m| m == n)
+                    .map_or("–".to_string(), |i| duration(s.seconds[i])),
+            );
+        }
+        row.push(
+            s.upper_exponent
+                .map_or("–".to_string(), |e| exponent(e, Place::Text)),
+        );
+        t.push(row);
+    }
+    t.to_markdown()
 }
 
 /// One figure: log10 of its quantity against log10 of the size, at the
@@ -156,6 +265,36 @@ mod tests {
         for f in &figs {
             f.to_svg().unwrap();
         }
+    }
+
+    #[test]
+    fn the_report_s_stages_are_drawn_and_tabulated_against_the_samples() {
+        use super::super::file::StageTime;
+        let mut f = file(Vec::new());
+        for n in [100u64, 1_000, 10_000, 100_000, 1_000_000] {
+            for (stage, seconds) in [("comparison", 1e-4 * n as f64), ("meta", 0.0)] {
+                f.report_stages.push(StageTime {
+                    stage: stage.into(),
+                    size: n,
+                    seconds,
+                });
+            }
+        }
+        let r = analyse(&f).unwrap();
+        let fig = report_stages_figure(&r);
+        assert_eq!(fig.t, vec![2.0, 3.0, 4.0, 5.0, 6.0]);
+        // The stage of no measurable time is left out of the figure.
+        assert!(fig.column("meta").is_err());
+        let y = fig.column("comparison").unwrap();
+        assert!((y[4] - 2.0).abs() < 1e-12);
+        assert_eq!(fig.column("slope_1").unwrap(), y);
+        fig.to_svg().unwrap();
+        let table = report_stages_table(&r);
+        assert_eq!(table.lines().count(), 2 + 2, "{table}");
+        assert!(table.contains("1.00"), "{table}");
+        let empty = report_stages_figure(&analyse(&file(Vec::new())).unwrap());
+        assert!(empty.title.ends_with("not measured yet"));
+        empty.to_svg().unwrap();
     }
 
     #[test]

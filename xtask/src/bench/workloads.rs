@@ -11,6 +11,7 @@ use super::catalogue::{
     DMP_BASIS_STEPS, DMP_TRAIN_BASIS, DMP_TRAIN_STEPS, LS_BATCH, LS_STREAMING, PROMP_BASIS,
     PROMP_CONDITION, PROMP_FIT, REPORT, SPINBOT_JOINTS,
 };
+use super::file::StageTime;
 use super::harness::Bench;
 use anyhow::{Context, Result, ensure};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
@@ -22,7 +23,9 @@ use rlbook::promp::results::{VIA_INDEX, VIA_POSITION, VIA_VARIANCE};
 use rlbook::promp::{At, ProMp, ProMpBasis};
 use rlbook::spinbot::data::SpinbotParameters;
 use rlbook::spinbot::learning::{PARAMETERS, features_transposed, least_squares, theta_of};
+use rlbook::stats::median;
 use std::path::Path;
+use std::time::Duration;
 
 /// Spinbot-like constants the synthetic torques are computed with.
 const SYNTHETIC_SPINBOT: SpinbotParameters = SpinbotParameters {
@@ -219,6 +222,9 @@ pub(super) fn promp_sweep(bench: &mut Bench, share: f64) -> Result<()> {
     Ok(())
 }
 
+/// Samples of the simulated logs the whole report runs on.
+pub(super) const REPORT_SIZES: [u64; 5] = [100, 1_000, 10_000, 100_000, 1_000_000];
+
 /// Where the whole-report sweep keeps its data files and its copy of the book.
 const REPORT_BENCH_DIR: &str = "target/bench-report";
 
@@ -241,7 +247,7 @@ pub(super) fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
         std::os::unix::fs::symlink(std::fs::canonicalize("src")?, &src_link)
             .with_context(|| format!("linking {}", src_link.display()))?;
     }
-    for n in [100, 1_000, 10_000, 100_000] {
+    for n in REPORT_SIZES {
         if !bench.fits(&mut sweep, n) {
             continue;
         }
@@ -253,7 +259,7 @@ pub(super) fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
         std::fs::write(&data, rlbook::spinbot::sim::simulate(&config)?)
             .with_context(|| format!("writing {}", data.display()))?;
         let options = crate::report::Options {
-            spinbot_data: Some(data),
+            spinbot_data: Some(data.clone()),
             book: Some(book.clone()),
             no_wait: true,
             // The bench times the computations, neither loading nor storing
@@ -262,9 +268,62 @@ pub(super) fn report_sweep(bench: &mut Bench, share: f64) -> Result<()> {
             ..Default::default()
         };
         let workspace = std::env::current_dir().context("the workspace directory")?;
+        let mut calls = Vec::new();
         bench.measure(&mut sweep, REPORT, n, || {
-            crate::report::run(&workspace, &options)
+            let (run, times) = crate::report::console::recording_timings(|| {
+                crate::report::run(&workspace, &options)
+            });
+            calls.push(times);
+            run
         })?;
+        bench.report_stages.extend(stage_medians(n, &calls));
+        // The log of 10⁶ samples is 300 MB: each goes once measured.
+        std::fs::remove_file(&data).with_context(|| format!("removing {}", data.display()))?;
     }
     Ok(())
+}
+
+/// Per stage of the report, the median of its times over `calls` (each
+/// call's timing lines), in the order the first call printed them.
+fn stage_medians(size: u64, calls: &[Vec<(String, Duration)>]) -> Vec<StageTime> {
+    let Some(first) = calls.first() else {
+        return Vec::new();
+    };
+    first
+        .iter()
+        .map(|(stage, _)| {
+            let mut times: Vec<f64> = calls
+                .iter()
+                .flat_map(|c| c.iter().filter(|(s, _)| s == stage))
+                .map(|(_, t)| t.as_secs_f64())
+                .collect();
+            StageTime {
+                stage: stage.clone(),
+                size,
+                seconds: median(&mut times),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_stage_s_time_is_its_median_over_the_calls() {
+        let ms = Duration::from_millis;
+        let calls = vec![
+            vec![("data".to_string(), ms(30)), ("book".to_string(), ms(5))],
+            vec![("book".to_string(), ms(7)), ("data".to_string(), ms(10))],
+            vec![("data".to_string(), ms(20)), ("book".to_string(), ms(6))],
+        ];
+        let medians = stage_medians(100, &calls);
+        let names: Vec<&str> = medians.iter().map(|m| m.stage.as_str()).collect();
+        assert_eq!(names, ["data", "book"]);
+        assert!((medians[0].seconds - 0.020).abs() < 1e-12);
+        assert!((medians[1].seconds - 0.006).abs() < 1e-12);
+        assert!(medians.iter().all(|m| m.size == 100));
+        assert!(stage_medians(100, &[]).is_empty());
+    }
 }
