@@ -95,8 +95,9 @@ struct ReportArgs {
     student_id: Option<String>,
     /// Also print the submission (book/build/report.pdf: title page and
     /// Problems 2.1 and 2.2) and the whole book (book/build/book.pdf) with
-    /// headless Chromium. `[pdf] enabled = true` in report.toml does the same
-    /// on every run.
+    /// headless Chromium (the CHROMIUM variable, else chromium,
+    /// chromium-browser or google-chrome on the PATH). `[pdf] enabled = true`
+    /// in report.toml does the same on every run.
     #[arg(long)]
     pdf: bool,
     /// How long one Chromium run may take, in seconds.

@@ -1,5 +1,7 @@
 //! The built book in a real browser (headless Chromium): what a reader does
-//! with it works.
+//! with it works. Every test needs Chromium (and the print test poppler's
+//! `pdftotext`), so they are ignored unless asked for (`--include-ignored`,
+//! which `.ci/run` passes after installing both).
 
 mod common;
 
@@ -30,6 +32,7 @@ fn book() -> &'static Path {
 }
 
 #[test]
+#[ignore = "needs Chromium and poppler-utils (.ci/run installs them)"]
 fn search_finds_the_promp_conditioning_section() {
     let sb = book();
     let check = format!(
@@ -109,6 +112,7 @@ fn animation_states(extra: &[&str], name: &str) -> Vec<Vec<String>> {
 }
 
 #[test]
+#[ignore = "needs Chromium and poppler-utils (.ci/run installs them)"]
 fn animations_play_and_pause_with_their_button() {
     for s in animation_states(&[], "animations.html") {
         let time: f64 = s[5].parse().unwrap();
@@ -123,6 +127,7 @@ fn animations_play_and_pause_with_their_button() {
 }
 
 #[test]
+#[ignore = "needs Chromium and poppler-utils (.ci/run installs them)"]
 fn animations_stand_still_when_reduced_motion_is_asked_for() {
     for s in animation_states(&["--force-prefers-reduced-motion"], "reduced-motion.html") {
         assert_eq!(
@@ -136,6 +141,7 @@ fn animations_stand_still_when_reduced_motion_is_asked_for() {
 }
 
 #[test]
+#[ignore = "needs Chromium and poppler-utils (.ci/run installs them)"]
 fn animations_print_as_strips_of_frames() {
     let sb = book();
     let text = printed_text(&sb.join(ANIMATED), &sb.join("pendulum.pdf"));

@@ -1,18 +1,26 @@
 //! The PDFs of the report, printed by headless Chromium and read back with
 //! poppler's `pdftotext` and `pdfinfo` (`.ci/run` installs all three; a
-//! missing tool fails the test with the install command).
+//! missing tool fails the test with the install command). The tests that
+//! need them are ignored unless asked for (`--include-ignored`).
 //!
 //! The submission (`report.pdf`) is A4, at most 25 pages, numbered "Page N
 //! of M", with an outline, title and author, the homework's answers and
 //! nothing else: no equation checks, no chapters beyond the homework. The
 //! whole book (`book.pdf`) has every chapter and its checks. In neither does
 //! any text reach past the page margins, and no link points at a file.
+//!
+//! The browser as a child process is tested with fake browsers, shell
+//! scripts that `CHROMIUM` names: a missing one, one that fails noisily,
+//! and one that hangs until the run is stopped.
 
 mod common;
 
-use common::{assert_success, book_state, report, sandbox};
-use std::path::Path;
-use std::process::Command;
+use common::{assert_success, book_state, report, sandbox, stderr};
+use std::os::unix::fs::PermissionsExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+use xtask::book::chromium::{CANDIDATES, CHROMIUM_VARIABLE};
 
 /// The submission's page limit.
 const MAX_SUBMISSION_PAGES: usize = 25;
@@ -122,6 +130,7 @@ fn words_outside_margins(pdf: &Path) -> Vec<String> {
 }
 
 #[test]
+#[ignore = "needs Chromium and poppler-utils (.ci/run installs them)"]
 fn the_submission_and_the_book_print_whole() {
     let sb = sandbox("pdf");
     let out = common::report_with(
@@ -243,26 +252,211 @@ fn the_submission_and_the_book_print_whole() {
     assert!(String::from_utf8_lossy(&again.stdout).contains("removed report.pdf"));
 }
 
+/// How many browsers a run with PDFs runs at once.
+const PRINTS_AT_ONCE: usize = 1;
+
+/// How long a run may take to stop after SIGTERM during a print: the
+/// browsers are killed at once, the staged run removed.
+const STOP_LIMIT: Duration = Duration::from_millis(1500);
+
+/// Writes the fake browser `body` (a shell script) into the sandbox.
+fn fake_browser(sb: &Path, body: &str) -> PathBuf {
+    let path = sb.join("fake-chromium");
+    std::fs::write(&path, format!("#!/bin/sh\n{body}\n")).unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    path
+}
+
+/// `cargo xtask report --pdf` on the sandbox with the browser `chromium`.
+fn report_pdf(sb: &Path, chromium: &Path, extra: &[&str]) -> Output {
+    let mut command = common::xtask(sb);
+    command
+        .args(["report", "--pdf", "--book"])
+        .arg(sb.join("book"))
+        .arg("--spinbot-data")
+        .arg(sb.join("data/spinbotdata.txt"))
+        .args(extra)
+        .env(CHROMIUM_VARIABLE, chromium);
+    common::run(&mut command)
+}
+
+/// How long a killed process may take to die (it dies when it is next
+/// scheduled).
+const DYING: Duration = Duration::from_secs(1);
+
+/// Whether process `pid` ends within [`DYING`]: it is gone, or a zombie
+/// that its new parent has not reaped yet.
+fn ends(pid: &str) -> bool {
+    let ended = || match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Err(_) => true,
+        // The state follows the parenthesized command name.
+        Ok(stat) => stat
+            .rsplit_once(") ")
+            .is_some_and(|(_, rest)| rest.starts_with('Z')),
+    };
+    let start = Instant::now();
+    while !ended() {
+        if start.elapsed() > DYING {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    true
+}
+
+/// Whether standard output has a stage's timing line (`NAME  1.0 ms`).
+fn ran_a_stage(out: &Output) -> bool {
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .any(|l| l.trim_end().ends_with(" ms") || l.contains(" ms  "))
+}
+
 #[test]
 fn pdf_without_chromium_says_how_to_install_it_and_keeps_the_book() {
     let sb = sandbox("pdf-missing");
     let data = sb.join("data/spinbotdata.txt");
     assert_success(&report(&sb, &data));
     let before = book_state(&sb);
-    let out = common::xtask(&sb)
+    let out = common::run(
+        common::xtask(&sb)
+            .args(["report", "--pdf", "--book"])
+            .arg(sb.join("book"))
+            .arg("--spinbot-data")
+            .arg(&data)
+            .env("PATH", Path::new("/nonexistent"))
+            .env_remove(CHROMIUM_VARIABLE),
+    );
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(
+        err.contains("needs Chromium") && err.contains("apt-get install chromium"),
+        "{err}"
+    );
+    assert!(err.contains(&CANDIDATES.join(", ")), "{err}");
+    assert!(
+        !ran_a_stage(&out),
+        "a stage ran before the browser was looked for"
+    );
+    assert!(before == book_state(&sb), "the book changed");
+}
+
+#[test]
+fn a_chromium_variable_naming_nothing_fails_before_any_stage_runs() {
+    let sb = sandbox("pdf-nonexistent");
+    assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));
+    let before = book_state(&sb);
+    let out = report_pdf(&sb, Path::new("/nonexistent"), &[]);
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(
+        err.contains(&format!("{CHROMIUM_VARIABLE}=/nonexistent")),
+        "{err}"
+    );
+    assert!(err.contains(&CANDIDATES.join(", ")), "{err}");
+    assert!(
+        !ran_a_stage(&out),
+        "a stage ran before the browser was looked for"
+    );
+    assert!(before == book_state(&sb), "the book changed");
+}
+
+#[test]
+fn a_browser_that_fails_noisily_fails_the_run_with_its_last_words_at_once() {
+    let sb = sandbox("pdf-noisy");
+    assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));
+    let before = book_state(&sb);
+    // 300 KB on standard error, then the cause, then exit 1.
+    let browser = fake_browser(
+        &sb,
+        "i=0; while [ $i -lt 3000 ]; do printf '%0100d\\n' $i >&2; i=$((i+1)); done\n\
+         echo 'fatal: no display for the printer' >&2\nexit 1",
+    );
+    let timeout = 60;
+    let start = Instant::now();
+    let out = report_pdf(&sb, &browser, &["--chromium-timeout", &timeout.to_string()]);
+    let took = start.elapsed();
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(err.contains("fatal: no display for the printer"), "{err}");
+    assert!(err.contains("exit status: 1"), "{err}");
+    assert!(
+        !err.contains("did not finish"),
+        "reported as a timeout: {err}"
+    );
+    assert!(
+        err.len() < 16 * 1024,
+        "the error is not bounded: {} bytes",
+        err.len()
+    );
+    assert!(
+        took < Duration::from_secs(timeout / 2),
+        "the run took {took:?}: it waited for the timeout"
+    );
+    assert!(before == book_state(&sb), "the book changed");
+}
+
+#[test]
+fn sigterm_during_a_print_stops_the_browsers_and_keeps_the_book() {
+    let sb = sandbox("pdf-sigterm");
+    assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));
+    let before = book_state(&sb);
+    let pids = sb.join("pids");
+    std::fs::create_dir_all(&pids).unwrap();
+    // Each print (a process group of its own: $$ leads it) forks a child,
+    // writes both ids, and waits.
+    let browser = fake_browser(
+        &sb,
+        &format!(
+            "sleep 1000 &\necho \"$$ $!\" > {dir}/tmp.$$\nmv {dir}/tmp.$$ {dir}/$$\nwait",
+            dir = pids.display()
+        ),
+    );
+    let child = common::xtask(&sb)
         .args(["report", "--pdf", "--book"])
         .arg(sb.join("book"))
         .arg("--spinbot-data")
-        .arg(&data)
-        .env("PATH", Path::new("/nonexistent"))
-        .env_remove("CHROMIUM")
-        .output()
+        .arg(sb.join("data/spinbotdata.txt"))
+        .env(CHROMIUM_VARIABLE, &browser)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
         .unwrap();
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    // The browsers that run at once have started.
+    let started = || -> Vec<PathBuf> {
+        std::fs::read_dir(&pids)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| !p.to_string_lossy().contains("tmp."))
+            .collect()
+    };
+    let waiting = Instant::now();
+    while started().len() < PRINTS_AT_ONCE {
+        assert!(
+            waiting.elapsed() < common::RUN_LIMIT,
+            "the prints did not start"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let signalled = Instant::now();
+    Command::new("kill")
+        .args(["-TERM".to_string(), child.id().to_string()])
+        .status()
+        .unwrap();
+    let out = common::wait_bounded(child);
+    let took = signalled.elapsed();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(took < STOP_LIMIT, "the run took {took:?} to stop: {err}");
     assert!(
-        stderr.contains("needs Chromium") && stderr.contains("apt-get install chromium"),
-        "{stderr}"
+        err.contains("the book is as it was before this run"),
+        "{err}"
     );
+    for file in started() {
+        let ids = std::fs::read_to_string(&file).unwrap();
+        for pid in ids.split_whitespace() {
+            assert!(ends(pid), "process {pid} of a browser's group lives on");
+        }
+    }
     assert!(before == book_state(&sb), "the book changed");
 }

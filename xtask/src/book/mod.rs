@@ -6,9 +6,11 @@
 //! [`escape`]s what comes from outside. [`check`] reads the built pages
 //! before they replace the old ones, [`publish`] builds and publishes the
 //! book as one unit, [`lock`] keeps one run per book, and [`pdf`] prints
-//! the submission and the whole book.
+//! the submission and the whole book with the headless Chromium that
+//! [`chromium`] finds and runs.
 
 pub mod check;
+pub mod chromium;
 pub mod cite;
 pub mod directive;
 pub mod escape;

@@ -9,16 +9,15 @@
 //! `--generate-pdf-document-outline`) and the title and author in their
 //! metadata, which Chromium does not write: [`set_info`] adds them as an
 //! incremental update, the PDF format's own way of amending a file.
-//! Chromium runs with a fresh profile and every background network feature
-//! off, so it loads nothing but the book, and under a timeout.
+//! Chromium runs as [`crate::book::chromium`] runs it: with a fresh profile,
+//! every background network feature off, so it loads nothing but the book,
+//! in a process group of its own and under a timeout.
 
-use anyhow::{Context, Result, bail};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
-
-/// Names under which Chromium is commonly installed; `CHROMIUM` overrides.
-const CANDIDATES: [&str; 3] = ["chromium", "chromium-browser", "google-chrome"];
+use crate::book::chromium;
+use anyhow::{Context, Result};
+use std::ffi::OsString;
+use std::path::Path;
+use std::time::Duration;
 
 /// How long one Chromium run may take by default; `--chromium-timeout` sets it.
 pub const DEFAULT_TIMEOUT_SECONDS: u64 = 60;
@@ -32,6 +31,9 @@ pub const BOOK_PDF: &str = "book.pdf";
 pub const SUBMISSION_SUBJECT: &str = "Submission: answers to Problems 2.1 and 2.2";
 pub const BOOK_SUBJECT: &str = "The whole book: the answers, beyond the homework, appendix";
 
+/// The Chromium switches of a print, after [`chromium::CHROMIUM_FLAGS`].
+const PRINT_FLAGS: [&str; 2] = ["--no-pdf-header-footer", "--generate-pdf-document-outline"];
+
 /// What the PDF's document information says.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Info {
@@ -40,101 +42,35 @@ pub struct Info {
     pub subject: String,
 }
 
-/// The switches every headless Chromium run of the project takes: no
-/// sandbox, GPU or QUIC, and none of the background traffic a first run
-/// would start (updates, sync, component downloads), since the machine may
-/// have no network. Each run adds a fresh `--user-data-dir`.
-pub const CHROMIUM_FLAGS: [&str; 8] = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-];
-
-/// Finds a Chromium executable on the `PATH`.
-pub fn find_chromium() -> Result<PathBuf> {
-    if let Some(path) = std::env::var_os("CHROMIUM") {
-        return Ok(PathBuf::from(path));
-    }
-    let path = std::env::var_os("PATH").unwrap_or_default();
-    for dir in std::env::split_paths(&path) {
-        for name in CANDIDATES {
-            let candidate = dir.join(name);
-            if candidate.is_file() {
-                return Ok(candidate);
-            }
-        }
-    }
-    bail!(
-        "--pdf needs Chromium, and none was found on the PATH (looked for {}). \
-         Install it, e.g. on Debian or Ubuntu `sudo apt-get install chromium`, \
-         or point the CHROMIUM variable at the executable.",
-        CANDIDATES.join(", ")
-    )
-}
-
-/// Prints the HTML page `page` to `pdf`, then writes `info` into it; returns
-/// the number of pages.
-pub fn print(page: &Path, pdf: &Path, info: &Info, timeout: Duration) -> Result<usize> {
-    let chromium = find_chromium()?;
+/// Prints the HTML page `page` to `pdf` with `chromium`, its profile in
+/// `scratch`, then writes `info` into it; returns the number of pages.
+pub fn print(
+    chromium: &Path,
+    page: &Path,
+    pdf: &Path,
+    info: &Info,
+    scratch: &Path,
+    timeout: Duration,
+) -> Result<usize> {
     let page = std::path::absolute(page)?;
     let pdf = std::path::absolute(pdf)?;
-    let profile = std::env::temp_dir().join(format!(
-        "xtask-chromium-{}-{}",
-        std::process::id(),
-        pdf.file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
-    ));
-    let mut child = Command::new(&chromium)
-        .args(CHROMIUM_FLAGS)
-        .args(["--no-pdf-header-footer", "--generate-pdf-document-outline"])
-        .arg(format!("--user-data-dir={}", profile.display()))
-        .arg(format!("--print-to-pdf={}", pdf.display()))
-        .arg(format!("file://{}", page.display()))
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .with_context(|| format!("running {}", chromium.display()))?;
-    let started = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait()? {
-            break status;
-        }
-        if started.elapsed() > timeout {
-            let _ = child.kill();
-            let _ = child.wait();
-            let _ = std::fs::remove_dir_all(&profile);
-            bail!(
-                "{} did not print {} within {} s (raise --chromium-timeout if the machine is slow)",
-                chromium.display(),
-                page.display(),
-                timeout.as_secs()
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let stderr = child
-        .stderr
-        .take()
-        .map(|mut e| {
-            let mut text = String::new();
-            let _ = std::io::Read::read_to_string(&mut e, &mut text);
-            text
-        })
-        .unwrap_or_default();
-    let _ = std::fs::remove_dir_all(&profile);
-    if !status.success() || !pdf.is_file() {
-        bail!(
-            "{} could not print {}:\n{stderr}",
+    let mut args: Vec<OsString> = PRINT_FLAGS.iter().map(OsString::from).collect();
+    args.push(format!("--print-to-pdf={}", pdf.display()).into());
+    args.push(format!("file://{}", page.display()).into());
+    chromium::run(chromium, &args, scratch, timeout).with_context(|| {
+        format!(
+            "printing {}",
+            pdf.file_name().unwrap_or_default().to_string_lossy()
+        )
+    })?;
+    let bytes = std::fs::read(&pdf).with_context(|| {
+        format!(
+            "{} printed no PDF of {} at {}",
             chromium.display(),
-            page.display()
-        );
-    }
-    let bytes = std::fs::read(&pdf).with_context(|| format!("reading {}", pdf.display()))?;
+            page.display(),
+            pdf.display()
+        )
+    })?;
     let amended = set_info(&bytes, info)
         .with_context(|| format!("writing the title and author into {}", pdf.display()))?;
     std::fs::write(&pdf, &amended).with_context(|| format!("writing {}", pdf.display()))?;

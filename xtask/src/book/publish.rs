@@ -106,6 +106,8 @@ const SUBMISSION_CSS: &str = "theme/submission.css";
 
 /// What a run with PDFs needs to know.
 pub struct PdfJob {
+    /// The Chromium that prints them, found before the run computes anything.
+    pub chromium: PathBuf,
     /// The PDFs' author (the student).
     pub author: String,
     /// How long one Chromium run may take.
@@ -166,7 +168,8 @@ impl BookDirs {
 /// The book and the run this process is publishing, for the interrupt
 /// handler. Every step runs while holding it, so the handler never undoes
 /// half a step (nor races mdBook writing into `.stage/`); a Ctrl-C during
-/// the book's build takes effect when the build is done.
+/// the book's build takes effect when the build is done, and one during a
+/// print at once, since the handler first stops the browsers.
 static PUBLISHING: Mutex<Option<(PathBuf, String)>> = Mutex::new(None);
 
 /// Set by the interrupt handler before it waits for [`PUBLISHING`]: the
@@ -176,11 +179,15 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 /// Exit status after Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
 pub const INTERRUPTED_STATUS: i32 = 130;
 
-/// Installs the Ctrl-C / SIGTERM handler: it rolls back a publish in
-/// progress (or, once the new book is published, completes it), says
-/// which, and exits with [`INTERRUPTED_STATUS`].
+/// Installs the Ctrl-C / SIGTERM handler: it stops a print in progress
+/// (its browser is in a process group of its own, which the signal does
+/// not reach), rolls back a publish in progress (or, once the new book is
+/// published, completes it), says which, and exits with
+/// [`INTERRUPTED_STATUS`].
 pub fn handle_interrupts() -> Result<()> {
     ctrlc::set_handler(|| {
+        // The print's step then fails at once and leaves the lock below.
+        crate::book::chromium::stop_all();
         INTERRUPTED.store(true, Ordering::SeqCst);
         let state = PUBLISHING.lock().unwrap_or_else(|e| e.into_inner());
         let message = match &*state {
@@ -508,6 +515,9 @@ fn print_pdfs(
     job: &PdfJob,
 ) -> Result<()> {
     let start = std::time::Instant::now();
+    let run_dir = new_build
+        .parent()
+        .expect("a build is in its run's directory");
     let submission = new_build.with_file_name("submission");
     let title = build(book, sources, &submission, results, Variant::Submission)?;
     let info = |subject: &str| crate::book::pdf::Info {
@@ -517,17 +527,21 @@ fn print_pdfs(
     };
     check(&submission).context("checking the submission")?;
     let pages = crate::book::pdf::print(
+        &job.chromium,
         &submission.join("print.html"),
         &new_build.join(crate::book::pdf::SUBMISSION_PDF),
         &info(crate::book::pdf::SUBMISSION_SUBJECT),
+        run_dir,
         job.timeout,
     )?;
     fs::remove_dir_all(&submission)
         .with_context(|| format!("removing {}", submission.display()))?;
     let book_pages = crate::book::pdf::print(
+        &job.chromium,
         &new_build.join("print.html"),
         &new_build.join(crate::book::pdf::BOOK_PDF),
         &info(crate::book::pdf::BOOK_SUBJECT),
+        run_dir,
         job.timeout,
     )?;
     crate::report::console::print_timing_with(

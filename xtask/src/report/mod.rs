@@ -17,7 +17,7 @@ pub mod stages;
 pub mod student;
 pub mod watch;
 
-use crate::book::{lock, pdf, publish};
+use crate::book::{chromium, lock, pdf, publish};
 use anyhow::{Context, Result, bail};
 pub use console::{print_timing, print_timing_with, say};
 use std::path::{Path, PathBuf};
@@ -107,14 +107,20 @@ pub fn run(root: &Path, args: &Options) -> Result<()> {
     }
     let config = config::Config::from_file(&root.join(config::REPORT_TOML))?;
     let inputs = stages::Inputs::resolve(root, args, &config);
+    // The browser first: a run that cannot print computes nothing.
+    let job = if args.pdf || config.pdf.enabled {
+        Some(publish::PdfJob {
+            chromium: chromium::find()?,
+            author: inputs.student.author(),
+            timeout: std::time::Duration::from_secs(args.chromium_timeout),
+        })
+    } else {
+        None
+    };
     let mut out = outputs::Outputs::default();
     stages::run_all(&inputs, &mut out)?;
     let (results, mut files) = out.into_parts()?;
     publish::add_math_assets(&mut files);
-    let job = (args.pdf || config.pdf.enabled).then(|| publish::PdfJob {
-        author: inputs.student.author(),
-        timeout: std::time::Duration::from_secs(args.chromium_timeout),
-    });
     let had_pdf = [pdf::SUBMISSION_PDF, pdf::BOOK_PDF]
         .iter()
         .any(|name| dirs.build().join(name).exists());

@@ -2,14 +2,16 @@
 //! built book in an iframe, a checking script looks at it and writes what it
 //! finds into the test page, and Chromium's `--dump-dom` hands that back.
 //!
-//! Chromium is `/usr/bin/chromium` (or `chromium` on the `PATH`); `.ci/run`
-//! installs it. Without it the tests fail and say so.
+//! Chromium is found and run as the report's PDFs find and run it
+//! ([`xtask::book::chromium`]): the `CHROMIUM` variable, else `chromium`
+//! (or another usual name) on the `PATH`; `.ci/run` installs it. Without it
+//! the tests fail and say so; they are ignored unless asked for
+//! (`--include-ignored`).
 
 use std::fs;
-use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
 /// How long one Chromium run may take before the test fails.
 const TIMEOUT: Duration = Duration::from_secs(60);
@@ -17,30 +19,13 @@ const TIMEOUT: Duration = Duration::from_secs(60);
 /// How much virtual time Chromium gives the page's scripts, in milliseconds.
 const VIRTUAL_TIME_MS: u32 = 5000;
 
-/// Numbers the Chromium profiles of one test process (tests run in parallel).
-static PROFILES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-
 /// The id of the element the checking script writes its findings into.
 const FINDINGS: &str = "findings";
 
-/// The Chromium to run: `/usr/bin/chromium`, else `chromium` on the `PATH`.
+/// The Chromium to run.
 fn chromium() -> PathBuf {
-    let installed = Path::new("/usr/bin/chromium");
-    if installed.is_file() {
-        return installed.to_path_buf();
-    }
-    std::env::var_os("PATH")
-        .and_then(|p| {
-            std::env::split_paths(&p)
-                .map(|d| d.join("chromium"))
-                .find(|c| c.is_file())
-        })
-        .unwrap_or_else(|| {
-            panic!(
-                "this browser test needs Chromium, and neither /usr/bin/chromium nor `chromium` \
-                 on the PATH exists; install it (Debian: `apt-get install chromium`; .ci/run does)"
-            )
-        })
+    xtask::book::chromium::find()
+        .unwrap_or_else(|e| panic!("this browser test needs Chromium: {e:#} (.ci/run installs it)"))
 }
 
 /// Opens `page` in headless Chromium, lets its scripts run, and returns the
@@ -97,55 +82,13 @@ pub fn file_url(page: &Path) -> String {
 /// Runs headless Chromium on `url` with the common switches and `extra`,
 /// bounded by [`TIMEOUT`]; returns its standard output.
 fn run(url: &str, extra: &[String]) -> String {
-    let profile = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
-        "chromium-profile-{}-{}",
-        std::process::id(),
-        PROFILES.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-    ));
-    let _ = fs::remove_dir_all(&profile);
-    fs::create_dir_all(&profile).unwrap();
-    let mut child = Command::new(chromium())
-        .args(xtask::book::pdf::CHROMIUM_FLAGS)
-        .arg("--allow-file-access-from-files")
-        .args(extra)
-        .arg(format!("--user-data-dir={}", profile.display()))
-        .arg(url)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("Chromium starts");
-    // Read both pipes while waiting, so a chatty Chromium cannot block.
-    let mut stdout = child.stdout.take().expect("piped");
-    let mut stderr = child.stderr.take().expect("piped");
-    let out = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = stdout.read_to_string(&mut s);
-        s
-    });
-    let err = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = stderr.read_to_string(&mut s);
-        s
-    });
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("waiting for Chromium") {
-            break status;
-        }
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("Chromium did not finish {url} within {TIMEOUT:?}");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let (dom, log) = (out.join().unwrap(), err.join().unwrap());
-    let _ = fs::remove_dir_all(&profile);
-    assert!(
-        status.success(),
-        "Chromium failed on {url} ({status}):\n{log}"
-    );
-    dom
+    let mut args: Vec<std::ffi::OsString> = vec!["--allow-file-access-from-files".into()];
+    args.extend(extra.iter().map(Into::into));
+    args.push(url.into());
+    let scratch = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let out = xtask::book::chromium::run(&chromium(), &args, scratch, TIMEOUT)
+        .unwrap_or_else(|e| panic!("Chromium failed on {url}: {e:#}"));
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 /// Writes a test page `name` into `dir` that shows `target` (a file of the
