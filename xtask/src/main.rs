@@ -96,8 +96,10 @@ struct ReportArgs {
     /// Also print the submission (book/build/report.pdf: title page and
     /// Problems 2.1 and 2.2) and the whole book (book/build/book.pdf) with
     /// headless Chromium (the CHROMIUM variable, else chromium,
-    /// chromium-browser or google-chrome on the PATH). `[pdf] enabled = true`
-    /// in report.toml does the same on every run.
+    /// chromium-browser or google-chrome on the PATH). A PDF whose pages and
+    /// info an earlier run printed is taken from the stages' cache (see
+    /// --recompute), not printed again. `[pdf] enabled = true` in
+    /// report.toml does the same on every run.
     #[arg(long)]
     pdf: bool,
     /// How long one Chromium run may take, in seconds.
@@ -114,7 +116,8 @@ struct ReportArgs {
     watch: bool,
     /// Compute every stage, even those whose outputs an earlier run with
     /// the same code and inputs kept (in target/<profile>/rlbook-cache/, or
-    /// in $RLBOOK_CACHE_DIR), and keep the new ones.
+    /// in $RLBOOK_CACHE_DIR), and keep the new ones; with --pdf, print the
+    /// PDFs even when the cache holds them for the same pages and info.
     #[arg(long)]
     recompute: bool,
     /// The port of --watch.

@@ -11,16 +11,18 @@
 //!
 //! The browser as a child process is tested with fake browsers, shell
 //! scripts that `CHROMIUM` names: a missing one, one that fails noisily,
-//! and one that hangs until the run is stopped.
+//! one that hangs until the run is stopped, and one that "prints" a fixed
+//! PDF and logs its prints, for the PDFs that the cache keeps.
 
 mod common;
 
-use common::{assert_success, book_state, report, sandbox, stderr};
+use common::{assert_success, book_state, report, report_with, sandbox, stderr};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 use xtask::book::chromium::{CANDIDATES, CHROMIUM_VARIABLE};
+use xtask::book::pdf::{BOOK_PDF, KEPT_NOTE, SUBMISSION_PDF};
 
 /// The submission's page limit.
 const MAX_SUBMISSION_PAGES: usize = 25;
@@ -252,8 +254,9 @@ fn the_submission_and_the_book_print_whole() {
     assert!(String::from_utf8_lossy(&again.stdout).contains("removed report.pdf"));
 }
 
-/// How many browsers a run with PDFs runs at once.
-const PRINTS_AT_ONCE: usize = 1;
+/// How many browsers a run with PDFs runs at once: the submission's and
+/// the whole book's.
+const PRINTS_AT_ONCE: usize = 2;
 
 /// How long a run may take to stop after SIGTERM during a print: the
 /// browsers are killed at once, the staged run removed.
@@ -266,6 +269,10 @@ fn fake_browser(sb: &Path, body: &str) -> PathBuf {
     std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
     path
 }
+
+/// The shell lines that set `out` to the file of `--print-to-pdf=…`.
+const PDF_ARGUMENT: &str =
+    r#"for a in "$@"; do case "$a" in --print-to-pdf=*) out="${a#--print-to-pdf=}";; esac; done"#;
 
 /// `cargo xtask report --pdf` on the sandbox with the browser `chromium`.
 fn report_pdf(sb: &Path, chromium: &Path, extra: &[&str]) -> Output {
@@ -459,4 +466,131 @@ fn sigterm_during_a_print_stops_the_browsers_and_keeps_the_book() {
         }
     }
     assert!(before == book_state(&sb), "the book changed");
+}
+
+/// A tiny one-page PDF of the shape Chromium writes (a classic
+/// cross-reference table), for the fake browser to "print".
+fn tiny_pdf() -> Vec<u8> {
+    let objects = [
+        "<</Type /Catalog /Pages 2 0 R>>",
+        "<</Type /Pages /Kids [3 0 R] /Count 1>>",
+        "<</Type /Page /Parent 2 0 R /MediaBox [0 0 595 842]>>",
+    ];
+    let mut pdf = b"%PDF-1.4\n".to_vec();
+    let mut offsets = Vec::new();
+    for (i, o) in objects.iter().enumerate() {
+        offsets.push(pdf.len());
+        pdf.extend_from_slice(format!("{} 0 obj\n{o}\nendobj\n", i + 1).as_bytes());
+    }
+    let xref = pdf.len();
+    pdf.extend_from_slice(b"xref\n0 4\n0000000000 65535 f \n");
+    for o in offsets {
+        pdf.extend_from_slice(format!("{o:010} 00000 n \n").as_bytes());
+    }
+    pdf.extend_from_slice(
+        format!("trailer\n<</Size 4\n/Root 1 0 R>>\nstartxref\n{xref}\n%%EOF\n").as_bytes(),
+    );
+    pdf
+}
+
+#[test]
+fn a_pdf_is_printed_again_only_when_its_pages_or_info_change() {
+    let sb = sandbox("pdf-kept");
+    let template = sb.join("tiny.pdf");
+    std::fs::write(&template, tiny_pdf()).unwrap();
+    let log = sb.join("prints.log");
+    // "Prints" the fixed PDF, and logs which PDF it printed.
+    let browser = fake_browser(
+        &sb,
+        &format!(
+            "{PDF_ARGUMENT}\nbasename \"$out\" >> {log}\ncp {template} \"$out\"",
+            log = log.display(),
+            template = template.display()
+        ),
+    );
+    let build = sb.join("book/build");
+    let prints = || -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_to_string(&log)
+            .unwrap_or_default()
+            .lines()
+            .map(String::from)
+            .collect();
+        names.sort();
+        std::fs::remove_file(&log).ok();
+        names
+    };
+    let kept = |out: &Output| {
+        String::from_utf8_lossy(&out.stdout)
+            .matches(KEPT_NOTE)
+            .count()
+    };
+    let both = vec![BOOK_PDF.to_string(), SUBMISSION_PDF.to_string()];
+
+    let first = report_pdf(&sb, &browser, &[]);
+    assert_success(&first);
+    assert_eq!(prints(), both, "the first run prints both");
+    assert_eq!(kept(&first), 0);
+    let pdfs = |dir: &Path| {
+        (
+            std::fs::read(dir.join(SUBMISSION_PDF)).unwrap(),
+            std::fs::read(dir.join(BOOK_PDF)).unwrap(),
+        )
+    };
+    let printed = pdfs(&build);
+    assert!(String::from_utf8_lossy(&printed.0).contains("/Subject (Submission"));
+
+    // The same book again: both taken over, the same bytes.
+    let again = report_pdf(&sb, &browser, &[]);
+    assert_success(&again);
+    assert_eq!(
+        prints(),
+        Vec::<String>::new(),
+        "an unchanged book was printed again"
+    );
+    assert_eq!(
+        kept(&again),
+        2,
+        "{}",
+        String::from_utf8_lossy(&again.stdout)
+    );
+    assert!(pdfs(&build) == printed, "the kept PDFs differ");
+
+    // Another author is other info (and another title page) in both.
+    let renamed = report_pdf(&sb, &browser, &["--name", "Grace"]);
+    assert_success(&renamed);
+    assert_eq!(prints(), both, "new info, yet not printed again");
+
+    // A chapter beyond the homework: only the whole book changes.
+    let chapter = sb.join("book/src/demonstrations.md");
+    let mut text = std::fs::read_to_string(&chapter).unwrap();
+    text.push_str("\nOne sentence more.\n");
+    std::fs::write(&chapter, text).unwrap();
+    assert_success(&report_pdf(&sb, &browser, &["--name", "Grace"]));
+    assert_eq!(
+        prints(),
+        vec![BOOK_PDF.to_string()],
+        "only the whole book changed"
+    );
+
+    // --recompute prints both, whatever the published book holds.
+    assert_success(&report_pdf(
+        &sb,
+        &browser,
+        &["--name", "Grace", "--recompute"],
+    ));
+    assert_eq!(prints(), both, "--recompute did not print again");
+
+    // A run without PDFs in between removes them from the book, not from
+    // the cache: the next run with PDFs takes them from there.
+    let plain = report_with(&sb, &sb.join("data/spinbotdata.txt"), &["--name", "Grace"]);
+    assert_success(&plain);
+    assert!(!build.join(SUBMISSION_PDF).exists());
+    let back = report_pdf(&sb, &browser, &["--name", "Grace"]);
+    assert_success(&back);
+    assert_eq!(
+        prints(),
+        Vec::<String>::new(),
+        "printed again after a run without PDFs"
+    );
+    assert_eq!(kept(&back), 2);
 }

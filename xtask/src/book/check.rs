@@ -52,7 +52,7 @@ fn read(path: &Path) -> Result<String> {
 }
 
 /// Every file below `dir`, relative paths, sorted.
-fn files(dir: &Path) -> Result<Vec<PathBuf>> {
+pub(crate) fn files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {

@@ -12,11 +12,24 @@
 //! Chromium runs as [`crate::book::chromium`] runs it: with a fresh profile,
 //! every background network feature off, so it loads nothing but the book,
 //! in a process group of its own and under a timeout.
+//!
+//! A print takes seconds, nearly all of them Chromium laying out and
+//! drawing the pages (the scripts the pages load cost nothing measurable,
+//! and the usual switches for a faster headless Chromium change nothing),
+//! so a PDF is printed only when
+//! something it is made from changed: [`make`] keeps each PDF in the
+//! stages' cache ([`crate::report::cache`], which also tells builds of the
+//! code apart) under a key of its [`inputs`] (every file of the built book
+//! it prints, the info it stamps and the Chromium executable), and a later
+//! run with the same key takes the PDF from there, whatever runs without
+//! PDFs came in between. `--recompute` prints anyway.
 
 use crate::book::chromium;
+use crate::report::cache::{Cache, Digest, Use};
+use crate::report::outputs::Outputs;
 use anyhow::{Context, Result};
 use std::ffi::OsString;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// How long one Chromium run may take by default; `--chromium-timeout` sets it.
@@ -26,6 +39,12 @@ pub const DEFAULT_TIMEOUT_SECONDS: u64 = 60;
 pub const SUBMISSION_PDF: &str = "report.pdf";
 /// The whole book's PDF's name in the build directory.
 pub const BOOK_PDF: &str = "book.pdf";
+
+/// The page of a built book that holds all its chapters, which is printed.
+pub const PRINT_PAGE: &str = "print.html";
+
+/// The note on the timing line for a PDF taken from the cache.
+pub const KEPT_NOTE: &str = "kept: same pages and info";
 
 /// The subjects the two PDFs give in their metadata.
 pub const SUBMISSION_SUBJECT: &str = "Submission: answers to Problems 2.1 and 2.2";
@@ -42,18 +61,126 @@ pub struct Info {
     pub subject: String,
 }
 
-/// Prints the HTML page `page` to `pdf` with `chromium`, its profile in
-/// `scratch`, then writes `info` into it; returns the number of pages.
-pub fn print(
+/// One PDF to make.
+#[derive(Debug, Clone)]
+pub struct Print {
+    /// The built book whose page is printed: every file the page may load.
+    pub book: PathBuf,
+    /// The page, relative to `book`.
+    pub page: PathBuf,
+    /// Where the PDF goes.
+    pub pdf: PathBuf,
+    pub info: Info,
+}
+
+/// A PDF made by [`make`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Printed {
+    pub pages: usize,
+    /// Taken from the cache, not printed.
+    pub kept: bool,
+}
+
+/// The digest of what the PDF of `job` is made from beyond the code: the
+/// Chromium executable (its path, size and time), the info, the page, and
+/// every file of the book but the run ids and the PDFs.
+pub fn inputs(job: &Print, chromium: &Path) -> Result<u64> {
+    let skipped = [crate::book::publish::RUN_ID_FILE, SUBMISSION_PDF, BOOK_PDF];
+    let meta =
+        std::fs::metadata(chromium).with_context(|| format!("reading {}", chromium.display()))?;
+    let modified = meta
+        .modified()
+        .ok()
+        .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+        .map_or(0, |d| d.as_nanos());
+    let mut key = Digest::default()
+        .piece(chromium.as_os_str().as_encoded_bytes())
+        .piece(&meta.len().to_le_bytes())
+        .piece(&modified.to_le_bytes())
+        .piece(job.info.title.as_bytes())
+        .piece(job.info.author.as_bytes())
+        .piece(job.info.subject.as_bytes())
+        .piece(job.page.as_os_str().as_encoded_bytes());
+    for file in crate::book::check::files(&job.book)? {
+        if file
+            .file_name()
+            .is_some_and(|name| skipped.iter().any(|s| name == *s))
+        {
+            continue;
+        }
+        let path = job.book.join(&file);
+        let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+        key = key.piece(file.as_os_str().as_encoded_bytes()).piece(&bytes);
+    }
+    Ok(key.finish())
+}
+
+/// Makes the PDF of `job`: takes it from the stages' cache when it holds
+/// one of the same [`inputs`] and `cache` says to load, else prints it
+/// with [`print`] (its profile in `scratch`) and keeps it there. A cache
+/// that cannot be read or written only costs the next run a print.
+pub fn make(
     chromium: &Path,
-    page: &Path,
-    pdf: &Path,
-    info: &Info,
+    job: &Print,
+    cache: Use,
     scratch: &Path,
     timeout: Duration,
-) -> Result<usize> {
-    let page = std::path::absolute(page)?;
-    let pdf = std::path::absolute(pdf)?;
+) -> Result<Printed> {
+    let name = job
+        .pdf
+        .file_name()
+        .context("a PDF has a file name")?
+        .to_string_lossy()
+        .into_owned();
+    let entry = match cache {
+        Use::Off => None,
+        _ => match Cache::of_this_exe() {
+            Ok(cache) => {
+                let key = cache.key(
+                    &format!("pdf {name}"),
+                    &[&inputs(job, chromium)?.to_le_bytes()],
+                );
+                Some((cache, key))
+            }
+            Err(e) => {
+                eprintln!("note: {name} is not kept for the next run: {e:#}");
+                None
+            }
+        },
+    };
+    let loaded = entry
+        .as_ref()
+        .filter(|_| cache == Use::LoadAndStore)
+        .and_then(|(cache, key)| cache.load(key))
+        .and_then(|outputs| outputs.files().get(&name).cloned());
+    let (bytes, kept) = match loaded {
+        Some(bytes) => {
+            std::fs::write(&job.pdf, &bytes)
+                .with_context(|| format!("writing {}", job.pdf.display()))?;
+            (bytes, true)
+        }
+        None => {
+            let bytes = print(chromium, job, scratch, timeout)?;
+            if let Some((cache, key)) = &entry {
+                let mut outputs = Outputs::default();
+                outputs.file(&name, bytes.clone());
+                if let Err(e) = cache.store(key, &outputs) {
+                    eprintln!("note: {name} is not kept for the next run: {e:#}");
+                }
+            }
+            (bytes, false)
+        }
+    };
+    let pages =
+        page_count(&bytes).with_context(|| format!("{} has no page tree", job.pdf.display()))?;
+    Ok(Printed { pages, kept })
+}
+
+/// Prints the page of `job` to its PDF with `chromium`, its profile in
+/// `scratch`, then writes the info into it; returns the PDF's bytes.
+pub fn print(chromium: &Path, job: &Print, scratch: &Path, timeout: Duration) -> Result<Vec<u8>> {
+    let page = std::path::absolute(job.book.join(&job.page))?;
+    let pdf = std::path::absolute(&job.pdf)?;
     let mut args: Vec<OsString> = PRINT_FLAGS.iter().map(OsString::from).collect();
     args.push(format!("--print-to-pdf={}", pdf.display()).into());
     args.push(format!("file://{}", page.display()).into());
@@ -71,10 +198,10 @@ pub fn print(
             pdf.display()
         )
     })?;
-    let amended = set_info(&bytes, info)
+    let amended = set_info(&bytes, &job.info)
         .with_context(|| format!("writing the title and author into {}", pdf.display()))?;
     std::fs::write(&pdf, &amended).with_context(|| format!("writing {}", pdf.display()))?;
-    page_count(&amended).with_context(|| format!("{} has no page tree", pdf.display()))
+    Ok(amended)
 }
 
 /// A PDF text string: ASCII in parentheses (with `\`, `(` and `)` escaped),

@@ -112,6 +112,9 @@ pub struct PdfJob {
     pub author: String,
     /// How long one Chromium run may take.
     pub timeout: std::time::Duration,
+    /// How the PDFs use the stages' cache: one made from the same inputs
+    /// is taken from it, unless `--recompute` asks for a print.
+    pub cache: crate::report::cache::Use,
 }
 
 /// The file in `generated/` and in `build/` holding the id of the run that wrote it.
@@ -324,11 +327,20 @@ fn publish(
             let (copy, own) = (book.display().to_string(), dirs.root.display().to_string());
             anyhow::anyhow!("{}", format!("{e:#}").replace(&copy, &own))
         };
-        build(&book, &sources, &new_build, results.clone(), Variant::Full).map_err(own_paths)?;
+        let title = build(&book, &sources, &new_build, results.clone(), Variant::Full)
+            .map_err(own_paths)?;
         check(&new_build)?;
         if let Some(job) = pdf {
-            print_pdfs(dirs, &book, &sources, &new_build, results.clone(), job)
-                .map_err(own_paths)?;
+            print_pdfs(
+                dirs,
+                &book,
+                &sources,
+                &new_build,
+                &title,
+                results.clone(),
+                job,
+            )
+            .map_err(own_paths)?;
         }
         write_file(&new_build.join(RUN_ID_FILE), run_id.as_bytes())
     })?;
@@ -504,55 +516,85 @@ fn check(build: &Path) -> Result<()> {
     )
 }
 
-/// Prints the submission (from a book of the homework's chapters built
-/// beside the new build, then removed) and the whole book into `new_build`.
+/// Makes the submission (from a book of the homework's chapters built
+/// beside the new build, then removed) and the whole book into
+/// `new_build`, each taken from the cache when its inputs are unchanged
+/// (see [`crate::book::pdf`]), else printed. The two prints
+/// run at once, each its own Chromium: the whole book's starts while the
+/// submission is still being built.
 fn print_pdfs(
     dirs: &BookDirs,
     book: &Path,
     sources: &Path,
     new_build: &Path,
+    title: &str,
     results: Results,
     job: &PdfJob,
 ) -> Result<()> {
+    use crate::book::pdf;
     let start = std::time::Instant::now();
     let run_dir = new_build
         .parent()
         .expect("a build is in its run's directory");
-    let submission = new_build.with_file_name("submission");
-    let title = build(book, sources, &submission, results, Variant::Submission)?;
-    let info = |subject: &str| crate::book::pdf::Info {
-        title: title.clone(),
+    let info = |subject: &str| pdf::Info {
+        title: title.to_string(),
         author: job.author.clone(),
         subject: subject.to_string(),
     };
-    check(&submission).context("checking the submission")?;
-    let pages = crate::book::pdf::print(
-        &job.chromium,
-        &submission.join("print.html"),
-        &new_build.join(crate::book::pdf::SUBMISSION_PDF),
-        &info(crate::book::pdf::SUBMISSION_SUBJECT),
-        run_dir,
-        job.timeout,
-    )?;
-    fs::remove_dir_all(&submission)
-        .with_context(|| format!("removing {}", submission.display()))?;
-    let book_pages = crate::book::pdf::print(
-        &job.chromium,
-        &new_build.join("print.html"),
-        &new_build.join(crate::book::pdf::BOOK_PDF),
-        &info(crate::book::pdf::BOOK_SUBJECT),
-        run_dir,
-        job.timeout,
-    )?;
+    let make =
+        |print: &pdf::Print| pdf::make(&job.chromium, print, job.cache, run_dir, job.timeout);
+    let whole = pdf::Print {
+        book: new_build.to_path_buf(),
+        page: PathBuf::from(pdf::PRINT_PAGE),
+        pdf: new_build.join(pdf::BOOK_PDF),
+        info: info(pdf::BOOK_SUBJECT),
+    };
+    let (submission, whole) = std::thread::scope(|scope| {
+        let whole = scope.spawn(|| make(&whole));
+        let submission = (|| {
+            let dir = new_build.with_file_name("submission");
+            build(book, sources, &dir, results, Variant::Submission)?;
+            check(&dir).context("checking the submission")?;
+            let made = make(&pdf::Print {
+                book: dir.clone(),
+                page: PathBuf::from(pdf::PRINT_PAGE),
+                pdf: new_build.join(pdf::SUBMISSION_PDF),
+                info: info(pdf::SUBMISSION_SUBJECT),
+            })?;
+            fs::remove_dir_all(&dir).with_context(|| format!("removing {}", dir.display()))?;
+            Ok::<_, anyhow::Error>(made)
+        })();
+        let whole = whole
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (submission, whole)
+    });
+    let (submission, whole) = match (submission, whole) {
+        (Ok(s), Ok(w)) => (s, w),
+        (Err(e), Ok(_)) | (Ok(_), Err(e)) => return Err(e),
+        (Err(e), Err(other)) => {
+            // The first's whole story; of the second, what failed.
+            let other = format!("{other:#}");
+            let what = other.lines().next().unwrap_or_default();
+            anyhow::bail!("{e:#}\nand {what}");
+        }
+    };
+    let describe = |p: &pdf::Printed| {
+        if p.kept {
+            format!("{} pages, {}", p.pages, pdf::KEPT_NOTE)
+        } else {
+            format!("{} pages", p.pages)
+        }
+    };
     crate::report::console::print_timing_with(
         "pdf",
         start.elapsed(),
         &format!(
-            "{} ({pages} pages), {} ({book_pages} pages)",
-            dirs.build()
-                .join(crate::book::pdf::SUBMISSION_PDF)
-                .display(),
-            crate::book::pdf::BOOK_PDF
+            "{} ({}), {} ({})",
+            dirs.build().join(pdf::SUBMISSION_PDF).display(),
+            describe(&submission),
+            pdf::BOOK_PDF,
+            describe(&whole)
         ),
     );
     Ok(())

@@ -9,7 +9,9 @@
 //! key loads them instead of computing them again, which makes a report
 //! whose computations have not changed take about as long as its book.
 //! `--recompute` computes every stage anyway (and stores the new outputs);
-//! the bench neither loads nor stores ([`Use`]).
+//! the bench neither loads nor stores ([`Use`]). The PDFs of `--pdf` are
+//! kept here the same way, each as the one file of an entry
+//! ([`crate::book::pdf`]).
 //!
 //! The code is identified by [`BUILD_ID`], which the build script makes
 //! from the bytes of the sources, `Cargo.lock`, the compilation's target,

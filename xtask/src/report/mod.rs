@@ -44,7 +44,8 @@ pub struct Options {
     pub chromium_timeout: u64,
     /// Fail at once when another run holds the book, instead of waiting.
     pub no_wait: bool,
-    /// Compute every stage, even those an earlier run kept.
+    /// Compute every stage, even those an earlier run kept, and print the
+    /// PDFs even when the cache has them from the same inputs.
     pub recompute: bool,
     /// Neither load nor keep any stage's outputs (the bench, which times
     /// the computations alone).
@@ -113,6 +114,7 @@ pub fn run(root: &Path, args: &Options) -> Result<()> {
             chromium: chromium::find()?,
             author: inputs.student.author(),
             timeout: std::time::Duration::from_secs(args.chromium_timeout),
+            cache: inputs.cache,
         })
     } else {
         None
