@@ -5,9 +5,10 @@
 //! holds in memory, `report.toml`, and the watch that repeats it. [`book`]
 //! turns those outputs into the book: the preprocessor and its directives,
 //! the check of the built pages, the publish, the book's lock and the PDFs.
-//! [`exhibits`] makes the figures, tables and judging sentences from the
-//! library's typed results. [`bench`] times the computations at growing sizes for the appendix on
-//! how the cost grows. [`parallel`] spreads independent work over the cores.
+//! [`exhibits`] makes the figures and tables from the library's typed
+//! results; the chapters hold every sentence. [`bench`] times the computations at growing sizes for the appendix on
+//! how the cost grows. [`parallel`] spreads independent work over the cores, and `testing`
+//! holds the helpers the tests share (with the `test-hooks` feature).
 //! The binaries are thin: `xtask` parses the command line, `bench` installs
 //! the counting allocator and runs the bench.
 
@@ -16,6 +17,8 @@ pub mod book;
 pub mod exhibits;
 pub mod parallel;
 pub mod report;
+#[cfg(feature = "test-hooks")]
+pub mod testing;
 
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};

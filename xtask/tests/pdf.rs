@@ -291,24 +291,9 @@ fn report_pdf(sb: &Path, chromium: &Path, extra: &[&str]) -> Output {
 /// scheduled).
 const DYING: Duration = Duration::from_secs(1);
 
-/// Whether process `pid` ends within [`DYING`]: it is gone, or a zombie
-/// that its new parent has not reaped yet.
+/// Whether process `pid` ends within [`DYING`].
 fn ends(pid: &str) -> bool {
-    let ended = || match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
-        Err(_) => true,
-        // The state follows the parenthesized command name.
-        Ok(stat) => stat
-            .rsplit_once(") ")
-            .is_some_and(|(_, rest)| rest.starts_with('Z')),
-    };
-    let start = Instant::now();
-    while !ended() {
-        if start.elapsed() > DYING {
-            return false;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    true
+    xtask::testing::process_ends(pid, DYING)
 }
 
 /// Whether standard output has a stage's timing line (`NAME  1.0 ms`).
@@ -468,36 +453,11 @@ fn sigterm_during_a_print_stops_the_browsers_and_keeps_the_book() {
     assert!(before == book_state(&sb), "the book changed");
 }
 
-/// A tiny one-page PDF of the shape Chromium writes (a classic
-/// cross-reference table), for the fake browser to "print".
-fn tiny_pdf() -> Vec<u8> {
-    let objects = [
-        "<</Type /Catalog /Pages 2 0 R>>",
-        "<</Type /Pages /Kids [3 0 R] /Count 1>>",
-        "<</Type /Page /Parent 2 0 R /MediaBox [0 0 595 842]>>",
-    ];
-    let mut pdf = b"%PDF-1.4\n".to_vec();
-    let mut offsets = Vec::new();
-    for (i, o) in objects.iter().enumerate() {
-        offsets.push(pdf.len());
-        pdf.extend_from_slice(format!("{} 0 obj\n{o}\nendobj\n", i + 1).as_bytes());
-    }
-    let xref = pdf.len();
-    pdf.extend_from_slice(b"xref\n0 4\n0000000000 65535 f \n");
-    for o in offsets {
-        pdf.extend_from_slice(format!("{o:010} 00000 n \n").as_bytes());
-    }
-    pdf.extend_from_slice(
-        format!("trailer\n<</Size 4\n/Root 1 0 R>>\nstartxref\n{xref}\n%%EOF\n").as_bytes(),
-    );
-    pdf
-}
-
 #[test]
 fn a_pdf_is_printed_again_only_when_its_pages_or_info_change() {
     let sb = sandbox("pdf-kept");
     let template = sb.join("tiny.pdf");
-    std::fs::write(&template, tiny_pdf()).unwrap();
+    std::fs::write(&template, xtask::testing::tiny_pdf(None)).unwrap();
     let log = sb.join("prints.log");
     // "Prints" the fixed PDF, and logs which PDF it printed.
     let browser = fake_browser(

@@ -368,25 +368,8 @@ mod tests {
         path
     }
 
-    /// Whether process `pid` ends within [`GRACE`] (a killed process dies
-    /// when it is next scheduled): it is gone, or a zombie that its new
-    /// parent has not reaped yet.
     fn ends(pid: &str) -> bool {
-        let ended = || match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
-            Err(_) => true,
-            // The state follows the parenthesized command name.
-            Ok(stat) => stat
-                .rsplit_once(") ")
-                .is_some_and(|(_, rest)| rest.starts_with('Z')),
-        };
-        let start = Instant::now();
-        while !ended() {
-            if start.elapsed() > GRACE {
-                return false;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        true
+        crate::testing::process_ends(pid, GRACE)
     }
 
     #[test]

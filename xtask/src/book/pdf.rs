@@ -298,32 +298,6 @@ pub fn page_count(bytes: &[u8]) -> Option<usize> {
 mod tests {
     use super::*;
 
-    /// A minimal one-page PDF with a classic cross-reference table.
-    fn tiny_pdf() -> Vec<u8> {
-        let objects = [
-            "<</Title (old)>>",
-            "<</Type /Catalog /Pages 3 0 R>>",
-            "<</Type /Pages /Kids [4 0 R] /Count 1>>",
-            "<</Type /Page /Parent 3 0 R /MediaBox [0 0 595 842]>>",
-        ];
-        let mut pdf = b"%PDF-1.4\n".to_vec();
-        let mut offsets = Vec::new();
-        for (i, o) in objects.iter().enumerate() {
-            offsets.push(pdf.len());
-            pdf.extend_from_slice(format!("{} 0 obj\n{o}\nendobj\n", i + 1).as_bytes());
-        }
-        let xref = pdf.len();
-        pdf.extend_from_slice(b"xref\n0 5\n0000000000 65535 f \n");
-        for o in offsets {
-            pdf.extend_from_slice(format!("{o:010} 00000 n \n").as_bytes());
-        }
-        pdf.extend_from_slice(
-            format!("trailer\n<</Size 5\n/Root 2 0 R\n/Info 1 0 R>>\nstartxref\n{xref}\n%%EOF\n")
-                .as_bytes(),
-        );
-        pdf
-    }
-
     #[test]
     fn the_update_points_at_a_new_info_dictionary() {
         let info = Info {
@@ -331,7 +305,7 @@ mod tests {
             author: "Jürgen Müller".into(),
             subject: "homework".into(),
         };
-        let pdf = tiny_pdf();
+        let pdf = crate::testing::tiny_pdf(Some("old"));
         let amended = set_info(&pdf, &info).unwrap();
         assert!(amended.starts_with(&pdf));
         let tail = String::from_utf8_lossy(&amended[pdf.len()..]);
