@@ -80,7 +80,7 @@ fn report_stages_figure(report: &BenchAnalysis) -> Figure {
         {
             highest = Some((xl, yl));
         }
-        fig = fig.line(&s.name, y, &s.name, Style::solid(i));
+        fig = fig.line(&s.name, y, &s.name, Style::nth(i));
     }
     if let Some((xl, yl)) = highest {
         let reference = x.iter().map(|xi| yl + (xi - xl)).collect();

@@ -140,6 +140,16 @@ impl Style {
             ..Style::solid(color)
         }
     }
+    /// The style of series `i` of many: solid in each palette colour, then
+    /// dashed in each again, so that no two of the first `2 × PALETTE.len()`
+    /// series look alike.
+    pub fn nth(i: usize) -> Self {
+        if i < PALETTE.len() {
+            Style::solid(i)
+        } else {
+            Style::dashed(i)
+        }
+    }
     /// A thin grey line, for one of many demonstrations.
     pub fn faint() -> Self {
         Style {
@@ -487,6 +497,18 @@ mod tests {
             .data("std", vec![0.1; 50])
             .band("sine", "std", 2.0, "±2σ", 2)
             .level(0.5, "goal", Style::reference())
+    }
+
+    #[test]
+    fn the_styles_of_many_series_are_distinct_for_twice_the_palette() {
+        let styles: Vec<Style> = (0..2 * PALETTE.len()).map(Style::nth).collect();
+        for (a, sa) in styles.iter().enumerate() {
+            for sb in &styles[a + 1..] {
+                let same = sa.dashed == sb.dashed
+                    && sa.color.map(|c| c % PALETTE.len()) == sb.color.map(|c| c % PALETTE.len());
+                assert!(!same, "{sa:?} and {sb:?} look alike");
+            }
+        }
     }
 
     #[test]
