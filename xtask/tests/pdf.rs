@@ -303,6 +303,21 @@ fn ran_a_stage(out: &Output) -> bool {
         .any(|l| l.trim_end().ends_with(" ms") || l.contains(" ms  "))
 }
 
+/// Checks that a `--pdf` run without a browser failed before any stage ran,
+/// naming the browsers it looked for, with the book as it was
+/// (`book_kept`); returns its standard error for the caller's checks.
+fn refused_before_any_stage(out: &Output, book_kept: bool) -> String {
+    assert!(!out.status.success());
+    let err = stderr(out);
+    assert!(err.contains(&CANDIDATES.join(", ")), "{err}");
+    assert!(
+        !ran_a_stage(out),
+        "a stage ran before the browser was looked for"
+    );
+    assert!(book_kept, "the book changed");
+    err
+}
+
 #[test]
 fn pdf_without_chromium_says_how_to_install_it_and_keeps_the_book() {
     let sb = sandbox("pdf-missing");
@@ -318,18 +333,11 @@ fn pdf_without_chromium_says_how_to_install_it_and_keeps_the_book() {
             .env("PATH", Path::new("/nonexistent"))
             .env_remove(CHROMIUM_VARIABLE),
     );
-    assert!(!out.status.success());
-    let err = stderr(&out);
+    let err = refused_before_any_stage(&out, before == book_state(&sb));
     assert!(
         err.contains("needs Chromium") && err.contains("apt-get install chromium"),
         "{err}"
     );
-    assert!(err.contains(&CANDIDATES.join(", ")), "{err}");
-    assert!(
-        !ran_a_stage(&out),
-        "a stage ran before the browser was looked for"
-    );
-    assert!(before == book_state(&sb), "the book changed");
 }
 
 #[test]
@@ -338,18 +346,11 @@ fn a_chromium_variable_naming_nothing_fails_before_any_stage_runs() {
     assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));
     let before = book_state(&sb);
     let out = report_pdf(&sb, Path::new("/nonexistent"), &[]);
-    assert!(!out.status.success());
-    let err = stderr(&out);
+    let err = refused_before_any_stage(&out, before == book_state(&sb));
     assert!(
         err.contains(&format!("{CHROMIUM_VARIABLE}=/nonexistent")),
         "{err}"
     );
-    assert!(err.contains(&CANDIDATES.join(", ")), "{err}");
-    assert!(
-        !ran_a_stage(&out),
-        "a stage ran before the browser was looked for"
-    );
-    assert!(before == book_state(&sb), "the book changed");
 }
 
 #[test]
