@@ -39,7 +39,7 @@ pub struct BenchAnalysis {
     /// The whole report's stages against the samples, in the order of
     /// their timing lines.
     pub report_stages: Vec<ReportStage>,
-    /// Some report stage was measured at two sizes or more.
+    /// The bench timed the whole report's stages.
     pub report_stages_measured: bool,
     /// How the bench measures and fits, for the appendix's description.
     #[serde(flatten)]
@@ -299,7 +299,7 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchAnalysis> {
         }),
         memory: memory_growth(&stages),
         report_targets: report_targets(&stages),
-        report_stages_measured: report_stages.iter().any(|s| s.sizes.len() >= 2),
+        report_stages_measured: !report_stages.is_empty(),
         report_stages,
         stages,
         method: Method::CURRENT,

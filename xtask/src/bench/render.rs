@@ -90,10 +90,11 @@ fn report_stages_figure(report: &BenchAnalysis) -> Figure {
 }
 
 /// Table `bench-report-stages`: each report stage's median time at every
-/// number of samples and its exponent over the largest sizes.
+/// number of samples and its exponent over the largest sizes; empty when
+/// the bench has not timed them (the chapter says so in its place).
 pub fn report_stages_table(report: &BenchAnalysis) -> String {
-    if report.report_stages.is_empty() {
-        return "*No per-stage times: the bench has not timed the report's stages.*\n".into();
+    if !report.report_stages_measured {
+        return String::new();
     }
     let mut sizes: Vec<f64> = report
         .report_stages

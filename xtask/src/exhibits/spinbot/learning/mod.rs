@@ -83,7 +83,7 @@ pub fn prose(report: &SpinbotResults) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rlbook::spinbot::learning::homework;
+    use rlbook::spinbot::learning::{TruthRecovery, homework};
     use rlbook::spinbot::sim::{SimConfig, simulate_data};
 
     /// The data file the book ships.
@@ -101,17 +101,23 @@ mod tests {
         SpinbotData::parse(&text, &path).expect("the course's file parses")
     }
 
+    /// The extended model's recovery of the truth the data declare.
+    fn truth_recovery(report: &SpinbotResults) -> &TruthRecovery {
+        let extended = report
+            .extended
+            .as_ref()
+            .expect("the extended model is fitted");
+        extended
+            .truth_recovery
+            .as_ref()
+            .expect("the data declare their truth")
+    }
+
     #[test]
     fn the_shipped_robot_s_bias_and_the_extended_model_s_recovery_are_facts() {
         let report = homework(&shipped_data()).unwrap();
         assert_eq!(report.agrees_with_truth, Some(false));
-        let recovery = report
-            .extended
-            .as_ref()
-            .unwrap()
-            .truth_recovery
-            .as_ref()
-            .unwrap();
+        let recovery = truth_recovery(&report);
         assert!(recovery.within_agreement && recovery.has_friction);
         let words = prose(&report);
         // Each declared effect is named where the results list it.
@@ -136,13 +142,7 @@ mod tests {
             "{table}"
         );
         assert!(!report.explanation.as_ref().unwrap().declares_effects);
-        let recovery = report
-            .extended
-            .as_ref()
-            .unwrap()
-            .truth_recovery
-            .as_ref()
-            .unwrap();
+        let recovery = truth_recovery(&report);
         assert!(!recovery.has_friction);
         assert_eq!(prose(&report)["explanation"]["effects"], json!([]));
     }
