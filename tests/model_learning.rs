@@ -500,6 +500,52 @@ fn unexcited_data_are_not_identifiable() {
     );
 }
 
+/// The first `n` samples of `data`, its truth kept.
+fn first_samples(data: &SpinbotData, n: usize) -> SpinbotData {
+    let cut = |series: &[Vec<f64>; 3]| series.clone().map(|s| s[..n].to_vec());
+    SpinbotData::new(
+        cut(data.q()),
+        cut(data.qd()),
+        cut(data.qdd()),
+        cut(data.u()),
+        data.truth().cloned(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn short_logs_fit_the_homework_model_and_say_when_the_extended_one_cannot_be() {
+    let data = shipped_data();
+    for n in [5, 10, 20, 30] {
+        let short = first_samples(&data, n);
+        let report = homework(&short).unwrap_or_else(|e| panic!("{n} samples: {e}"));
+        assert_eq!(report.samples, n);
+        assert!(report.theta.iter().all(|t| t.is_finite()), "{n} samples");
+        let one_way: Vec<bool> = short
+            .qd()
+            .iter()
+            .map(|qd| qd.iter().all(|&v| v.signum() == qd[0].signum()))
+            .collect();
+        assert_eq!(report.moves_one_way.to_vec(), one_way, "{n} samples");
+        assert_eq!(report.extended_fitted, report.extended.is_some());
+        assert_eq!(
+            report.extended_improves_any,
+            report.extended.as_ref().is_some_and(|e| e.improves_any)
+        );
+        // While joint 1 moves one way, sign(q̇1) is the constant column of
+        // (m1 + m2) g in the rows of u1: the extended model is not identified.
+        if report.moves_one_way[0] {
+            assert!(!report.extended_fitted, "{n} samples");
+            assert!(!report.extended_improves_any);
+        }
+    }
+    let full = homework(&data).unwrap();
+    assert_eq!(full.moves_one_way, [false; 3]);
+    assert!(full.extended_fitted && full.extended_improves_any);
+    // The shipped file's first 30 samples are such a log.
+    assert!(!homework(&first_samples(&data, 30)).unwrap().extended_fitted);
+}
+
 /// A valid 12 × 2 matrix, one row per line.
 fn rows() -> Vec<String> {
     (0..12).map(|r| format!("{r}.0 {r}.5")).collect()

@@ -86,6 +86,75 @@ fn the_forward_model_degrades_on_q3_zero_and_the_homework_is_built() {
     }
 }
 
+/// The sections of Problem 2.1 in `model-learning.html`, a) to g).
+const HOMEWORK_SECTIONS: [&str; 7] = [
+    "q-2-1-a", "q-2-1-b", "q-2-1-c", "q-2-1-d", "q-2-1-e", "q-2-1-f", "q-2-1-g",
+];
+
+/// Writes the first `n` samples of `rows` under `header` to `path`.
+fn write_first(path: &Path, header: &[String], rows: &[Vec<String>], n: usize) {
+    let cut: Vec<Vec<String>> = rows.iter().map(|r| r[..n].to_vec()).collect();
+    write_data(path, header, &cut);
+}
+
+/// Builds the book on the first 5, 10, 20 and 30 samples of a file and
+/// checks that every answer of 2.1 is there; returns the chapters.
+fn short_logs_build(sb: &Path, header: &[String], rows: &[Vec<String>]) -> Vec<String> {
+    [5, 10, 20, 30]
+        .into_iter()
+        .map(|n| {
+            let path = sb.join(format!("first-{n}.txt"));
+            write_first(&path, header, rows, n);
+            let out = report(sb, &path);
+            assert_success(&out);
+            consistent_pair(sb);
+            let chapter = fs::read_to_string(sb.join("book/build/model-learning.html")).unwrap();
+            for id in HOMEWORK_SECTIONS {
+                assert!(
+                    chapter.contains(&format!("id=\"{id}\"")),
+                    "{n} samples: no {id}"
+                );
+            }
+            assert!(chapter.contains("fig-spinbot-u1"), "{n} samples");
+            chapter
+        })
+        .collect()
+}
+
+#[test]
+fn short_logs_build_every_answer_of_the_homework() {
+    let sb = sandbox("short-logs");
+    let (header, rows) = shipped(&sb);
+    let chapters = short_logs_build(&sb, &header, &rows);
+    // In its first 30 samples joint 1 of the shipped robot moves one way
+    // only: the extended model is not identified, and the chapter says why
+    // instead of using its numbers.
+    let results: serde_json::Value =
+        serde_json::from_slice(&fs::read(sb.join("book/src/generated/results.json")).unwrap())
+            .unwrap();
+    assert_eq!(results["spinbot"]["samples"], 30);
+    assert_eq!(results["spinbot"]["extended_fitted"], false);
+    assert!(results["spinbot"]["extended"].is_null());
+    assert_eq!(results["spinbot"]["moves_one_way"][0], true);
+    let last = chapters.last().unwrap();
+    assert!(last.contains("joint 1 moves in one direction only"));
+    assert!(!last.contains("The extended model reaches"));
+}
+
+#[test]
+#[ignore = "needs the course's spinbotdata.txt: set RLBOOK_COURSE_DATA"]
+fn short_logs_of_the_course_file_build_every_answer_of_the_homework() {
+    let course = std::env::var("RLBOOK_COURSE_DATA").expect("RLBOOK_COURSE_DATA names the file");
+    let sb = sandbox("short-course-logs");
+    let text = fs::read_to_string(course).unwrap();
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(str::to_string).collect())
+        .collect();
+    short_logs_build(&sb, &[], &rows);
+}
+
 #[test]
 fn data_beyond_what_f64_can_compute_with_fail_clearly() {
     let sb = sandbox("numerics");

@@ -182,6 +182,15 @@ pub struct SpinbotResults {
     pub accuracy_acceptable: bool,
     /// The homework's features plus inertia and friction terms; null when not identifiable.
     pub extended: Option<ExtendedModel>,
+    /// The extended model was fitted: its features are linearly independent
+    /// on this log, so `extended` is not null.
+    pub extended_fitted: bool,
+    /// The extended model was fitted and improves some joint
+    /// ([`ExtendedModel::improves_any`]); false when it could not be fitted.
+    pub extended_improves_any: bool,
+    /// Per joint: q̇ never changes sign over the log ([`moves_one_way`]),
+    /// so the joint's Coulomb friction feature sign(q̇) is constant.
+    pub moves_one_way: [bool; 3],
     /// The model's prediction of u1, u2, u3 at every sample, for the
     /// figures (not serialized).
     #[serde(skip)]
@@ -246,6 +255,14 @@ pub fn agrees_with_truth(
     deviation
         .iter()
         .all(|z| z.abs() <= AGREEMENT_STANDARD_ERRORS)
+}
+
+/// Whether a joint's velocity `qd` keeps one sign (or stays 0) over the
+/// whole log: then its Coulomb friction feature `sign(q̇)` is a constant
+/// column, and on joint 1 the same column as the constant of `(m1 + m2) g`.
+pub fn moves_one_way(qd: &[f64]) -> bool {
+    let first = qd.first().map_or(0.0, |&v| sign(v));
+    qd.iter().all(|&v| sign(v) == first)
 }
 
 /// Whether a joint's R² falls short of [`R2_ACCEPTABLE`] (or is undefined).
@@ -413,6 +430,9 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         r2_threshold_percent: 100.0 * R2_ACCEPTABLE,
         r2_poor: r2.map(r2_poor),
         accuracy_acceptable,
+        extended_fitted: extended.is_some(),
+        extended_improves_any: extended.as_ref().is_some_and(|e| e.improves_any),
+        moves_one_way: std::array::from_fn(|j| moves_one_way(&data.qd()[j])),
         extended,
         prediction,
     })
@@ -421,6 +441,16 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_joint_moves_one_way_while_its_velocity_keeps_its_sign() {
+        assert!(moves_one_way(&[0.1, 2.0, 0.3]));
+        assert!(moves_one_way(&[-0.1, -2.0]));
+        assert!(moves_one_way(&[0.0, 0.0]));
+        assert!(!moves_one_way(&[0.1, -0.1]));
+        // Resting, then moving: sign(q̇) is 0, then 1, not constant.
+        assert!(!moves_one_way(&[0.0, 0.5]));
+    }
 
     #[test]
     fn g_is_poorly_determined_only_beyond_the_tolerance_band() {
