@@ -602,6 +602,28 @@ fn parser_errors_name_file_line_column_and_problem() {
         );
     }
 
+    // A comment after values is named as such, on any row.
+    for row in [0, 3] {
+        let mut commented = rows();
+        commented[row] = format!("{row}.0 {row}.5  # a note");
+        assert_eq!(
+            parse_error(&commented.join("\n")),
+            format!(
+                "bad.txt:{}:10: `#` after values: a comment must be a line of its own (a line \
+                 whose first non-blank character is `#`)",
+                row + 1
+            )
+        );
+    }
+    // Stray NUL bytes after the twelve rows are named, not counted as a row.
+    let nul = format!("{}\n\0\0\0", rows().join("\n"));
+    let err = parse_error(&nul);
+    assert!(
+        err.starts_with("bad.txt:13:1: `[U+0000][U+0000][U+0000]` is not a number")
+            && err.contains("U+0000 is"),
+        "{err}"
+    );
+
     let mut fortran = rows();
     fortran[0] = "1.0D-03 -2.5d+01".to_owned();
     let data = SpinbotData::parse(&fortran.join("\n"), "f.txt").unwrap();

@@ -18,7 +18,8 @@
 //!   (a no-break space, a byte order mark), makes its token an error that
 //!   names the character.
 //! * Blank lines are ignored; a line whose first non-blank character is `#`
-//!   is a comment.
+//!   is a comment. A `#` after values on a data line is an error that says
+//!   so, not part of a number.
 //! * The text must be UTF-8 ([`SpinbotData::parse_bytes`] names the line and
 //!   column of the first byte that is not).
 //! * Optional ground truth, written by our simulator (the course's file has
@@ -258,6 +259,12 @@ pub enum DataErrorKind {
         found: usize,
         expected: usize,
     },
+    /// A `#` after values on a data line: comments take lines of their own.
+    #[error(
+        "`#` after values: a comment must be a line of its own (a line whose first \
+         non-blank character is `#`)"
+    )]
+    CommentAfterValues,
     /// A token that is not a number.
     #[error(fmt = not_a_number)]
     NotANumber { token: String },
@@ -424,7 +431,20 @@ impl SpinbotData {
                 continue;
             }
             let row = rows.len();
+            let tokens = tokens(line);
+            if let Some(comment) = tokens.iter().find(|t| t.text.starts_with('#')) {
+                return Err(error(
+                    line_no,
+                    comment.column,
+                    DataErrorKind::CommentAfterValues,
+                ));
+            }
             if row == 12 {
+                // A line that is not numbers (stray NUL bytes, text) is named
+                // for what it holds, not counted as a thirteenth row.
+                if let Some(token) = tokens.first() {
+                    parse_number(token.text).map_err(|kind| error(line_no, token.column, kind))?;
+                }
                 let column = char_column(line, trimmed);
                 return Err(error(
                     line_no,
@@ -436,7 +456,6 @@ impl SpinbotData {
             }
             let mut values = Vec::with_capacity(rows.first().map_or(100, Vec::len));
             let expected = rows.first().map(Vec::len);
-            let tokens = tokens(line);
             for token in &tokens {
                 if expected == Some(values.len()) {
                     let kind = DataErrorKind::RaggedRow {

@@ -358,6 +358,139 @@ fn a_missing_book_directory_is_an_error_and_is_not_created() {
     assert!(!missing.exists(), "--book created the directory");
 }
 
+/// The longest a refused input may take to be refused.
+const REFUSAL_LIMIT: std::time::Duration = std::time::Duration::from_secs(5);
+
+#[test]
+fn books_that_are_not_books_are_refused_before_any_stage_runs() {
+    let sb = sandbox("not-a-book");
+    let file = sb.join("data/spinbotdata.txt");
+    let empty = sb.join("empty");
+    fs::create_dir_all(&empty).unwrap();
+    for (book, says) in [
+        (file.clone(), "is not a directory".to_string()),
+        (
+            empty.clone(),
+            format!("{} is not a book: it has no book.toml", empty.display()),
+        ),
+        (
+            PathBuf::from("/"),
+            "/ is not a book: it has no book.toml".to_string(),
+        ),
+    ] {
+        let out = run(xtask(&sb)
+            .args(["report", "--book"])
+            .arg(&book)
+            .arg("--spinbot-data")
+            .arg(&file));
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains(&says), "{}: {err}", book.display());
+        assert!(!err.contains("forward model"), "a stage ran: {err}");
+    }
+    assert_eq!(
+        fs::read_dir(&empty).unwrap().count(),
+        0,
+        "the run wrote into a non-book"
+    );
+    assert!(!Path::new("/.lock").exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn endless_and_blocking_inputs_are_refused_at_once_and_block_no_other_run() {
+    let sb = sandbox("endless");
+    let fifo = sb.join("pipe");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let data = sb.join("data/spinbotdata.txt");
+    let cases = [
+        (fifo.clone(), "a FIFO (named pipe)"),
+        (PathBuf::from("/dev/zero"), "a character device"),
+        (PathBuf::from("/dev/urandom"), "a character device"),
+    ];
+    assert_success(&report(&sb, &data));
+    let before = book_state(&sb);
+    for (input, kind) in &cases {
+        let start = std::time::Instant::now();
+        let out = report(&sb, input);
+        let err = stderr(&out);
+        assert!(
+            start.elapsed() < REFUSAL_LIMIT,
+            "{}: {:?}",
+            input.display(),
+            start.elapsed()
+        );
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(&format!(
+                "the Spinbot data file {} is {kind}, not a regular file",
+                input.display()
+            )),
+            "{err}"
+        );
+        // report.toml as the same kind of file.
+        let toml = sb.join("report.toml");
+        let _ = fs::remove_file(&toml);
+        std::os::unix::fs::symlink(input, &toml).unwrap();
+        let start = std::time::Instant::now();
+        let out = report(&sb, &data);
+        let err = stderr(&out);
+        assert!(
+            start.elapsed() < REFUSAL_LIMIT,
+            "report.toml -> {}",
+            input.display()
+        );
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(&format!(
+                "the settings file {} is {kind}, not a regular file",
+                toml.display()
+            )),
+            "{err}"
+        );
+        fs::remove_file(&toml).unwrap();
+    }
+    assert_eq!(book_state(&sb), before, "a refused run changed the book");
+
+    // A data file over the limit is refused by its size, without reading it.
+    let huge = sb.join("huge.txt");
+    fs::File::create(&huge)
+        .unwrap()
+        .set_len(xtask::report::input::DATA_LIMIT + 1)
+        .unwrap();
+    let start = std::time::Instant::now();
+    let out = report(&sb, &huge);
+    assert!(start.elapsed() < REFUSAL_LIMIT);
+    let err = stderr(&out);
+    assert!(
+        err.contains("is 1.0 GiB, more than the 1.0 GiB a run reads"),
+        "{err}"
+    );
+    fs::remove_file(&huge).unwrap();
+
+    // A run held up by nothing: while one waits on a FIFO's writer that never
+    // comes (it does not: it is refused), a second run builds the book.
+    let blocked = xtask(&sb)
+        .args(["report", "--book"])
+        .arg(sb.join("book"))
+        .arg("--spinbot-data")
+        .arg(&fifo)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    assert_success(&report(&sb, &data));
+    let status = common::wait_bounded(blocked).status;
+    assert_eq!(status.code(), Some(1));
+}
+
 /// Text that is Markdown, HTML, TeX and a directive at once.
 const HOSTILE: &str = "Ada | Lovelace\n# Injected heading `x` $x^2$ {{res meta.crate_version}} <script>alert(1)</script> & ' \"";
 

@@ -21,7 +21,7 @@ mod catalogue;
 pub mod file;
 mod harness;
 mod render;
-mod units;
+pub(crate) mod units;
 mod workloads;
 
 pub use alloc::CountingAllocator;

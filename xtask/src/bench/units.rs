@@ -42,7 +42,7 @@ pub(super) fn count(v: f64) -> String {
 }
 
 /// Bytes with a binary unit: whole bytes, else one decimal.
-pub(super) fn bytes(b: f64) -> String {
+pub(crate) fn bytes(b: f64) -> String {
     const UNITS: [&str; 4] = ["B", "KiB", "MiB", "GiB"];
     const STEP: f64 = 1024.0;
     let mut v = b;

@@ -120,6 +120,12 @@ pub struct PdfJob {
 /// The file in `generated/` and in `build/` holding the id of the run that wrote it.
 pub const RUN_ID_FILE: &str = ".run-id";
 
+/// mdBook's settings file, in the book's directory.
+pub const BOOK_TOML: &str = "book.toml";
+
+/// The chapters' table of contents, relative to the book's directory.
+pub const SUMMARY_MD: &str = "src/SUMMARY.md";
+
 /// The directory in the book directory that holds one directory per run.
 pub const STAGE: &str = ".stage";
 
@@ -728,7 +734,8 @@ mod tests {
             cache: crate::report::cache::Use::Off,
         };
         let mut out = crate::report::outputs::Outputs::default();
-        crate::report::stages::run_all(&inputs, &mut out).unwrap();
+        let bytes = crate::report::stages::read_spinbot_file(&inputs.spinbot_path).unwrap();
+        crate::report::stages::run_all(&inputs, bytes, &mut out).unwrap();
         let (_, mut files) = out.into_parts().unwrap();
         add_math_assets(&mut files);
         let generated = root.join("src").join(GENERATED);

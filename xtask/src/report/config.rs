@@ -19,6 +19,7 @@
 //! Every key is optional; an unknown key is an error (a typo would otherwise
 //! be ignored silently).
 
+use crate::report::input;
 use crate::report::student::Student;
 use anyhow::{Context, Result};
 use serde::Deserialize;
@@ -26,6 +27,9 @@ use std::path::{Path, PathBuf};
 
 /// The file's name in the workspace root.
 pub const REPORT_TOML: &str = "report.toml";
+
+/// What errors call the file.
+const SETTINGS_FILE: &str = "the settings file";
 
 /// `[data]`: the input files.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
@@ -64,16 +68,18 @@ impl Config {
     /// file is an error naming it.
     pub fn from_file(path: &Path) -> Result<Config> {
         let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
-        let text = match std::fs::read_to_string(path) {
-            Ok(text) => text,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+        let bytes = match input::read(path, SETTINGS_FILE, input::CONFIG_LIMIT) {
+            Ok(bytes) => bytes,
+            Err(e) if e.is_not_found() => {
                 return Ok(Config {
                     dir,
                     ..Config::default()
                 });
             }
-            Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+            Err(e) => return Err(e.into()),
         };
+        let text = String::from_utf8(bytes)
+            .with_context(|| format!("{} is not valid: it is not UTF-8", path.display()))?;
         let mut config: Config =
             toml::from_str(&text).with_context(|| format!("{} is not valid", path.display()))?;
         config.dir = dir;

@@ -3,14 +3,16 @@
 //!
 //! "Report" means this run and what it makes (the book in `BOOK/build/`, and
 //! with `--pdf` the submission `report.pdf` and the whole `book.pdf`),
-//! configured by `report.toml`. [`run`] takes the book's lock, reads
-//! [`config`], runs the [`stages`] into [`outputs`] held in memory, and
-//! hands them to [`crate::book::publish`]; nothing is written before every
-//! stage has finished. [`watch`] repeats the run on every change.
+//! configured by `report.toml`. [`run`] checks the book, reads [`config`]
+//! and the data file (both as [`input`]s), finds the browser if it is to
+//! print, and only then takes the book's lock; it runs the [`stages`] into
+//! [`outputs`] held in memory, and hands them to [`crate::book::publish`];
+//! nothing is written before every stage has finished. [`watch`] repeats the run on every change.
 
 pub mod cache;
 pub mod config;
 pub mod console;
+pub mod input;
 pub mod outputs;
 pub mod panics;
 pub mod stages;
@@ -77,6 +79,35 @@ pub fn stage<T>(name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
     Ok(value)
 }
 
+/// Whether `dir` is a book this run can build: a directory with mdBook's
+/// `book.toml` and the chapters' `src/SUMMARY.md`.
+fn check_book(dir: &Path) -> Result<()> {
+    let hint = "--book names an mdBook directory, with book.toml and src/SUMMARY.md";
+    match std::fs::metadata(dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            bail!(
+                "the book directory {} does not exist ({hint})",
+                dir.display()
+            )
+        }
+        Err(e) => {
+            Err(e).with_context(|| format!("cannot read the book directory {}", dir.display()))
+        }
+        Ok(m) if !m.is_dir() => bail!("the book {} is not a directory ({hint})", dir.display()),
+        Ok(_) => {
+            for needed in [publish::BOOK_TOML, publish::SUMMARY_MD] {
+                if !dir.join(needed).is_file() {
+                    bail!(
+                        "{} is not a book: it has no {needed} ({hint})",
+                        dir.display()
+                    );
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
 /// Computes every result and publishes the book built from them, in the
 /// workspace `root`.
 pub fn run(root: &Path, args: &Options) -> Result<()> {
@@ -85,13 +116,23 @@ pub fn run(root: &Path, args: &Options) -> Result<()> {
         Some(dir) => dir.clone(),
         None => root.join("book"),
     };
-    if !book_dir.is_dir() {
-        bail!(
-            "the book directory {} does not exist (--book names an existing mdBook \
-             directory, with book.toml)",
-            book_dir.display()
-        );
-    }
+    check_book(&book_dir)?;
+    // Every input is read, and the browser found, before the lock is taken:
+    // a run that cannot start never keeps another one waiting.
+    let config = config::Config::from_file(&root.join(config::REPORT_TOML))?;
+    let inputs = stages::Inputs::resolve(root, args, &config);
+    let spinbot = stages::read_spinbot_file(&inputs.spinbot_path)?;
+    // The browser first: a run that cannot print computes nothing.
+    let job = if args.pdf || config.pdf.enabled {
+        Some(publish::PdfJob {
+            chromium: chromium::find()?,
+            author: inputs.student.author(),
+            timeout: std::time::Duration::from_secs(args.chromium_timeout),
+            cache: inputs.cache,
+        })
+    } else {
+        None
+    };
     let dirs = publish::BookDirs::new(&book_dir);
     let wait = if args.no_wait {
         lock::Wait::No
@@ -106,21 +147,8 @@ pub fn run(root: &Path, args: &Options) -> Result<()> {
             dirs.root.display()
         );
     }
-    let config = config::Config::from_file(&root.join(config::REPORT_TOML))?;
-    let inputs = stages::Inputs::resolve(root, args, &config);
-    // The browser first: a run that cannot print computes nothing.
-    let job = if args.pdf || config.pdf.enabled {
-        Some(publish::PdfJob {
-            chromium: chromium::find()?,
-            author: inputs.student.author(),
-            timeout: std::time::Duration::from_secs(args.chromium_timeout),
-            cache: inputs.cache,
-        })
-    } else {
-        None
-    };
     let mut out = outputs::Outputs::default();
-    stages::run_all(&inputs, &mut out)?;
+    stages::run_all(&inputs, spinbot, &mut out)?;
     let (results, mut files) = out.into_parts()?;
     publish::add_math_assets(&mut files);
     let had_pdf = [pdf::SUBMISSION_PDF, pdf::BOOK_PDF]

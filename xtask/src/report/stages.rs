@@ -207,10 +207,11 @@ impl Part {
 
 /// Runs every stage. The stages are independent, so they run in parallel,
 /// each into its own [`Outputs`]; these are merged in book order, so the
-/// result does not depend on which thread finishes first.
-pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
+/// result does not depend on which thread finishes first. `bytes` are the
+/// Spinbot data file's, read by [`read_spinbot_file`].
+pub fn run_all(inputs: &Inputs, bytes: Vec<u8>, out: &mut Outputs) -> Result<()> {
     let path = &inputs.spinbot_path;
-    let (data, bytes) = stage("spinbot data", || read_spinbot(path))?;
+    let data = stage("spinbot data", || parse_spinbot(path, &bytes))?;
     let source = DataSource::new(inputs, &data, &bytes);
     let (data, source) = (&data, &source);
     let student = &inputs.student;
@@ -431,13 +432,27 @@ pub fn run_all(inputs: &Inputs, out: &mut Outputs) -> Result<()> {
     Ok(())
 }
 
-/// Reads and parses the Spinbot data; errors name the file, line and column.
-/// Returns the bytes too, to compare them with the shipped file.
-fn read_spinbot(path: &Path) -> Result<(SpinbotData, Vec<u8>)> {
-    let bytes = std::fs::read(path)
-        .with_context(|| format!("cannot read the Spinbot data file {}", path.display()))?;
-    let data = SpinbotData::parse_bytes(&bytes, &path.display().to_string())?;
-    Ok((data, bytes))
+/// What errors call the Spinbot data file.
+const SPINBOT_DATA_FILE: &str = "the Spinbot data file";
+
+/// The bytes of the Spinbot data file `path`, read as an input must be
+/// ([`crate::report::input::read`]: a regular file within
+/// [`crate::report::input::DATA_LIMIT`]).
+pub fn read_spinbot_file(path: &Path) -> Result<Vec<u8>> {
+    Ok(crate::report::input::read(
+        path,
+        SPINBOT_DATA_FILE,
+        crate::report::input::DATA_LIMIT,
+    )?)
+}
+
+/// Parses the Spinbot data read from `path`; errors name the file, line and
+/// column.
+fn parse_spinbot(path: &Path, bytes: &[u8]) -> Result<SpinbotData> {
+    Ok(SpinbotData::parse_bytes(
+        bytes,
+        &path.display().to_string(),
+    )?)
 }
 
 /// Which data file this build uses: the facts the book's wording about it
@@ -457,7 +472,7 @@ impl DataSource {
     fn new(inputs: &Inputs, data: &SpinbotData, bytes: &[u8]) -> DataSource {
         DataSource {
             data_file: inputs.spinbot_display.clone(),
-            data_is_shipped: std::fs::read(&inputs.shipped_spinbot).is_ok_and(|s| s == bytes),
+            data_is_shipped: read_spinbot_file(&inputs.shipped_spinbot).is_ok_and(|s| s == bytes),
             data_declares_truth: data.truth().is_some(),
         }
     }
