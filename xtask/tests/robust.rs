@@ -156,6 +156,36 @@ fn short_logs_of_the_course_file_build_every_answer_of_the_homework() {
 }
 
 #[test]
+fn q3_zero_at_every_sample_stops_only_what_needs_q3_and_says_so() {
+    let sb = sandbox("q3-zero-everywhere");
+    let (header, mut rows) = shipped(&sb);
+    for v in rows[Q3].iter_mut() {
+        *v = "0".to_string();
+    }
+    let path = sb.join("q3-zero.txt");
+    write_data(&path, &header, &rows);
+    let out = report(&sb, &path);
+    assert_success(&out);
+    assert!(stderr(&out).contains("q3-zero.txt"), "{}", stderr(&out));
+    consistent_pair(&sb);
+    let results: serde_json::Value =
+        serde_json::from_slice(&fs::read(sb.join("book/src/generated/results.json")).unwrap())
+            .unwrap();
+    // u2's feature of m2 holds q3 in every term: the u2 equation says
+    // nothing about m2, so the two fits of m2 cannot be compared.
+    assert_eq!(results["spinbot"]["m2_in_u2"], false);
+    assert_eq!(results["spinbot"]["m2_checkable"], false);
+    assert_eq!(results["spinbot"]["m2_inconsistent"], false);
+    assert!(results["spinbot"]["m2_from_u2"].is_null());
+    let chapter = fs::read_to_string(sb.join("book/build/model-learning.html")).unwrap();
+    for id in HOMEWORK_SECTIONS {
+        assert!(chapter.contains(&format!("id=\"{id}\"")), "no {id}");
+    }
+    assert!(chapter.contains("the check cannot be made"));
+    assert!(!chapter.contains("disagree on"));
+}
+
+#[test]
 fn data_beyond_what_f64_can_compute_with_fail_clearly() {
     let sb = sandbox("numerics");
     assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));

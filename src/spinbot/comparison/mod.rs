@@ -131,8 +131,9 @@ pub enum ComparisonError {
     /// A force or torque is the same at every sample: errors relative to its
     /// spread, and R², are undefined.
     #[error(
-        "{signal} is {value} at every sample: the comparison scores errors relative to each \
-         signal's spread, which is 0"
+        "{signal} is {} at every sample: the comparison scores errors relative to each \
+         signal's spread, which is 0",
+        readable(*.value)
     )]
     ConstantSignal {
         /// `u1`, `u2` or `u3`.
@@ -643,10 +644,35 @@ fn spread(signal: &[Vec<f64>; 3]) -> [f64; 3] {
     })
 }
 
+/// `v` as `Display` writes it where that is short, else in scientific
+/// notation: `0.5`, `1e-310` (not three hundred zeros), `1.5e20`.
+fn readable(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e15).contains(&v.abs()) {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::{abs_diff_eq, assert_abs_diff_eq};
+
+    #[test]
+    fn a_constant_signal_is_named_with_a_readable_value() {
+        let message = |value| {
+            ComparisonError::ConstantSignal {
+                signal: "u2",
+                value,
+            }
+            .to_string()
+        };
+        assert!(message(1e-310).starts_with("u2 is 1e-310 at every sample"));
+        assert!(message(0.5).starts_with("u2 is 0.5 at every sample"));
+        assert!(message(0.0).starts_with("u2 is 0 at every sample"));
+        assert!(message(-2.5e20).starts_with("u2 is -2.5e20 at every sample"));
+    }
 
     #[test]
     fn folds_are_contiguous_and_cover_every_sample_once() {

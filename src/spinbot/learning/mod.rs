@@ -109,8 +109,20 @@ pub struct SpinbotResults {
     pub m2_from_u3: f64,
     /// Its standard error, kg.
     pub m2_from_u3_std_error: f64,
-    /// The two agree within [`AGREEMENT_STANDARD_ERRORS`] combined standard errors.
+    /// The u2 equation carries m2: its feature `2 q̇3 q̇2 q3 + q3² q̈2` is
+    /// not zero at every sample (it is when q3 = 0 throughout).
+    pub m2_in_u2: bool,
+    /// The u3 equation carries m2: its feature `q̈3 − q3 q̇2²` is not zero
+    /// at every sample.
+    pub m2_in_u3: bool,
+    /// Both equations carry m2, so the two single-equation fits can be
+    /// compared.
+    pub m2_checkable: bool,
+    /// The two can be compared and agree within [`AGREEMENT_STANDARD_ERRORS`]
+    /// combined standard errors.
     pub m2_consistent: bool,
+    /// The two can be compared and disagree: the model's structure is wrong.
+    pub m2_inconsistent: bool,
     /// m1 > 0 (false when undefined).
     pub m1_positive: bool,
     /// m2 > 0 (false when undefined).
@@ -129,7 +141,8 @@ pub struct SpinbotResults {
     pub agreement_standard_errors: f64,
     /// [`STANDARD_GRAVITY`], the value g is judged against, m/s².
     pub g_reference: f64,
-    /// Masses positive, gravity within tolerance and m2 consistent.
+    /// Masses positive, gravity within tolerance, and the two fits of m2 not
+    /// in disagreement ([`Self::m2_inconsistent`]).
     pub model_plausible: bool,
     /// The file's ground truth ({m1, m2, g}), null for the course's file.
     pub truth: Option<SpinbotParameters>,
@@ -331,13 +344,20 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
     let column = |j: usize| -> Vec<f64> { phi.view((j * n, 1), (n, 1)).iter().copied().collect() };
     let (m2_from_u2, m2_from_u2_se) = fit_one(&column(1), &data.u()[1]);
     let (m2_from_u3, m2_from_u3_se) = fit_one(&column(2), &data.u()[2]);
-    let m2_consistent = (m2_from_u2 - m2_from_u3).abs()
+    let carries = |j: usize| column(j).iter().any(|&f| f != 0.0);
+    let (m2_in_u2, m2_in_u3) = (carries(1), carries(2));
+    let m2_checkable = m2_in_u2 && m2_in_u3;
+    let m2_agree = (m2_from_u2 - m2_from_u3).abs()
         <= AGREEMENT_STANDARD_ERRORS * (m2_from_u2_se.powi(2) + m2_from_u3_se.powi(2)).sqrt();
+    let m2_consistent = m2_checkable && m2_agree;
+    let m2_inconsistent = m2_checkable && !m2_agree;
 
     let masses_plausible = recovered.m1 > 0.0 && recovered.m2 > 0.0;
     let g_band = G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
     let gravity_plausible = (recovered.g - STANDARD_GRAVITY).abs() <= g_band;
-    let model_plausible = masses_plausible && gravity_plausible && m2_consistent;
+    // A log in which only one equation carries m2 cannot show the
+    // structure wrong this way; the masses and g still judge it.
+    let model_plausible = masses_plausible && gravity_plausible && !m2_inconsistent;
 
     let [rmse, r2, rho] = joint_metrics(data.u(), &fit.residual);
     let autocorrelation_threshold = 2.0 / (n as f64).sqrt();
@@ -400,7 +420,11 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         m2_from_u2_std_error: m2_from_u2_se,
         m2_from_u3,
         m2_from_u3_std_error: m2_from_u3_se,
+        m2_in_u2,
+        m2_in_u3,
+        m2_checkable,
         m2_consistent,
+        m2_inconsistent,
         m1_positive: recovered.m1 > 0.0,
         m2_positive: recovered.m2 > 0.0,
         masses_plausible,
