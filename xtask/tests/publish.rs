@@ -58,21 +58,20 @@ fn bad_data(sb: &Path) -> std::path::PathBuf {
 fn a_second_run_waits_for_the_lock_or_fails_fast_naming_the_holder() {
     let sb = sandbox("lock");
     let data = sb.join("data/spinbotdata.txt");
-    let lock_path = sb.join("book/.lock");
-    let lock = fs::OpenOptions::new()
-        .create(true)
-        .truncate(true)
-        .write(true)
-        .open(&lock_path)
-        .unwrap();
+    // The lock is the book directory's; its `.lock` file names the holder.
+    let lock = fs::File::open(sb.join("book")).unwrap();
     assert!(lock.try_lock_exclusive().unwrap());
-    fs::write(&lock_path, format!("{}\n", std::process::id())).unwrap();
+    fs::write(sb.join("book/.lock"), format!("{}\n", std::process::id())).unwrap();
     let holder = format!("process {}", std::process::id());
 
     let out = report_with(&sb, &data, &["--no-wait"]);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains(&holder) && err.contains(".lock"), "{err}");
+    let book = sb.join("book");
+    assert!(
+        err.contains(&holder) && err.contains(&book.display().to_string()),
+        "{err}"
+    );
     assert!(!sb.join("book/build").exists(), "the book was touched");
 
     let waiting = xtask(&sb, &data, &[]).spawn().unwrap();
@@ -205,6 +204,26 @@ fn a_kill_or_a_failure_at_any_step_leaves_a_consistent_pair() {
         assert!(err.contains(&format!("step `{step}` failed")), "{err}");
         assert!(book_state(&sb) == before, "{step}: not rolled back");
         consistent_pair(&sb);
+    }
+    // After the rename the book is published: a failure to copy or tidy is
+    // a warning, and the next run repairs what it left.
+    for step in &STEPS[PUBLISH + 1..] {
+        let before = consistent_pair(&sb);
+        let out = run(
+            xtask(&sb, &good, &["--name", &format!("tidy fails at {step}")])
+                .env("RLBOOK_TEST_FAIL", step),
+        );
+        let err = stderr(&out);
+        assert_success(&out);
+        assert!(
+            err.contains("warning: the book is published, but tidying it failed")
+                && err.contains(&format!("step `{step}` failed")),
+            "{step}: {err}"
+        );
+        let intro = fs::read_to_string(sb.join("book/build/introduction.html")).unwrap();
+        assert!(intro.contains(&format!("tidy fails at {step}")), "{step}");
+        assert_success(&report_with(&sb, &good, &[]));
+        assert_ne!(consistent_pair(&sb), before, "{step}");
     }
 }
 

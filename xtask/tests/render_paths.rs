@@ -32,11 +32,18 @@ fn the_command_preprocessor_renders_the_same_pages_as_the_report() {
         env!("CARGO_BIN_EXE_xtask")
     );
     fs::write(&toml_path, toml.replace(DECLARED, &command)).unwrap();
-    let cli_build = sb.join("cli-build");
-    let mut book = MDBook::load(sb.join("book")).unwrap();
-    book.config.build.build_dir = cli_build.clone();
+    // The CLI builds where book.toml says, beside the report's build, which
+    // it leaves as it was: its PDFs and run id stay.
+    let published = snapshot(&sb.join("book/build"));
+    let book = MDBook::load(sb.join("book")).unwrap();
+    let cli_build = sb.join("book").join(xtask::book::publish::MDBOOK_BUILD);
+    assert_eq!(book.build_dir_for("html"), cli_build);
     book.build()
         .unwrap_or_else(|e| panic!("the command preprocessor failed: {e:#}"));
+    assert!(
+        snapshot(&sb.join("book/build")) == published,
+        "mdbook build changed the published book"
+    );
 
     let mut in_process = snapshot(&sb.join("book/build"));
     // The publish step marks its build with the run's id; that file is no page.

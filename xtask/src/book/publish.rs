@@ -24,7 +24,10 @@
 //! published run's, and copies `src/generated/` again when its run id is not
 //! the published run's. A failure before the rename, Ctrl-C and SIGTERM do
 //! the same at once (then exit with [`INTERRUPTED_STATUS`]), which puts the
-//! previous book back; after the rename it completes the new one.
+//! previous book back; after the rename it completes the new one. Once a
+//! book is published it stays so: a directory of another run that cannot
+//! be removed, or a copy that cannot be written, is a warning (the run
+//! succeeds, and the next one tries again), never an error.
 //!
 //! A `build/` that is a directory (from before the link, or made by hand) is
 //! moved to `.stage/aside/build` just before the first link replaces it
@@ -232,8 +235,10 @@ pub fn recover(dirs: &BookDirs) -> Result<bool> {
         let id = |dir: &Path| fs::read(dir.join(RUN_ID_FILE)).ok();
         let staged = id(&dirs.staged_generated(run));
         if staged.is_some() && staged != id(&dirs.generated()) {
-            copy_generated(dirs, run)?;
-            repaired = true;
+            match copy_generated(dirs, run) {
+                Ok(()) => repaired = true,
+                Err(e) => warn_tidy(&e),
+            }
         }
     }
     let stage = dirs.stage();
@@ -249,12 +254,16 @@ pub fn recover(dirs: &BookDirs) -> Result<bool> {
                 continue;
             }
             let path = entry.path();
-            if entry.file_type()?.is_dir() {
-                remove_dir(&path)?;
+            let removed = if entry.file_type()?.is_dir() {
+                remove_dir(&path)
             } else {
-                fs::remove_file(&path).with_context(|| format!("removing {}", path.display()))?;
+                fs::remove_file(&path).with_context(|| format!("removing {}", path.display()))
+            };
+            // What is left of another run takes space but is never read.
+            match removed {
+                Ok(()) => repaired = true,
+                Err(e) => warn_tidy(&e),
             }
-            repaired = true;
         }
     }
     Ok(repaired)
@@ -365,8 +374,23 @@ fn publish(
             .with_context(|| format!("creating the link {}", link.display()))?;
         rename(&link, &dirs.build())
     })?;
-    step("copy", || copy_generated(dirs, run))?;
-    step("tidy", || recover(dirs).map(drop))
+    // The book is published: what is left copies and tidies, and a failure
+    // there is a warning (the next run's recovery tries again).
+    if let Err(e) = step("copy", || copy_generated(dirs, run)) {
+        warn_tidy(&e);
+    }
+    if let Err(e) = step("tidy", || recover(dirs).map(drop)) {
+        warn_tidy(&e);
+    }
+    Ok(())
+}
+
+/// Says that tidying the book after its publication failed: the book as
+/// published stands, and the next run tries again.
+fn warn_tidy(e: &anyhow::Error) {
+    eprintln!(
+        "warning: the book is published, but tidying it failed: {e:#}; the next run tries again"
+    );
 }
 
 /// Writes `src/generated/` as a copy of run `run`'s, its run id last: a
@@ -665,7 +689,12 @@ fn keep_submission_chapters(book: &mut mdbook_preprocessor::book::Book) -> Resul
 
 /// What a build writes into a book directory, and its lock, left out of
 /// [`copy_sources`].
-const BOOK_OUTPUTS: [&str; 4] = ["build", STAGE, GENERATED, LOCK_FILE];
+const BOOK_OUTPUTS: [&str; 5] = ["build", MDBOOK_BUILD, STAGE, GENERATED, LOCK_FILE];
+
+/// Where the mdBook CLI builds the book (`build-dir` of `book.toml`): beside
+/// `build/`, so that `mdbook build` and `mdbook serve` never replace what a
+/// report run published.
+pub const MDBOOK_BUILD: &str = "mdbook-build";
 
 /// Copies a book's sources, not what a build writes, from `from` to `to`.
 pub fn copy_sources(from: &Path, to: &Path) -> Result<()> {
