@@ -216,8 +216,39 @@ fn report_args(args: &Options) -> Vec<OsString> {
     out
 }
 
-/// Modification time and length of every watched file.
-type Fingerprint = BTreeMap<PathBuf, (SystemTime, u64)>;
+/// What tells a watched file's versions apart: its modification time and
+/// length, and on Unix its inode and status-change time, which every write
+/// moves (an edit in place that keeps the length and puts the modification
+/// time back still changes it, and a file replaced by a rename has a new
+/// inode).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Stamp {
+    modified: SystemTime,
+    len: u64,
+    inode: u64,
+    changed: (i64, i64),
+}
+
+impl Stamp {
+    fn of(meta: &std::fs::Metadata) -> Stamp {
+        #[cfg(unix)]
+        let (inode, changed) = {
+            use std::os::unix::fs::MetadataExt;
+            (meta.ino(), (meta.ctime(), meta.ctime_nsec()))
+        };
+        #[cfg(not(unix))]
+        let (inode, changed) = (0, (0, 0));
+        Stamp {
+            modified: meta.modified().unwrap_or(SystemTime::UNIX_EPOCH),
+            len: meta.len(),
+            inode,
+            changed,
+        }
+    }
+}
+
+/// The [`Stamp`] of every watched file.
+type Fingerprint = BTreeMap<PathBuf, Stamp>;
 
 /// Paths whose entries differ between two fingerprints.
 fn changed(before: &Fingerprint, after: &Fingerprint) -> Vec<PathBuf> {
@@ -277,8 +308,7 @@ impl Inputs {
             if let Ok(meta) = std::fs::metadata(path)
                 && meta.is_file()
             {
-                let modified = meta.modified().unwrap_or(SystemTime::UNIX_EPOCH);
-                out.insert(path.to_path_buf(), (modified, meta.len()));
+                out.insert(path.to_path_buf(), Stamp::of(&meta));
             }
         };
         for file in &self.files {
@@ -527,16 +557,45 @@ mod tests {
         assert!(ok["error"].is_null());
     }
 
+    #[cfg(unix)]
+    #[test]
+    fn an_edit_in_place_that_keeps_length_and_mtime_is_seen() {
+        let dir = std::env::temp_dir().join(format!("xtask-watch-stamp-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("chapter.md");
+        std::fs::write(&path, "one").unwrap();
+        let meta = std::fs::metadata(&path).unwrap();
+        let before = Stamp::of(&meta);
+        // The status-change time has a clock tick's resolution.
+        std::thread::sleep(Duration::from_millis(20));
+        std::fs::write(&path, "two").unwrap();
+        std::fs::File::options()
+            .write(true)
+            .open(&path)
+            .unwrap()
+            .set_modified(meta.modified().unwrap())
+            .unwrap();
+        let after = Stamp::of(&std::fs::metadata(&path).unwrap());
+        assert_eq!((after.modified, after.len), (before.modified, before.len));
+        assert_ne!(after, before);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[test]
     fn changes_are_listed_and_code_is_told_apart() {
-        let t = SystemTime::UNIX_EPOCH;
+        let stamp = |len| Stamp {
+            modified: SystemTime::UNIX_EPOCH,
+            len,
+            inode: 1,
+            changed: (0, 0),
+        };
         let before = Fingerprint::from([
-            (PathBuf::from("src/a.rs"), (t, 1)),
-            (PathBuf::from("book/src/x.md"), (t, 1)),
+            (PathBuf::from("src/a.rs"), stamp(1)),
+            (PathBuf::from("book/src/x.md"), stamp(1)),
         ]);
         let after = Fingerprint::from([
-            (PathBuf::from("src/a.rs"), (t, 2)),
-            (PathBuf::from("book/src/y.md"), (t, 1)),
+            (PathBuf::from("src/a.rs"), stamp(2)),
+            (PathBuf::from("book/src/y.md"), stamp(1)),
         ]);
         let mut c = changed(&before, &after);
         c.sort();
