@@ -54,6 +54,7 @@ fn check(page: &std::path::Path, width: u32, script: &str, work: &std::path::Pat
 }
 
 #[test]
+#[ignore = "needs Chromium (.ci/run installs it)"]
 fn pages_fit_a_phone() {
     let sb = sandbox("layout-phone");
     assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));
@@ -110,6 +111,7 @@ fn pages_fit_a_phone() {
 }
 
 #[test]
+#[ignore = "needs Chromium (.ci/run installs it)"]
 fn print_fits_the_a4_column() {
     let sb = sandbox("layout-print");
     assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));

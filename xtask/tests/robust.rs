@@ -426,6 +426,21 @@ fn books_that_are_not_books_are_refused_before_any_stage_runs() {
     assert!(!Path::new("/.lock").exists());
 }
 
+/// A report on `data` in `sb` fails within [`REFUSAL_LIMIT`], with exit 1
+/// and a message that contains `says`.
+fn refused_at_once(sb: &Path, data: &Path, says: &str) {
+    let start = std::time::Instant::now();
+    let out = report(sb, data);
+    let err = stderr(&out);
+    assert!(
+        start.elapsed() < REFUSAL_LIMIT,
+        "{says}: {:?}",
+        start.elapsed()
+    );
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains(says), "{err}");
+}
+
 #[cfg(unix)]
 #[test]
 fn endless_and_blocking_inputs_are_refused_at_once_and_block_no_other_run() {
@@ -447,43 +462,20 @@ fn endless_and_blocking_inputs_are_refused_at_once_and_block_no_other_run() {
     assert_success(&report(&sb, &data));
     let before = book_state(&sb);
     for (input, kind) in &cases {
-        let start = std::time::Instant::now();
-        let out = report(&sb, input);
-        let err = stderr(&out);
-        assert!(
-            start.elapsed() < REFUSAL_LIMIT,
-            "{}: {:?}",
-            input.display(),
-            start.elapsed()
+        let says = format!(
+            "the Spinbot data file {} is {kind}, not a regular file",
+            input.display()
         );
-        assert_eq!(out.status.code(), Some(1), "{err}");
-        assert!(
-            err.contains(&format!(
-                "the Spinbot data file {} is {kind}, not a regular file",
-                input.display()
-            )),
-            "{err}"
-        );
+        refused_at_once(&sb, input, &says);
         // report.toml as the same kind of file.
         let toml = sb.join("report.toml");
         let _ = fs::remove_file(&toml);
         std::os::unix::fs::symlink(input, &toml).unwrap();
-        let start = std::time::Instant::now();
-        let out = report(&sb, &data);
-        let err = stderr(&out);
-        assert!(
-            start.elapsed() < REFUSAL_LIMIT,
-            "report.toml -> {}",
-            input.display()
+        let says = format!(
+            "the settings file {} is {kind}, not a regular file",
+            toml.display()
         );
-        assert_eq!(out.status.code(), Some(1), "{err}");
-        assert!(
-            err.contains(&format!(
-                "the settings file {} is {kind}, not a regular file",
-                toml.display()
-            )),
-            "{err}"
-        );
+        refused_at_once(&sb, &data, &says);
         fs::remove_file(&toml).unwrap();
     }
     assert_eq!(book_state(&sb), before, "a refused run changed the book");
@@ -494,14 +486,7 @@ fn endless_and_blocking_inputs_are_refused_at_once_and_block_no_other_run() {
         .unwrap()
         .set_len(xtask::report::input::DATA_LIMIT + 1)
         .unwrap();
-    let start = std::time::Instant::now();
-    let out = report(&sb, &huge);
-    assert!(start.elapsed() < REFUSAL_LIMIT);
-    let err = stderr(&out);
-    assert!(
-        err.contains("is 1.0 GiB, more than the 1.0 GiB a run reads"),
-        "{err}"
-    );
+    refused_at_once(&sb, &huge, "is 1.0 GiB, more than the 1.0 GiB a run reads");
     fs::remove_file(&huge).unwrap();
 
     // A run held up by nothing: while one waits on a FIFO's writer that never

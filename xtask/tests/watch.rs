@@ -62,6 +62,7 @@ fn wait_for_version(port: u16, version: u64) -> serde_json::Value {
 }
 
 #[test]
+#[ignore = "needs Chromium (.ci/run installs it)"]
 fn watch_rebuilds_a_changed_chapter_and_shows_a_failed_rebuild_in_the_page() {
     let sb = sandbox("watch");
     let child = common::xtask(&sb)
