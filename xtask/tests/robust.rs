@@ -12,9 +12,9 @@ use common::{
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// The shipped data file: header lines and the twelve rows of tokens.
-fn shipped(sb: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = fs::read_to_string(sb.join("data/spinbotdata.txt")).unwrap();
+/// A data file's header lines and its rows of tokens.
+fn header_and_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = fs::read_to_string(path).unwrap();
     let header = text
         .lines()
         .filter(|l| l.starts_with('#'))
@@ -26,6 +26,11 @@ fn shipped(sb: &Path) -> (Vec<String>, Vec<Vec<String>>) {
         .map(|l| l.split_whitespace().map(str::to_string).collect())
         .collect();
     (header, rows)
+}
+
+/// The shipped data file: header lines and the twelve rows of tokens.
+fn shipped(sb: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    header_and_rows(&sb.join("data/spinbotdata.txt"))
 }
 
 /// Writes a data file from header lines and rows.
@@ -146,13 +151,8 @@ fn short_logs_build_every_answer_of_the_homework() {
 fn short_logs_of_the_course_file_build_every_answer_of_the_homework() {
     let course = std::env::var("RLBOOK_COURSE_DATA").expect("RLBOOK_COURSE_DATA names the file");
     let sb = sandbox("short-course-logs");
-    let text = fs::read_to_string(course).unwrap();
-    let rows: Vec<Vec<String>> = text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(str::to_string).collect())
-        .collect();
-    short_logs_build(&sb, &[], &rows);
+    let (header, rows) = header_and_rows(Path::new(&course));
+    short_logs_build(&sb, &header, &rows);
 }
 
 #[test]
