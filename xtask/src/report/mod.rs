@@ -7,7 +7,8 @@
 //! and the data file (both as [`input`]s), finds the browser if it is to
 //! print, and only then takes the book's lock; it runs the [`stages`] into
 //! [`outputs`] held in memory, and hands them to [`crate::book::publish`];
-//! nothing is written before every stage has finished. [`watch`] repeats the run on every change.
+//! nothing is written before every stage has finished. [`watch`] repeats
+//! the run on every change.
 
 pub mod cache;
 pub mod config;
@@ -117,12 +118,12 @@ pub fn run(root: &Path, args: &Options) -> Result<()> {
         None => root.join("book"),
     };
     check_book(&book_dir)?;
-    // Every input is read, and the browser found, before the lock is taken:
-    // a run that cannot start never keeps another one waiting.
+    // Every input is read, and the browser found, before the lock is taken
+    // and any stage runs: a run that cannot start or print computes nothing
+    // and never keeps another one waiting.
     let config = config::Config::from_file(&root.join(config::REPORT_TOML))?;
     let inputs = stages::Inputs::resolve(root, args, &config);
     let spinbot = stages::read_spinbot_file(&inputs.spinbot_path)?;
-    // The browser first: a run that cannot print computes nothing.
     let job = if args.pdf || config.pdf.enabled {
         Some(publish::PdfJob {
             chromium: chromium::find()?,

@@ -14,7 +14,7 @@
 
 use crate::bench::file::BENCH_FILE;
 use crate::book::preprocess::GENERATED;
-use crate::book::publish::BookDirs;
+use crate::book::publish::{BOOK_TOML, BookDirs};
 use crate::report::Options;
 use crate::report::config::REPORT_TOML;
 use anyhow::{Context, Result};
@@ -289,7 +289,7 @@ impl Inputs {
                 root.join(BENCH_FILE),
                 root.join("Cargo.toml"),
                 root.join("xtask/Cargo.toml"),
-                dirs.root.join("book.toml"),
+                dirs.root.join(BOOK_TOML),
                 data.to_path_buf(),
             ],
             skipped: vec![dirs.root.join("src").join(GENERATED)],
