@@ -394,6 +394,9 @@ fn page_facts(name: &str, html: &str) -> PageFacts {
     }
 }
 
+/// How an mdBook include starts; one still in a page was not resolved.
+const UNRESOLVED_INCLUDE: &str = "{{#include ";
+
 /// Problems of one page, given as its tokens, that need no other page.
 fn page_problems(tokens: &[Token]) -> Vec<String> {
     let mut problems = Vec::new();
@@ -407,6 +410,23 @@ fn page_problems(tokens: &[Token]) -> Vec<String> {
     for marker in ["{{", "}}", "$$", "\\frac", "\\begin", "\\mathbf", "\\alpha"] {
         if prose.contains(marker) {
             problem(format!("raw `{marker}` left in the page"));
+        }
+    }
+    // mdBook leaves an include whose file it cannot read as written, in
+    // code listings too, where the check above does not look.
+    for token in body {
+        if let Token::Text(text) = token {
+            for (at, _) in text.match_indices(UNRESOLVED_INCLUDE) {
+                let target = text[at + UNRESOLVED_INCLUDE.len()..]
+                    .split("}}")
+                    .next()
+                    .unwrap_or_default()
+                    .trim();
+                problem(format!(
+                    "`{UNRESOLVED_INCLUDE}{target}}}}}` was not included: mdBook could not read \
+                     the file (a book copied away from the workspace loses `../../src`)"
+                ));
+            }
         }
     }
     let merror = body
@@ -896,7 +916,8 @@ mod tests {
         fs::write(
             dir.join("bad.html"),
             r##"<main><p>$x$ {{res a}} <math><mi>arg\,min</mi></math></p><img src="generated/b.svg">
-            <script src="https://cdn.example/x.js"></script><a href="good.html#nope">x</a></main>"##,
+            <script src="https://cdn.example/x.js"></script><a href="good.html#nope">x</a>
+            <pre><code>{{#include ../../src/x.rs:a}}</code></pre></main>"##,
         )
         .unwrap();
         let problems = book(&dir).unwrap();
@@ -904,6 +925,7 @@ mod tests {
         assert!(text.iter().all(|p| p.starts_with("bad.html")), "{text:?}");
         for expected in [
             "raw `{{`",
+            "`{{#include ../../src/x.rs:a}}` was not included",
             "`$`",
             "missing `generated/b.svg`",
             "outside the book",
