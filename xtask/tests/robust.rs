@@ -48,6 +48,7 @@ fn write_data(path: &Path, header: &[String], rows: &[Vec<String>]) {
 const Q3: usize = 2;
 const Q1: usize = 0;
 const U1: usize = 9;
+const U2: usize = 10;
 
 #[test]
 fn the_forward_model_degrades_on_q3_zero_and_the_homework_is_built() {
@@ -183,6 +184,44 @@ fn q3_zero_at_every_sample_stops_only_what_needs_q3_and_says_so() {
     }
     assert!(chapter.contains("the check cannot be made"));
     assert!(!chapter.contains("disagree on"));
+}
+
+#[test]
+fn a_constant_torque_builds_with_its_r2_undefined_and_said_so() {
+    let sb = sandbox("constant-u2");
+    let (header, rows) = shipped(&sb);
+    // A subnormal constant squares to 0, like any constant's deviations.
+    for (name, value) in [("u2-held", "0.5"), ("u2-subnormal", "1e-310")] {
+        let mut edited = rows.clone();
+        for v in edited[U2].iter_mut() {
+            *v = value.to_string();
+        }
+        let path = sb.join(format!("{name}.txt"));
+        write_data(&path, &header, &edited);
+        let out = report(&sb, &path);
+        assert_success(&out);
+        consistent_pair(&sb);
+        let results: serde_json::Value =
+            serde_json::from_slice(&fs::read(sb.join("book/src/generated/results.json")).unwrap())
+                .unwrap();
+        let spinbot = &results["spinbot"];
+        assert_eq!(
+            spinbot["r2_defined"],
+            serde_json::json!([true, false, true]),
+            "{name}"
+        );
+        assert!(spinbot["r2"][1].is_null(), "{name}");
+        assert_eq!(spinbot["accuracy_acceptable"], false, "{name}");
+        let chapter = fs::read_to_string(sb.join("book/build/model-learning.html")).unwrap();
+        for id in HOMEWORK_SECTIONS {
+            assert!(chapter.contains(&format!("id=\"{id}\"")), "{name}: no {id}");
+        }
+        assert!(
+            chapter.contains("no variance to explain"),
+            "{name}: says why R² is undefined"
+        );
+        assert!(!chapter.contains("NaN"), "{name}");
+    }
 }
 
 #[test]

@@ -191,6 +191,11 @@ pub struct SpinbotResults {
     pub r2_threshold_percent: f64,
     /// Per joint: R² below [`R2_ACCEPTABLE`] or undefined.
     pub r2_poor: [bool; 3],
+    /// Per joint: the measured signal varies over the log, so its R² is
+    /// defined (a constant signal has no variance to explain).
+    pub r2_defined: [bool; 3],
+    /// Some joint's R² is undefined.
+    pub any_r2_undefined: bool,
     /// Every joint reaches [`R2_ACCEPTABLE`].
     pub accuracy_acceptable: bool,
     /// The homework's features plus inertia and friction terms; null when not identifiable.
@@ -453,6 +458,8 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         r2_threshold: R2_ACCEPTABLE,
         r2_threshold_percent: 100.0 * R2_ACCEPTABLE,
         r2_poor: r2.map(r2_poor),
+        r2_defined: r2.map(|r| !r.is_nan()),
+        any_r2_undefined: r2.iter().any(|r| r.is_nan()),
         accuracy_acceptable,
         extended_fitted: extended.is_some(),
         extended_improves_any: extended.as_ref().is_some_and(|e| e.improves_any),

@@ -47,6 +47,9 @@ pub struct OmittedEffect {
     pub theta_bias: [f64; 3],
     /// `share_of_rms` in percent.
     pub share_of_rms_percent: f64,
+    /// `share_of_rms` is finite: the logged u_j is not 0 throughout (nor
+    /// so small that its square underflows).
+    pub share_of_rms_defined: bool,
     /// `mean` is positive.
     pub mean_positive: bool,
     /// Its contribution to the errors of m1, m2 (kg) and g (m/s², to first order).
@@ -106,9 +109,6 @@ pub struct TruthExplanation {
     pub effects: Vec<OmittedEffect>,
     /// The file declares an effect beyond the homework's model.
     pub declares_effects: bool,
-    /// The effect with the largest error of m2, notable or not; null
-    /// without effects.
-    pub largest_m2_effect: Option<OmittedEffect>,
     /// The cause of m2's error ([`M2Cause`]); null when no effect in u2 or
     /// u3 causes a notable one.
     pub m2_cause: Option<M2Cause>,
@@ -256,6 +256,7 @@ pub(super) fn explain(
             rms: term_rms,
             share_of_rms,
             share_of_rms_percent: 100.0 * share_of_rms,
+            share_of_rms_defined: share_of_rms.is_finite(),
             mean: term_mean,
             mean_positive: term_mean > 0.0,
             theta_bias: [theta_bias[0], theta_bias[1], theta_bias[2]],
@@ -282,7 +283,6 @@ pub(super) fn explain(
     TruthExplanation {
         truth: p,
         declares_effects: !effects.is_empty(),
-        largest_m2_effect: largest(&effects, 1).cloned(),
         explains_m2: m2_cause.is_some(),
         m2_cause,
         explains_g: g_cause.is_some(),
@@ -451,6 +451,7 @@ mod tests {
             rms: 1.0,
             share_of_rms: 0.1,
             share_of_rms_percent: 10.0,
+            share_of_rms_defined: true,
             mean: -0.5,
             mean_positive: false,
             theta_bias: [0.25, bias[1], 0.0],

@@ -52,8 +52,8 @@ pub fn exhibits(report: &SpinbotResults, data: &SpinbotData) -> Exhibits {
 
 /// The names the chapter's sentences use, under its results key
 /// ([`super::super::overlay`]): each effect's name and term where the
-/// explanation lists it (every declared effect, the largest error of m2,
-/// the cause of m2's and of g's error).
+/// explanation lists it (every declared effect, the cause of m2's and of
+/// g's error).
 pub fn prose(report: &SpinbotResults) -> Value {
     let Some(x) = &report.explanation else {
         return json!({});
@@ -64,9 +64,6 @@ pub fn prose(report: &SpinbotResults) -> Value {
     };
     let mut words = Map::new();
     words.insert("effects".to_string(), x.effects.iter().map(named).collect());
-    if let Some(e) = &x.largest_m2_effect {
-        words.insert("largest_m2_effect".to_string(), named(e));
-    }
     if let Some(c) = &x.m2_cause {
         words.insert(
             "m2_cause".to_string(),
@@ -127,7 +124,6 @@ mod tests {
             "the rotational inertia $I_2$ about joint 2"
         );
         assert_eq!(x["effects"][0]["term"], "I_2\\ddot q_2");
-        assert_eq!(x["largest_m2_effect"], x["effects"][0]);
         assert_eq!(x["m2_cause"]["effect"], x["effects"][0]);
         assert_eq!(x["g_cause"]["effects"][0]["term"], "b_1\\dot q_1");
     }

@@ -39,6 +39,9 @@ pub fn theta_table(report: &SpinbotResults) -> Table {
     table
 }
 
+/// The `spinbot-fit` cell of a joint whose signal is constant over the log.
+const R2_UNDEFINED: &str = "undefined";
+
 /// How well the model fits each joint (2.1 f): table `spinbot-fit`.
 pub fn fit_table(report: &SpinbotResults) -> Table {
     let mut t = Table::new("spinbot-fit")
@@ -55,7 +58,11 @@ pub fn fit_table(report: &SpinbotResults) -> Table {
                 cell(report.rmse[j], Notation::Decimals(3)),
                 FORCE_UNITS[j]
             ),
-            cell(report.r2[j], Notation::Decimals(4)),
+            if report.r2_defined[j] {
+                cell(report.r2[j], Notation::Decimals(4))
+            } else {
+                R2_UNDEFINED.to_string()
+            },
             cell(report.residual_autocorrelation[j], Notation::Decimals(2)),
         ]);
     }
