@@ -213,11 +213,18 @@ impl LeastSquaresFit {
             variance.push(sigma2);
             dof.push(left);
         }
-        // Wᵀ Σ W, then V S⁻¹ (Wᵀ Σ W) S⁻¹ Vᵀ.
-        let sigma_w = DMatrix::from_fn(self.w.nrows(), self.w.ncols(), |i, c| {
-            weight[i] * self.w[(i, c)]
-        });
-        let middle = self.w.transpose() * sigma_w;
+        // Wᵀ Σ W, one entry at a time from W's columns: no m × p temporary
+        // (W has 3n rows), then V S⁻¹ (Wᵀ Σ W) S⁻¹ Vᵀ.
+        let p = self.w.ncols();
+        let mut middle = DMatrix::zeros(p, p);
+        for a in 0..p {
+            for b in a..p {
+                let (wa, wb) = (self.w.column(a), self.w.column(b));
+                let entry: f64 = (0..wa.len()).map(|i| wa[i] * weight[i] * wb[i]).sum();
+                middle[(a, b)] = entry;
+                middle[(b, a)] = entry;
+            }
+        }
         let v_s = DMatrix::from_fn(self.v_t.ncols(), self.v_t.nrows(), |r, c| {
             self.v_t[(c, r)] / self.s[c]
         });
