@@ -214,8 +214,12 @@ pub struct ReportTarget {
     pub seconds_text: String,
     /// Its peak heap there, in binary units (empty unless measured).
     pub peak_text: String,
+    /// [`REPORT_HEAP_LIMIT`] in binary units.
+    pub limit_heap_text: String,
     /// Measured, and within [`Self::limit_seconds`].
     pub within_target: bool,
+    /// Measured, and its peak heap within [`REPORT_HEAP_LIMIT`].
+    pub within_heap: bool,
 }
 
 /// How many of the largest sizes [`StageGrowth::upper_exponent`] is fitted over.
@@ -233,6 +237,10 @@ const FLAT_MEMORY_SLACK: f64 = 1024.0;
 
 /// Longest whole-report times the long logs may take: (samples, seconds).
 pub(super) const REPORT_TARGETS: [(f64, f64); 2] = [(1e5, 15.0), (1e6, 120.0)];
+
+/// The most heap a whole report may use on a long log, bytes: 1 GiB, what a
+/// small machine spares a run beside its desktop.
+pub(super) const REPORT_HEAP_LIMIT: f64 = 1024.0 * 1024.0 * 1024.0;
 
 /// The report of a bench that has not been run: no file at `path`.
 pub(super) fn not_run(path: &Path) -> BenchAnalysis {
@@ -434,7 +442,9 @@ fn report_targets(stages: &BTreeMap<String, StageGrowth>) -> Vec<ReportTarget> {
                 is_measured: at.is_some(),
                 seconds_text: at.map(|(r, i)| duration(r.seconds[i])).unwrap_or_default(),
                 peak_text: at.map(|(r, i)| bytes(r.peak_bytes[i])).unwrap_or_default(),
+                limit_heap_text: bytes(REPORT_HEAP_LIMIT),
                 within_target: at.is_some_and(|(r, i)| r.seconds[i] <= limit),
+                within_heap: at.is_some_and(|(r, i)| r.peak_bytes[i] <= REPORT_HEAP_LIMIT),
             }
         })
         .collect()
@@ -563,6 +573,8 @@ mod tests {
             panic!("{} targets", fast.report_targets.len());
         };
         assert!(small.is_measured && small.within_target && large.within_target);
+        assert!(small.within_heap && large.within_heap);
+        assert_eq!(large.limit_heap_text, "1.0 GiB");
         assert_eq!(small.samples_text, "100\u{202f}000");
         assert_eq!(small.seconds_text, "100.00 ms");
         assert_eq!(large.peak_text, "2.0 KiB");
@@ -575,6 +587,12 @@ mod tests {
             panic!("{} targets", slow.report_targets.len());
         };
         assert!(small.is_measured && !small.within_target);
+        // 2 GiB at every size: over the heap limit wherever measured.
+        let mut heavy = power_law(REPORT, 1.0, |_| 2.0 * REPORT_HEAP_LIMIT);
+        heavy.retain(|m| m.size != 1_000_000);
+        let heavy = analyse(&file(heavy)).unwrap();
+        assert!(heavy.report_targets[0].within_target && !heavy.report_targets[0].within_heap);
+        assert!(!heavy.report_targets[1].within_heap);
         assert!(!large.is_measured && !large.within_target && large.seconds_text.is_empty());
     }
 
