@@ -254,6 +254,48 @@ fn the_submission_and_the_book_print_whole() {
     assert!(String::from_utf8_lossy(&again.stdout).contains("removed report.pdf"));
 }
 
+/// What a submission built on the course's recording must not print: a
+/// section about a simulation's truth, a build instruction, a pointer to a
+/// part it leaves out.
+const NOT_IN_A_STANDALONE_SUBMISSION: [&str; 6] = [
+    "What the simulation knows",
+    "report.toml",
+    "--spinbot-data",
+    "The chapter",
+    "appendix",
+    "cargo xtask",
+];
+
+#[test]
+#[ignore = "needs the course's spinbotdata.txt (RLBOOK_COURSE_DATA), Chromium and poppler-utils"]
+fn the_submission_on_the_course_file_stands_alone() {
+    let course = std::env::var("RLBOOK_COURSE_DATA").expect("RLBOOK_COURSE_DATA names the file");
+    let sb = sandbox("pdf-course");
+    assert_success(&common::report_with(&sb, Path::new(&course), &["--pdf"]));
+    let submission = sb.join("book/build").join(SUBMISSION_PDF);
+    assert_eq!(
+        info_field(&info(&submission), "Author"),
+        "",
+        "no name is configured"
+    );
+    let text = run("pdftotext", &[], &submission);
+    for absent in NOT_IN_A_STANDALONE_SUBMISSION {
+        assert!(!text.contains(absent), "the submission holds `{absent}`");
+    }
+    // No local path: the data file is named by its file name alone.
+    let name = Path::new(&course).file_name().unwrap().to_string_lossy();
+    assert!(text.contains(&*name), "the submission does not name {name}");
+    let dir = Path::new(&course).parent().unwrap().to_string_lossy();
+    assert!(
+        !text.contains(&*dir),
+        "the submission prints the path {dir}"
+    );
+    assert!(
+        !text.contains(&*sb.to_string_lossy()),
+        "the submission prints the sandbox's path"
+    );
+}
+
 /// How many browsers a run with PDFs runs at once: the submission's and
 /// the whole book's.
 const PRINTS_AT_ONCE: usize = 2;

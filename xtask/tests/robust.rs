@@ -624,10 +624,10 @@ fn paths_mean_what_the_user_means() {
     let on_shipped = results(&ws);
     assert_eq!(on_shipped["spinbot"]["data_file"], "data/spinbotdata.txt");
     assert_eq!(on_shipped["spinbot"]["data_is_shipped"], true);
-    let intro = fs::read_to_string(ws.join("book/build/introduction.html")).unwrap();
+    let chapter = fs::read_to_string(ws.join("book/build/model-learning.html")).unwrap();
     assert!(
-        intro.contains("the project’s simulated Spinbot data"),
-        "{intro}"
+        chapter.contains("the project’s simulated Spinbot data"),
+        "{chapter}"
     );
 
     // A relative --spinbot-data is taken from the caller's directory, not the
@@ -653,13 +653,13 @@ fn paths_mean_what_the_user_means() {
     let said = |page: &str| fs::read_to_string(ws.join("book/build").join(page)).unwrap();
     let truth = "the Spinbot data file <code>data/spinbotdata.txt</code>, a simulation whose \
                  header states the true constants (not the one the project ships).";
-    for page in ["introduction.html", "model-learning.html"] {
-        let html = said(page);
-        assert!(
-            html.contains(truth) && !html.contains("simulated Spinbot data"),
-            "{page}: {html}"
-        );
-    }
+    let html = said("model-learning.html");
+    assert!(
+        html.contains(truth) && !html.contains("simulated Spinbot data"),
+        "{html}"
+    );
+    // Said once: the introduction leaves the data file to 2.1.
+    assert!(!said("introduction.html").contains("This build uses"));
     write_data(&tests.join("data/bare.txt"), &[], &rows);
     assert_success(&xtask_in(&tests, &["--spinbot-data", "data/bare.txt"]));
     assert_eq!(results(&ws)["spinbot"]["data_declares_truth"], false);

@@ -104,6 +104,10 @@ pub enum Variant {
     Submission,
 }
 
+/// The fact that tells the chapters they are built for the submission: the
+/// meta stage writes it false, the submission's build sets it true.
+pub const SUBMISSION_KEY: (&str, &str) = ("meta", "submission");
+
 /// The stylesheet only the submission loads.
 const SUBMISSION_CSS: &str = "theme/submission.css";
 
@@ -637,9 +641,11 @@ fn build(
     root: &Path,
     sources: &Path,
     build_dir: &Path,
-    results: Results,
+    mut results: Results,
     variant: Variant,
 ) -> Result<String> {
+    let (section, key) = SUBMISSION_KEY;
+    results.values[section][key] = (variant == Variant::Submission).into();
     let mut book =
         MDBook::load(root).with_context(|| format!("loading the book {}", root.display()))?;
     book.config.build.build_dir = build_dir.to_path_buf();

@@ -304,6 +304,8 @@ pub fn run_all(inputs: &Inputs, bytes: Vec<u8>, out: &mut Outputs) -> Result<()>
                     "crate_version": env!("CARGO_PKG_VERSION"),
                     "promp_sample_seed": PROMP_SAMPLE_SEED,
                     "student": student,
+                    // The submission's build sets it (`publish::SUBMISSION_KEY`).
+                    "submission": false,
                 }),
             )
         }),
@@ -461,6 +463,8 @@ fn parse_spinbot(path: &Path, bytes: &[u8]) -> Result<SpinbotData> {
 struct DataSource {
     /// The file as the user named it (`spinbot.data_file`).
     data_file: String,
+    /// Its file name alone, which the submission gives instead of a path.
+    data_file_name: String,
     /// It is byte for byte the simulation the project ships.
     data_is_shipped: bool,
     /// Its header states the true constants of the robot that made it (a
@@ -472,6 +476,9 @@ impl DataSource {
     fn new(inputs: &Inputs, data: &SpinbotData, bytes: &[u8]) -> DataSource {
         DataSource {
             data_file: inputs.spinbot_display.clone(),
+            data_file_name: Path::new(&inputs.spinbot_display)
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
             data_is_shipped: read_spinbot_file(&inputs.shipped_spinbot).is_ok_and(|s| s == bytes),
             data_declares_truth: data.truth().is_some(),
         }
