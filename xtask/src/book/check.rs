@@ -13,7 +13,8 @@
 //! MathML (scripts, fractions and roots with the right number of children),
 //! and the prose must not write mathematics as plain text with underscores
 //! (`q_tau`). Every homework question opens with its answer box, and every
-//! table has a numbered caption.
+//! table has a numbered caption. No sentence of the prose is said twice on a
+//! page, and no reference stands outside a sentence (`prose`).
 //!
 //! Pages are read with html5ever's tokenizer (the HTML parser mdBook
 //! builds): tags with their attributes, and text with its character
@@ -32,6 +33,8 @@ use std::cell::RefCell;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
+
+mod prose;
 
 /// One problem found in the built book.
 #[derive(Debug, Clone, PartialEq)]
@@ -382,11 +385,17 @@ fn page_facts(name: &str, html: &str) -> PageFacts {
             })
         })
         .collect();
-    let problems = if skipped_page(name) {
+    let mut problems = if skipped_page(name) {
         Vec::new()
     } else {
         page_problems(&tokens)
     };
+    // The print page holds every chapter: a sentence may recur across them.
+    if !skipped_page(name) && name != crate::book::pdf::PRINT_PAGE {
+        let body = main_element(&tokens).map_or(&tokens[..], |(open, close)| &tokens[open..close]);
+        problems.extend(prose::repeated(&prose::prose_sentences(body, true)));
+        problems.extend(prose::dangling(&prose::prose_sentences(body, false)));
+    }
     PageFacts {
         ids,
         urls,
