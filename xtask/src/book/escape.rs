@@ -46,6 +46,19 @@ pub fn text(s: &str) -> String {
     out
 }
 
+/// `s` as the value of a double-quoted HTML attribute: every character in
+/// [`SPECIAL`] and the quote become character references, control characters
+/// spaces.
+pub fn attribute(s: &str) -> String {
+    s.chars()
+        .map(|c| match c {
+            c if SPECIAL.contains(c) || c == '"' => format!("&#{};", c as u32),
+            c if c.is_control() => " ".to_string(),
+            c => c.to_string(),
+        })
+        .collect()
+}
+
 /// `s` as a Markdown code span: fenced with one backtick more than its
 /// longest run of backticks, padded with a space where it starts or ends
 /// with a backtick (CommonMark strips one such space on each side). Inside a

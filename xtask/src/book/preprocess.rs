@@ -924,25 +924,27 @@ fn render(
                 format!(
                     "<figure id=\"fig-{id}\" class=\"report-figure animation\">\n\
                      <object class=\"animation-live\" data=\"{GENERATED}/{svg}\" type=\"image/svg+xml\" \
-                     aria-label=\"{title}\"><img src=\"{GENERATED}/{frames}\" alt=\"{title}\"></object>\n\
-                     <img class=\"animation-frames\" src=\"{GENERATED}/{frames}\" alt=\"{title}\">\n\
+                     aria-label=\"{alt}\"><img src=\"{GENERATED}/{frames}\" alt=\"{alt}\"></object>\n\
+                     <img class=\"animation-frames\" src=\"{GENERATED}/{frames}\" alt=\"{alt}\">\n\
                      <figcaption><strong>Figure {n}.</strong> {title} \
                      <a class=\"figure-data\" href=\"{GENERATED}/{csv}\">(data, CSV)</a></figcaption>\n\
                      </figure>\n",
                     svg = fig.svg,
                     csv = fig.csv,
                     title = fig.title,
+                    alt = crate::book::escape::attribute(&fig.alt),
                 )
             } else {
                 format!(
                     "<figure id=\"fig-{id}\" class=\"report-figure\">\n\
-                     <img src=\"{GENERATED}/{svg}\" alt=\"{title}\">\n\
+                     <img src=\"{GENERATED}/{svg}\" alt=\"{alt}\">\n\
                      <figcaption><strong>Figure {n}.</strong> {title} \
                      <a class=\"figure-data\" href=\"{GENERATED}/{csv}\">(data, CSV)</a></figcaption>\n\
                      </figure>\n",
                     svg = fig.svg,
                     csv = fig.csv,
                     title = fig.title,
+                    alt = crate::book::escape::attribute(&fig.alt),
                 )
             })
         }
@@ -1081,6 +1083,7 @@ mod tests {
         let figure = FigureEntry {
             id: "f1".into(),
             title: "A figure".into(),
+            alt: "y against t: y 1 to 2.".into(),
             svg: "f1.svg".into(),
             csv: "f1.csv".into(),
             columns: vec!["t".into(), "y".into()],

@@ -32,6 +32,9 @@ pub enum Place {
     Text,
     /// Inside a LaTeX formula.
     Math,
+    /// Plain Unicode text, where no markup is read (an image's text
+    /// alternative): the exponent in superscript digits, `5.48 × 10⁻⁶⁴`.
+    Plain,
 }
 
 /// Significant-digit numbers whose power of ten lies in this range are
@@ -66,6 +69,12 @@ pub fn number(x: f64, notation: Notation, place: Place) -> String {
             "{}&#8239;×&#8239;10<sup>{}</sup>",
             mantissa.replace('-', "\u{2212}"),
             e.to_string().replace('-', "\u{2212}")
+        ),
+        (Place::Plain, None) => mantissa.replace('-', "\u{2212}"),
+        (Place::Plain, Some(e)) => format!(
+            "{}\u{202f}×\u{202f}10{}",
+            mantissa.replace('-', "\u{2212}"),
+            superscript(e)
         ),
     }
 }
@@ -191,6 +200,22 @@ pub fn factor(x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::{Notation, Place, Sci, factor, number, signed_significant, significant};
+
+    #[test]
+    fn plain_text_writes_the_exponent_in_superscript() {
+        assert_eq!(
+            number(-5.477e-64, Notation::Significant(3), Place::Plain),
+            "\u{2212}5.48\u{202f}×\u{202f}10⁻⁶⁴"
+        );
+        assert_eq!(
+            number(0.263, Notation::Significant(3), Place::Plain),
+            "0.263"
+        );
+        assert_eq!(
+            number(1.5e12, Notation::Significant(2), Place::Plain),
+            "1.5\u{202f}×\u{202f}10¹²"
+        );
+    }
 
     #[test]
     fn significant_digits_in_plain_decimals() {

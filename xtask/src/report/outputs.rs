@@ -17,6 +17,9 @@ use std::collections::BTreeMap;
 pub struct FigureEntry {
     pub id: String,
     pub title: String,
+    /// What the figure shows, in numbers: its image's text alternative
+    /// ([`Figure::description`]).
+    pub alt: String,
     /// Path of the SVG, relative to `book/src/generated/`.
     pub svg: String,
     /// Path of the CSV, relative to `book/src/generated/`.
@@ -486,6 +489,7 @@ impl Outputs {
         let entry = FigureEntry {
             id: data.id.clone(),
             title: data.title.clone(),
+            alt: data.description(),
             svg: format!("{}.svg", data.id),
             csv: format!("{}.csv", data.id),
             columns,

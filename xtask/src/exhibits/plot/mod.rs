@@ -20,6 +20,7 @@ use std::fmt;
 
 mod axis;
 mod csv;
+mod describe;
 mod legend;
 mod svg;
 
