@@ -59,15 +59,20 @@ pub fn r_squared(u: &[f64], residual: impl IntoIterator<Item = f64>) -> f64 {
     }
 }
 
-/// `ρ₁ = Σ r_k r_{k+1} / Σ r_k²`: near 0 (|ρ₁| < 2/√n) for white noise,
-/// near 1 when the residual is a slowly varying unmodelled signal; 0 for a
-/// zero residual.
+/// The sample autocorrelation at lag one, about the mean r̄:
+/// `ρ₁ = Σ (r_k − r̄)(r_{k+1} − r̄) / Σ (r_k − r̄)²`. Near 0 (|ρ₁| < 2/√n)
+/// for white noise, near 1 when the residual is a slowly varying unmodelled
+/// signal. A constant offset does not count as correlation: it is the mean,
+/// which is taken out first (without it, an offset alone would give ρ₁ ≈ 1).
+/// 0 for a constant residual.
 pub fn lag_one_autocorrelation(r: &[f64]) -> f64 {
-    let energy: f64 = r.iter().map(|x| x * x).sum();
+    let rbar = mean(r);
+    let d: Vec<f64> = r.iter().map(|x| x - rbar).collect();
+    let energy: f64 = d.iter().map(|x| x * x).sum();
     if energy == 0.0 {
         return 0.0;
     }
-    r.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / energy
+    d.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / energy
 }
 
 /// The median, sorting `values` in place: the middle value, or the mean of
@@ -126,6 +131,13 @@ mod tests {
         // Σ r_k r_{k+1} = −3 over Σ r² = 4.
         assert_relative_eq!(lag_one_autocorrelation(&[1.0, -1.0, 1.0, -1.0]), -0.75);
         assert_eq!(lag_one_autocorrelation(&[0.0, 0.0]), 0.0);
+        // An offset changes nothing: it is the mean, taken out first.
+        assert_relative_eq!(
+            lag_one_autocorrelation(&[11.0, 9.0, 11.0, 9.0]),
+            -0.75,
+            epsilon = 1e-15
+        );
+        assert_eq!(lag_one_autocorrelation(&[5.0, 5.0, 5.0]), 0.0);
     }
 
     #[test]
