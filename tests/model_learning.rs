@@ -242,10 +242,13 @@ fn verdicts_agree_between_shipped_and_course_data() {
         homework(&shipped_data()).unwrap(),
         homework(&course_data()).unwrap(),
     );
+    // Not the masses: the simulation's m1 lies 3.1 standard errors below
+    // zero, the recording's 1.5 (within the noise); both models are
+    // implausible by the two equations' disagreement on m2.
     let verdicts = |r: &SpinbotResults| {
         (
-            r.masses_plausible,
             r.model_plausible,
+            r.m2_inconsistent,
             r.accuracy_acceptable,
             r.gravity_plausible,
             r.m2_consistent,
@@ -293,9 +296,11 @@ fn course_theta_matches_closed_form_and_its_verdicts_are_the_known_ones() {
     }
 
     // What the course's file shows, verdict by verdict: m1 comes out
-    // negative, g within the tolerance of 9.81 m/s², u1 predicted well and u2
-    // (R² below zero) and u3 not, so the accuracy is not acceptable.
-    assert!(!report.masses_plausible && report.gravity_plausible);
+    // negative but within its noise, the two fits of m2 disagree, g is
+    // within the tolerance of 9.81 m/s², u1 is predicted well and u2 (R²
+    // below zero) and u3 not, so the accuracy is not acceptable.
+    assert!(report.masses_plausible && report.m1_negative_within_noise);
+    assert!(report.m2_inconsistent && !report.model_plausible && report.gravity_plausible);
     assert!(report.r2[0] >= R2_ACCEPTABLE && report.r2[1] < 0.0 && report.r2[2] < R2_ACCEPTABLE);
     assert!(!report.accuracy_acceptable);
     // What the course's file actually shows: m1 comes out negative and the

@@ -1,5 +1,6 @@
-//! The built book laid out by headless Chromium, as a reader on a phone and
-//! a printer see it: nothing wider than a 390 px screen (a wide formula or
+//! The built book laid out by headless Chromium, as a reader on a phone, on
+//! a laptop and a printer see it: nothing wider than a 390 px or a 1280 px
+//! screen (a wide formula or
 //! code block scrolls inside its own box), figure text of at least 9 px,
 //! equation numbers clear of their formulas; and, in print at the A4 text
 //! width, no display equation, table, figure or listing cut or scrolling.
@@ -12,6 +13,8 @@ use common::{assert_success, report, sandbox};
 
 /// A phone's screen width, CSS px.
 const PHONE: u32 = 390;
+/// A laptop's window width, CSS px.
+const DESKTOP: u32 = 1280;
 /// The print column: A4's 210 mm less the stylesheet's two 16 mm margins, in CSS px.
 const A4_COLUMN: u32 = ((210.0 - 2.0 * 16.0) * 96.0 / 25.4) as u32;
 /// Size of a figure's text in its SVG (`xtask::exhibits::plot::TEXT_PX`), px.
@@ -59,9 +62,10 @@ fn pages_fit_a_phone() {
     let sb = sandbox("layout-phone");
     assert_success(&report(&sb, &sb.join("data/spinbotdata.txt")));
     let build = sb.join("book/build");
-    let script = format!(
-        r#"{HELPERS}
-  const width = {PHONE};
+    let script = |width: u32| {
+        format!(
+            r#"{HELPERS}
+  const width = {width};
   const main = frame.querySelector('main');
   if (frame.documentElement.scrollWidth > width + 1)
     report('the page scrolls sideways: ' + frame.documentElement.scrollWidth + ' px');
@@ -91,7 +95,8 @@ fn pages_fit_a_phone() {
     if (cell.getBoundingClientRect().right > width + 1) report('title page cell off screen: ' + describe(cell));
   }}
   "#
-    );
+        )
+    };
     let mut all = Vec::new();
     let pages = [
         "index.html",
@@ -103,11 +108,17 @@ fn pages_fit_a_phone() {
         "demonstrations.html",
         "bench.html",
     ];
-    for page in pages {
-        let found = check(&build.join(page), PHONE, &script, &sb.join("checks"));
-        all.extend(found.into_iter().map(|p| format!("{page}: {p}")));
+    for width in [PHONE, DESKTOP] {
+        for page in pages {
+            let found = check(&build.join(page), width, &script(width), &sb.join("checks"));
+            all.extend(
+                found
+                    .into_iter()
+                    .map(|p| format!("{page} at {width} px: {p}")),
+            );
+        }
     }
-    assert!(all.is_empty(), "at {PHONE} px:\n{}", all.join("\n"));
+    assert!(all.is_empty(), "{}", all.join("\n"));
 }
 
 #[test]

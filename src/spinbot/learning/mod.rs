@@ -123,11 +123,19 @@ pub struct SpinbotResults {
     pub m2_consistent: bool,
     /// The two can be compared and disagree: the model's structure is wrong.
     pub m2_inconsistent: bool,
-    /// m1 > 0 (false when undefined).
-    pub m1_positive: bool,
-    /// m2 > 0 (false when undefined).
-    pub m2_positive: bool,
-    /// Both masses positive.
+    /// |m2 from u2 − m2 from u3| in combined standard errors (null when
+    /// they cannot be compared).
+    pub m2_disagreement_std_errors: f64,
+    /// m1 lies more than [`AGREEMENT_STANDARD_ERRORS`] standard errors below
+    /// zero ([`below_zero`]; true when undefined): a negative mass the noise
+    /// cannot explain.
+    pub m1_below_zero: bool,
+    /// The same for m2.
+    pub m2_below_zero: bool,
+    /// m1 comes out negative, but within [`AGREEMENT_STANDARD_ERRORS`]
+    /// standard errors of zero: no evidence either way.
+    pub m1_negative_within_noise: bool,
+    /// Neither mass is [`below_zero`].
     pub masses_plausible: bool,
     /// |g − 9.80665| ≤ 5 % of 9.80665.
     pub gravity_plausible: bool,
@@ -177,9 +185,9 @@ pub struct SpinbotResults {
     pub any_residual_systematic: bool,
     /// Some joint's residual is [`ResidualKind::Differenced`].
     pub any_residual_alternating: bool,
-    /// Per joint: the residual is [`ResidualKind::Systematic`] and the
-    /// extended model's inertia and friction do not improve the joint's fit
-    /// ([`ExtendedModel::improves`]; every systematic joint without it).
+    /// Per joint: the residual is [`ResidualKind::Systematic`] and stays so
+    /// with the extended model's inertia and friction features, by the same
+    /// band (every systematic joint when the extended model was not fitted).
     pub systematic_unexplained: [bool; 3],
     /// Some joint's systematic residual is left unexplained so.
     pub any_systematic_unexplained: bool,
@@ -275,6 +283,15 @@ pub fn agrees_with_truth(
         .all(|z| z.abs() <= AGREEMENT_STANDARD_ERRORS)
 }
 
+/// Whether a learned mass `m` with standard error `std_error` lies more
+/// than [`AGREEMENT_STANDARD_ERRORS`] standard errors below zero (or is
+/// undefined): only then do the data show a negative mass. A point estimate
+/// just below zero is what noise around a small positive mass gives.
+pub fn below_zero(m: f64, std_error: f64) -> bool {
+    let bound = -AGREEMENT_STANDARD_ERRORS * std_error;
+    m < bound || m.is_nan() || bound.is_nan()
+}
+
 /// Whether a joint's velocity `qd` keeps one sign (or stays 0) over the
 /// whole log: then its Coulomb friction feature `sign(q̇)` is a constant
 /// column, and on joint 1 the same column as the constant of `(m1 + m2) g`.
@@ -352,12 +369,15 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
     let carries = |j: usize| column(j).iter().any(|&f| f != 0.0);
     let (m2_in_u2, m2_in_u3) = (carries(1), carries(2));
     let m2_checkable = m2_in_u2 && m2_in_u3;
-    let m2_agree = (m2_from_u2 - m2_from_u3).abs()
-        <= AGREEMENT_STANDARD_ERRORS * (m2_from_u2_se.powi(2) + m2_from_u3_se.powi(2)).sqrt();
+    let m2_disagreement_std_errors =
+        (m2_from_u2 - m2_from_u3).abs() / (m2_from_u2_se.powi(2) + m2_from_u3_se.powi(2)).sqrt();
+    let m2_agree = m2_disagreement_std_errors <= AGREEMENT_STANDARD_ERRORS;
     let m2_consistent = m2_checkable && m2_agree;
     let m2_inconsistent = m2_checkable && !m2_agree;
 
-    let masses_plausible = recovered.m1 > 0.0 && recovered.m2 > 0.0;
+    let m1_below_zero = below_zero(recovered.m1, m1_se);
+    let m2_below_zero = below_zero(recovered.m2, m2_se);
+    let masses_plausible = !m1_below_zero && !m2_below_zero;
     let g_band = G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
     let gravity_plausible = (recovered.g - STANDARD_GRAVITY).abs() <= g_band;
     // A log in which only one equation carries m2 cannot show the
@@ -387,14 +407,16 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
     drop((phi, u, fit));
 
     let extended = extended_model(data, &r2, autocorrelation_threshold);
-    let improved = extended.as_ref().map_or([false; 3], |e| e.improves);
+    let still_systematic = extended
+        .as_ref()
+        .map_or([true; 3], |e| e.residual_systematic);
 
     let truth = data.truth().map(|t| t.parameters);
     let kinds = rho.map(|r| ResidualKind::classify(r, autocorrelation_threshold));
     let residual_systematic = kinds.map(|k| k == ResidualKind::Systematic);
     let residual_alternating = kinds.map(|k| k == ResidualKind::Differenced);
     let systematic_unexplained: [bool; 3] =
-        std::array::from_fn(|j| residual_systematic[j] && !improved[j]);
+        std::array::from_fn(|j| residual_systematic[j] && still_systematic[j]);
     let truth_relative_error = truth.map(|t| {
         [
             (recovered.m1 - t.m1) / t.m1,
@@ -430,8 +452,10 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         m2_checkable,
         m2_consistent,
         m2_inconsistent,
-        m1_positive: recovered.m1 > 0.0,
-        m2_positive: recovered.m2 > 0.0,
+        m2_disagreement_std_errors,
+        m1_below_zero,
+        m2_below_zero,
+        m1_negative_within_noise: recovered.m1 < 0.0 && !m1_below_zero,
         masses_plausible,
         gravity_plausible,
         g_poorly_determined: g_poorly_determined(g_se),
@@ -472,6 +496,16 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mass_is_below_zero_only_beyond_its_standard_errors() {
+        // The course's m1: −0.073 ± 0.047 kg is 1.5 standard errors below zero.
+        assert!(!below_zero(-0.073, 0.047));
+        assert!(below_zero(-0.2, 0.047));
+        assert!(!below_zero(0.3, 0.047));
+        assert!(below_zero(f64::NAN, 0.047));
+        assert!(below_zero(-0.073, f64::NAN));
+    }
 
     #[test]
     fn a_joint_moves_one_way_while_its_velocity_keeps_its_sign() {
@@ -536,12 +570,12 @@ mod tests {
         for j in 0..3 {
             assert_eq!(
                 r.systematic_unexplained[j],
-                r.residual_systematic[j] && !e.improves[j]
+                r.residual_systematic[j] && e.residual_systematic[j]
             );
             assert_eq!(e.improves[j], improves(r.r2[j], e.r2[j]));
         }
         assert_eq!(e.improves_any, e.improves.contains(&true));
         assert_eq!(r.accuracy_acceptable, !r.r2_poor.contains(&true));
-        assert_eq!(r.m1_positive && r.m2_positive, r.masses_plausible);
+        assert_eq!(!r.m1_below_zero && !r.m2_below_zero, r.masses_plausible);
     }
 }

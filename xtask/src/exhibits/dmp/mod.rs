@@ -11,13 +11,8 @@ mod tables;
 use super::Exhibits;
 use crate::exhibits::prose::{Notation, Place, number, vector};
 use rlbook::course::imitation::Demonstration;
-use rlbook::dmp::{DmpResults, RolloutSummary, SETTLE_FRACTION};
+use rlbook::dmp::{DmpResults, RolloutSummary};
 use serde_json::{Value, json};
-
-/// [`SETTLE_FRACTION`] as the prose writes it, in percent ("1").
-pub fn settle_percent() -> String {
-    number(100.0 * SETTLE_FRACTION, Notation::Shortest, Place::Text)
-}
 
 /// A goal variant's legend text, e.g. `g = [0, 0.2]`.
 pub fn goal_label(goal: &[f64]) -> String {
@@ -41,7 +36,7 @@ pub fn settle_text(rollout: &RolloutSummary) -> Vec<String> {
         .settle_time
         .iter()
         .map(|s| match s {
-            Some(s) => format!("{s:.2} s"),
+            Some(s) => format!("{} s", number(*s, Notation::Decimals(2), Place::Text)),
             None => "not within the horizon".to_string(),
         })
         .collect()

@@ -3,7 +3,7 @@
 //! time scaling ends (`dmp-tau`, e). One row per entry of the report, so a
 //! new variant is a new row.
 
-use super::{goal_label, reproduction_label, settle_percent, settle_text};
+use super::{goal_label, reproduction_label, settle_text};
 use crate::exhibits::prose::{Notation, Place, number};
 use crate::exhibits::table::{Align, Table};
 use rlbook::dmp::{DmpResults, RolloutSummary};
@@ -51,11 +51,11 @@ fn ending(r: &RolloutSummary) -> impl Iterator<Item = String> + '_ {
     std::iter::once(cell(r.final_distance, Notation::Scientific(1))).chain(settle_text(r))
 }
 
-/// "joint j within 1 %": the columns of the time each joint settles within
-/// [`rlbook::dmp::SETTLE_FRACTION`] of the start-to-goal distance.
+/// "joint j settled": the columns of the time each joint settles within
+/// [`rlbook::dmp::SETTLE_FRACTION`] of the start-to-goal distance (the
+/// chapter defines the word).
 fn settle_headings() -> [String; 2] {
-    let percent = settle_percent();
-    std::array::from_fn(|j| format!("joint {} within {percent} %", j + 1))
+    std::array::from_fn(|j| format!("joint {} settled", j + 1))
 }
 
 fn goals(report: &DmpResults) -> Table {

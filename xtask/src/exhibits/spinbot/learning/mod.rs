@@ -178,7 +178,10 @@ mod tests {
     #[ignore = "needs the course's spinbotdata.txt: set RLBOOK_COURSE_DATA"]
     fn the_course_s_model_is_judged_implausible_and_inaccurate() {
         let report = homework(&course_data()).unwrap();
-        assert!(!report.model_plausible && !report.m1_positive);
+        // m1 = −0.073 ± 0.047 kg: negative, but within the noise; the
+        // verdict rests on the two equations' disagreement on m2.
+        assert!(!report.model_plausible && report.m1_negative_within_noise);
+        assert!(report.masses_plausible && report.m2_inconsistent);
         assert!(!report.g_poorly_determined);
         assert!(!report.accuracy_acceptable);
         assert_eq!(report.agrees_with_truth, None);
