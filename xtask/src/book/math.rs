@@ -43,7 +43,14 @@ pub fn render(latex: &str, display: bool) -> Result<String> {
         .replace("><</m", ">&lt;</m")
         .replace(">></m", ">&gt;</m");
     let mathml = space_like_tex(&hoist_script_spaces(&mathml));
-    Ok(protect_from_markdown(&mathml))
+    // The formula's text alternative, for readers that cannot show MathML
+    // (a screen reader reads it, a copy takes it): its LaTeX on one line.
+    let latex_line = latex.split_whitespace().collect::<Vec<_>>().join(" ");
+    let alt = format!(
+        "<math alttext=\"{}\"",
+        crate::book::escape::attribute(&latex_line)
+    );
+    Ok(protect_from_markdown(&mathml.replacen("<math", &alt, 1)))
 }
 
 /// Elements whose first child is their base.
@@ -179,7 +186,7 @@ mod tests {
     #[test]
     fn rendered_math_is_one_line_without_markdown_specials() {
         let m = render(r"K_P = \tau^2 \alpha \beta", true).unwrap();
-        assert!(m.starts_with("<math"));
+        assert!(m.starts_with("<math alttext=\""));
         assert!(m.contains("display=\"block\""));
         assert!(!m.contains('\n'));
         let text: String = m

@@ -45,6 +45,10 @@ pub const GENERATED: &str = "generated";
 /// The results key naming the Spinbot data file of the build.
 pub const DATA_FILE_KEY: &str = "spinbot.data_file";
 
+/// The no-break space between "Figure", "Table" or "Eq." and its number, so
+/// a line never ends between them.
+const NBSP: char = '\u{a0}';
+
 /// Our preprocessor, holding the results when run in-process.
 pub struct BookPreprocessor {
     results: Option<Results>,
@@ -913,7 +917,10 @@ fn render(
         }
         Directive::FigRef { id } => {
             let (_, n, chapter) = figure(id, figures, labels)?;
-            Ok(format!("[Figure {n}]({}#fig-{id})", link_to(chapter, here)))
+            Ok(format!(
+                "[Figure{NBSP}{n}]({}#fig-{id})",
+                link_to(chapter, here)
+            ))
         }
         Directive::Figure { id } => {
             let (fig, n, _) = figure(id, figures, labels)?;
@@ -964,7 +971,10 @@ fn render(
                 .tables
                 .get(id)
                 .ok_or_else(|| anyhow!("table `{id}` is referenced but never shown"))?;
-            Ok(format!("[Table {n}]({}#tab-{id})", link_to(chapter, here)))
+            Ok(format!(
+                "[Table{NBSP}{n}]({}#tab-{id})",
+                link_to(chapter, here)
+            ))
         }
         Directive::Eq { label } => {
             let (number, chapter) = labels
@@ -972,7 +982,7 @@ fn render(
                 .get(label)
                 .ok_or_else(|| anyhow!("no equation is labelled `{label}`"))?;
             Ok(format!(
-                "[Eq. ({number})]({}#eq-{label})",
+                "[Eq.{NBSP}({number})]({}#eq-{label})",
                 link_to(chapter, here)
             ))
         }
@@ -984,12 +994,16 @@ fn render(
                     .figures
                     .iter()
                     .filter_map(|id| labels.figures.get(id).map(|f| (id, f)))
-                    .map(|(id, (n, ch))| format!("[Figure {n}]({}#fig-{id})", link_to(ch, here)));
+                    .map(|(id, (n, ch))| {
+                        format!("[Figure{NBSP}{n}]({}#fig-{id})", link_to(ch, here))
+                    });
                 let tables = q
                     .tables
                     .iter()
                     .filter_map(|id| labels.tables.get(id).map(|t| (id, t)))
-                    .map(|(id, (n, ch))| format!("[Table {n}]({}#tab-{id})", link_to(ch, here)));
+                    .map(|(id, (n, ch))| {
+                        format!("[Table{NBSP}{n}]({}#tab-{id})", link_to(ch, here))
+                    });
                 let figures: Vec<String> = figures.chain(tables).collect();
                 table.push_str(&format!(
                     "| {} | [{}]({}#{}) | {} |\n",
@@ -1181,7 +1195,7 @@ mod tests {
     #[test]
     fn figures_are_numbered_and_referenced() {
         let out = run("See {{fig f1}}.\n\n{{figure f1}}\n").unwrap();
-        assert!(out.contains("See [Figure 3](#fig-f1)."), "{out}");
+        assert!(out.contains("See [Figure\u{a0}3](#fig-f1)."), "{out}");
         assert!(out.contains("<figure id=\"fig-f1\""), "{out}");
         assert!(out.contains("<strong>Figure 3.</strong> A figure"), "{out}");
         let err = run("{{figure nope}}").unwrap_err().to_string();
@@ -1191,7 +1205,10 @@ mod tests {
     #[test]
     fn equations_are_numbered_and_referenced_across_chapters() {
         let out = run("As {{eq pd}} says:\n\n$$ a = b \\label{here} $$\n").unwrap();
-        assert!(out.contains("As [Eq. (2.1)](other.md#eq-pd) says"), "{out}");
+        assert!(
+            out.contains("As [Eq.\u{a0}(2.1)](other.md#eq-pd) says"),
+            "{out}"
+        );
         assert!(
             out.contains("<span class=\"equation\" id=\"eq-here\"><math"),
             "{out}"
@@ -1208,7 +1225,10 @@ mod tests {
     fn tables_are_numbered_captioned_and_referenced() {
         let out =
             run("See {{tab t1}}.\n\n{{table t1 Learned $x$ values.}}\n| a |\n| - |\n").unwrap();
-        assert!(out.contains("See [Table 2](other.md#tab-t1)."), "{out}");
+        assert!(
+            out.contains("See [Table\u{a0}2](other.md#tab-t1)."),
+            "{out}"
+        );
         assert!(
             out.contains(
                 "<div class=\"table-caption\" id=\"tab-t1\">\n\n**Table 2.** Learned <math"
@@ -1226,7 +1246,7 @@ mod tests {
     fn questions_table_links_answers_and_figures() {
         let out = run("{{questions}}").unwrap();
         assert!(
-            out.contains("| 2.1 a | [First](other.md#q-2-1-a) | [Figure 3](#fig-f1) |"),
+            out.contains("| 2.1 a | [First](other.md#q-2-1-a) | [Figure\u{a0}3](#fig-f1) |"),
             "{out}"
         );
     }

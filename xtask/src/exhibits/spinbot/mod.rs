@@ -12,7 +12,7 @@ use crate::exhibits::plot::{Figure, Style};
 
 /// The forces and torques u1, u2, u3 in the chapters' TeX, and their units.
 pub const FORCE_SYMBOLS: [&str; 3] = ["$u_1$", "$u_2$", "$u_3$"];
-pub const FORCE_UNITS: [&str; 3] = ["N", "N m", "N"];
+pub const FORCE_UNITS: [&str; 3] = ["N", "N\u{a0}m", "N"];
 /// The joint accelerations in TeX, and their units.
 pub const ACCELERATION_SYMBOLS: [&str; 3] = ["$\\ddot q_1$", "$\\ddot q_2$", "$\\ddot q_3$"];
 pub const ACCELERATION_UNITS: [&str; 3] = ["m/s²", "rad/s²", "m/s²"];

@@ -100,7 +100,7 @@ pub fn comparison_table(report: &ComparisonResults) -> Table {
         report,
         "spinbot-models",
         "CV RMSE",
-        ["[N]", "[N m]", "[N]"],
+        ["[N]", "[N\u{a0}m]", "[N]"],
         |m| m.cv_rmse,
         |m| m.cv_rmse_random,
         |v| significant(v, 3),
