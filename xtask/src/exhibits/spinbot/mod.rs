@@ -18,7 +18,8 @@ pub const ACCELERATION_SYMBOLS: [&str; 3] = ["$\\ddot q_1$", "$\\ddot q_2$", "$\
 pub const ACCELERATION_UNITS: [&str; 3] = ["m/s²", "rad/s²", "m/s²"];
 
 /// A figure of one joint: a logged signal (solid) and a model's prediction
-/// of it (dashed), over the samples' times. The forces of Problem 2.1 f and
+/// of it (dashed), over the samples' times. "Logged", not "measured": the
+/// shipped file is a simulation's log. The forces of Problem 2.1 f and
 /// the forward model's accelerations are drawn this way.
 pub fn measured_vs_predicted(
     id: &str,
@@ -29,6 +30,6 @@ pub fn measured_vs_predicted(
     model: &str,
 ) -> Figure {
     Figure::new(id, title, "t [s]", y_label, t)
-        .line("measured", measured, "measured", Style::solid(0))
+        .line("logged", measured, "logged", Style::solid(0))
         .line("predicted", predicted, model, Style::dashed(2))
 }

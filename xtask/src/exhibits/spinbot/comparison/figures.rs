@@ -12,9 +12,9 @@ use rlbook::spinbot::data::SpinbotData;
 
 /// The forward model's figures' titles, one per joint.
 const FORWARD_TITLES: [&str; 3] = [
-    "Acceleration of q1: measured and predicted by the forward model (held-out folds)",
-    "Acceleration of q2: measured and predicted by the forward model (held-out folds)",
-    "Acceleration of q3: measured and predicted by the forward model (held-out folds)",
+    "Acceleration of q1: logged and predicted by the forward model (held-out folds)",
+    "Acceleration of q2: logged and predicted by the forward model (held-out folds)",
+    "Acceleration of q3: logged and predicted by the forward model (held-out folds)",
 ];
 /// Their vertical axes.
 const FORWARD_AXES: [&str; 3] = ["q̈₁ [m/s²]", "q̈₂ [rad/s²]", "q̈₃ [m/s²]"];
