@@ -384,4 +384,9 @@ fn the_homework_s_facts_judge_its_fits_and_its_conditioning() {
     assert!(c.narrows_far_from_via);
     assert!(c.samples_pass_via);
     assert_eq!(c.sample_sigmas, 3.0);
+    // The full update at the via point is the scalar Gaussian product.
+    assert!(c.cond_std_matches_formula);
+    let relative =
+        (c.cond_std_at_via - c.expected_cond_std_at_via).abs() / c.expected_cond_std_at_via;
+    assert!(relative < 1e-7, "{relative}");
 }

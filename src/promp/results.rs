@@ -30,6 +30,14 @@ pub const FAR_FROM_VIA: f64 = 0.5;
 /// standard deviations of it: ten normal draws all do with probability
 /// 0.997¹⁰ ≈ 97 %.
 pub const SAMPLE_SIGMAS: f64 = 3.0;
+
+/// How closely the conditioned standard deviation at the via point, from
+/// the full covariance update, must match the scalar formula to count as the
+/// same. The update subtracts nearly equal numbers there (the homework's
+/// prior variance is about 2000 times the observation's), which leaves a
+/// relative round-off of a few 10⁻⁸; one part in a million fails only when
+/// the update is wrong.
+pub const FORMULA_AGREEMENT: f64 = 1e-6;
 /// A fit whose RMSE is below this fraction of the demonstrations' mean
 /// spread reproduces them closely.
 pub const CLOSE_FIT_RATIO: f64 = 0.05;
@@ -223,6 +231,9 @@ pub struct ConditioningSummary {
     pub cond_std_at_via: f64,
     /// sqrt(σ²Σ_y*/(σ² + Σ_y*)), σ the prior std there: what it must be, rad.
     pub expected_cond_std_at_via: f64,
+    /// `cond_std_at_via` matches `expected_cond_std_at_via` within
+    /// [`FORMULA_AGREEMENT`], relatively.
+    pub cond_std_matches_formula: bool,
     /// Mean shift at the first grid point, cond − prior, rad.
     pub mean_shift_at_start: f64,
     /// cond std / prior std at the first grid point.
@@ -474,6 +485,8 @@ fn conditioning_summary(
         cond_mean_at_via,
         cond_std_at_via,
         expected_cond_std_at_via,
+        cond_std_matches_formula: (cond_std_at_via - expected_cond_std_at_via).abs()
+            <= FORMULA_AGREEMENT * expected_cond_std_at_via,
         far_distance: FAR_FROM_VIA,
         min_std_ratio_far,
         min_std_ratio_far_t,
