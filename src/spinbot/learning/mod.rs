@@ -126,6 +126,9 @@ pub struct SpinbotResults {
     /// |m2 from u2 − m2 from u3| in combined standard errors (null when
     /// they cannot be compared).
     pub m2_disagreement_std_errors: f64,
+    /// R² of u2 and of u3 with m2 fitted to that equation alone (null where
+    /// the equation does not carry m2 or its signal is constant).
+    pub m2_single_r2: [f64; 2],
     /// m1 lies more than [`AGREEMENT_STANDARD_ERRORS`] standard errors below
     /// zero ([`below_zero`]; true when undefined): a negative mass the noise
     /// cannot explain.
@@ -199,6 +202,8 @@ pub struct SpinbotResults {
     pub r2_threshold_percent: f64,
     /// Per joint: R² below [`R2_ACCEPTABLE`] or undefined.
     pub r2_poor: [bool; 3],
+    /// Per joint: R² below zero, a prediction worse than the signal's mean.
+    pub r2_negative: [bool; 3],
     /// Per joint: the measured signal varies over the log, so its R² is
     /// defined (a constant signal has no variance to explain).
     pub r2_defined: [bool; 3],
@@ -366,6 +371,12 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
     let column = |j: usize| -> Vec<f64> { phi.view((j * n, 1), (n, 1)).iter().copied().collect() };
     let (m2_from_u2, m2_from_u2_se) = fit_one(&column(1), &data.u()[1]);
     let (m2_from_u3, m2_from_u3_se) = fit_one(&column(2), &data.u()[2]);
+    let single_r2 = |j: usize, m2: f64| {
+        let f = column(j);
+        let u = &data.u()[j];
+        stats::r_squared(u, u.iter().zip(&f).map(|(u, f)| u - m2 * f))
+    };
+    let m2_single_r2 = [single_r2(1, m2_from_u2), single_r2(2, m2_from_u3)];
     let carries = |j: usize| column(j).iter().any(|&f| f != 0.0);
     let (m2_in_u2, m2_in_u3) = (carries(1), carries(2));
     let m2_checkable = m2_in_u2 && m2_in_u3;
@@ -453,6 +464,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         m2_consistent,
         m2_inconsistent,
         m2_disagreement_std_errors,
+        m2_single_r2,
         m1_below_zero,
         m2_below_zero,
         m1_negative_within_noise: recovered.m1 < 0.0 && !m1_below_zero,
@@ -482,6 +494,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         r2_threshold: R2_ACCEPTABLE,
         r2_threshold_percent: 100.0 * R2_ACCEPTABLE,
         r2_poor: r2.map(r2_poor),
+        r2_negative: r2.map(|r| r < 0.0),
         r2_defined: r2.map(|r| !r.is_nan()),
         any_r2_undefined: r2.iter().any(|r| r.is_nan()),
         accuracy_acceptable,
@@ -577,5 +590,9 @@ mod tests {
         assert_eq!(e.improves_any, e.improves.contains(&true));
         assert_eq!(r.accuracy_acceptable, !r.r2_poor.contains(&true));
         assert_eq!(!r.m1_below_zero && !r.m2_below_zero, r.masses_plausible);
+        // u2 and u3 hold only m2's feature: m2 fitted to one of them alone is
+        // that equation's least-squares optimum, so its R² is never lower.
+        assert!(r.m2_single_r2[0] >= r.r2[1] && r.m2_single_r2[1] >= r.r2[2]);
+        assert_eq!(r.r2_negative, r.r2.map(|x| x < 0.0));
     }
 }

@@ -63,7 +63,7 @@ fn goals(report: &DmpResults) -> Table {
     for heading in [
         "goal $g$",
         "$\\Delta g$ [rad]",
-        "final distance to $g$ [rad]",
+        "final distance $\\lVert q(T) - g \\rVert$ [rad]",
     ] {
         t = t.column(heading, Align::Left);
     }
@@ -94,7 +94,11 @@ fn goals(report: &DmpResults) -> Table {
 
 fn taus(report: &DmpResults) -> Table {
     let mut t = Table::new("dmp-tau");
-    for heading in ["$\\tau$", "phase at the end", "final distance to $g$ [rad]"] {
+    for heading in [
+        "$\\tau$",
+        "phase at the end",
+        "final distance $\\lVert q(T) - g \\rVert$ [rad]",
+    ] {
         t = t.column(heading, Align::Left);
     }
     for heading in settle_headings() {
