@@ -28,11 +28,11 @@ pub fn theta_table(report: &SpinbotResults) -> Table {
         let mut row = vec![
             format!("$\\theta_{}$", i + 1),
             format!("${}$", THETA_LATEX[i]),
-            format!("{} {unit}", significant(report.theta[i], 5)),
-            format!("{} {unit}", significant(report.theta_std_error[i], 2)),
+            format!("{}\u{a0}{unit}", significant(report.theta[i], 5)),
+            format!("{}\u{a0}{unit}", significant(report.theta_std_error[i], 2)),
         ];
         if let Some(t) = &truth {
-            row.push(format!("{} {unit}", significant(t[i], 5)));
+            row.push(format!("{}\u{a0}{unit}", significant(t[i], 5)));
         }
         table.push(row);
     }
@@ -54,7 +54,7 @@ pub fn fit_table(report: &SpinbotResults) -> Table {
         t.push(vec![
             FORCE_SYMBOLS[j].to_string(),
             format!(
-                "{} {}",
+                "{}\u{a0}{}",
                 cell(report.rmse[j], Notation::Decimals(3)),
                 FORCE_UNITS[j]
             ),
