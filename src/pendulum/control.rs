@@ -1,7 +1,7 @@
 //! Computed-torque tracking of a DMP rollout on the simulated pendulum.
 //!
 //! The controller linearizes the arm by its own model and adds a PD law on
-//! the tracking error (`τ = M (q̈_ref + K_D ė + K_P e) + C q̇ + G + F q̇`), the
+//! the tracking error (`u = M (q̈_ref + K_D ė + K_P e) + C q̇ + G + F q̇`), the
 //! torque is clipped to the motor limits and held for one DMP time step
 //! while the arm is integrated with RK4 at the environment's step.
 
@@ -91,7 +91,7 @@ pub struct Tracking {
 // ANCHOR: computed_torque
 /// The computed-torque law, with `e = q_ref − q`:
 ///
-/// `τ = M(q) (q̈_ref + K_D (q̇_ref − q̇) + K_P e) + C(q, q̇) q̇ + G(q) + F q̇`.
+/// `u = M(q) (q̈_ref + K_D (q̇_ref − q̇) + K_P e) + C(q, q̇) q̇ + G(q) + F q̇`.
 ///
 /// With a perfect model and no clipping, the closed loop is exactly
 /// `ë + K_D ė + K_P e = 0`.

@@ -3,7 +3,7 @@
 //! The homework's DMP rollouts integrate the DMP's acceleration directly and
 //! never ask whether the arm could follow it. This module answers that: it
 //! models the course's `DoubleLink` environment as a rigid two-link arm
-//! ([`DoubleLink`], the equations `M(q) q̈ + C(q, q̇) q̇ + G(q) = τ − F q̇`),
+//! ([`DoubleLink`], the equations `M(q) q̈ + C(q, q̇) q̇ + G(q) = u − F q̇`),
 //! integrates it with classical Runge–Kutta ([`DoubleLink::rk4_step`]),
 //! tracks each DMP rollout with a computed-torque controller under the
 //! course's torque limit (`torque_limit` of [`DoubleLink::COURSE`], [`control`]),
@@ -104,7 +104,7 @@ pub struct DoubleLink {
     pub gravity: f64,
     /// Viscous friction `f_i`: joint `i` feels the torque `−f_i q̇_i`, N m s.
     pub friction: [f64; 2],
-    /// Symmetric torque limit `|τ_i| ≤ τ_max,i`, N m.
+    /// Symmetric torque limit `|u_i| ≤ u_max,i`, N m.
     pub torque_limit: [f64; 2],
 }
 
@@ -176,7 +176,7 @@ impl DoubleLink {
         Vector2::new(-self.friction[0] * qd[0], -self.friction[1] * qd[1])
     }
 
-    /// Clips a torque to the limits, `τ_i ∈ [−τ_max,i, τ_max,i]`.
+    /// Clips a torque to the limits, `u_i ∈ [−u_max,i, u_max,i]`.
     pub fn clip(&self, tau: &Vector2<f64>) -> Vector2<f64> {
         Vector2::new(
             tau[0].clamp(-self.torque_limit[0], self.torque_limit[0]),
@@ -184,7 +184,7 @@ impl DoubleLink {
         )
     }
 
-    /// Forward dynamics: `q̈ = M(q)⁻¹ (τ − F q̇ − C(q, q̇) q̇ − G(q))`, solved by
+    /// Forward dynamics: `q̈ = M(q)⁻¹ (u − F q̇ − C(q, q̇) q̇ − G(q))`, solved by
     /// Cholesky (M is symmetric positive definite), never by an inverse.
     /// `tau` is applied as given (clip it first if it should respect the limits).
     pub fn acceleration(
@@ -192,7 +192,7 @@ impl DoubleLink {
         state: &State,
         tau: &Vector2<f64>,
     ) -> Result<Vector2<f64>, PendulumError> {
-        // M q̈ = τ − C q̇ − G − F q̇, solved by Cholesky (M is symmetric positive definite).
+        // M q̈ = u − C q̇ − G − F q̇, solved by Cholesky (M is symmetric positive definite).
         let rhs = tau
             - self.coriolis_matrix(&state.q, &state.qd) * state.qd
             - self.gravity_torque(&state.q)
@@ -249,7 +249,7 @@ impl DoubleLink {
         }
     }
 
-    /// Inverse dynamics: `τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + F q̇`.
+    /// Inverse dynamics: `u = M(q) q̈ + C(q, q̇) q̇ + G(q) + F q̇`.
     pub fn inverse_dynamics(&self, state: &State, qdd: &Vector2<f64>) -> Vector2<f64> {
         self.mass_matrix(&state.q) * qdd
             + self.coriolis_matrix(&state.q, &state.qd) * state.qd
@@ -282,7 +282,7 @@ impl DoubleLink {
 
     // ANCHOR: rk4_step
     /// One step of the classical fourth-order Runge–Kutta method for
-    /// `ẋ = f(x)`, `x = (q, q̇)`, `f = (q̇, q̈(q, q̇, τ))`, with `τ` held
+    /// `ẋ = f(x)`, `x = (q, q̇)`, `f = (q̇, q̈(q, q̇, u))`, with `u` held
     /// constant over the step (zero-order hold):
     ///
     /// `k1 = f(x)`, `k2 = f(x + h/2 k1)`, `k3 = f(x + h/2 k2)`, `k4 = f(x + h k3)`,

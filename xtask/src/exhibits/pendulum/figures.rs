@@ -16,7 +16,7 @@ use rlbook::pendulum::{FeasibleSeries, PendulumResults, VariantSeries};
 /// Label of the horizontal axis of every pendulum figure.
 const TIME_LABEL: &str = "t [s]";
 /// Label of the vertical axis of the torque figures.
-const TORQUE_LABEL: &str = "τ [N m]";
+const TORQUE_LABEL: &str = "u [N m]";
 /// Label of the vertical axis of the angle figures.
 const ANGLE_LABEL: &str = "q [rad]";
 /// Stick figures in the strip of the plain variant.
@@ -89,8 +89,8 @@ fn tracking(report: &PendulumResults, joint: usize) -> Figure {
 /// Applied torques of both joints against the limits `±limit`.
 fn torques(id: &str, title: &str, t: &[f64], tau: &[Vec<f64>], limit: f64) -> Figure {
     Figure::new(id, title, TIME_LABEL, TORQUE_LABEL, t.to_vec())
-        .line("tau1", tau[0].clone(), "τ1 (shoulder)", Style::solid(1))
-        .line("tau2", tau[1].clone(), "τ2 (elbow)", Style::solid(2))
+        .line("tau1", tau[0].clone(), "u₁ (shoulder)", Style::solid(1))
+        .line("tau2", tau[1].clone(), "u₂ (elbow)", Style::solid(2))
         .level(limit, LIMIT_LABEL, Style::reference())
         .level(-limit, LIMIT_LABEL, Style::reference())
 }
@@ -194,7 +194,7 @@ fn variants_table(report: &PendulumResults) -> Table {
         "RMSE $q_1$ [rad]",
         "RMSE $q_2$ [rad]",
         "clipped fraction of steps",
-        "peak torque needed $\\tau_1$, $\\tau_2$ [N m]",
+        "peak torque needed $u_1$, $u_2$ [N\u{a0}m]",
         "RMSE without limit $q_1$, $q_2$ [rad]",
     ] {
         t = t.column(heading, Align::Left);
@@ -237,7 +237,7 @@ pub fn feasible_table(report: &PendulumResults) -> Table {
         .column("feasible $\\tau$", Align::Right)
         .column("times slower", Align::Right)
         .column("horizon [s]", Align::Right)
-        .column("peak torque $\\tau_1$, $\\tau_2$ [N m]", Align::Right)
+        .column("peak torque $u_1$, $u_2$ [N\u{a0}m]", Align::Right)
         .column("RMSE $q_1$, $q_2$ [rad]", Align::Right);
     for r in &report.feasible {
         let (tau, slower) = match (r.tau, r.slowdown) {
