@@ -13,7 +13,8 @@
 //! MathML (scripts, fractions and roots with the right number of children),
 //! and the prose must not write mathematics as plain text with underscores
 //! (`q_tau`). Every homework question opens with its answer box, and every
-//! table has a numbered caption. No sentence of the prose is said twice on a
+//! table has a numbered caption, and every figure's image an alt text with
+//! numbers that is not its caption. No sentence of the prose is said twice on a
 //! page, and no reference stands outside a sentence (`prose`).
 //!
 //! Pages are read with html5ever's tokenizer (the HTML parser mdBook
@@ -475,6 +476,36 @@ fn page_problems(tokens: &[Token]) -> Vec<String> {
     for message in uncaptioned_tables(body) {
         problem(message);
     }
+    for message in figure_alternatives(body) {
+        problem(message);
+    }
+    problems
+}
+
+/// Every image of a figure has a text alternative that says what it shows
+/// in numbers: an `alt` with a digit that is not just the caption.
+fn figure_alternatives(body: &[Token]) -> Vec<String> {
+    let mut problems = Vec::new();
+    for (at, token) in body.iter().enumerate() {
+        if start(token, &local_name!("figure")).is_none() {
+            continue;
+        }
+        let inside = &body[at..=closing(body, at)];
+        let caption = text_inside(inside, &local_name!("figcaption"));
+        for image in inside.iter().filter_map(|t| start(t, &local_name!("img"))) {
+            let src = attribute(image, "src").unwrap_or_default();
+            match attribute(image, "alt") {
+                None => problems.push(format!("figure image `{src}` has no alt text")),
+                Some(alt) if !alt.chars().any(|c| c.is_ascii_digit()) => problems.push(format!(
+                    "the alt text of `{src}` states no number: \u{201c}{alt}\u{201d}"
+                )),
+                Some(alt) if caption.contains(alt.trim()) => {
+                    problems.push(format!("the alt text of `{src}` only repeats the caption"))
+                }
+                Some(_) => {}
+            }
+        }
+    }
     problems
 }
 
@@ -926,7 +957,9 @@ mod tests {
             dir.join("bad.html"),
             r##"<main><p>$x$ {{res a}} <math><mi>arg\,min</mi></math></p><img src="generated/b.svg">
             <script src="https://cdn.example/x.js"></script><a href="good.html#nope">x</a>
-            <pre><code>{{#include ../../src/x.rs:a}}</code></pre></main>"##,
+            <pre><code>{{#include ../../src/x.rs:a}}</code></pre>
+            <figure><img src="generated/a.svg" alt="A plot."><figcaption>A plot.</figcaption></figure>
+            <figure><img src="generated/a.svg" alt="y from 1 to 2"><figcaption>y from 1 to 2, it says.</figcaption></figure></main>"##,
         )
         .unwrap();
         let problems = book(&dir).unwrap();
@@ -935,6 +968,8 @@ mod tests {
         for expected in [
             "raw `{{`",
             "`{{#include ../../src/x.rs:a}}` was not included",
+            "states no number: \u{201c}A plot.\u{201d}",
+            "only repeats the caption",
             "`$`",
             "missing `generated/b.svg`",
             "outside the book",
