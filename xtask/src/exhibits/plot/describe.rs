@@ -48,8 +48,10 @@ impl Figure {
     /// predicted −2.90 to 23.7."
     pub fn description(&self) -> String {
         let mut text = format!("{} against {}", self.y_label, self.x_label);
-        if let Some(t) = range(&self.t) {
-            text.push_str(&format!(" from {}", span(t)));
+        match range(&self.t) {
+            Some(t) => text.push_str(&format!(" from {}", span(t))),
+            // An empty figure (a bench not yet run) says so, in numbers.
+            None => text.push_str(": no data yet, 0 points"),
         }
         let main = self.series(&self.layers);
         if !main.is_empty() {
@@ -192,5 +194,10 @@ mod tests {
             "φ against t [s] from 0 to 1.00: a: 0 to 1.00; 2 more lines: 0 to 0.750."
         );
         assert!(!base.description().contains("more line"));
+        let empty = Figure::new("e", "Nothing yet.", "n", "t [s]", Vec::new());
+        assert_eq!(
+            empty.description(),
+            "t [s] against n: no data yet, 0 points."
+        );
     }
 }
