@@ -307,10 +307,15 @@ fn course_theta_matches_closed_form_and_its_verdicts_are_the_known_ones() {
     // two equations holding m2 disagree, so the model is judged implausible.
     assert!(report.m1 < 0.0 && !report.m2_consistent && !report.model_plausible);
     assert!(report.truth.is_none() && report.truth_relative_error.is_none());
-    // With joint-2 inertia and friction features the constants become
-    // plausible, and m2 agrees with the u3 equation's.
+    // With joint-2 inertia and friction features the masses are positive
+    // and the stacked m2 agrees with the u3 equation's, but u2 alone still
+    // asks for another m2: these features do not reconcile the two.
     let extended = report.extended.as_ref().unwrap();
-    assert!(extended.plausible && extended.improves[1], "{extended:?}");
+    assert!(extended.m1 > 0.0 && extended.improves[1], "{extended:?}");
+    assert!(
+        !extended.m2_consistent && !extended.plausible,
+        "{extended:?}"
+    );
     assert!(abs_diff_eq!(extended.m2, report.m2_from_u3, epsilon = 0.01));
     // Without truth nothing is explained.
     assert!(report.explanation.is_none());
@@ -353,7 +358,12 @@ fn extended_model_recovers_the_shipped_robots_parameters() {
     assert_relative(e.g, p.g, 0.01, "g");
     assert!(abs_diff_eq!(e.m1, p.m1, epsilon = 3.0 * e.m1_std_error));
     assert!(abs_diff_eq!(e.g, p.g, epsilon = 3.0 * e.g_std_error));
-    assert!(e.plausible);
+    // The simulation's robot has exactly these effects: each equation alone
+    // finds the same m2.
+    assert!(e.m2_consistent && e.plausible);
+    let (from_u2, from_u3) = (e.m2_from_u2.unwrap(), e.m2_from_u3.unwrap());
+    assert!((from_u2.0 - p.m2).abs() <= 3.0 * from_u2.1, "{from_u2:?}");
+    assert!((from_u3.0 - p.m2).abs() <= 3.0 * from_u3.1, "{from_u3:?}");
     let deviation = e.truth_deviation.as_ref().unwrap();
     assert!(deviation.len() == 10 && deviation.iter().all(|z| z.abs() <= 3.0));
 }

@@ -106,7 +106,19 @@ pub struct ExtendedModel {
     pub truth_deviation: Option<Vec<f64>>,
     /// How well these recover the truth; null without truth.
     pub truth_recovery: Option<truth::TruthRecovery>,
-    /// Both masses positive and g within tolerance.
+    /// m2 with its standard error from the u2 equation alone (its four
+    /// columns: m2's feature, I2, b2, fc2), kg; null when u2 alone does not
+    /// identify them.
+    pub m2_from_u2: Option<(f64, f64)>,
+    /// The same from the u3 equation alone (m2's feature, b3, fc3), kg.
+    pub m2_from_u3: Option<(f64, f64)>,
+    /// Both single-equation fits exist and their m2 agree within
+    /// [`AGREEMENT_STANDARD_ERRORS`] combined standard errors, the homework
+    /// model's check of e).
+    pub m2_consistent: bool,
+    /// Both masses positive, g within tolerance and the two equations agree
+    /// on m2 ([`Self::m2_consistent`]): the test of e), applied to these
+    /// features.
     pub plausible: bool,
     /// Per joint: the extended model at least halves the unexplained
     /// variance 1 − R² ([`improves`]).
@@ -130,6 +142,25 @@ pub fn improves(basic_r2: f64, extended_r2: f64) -> bool {
     basic_r2 < 1.0 - R2_ROUNDING && 1.0 - extended_r2 <= IMPROVEMENT_SHARE * (1.0 - basic_r2)
 }
 
+/// m2 and its standard error from equation `joint` (1 for u2, 2 for u3) of
+/// the extended system alone: its rows, and the columns that are not zero on
+/// them (m2's is column 1), fitted by [`least_squares`]. `None` when those
+/// rows do not identify their columns.
+fn m2_from_equation(phi: &DMatrix<f64>, u: &DVector<f64>, joint: usize) -> Option<(f64, f64)> {
+    let n = phi.nrows() / 3;
+    let rows = joint * n..(joint + 1) * n;
+    let columns: Vec<usize> = (0..phi.ncols())
+        .filter(|&c| rows.clone().any(|r| phi[(r, c)] != 0.0))
+        .collect();
+    let m2_column = columns.iter().position(|&c| c == 1)?;
+    let block = DMatrix::from_fn(n, columns.len(), |r, c| phi[(rows.start + r, columns[c])]);
+    let fit = least_squares(&block, &u.rows(rows.start, n).into_owned()).ok()?;
+    Some((
+        fit.theta[m2_column],
+        fit.covariance[(m2_column, m2_column)].sqrt(),
+    ))
+}
+
 /// Fits the extended model; `None` when the data do not identify its ten
 /// parameters. `basic_r2` is the homework model's R² per joint and
 /// `autocorrelation_threshold` its band of white residuals.
@@ -150,9 +181,18 @@ pub(super) fn extended_model(
         &Vector3::new(fit.theta[0], fit.theta[1], fit.theta[2]),
         &grouped.covariance.fixed_view::<3, 3>(0, 0).into_owned(),
     );
+    let m2_from_u2 = m2_from_equation(&phi, &u, 1);
+    let m2_from_u3 = m2_from_equation(&phi, &u, 2);
+    let m2_consistent = match (m2_from_u2, m2_from_u3) {
+        (Some((a, sa)), Some((b, sb))) => {
+            (a - b).abs() <= AGREEMENT_STANDARD_ERRORS * (sa * sa + sb * sb).sqrt()
+        }
+        _ => false,
+    };
     let plausible = recovered.m1 > 0.0
         && recovered.m2 > 0.0
-        && (recovered.g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
+        && (recovered.g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY
+        && m2_consistent;
     let theta: Vec<f64> = fit.theta.iter().copied().collect();
     let check = data
         .truth()
@@ -164,6 +204,9 @@ pub(super) fn extended_model(
         m1_std_error: recovered_se[0],
         m2_std_error: recovered_se[1],
         g_std_error: recovered_se[2],
+        m2_from_u2,
+        m2_from_u3,
+        m2_consistent,
         plausible,
         parameters: EXTENDED_PARAMETERS,
         theta_names: EXTENDED_NAMES,

@@ -185,7 +185,10 @@ mod tests {
         assert!(!report.g_poorly_determined);
         assert!(!report.accuracy_acceptable);
         assert_eq!(report.agrees_with_truth, None);
-        assert!(!report.model_plausible && report.extended.as_ref().unwrap().plausible);
+        // The extended features do not reconcile the course's robot either:
+        // u2 alone gives m2 = 0.99 ± 0.06 kg, u3 alone 1.249 ± 0.002 kg.
+        let extended = report.extended.as_ref().unwrap();
+        assert!(!extended.m2_consistent && !extended.plausible);
         assert!(!theta_table(&report).to_markdown().contains("true value"));
         assert!(report.explanation.is_none());
         let shipped = homework(&shipped_data()).unwrap();
