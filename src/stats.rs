@@ -52,11 +52,20 @@ pub fn r_squared(u: &[f64], residual: impl IntoIterator<Item = f64>) -> f64 {
     let ubar = mean(u);
     let total: f64 = u.iter().map(|x| (x - ubar).powi(2)).sum();
     let unexplained: f64 = residual.into_iter().map(|x| x * x).sum();
-    if total > 0.0 {
+    if !is_round_off(total, u) {
         1.0 - unexplained / total
     } else {
         f64::NAN
     }
+}
+
+/// Whether `deviations`, the sum of squared deviations of `x` from its
+/// mean, is no more than the mean's own round-off: a constant signal whose
+/// mean is not exact in binary (0.1 at every sample) leaves deviations of
+/// about n ε |x̄| each, so below `(n ε)² Σ x²` the signal counts as constant.
+fn is_round_off(deviations: f64, x: &[f64]) -> bool {
+    let raw: f64 = x.iter().map(|v| v * v).sum();
+    deviations <= (x.len() as f64 * f64::EPSILON).powi(2) * raw
 }
 
 /// The sample autocorrelation at lag one, about the mean r̄:
@@ -69,7 +78,7 @@ pub fn lag_one_autocorrelation(r: &[f64]) -> f64 {
     let rbar = mean(r);
     let d: Vec<f64> = r.iter().map(|x| x - rbar).collect();
     let energy: f64 = d.iter().map(|x| x * x).sum();
-    if energy == 0.0 {
+    if is_round_off(energy, r) {
         return 0.0;
     }
     d.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / energy
@@ -138,6 +147,10 @@ mod tests {
             epsilon = 1e-15
         );
         assert_eq!(lag_one_autocorrelation(&[5.0, 5.0, 5.0]), 0.0);
+        // 0.1 has no exact binary mean: its deviations are round-off, not signal.
+        let tenth = vec![0.1; 1000];
+        assert_eq!(lag_one_autocorrelation(&tenth), 0.0);
+        assert!(r_squared(&tenth, tenth.iter().map(|_| 0.0)).is_nan());
     }
 
     #[test]

@@ -116,9 +116,9 @@ pub struct ExtendedModel {
     /// [`AGREEMENT_STANDARD_ERRORS`] combined standard errors, the homework
     /// model's check of e).
     pub m2_consistent: bool,
-    /// Both masses positive, g within tolerance and the two equations agree
-    /// on m2 ([`Self::m2_consistent`]): the test of e), applied to these
-    /// features.
+    /// No mass [`below_zero`], g within tolerance and the two equations
+    /// agree on m2 ([`Self::m2_consistent`]): the test of e), applied to
+    /// these features.
     pub plausible: bool,
     /// Per joint: the extended model at least halves the unexplained
     /// variance 1 − R² ([`improves`]).
@@ -189,8 +189,8 @@ pub(super) fn extended_model(
         }
         _ => false,
     };
-    let plausible = recovered.m1 > 0.0
-        && recovered.m2 > 0.0
+    let plausible = !below_zero(recovered.m1, recovered_se[0])
+        && !below_zero(recovered.m2, recovered_se[1])
         && (recovered.g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY
         && m2_consistent;
     let theta: Vec<f64> = fit.theta.iter().copied().collect();

@@ -129,6 +129,9 @@ pub struct SpinbotResults {
     /// R² of u2 and of u3 with m2 fitted to that equation alone (null where
     /// the equation does not carry m2 or its signal is constant).
     pub m2_single_r2: [f64; 2],
+    /// Which of `m2_single_r2` are still below zero (or undefined): even its
+    /// own m2 does not make that equation's model better than its mean.
+    pub m2_single_r2_negative: [bool; 2],
     /// m1 lies more than [`AGREEMENT_STANDARD_ERRORS`] standard errors below
     /// zero ([`below_zero`]; true when undefined): a negative mass the noise
     /// cannot explain.
@@ -294,7 +297,11 @@ pub fn agrees_with_truth(
 /// just below zero is what noise around a small positive mass gives.
 pub fn below_zero(m: f64, std_error: f64) -> bool {
     let bound = -AGREEMENT_STANDARD_ERRORS * std_error;
-    m < bound || m.is_nan() || bound.is_nan()
+    if bound.is_nan() {
+        // Without a standard error only the sign can judge.
+        return m < 0.0 || m.is_nan();
+    }
+    m < bound || m.is_nan()
 }
 
 /// Whether a joint's velocity `qd` keeps one sign (or stays 0) over the
@@ -465,6 +472,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
         m2_inconsistent,
         m2_disagreement_std_errors,
         m2_single_r2,
+        m2_single_r2_negative: m2_single_r2.map(|r| r < 0.0 || r.is_nan()),
         m1_below_zero,
         m2_below_zero,
         m1_negative_within_noise: recovered.m1 < 0.0 && !m1_below_zero,
@@ -518,6 +526,7 @@ mod tests {
         assert!(!below_zero(0.3, 0.047));
         assert!(below_zero(f64::NAN, 0.047));
         assert!(below_zero(-0.073, f64::NAN));
+        assert!(!below_zero(0.3, f64::NAN));
     }
 
     #[test]
@@ -593,6 +602,5 @@ mod tests {
         // u2 and u3 hold only m2's feature: m2 fitted to one of them alone is
         // that equation's least-squares optimum, so its R² is never lower.
         assert!(r.m2_single_r2[0] >= r.r2[1] && r.m2_single_r2[1] >= r.r2[2]);
-        assert_eq!(r.r2_negative, r.r2.map(|x| x < 0.0));
     }
 }

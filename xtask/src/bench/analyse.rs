@@ -588,11 +588,10 @@ mod tests {
         };
         assert!(small.is_measured && !small.within_target);
         // 2 GiB at every size: over the heap limit wherever measured.
-        let mut heavy = power_law(REPORT, 1.0, |_| 2.0 * REPORT_HEAP_LIMIT);
-        heavy.retain(|m| m.size != 1_000_000);
-        let heavy = analyse(&file(heavy)).unwrap();
-        assert!(heavy.report_targets[0].within_target && !heavy.report_targets[0].within_heap);
-        assert!(!heavy.report_targets[1].within_heap);
+        let heavy = analyse(&file(power_law(REPORT, 1.0, |_| 2.0 * REPORT_HEAP_LIMIT))).unwrap();
+        for target in &heavy.report_targets {
+            assert!(target.is_measured && target.within_target && !target.within_heap);
+        }
         assert!(!large.is_measured && !large.within_target && large.seconds_text.is_empty());
     }
 

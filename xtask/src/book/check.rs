@@ -490,7 +490,8 @@ fn figure_alternatives(body: &[Token]) -> Vec<String> {
         if start(token, &local_name!("figure")).is_none() {
             continue;
         }
-        let inside = &body[at..=closing(body, at)];
+        // An unclosed figure runs to the end of the page.
+        let inside = &body[at..=closing(body, at).min(body.len() - 1)];
         let caption = text_inside(inside, &local_name!("figcaption"));
         for image in inside.iter().filter_map(|t| start(t, &local_name!("img"))) {
             let src = attribute(image, "src").unwrap_or_default();
@@ -939,6 +940,14 @@ mod tests {
         );
         // Other ids are not questions.
         assert!(answer_boxes(&tokens(r#"<h2 id="results">R</h2><p>x</p>"#)).is_empty());
+    }
+
+    #[test]
+    fn an_unclosed_figure_is_checked_to_the_end_of_the_page() {
+        let page = tokens(r#"<main><p>x</p><figure><img src="a.svg" alt="A plot.">"#);
+        let found = figure_alternatives(&page);
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert!(found[0].contains("states no number"), "{found:?}");
     }
 
     #[test]
