@@ -93,7 +93,9 @@ fn blocks(tokens: &[Token], without_answers: bool) -> Vec<String> {
     }
     blocks
         .iter()
-        .map(|b| b.split_whitespace().collect::<Vec<_>>().join(" "))
+        // ASCII whitespace only: a no-break space ("Eq. (2.1)") must not
+        // become a space that ends a sentence.
+        .map(|b| b.split_ascii_whitespace().collect::<Vec<_>>().join(" "))
         .filter(|b| !b.is_empty())
         .collect()
 }
@@ -176,7 +178,17 @@ pub fn only_references(sentence: &str) -> bool {
         .map(str::trim)
         .filter(|p| !p.is_empty())
         .collect();
-    !pieces.is_empty() && pieces.iter().all(|p| is_reference(p))
+    // After "Figures 4" a bare number is a reference too ("Figures 4 and 5").
+    let mut plural = false;
+    !pieces.is_empty()
+        && pieces.iter().all(|p| {
+            let bare = plural && !p.is_empty() && p.chars().all(|c| c.is_ascii_digit());
+            let one = is_reference(p);
+            if one {
+                plural = p.starts_with("Figures") || p.starts_with("Tables");
+            }
+            one || bare
+        })
 }
 
 /// The sentences among `sentences` that hold only references.
@@ -240,5 +252,11 @@ mod tests {
         assert!(found[0].contains("(Figure 4, Figure 5)."), "{found:?}");
         assert!(found[1].contains("Table 2."), "{found:?}");
         assert!(only_references("(Figure 4 and Table 5)"));
+        assert!(only_references("(Figures 4 and 5)."));
+        assert!(!only_references("(Figure 4 and 5)."));
+        // A no-break space inside "Eq. (2.1)" does not end the sentence.
+        let nbsp =
+            "<p>As Eq.\u{a0}(2.1) says, the phase decays to zero at every joint and time.</p>";
+        assert_eq!(prose_sentences(&tokens(nbsp), false).len(), 1);
     }
 }
