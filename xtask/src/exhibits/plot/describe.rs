@@ -32,6 +32,14 @@ fn range(values: &[f64]) -> Option<(f64, f64)> {
         })
 }
 
+/// The range that covers both `a` and `b`.
+fn union(a: Option<(f64, f64)>, b: Option<(f64, f64)>) -> Option<(f64, f64)> {
+    match (a, b) {
+        (Some((lo, hi)), Some((l, h))) => Some((lo.min(l), hi.max(h))),
+        (one, None) | (None, one) => one,
+    }
+}
+
 /// `lo to hi` in the description's digits, or one number when they agree.
 fn span((lo, hi): (f64, f64)) -> String {
     let (lo, hi) = (significant(lo), significant(hi));
@@ -44,8 +52,8 @@ fn span((lo, hi): (f64, f64)) -> String {
 
 impl Figure {
     /// The figure's text alternative (see the module docs), for instance
-    /// "u₁ [N] against t [s] from 0 to 0.198: measured −3.10 to 24.0;
-    /// predicted −2.90 to 23.7."
+    /// "u₁ [N] against t [s] from 0 to 0.198: logged: −19.6 to 50.8;
+    /// predicted by the model: −19.7 to 49.8."
     pub fn description(&self) -> String {
         let mut text = format!("{} against {}", self.y_label, self.x_label);
         match range(&self.t) {
@@ -72,8 +80,9 @@ impl Figure {
     /// lines together. An unlabelled line drawn like a labelled one (one of
     /// many demonstrations, say) counts as that label's.
     fn series(&self, layers: &[Layer]) -> Vec<String> {
-        let lines = |wanted: &dyn Fn(&Option<String>, &Style) -> bool| -> (usize, Vec<f64>) {
-            let columns: Vec<&[f64]> = layers
+        // How many lines pass `wanted`, and the range they cover together.
+        let lines = |wanted: &dyn Fn(&Option<String>, &Style) -> bool| {
+            layers
                 .iter()
                 .filter_map(|layer| match layer {
                     Layer::Line {
@@ -83,9 +92,9 @@ impl Figure {
                     } if wanted(label, style) => self.column(column).ok(),
                     _ => None,
                 })
-                .collect();
-            let values = columns.iter().flat_map(|c| c.iter().copied()).collect();
-            (columns.len(), values)
+                .fold((0, None), |(n, covered), column| {
+                    (n + 1, union(covered, range(column)))
+                })
         };
         let labelled_styles: Vec<Style> = layers
             .iter()
@@ -98,8 +107,7 @@ impl Figure {
                 _ => None,
             })
             .collect();
-        let (n, values) =
-            lines(&|label, style| label.is_none() && !labelled_styles.contains(style));
+        let (n, rest) = lines(&|label, style| label.is_none() && !labelled_styles.contains(style));
         let mut parts: Vec<String> = layers
             .iter()
             .filter_map(|layer| match layer {
@@ -108,9 +116,8 @@ impl Figure {
                     label: Some(label),
                     style,
                 } => {
-                    let (others, mut values) = lines(&|other, s| other.is_none() && s == style);
-                    values.extend_from_slice(self.column(column).ok()?);
-                    let r = range(&values)?;
+                    let (others, covered) = lines(&|other, s| other.is_none() && s == style);
+                    let r = union(covered, range(self.column(column).ok()?))?;
                     Some(match others {
                         0 => format!("{label}: {}", span(r)),
                         n => format!("{label} ({} lines): {}", n + 1, span(r)),
@@ -143,7 +150,7 @@ impl Figure {
                 _ => None,
             })
             .collect();
-        if let Some(r) = range(&values) {
+        if let Some(r) = rest {
             let more = if parts.is_empty() { "" } else { " more" };
             parts.push(match n {
                 1 => format!("one{more} line: {}", span(r)),
