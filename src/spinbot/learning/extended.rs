@@ -191,7 +191,7 @@ pub(super) fn extended_model(
     };
     let plausible = !below_zero(recovered.m1, recovered_se[0])
         && !below_zero(recovered.m2, recovered_se[1])
-        && (recovered.g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY
+        && gravity_plausible(recovered.g)
         && m2_consistent;
     let theta: Vec<f64> = fit.theta.iter().copied().collect();
     let check = data

@@ -273,6 +273,12 @@ pub fn g_poorly_determined(g_std_error: f64) -> bool {
     g_std_error > G_RELATIVE_TOLERANCE * STANDARD_GRAVITY
 }
 
+/// Whether a learned `g`, m/s², lies within [`G_RELATIVE_TOLERANCE`] of
+/// [`STANDARD_GRAVITY`].
+pub fn gravity_plausible(g: f64) -> bool {
+    (g - STANDARD_GRAVITY).abs() <= G_RELATIVE_TOLERANCE * STANDARD_GRAVITY
+}
+
 /// Whether each of the recovered `constants` lies within
 /// [`AGREEMENT_STANDARD_ERRORS`] of its standard error `std_error` from the
 /// `truth` (false for an undefined one).
@@ -375,17 +381,17 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
 
     // m2 appears in two equations: fitted separately they must agree if the
     // model's structure is right.
-    let column = |j: usize| -> Vec<f64> { phi.view((j * n, 1), (n, 1)).iter().copied().collect() };
-    let (m2_from_u2, m2_from_u2_se) = fit_one(&column(1), &data.u()[1]);
-    let (m2_from_u3, m2_from_u3_se) = fit_one(&column(2), &data.u()[2]);
-    let single_r2 = |j: usize, m2: f64| {
-        let f = column(j);
-        let u = &data.u()[j];
-        stats::r_squared(u, u.iter().zip(&f).map(|(u, f)| u - m2 * f))
+    // m2's feature on the rows of u2 and of u3.
+    let features: [Vec<f64>; 2] =
+        std::array::from_fn(|i| phi.view(((i + 1) * n, 1), (n, 1)).iter().copied().collect());
+    let (m2_from_u2, m2_from_u2_se) = fit_one(&features[0], &data.u()[1]);
+    let (m2_from_u3, m2_from_u3_se) = fit_one(&features[1], &data.u()[2]);
+    let single_r2 = |i: usize, m2: f64| {
+        let u = &data.u()[i + 1];
+        stats::r_squared(u, u.iter().zip(&features[i]).map(|(u, f)| u - m2 * f))
     };
-    let m2_single_r2 = [single_r2(1, m2_from_u2), single_r2(2, m2_from_u3)];
-    let carries = |j: usize| column(j).iter().any(|&f| f != 0.0);
-    let (m2_in_u2, m2_in_u3) = (carries(1), carries(2));
+    let m2_single_r2 = [single_r2(0, m2_from_u2), single_r2(1, m2_from_u3)];
+    let [m2_in_u2, m2_in_u3] = features.each_ref().map(|f| f.iter().any(|&x| x != 0.0));
     let m2_checkable = m2_in_u2 && m2_in_u3;
     let m2_disagreement_std_errors =
         (m2_from_u2 - m2_from_u3).abs() / (m2_from_u2_se.powi(2) + m2_from_u3_se.powi(2)).sqrt();
@@ -396,8 +402,7 @@ pub fn homework(data: &SpinbotData) -> Result<SpinbotResults, ModelError> {
     let m1_below_zero = below_zero(recovered.m1, m1_se);
     let m2_below_zero = below_zero(recovered.m2, m2_se);
     let masses_plausible = !m1_below_zero && !m2_below_zero;
-    let g_band = G_RELATIVE_TOLERANCE * STANDARD_GRAVITY;
-    let gravity_plausible = (recovered.g - STANDARD_GRAVITY).abs() <= g_band;
+    let gravity_plausible = gravity_plausible(recovered.g);
     // A log in which only one equation carries m2 cannot show the
     // structure wrong this way; the masses and g still judge it.
     let model_plausible = masses_plausible && gravity_plausible && !m2_inconsistent;
