@@ -10,12 +10,10 @@ use crate::exhibits::table::{Align, Table};
 use rlbook::spinbot::comparison::{ComparisonResults, ForwardModel, ModelScore};
 use rlbook::spinbot::data::SpinbotData;
 
-/// The forward model's figures' titles, one per joint.
-const FORWARD_TITLES: [&str; 3] = [
-    "Acceleration of q1: logged and predicted by the forward model (held-out folds)",
-    "Acceleration of q2: logged and predicted by the forward model (held-out folds)",
-    "Acceleration of q3: logged and predicted by the forward model (held-out folds)",
-];
+/// The title of the forward model's figure of joint `j` (1 to 3).
+fn forward_title(j: usize) -> String {
+    format!("Acceleration of q{j}: logged and predicted by the forward model (held-out folds)")
+}
 /// Their vertical axes.
 const FORWARD_AXES: [&str; 3] = ["q̈₁ [m/s²]", "q̈₂ [rad/s²]", "q̈₃ [m/s²]"];
 
@@ -27,7 +25,7 @@ pub(super) fn forward_figures(forward: &ForwardModel, data: &SpinbotData) -> Vec
         .map(|j| {
             measured_vs_predicted(
                 &format!("spinbot-forward-{}", j + 1),
-                FORWARD_TITLES[j],
+                &forward_title(j + 1),
                 FORWARD_AXES[j],
                 t.clone(),
                 (data.qdd()[j].clone(), forward.held_out[j].clone()),
