@@ -244,3 +244,89 @@ fn slowed_variants_stay_within_the_limit_and_are_tracked() {
         assert_eq!(f.tau, plain.tau);
     }
 }
+
+#[test]
+fn the_budget_sums_to_the_limit_and_a_stronger_motor_needs_less_slowing() {
+    let r = homework(&single_demo()).unwrap();
+    for f in r.feasible.iter().filter(|f| f.feasible) {
+        let l = f.limits.as_ref().expect("a feasible path has its study");
+        let b = &l.budget;
+        assert_abs_diff_eq!(b.gravity + b.friction + b.inertia, b.total, epsilon = 1e-9);
+        // The bisection ends on the limit at the binding instant.
+        assert_abs_diff_eq!(b.total.abs(), b.limit, epsilon = 1e-6 * b.limit);
+        assert_eq!(b.friction_binds, b.friction.abs() >= b.inertia.abs());
+        // Removing a part can only make the path faster.
+        for without in [l.slowdown_without_friction, l.slowdown_without_inertia] {
+            assert!(without.unwrap() <= l.slowdown * (1.0 + 1e-9), "{l:?}");
+        }
+        // A weaker motor needs more slowing, a stronger one less.
+        let [weaker, stronger] = [l.changed_limits[0], l.changed_limits[1]];
+        assert!(weaker.limit < b.limit && stronger.limit > b.limit);
+        assert!(weaker.slowdown.is_none_or(|s| s > l.slowdown), "{l:?}");
+        assert!(stronger.slowdown.unwrap() < l.slowdown, "{l:?}");
+        // The curve falls with the limit wherever it is defined.
+        let defined: Vec<f64> = l.curve.iter().filter_map(|p| p.slowdown).collect();
+        assert!(defined.windows(2).all(|w| w[1] <= w[0]), "{defined:?}");
+        // A margin for feedback exists exactly when gravity leaves it.
+        assert_eq!(
+            l.margin_possible,
+            l.largest_margin_percent >= l.feedback_margin_percent
+        );
+    }
+}
+
+#[test]
+fn the_time_optimal_timing_is_sooner_than_the_uniform_slowdown_within_the_limit() {
+    let r = homework(&single_demo()).unwrap();
+    let limit = DoubleLink::COURSE.torque_limit;
+    assert_eq!(r.time_optimal.len(), r.variants.len());
+    for (t, f) in r.time_optimal.iter().zip(&r.feasible) {
+        assert_eq!((&t.name, &t.path_of), (&f.name, &f.path_of));
+        assert_eq!(t.feasible, f.feasible, "{t:?}");
+        if !t.feasible {
+            continue;
+        }
+        assert!(t.horizon < f.horizon, "{} vs {}", t.horizon, f.horizon);
+        assert_abs_diff_eq!(t.speedup, f.horizon / t.horizon, epsilon = 1e-12);
+        // Within the limit by simulation (no clipping ever acts) and on the path.
+        assert!(
+            t.peak_torque[0] <= limit[0] && t.peak_torque[1] <= limit[1],
+            "{t:?}"
+        );
+        assert!(t.rmse[0].max(t.rmse[1]) <= 0.05, "{t:?}");
+        assert!(t.lowest_limit[0] > 0.0 && t.lowest_limit[0] <= limit[0]);
+        // From rest to rest, never faster than the fastest τ searched (the
+        // homework's fastest variant).
+        assert_eq!((t.speed[0], *t.speed.last().unwrap()), (0.0, 0.0));
+        let fastest = rlbook::dmp::TAU_VARIANTS[1];
+        assert!(t.speed.iter().all(|s| (0.0..=fastest).contains(s)));
+    }
+    assert!(r.time_optimal_summary.all_feasible && r.time_optimal_summary.all_sooner);
+}
+
+#[test]
+fn a_timed_path_passes_through_the_rollouts_positions() {
+    use rlbook::pendulum::timing::{Path, PathTorque, time_optimal};
+    let dmp = Dmp::imitate(&single_demo(), &DmpConfig::HOMEWORK).unwrap();
+    let unit = dmp.open_loop(single_demo().t.len()).unwrap();
+    let path = Path::of(&unit).unwrap();
+    for k in (0..unit.t.len()).step_by(97) {
+        let [q, _, _] = path.at(k as f64 * unit.dt);
+        assert_abs_diff_eq!(q[0], unit.q[0][k], epsilon = 1e-12);
+        assert_abs_diff_eq!(q[1], unit.q[1][k], epsilon = 1e-12);
+    }
+    // The fastest timing's torque at each sample stays within the limit.
+    let arm = DoubleLink::COURSE;
+    let torque = PathTorque::of(&arm, &path);
+    let limits = vec![arm.torque_limit; path.len()];
+    let timing = time_optimal(&torque, &limits, 1.0).unwrap();
+    for i in 0..path.len() - 1 {
+        let u = torque.torque(i, timing.speed[i].powi(2), timing.acceleration[i]);
+        let next = torque.torque(i + 1, timing.speed[i + 1].powi(2), timing.acceleration[i]);
+        for (j, l) in arm.torque_limit.iter().enumerate() {
+            assert!(u[j].abs() <= l * (1.0 + 1e-9) && next[j].abs() <= l * (1.0 + 1e-9));
+        }
+    }
+    // Played at the demonstration's speed cap it cannot beat the demonstration.
+    assert!(timing.duration() >= path.end());
+}

@@ -29,7 +29,8 @@ pub const SETTLE_SECONDS: f64 = 0.5;
 /// Bisection steps on `τ`: `2^{−40}` of the bracket, far below any digit shown.
 const BISECTION_STEPS: usize = 40;
 
-/// Smallest `τ` searched: 100 times slower than the demonstration.
+/// Smallest `τ` searched for a run that is simulated: 100 times slower than
+/// the demonstration (the run lasts `T/τ`).
 pub const TAU_MIN: f64 = 0.01;
 
 /// The torque profile of a `τ = 1` rollout, split by how each part scales.
@@ -74,10 +75,7 @@ impl TorqueProfile {
         let mut peak = [0.0_f64; 2];
         for k in 0..self.inertial.len() {
             for (j, p) in peak.iter_mut().enumerate() {
-                let u = tau * tau * self.inertial[k][j]
-                    + tau * self.friction[k][j]
-                    + self.gravity[k][j];
-                *p = p.max(u.abs());
+                *p = p.max(self.at(tau, k, j).abs());
             }
         }
         peak
@@ -90,6 +88,97 @@ impl TorqueProfile {
     }
 }
 
+/// Which part of the torque decides how slowly a path must run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BindingTerm {
+    /// Viscous friction `F q̇`, which falls only with `τ`.
+    Friction,
+    /// Inertial and Coriolis torques, which fall with `τ²`.
+    Inertia,
+}
+
+/// The torque at the instant that sets `τ`: the sample and joint where
+/// `|u_{j,k}(τ)| / limit_j` is largest, split by how each part scales.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TorqueBudget {
+    /// The sample's time in the `τ = 1` rollout, s (`t_k`).
+    pub phase_time: f64,
+    /// The joint, 0-based.
+    pub joint: usize,
+    /// `G_j(q_k)`, N m.
+    pub gravity: f64,
+    /// `τ (F q̇_k)_j`, N m.
+    pub friction: f64,
+    /// `τ² (M q̈_k + C q̇_k)_j`, N m.
+    pub inertia: f64,
+    /// Their sum, N m.
+    pub total: f64,
+    /// The joint's limit the search held it to, N m.
+    pub limit: f64,
+    /// The larger of the two parts that fall with `τ`.
+    pub binding: BindingTerm,
+    /// `binding` is friction.
+    pub friction_binds: bool,
+}
+
+impl TorqueProfile {
+    /// The budget at the instant where the torque at `tau` comes closest to
+    /// `limit` (relative to each joint's limit); `t` are the samples' times.
+    pub fn budget(&self, tau: f64, limit: &[f64; 2], t: &[f64]) -> TorqueBudget {
+        let mut best = (f64::NEG_INFINITY, 0, 0);
+        for k in 0..self.inertial.len() {
+            for (j, l) in limit.iter().enumerate() {
+                let load = self.at(tau, k, j).abs() / l;
+                if load > best.0 {
+                    best = (load, k, j);
+                }
+            }
+        }
+        let (_, k, j) = best;
+        let friction = tau * self.friction[k][j];
+        let inertia = tau * tau * self.inertial[k][j];
+        let binding = if friction.abs() >= inertia.abs() {
+            BindingTerm::Friction
+        } else {
+            BindingTerm::Inertia
+        };
+        TorqueBudget {
+            phase_time: t[k],
+            joint: j,
+            gravity: self.gravity[k][j],
+            friction,
+            inertia,
+            total: self.at(tau, k, j),
+            limit: limit[j],
+            binding,
+            friction_binds: binding == BindingTerm::Friction,
+        }
+    }
+
+    /// `u_{j,k}(τ)`, N m.
+    fn at(&self, tau: f64, k: usize, j: usize) -> f64 {
+        tau * tau * self.inertial[k][j] + tau * self.friction[k][j] + self.gravity[k][j]
+    }
+
+    /// The same profile with one part removed: what `τ` the path would need
+    /// if that part were absent (a counterfactual that shows which part
+    /// matters).
+    pub fn without(&self, term: BindingTerm) -> Self {
+        let zero = |v: &Vec<[f64; 2]>| vec![[0.0; 2]; v.len()];
+        match term {
+            BindingTerm::Friction => Self {
+                friction: zero(&self.friction),
+                ..self.clone()
+            },
+            BindingTerm::Inertia => Self {
+                inertial: zero(&self.inertial),
+                ..self.clone()
+            },
+        }
+    }
+}
+
 /// Why no `τ` makes a motion feasible.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Infeasible {
@@ -98,28 +187,28 @@ pub struct Infeasible {
     pub gravity_peak: [f64; 2],
 }
 
-/// The largest `τ ≤ tau_max` at which the feed-forward torque stays within
-/// `limit`, by bisection on [`TorqueProfile::load`] between [`TAU_MIN`] and
-/// `tau_max` (the load grows with `τ` wherever the motion is not dominated by
-/// gravity, so the feasible set is an interval from 0).
+/// The largest `τ` in `[tau_min, tau_max]` at which the feed-forward torque
+/// stays within `limit`, by bisection on [`TorqueProfile::load`] (the load
+/// grows with `τ` wherever the motion is not dominated by gravity, so the
+/// feasible set is an interval from 0).
 ///
 /// `Ok(tau_max)` if the motion is feasible even there; `Err` if not even
-/// [`TAU_MIN`] is (gravity alone, or friction at the slowest speed, is too much).
+/// `tau_min` is (gravity alone, or friction at the slowest speed, is too much).
 pub fn feasible_tau(
     profile: &TorqueProfile,
     limit: &[f64; 2],
-    tau_max: f64,
+    [tau_min, tau_max]: [f64; 2],
 ) -> Result<f64, Infeasible> {
     let target = 1.0;
     if profile.load(tau_max, limit) <= target {
         return Ok(tau_max);
     }
-    if profile.load(TAU_MIN, limit) > target {
+    if profile.load(tau_min, limit) > target {
         return Err(Infeasible {
             gravity_peak: profile.peak(0.0),
         });
     }
-    let (mut lo, mut hi) = (TAU_MIN, tau_max);
+    let (mut lo, mut hi) = (tau_min, tau_max);
     for _ in 0..BISECTION_STEPS {
         let mid = 0.5 * (lo + hi);
         if profile.load(mid, limit) <= target {
@@ -148,18 +237,45 @@ mod tests {
     #[test]
     fn bisection_finds_the_root_of_the_quadratic() {
         // 100 τ² + 10 τ + 5 = 20: τ = (−10 + √(100 + 6000)) / 200.
-        let tau = feasible_tau(&one_sample(), &[20.0, 20.0], 1.0).unwrap();
+        let tau = feasible_tau(&one_sample(), &[20.0, 20.0], [TAU_MIN, 1.0]).unwrap();
         let exact = (-10.0 + (100.0f64 + 400.0 * 15.0).sqrt()) / 200.0;
         assert_abs_diff_eq!(tau, exact, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn the_budget_splits_the_binding_sample_and_names_the_larger_scaled_part() {
+        // Two samples; the second binds: 100 τ² + 10 τ + 5 vs 1 τ² + 1 τ + 1.
+        let mut p = one_sample();
+        p.inertial.insert(0, [1.0, 0.0]);
+        p.friction.insert(0, [1.0, 0.0]);
+        p.gravity.insert(0, [1.0, 0.0]);
+        let b = p.budget(0.1, &[20.0, 20.0], &[0.5, 0.7]);
+        assert_eq!((b.phase_time, b.joint), (0.7, 0));
+        assert_abs_diff_eq!(b.inertia, 1.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(b.friction, 1.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(b.total, 7.0, epsilon = 1e-12);
+        // At τ = 0.05 friction (0.5) outweighs inertia (0.25).
+        let slow = p.budget(0.05, &[20.0, 20.0], &[0.5, 0.7]);
+        assert!(slow.friction_binds && slow.binding == BindingTerm::Friction);
+        assert!(!p.budget(0.2, &[20.0, 20.0], &[0.5, 0.7]).friction_binds);
+        // Without friction, the same limit allows a faster τ.
+        let limit = [5.5, 5.5];
+        let with = feasible_tau(&p, &limit, [1e-4, 1.0]).unwrap();
+        let without = feasible_tau(&p.without(BindingTerm::Friction), &limit, [1e-4, 1.0]).unwrap();
+        assert!(without > with, "{without} vs {with}");
+        assert_abs_diff_eq!(without, (0.5f64 / 100.0).sqrt(), epsilon = 1e-9);
     }
 
     #[test]
     fn gravity_beyond_the_limit_cannot_be_slowed_away() {
         let mut p = one_sample();
         p.gravity[0][0] = 25.0;
-        let e = feasible_tau(&p, &[20.0, 20.0], 1.0).unwrap_err();
+        let e = feasible_tau(&p, &[20.0, 20.0], [TAU_MIN, 1.0]).unwrap_err();
         assert_eq!(e.gravity_peak, [25.0, 0.0]);
         // A motion feasible at τ_max keeps it.
-        assert_eq!(feasible_tau(&one_sample(), &[200.0, 200.0], 1.0), Ok(1.0));
+        assert_eq!(
+            feasible_tau(&one_sample(), &[200.0, 200.0], [TAU_MIN, 1.0]),
+            Ok(1.0)
+        );
     }
 }

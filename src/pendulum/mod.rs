@@ -23,7 +23,9 @@
 
 pub mod control;
 pub mod feasible;
+pub mod limits;
 mod results;
+pub mod timing;
 
 use nalgebra::{Matrix2, Vector2};
 
@@ -52,6 +54,11 @@ pub enum PendulumError {
     /// parameters; reported rather than solved through).
     #[error("the pendulum's mass matrix is not positive definite")]
     SingularMassMatrix,
+    /// No timing moves along the path within the torque limits: at this
+    /// path time (s of the `τ = 1` rollout) no admissible path acceleration
+    /// exists.
+    #[error("no timing within the torque limits passes the path's time {0} s")]
+    NoTiming(f64),
     /// The DMP reference could not be computed; the DMP's error is the source.
     #[error("DMP reference")]
     Dmp(#[from] crate::dmp::DmpError),

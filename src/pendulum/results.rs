@@ -15,7 +15,11 @@ use nalgebra::Vector2;
 use serde::Serialize;
 
 use super::control::{ControlSettings, Gains, Tracking, track};
-use super::feasible::{SETTLE_SECONDS, TorqueProfile, feasible_tau};
+use super::feasible::{SETTLE_SECONDS, TAU_MIN, TorqueProfile, feasible_tau};
+use super::limits::{
+    FEEDBACK_MARGIN, LIMIT_CHANGES, LIMIT_SWEEP, LimitStudy, OVERSHOOT_CORRECTION, TimeOptimalRun,
+    TimeOptimalSummary, time_optimal_run,
+};
 use super::{DoubleLink, PendulumError, State};
 use crate::course::imitation::Demonstration;
 use crate::dmp::{Dmp, DmpConfig, GOAL_VARIANTS, TAU_VARIANTS};
@@ -68,6 +72,27 @@ pub struct PendulumResults {
     pub feasible_settle_seconds: f64,
     /// The plain variant's feasible run; its series are the figure's data.
     pub feasible_series: Option<FeasibleSeries>,
+    /// Per variant, the fastest timing of its path within the torque
+    /// limits, verified by simulation.
+    pub time_optimal: Vec<TimeOptimalRun>,
+    /// What the time-optimal runs of the paths show.
+    pub time_optimal_summary: TimeOptimalSummary,
+    /// The fastest path speed a time-optimal timing may reach (the
+    /// fastest `τ` the uniform search allows).
+    pub time_optimal_max_speed: f64,
+    /// How many times its overshoot a verification run lowers the limit by.
+    pub time_optimal_correction: f64,
+    /// [`super::limits::AT_LIMIT`] in percent.
+    pub time_optimal_at_limit_percent: f64,
+    /// The range of limits of the slowdown's curve, N m.
+    pub limit_sweep: [f64; 2],
+    /// The changes of the limit the slowdown is quoted at, in percent
+    /// (their magnitudes: a weaker and a stronger motor).
+    pub limit_changes_percent: [f64; 2],
+    /// The share of each motor left for feedback, %, and its complement.
+    pub feedback_margin_percent: f64,
+    /// `100 − feedback_margin_percent`, %.
+    pub feedback_margin_complement_percent: f64,
     /// One entry per variant, in the order of [`VARIANTS`].
     pub variants: Vec<VariantResults>,
     /// The time series of each variant, in the same order (the figures'
@@ -192,6 +217,17 @@ pub struct FeasibleSummary {
     pub gravity_peak_torque: f64,
     /// Largest tracking RMSE over joints and feasible paths at their `τ`, rad.
     pub worst_rmse: f64,
+    /// Whether friction, not inertia, sets `τ` on every feasible path.
+    pub friction_binds_every_path: bool,
+    /// Whether inertia, not friction, sets `τ` on every feasible path.
+    pub inertia_binds_every_path: bool,
+    /// Whether some slowing leaves the feedback margin on every feasible path.
+    pub margin_possible_every_path: bool,
+    /// Whether no slowing leaves it on any feasible path.
+    pub margin_possible_on_no_path: bool,
+    /// The largest share of the motors any slowing leaves free, over the
+    /// feasible paths, %.
+    pub largest_margin_percent: f64,
 }
 
 impl FeasibleSummary {
@@ -221,6 +257,24 @@ impl FeasibleSummary {
             peak_torque_at_unit_tau: largest(&|r| r.peak_torque_at_unit_tau),
             gravity_peak_torque: largest(&|r| r.gravity_peak_torque),
             worst_rmse: largest(&|r| r.rmse),
+            friction_binds_every_path: !ok.is_empty()
+                && ok
+                    .iter()
+                    .all(|r| r.limits.as_ref().is_some_and(|l| l.budget.friction_binds)),
+            inertia_binds_every_path: !ok.is_empty()
+                && ok
+                    .iter()
+                    .all(|r| r.limits.as_ref().is_some_and(|l| !l.budget.friction_binds)),
+            margin_possible_every_path: ok
+                .iter()
+                .all(|r| r.limits.as_ref().is_some_and(|l| l.margin_possible)),
+            margin_possible_on_no_path: !ok
+                .iter()
+                .any(|r| r.limits.as_ref().is_some_and(|l| l.margin_possible)),
+            largest_margin_percent: ok
+                .iter()
+                .filter_map(|r| r.limits.as_ref().map(|l| l.largest_margin_percent))
+                .fold(0.0, f64::max),
         }
     }
 }
@@ -329,6 +383,8 @@ pub struct FeasibleRun {
     pub verification_runs: usize,
     /// The variant whose path this is (`slow` and `fast` replay `plain`'s).
     pub path_of: String,
+    /// What sets `tau`, when the path is feasible.
+    pub limits: Option<LimitStudy>,
 }
 
 /// The figure data of a feasible run.
@@ -622,12 +678,8 @@ fn feasible_path(
     n_steps: usize,
     settings: &ControlSettings,
 ) -> Result<(FeasibleRun, Option<FeasibleSeries>), PendulumError> {
-    let mut dmp = trained.with_tau(1.0)?;
-    if let Some(g) = goal {
-        dmp = dmp.with_goal(&g)?;
-    }
+    let (dmp, unit) = unit_path(trained, goal, n_steps)?;
     let dt = dmp.dt();
-    let unit = dmp.open_loop(n_steps)?;
     let settle_samples = (SETTLE_SECONDS / dt).round() as usize;
     let profile = TorqueProfile::of(arm, &unit);
     let limit = arm.torque_limit;
@@ -647,10 +699,11 @@ fn feasible_path(
         settle_time: [f64::NAN; 2],
         verification_runs: 0,
         path_of: String::new(),
+        limits: None,
     };
     let mut allowed = limit;
     for attempt in 1..=MAX_VERIFICATION_RUNS {
-        let Ok(tau) = feasible_tau(&profile, &allowed, FEASIBLE_TAU_MAX) else {
+        let Ok(tau) = feasible_tau(&profile, &allowed, [TAU_MIN, FEASIBLE_TAU_MAX]) else {
             break;
         };
         let samples = (n_steps as f64 / tau).ceil() as usize + settle_samples;
@@ -678,6 +731,14 @@ fn feasible_path(
         let n = tracked.t.len();
         run.feasible = true;
         run.tau = Some(tau);
+        run.limits = Some(LimitStudy::of(
+            &profile,
+            tau,
+            &allowed,
+            &limit,
+            &unit.t,
+            FEASIBLE_TAU_MAX,
+        ));
         run.horizon = samples as f64 * dt;
         run.horizon_samples = samples;
         run.rmse = rmse(&tracked);
@@ -699,6 +760,61 @@ fn feasible_path(
     Ok((run, None))
 }
 
+/// The DMP of a goal (`None`: the demonstrated one) at `τ = 1` and its
+/// rollout: the path the slowed and the time-optimal runs follow.
+fn unit_path(
+    trained: &Dmp,
+    goal: Option<[f64; 2]>,
+    n_steps: usize,
+) -> Result<(Dmp, crate::dmp::Rollout), PendulumError> {
+    let mut dmp = trained.with_tau(1.0)?;
+    if let Some(g) = goal {
+        dmp = dmp.with_goal(&g)?;
+    }
+    let unit = dmp.open_loop(n_steps)?;
+    Ok((dmp, unit))
+}
+
+/// The variant that owns the path of `goal`: the one with that goal at `τ = 1`.
+fn path_owner(goal: Option<[f64; 2]>) -> &'static str {
+    VARIANTS
+        .iter()
+        .find(|(_, g, t)| *g == goal && *t == 1.0)
+        .map(|o| o.0)
+        .expect("every goal has a variant at τ = 1")
+}
+
+/// The time-optimal run of every variant: `slow` and `fast` replay the
+/// plain path, whose fastest timing does not depend on a DMP's `τ`; each is
+/// compared with the same variant's uniform slowdown.
+fn time_optimal_runs(
+    paths: &[(Option<[f64; 2]>, TimeOptimalRun)],
+    feasible: &[FeasibleRun],
+) -> Vec<TimeOptimalRun> {
+    VARIANTS
+        .iter()
+        .zip(feasible)
+        .map(|(&(name, goal, _), uniform)| {
+            let (_, run) = paths
+                .iter()
+                .find(|(g, _)| *g == goal)
+                .expect("every goal has a path");
+            let uniform_horizon = if uniform.feasible {
+                uniform.horizon
+            } else {
+                f64::NAN
+            };
+            TimeOptimalRun {
+                name: name.to_string(),
+                path_of: path_owner(goal).to_string(),
+                uniform_horizon,
+                speedup: uniform_horizon / run.horizon,
+                ..run.clone()
+            }
+        })
+        .collect()
+}
+
 /// The feasible run of every variant: the goal variants' paths are slowed
 /// on their own; `slow` and `fast` replay the plain path, so they share its
 /// run and differ only in how much slower than their own `τ` it is.
@@ -709,16 +825,9 @@ fn feasible_runs(
     let runs = VARIANTS
         .iter()
         .map(|&(name, goal, tau)| {
-            let (path_name, run, series) = paths
+            let (_, run, series) = paths
                 .iter()
                 .find(|(g, _, _)| *g == goal)
-                .map(|(g, r, s)| {
-                    let owner = VARIANTS
-                        .iter()
-                        .find(|(_, vg, vt)| vg == g && *vt == 1.0)
-                        .map_or(name, |o| o.0);
-                    (owner, r, s)
-                })
                 .expect("every goal has a path");
             if name == VARIANTS[0].0 {
                 plain_series = series.as_ref().map(|s| FeasibleSeries {
@@ -730,7 +839,7 @@ fn feasible_runs(
                 name: name.to_string(),
                 variant_tau: tau,
                 slowdown: run.tau.map(|t| tau / t),
-                path_of: path_name.to_string(),
+                path_of: path_owner(goal).to_string(),
                 ..run.clone()
             }
         })
@@ -790,6 +899,8 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumResults, PendulumError> 
     type PathRun = (Option<[f64; 2]>, FeasibleRun, Option<FeasibleSeries>);
     let mut path_runs: Vec<Option<Result<PathRun, PendulumError>>> =
         goals.iter().map(|_| None).collect();
+    let mut timed_runs: Vec<Option<Result<TimeOptimalRun, PendulumError>>> =
+        goals.iter().map(|_| None).collect();
     let (mut energy, mut step) = (None, None);
     let mut tasks: Vec<crate::parallel::Task<'_>> = Vec::new();
     let mut sizes = Vec::new();
@@ -814,6 +925,15 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumResults, PendulumError> 
         // The slowed runs are the longest: up to 50 times the homework's.
         sizes.push(20);
     }
+    for (&goal, slot) in goals.iter().zip(timed_runs.iter_mut()) {
+        tasks.push(Box::new(move || {
+            *slot =
+                Some(unit_path(trained, goal, n_steps).and_then(|(_, unit)| {
+                    time_optimal_run(arm, &unit, &settings, FEASIBLE_TAU_MAX)
+                }));
+        }));
+        sizes.push(4);
+    }
     tasks.push(Box::new(|| energy = Some(energy_check(arm))));
     sizes.push(1);
     tasks.push(Box::new(|| {
@@ -835,6 +955,12 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumResults, PendulumError> 
     let gain_study = gain_study?;
     let paths = path_runs.into_iter().collect::<Result<Vec<_>, _>>()?;
     let (feasible, feasible_series) = feasible_runs(paths);
+    let timed = goals
+        .iter()
+        .zip(timed_runs)
+        .map(|(&g, r)| r.expect(filled).map(|r| (g, r)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let time_optimal = time_optimal_runs(&timed, &feasible);
     let arm = *arm;
 
     let hanging = arm.acceleration(&State::HANGING, &Vector2::zeros())?;
@@ -866,6 +992,15 @@ pub fn homework(demo: &Demonstration) -> Result<PendulumResults, PendulumError> 
         feasible_summary,
         feasible_settle_seconds: SETTLE_SECONDS,
         feasible_series,
+        time_optimal_summary: TimeOptimalSummary::of(&time_optimal),
+        time_optimal_max_speed: FEASIBLE_TAU_MAX,
+        time_optimal_correction: OVERSHOOT_CORRECTION,
+        time_optimal_at_limit_percent: 100.0 * super::limits::AT_LIMIT,
+        limit_sweep: [LIMIT_SWEEP[0], LIMIT_SWEEP[1]],
+        limit_changes_percent: LIMIT_CHANGES.map(|c| 100.0 * c.abs()),
+        feedback_margin_percent: 100.0 * FEEDBACK_MARGIN,
+        feedback_margin_complement_percent: 100.0 * (1.0 - FEEDBACK_MARGIN),
+        time_optimal,
         tally,
         n_samples: plain_ref.t.len(),
         t: plain_ref.t.clone(),
@@ -1028,6 +1163,7 @@ mod tests {
             settle_time: [0.5; 2],
             verification_runs: 1,
             path_of: path_of.to_string(),
+            limits: None,
         }
     }
 

@@ -13,7 +13,7 @@ use crate::exhibits::table::{Align, Table};
 use crate::exhibits::{Drawing, Exhibits};
 use rlbook::pendulum::{FeasibleSeries, PendulumResults, VariantSeries};
 
-/// Label of the horizontal axis of every pendulum figure.
+/// Label of the horizontal axis of every pendulum figure over time.
 const TIME_LABEL: &str = "t [s]";
 /// Label of the vertical axis of the torque figures.
 const TORQUE_LABEL: &str = "u [N m]";
@@ -39,6 +39,7 @@ pub(super) fn exhibits(report: &PendulumResults) -> Exhibits {
     if let Some(f) = &report.feasible_series {
         figures.extend(feasible(report, f));
     }
+    figures.extend(super::limits::figures(report));
     Exhibits {
         figures,
         drawings: drawings(report),
@@ -46,6 +47,8 @@ pub(super) fn exhibits(report: &PendulumResults) -> Exhibits {
             variants_table(report),
             gains_table(report),
             feasible_table(report),
+            super::limits::budget_table(report),
+            super::limits::time_optimal_table(report),
         ],
     }
 }
@@ -87,7 +90,7 @@ fn tracking(report: &PendulumResults, joint: usize) -> Figure {
 }
 
 /// Applied torques of both joints against the limits `±limit`.
-fn torques(id: &str, title: &str, t: &[f64], tau: &[Vec<f64>], limit: f64) -> Figure {
+pub(super) fn torques(id: &str, title: &str, t: &[f64], tau: &[Vec<f64>], limit: f64) -> Figure {
     Figure::new(id, title, TIME_LABEL, TORQUE_LABEL, t.to_vec())
         .line("tau1", tau[0].clone(), "u₁ (shoulder)", Style::solid(1))
         .line("tau2", tau[1].clone(), "u₂ (elbow)", Style::solid(2))
@@ -177,12 +180,12 @@ fn drawings(report: &PendulumResults) -> Vec<Drawing> {
 }
 
 /// A number in a table cell.
-fn cell(x: f64, notation: Notation) -> String {
+pub(super) fn cell(x: f64, notation: Notation) -> String {
     number(x, notation, Place::Text)
 }
 
 /// Two numbers, one per joint, in one cell.
-fn pair(v: [f64; 2], notation: Notation) -> String {
+pub(super) fn pair(v: [f64; 2], notation: Notation) -> String {
     format!("{}, {}", cell(v[0], notation), cell(v[1], notation))
 }
 

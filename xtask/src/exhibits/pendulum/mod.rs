@@ -6,6 +6,7 @@
 
 pub mod anim;
 mod figures;
+mod limits;
 
 pub use figures::feasible_table;
 
@@ -40,6 +41,9 @@ pub fn prose(report: &PendulumResults) -> Value {
             .map(|v| json!({ "label": label(&v.name) }))
             .collect::<Vec<_>>(),
         "feasible": report.feasible.iter()
+            .map(|r| json!({ "label": label(&r.name) }))
+            .collect::<Vec<_>>(),
+        "time_optimal": report.time_optimal.iter()
             .map(|r| json!({ "label": label(&r.name) }))
             .collect::<Vec<_>>(),
     })
