@@ -30,7 +30,7 @@ pub const LIMIT_CHANGES: [f64; 2] = [-0.01, 0.05];
 
 /// The range of limits (N m, the same on both joints) of the slowdown's
 /// curve, and its step.
-pub const LIMIT_SWEEP: [f64; 3] = [18.0, 25.0, 0.05];
+pub const LIMIT_SWEEP: [f64; 3] = [18.0, 25.0, 0.1];
 
 /// Smallest `τ` of the predicted (not simulated) slowdowns: 10⁴ times
 /// slower than the demonstration, beyond which a path counts as infeasible.

@@ -43,9 +43,13 @@ use super::{DoubleLink, PendulumError};
 use crate::course::spline::CubicSpline;
 use crate::dmp::Rollout;
 
-/// Bisection steps on `x` per stage: `2^{−60}` of the bracket, at the
-/// resolution of `f64`.
-const BISECTION_STEPS: usize = 60;
+/// Relative width at which the bisection on `x` per stage stops: far below
+/// the forward pass's [`ROUND_OFF`] slack.
+const X_TOLERANCE: f64 = 1e-12;
+
+/// Most bisection steps on `x` per stage: enough to shrink any bracket of
+/// `f64` to [`X_TOLERANCE`] of its upper end.
+const BISECTION_STEPS: usize = 120;
 
 /// Relative slack of the forward pass on the backward pass's bounds: far
 /// above `f64`'s round-off in the roots, far below any torque it changes.
@@ -216,9 +220,10 @@ impl PathTorque {
 }
 
 /// Most intervals a set of [`PathTorque::next_speeds`] holds: each of its
-/// four constraints `|p(u)| ≤ L` is at most two intervals, and each
-/// intersection adds at most one piece to the set.
-const MAX_PIECES: usize = 8;
+/// four constraints `|p(u)| ≤ L` (a band between two level sets of a
+/// quadratic) is at most two intervals, and each intersection adds at most
+/// one piece to the set, so five at most.
+const MAX_PIECES: usize = 5;
 
 /// A finite union of closed intervals, in increasing order, without
 /// allocating (the backward pass builds millions of them).
@@ -368,6 +373,9 @@ pub fn time_optimal(
         } else {
             let (mut lo, mut hi) = (0.0, cap);
             for _ in 0..BISECTION_STEPS {
+                if hi - lo <= X_TOLERANCE * hi {
+                    break;
+                }
                 let mid = 0.5 * (lo + hi);
                 if reaches(i, mid, next) {
                     lo = mid;
