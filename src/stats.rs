@@ -6,12 +6,15 @@
 //! autocorrelation of a model's residuals (Problem 2.1 e), and the slope of a
 //! log–log line (the appendix on cost). They are defined here, for slices or
 //! iterators of `f64`, in the order of summation the book's numbers were
-//! computed in.
+//! computed in. How a measured cost grows with its size, a fixed part plus a
+//! growth term, is fitted in [`growth`].
 //!
 //! # References
 //! - G. E. P. Box, G. M. Jenkins, G. C. Reinsel and G. M. Ljung, *Time Series
 //!   Analysis: Forecasting and Control*, 5th ed., 2015, §2.1 (the sample
 //!   autocorrelation and its `2/√n` band for white noise).
+
+pub mod growth;
 
 /// `Σ x / n`; NaN for no values.
 pub fn mean(x: &[f64]) -> f64 {
