@@ -1,19 +1,21 @@
 //! What the appendix concludes from a bench file: [`analyse`] fits, for
-//! every stage, the [`slope`] of log time against log size over all sizes
-//! and over the largest ones (where the leading term of the cost should
-//! dominate), and states as facts whether that agrees with the theory's
-//! exponent ([`Growth`]), whether the streaming least-squares solver's memory
-//! stays flat while the batch solver's grows ([`MemoryGrowth`]), and whether
-//! the whole report meets its time targets on long logs ([`ReportTarget`]),
-//! with the numbers the appendix quotes written in the bench's units
-//! ([`super::units`]). The chapter `bench.md` words the sentences from these
-//! facts. The result, a [`BenchAnalysis`], is the key `bench` of
-//! `results.json`.
+//! every stage, its time as a fixed part plus a growth term,
+//! `t = a + b·f(size)` ([`choose_growth`]), and states as facts whether the
+//! growth the fits choose is the one the theory predicts, grows faster or
+//! more slowly, or cannot be told apart from another ([`StageGrowth`]), with
+//! the [`slope`] of log time against log size beside it for comparison;
+//! whether the streaming least-squares solver's memory stays flat while the
+//! batch solver's grows ([`MemoryGrowth`]); and whether the whole report
+//! meets its time targets on long logs ([`ReportTarget`]), with the numbers
+//! the appendix quotes written in the bench's units ([`super::units`]). The
+//! chapter `bench.md` words the sentences from these facts. The result, a
+//! [`BenchAnalysis`], is the key `bench` of `results.json`.
 
 use super::catalogue::{LS_BATCH, LS_STREAMING, REPORT, STAGES, StageInfo, stage_info};
 use super::file::{BENCH_COMMAND, BenchFile, Machine, RELEASE, Skipped, StageTime};
-use super::units::{bytes, count, duration};
-use anyhow::{Result, bail, ensure};
+use super::units::{bytes, count, duration, fitted_time};
+use anyhow::{Context, Result, bail, ensure};
+use rlbook::stats::growth::{self, CostFit, Growth, GrowthChoice, GrowthError, choose_growth};
 use rlbook::stats::slope;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -71,6 +73,18 @@ pub struct Run {
 pub struct Method {
     /// [`UPPER_SIZES`]: the largest sizes the upper exponent is fitted over.
     pub upper_sizes: usize,
+    /// [`growth::MIN_SIZES`]: the fewest sizes a growth is fitted to.
+    pub min_fit_sizes: usize,
+    /// [`growth::RSS_RATIO`]: another growth is tied with the best fit while
+    /// its residual sum of squares is less than this multiple of the best's.
+    pub rss_ratio: f64,
+    /// [`growth::RESOLUTION`] in percent: or while its relative RMS residual
+    /// is less than this many percentage points larger.
+    pub resolution_percent: f64,
+    /// [`FIXED_SHARE`] in percent.
+    pub fixed_share_percent: f64,
+    /// [`CACHE_BYTES`] in binary units.
+    pub cache_text: String,
     /// The shortest timed repetition, ms.
     pub min_repetition_ms: f64,
     /// The most repetitions a size is timed over.
@@ -98,13 +112,20 @@ pub struct ReportStage {
 
 impl Method {
     /// The rules of this build.
-    pub const CURRENT: Method = Method {
-        upper_sizes: UPPER_SIZES,
-        min_repetition_ms: 1000.0 * super::harness::MIN_REPETITION,
-        max_repetitions: super::harness::MAX_REPETITIONS,
-        default_budget: super::DEFAULT_BUDGET,
-        single_call_seconds: super::harness::SINGLE_CALL,
-    };
+    pub fn current() -> Method {
+        Method {
+            upper_sizes: UPPER_SIZES,
+            min_fit_sizes: growth::MIN_SIZES,
+            rss_ratio: growth::RSS_RATIO,
+            resolution_percent: PERCENT * growth::RESOLUTION,
+            fixed_share_percent: PERCENT * FIXED_SHARE,
+            cache_text: bytes(CACHE_BYTES),
+            min_repetition_ms: 1000.0 * super::harness::MIN_REPETITION,
+            max_repetitions: super::harness::MAX_REPETITIONS,
+            default_budget: super::DEFAULT_BUDGET,
+            single_call_seconds: super::harness::SINGLE_CALL,
+        }
+    }
 }
 
 /// One stage's measurements and growth.
@@ -116,27 +137,55 @@ pub struct StageGrowth {
     pub size_name: String,
     /// The theory's cost, LaTeX.
     pub theory: String,
+    /// The power of the size in the theory's leading term (the slope of the
+    /// figures' dashed line).
     pub theory_exponent: f64,
+    /// The growth of the theory's leading term.
+    pub predicted: Growth,
+    /// That growth's term in LaTeX, in the stage's symbol (`n`, `N^2`; `1`
+    /// for no growth).
+    pub predicted_term: String,
     /// Sizes measured, ascending.
     pub sizes: Vec<f64>,
     /// Median seconds per call at each size.
     pub seconds: Vec<f64>,
     /// Peak heap above baseline at each size, bytes.
     pub peak_bytes: Vec<f64>,
-    /// Slope of log10(seconds) against log10(size), least squares over all
-    /// sizes (null with fewer than two sizes).
-    pub exponent: Option<f64>,
-    /// The same slope over the [`UPPER_SIZES`] largest sizes: the leading term.
-    pub upper_exponent: Option<f64>,
-    /// Both exponents were fitted: at least two sizes were measured.
+    /// `t = a + b·f` fitted for each growth term (n, n ln n, n²), the
+    /// smallest residual first; empty unless [`Self::is_fitted`].
+    pub fits: Vec<FittedGrowth>,
+    /// `t = a` fitted, the fixed part alone (`None` unless fitted).
+    pub fixed_alone: Option<FittedGrowth>,
+    /// At least [`growth::MIN_SIZES`] distinct sizes were measured, and the
+    /// growths fitted.
     pub is_fitted: bool,
-    /// The upper exponent is within [`EXPONENT_TOLERANCE`] of the theory's
-    /// ([`Growth::AsPredicted`]).
-    pub agrees_with_theory: bool,
-    /// It is further than that below ([`Growth::Slower`]).
-    pub slower_than_theory: bool,
-    /// It is further than that above ([`Growth::Faster`]).
-    pub faster_than_theory: bool,
+    /// The fixed part alone is chosen: no growth term fits clearly better.
+    pub does_not_grow: bool,
+    /// The growth chosen is the theory's ([`StageInfo::predicted`]).
+    pub as_predicted: bool,
+    /// A growth was chosen, faster than the theory's.
+    pub faster_than_predicted: bool,
+    /// A growth was chosen, slower than the theory's.
+    pub slower_than_predicted: bool,
+    /// Fitted, and more than one growth term is within the margin of the
+    /// best fit: the times cannot tell them apart.
+    pub cannot_tell: bool,
+    /// [`Self::cannot_tell`], and the theory's growth is among those tied.
+    pub predicted_is_tied: bool,
+    /// In the best growth fit, the fixed part is more than [`FIXED_SHARE`]
+    /// of the fitted time at the smallest size (and the fixed part alone is
+    /// not the finding).
+    pub fixed_part_dominates: bool,
+    /// The fixed part's share of the best growth fit's time at the smallest
+    /// size, percent (0 unless fitted).
+    pub fixed_share_percent: f64,
+    /// The peak heap at the largest size is at least [`CACHE_BYTES`].
+    pub outgrows_caches: bool,
+    /// Slope of log10(seconds) against log10(size), least squares over all
+    /// sizes (null with fewer than two sizes), for comparison only.
+    pub exponent: Option<f64>,
+    /// The same slope over the [`UPPER_SIZES`] largest sizes.
+    pub upper_exponent: Option<f64>,
     /// The smallest size measured, as a count ([`count`]; empty when none).
     pub smallest_size_text: String,
     /// The largest size measured, as a count (empty when none).
@@ -150,28 +199,62 @@ pub struct StageGrowth {
     pub first_left_out_text: String,
 }
 
-/// How a stage's time grows over its largest sizes, against the theory's exponent.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Growth {
-    /// Within [`EXPONENT_TOLERANCE`] of the theory's exponent.
-    AsPredicted,
-    /// More than [`EXPONENT_TOLERANCE`] below it.
-    Slower,
-    /// More than [`EXPONENT_TOLERANCE`] above it.
-    Faster,
+/// One growth's fit `t = a + b·f(size)` of a stage, as the appendix quotes it.
+#[derive(Debug, Clone, Serialize)]
+pub struct FittedGrowth {
+    /// The growth.
+    pub growth: Growth,
+    /// Its term `f` in LaTeX, in the stage's symbol (`n \ln n`; `1` for
+    /// the fixed part alone).
+    pub term: String,
+    /// `a`, s.
+    pub fixed: f64,
+    /// `b`, s per unit of `f`.
+    pub rate: f64,
+    /// `a` in the bench's units ([`fitted_time`]).
+    pub fixed_text: String,
+    /// `b` in the bench's units.
+    pub rate_text: String,
+    /// The relative RMS residual, percent.
+    pub residual_percent: f64,
+    /// Within the margin of the best fit ([`GrowthChoice::tied`]).
+    pub tied: bool,
 }
 
-impl Growth {
-    /// The growth of a measured exponent against the theory's.
-    pub(super) fn judge(measured: f64, theory: f64) -> Growth {
-        let gap = measured - theory;
-        if gap.abs() <= EXPONENT_TOLERANCE {
-            Growth::AsPredicted
-        } else if gap < 0.0 {
-            Growth::Slower
-        } else {
-            Growth::Faster
-        }
+/// Percent in one.
+const PERCENT: f64 = 100.0;
+
+/// The fixed part dominates the smallest size when it is more than this
+/// share of the fitted time there: then it, not the growth term, sets the
+/// time, and it flattens a log–log line of the times.
+pub(super) const FIXED_SHARE: f64 = 0.5;
+
+/// Peak heap from which one call's data no longer stay in a processor's
+/// caches, bytes: 64 MiB, twice the 32 MiB last-level cache of the two-core
+/// machine the committed measurements were made on (`lscpu`).
+pub(super) const CACHE_BYTES: f64 = 64.0 * 1024.0 * 1024.0;
+
+/// `growth`'s term in LaTeX with `symbol` for the size.
+fn term(growth: Growth, symbol: &str) -> String {
+    match growth {
+        Growth::Constant => "1".to_string(),
+        Growth::Linear => symbol.to_string(),
+        Growth::Linearithmic => format!(r"{symbol} \ln {symbol}"),
+        Growth::Quadratic => format!("{symbol}^2"),
+    }
+}
+
+/// A fit as the appendix quotes it.
+fn fitted(fit: &CostFit, choice: &GrowthChoice, symbol: &str) -> FittedGrowth {
+    FittedGrowth {
+        growth: fit.growth,
+        term: term(fit.growth, symbol),
+        fixed: fit.fixed,
+        rate: fit.rate,
+        fixed_text: fitted_time(fit.fixed),
+        rate_text: fitted_time(fit.rate),
+        residual_percent: PERCENT * fit.relative_rms,
+        tied: choice.is_tied(fit.growth),
     }
 }
 
@@ -225,9 +308,6 @@ pub struct ReportTarget {
 /// How many of the largest sizes [`StageGrowth::upper_exponent`] is fitted over.
 pub(super) const UPPER_SIZES: usize = 3;
 
-/// How far a measured exponent may stray from the theory's and still count as agreeing.
-pub(super) const EXPONENT_TOLERANCE: f64 = 0.25;
-
 /// Samples from which the streaming solver's peak heap is judged: below,
 /// the few rows' allocations still show.
 const FLAT_MEMORY_FROM: f64 = 1e4;
@@ -246,7 +326,7 @@ pub(super) const REPORT_HEAP_LIMIT: f64 = 1024.0 * 1024.0 * 1024.0;
 pub(super) fn not_run(path: &Path) -> BenchAnalysis {
     let stages: BTreeMap<String, StageGrowth> = STAGES
         .iter()
-        .map(|s| (s.id.to_string(), growth(s, Vec::new(), None)))
+        .map(|s| (s.id.to_string(), growth(s, Vec::new(), None, None)))
         .collect();
     BenchAnalysis {
         ran: false,
@@ -258,7 +338,7 @@ pub(super) fn not_run(path: &Path) -> BenchAnalysis {
         report_stages: Vec::new(),
         report_stages_measured: false,
         stages,
-        method: Method::CURRENT,
+        method: Method::current(),
     }
 }
 
@@ -287,9 +367,11 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchAnalysis> {
         .map(|s| {
             let mut p = points.remove(s.id).unwrap_or_default();
             p.sort_by(|a, b| a.0.total_cmp(&b.0));
-            (s.id.to_string(), growth(s, p, left_out.get(s.id).copied()))
+            let choice = fit_growth(s, &p)?;
+            let left_out = left_out.get(s.id).copied();
+            Ok((s.id.to_string(), growth(s, p, left_out, choice)))
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let machine = file.machine.clone();
     let report_stages = report_stages(&file.report_stages)?;
     Ok(BenchAnalysis {
@@ -310,7 +392,7 @@ pub(super) fn analyse(file: &BenchFile) -> Result<BenchAnalysis> {
         report_stages_measured: !report_stages.is_empty(),
         report_stages,
         stages,
-        method: Method::CURRENT,
+        method: Method::current(),
     })
 }
 
@@ -354,9 +436,31 @@ fn report_stages(times: &[StageTime]) -> Result<Vec<ReportStage>> {
     Ok(stages)
 }
 
+/// The growths fitted to a stage's `(size, seconds, peak bytes)` points
+/// ([`choose_growth`]); `None` with fewer than [`growth::MIN_SIZES`]
+/// distinct sizes.
+///
+/// # Errors
+/// The growths cannot be fitted to the times.
+fn fit_growth(s: &StageInfo, points: &[(f64, f64, f64)]) -> Result<Option<GrowthChoice>> {
+    let sizes: Vec<f64> = points.iter().map(|p| p.0).collect();
+    let seconds: Vec<f64> = points.iter().map(|p| p.1).collect();
+    match choose_growth(&sizes, &seconds) {
+        Ok(choice) => Ok(Some(choice)),
+        Err(GrowthError::TooFewSizes { .. }) => Ok(None),
+        Err(e) => Err(e).with_context(|| format!("fitting the growth of {}", s.id)),
+    }
+}
+
 /// A stage's growth from its `(size, seconds, peak bytes)` points, ascending
-/// in size, and the smallest size the budget left out of it.
-fn growth(s: &StageInfo, points: Vec<(f64, f64, f64)>, left_out: Option<u64>) -> StageGrowth {
+/// in size, the smallest size the budget left out of it and the growths
+/// fitted to it ([`fit_growth`]).
+fn growth(
+    s: &StageInfo,
+    points: Vec<(f64, f64, f64)>,
+    left_out: Option<u64>,
+    choice: Option<GrowthChoice>,
+) -> StageGrowth {
     let sizes: Vec<f64> = points.iter().map(|p| p.0).collect();
     let seconds: Vec<f64> = points.iter().map(|p| p.1).collect();
     let peak_bytes: Vec<f64> = points.iter().map(|p| p.2).collect();
@@ -365,21 +469,51 @@ fn growth(s: &StageInfo, points: Vec<(f64, f64, f64)>, left_out: Option<u64>) ->
     let exponent = slope(&lx, &ly);
     let top = lx.len().saturating_sub(UPPER_SIZES);
     let upper_exponent = slope(&lx[top..], &ly[top..]);
-    let judged = match (exponent, upper_exponent) {
-        (Some(_), Some(e)) => Some(Growth::judge(e, s.theory_exponent)),
-        _ => None,
-    };
+    let mut fits: Vec<FittedGrowth> = Vec::new();
+    let mut fixed_alone = None;
+    let mut fixed_share = 0.0;
+    if let Some(choice) = &choice {
+        let mut by_residual: Vec<&CostFit> = choice
+            .fits
+            .iter()
+            .filter(|f| f.growth != Growth::Constant)
+            .collect();
+        // Stable: a tie keeps the slower growth first.
+        by_residual.sort_by(|x, y| x.relative_rms.total_cmp(&y.relative_rms));
+        if let (Some(best), Some(&n)) = (by_residual.first(), sizes.first()) {
+            fixed_share = best.fixed / best.at(n);
+        }
+        fits = by_residual
+            .iter()
+            .map(|f| fitted(f, choice, s.symbol))
+            .collect();
+        fixed_alone = Some(fitted(choice.fit(Growth::Constant), choice, s.symbol));
+    }
+    let chosen = choice.as_ref().and_then(|c| c.chosen);
+    let does_not_grow = chosen == Some(Growth::Constant);
     let text =
         |v: Option<&f64>, write: fn(f64) -> String| v.copied().map(write).unwrap_or_default();
     StageGrowth {
         what: s.what.clone(),
         size_name: s.size_name.into(),
         theory: s.theory.into(),
-        theory_exponent: s.theory_exponent,
-        is_fitted: judged.is_some(),
-        agrees_with_theory: judged == Some(Growth::AsPredicted),
-        slower_than_theory: judged == Some(Growth::Slower),
-        faster_than_theory: judged == Some(Growth::Faster),
+        theory_exponent: s.predicted.power(),
+        predicted: s.predicted,
+        predicted_term: term(s.predicted, s.symbol),
+        is_fitted: choice.is_some(),
+        does_not_grow,
+        as_predicted: chosen == Some(s.predicted),
+        faster_than_predicted: chosen.is_some_and(|g| g > s.predicted),
+        slower_than_predicted: chosen.is_some_and(|g| g < s.predicted),
+        cannot_tell: choice.is_some() && chosen.is_none(),
+        predicted_is_tied: choice
+            .as_ref()
+            .is_some_and(|c| c.chosen.is_none() && c.is_tied(s.predicted)),
+        fixed_part_dominates: choice.is_some() && !does_not_grow && fixed_share > FIXED_SHARE,
+        fixed_share_percent: PERCENT * fixed_share,
+        outgrows_caches: peak_bytes.last().is_some_and(|&b| b >= CACHE_BYTES),
+        fits,
+        fixed_alone,
         smallest_size_text: text(sizes.first(), count),
         largest_size_text: text(sizes.last(), count),
         largest_peak_text: text(peak_bytes.last(), bytes),
@@ -468,8 +602,8 @@ fn first_left_out(skipped: &[Skipped]) -> Result<BTreeMap<&'static str, u64>> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::catalogue::PROMP_FIT;
-    use super::super::file::fixtures::{file, power_law};
+    use super::super::catalogue::{DMP_TRAIN_BASIS, DMP_TRAIN_STEPS, PROMP_CONDITION, PROMP_FIT};
+    use super::super::file::fixtures::{file, power_law, timed};
     use super::*;
 
     #[test]
@@ -497,38 +631,118 @@ mod tests {
         assert!(analyse(&f).is_err());
     }
 
-    #[test]
-    fn growth_is_judged_on_both_sides_of_the_tolerance() {
-        let near = 0.9 * EXPONENT_TOLERANCE;
-        let far = 1.1 * EXPONENT_TOLERANCE;
-        assert_eq!(Growth::judge(1.0 + near, 1.0), Growth::AsPredicted);
-        assert_eq!(Growth::judge(1.0 - near, 1.0), Growth::AsPredicted);
-        assert_eq!(Growth::judge(1.0 + far, 1.0), Growth::Faster);
-        assert_eq!(Growth::judge(1.0 - far, 1.0), Growth::Slower);
-        assert_eq!(Growth::judge(-near, 0.0), Growth::AsPredicted);
-    }
+    /// The sweeps' sizes 10² … 10⁶.
+    const DECADES: [u64; 5] = [100, 1_000, 10_000, 100_000, 1_000_000];
 
     #[test]
-    fn stage_facts_follow_the_numbers() {
-        let mut m = power_law(LS_STREAMING, 1.0, |_| 200.0);
-        m.extend(power_law(LS_BATCH, 1.6, |n| 120.0 * n));
-        m.extend(power_law(REPORT, 0.5, |_| 1.0));
+    fn stage_facts_follow_the_fitted_growth() {
+        // 10 µs plus 1 µs per sample: linear, as predicted.
+        let mut m = timed(LS_STREAMING, &DECADES, |n| 1e-5 + 1e-6 * n, |_| 200.0);
+        // n ln n where n is predicted, with 114 MiB at the largest size.
+        m.extend(timed(
+            LS_BATCH,
+            &DECADES,
+            |n| 1e-5 + 1e-7 * n * n.ln(),
+            |n| 120.0 * n,
+        ));
+        // 0.4 s fixed and 0.27 ms per demonstration: the fixed part is 94 %
+        // of the time at M = 100.
+        m.extend(timed(PROMP_FIT, &DECADES, |n| 0.4 + 2.7e-4 * n, |_| 1.0));
+        // No growth, as predicted for conditioning and not for the report.
+        m.extend(timed(PROMP_CONDITION, &DECADES, |_| 5e-6, |_| 1.0));
+        m.extend(timed(REPORT, &DECADES, |_| 0.2, |_| 1.0));
+        // Over a factor of 2, n and n ln n fit alike.
+        let close = [1000, 1200, 1400, 1600, 1800, 2000];
+        m.extend(timed(DMP_TRAIN_STEPS, &close, |n| 1e-3 + 1e-6 * n, |_| 1.0));
+        // Two sizes are too few to fit.
+        m.extend(timed(DMP_TRAIN_BASIS, &[10, 20], |n| 1e-6 * n * n, |_| 1.0));
         let r = analyse(&file(m)).unwrap();
+
         let s = &r.stages[LS_STREAMING];
-        assert!((s.exponent.unwrap() - 1.0).abs() < 1e-12);
-        assert!(s.is_fitted && s.agrees_with_theory);
-        assert!(!s.slower_than_theory && !s.faster_than_theory);
+        assert!(s.is_fitted && s.as_predicted && !s.cannot_tell);
+        assert!(!s.slower_than_predicted && !s.faster_than_predicted && !s.does_not_grow);
+        let best = &s.fits[0];
+        assert_eq!(best.growth, Growth::Linear);
+        assert_eq!(best.term, "n");
+        assert_eq!(best.fixed_text, "10.0 µs");
+        assert_eq!(best.rate_text, "1.00 µs");
+        assert!(best.tied && !s.fits[1].tied && !s.fixed_alone.as_ref().unwrap().tied);
+        assert!(s.fits[0].residual_percent < s.fits[1].residual_percent);
+        assert!(s.fits[1].residual_percent <= s.fits[2].residual_percent);
+        assert!(!s.fixed_part_dominates && !s.outgrows_caches);
         assert_eq!(s.smallest_size_text, "100");
         assert_eq!(s.largest_size_text, "1\u{202f}000\u{202f}000");
         assert_eq!(s.largest_peak_text, "200 B");
+
         let b = &r.stages[LS_BATCH];
-        assert!(b.faster_than_theory && !b.agrees_with_theory);
+        assert!(b.faster_than_predicted && !b.as_predicted && b.outgrows_caches);
+        assert_eq!(b.fits[0].growth, Growth::Linearithmic);
+        assert_eq!(b.fits[0].term, r"n \ln n");
+        assert_eq!(b.predicted_term, "n");
         assert_eq!(b.largest_peak_text, "114.4 MiB");
-        let report = &r.stages[REPORT];
-        assert!(report.slower_than_theory && !report.agrees_with_theory);
+
         let p = &r.stages[PROMP_FIT];
-        assert!(!p.is_fitted && !p.agrees_with_theory && !p.slower_than_theory);
-        assert!(p.exponent.is_none() && p.smallest_size_text.is_empty());
+        assert!(p.as_predicted && p.fixed_part_dominates);
+        assert!((p.fixed_share_percent - 100.0 * 0.4 / 0.427).abs() < 1e-6);
+        assert_eq!(p.fits[0].fixed_text, "400 ms");
+        // The fixed part flattens the log–log line far below slope 1.
+        assert!(p.exponent.unwrap() < 0.75);
+
+        let c = &r.stages[PROMP_CONDITION];
+        assert!(c.does_not_grow && c.as_predicted && !c.fixed_part_dominates);
+        assert_eq!(c.predicted_term, "1");
+        assert_eq!(c.fixed_alone.as_ref().unwrap().fixed_text, "5.00 µs");
+        let report = &r.stages[REPORT];
+        assert!(report.does_not_grow && report.slower_than_predicted && !report.as_predicted);
+
+        let steps = &r.stages[DMP_TRAIN_STEPS];
+        assert!(steps.cannot_tell && steps.predicted_is_tied && !steps.as_predicted);
+        assert!(!steps.faster_than_predicted && !steps.slower_than_predicted);
+        assert!(steps.fits[0].tied && steps.fits[1].tied);
+
+        let basis = &r.stages[DMP_TRAIN_BASIS];
+        assert!(!basis.is_fitted && !basis.as_predicted && !basis.cannot_tell);
+        assert!(basis.fits.is_empty() && basis.fixed_alone.is_none());
+        assert!(basis.exponent.is_some());
+    }
+
+    #[test]
+    fn the_committed_measurements_are_judged_by_their_fits() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/bench.json");
+        let r = super::super::read_report(&path).unwrap();
+        let stage = |id: &str| &r.stages[id];
+        // Reference values: the same bounded fits solved independently, by
+        // the 2 × 2 normal equations of the relative residuals.
+        let s = stage(LS_STREAMING);
+        assert!(s.as_predicted && s.fits[0].growth == Growth::Linear);
+        assert!((s.fits[0].fixed / 8.865894604071e-06 - 1.0).abs() < 1e-8);
+        assert!((s.fits[0].rate / 6.170971740364e-07 - 1.0).abs() < 1e-8);
+        assert!((s.fits[0].residual_percent / 3.807180332013 - 1.0).abs() < 1e-8);
+        assert_eq!(s.fits[0].rate_text, "617 ns");
+        let basis = stage(DMP_TRAIN_BASIS);
+        assert!(basis.as_predicted && basis.fits[0].growth == Growth::Quadratic);
+        assert!((basis.fits[0].fixed / 1.625515248176e-03 - 1.0).abs() < 1e-8);
+        assert!((basis.fits[0].rate / 4.444741376848e-06 - 1.0).abs() < 1e-8);
+        // On n and n ln n the bound a ≥ 0 is active.
+        assert!(basis.fits[1..].iter().all(|f| f.fixed == 0.0));
+        // Growing as n ln n where n is predicted, with data beyond the caches.
+        for id in [LS_BATCH, DMP_TRAIN_STEPS, PROMP_FIT] {
+            let g = stage(id);
+            assert!(g.faster_than_predicted && g.outgrows_caches, "{id}");
+            assert_eq!(g.fits[0].growth, Growth::Linearithmic, "{id}");
+        }
+        // A log–log slope within 0.25 of 1 would have called ls-batch and
+        // dmp-train-steps linear; their fits do not.
+        for id in [LS_BATCH, DMP_TRAIN_STEPS] {
+            assert!(
+                (stage(id).upper_exponent.unwrap() - 1.0).abs() < 0.25,
+                "{id}"
+            );
+        }
+        let c = stage(PROMP_CONDITION);
+        assert!(c.does_not_grow && c.as_predicted);
+        // The file has no whole-report measurements.
+        assert!(!stage(REPORT).is_fitted);
     }
 
     #[test]

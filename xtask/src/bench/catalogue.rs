@@ -1,5 +1,6 @@
 //! What the bench measures: every timed computation as a [`StageInfo`] (what
-//! one call computes, the size that varies and the theory's cost) and the
+//! one call computes, the size that varies, the theory's cost and how its
+//! leading term grows) and the
 //! appendix's figures, each
 //! a set of stages drawn against their shared size. The costs are the
 //! operation counts the appendix derives for least squares (Problem 2.1 d),
@@ -8,6 +9,7 @@
 use rlbook::course::numpy::promp_time_grid;
 use rlbook::dmp::DmpConfig;
 use rlbook::spinbot::learning::PARAMETERS;
+use rlbook::stats::growth::Growth;
 use std::sync::LazyLock;
 
 /// ProMP basis functions in the sweep over demonstrations (the homework's N).
@@ -48,8 +50,8 @@ pub(super) struct StageInfo {
     pub symbol: &'static str,
     /// The theory's cost, in LaTeX.
     pub theory: &'static str,
-    /// The exponent of the size in the leading term.
-    pub theory_exponent: f64,
+    /// How the leading term of that cost grows with the size.
+    pub predicted: Growth,
 }
 
 /// The stages, in the order of the appendix's table.
@@ -61,7 +63,7 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             size_name: "samples n",
             symbol: "n",
             theory: r"O(n\,p^2)",
-            theory_exponent: 1.0,
+            predicted: Growth::Linear,
         },
         StageInfo {
             id: LS_STREAMING,
@@ -69,7 +71,7 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             size_name: "samples n",
             symbol: "n",
             theory: r"O(n\,p^2)",
-            theory_exponent: 1.0,
+            predicted: Growth::Linear,
         },
         StageInfo {
             id: DMP_TRAIN_BASIS,
@@ -77,7 +79,7 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             size_name: "basis functions N",
             symbol: "N",
             theory: r"O(T N^2)",
-            theory_exponent: 2.0,
+            predicted: Growth::Quadratic,
         },
         StageInfo {
             id: DMP_TRAIN_STEPS,
@@ -88,7 +90,7 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             size_name: "time steps T",
             symbol: "T",
             theory: r"O(T N^2)",
-            theory_exponent: 1.0,
+            predicted: Growth::Linear,
         },
         StageInfo {
             id: PROMP_FIT,
@@ -99,7 +101,7 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             size_name: "demonstrations M",
             symbol: "M",
             theory: r"O(M T N) + O(T N^2) + O(M N^2)",
-            theory_exponent: 1.0,
+            predicted: Growth::Linear,
         },
         StageInfo {
             id: PROMP_CONDITION,
@@ -107,7 +109,7 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             size_name: "demonstrations M",
             symbol: "M",
             theory: r"O(N^2)",
-            theory_exponent: 0.0,
+            predicted: Growth::Constant,
         },
         StageInfo {
             id: REPORT,
@@ -117,7 +119,7 @@ pub(super) static STAGES: LazyLock<[StageInfo; 7]> = LazyLock::new(|| {
             size_name: "samples n",
             symbol: "n",
             theory: r"O(n)",
-            theory_exponent: 1.0,
+            predicted: Growth::Linear,
         },
     ]
 });

@@ -182,12 +182,27 @@ pub(super) mod fixtures {
         exponent: f64,
         bytes: impl Fn(f64) -> f64,
     ) -> Vec<Measurement> {
-        [100u64, 1_000, 10_000, 100_000, 1_000_000]
+        timed(
+            stage,
+            &[100, 1_000, 10_000, 100_000, 1_000_000],
+            |n| 1e-6 * n.powf(exponent),
+            bytes,
+        )
+    }
+
+    /// `stage` at `sizes` taking `seconds(n)` s and `bytes(n)` of heap.
+    pub(in crate::bench) fn timed(
+        stage: &str,
+        sizes: &[u64],
+        seconds: impl Fn(f64) -> f64,
+        bytes: impl Fn(f64) -> f64,
+    ) -> Vec<Measurement> {
+        sizes
             .iter()
             .map(|&n| Measurement {
                 stage: stage.into(),
                 size: n,
-                seconds: 1e-6 * (n as f64).powf(exponent),
+                seconds: seconds(n as f64),
                 peak_bytes: bytes(n as f64) as u64,
                 repetitions: 3,
                 calls: 1,

@@ -93,7 +93,7 @@ impl Bench {
                 let growth = sweep
                     .stages
                     .iter()
-                    .map(|s| s.theory_exponent)
+                    .map(|s| s.predicted.power())
                     .fold(1.0, f64::max);
                 let call = seconds * (size as f64 / last as f64).powf(growth);
                 let predicted = calls_of(call) * call;

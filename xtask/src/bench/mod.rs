@@ -10,8 +10,9 @@
 //! not fit ([`harness`]). The measurements go to `bench/bench.json` ([`file`]),
 //! committed with the machine and the date, because `cargo xtask report` must
 //! stay quick and deterministic: its `bench` stage only reads that file
-//! ([`read_report`]), fits the growth exponents and states how they compare
-//! with the theory ([`analyse`]), for the chapter to word, and draws the
+//! ([`read_report`]), fits each stage's time as a fixed part plus a growth
+//! term and states how the growth found compares with the theory
+//! ([`analyse`]), for the chapter to word, and draws the
 //! figures and tables ([`render`]) of the stages the [`catalogue`] describes.
 
 mod alloc;

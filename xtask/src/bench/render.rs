@@ -1,11 +1,11 @@
 //! The appendix's exhibits from a [`BenchAnalysis`]: the log–log [`figures`]
 //! (time against size, one measured line per stage with a dashed line of the
 //! theory's slope through its largest point, and the peak heap of the two
-//! least-squares solvers), the [`summary_table`] of fitted exponents, the
+//! least-squares solvers), the [`summary_table`] of the fitted growths, the
 //! [`measurement_table`] of every measurement, written with the units of
 //! [`super::units`].
 
-use super::analyse::{BenchAnalysis, ReportStage, StageGrowth, UPPER_SIZES};
+use super::analyse::{BenchAnalysis, FittedGrowth, ReportStage, StageGrowth, UPPER_SIZES};
 use super::catalogue::{FIGURES, FigureInfo, Quantity, STAGES, stage_info};
 use super::units::{bytes, count, duration, exponent};
 use crate::exhibits::plot::{Figure, Style};
@@ -193,27 +193,62 @@ fn at_sizes(g: &StageGrowth, sizes: &[f64], values: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// The per-stage summary: theory, fitted exponents.
+/// The per-stage summary: the theory, the best fit `t = a + b·f` with its
+/// residual and the runner-up's, the growth found, and the log–log slope
+/// over the largest sizes for comparison.
 pub fn summary_table(report: &BenchAnalysis) -> String {
     let mut t = Table::new("bench-summary")
         .column("stage", Align::Left)
         .column("sizes", Align::Left)
         .column("theory", Align::Left)
-        .column("exponent, all sizes", Align::Right)
-        .column(&format!("exponent, {UPPER_SIZES} largest"), Align::Right);
-    let fitted = |e: Option<f64>| e.map_or("–".to_string(), |e| exponent(e, Place::Text));
+        .column("best fit $f$", Align::Left)
+        .column("$a$", Align::Right)
+        .column("$b$", Align::Right)
+        .column("residual", Align::Right)
+        .column("runner-up", Align::Left)
+        .column("growth found", Align::Left)
+        .column(&format!("slope, {UPPER_SIZES} largest"), Align::Right);
+    let none = || "–".to_string();
     for s in STAGES.iter() {
         let g = &report.stages[s.id];
         let sizes = match (g.sizes.first(), g.sizes.last()) {
             (Some(a), Some(b)) => format!("{} = {} … {}", s.symbol, count(*a), count(*b)),
             _ => "not measured".into(),
         };
+        let residual = |f: &FittedGrowth| {
+            format!(
+                "{} %",
+                number(f.residual_percent, Notation::Decimals(1), Place::Text)
+            )
+        };
+        let (best, runner_up) = (g.fits.first(), g.fits.get(1));
+        let found = if !g.is_fitted {
+            none()
+        } else if g.does_not_grow {
+            "none ($t = a$)".to_string()
+        } else if g.cannot_tell {
+            let tied: Vec<String> = g
+                .fits
+                .iter()
+                .filter(|f| f.tied)
+                .map(|f| format!("${}$", f.term))
+                .collect();
+            format!("cannot tell: {}", tied.join(", "))
+        } else {
+            best.map_or_else(none, |f| format!("${}$", f.term))
+        };
         t.push(vec![
             format!("`{}`", s.id),
             sizes,
             format!("${}$", s.theory),
-            fitted(g.exponent),
-            fitted(g.upper_exponent),
+            best.map_or_else(none, |f| format!("${}$", f.term)),
+            best.map_or_else(none, |f| f.fixed_text.clone()),
+            best.map_or_else(none, |f| f.rate_text.clone()),
+            best.map_or_else(none, residual),
+            runner_up.map_or_else(none, |f| format!("${}$: {}", f.term, residual(f))),
+            found,
+            g.upper_exponent
+                .map_or_else(none, |e| exponent(e, Place::Text)),
         ]);
     }
     t.to_markdown()
@@ -248,6 +283,7 @@ mod tests {
     use super::super::analyse::analyse;
     use super::super::catalogue::{LS_BATCH, LS_STREAMING, MEMORY_FIGURE};
     use super::super::file::fixtures::{file, power_law};
+    use super::super::units::fitted_time;
     use super::*;
 
     #[test]
@@ -307,6 +343,13 @@ mod tests {
         assert_eq!(duration(3.541), "3.54 s");
         assert_eq!(duration(0.0602), "60.20 ms");
         assert_eq!(duration(6.02e-5), "60.2 µs");
+        assert_eq!(fitted_time(0.0), "0 s");
+        assert_eq!(fitted_time(1.5), "1.50 s");
+        assert_eq!(fitted_time(0.4), "400 ms");
+        assert_eq!(fitted_time(6.171e-7), "617 ns");
+        assert_eq!(fitted_time(7.3e-13), "0.730 ps");
+        // Rounded to three digits, 999.6 µs is 1.00 ms.
+        assert_eq!(fitted_time(9.996e-4), "1.00 ms");
         assert_eq!(exponent(-0.001, Place::Text), "0.00");
         assert_eq!(exponent(-0.001, Place::Math), "0.00");
         assert_eq!(exponent(-0.5, Place::Math), "-0.50");

@@ -1,6 +1,7 @@
 //! How the appendix writes what the bench measured: fitted exponents,
-//! counts grouped in thousands, bytes in binary units and durations in s, ms
-//! or µs, all built on [`crate::exhibits::prose::number`].
+//! counts grouped in thousands, bytes in binary units, durations in s, ms
+//! or µs and the fitted parts of a cost down to ps, all built on
+//! [`crate::exhibits::prose::number`].
 
 use crate::exhibits::prose::{Notation, Place, number};
 
@@ -72,4 +73,42 @@ pub(super) fn duration(s: f64) -> String {
         "{} {unit}",
         number(value, Notation::Decimals(decimals), Place::Text)
     )
+}
+
+/// Significant digits of a fitted part of a cost.
+const FITTED_DIGITS: usize = 3;
+
+/// A fitted part of a cost, `a` in s or `b` in s per unit of its growth
+/// term, with [`FITTED_DIGITS`] significant digits in the largest of s, ms,
+/// µs, ns and ps that keeps the rounded number at least 1 (ps below that);
+/// zero is `0 s`. A time per sample or per `n²` can be far below a
+/// microsecond.
+pub(super) fn fitted_time(s: f64) -> String {
+    const UNITS: [(f64, &str); 5] = [
+        (1.0, "s"),
+        (1e-3, "ms"),
+        (1e-6, "µs"),
+        (1e-9, "ns"),
+        (1e-12, "ps"),
+    ];
+    if s == 0.0 {
+        return "0 s".to_string();
+    }
+    let last = UNITS[UNITS.len() - 1];
+    // Rounded first, so that 999.6 µs is 1.00 ms and 9.9999 µs is 10.0 µs.
+    let (value, unit) = UNITS
+        .iter()
+        .map(|&(scale, unit)| (round_significant(s / scale, FITTED_DIGITS), unit))
+        .find(|&(value, _)| value >= 1.0)
+        .unwrap_or((round_significant(s / last.0, FITTED_DIGITS), last.1));
+    format!(
+        "{} {unit}",
+        number(value, Notation::Significant(FITTED_DIGITS), Place::Text)
+    )
+}
+
+/// `v > 0` rounded to `digits` significant digits.
+fn round_significant(v: f64, digits: usize) -> f64 {
+    let step = 10f64.powi(v.log10().floor() as i32 + 1 - digits as i32);
+    (v / step).round() * step
 }
