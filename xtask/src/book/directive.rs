@@ -10,6 +10,10 @@
 //! stands for the text `{{res x}}` itself, as mdBook's `\{{#include}}` does
 //! for its links.
 //!
+//! A value a build may leave undefined (an `R²` of a constant signal is
+//! null) names its wording in place: `{{res KEY FMT or WORDS…}}` writes the
+//! words where the value is null and the number where it is not.
+//!
 //! Conditions choose wording: `{{#if KEY}} … {{else}} … {{/if}}` keeps the
 //! first branch when the boolean result KEY is true and the second (which
 //! may be left out) when it is false; `{{#if not KEY}}` negates. They nest,
@@ -68,8 +72,14 @@ use std::ops::Range;
 /// One directive of a chapter.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Directive {
-    /// `{{res KEY}}` or `{{res KEY FMT}}`: a result from `results.json`.
-    Res { key: String, format: Format },
+    /// `{{res KEY}}` or `{{res KEY FMT}}`: a result from `results.json`;
+    /// `{{res KEY [FMT] or WORDS…}}` writes the words where the value is
+    /// null (a quantity this build's data leaves undefined).
+    Res {
+        key: String,
+        format: Format,
+        otherwise: Option<String>,
+    },
     /// `{{figure ID}}`: the numbered figure itself.
     Figure { id: String },
     /// `{{fig ID}}`: a link "Figure N" to it.
@@ -148,6 +158,10 @@ const STRIPPING: [&str; 3] = ["#if", "else", "/if"];
 /// `~` is TeX's non-breaking space) rather than words a `~` cannot be in.
 const FREE_TEXT_KIND: &str = "table";
 
+/// The word of `{{res KEY FMT or WORDS}}` before the words written for a
+/// null value.
+const OR: &str = "or";
+
 /// The kinds of directive the book knows.
 const KINDS: [&str; 13] = [
     "res",
@@ -181,17 +195,31 @@ impl Directive {
             }
         };
         match kind {
-            "res" => match args {
-                [key] => Ok(Directive::Res {
-                    key: key.to_string(),
-                    format: Format::Shortest,
-                }),
-                [key, spec] => Ok(Directive::Res {
-                    key: key.to_string(),
-                    format: Format::parse(spec).map_err(|e| e.to_string())?,
-                }),
-                _ => Err("expected `{{res KEY}}` or `{{res KEY FMT}}`".to_string()),
-            },
+            "res" => {
+                let (value, otherwise) = match args.iter().position(|a| *a == OR) {
+                    Some(at) if at + 1 < args.len() => {
+                        (&args[..at], Some(args[at + 1..].join(" ")))
+                    }
+                    Some(_) => return Err(format!("`{OR}` needs the words to write instead")),
+                    None => (args, None),
+                };
+                match value {
+                    [key] => Ok(Directive::Res {
+                        key: key.to_string(),
+                        format: Format::Shortest,
+                        otherwise,
+                    }),
+                    [key, spec] => Ok(Directive::Res {
+                        key: key.to_string(),
+                        format: Format::parse(spec).map_err(|e| e.to_string())?,
+                        otherwise,
+                    }),
+                    _ => Err(
+                        "expected `{{res KEY}}`, `{{res KEY FMT}}` or `{{res KEY FMT or WORDS}}`"
+                            .to_string(),
+                    ),
+                }
+            }
             "figure" => one("ID").map(|id| Directive::Figure { id }),
             "fig" => one("ID").map(|id| Directive::FigRef { id }),
             "eq" => one("LABEL").map(|label| Directive::Eq { label }),
@@ -439,7 +467,8 @@ mod tests {
             d[0].directive,
             Directive::Res {
                 key: "x.y".into(),
-                format: Format::Decimals(2)
+                format: Format::Decimals(2),
+                otherwise: None,
             }
         );
         assert_eq!(
@@ -456,6 +485,7 @@ mod tests {
             ("{{res}}", "expected `{{res KEY}}`"),
             ("{{res a b c}}", "expected `{{res KEY}}`"),
             ("{{res a x3}}", "format `x3`"),
+            ("{{res a .2 or}}", "needs the words"),
             ("{{table t1}}", "table `t1` has no caption"),
             ("{{figure}}", "expected `{{figure ID}}`"),
             ("{{cite ,}}", "expected `{{cite KEY}}`"),

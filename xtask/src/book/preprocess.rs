@@ -906,8 +906,16 @@ fn render(
     in_math: bool,
 ) -> Result<String> {
     match d {
-        Directive::Res { key, format } => {
+        Directive::Res {
+            key,
+            format,
+            otherwise,
+        } => {
             let value = placeholders::lookup(results, key)?;
+            // The words are the chapter's own text, written as it is.
+            if let (Value::Null, Some(words)) = (value, otherwise) {
+                return Ok(words.clone());
+            }
             let context = if in_math {
                 Context::Math
             } else {
@@ -1317,6 +1325,24 @@ mod tests {
                 && err.contains("this build's Spinbot data: data/x.txt"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_null_result_takes_the_words_after_or_and_a_number_ignores_them() {
+        let text =
+            "R² {{res spinbot.r2.0 .2 or undefined}} and {{res spinbot.r2.1 .2 or not defined}}";
+        let ch = Chapter::new("C", text.to_string(), "c.md", vec![]);
+        let results = json!({"spinbot": {"r2": [null, 0.5]}});
+        let out = process_chapter(
+            &ch,
+            Path::new("/nonexistent"),
+            &Origin::new(&ch.content),
+            &results,
+            &BTreeMap::new(),
+            &Labels::default(),
+        )
+        .unwrap();
+        assert_eq!(out, "R² undefined and 0.50");
     }
 
     #[test]
