@@ -497,7 +497,7 @@ fn figure_alternatives(body: &[Token]) -> Vec<String> {
             let src = attribute(image, "src").unwrap_or_default();
             match attribute(image, "alt") {
                 None => problems.push(format!("figure image `{src}` has no alt text")),
-                Some(alt) if !alt.chars().any(|c| c.is_ascii_digit()) => problems.push(format!(
+                Some(alt) if !states_a_number(alt) => problems.push(format!(
                     "the alt text of `{src}` states no number: \u{201c}{alt}\u{201d}"
                 )),
                 Some(alt) if caption.contains(alt.trim()) => {
@@ -508,6 +508,30 @@ fn figure_alternatives(body: &[Token]) -> Vec<String> {
         }
     }
     problems
+}
+
+/// Whether `text` states a number of its own: a run of digits that is not
+/// part of a name (`q1`, `log10`, `θ_2`), so the digits of an axis label
+/// alone do not count.
+fn states_a_number(text: &str) -> bool {
+    let chars: Vec<char> = text.chars().collect();
+    let in_name = |c: Option<&char>| c.is_some_and(|c| c.is_alphabetic() || *c == '_');
+    let mut i = 0;
+    while i < chars.len() {
+        if !chars[i].is_ascii_digit() {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
+            i += 1;
+        }
+        let before = start.checked_sub(1).and_then(|b| chars.get(b));
+        if !in_name(before) && !in_name(chars.get(i)) {
+            return true;
+        }
+    }
+    false
 }
 
 /// Problems of the URLs of page `name` (see [`PageFacts`]): an outside
@@ -940,6 +964,21 @@ mod tests {
         );
         // Other ids are not questions.
         assert!(answer_boxes(&tokens(r#"<h2 id="results">R</h2><p>x</p>"#)).is_empty());
+    }
+
+    #[test]
+    fn a_number_in_a_name_is_not_a_number_stated() {
+        for (text, states) in [
+            ("q1 against t", false),
+            ("log10(n) against log10(t)", false),
+            ("θ_2 and u2", false),
+            ("y from 0 to 3.00", true),
+            ("u₁: −20.0 to 20.0", true),
+            ("at 5 s", true),
+            ("4.4 %", true),
+        ] {
+            assert_eq!(states_a_number(text), states, "{text}");
+        }
     }
 
     #[test]
