@@ -9,7 +9,7 @@ use super::analyse::{BenchAnalysis, FittedGrowth, ReportStage, StageGrowth, UPPE
 use super::catalogue::{FIGURES, FigureInfo, Quantity, STAGES, stage_info};
 use super::units::{bytes, count, duration, exponent};
 use crate::exhibits::plot::{Figure, Style};
-use crate::exhibits::prose::{Notation, Place, number};
+use crate::exhibits::prose::{Notation, Place, number, superscript};
 use crate::exhibits::table::{Align, Table};
 
 /// The figures, in the order of [`FIGURES`], then the whole report's
@@ -173,11 +173,13 @@ fn figure(report: &BenchAnalysis, info: &FigureInfo) -> Figure {
                 .iter()
                 .map(|xi| yl + g.theory_exponent * (xi - xl))
                 .collect();
-            let slope = number(g.theory_exponent, Notation::Shortest, Place::Text);
+            let slope = number(g.theory_exponent, Notation::Shortest, Place::Plain);
+            // The theory's exponents are whole numbers, written as powers.
+            let power = format!("{symbol}{}", superscript(g.theory_exponent.round() as i32));
             fig = fig.line(
                 &format!("{sid}_theory"),
                 reference,
-                &format!("slope {slope} ({symbol}^{slope})"),
+                &format!("slope {slope} ({power})"),
                 Style::dashed(i + 1),
             );
         }

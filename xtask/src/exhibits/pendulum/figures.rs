@@ -151,12 +151,29 @@ fn feasible(report: &PendulumResults, f: &FeasibleSeries) -> Vec<Figure> {
 fn drawings(report: &PendulumResults) -> Vec<Drawing> {
     let t = &report.t;
     let arm = &report.arm.arm;
+    // The drawing's own image is the arm; these lines are its data and
+    // what its text alternative states (each joint's range, arm and DMP).
     let angles = |id: &str, title: &str, v: &VariantSeries| {
         Figure::new(id, title, TIME_LABEL, ANGLE_LABEL, t.clone())
-            .data("q1", v.q[0].clone())
-            .data("q2", v.q[1].clone())
-            .data("q1_ref", v.q_ref[0].clone())
-            .data("q2_ref", v.q_ref[1].clone())
+            .line(
+                "q1",
+                v.q[0].clone(),
+                "shoulder q₁ of the arm",
+                Style::solid(1),
+            )
+            .line("q2", v.q[1].clone(), "elbow q₂ of the arm", Style::solid(2))
+            .line(
+                "q1_ref",
+                v.q_ref[0].clone(),
+                "q₁ of the DMP",
+                Style::dashed(1),
+            )
+            .line(
+                "q2_ref",
+                v.q_ref[1].clone(),
+                "q₂ of the DMP",
+                Style::dashed(2),
+            )
     };
     let (plain_label, plain) = (label(&report.variants[0].name), &report.series[0]);
     let every = (t[t.len() - 1] - t[0]) / (STRIP_FRAMES - 1) as f64;
