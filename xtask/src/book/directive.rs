@@ -106,6 +106,15 @@ pub enum Directive {
     Else,
     /// `{{/if}}`: the end of the enclosing `{{#if}}`.
     EndIf,
+    /// `{{#list KEY}}`: the items up to its `{{/list}}`, separated by
+    /// `{{item}}`, of which those whose entry of the boolean list KEY is
+    /// true are kept and joined as a list is in prose ("A", "A and B",
+    /// "A, B and C").
+    List { key: String },
+    /// `{{item}}`: the start of the enclosing `{{#list}}`'s next item.
+    Item,
+    /// `{{/list}}`: the end of the enclosing `{{#list}}`.
+    EndList,
     /// `\{{…}}`: the directive's text, shown as written.
     Escaped { text: String },
 }
@@ -152,7 +161,7 @@ pub const STRIP: char = '~';
 pub const WHITESPACE: [char; 4] = [' ', '\t', '\n', '\r'];
 
 /// The kinds of directive that may strip the whitespace beside them.
-const STRIPPING: [&str; 3] = ["#if", "else", "/if"];
+const STRIPPING: [&str; 6] = ["#if", "else", "/if", "#list", "item", "/list"];
 
 /// The kind whose arguments after its id are free text (a caption, where
 /// `~` is TeX's non-breaking space) rather than words a `~` cannot be in.
@@ -163,7 +172,7 @@ const FREE_TEXT_KIND: &str = "table";
 const OR: &str = "or";
 
 /// The kinds of directive the book knows.
-const KINDS: [&str; 13] = [
+const KINDS: [&str; 16] = [
     "res",
     "figure",
     "fig",
@@ -177,6 +186,9 @@ const KINDS: [&str; 13] = [
     "#if",
     "else",
     "/if",
+    "#list",
+    "item",
+    "/list",
 ];
 
 impl Directive {
@@ -260,6 +272,9 @@ impl Directive {
             },
             "else" => none(Directive::Else),
             "/if" => none(Directive::EndIf),
+            "#list" => one("KEY").map(|key| Directive::List { key }),
+            "item" => none(Directive::Item),
+            "/list" => none(Directive::EndList),
             "questions" => none(Directive::Questions),
             "bibliography" => none(Directive::Bibliography),
             _ => Err(format!("`{kind}` is not a directive")),
@@ -356,49 +371,80 @@ fn strip_sides(kind: &str, words: &[&str], before: bool, after: bool) -> Result<
 }
 
 /// Checks that every `{{#if}}` has its `{{/if}}` and at most one `{{else}}`,
-/// and that no `{{else}}` or `{{/if}}` stands outside one.
+/// every `{{#list}}` its `{{/list}}`, that no `{{else}}` or `{{item}}`
+/// stands outside its own block (an `{{item}}` inside an `{{#if}}` within
+/// a list is outside), and that blocks close in the order they open.
 fn check_conditions(text: &str, found: &[Found]) -> Result<(), Malformed> {
     let malformed = |range: &Range<usize>, problem: String| Malformed {
         range: range.clone(),
         text: text[range.clone()].to_string(),
         problem,
     };
-    // The open conditions: where each `{{#if}}` stands, and its `{{else}}`.
-    let mut open: Vec<(&Range<usize>, Option<&Range<usize>>)> = Vec::new();
+    // The open blocks: where each stands, whether it is a list, and the
+    // `{{else}}` of a condition.
+    let mut open: Vec<(&Range<usize>, bool, Option<&Range<usize>>)> = Vec::new();
     for d in found {
         match &d.directive {
-            Directive::If { .. } => open.push((&d.range, None)),
+            Directive::If { .. } => open.push((&d.range, false, None)),
+            Directive::List { .. } => open.push((&d.range, true, None)),
             Directive::Else => match open.last_mut() {
-                None => {
-                    return Err(malformed(
-                        &d.range,
-                        "`{{else}}` outside any `{{#if}}`".to_string(),
-                    ));
-                }
-                Some((start, Some(_))) => {
+                Some((_, false, other @ None)) => *other = Some(&d.range),
+                Some((start, false, Some(_))) => {
                     return Err(malformed(
                         &d.range,
                         format!("a second `{{{{else}}}}` for `{}`", &text[(*start).clone()]),
                     ));
                 }
-                Some((_, other)) => *other = Some(&d.range),
-            },
-            Directive::EndIf => {
-                let closed = open.pop();
-                if closed.is_none() {
+                _ => {
                     return Err(malformed(
                         &d.range,
-                        "`{{/if}}` closes no `{{#if}}`".to_string(),
+                        "`{{else}}` outside any `{{#if}}`".to_string(),
                     ));
+                }
+            },
+            Directive::Item => {
+                if !matches!(open.last(), Some((_, true, _))) {
+                    return Err(malformed(
+                        &d.range,
+                        "`{{item}}` outside any `{{#list}}`".to_string(),
+                    ));
+                }
+            }
+            Directive::EndIf | Directive::EndList => {
+                let list = matches!(d.directive, Directive::EndList);
+                match open.pop() {
+                    Some((_, is_list, _)) if is_list == list => {}
+                    Some((start, _, _)) => {
+                        return Err(malformed(
+                            &d.range,
+                            format!("`{}` is still open", &text[start.clone()]),
+                        ));
+                    }
+                    None if list => {
+                        return Err(malformed(
+                            &d.range,
+                            "`{{/list}}` closes no `{{#list}}`".to_string(),
+                        ));
+                    }
+                    None => {
+                        return Err(malformed(
+                            &d.range,
+                            "`{{/if}}` closes no `{{#if}}`".to_string(),
+                        ));
+                    }
                 }
             }
             _ => {}
         }
     }
     match open.last() {
-        Some((start, _)) => Err(malformed(
+        Some((start, false, _)) => Err(malformed(
             start,
             "this `{{#if}}` is not closed by a `{{/if}}`".to_string(),
+        )),
+        Some((start, true, _)) => Err(malformed(
+            start,
+            "this `{{#list}}` is not closed by a `{{/list}}`".to_string(),
         )),
         None => Ok(()),
     }
@@ -486,6 +532,8 @@ mod tests {
             ("{{res a b c}}", "expected `{{res KEY}}`"),
             ("{{res a x3}}", "format `x3`"),
             ("{{res a .2 or}}", "needs the words"),
+            ("{{#list}}", "expected `{{#list KEY}}`"),
+            ("{{item x}}", "takes no arguments"),
             ("{{table t1}}", "table `t1` has no caption"),
             ("{{figure}}", "expected `{{figure ID}}`"),
             ("{{cite ,}}", "expected `{{cite KEY}}`"),
@@ -588,6 +636,31 @@ mod tests {
                 "x {{#if a}} {{else}} {{else}} {{/if}}",
                 "{{else}}",
                 "a second `{{else}}` for `{{#if a}}`",
+            ),
+            (
+                "x {{item}}",
+                "{{item}}",
+                "`{{item}}` outside any `{{#list}}`",
+            ),
+            (
+                "x {{#list a}} {{#if b}} {{item}} {{/if}} {{/list}}",
+                "{{item}}",
+                "outside any `{{#list}}`",
+            ),
+            (
+                "x {{#list a}} {{else}} {{/list}}",
+                "{{else}}",
+                "outside any `{{#if}}`",
+            ),
+            (
+                "x {{#if a}} {{#list b}} {{/if}} {{/list}}",
+                "{{/if}}",
+                "`{{#list b}}` is still open",
+            ),
+            (
+                "x {{#list a}} y",
+                "{{#list a}}",
+                "not closed by a `{{/list}}`",
             ),
         ] {
             let e = parse(text).unwrap_err();

@@ -146,6 +146,25 @@ pub fn condition(results: &Value, key: &str) -> Result<bool> {
     }
 }
 
+/// The boolean list KEY of `results`, for a `{{#list KEY}}`.
+pub fn flags(results: &Value, key: &str) -> Result<Vec<bool>> {
+    let value = lookup(results, key)?;
+    value
+        .as_array()
+        .and_then(|items| {
+            items
+                .iter()
+                .map(Value::as_bool)
+                .collect::<Option<Vec<bool>>>()
+        })
+        .ok_or_else(|| {
+            anyhow!(
+                "a list needs a list of `true` and `false`, but `{key}` is {}",
+                describe(value)
+            )
+        })
+}
+
 /// What a value is, in a few words, for an error message.
 fn describe(value: &Value) -> String {
     /// Characters of a text shown.

@@ -241,18 +241,33 @@ fn apply_conditions(
     results: &Value,
     locate: &dyn Fn(usize) -> String,
 ) -> Result<Rewritten> {
-    /// An `{{#if}}` whose `{{/if}}` is still to come.
+    /// An `{{#if}}` or `{{#list}}` whose end is still to come.
     struct Open {
-        /// The text around the condition is kept.
+        /// The text around the block is kept.
         outer: bool,
-        /// The condition holds (its value, negated by `not`).
+        /// A condition: whether it holds (its value, negated by `not`).
         holds: bool,
-        /// Past its `{{else}}`.
+        /// A condition: past its `{{else}}`.
         in_else: bool,
+        /// A list: each item's flag, and the item the text is in.
+        items: Option<(Vec<bool>, usize)>,
     }
-    let kept = |open: &[Open]| {
-        open.last()
-            .is_none_or(|o| o.outer && (o.holds != o.in_else))
+    impl Open {
+        fn kept(&self) -> bool {
+            self.outer
+                && match &self.items {
+                    Some((flags, at)) => flags.get(*at).copied().unwrap_or(false),
+                    None => self.holds != self.in_else,
+                }
+        }
+    }
+    let kept = |open: &[Open]| open.last().is_none_or(Open::kept);
+    let fail = |d: &Found, e: anyhow::Error| {
+        anyhow!(
+            "{}: `{}`: {e}",
+            locate(d.range.start),
+            &text[d.range.clone()]
+        )
     };
     let mut out = Rewriter::new(text);
     let mut open: Vec<Open> = Vec::new();
@@ -260,7 +275,12 @@ fn apply_conditions(
     for d in found {
         if !matches!(
             d.directive,
-            Directive::If { .. } | Directive::Else | Directive::EndIf
+            Directive::If { .. }
+                | Directive::Else
+                | Directive::EndIf
+                | Directive::List { .. }
+                | Directive::Item
+                | Directive::EndList
         ) {
             continue;
         }
@@ -273,23 +293,72 @@ fn apply_conditions(
             Directive::If { key, negated } => {
                 let outer = kept(&open);
                 let holds = outer
-                    && placeholders::condition(results, key).map_err(|e| {
-                        anyhow!(
-                            "{}: `{}`: {e}",
-                            locate(d.range.start),
-                            &text[d.range.clone()]
-                        )
-                    })? != *negated;
+                    && placeholders::condition(results, key).map_err(|e| fail(d, e))? != *negated;
                 open.push(Open {
                     outer,
                     holds,
                     in_else: false,
+                    items: None,
                 });
             }
             Directive::Else => {
                 if let Some(o) = open.last_mut() {
                     o.in_else = true;
                 }
+            }
+            Directive::List { key } => {
+                let outer = kept(&open);
+                let flags = if outer {
+                    placeholders::flags(results, key).map_err(|e| fail(d, e))?
+                } else {
+                    Vec::new()
+                };
+                let list = Open {
+                    outer,
+                    holds: true,
+                    in_else: false,
+                    items: Some((flags, 0)),
+                };
+                if list.kept() {
+                    out.insert(&list_separator(&list.items.as_ref().unwrap().0, 0), cut.end);
+                }
+                open.push(list);
+            }
+            Directive::Item => {
+                if let Some(list) = open.last_mut() {
+                    if let Some((flags, at)) = &mut list.items {
+                        *at += 1;
+                        if list.outer && *at >= flags.len() {
+                            return Err(fail(
+                                d,
+                                anyhow!(
+                                    "the list has {} entries, fewer than its items",
+                                    flags.len()
+                                ),
+                            ));
+                        }
+                    }
+                    if list.kept() {
+                        let (flags, at) = list.items.as_ref().unwrap();
+                        out.insert(&list_separator(flags, *at), cut.end);
+                    }
+                }
+            }
+            Directive::EndList => {
+                if let Some(Open {
+                    outer: true,
+                    items: Some((flags, at)),
+                    ..
+                }) = open.last()
+                {
+                    if *at + 1 != flags.len() {
+                        return Err(fail(
+                            d,
+                            anyhow!("the list has {} entries but {} items", flags.len(), at + 1),
+                        ));
+                    }
+                }
+                open.pop();
             }
             _ => {
                 open.pop();
@@ -301,6 +370,25 @@ fn apply_conditions(
     }
     Ok(out.finish())
 }
+
+/// What stands before item `at` of a list whose kept items are the `true`
+/// entries of `flags`, when it is kept: nothing before the first, the
+/// conjunction before the last, a comma before the others.
+fn list_separator(flags: &[bool], at: usize) -> String {
+    let rank = flags[..at].iter().filter(|f| **f).count();
+    let kept = flags.iter().filter(|f| **f).count();
+    if rank == 0 {
+        String::new()
+    } else if rank + 1 == kept {
+        LIST_AND.to_string()
+    } else {
+        LIST_COMMA.to_string()
+    }
+}
+
+/// The separators of a prose list: `A, B and C`.
+const LIST_COMMA: &str = ", ";
+const LIST_AND: &str = " and ";
 
 /// The part of `text` a condition directive at `range` takes away: its line
 /// with the line end when nothing but blanks (the [`directive::WHITESPACE`]
@@ -1060,7 +1148,12 @@ fn render(
         }
         // The text as written, without the escaping backslash.
         Directive::Escaped { text } => Ok(text.clone()),
-        Directive::If { .. } | Directive::Else | Directive::EndIf => {
+        Directive::If { .. }
+        | Directive::Else
+        | Directive::EndIf
+        | Directive::List { .. }
+        | Directive::Item
+        | Directive::EndList => {
             bail!("a condition is left after the conditions were applied")
         }
     }
@@ -1089,7 +1182,9 @@ mod tests {
 
     /// The results the test chapters use.
     fn results() -> Value {
-        json!({"a": {"x": 0.000123, "s": "fine", "yes": true, "no": false}})
+        json!({"a": {"x": 0.000123, "s": "fine", "yes": true, "no": false,
+                     "one": [false, true, false], "two": [true, false, true],
+                     "all": [true, true, true], "none": [false, false, false]}})
     }
 
     /// A chapter `test.md` with `content` through every pass (its file does
@@ -1396,6 +1491,44 @@ mod tests {
             conditions("{{#if not a.no}}n{{/if}}{{#if not a.yes}}m{{/if}}{{#if a.no}}o{{/if}}."),
             "n."
         );
+    }
+
+    #[test]
+    fn a_list_keeps_its_flagged_items_joined_as_prose() {
+        let list = |key: &str| {
+            conditions(&format!(
+                "on {{{{#list a.{key}}}}}A{{{{item}}}}B{{{{item}}}}C{{{{/list}}}}."
+            ))
+        };
+        assert_eq!(list("one"), "on B.");
+        assert_eq!(list("two"), "on A and C.");
+        assert_eq!(list("all"), "on A, B and C.");
+        assert_eq!(list("none"), "on .");
+        // Items hold directives, and a list inside a branch not taken is not read.
+        assert_eq!(
+            conditions("{{#if a.no}}{{#list a.nothing}}X{{/list}}{{else}}y{{/if}}"),
+            "y"
+        );
+        assert_eq!(
+            conditions("{{#list a.two}}{{#if a.yes}}A{{/if}}{{item}}B{{item}}C{{/list}}"),
+            "A and C"
+        );
+    }
+
+    #[test]
+    fn a_list_with_other_than_one_item_per_entry_is_an_error() {
+        let err = |text: &str| {
+            let found = directive::parse(text).unwrap();
+            apply_conditions(text, &found, &results(), &|at| format!("@{at}"))
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(err("{{#list a.one}}A{{item}}B{{/list}}").contains("3 entries but 2 items"));
+        assert!(
+            err("{{#list a.one}}A{{item}}B{{item}}C{{item}}D{{/list}}")
+                .contains("fewer than its items")
+        );
+        assert!(err("{{#list a.x}}A{{/list}}").contains("a list of `true` and `false`"));
     }
 
     #[test]
