@@ -234,6 +234,42 @@ fn report_lists_the_homework_model_first_and_judges_every_joint() {
             assert!(m.cv_rmse[j] >= m.train_rmse[j], "{} u{}", m.name, j + 1);
         }
     }
+    // Every hyper-parameter fit is reported, on all samples and per fold
+    // kind, fold and joint, and each converged by a tolerance.
+    let gp = &r.comparison.gp;
+    assert_eq!(gp.fits.len(), 2 * 3 * (1 + 2 * FOLDS));
+    assert!(
+        gp.all_converged && gp.unconverged == 0,
+        "{:?}",
+        gp.first_unconverged
+    );
+    assert!(
+        gp.fits
+            .iter()
+            .all(|f| f.convergence.iterations <= gp.max_iterations)
+    );
+    // A linear model's effective dof is its rank; the constrained fit loses
+    // one per active bound; a GP's lies between 0 and its samples.
+    for m in &r.models[..3] {
+        assert_eq!(m.effective_dof, [m.parameters as f64; 3], "{}", m.name);
+    }
+    let active = r
+        .comparison
+        .consistent
+        .active
+        .iter()
+        .filter(|&&a| a)
+        .count();
+    assert_eq!(r.models[3].effective_dof[0], (3 - active) as f64);
+    for j in 0..3 {
+        let dof = r.models[4].effective_dof[j];
+        assert!(
+            dof > 0.0 && dof < gp.posterior_samples as f64,
+            "u{}: {dof}",
+            j + 1
+        );
+        assert!(r.models[5].effective_dof[j] > r.models[2].effective_dof[j]);
+    }
     let forward = forward_model(&data).unwrap();
     let rel = forward.truth_relative_error.unwrap();
     assert!(rel.iter().all(|e| e.abs() < 0.01), "{rel:?}");

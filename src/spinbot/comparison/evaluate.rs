@@ -15,6 +15,9 @@ pub struct ModelScore {
     pub name: &'static str,
     /// Number of parameters (GP: hyper-parameters per joint).
     pub parameters: usize,
+    /// Per joint, the effective degrees of freedom of the fit on all
+    /// samples ([`FittedInverse::effective_dof`]).
+    pub effective_dof: [f64; 3],
     /// Cross-validated RMSE per joint, [N, N m, N].
     pub cv_rmse: [f64; 3],
     /// `cv_rmse` divided by the standard deviation of each u_j (dimensionless).
@@ -51,15 +54,63 @@ pub struct GpChoice {
     /// Per joint, the residual GP's signal standard deviation σ_f, in the
     /// units of u_j: how large a systematic residual it found.
     pub residual_signal_std: [f64; 3],
-    /// Largest number of L-BFGS iterations any fit may take.
+    /// Largest number of L-BFGS iterations any fit may take, over all its
+    /// runs ([`GP_MAX_ITERATIONS`] per run, [`GP_MAX_RESTARTS`] restarts).
     pub max_iterations: u64,
+    /// L-BFGS iterations per run ([`GP_MAX_ITERATIONS`]).
+    pub iterations_per_run: u64,
+    /// Restarts a fit may take ([`GP_MAX_RESTARTS`]).
+    pub max_restarts: usize,
+    /// Every hyper-parameter fit of both Gaussian-process models: on all
+    /// samples and in every training fold of both fold kinds, per joint.
+    pub fits: Vec<GpFit>,
+    /// Number of `fits`.
+    pub fit_count: usize,
+    /// Fits that did not converge.
+    pub unconverged: usize,
+    /// Every fit converged.
+    pub all_converged: bool,
+    /// The first fit that did not converge, if any.
+    pub first_unconverged: Option<GpFit>,
+    /// Most restarts any fit took.
+    pub most_restarts: usize,
+    /// Some fit needed a restart.
+    pub restarted: bool,
+    /// The gradient tolerance of a fit ([`GP_GRADIENT_TOLERANCE`]).
+    pub gradient_tolerance: f64,
+    /// The cost tolerance of a fit ([`GP_COST_TOLERANCE`]), nats per sample.
+    pub cost_tolerance: f64,
+    /// Fits that stopped by the gradient tolerance.
+    pub by_gradient: usize,
+    /// Fits that stopped by the cost tolerance.
+    pub by_cost: usize,
+    /// The largest gradient norm where a fit stopped.
+    pub worst_gradient_norm: f64,
+    /// Per joint, the plain GP's effective degrees of freedom on all samples
+    /// (the trace of its hat matrix), against [`GpChoice::posterior_samples`].
+    pub effective_dof: [f64; 3],
+    /// Per joint, the residual GP's effective degrees of freedom.
+    pub residual_effective_dof: [f64; 3],
+    /// Per joint, the residual GP's effective degrees of freedom are at
+    /// least [`INTERPOLATING_DOF_FRACTION`] of its conditioning samples: it
+    /// passes through its training targets, noise included.
+    pub residual_interpolates: [bool; 3],
+    /// `residual_interpolates` on some joint.
+    pub residual_interpolates_somewhere: bool,
+    /// Per input, the typical spacing of the conditioning samples along it,
+    /// standardized units ([`GaussianProcess::input_spacing`]).
+    pub input_spacing: Vec<f64>,
+    /// The plain GP's lengthscales per joint: the shortest of them.
+    pub shortest: ShortestLengthscales,
+    /// The same for the residual GP.
+    pub residual_shortest: ShortestLengthscales,
     /// Where every fit starts: the lengthscale, in standard deviations of
     /// the standardized inputs, and the noise variance over the signal's.
     pub start_lengthscale: f64,
     pub start_noise_ratio: f64,
     /// The bound `L` of the log-hyper-parameters, `ϑ = L tanh(φ / L)`.
     pub log_limit: f64,
-    /// Most L-BFGS iterations a fit on all samples took.
+    /// Most L-BFGS iterations any fit took (over all its runs).
     pub iterations: u64,
     /// Samples the posterior is conditioned on at most ([`GP_SUBSET`]).
     pub subset: usize,
@@ -91,6 +142,108 @@ pub struct GpChoice {
     /// Halving the subset moves no joint's predictions by as much as
     /// [`HALVING_NEGLIGIBLE`] of its signal's spread (false when not measured).
     pub halving_is_negligible: bool,
+}
+
+/// One hyper-parameter fit of a Gaussian process and how it ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GpFit {
+    /// The GP model it belongs to.
+    pub model: InverseModel,
+    /// Its name.
+    pub name: &'static str,
+    /// The joint, 1 to 3.
+    pub joint: usize,
+    /// The fold kind whose training fold it was fitted on; null for the fit
+    /// on all samples.
+    pub folds: Option<FoldKind>,
+    /// The held-out fold, 1 to [`FOLDS`]; null for the fit on all samples.
+    pub fold: Option<usize>,
+    /// Its convergence (`converged`, `iterations`, `restarts`, `stop`, `error`).
+    #[serde(flatten)]
+    pub convergence: GpConvergence,
+    /// It stopped at the iteration cap (not converged).
+    pub by_iteration_cap: bool,
+    /// Its line search failed (not converged).
+    pub by_line_search: bool,
+}
+
+impl GpFit {
+    fn new(
+        model: InverseModel,
+        joint: usize,
+        folds: Option<(FoldKind, usize)>,
+        convergence: &GpConvergence,
+    ) -> Self {
+        Self {
+            model,
+            name: model.name(),
+            joint: joint + 1,
+            folds: folds.map(|f| f.0),
+            fold: folds.map(|f| f.1 + 1),
+            convergence: convergence.clone(),
+            by_iteration_cap: convergence.stop == GpStop::IterationCap,
+            by_line_search: convergence.stop == GpStop::LineSearch,
+        }
+    }
+}
+
+/// A GP interpolates its training targets when its effective degrees of
+/// freedom are at least this fraction of its conditioning samples: nine
+/// tenths of the targets are then reproduced rather than smoothed.
+pub const INTERPOLATING_DOF_FRACTION: f64 = 0.9;
+
+/// A lengthscale counts as fitting noise when it is below this fraction of
+/// the typical spacing of the samples along its input
+/// ([`GaussianProcess::input_spacing`]): at `ℓ = s` the kernel between
+/// nearest neighbours along that input alone is already at most `e^{−1/2}`,
+/// and it falls as `exp(−s²/2ℓ²)` below (`e^{−18}` at `ℓ = s/6`), so most
+/// pairs of samples are unrelated and the GP fits each target by itself.
+pub const NOISE_LENGTHSCALE_FRACTION: f64 = 1.0;
+
+/// Per joint, a GP's shortest lengthscale, its input, and whether it is
+/// below the samples' spacing along that input.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShortestLengthscales {
+    /// Per joint, the index (0 to 8) of the input with the shortest lengthscale.
+    pub input: [usize; 3],
+    /// Per joint, that lengthscale, standardized units.
+    pub lengthscale: [f64; 3],
+    /// Per joint, the spacing of the samples along that input.
+    pub spacing: [f64; 3],
+    /// Per joint, spacing over lengthscale.
+    pub spacing_ratio: [f64; 3],
+    /// Per joint, the lengthscale is below [`NOISE_LENGTHSCALE_FRACTION`]
+    /// times the spacing: the GP fits noise along that input.
+    pub fits_noise: [bool; 3],
+    /// `fits_noise` on some joint.
+    pub fits_noise_somewhere: bool,
+    /// `fits_noise` on every joint.
+    pub fits_noise_everywhere: bool,
+}
+
+impl ShortestLengthscales {
+    /// Of the three GPs `gps`, against the spacing `spacing` of their inputs.
+    pub fn of(gps: &[GaussianProcess; 3], spacing: &[f64]) -> Self {
+        let input: [usize; 3] = std::array::from_fn(|j| {
+            let l = &gps[j].hyper.lengthscales;
+            (0..l.len())
+                .min_by(|&a, &b| l[a].total_cmp(&l[b]))
+                .unwrap_or(0)
+        });
+        let lengthscale: [f64; 3] = std::array::from_fn(|j| gps[j].hyper.lengthscales[input[j]]);
+        let at: [f64; 3] = std::array::from_fn(|j| spacing[input[j]]);
+        let fits_noise: [bool; 3] =
+            std::array::from_fn(|j| lengthscale[j] < NOISE_LENGTHSCALE_FRACTION * at[j]);
+        Self {
+            input,
+            lengthscale,
+            spacing: at,
+            spacing_ratio: std::array::from_fn(|j| at[j] / lengthscale[j]),
+            fits_noise,
+            fits_noise_somewhere: fits_noise.iter().any(|&b| b),
+            fits_noise_everywhere: fits_noise.iter().all(|&b| b),
+        }
+    }
 }
 
 /// Summary of the comparison, under `spinbot.comparison`.
@@ -321,6 +474,7 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
             model: *model,
             name: model.name(),
             parameters: model.parameters(),
+            effective_dof: s.fit.effective_dof()?,
             cv_rmse: s.blocks.rmse,
             cv_nrmse: std::array::from_fn(|j| s.blocks.rmse[j] / u_spread[j]),
             cv_r2: s.blocks.r2,
@@ -349,11 +503,16 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
     let consistent = consistent_fit(data)?;
 
     let index_of = |m: InverseModel| InverseModel::ALL.iter().position(|&x| x == m).unwrap_or(0);
+    let fits: Vec<GpFit> = [InverseModel::GaussianProcess, InverseModel::SemiParametric]
+        .into_iter()
+        .flat_map(|model| gp_fits(model, &scored[index_of(model)]))
+        .collect();
     let gp = gp_choice(
         data,
         &scored[index_of(InverseModel::GaussianProcess)].fit,
         &scored[index_of(InverseModel::SemiParametric)].fit,
         &u_spread,
+        fits,
     )?;
 
     let fold_samples = folds.iter().map(|b| b.len()).min().unwrap_or(0);
@@ -394,12 +553,36 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
     Ok(ComparisonResults { models, comparison })
 }
 
-/// The GPs' hyper-parameters on all samples and the size of their approximation.
+/// Every hyper-parameter fit of a GP model: on all samples, then per fold
+/// kind and fold, each joint's.
+fn gp_fits(model: InverseModel, scored: &Scored) -> Vec<GpFit> {
+    let mut fits = Vec::new();
+    if let FittedInverse::Gp { gps, .. } = &scored.fit {
+        for (j, gp) in gps.iter().enumerate() {
+            fits.push(GpFit::new(model, j, None, &gp.convergence));
+        }
+    }
+    for (kind, cv) in [
+        (FoldKind::Blocks, &scored.blocks),
+        (FoldKind::Random, &scored.random),
+    ] {
+        for (f, joints) in cv.gp_convergence.iter().enumerate() {
+            for (j, c) in joints.iter().enumerate() {
+                fits.push(GpFit::new(model, j, Some((kind, f)), c));
+            }
+        }
+    }
+    fits
+}
+
+/// The GPs' hyper-parameters on all samples, the size of their
+/// approximation, and how every hyper-parameter fit (`fits`) ended.
 fn gp_choice(
     data: &SpinbotData,
     plain: &FittedInverse,
     semi: &FittedInverse,
     u_spread: &[f64; 3],
+    fits: Vec<GpFit>,
 ) -> Result<GpChoice, ComparisonError> {
     let gps = |f: &FittedInverse| match f {
         FittedInverse::Gp { gps, .. } => Some(gps.clone()),
@@ -411,12 +594,39 @@ fn gp_choice(
     let n = data.len();
     let exact = n <= GP_HYPER_SUBSET.min(GP_SUBSET);
     let ratio = |g: &GaussianProcess| g.hyper.noise_variance / g.hyper.signal_variance;
-    let iterations = plain_gps
+    let iterations = fits
         .iter()
-        .chain(semi_gps.iter())
-        .map(|g| g.iterations)
+        .map(|f| f.convergence.iterations)
         .max()
         .unwrap_or(0);
+    let most_restarts = fits
+        .iter()
+        .map(|f| f.convergence.restarts)
+        .max()
+        .unwrap_or(0);
+    let unconverged = fits.iter().filter(|f| !f.convergence.converged).count();
+    let first_unconverged = fits.iter().find(|f| !f.convergence.converged).cloned();
+    let stopped_by = |s: GpStop| fits.iter().filter(|f| f.convergence.stop == s).count();
+    let (by_gradient, by_cost) = (stopped_by(GpStop::Gradient), stopped_by(GpStop::Cost));
+    let worst_gradient_norm = fits
+        .iter()
+        .map(|f| f.convergence.gradient_norm)
+        .fold(0.0, f64::max);
+    let spacing = plain_gps[0].input_spacing();
+    let residual_effective_dof: [f64; 3] = [
+        semi_gps[0].effective_dof()?,
+        semi_gps[1].effective_dof()?,
+        semi_gps[2].effective_dof()?,
+    ];
+    let residual_interpolates =
+        residual_effective_dof.map(|d| d >= INTERPOLATING_DOF_FRACTION * semi_gps[0].subset as f64);
+    let dof = |gps: &[GaussianProcess; 3]| -> Result<[f64; 3], ComparisonError> {
+        Ok([
+            gps[0].effective_dof()?,
+            gps[1].effective_dof()?,
+            gps[2].effective_dof()?,
+        ])
+    };
     let halving_change = if n <= GP_SUBSET {
         None
     } else {
@@ -459,7 +669,28 @@ fn gp_choice(
         residual_signal_std: std::array::from_fn(|j| {
             semi_gps[j].hyper.signal_variance.sqrt() * semi_gps[j].target_scale()
         }),
-        max_iterations: GP_MAX_ITERATIONS,
+        max_iterations: (1 + GP_MAX_RESTARTS as u64) * GP_MAX_ITERATIONS,
+        iterations_per_run: GP_MAX_ITERATIONS,
+        max_restarts: GP_MAX_RESTARTS,
+        fit_count: fits.len(),
+        unconverged,
+        all_converged: unconverged == 0,
+        first_unconverged,
+        fits,
+        most_restarts,
+        restarted: most_restarts > 0,
+        gradient_tolerance: GP_GRADIENT_TOLERANCE,
+        cost_tolerance: GP_COST_TOLERANCE,
+        by_gradient,
+        by_cost,
+        worst_gradient_norm,
+        effective_dof: dof(&plain_gps)?,
+        residual_effective_dof,
+        residual_interpolates,
+        residual_interpolates_somewhere: residual_interpolates.iter().any(|&b| b),
+        shortest: ShortestLengthscales::of(&plain_gps, &spacing),
+        residual_shortest: ShortestLengthscales::of(&semi_gps, &spacing),
+        input_spacing: spacing,
         start_lengthscale: super::gp::START_LOG_LENGTHSCALE.exp(),
         start_noise_ratio: super::gp::START_LOG_NOISE.exp(),
         log_limit: super::gp::LOG_LIMIT,

@@ -321,6 +321,7 @@ mod tests {
             model,
             name: model.name(),
             parameters: model.parameters(),
+            effective_dof: [model.parameters() as f64; 3],
             cv_rmse: [cv; 3],
             cv_nrmse: [cv; 3],
             cv_r2: [0.9; 3],

@@ -11,7 +11,7 @@
 
 use std::cell::RefCell;
 
-use argmin::core::{CostFunction, Executor, Gradient, State};
+use argmin::core::{CostFunction, Executor, Gradient, State, TerminationReason};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
 
@@ -37,15 +37,25 @@ pub const GP_SUBSET: usize = 200;
 /// its neighbour's information about the lengthscales.
 pub const GP_HYPER_SUBSET: usize = 40;
 
-/// L-BFGS iterations per hyper-parameter fit: the optimizer stops earlier
-/// when the gradient or the change of the cost is below its tolerance.
-pub const GP_MAX_ITERATIONS: u64 = 25;
+/// L-BFGS iterations per run of a hyper-parameter fit: the optimizer stops
+/// earlier when the gradient or the change of the cost is below its
+/// tolerance, which the fits of the report reach within a few dozen.
+pub const GP_MAX_ITERATIONS: u64 = 100;
+
+/// Runs of L-BFGS after the first that a fit may start, each from the best
+/// point so far with an empty history, when a run hits
+/// [`GP_MAX_ITERATIONS`], its line search fails, or it stops by the cost
+/// tolerance with the gradient still above its own after making progress:
+/// a fresh history often gets past a point where the curvature pairs no
+/// longer describe the cost. A fit therefore takes at most `(1 + GP_MAX_RESTARTS)
+/// GP_MAX_ITERATIONS` iterations.
+pub const GP_MAX_RESTARTS: usize = 3;
 
 /// L-BFGS stops when the gradient of `−log p / n` is below this norm...
-const GRADIENT_TOLERANCE: f64 = 1e-4;
+pub const GP_GRADIENT_TOLERANCE: f64 = 1e-4;
 /// ...or when an iteration improves `log p / n` by less than this: 10⁻⁵
 /// nats per sample, far below any difference that would change a prediction.
-const COST_TOLERANCE: f64 = 1e-5;
+pub const GP_COST_TOLERANCE: f64 = 1e-5;
 
 /// L-BFGS history length (pairs of steps and gradient changes kept).
 const LBFGS_MEMORY: usize = 7;
@@ -293,7 +303,7 @@ fn unbounded(theta: &[f64]) -> Vec<f64> {
 /// count keeps the first quasi-Newton step, `−∇`, of order one.
 struct NegativeLml<'a> {
     data: &'a Standardized,
-    sq: SquaredDifferences,
+    sq: &'a SquaredDifferences,
     last: RefCell<Option<Evaluation>>,
 }
 
@@ -305,7 +315,7 @@ impl NegativeLml<'_> {
             return Ok((*f, g.clone()));
         }
         let (theta, slope) = bounded(p);
-        let (lml, grad) = log_marginal_likelihood(self.data, &self.sq, &theta)
+        let (lml, grad) = log_marginal_likelihood(self.data, self.sq, &theta)
             .ok_or_else(|| argmin::core::Error::msg("the Gram matrix is not positive definite"))?;
         let n = self.data.len() as f64;
         let out = (
@@ -336,52 +346,194 @@ impl Gradient for NegativeLml<'_> {
     }
 }
 
+/// Why a hyper-parameter fit stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GpStop {
+    /// The gradient's norm fell below its tolerance: converged.
+    Gradient,
+    /// An iteration changed the cost by less than its tolerance: converged.
+    Cost,
+    /// Every run hit [`GP_MAX_ITERATIONS`]: not converged.
+    IterationCap,
+    /// The line search failed, also after a restart: not converged.
+    LineSearch,
+    /// The hyper-parameters were given, not fitted.
+    Given,
+}
+
+/// How a hyper-parameter fit ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GpConvergence {
+    /// The fit stopped by a tolerance ([`GpStop::Gradient`] or [`GpStop::Cost`]).
+    pub converged: bool,
+    /// L-BFGS iterations over all runs.
+    pub iterations: u64,
+    /// Runs after the first ([`GP_MAX_RESTARTS`] at most).
+    pub restarts: usize,
+    /// Why it stopped.
+    pub stop: GpStop,
+    /// Norm of the gradient of `−log p / n` (in the optimizer's unbounded
+    /// parameters) where it stopped: below the gradient tolerance
+    /// ([`GP_GRADIENT_TOLERANCE`]) for [`GpStop::Gradient`]; 0 if given.
+    pub gradient_norm: f64,
+    /// The line search's error when it failed, else null.
+    pub error: Option<String>,
+}
+
+impl GpConvergence {
+    /// Of hyper-parameters that were given.
+    fn given() -> Self {
+        Self {
+            converged: true,
+            iterations: 0,
+            restarts: 0,
+            stop: GpStop::Given,
+            gradient_norm: 0.0,
+            error: None,
+        }
+    }
+}
+
 /// The result of maximizing the marginal likelihood.
 #[derive(Debug, Clone, PartialEq)]
 struct Optimum {
     log_hyper: Vec<f64>,
     lml: f64,
+    convergence: GpConvergence,
+}
+
+/// What one L-BFGS run ended with.
+struct Run {
+    /// The best point and its cost.
+    best: Vec<f64>,
+    cost: f64,
     iterations: u64,
+    /// Why it stopped: `None` when by a tolerance.
+    stop: Option<GpStop>,
+    /// The line search's error, if it failed.
+    error: Option<String>,
+}
+
+/// One L-BFGS run on `data` (pairwise differences `sq`) from `start`; an
+/// error when the cost could not be evaluated on the way.
+fn lbfgs_run(
+    data: &Standardized,
+    sq: &SquaredDifferences,
+    start: Vec<f64>,
+    max_iterations: u64,
+) -> Result<Run, String> {
+    let problem = NegativeLml {
+        data,
+        sq,
+        last: RefCell::new(None),
+    };
+    let solver = LBFGS::new(MoreThuenteLineSearch::new(), LBFGS_MEMORY)
+        .with_tolerance_grad(GP_GRADIENT_TOLERANCE)
+        .and_then(|s| s.with_tolerance_cost(GP_COST_TOLERANCE))
+        .map_err(|e| e.to_string())?;
+    let result = Executor::new(problem, solver)
+        .configure(|s| s.param(start.clone()).max_iters(max_iterations))
+        .run()
+        .map_err(|e| e.to_string())?;
+    let state = result.state();
+    let (stop, error) = match state.get_termination_reason() {
+        Some(TerminationReason::SolverConverged) => (None, None),
+        Some(TerminationReason::SolverExit(message)) => {
+            (Some(GpStop::LineSearch), Some(message.clone()))
+        }
+        _ => (Some(GpStop::IterationCap), None),
+    };
+    Ok(Run {
+        best: state.get_best_param().cloned().unwrap_or(start),
+        cost: state.get_best_cost(),
+        iterations: state.get_iter(),
+        stop,
+        error,
+    })
+}
+
+/// [`maximize_within`] the report's limits, [`GP_MAX_ITERATIONS`] per run
+/// and [`GP_MAX_RESTARTS`].
+fn maximize(data: &Standardized, start: Vec<f64>) -> Option<Optimum> {
+    maximize_within(data, start, GP_MAX_ITERATIONS, GP_MAX_RESTARTS)
 }
 
 /// Maximizes the log marginal likelihood of `data` from the log-parameters
-/// `start` by L-BFGS with a Moré–Thuente line search, at most
-/// [`GP_MAX_ITERATIONS`] iterations.
-fn maximize(data: &Standardized, start: Vec<f64>) -> Option<Optimum> {
+/// `start` by L-BFGS with a Moré–Thuente line search: runs of at most
+/// `max_iterations` iterations, each after the first (`max_restarts` at
+/// most) from the best point of the one before, until one stops by a
+/// tolerance. A fit whose last run hit the cap or whose
+/// line search failed returns its best point with `converged: false` and
+/// the reason; `None` only when the likelihood cannot be evaluated at the
+/// start.
+fn maximize_within(
+    data: &Standardized,
+    start: Vec<f64>,
+    max_iterations: u64,
+    max_restarts: usize,
+) -> Option<Optimum> {
+    let sq = SquaredDifferences::of(data);
     let problem = NegativeLml {
         data,
-        sq: SquaredDifferences::of(data),
+        sq: &sq,
         last: RefCell::new(None),
     };
     let n = data.len() as f64;
-    let start = unbounded(&start);
-    let initial = problem.evaluate(&start).ok()?.0;
-    let solver = LBFGS::new(MoreThuenteLineSearch::new(), LBFGS_MEMORY)
-        .with_tolerance_grad(GRADIENT_TOLERANCE)
-        .ok()?
-        .with_tolerance_cost(COST_TOLERANCE)
-        .ok()?;
-    let run = Executor::new(problem, solver)
-        .configure(|s| s.param(start.clone()).max_iters(GP_MAX_ITERATIONS))
-        .run();
-    match run {
-        Ok(result) => {
-            let state = result.state();
-            let best = state.get_best_param()?.clone();
-            let cost = state.get_best_cost();
-            Some(Optimum {
-                lml: -cost * n,
-                log_hyper: bounded(&best).0,
-                iterations: state.get_iter(),
-            })
+    let mut point = unbounded(&start);
+    let mut cost = problem.evaluate(&point).ok()?.0;
+    let mut iterations = 0;
+    let mut restarts = 0;
+    let (stop, error) = loop {
+        let run = match lbfgs_run(data, &sq, point.clone(), max_iterations) {
+            Ok(run) => run,
+            // The cost failed to evaluate somewhere on the way: the best
+            // point so far stands, reported as a failed search.
+            Err(message) => break (GpStop::LineSearch, Some(message)),
+        };
+        iterations += run.iterations;
+        let improved = run.cost < cost;
+        // The run moved the cost by more than its tolerance.
+        let progressed = cost - run.cost > GP_COST_TOLERANCE;
+        if improved {
+            point = run.best;
+            cost = run.cost;
         }
-        // A failed line search leaves the start, which was evaluated.
-        Err(_) => Some(Optimum {
-            log_hyper: bounded(&start).0,
-            lml: -initial * n,
-            iterations: 0,
-        }),
-    }
+        match run.stop {
+            None => {
+                let gradient = problem.evaluate(&point).ok()?.1;
+                if crate::linalg::dot(&gradient, &gradient).sqrt() < GP_GRADIENT_TOLERANCE {
+                    break (GpStop::Gradient, None);
+                }
+                // Stopped by the cost with the gradient above its
+                // tolerance: the steps may have stalled on stale curvature
+                // pairs, so a fresh run goes on while runs still make progress.
+                if !progressed || restarts == max_restarts {
+                    break (GpStop::Cost, None);
+                }
+                restarts += 1;
+            }
+            // A restart from the best point, unless the runs are used up or
+            // a failed line search made no progress at all.
+            Some(s) if restarts < max_restarts && (improved || s == GpStop::IterationCap) => {
+                restarts += 1;
+            }
+            Some(s) => break (s, run.error),
+        }
+    };
+    let gradient = problem.evaluate(&point).ok()?.1;
+    Some(Optimum {
+        log_hyper: bounded(&point).0,
+        lml: -cost * n,
+        convergence: GpConvergence {
+            converged: matches!(stop, GpStop::Gradient | GpStop::Cost),
+            iterations,
+            restarts,
+            stop,
+            gradient_norm: crate::linalg::dot(&gradient, &gradient).sqrt(),
+            error,
+        },
+    })
 }
 
 /// Gaussian-process regression with an ARD squared-exponential kernel,
@@ -410,8 +562,8 @@ pub struct GaussianProcess {
     pub subset: usize,
     /// Samples the hyper-parameters were fitted on (0 if given).
     pub hyper_subset: usize,
-    /// L-BFGS iterations of the fit (0 if given).
-    pub iterations: u64,
+    /// How the hyper-parameter fit ended.
+    pub convergence: GpConvergence,
 }
 
 fn standardize(x: &DMatrix<f64>, y: &[f64]) -> Result<(Standardized, Scaling), ComparisonError> {
@@ -481,7 +633,15 @@ impl GaussianProcess {
             }
             .into());
         }
-        Self::condition(&data, scaling, hyper, subset, 0, 0, f64::NAN)
+        Self::condition(
+            &data,
+            scaling,
+            hyper,
+            subset,
+            0,
+            GpConvergence::given(),
+            f64::NAN,
+        )
     }
 
     fn condition(
@@ -490,7 +650,7 @@ impl GaussianProcess {
         hyper: GpHyper,
         subset: usize,
         hyper_subset: usize,
-        iterations: u64,
+        convergence: GpConvergence,
         lml: f64,
     ) -> Result<Self, ComparisonError> {
         let cond = data.subset(&evenly_spaced(data.len(), subset));
@@ -518,7 +678,7 @@ impl GaussianProcess {
             hyper,
             log_marginal_likelihood: lml,
             hyper_subset,
-            iterations,
+            convergence,
         })
     }
 
@@ -555,9 +715,66 @@ impl GaussianProcess {
             GpHyper::from_log(&best.log_hyper),
             usize::MAX,
             fit_data.len(),
-            best.iterations,
+            best.convergence,
             best.lml,
         )
+    }
+
+    /// The effective degrees of freedom of the posterior mean on its `m`
+    /// conditioning samples: the trace of the hat matrix
+    /// `S = K_f (K_f + σ_n² I)⁻¹` that maps their targets to the fitted
+    /// values, with `K_f` the noise-free Gram matrix. It is `m` when the
+    /// noise vanishes (the GP interpolates) and falls towards 0 as the
+    /// noise dominates. `tr S = tr((K_f + σ_n² I)⁻¹ K_f)`, by one Cholesky
+    /// factorization and a solve with `K_f` as right-hand side.
+    pub fn effective_dof(&self) -> Result<f64, ComparisonError> {
+        let m = self.subset;
+        let cond = Standardized {
+            inputs: self.inputs.clone(),
+            targets: vec![0.0; m],
+            dims: self.dims,
+        };
+        let k = gram_of_rows(&cond, &self.hyper);
+        let mut noise_free = k.clone();
+        for i in 0..m {
+            noise_free[(i, i)] -= self.hyper.noise_variance;
+        }
+        let chol = k.cholesky().ok_or(ComparisonError::NotPositiveDefinite {
+            noise_variance: self.hyper.noise_variance,
+        })?;
+        Ok(chol.solve(&noise_free).trace())
+    }
+
+    /// Per input, the typical spacing of the conditioning samples along it,
+    /// in the standardized units of the lengthscales: the median over the
+    /// samples of the distance to the nearest other sample along that input
+    /// alone. A lengthscale well below it makes the kernel between almost
+    /// every two samples vanish, whatever the other inputs: the GP then
+    /// treats each sample as unrelated to the rest.
+    pub fn input_spacing(&self) -> Vec<f64> {
+        (0..self.dims)
+            .map(|d| {
+                let mut x: Vec<f64> = self
+                    .inputs
+                    .iter()
+                    .skip(d)
+                    .step_by(self.dims)
+                    .copied()
+                    .collect();
+                x.sort_by(f64::total_cmp);
+                let mut gaps: Vec<f64> = (0..x.len())
+                    .filter_map(|i| {
+                        let before = i.checked_sub(1).map(|h| x[i] - x[h]);
+                        let after = x.get(i + 1).map(|b| b - x[i]);
+                        match (before, after) {
+                            (Some(a), Some(b)) => Some(a.min(b)),
+                            (a, b) => a.or(b),
+                        }
+                    })
+                    .collect();
+                crate::stats::median(&mut gaps)
+            })
+            .collect()
     }
 
     /// Standard deviation of the training targets (the unit of the
@@ -657,10 +874,117 @@ mod tests {
             .0;
         let best = maximize(&data, start).unwrap();
         assert!(best.lml > before + 1.0, "{} vs {before}", best.lml);
-        assert!(best.iterations <= GP_MAX_ITERATIONS);
+        let c = &best.convergence;
+        assert!(c.converged, "{c:?}");
+        assert!(c.iterations <= (1 + GP_MAX_RESTARTS as u64) * GP_MAX_ITERATIONS);
         // The target varies fast along input 0 and barely along input 1.
         let h = GpHyper::from_log(&best.log_hyper);
         assert!(h.lengthscales[1] > 2.0 * h.lengthscales[0], "{h:?}");
+    }
+
+    #[test]
+    fn a_fit_stopped_by_its_cap_says_so_and_keeps_its_best_point() {
+        let data = toy(60);
+        let start = vec![
+            START_LOG_LENGTHSCALE,
+            START_LOG_LENGTHSCALE,
+            0.0,
+            START_LOG_NOISE,
+        ];
+        let before = log_marginal_likelihood(&data, &SquaredDifferences::of(&data), &start)
+            .unwrap()
+            .0;
+        let capped = maximize_within(&data, start.clone(), 2, 1).unwrap();
+        let c = &capped.convergence;
+        assert!(!c.converged, "{c:?}");
+        assert_eq!(
+            (c.stop, c.iterations, c.restarts),
+            (GpStop::IterationCap, 4, 1)
+        );
+        assert!(c.gradient_norm > GP_GRADIENT_TOLERANCE);
+        assert!(capped.lml > before, "the best point, not the start");
+        assert_ne!(capped.log_hyper, start);
+        // Within the report's limits the same fit converges, higher still.
+        let full = maximize(&data, start).unwrap();
+        assert!(full.convergence.converged, "{:?}", full.convergence);
+        assert!(full.lml >= capped.lml);
+    }
+
+    /// A GP of 30 distinct samples with given hyper-parameters, conditioned on all of them.
+    fn toy_gp(noise_variance: f64, lengthscale: f64) -> GaussianProcess {
+        let x = DMatrix::from_fn(
+            30,
+            2,
+            |i, c| if c == 0 { i as f64 } else { (i as f64).sin() },
+        );
+        let y: Vec<f64> = (0..30).map(|i| (0.3 * i as f64).cos()).collect();
+        let hyper = GpHyper {
+            lengthscales: vec![lengthscale, 2.0 * lengthscale],
+            signal_variance: 1.5,
+            noise_variance,
+        };
+        GaussianProcess::fit(&x, &y, hyper, 30).unwrap()
+    }
+
+    #[test]
+    fn effective_dof_is_the_sum_of_the_shrunk_eigenvalues() {
+        // tr K_f (K_f + σ² I)⁻¹ = Σ λ_i / (λ_i + σ²) over K_f's eigenvalues.
+        for noise in [1e-3, 0.1, 10.0] {
+            let gp = toy_gp(noise, 0.7);
+            let cond = Standardized {
+                inputs: gp.inputs.clone(),
+                targets: vec![0.0; gp.subset],
+                dims: gp.dims,
+            };
+            let mut k = gram_of_rows(&cond, &gp.hyper);
+            for i in 0..gp.subset {
+                k[(i, i)] -= noise;
+            }
+            let expected: f64 = k
+                .symmetric_eigenvalues()
+                .iter()
+                .map(|l| l / (l + noise))
+                .sum();
+            let dof = gp.effective_dof().unwrap();
+            assert!(
+                relative_eq!(dof, expected, max_relative = 1e-9),
+                "{dof} vs {expected}"
+            );
+        }
+        // It falls with the noise.
+        let dof = |noise| toy_gp(noise, 0.7).effective_dof().unwrap();
+        assert!(dof(1e-3) > dof(0.1) && dof(0.1) > dof(10.0) && dof(10.0) > 0.0);
+        // With lengthscales far below the samples' spacing K_f is σ_f² I:
+        // every sample is fitted by itself, 30 σ_f² / (σ_f² + σ_n²) in all,
+        // which is nearly the sample count when the noise vanishes.
+        for noise in [1e-9, 0.5] {
+            let white = toy_gp(noise, 1e-4).effective_dof().unwrap();
+            let expected = 30.0 * 1.5 / (1.5 + noise);
+            assert!(
+                relative_eq!(white, expected, max_relative = 1e-9),
+                "{white} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_spacing_of_evenly_spaced_inputs_is_one_step_in_standard_deviations() {
+        // x = 0, 1, …, 9 has population standard deviation √8.25; the second
+        // input repeats each value twice, so its nearest neighbour is at 0.
+        let x = DMatrix::from_fn(10, 2, |i, c| if c == 0 { i as f64 } else { (i / 2) as f64 });
+        let y: Vec<f64> = (0..10).map(|i| i as f64).collect();
+        let hyper = GpHyper {
+            lengthscales: vec![1.0, 1.0],
+            signal_variance: 1.0,
+            noise_variance: 0.1,
+        };
+        let gp = GaussianProcess::fit(&x, &y, hyper, 10).unwrap();
+        let s = gp.input_spacing();
+        assert!(
+            relative_eq!(s[0], 1.0 / 8.25_f64.sqrt(), max_relative = 1e-12),
+            "{s:?}"
+        );
+        assert_eq!(s[1], 0.0);
     }
 
     #[test]

@@ -399,8 +399,8 @@ fn equilibrate(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
 }
 
 /// Minimum-norm least squares by truncated SVD of the equilibrated `Φ`:
-/// `θ̂ = D⁻¹ V Σ⁺ Wᵀ U` for `Φ D⁻¹ = W Σ Vᵀ`. Returns θ̂ and whether a singular
-/// value was truncated (at or below `σ_max · max(m, p) · ε`, the crate's one
+/// `θ̂ = D⁻¹ V Σ⁺ Wᵀ U` for `Φ D⁻¹ = W Σ Vᵀ`. Returns θ̂ and the rank, the
+/// number of singular values kept (above `σ_max · max(m, p) · ε`, the crate's one
 /// rank rule [`crate::linalg::lstsq::rank_tolerance`],
 /// with `m` the rows of the original system: `rows` if `phi` is a reduced
 /// factor `R`, whose singular values and column norms are those of `Φ`).
@@ -413,7 +413,7 @@ fn reduced_min_norm(
     u: &DVector<f64>,
     rows: usize,
     model: &'static str,
-) -> Result<(DVector<f64>, bool), ComparisonError> {
+) -> Result<(DVector<f64>, usize), ComparisonError> {
     let (m, p) = phi.shape();
     if m == 0 || p == 0 || u.len() != m {
         return Err(ComparisonError::NoInformation { model });
@@ -426,17 +426,16 @@ fn reduced_min_norm(
         return Err(ComparisonError::NoInformation { model });
     }
     let tolerance = crate::linalg::lstsq::rank_tolerance(sigma_max, rows.max(m), p);
-    let truncated = svd
+    let rank = svd
         .singular_values
         .iter()
         .filter(|&&s| s > tolerance)
-        .count()
-        < p;
+        .count();
     let z = svd
         .solve(u, tolerance)
         .map_err(|_| ComparisonError::NoInformation { model })?;
     let theta = DVector::from_fn(p, |i, _| z[i] / scale[i]);
-    Ok((theta, truncated))
+    Ok((theta, rank))
 }
 
 /// [`reduced_min_norm`] of a full system `Φ θ ≈ U`.
@@ -444,7 +443,7 @@ fn min_norm_least_squares(
     phi: &DMatrix<f64>,
     u: &DVector<f64>,
     model: &'static str,
-) -> Result<(DVector<f64>, bool), ComparisonError> {
+) -> Result<(DVector<f64>, usize), ComparisonError> {
     reduced_min_norm(phi, u, phi.nrows(), model)
 }
 
@@ -459,6 +458,9 @@ pub enum FittedInverse {
         theta: DVector<f64>,
         /// The fit truncated a singular value (a direction the data do not excite).
         rank_deficient: bool,
+        /// The trace of its hat matrix: the rank of the features (of the
+        /// free ones for the constrained fit, whose active bounds fix the rest).
+        effective_dof: usize,
     },
     /// One Gaussian process per joint, on top of a linear mean (the
     /// semi-parametric model) or of none.
@@ -488,6 +490,24 @@ impl FittedInverse {
         }
     }
 
+    /// Per joint, the effective degrees of freedom: a linear model's rank
+    /// (its parameters are shared by the joints, so the same on each), a
+    /// GP's trace of its hat matrix ([`GaussianProcess::effective_dof`]),
+    /// plus its mean's rank for the semi-parametric model.
+    pub fn effective_dof(&self) -> Result<[f64; 3], ComparisonError> {
+        match self {
+            Self::Linear { effective_dof, .. } => Ok([*effective_dof as f64; 3]),
+            Self::Gp { mean, gps } => {
+                let base = mean.as_ref().map_or(Ok([0.0; 3]), |m| m.effective_dof())?;
+                let mut dof = base;
+                for (d, gp) in dof.iter_mut().zip(gps.iter()) {
+                    *d += gp.effective_dof()?;
+                }
+                Ok(dof)
+            }
+        }
+    }
+
     /// Whether a linear fit (or the semi-parametric model's mean) was rank deficient.
     pub fn rank_deficient(&self) -> bool {
         match self {
@@ -505,15 +525,19 @@ fn fit_linear(
 ) -> Result<FittedInverse, ComparisonError> {
     let reduced = reduced_system(model, data, rows)?;
     let (r, c) = (reduced.r().clone(), reduced.c().clone());
-    let (theta, rank_deficient) = if model == InverseModel::Consistent {
-        (consistent_theta(&r, &c)?.0, false)
+    let p = linear_columns(model);
+    let (theta, rank_deficient, effective_dof) = if model == InverseModel::Consistent {
+        let (theta, active) = consistent_theta(&r, &c)?;
+        (theta, false, active.iter().filter(|&&a| !a).count())
     } else {
-        reduced_min_norm(&r, &c, reduced.rows(), model.name())?
+        let (theta, rank) = reduced_min_norm(&r, &c, reduced.rows(), model.name())?;
+        (theta, rank < p, rank)
     };
     Ok(FittedInverse::Linear {
         model,
         theta,
         rank_deficient,
+        effective_dof,
     })
 }
 
@@ -575,6 +599,9 @@ pub struct CrossValidation {
     pub r2: [f64; 3],
     /// Folds whose training fit truncated a singular value.
     pub rank_deficient_folds: usize,
+    /// Per fold, how each joint's hyper-parameter fit ended (empty for a
+    /// linear model).
+    pub gp_convergence: Vec<[GpConvergence; 3]>,
 }
 
 /// k-fold cross-validation of `model` on contiguous blocks ([`contiguous_folds`]).
@@ -597,6 +624,7 @@ pub fn cross_validate_on(
     let held_out = folds(kind, n, k)?;
     let mut predictions: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
     let mut rank_deficient_folds = 0;
+    let mut gp_convergence = Vec::new();
     let mut in_fold = vec![false; n];
     for fold in &held_out {
         in_fold.iter_mut().for_each(|f| *f = false);
@@ -605,6 +633,9 @@ pub fn cross_validate_on(
         let fit = fit_inverse(model, data, &train)?;
         if fit.rank_deficient() {
             rank_deficient_folds += 1;
+        }
+        if let FittedInverse::Gp { gps, .. } = &fit {
+            gp_convergence.push(std::array::from_fn(|j| gps[j].convergence.clone()));
         }
         for &i in fold {
             let (q, qd, qdd) = sample(data, i);
@@ -620,6 +651,7 @@ pub fn cross_validate_on(
         rmse,
         r2,
         rank_deficient_folds,
+        gp_convergence,
     })
 }
 

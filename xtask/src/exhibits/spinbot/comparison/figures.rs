@@ -121,6 +121,17 @@ pub fn r2_table(report: &ComparisonResults) -> Table {
     )
 }
 
+/// A model's effective degrees of freedom per joint: one number when the
+/// joints share them (a linear model's rank), else the three, to one
+/// decimal.
+fn effective_dof(dof: &[f64; 3]) -> String {
+    if dof.iter().all(|&d| d == dof[0] && d.fract() == 0.0) {
+        fixed(dof[0], 0)
+    } else {
+        dof.map(|d| fixed(d, 1)).join(", ")
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn score_table(
     report: &ComparisonResults,
@@ -135,7 +146,8 @@ fn score_table(
     let mut t = Table::new(id)
         .column("#", Align::Right)
         .column("model", Align::Left)
-        .column("parameters", Align::Right);
+        .column("parameters", Align::Right)
+        .column("effective dof $u_1$, $u_2$, $u_3$", Align::Right);
     for kind in ["blocks", "random"] {
         for (j, unit) in units.iter().enumerate() {
             let heading = format!("{what} $u_{}$ {unit} {kind}", j + 1).replace("  ", " ");
@@ -159,6 +171,7 @@ fn score_table(
             (i + 1).to_string(),
             m.name.to_string(),
             m.parameters.to_string(),
+            effective_dof(&m.effective_dof),
         ];
         for key in [blocks, random] {
             for j in 0..3 {
