@@ -323,6 +323,50 @@ fn on_the_course_file_friction_beats_the_homework_model_on_u2() {
 }
 
 #[test]
+fn the_declared_noise_predicts_the_friction_model_s_residual_on_the_simulated_robot() {
+    // The simulator's robot is the friction model's structure (up to the
+    // Coulomb band), so its residual is the input noise: the floor from the
+    // declared noise and the true constants explains it on every joint.
+    let data = simulate_data(&SimConfig::default()).unwrap();
+    let floor = evaluate(&data).unwrap().comparison.floor;
+    assert!(floor.declared && floor.differenced && floor.truth_constants);
+    assert!(floor.explains_every_joint, "{floor:?}");
+    for j in 0..3 {
+        // The accelerations' noise carries nearly all of it.
+        assert!(floor.from_accelerations[j] > 0.95 * floor.predicted[j]);
+        assert!(floor.estimate_error.unwrap()[j].abs() < 0.15);
+    }
+    // Without the velocity noise the floor drops to the force sensors' noise,
+    // and the residual with it: the prediction is not a constant.
+    let mut quiet = SimConfig::default();
+    quiet.noise.qd = 0.0;
+    let floor = evaluate(&simulate_data(&quiet).unwrap())
+        .unwrap()
+        .comparison
+        .floor;
+    for j in 0..3 {
+        assert!(
+            floor.predicted[j] < 0.3 && floor.measured_train[j] < 0.5,
+            "{floor:?}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs the course's spinbotdata.txt: set RLBOOK_COURSE_DATA"]
+fn on_the_course_file_the_floor_is_estimated_from_the_log() {
+    let data = common::course_data();
+    let floor = evaluate(&data).unwrap().comparison.floor;
+    // Its accelerations are not differences of its velocities, and it declares no noise.
+    assert!(!floor.declared && !floor.differenced && !floor.output_noise_known);
+    for j in 0..3 {
+        let ratio = floor.ratio[j];
+        assert!(ratio > 0.5 && ratio < 2.0, "u{}: {ratio}", j + 1);
+        assert!(floor.noise_qdd[j] > 0.0 && floor.noise_qd[j] > 0.0);
+    }
+}
+
+#[test]
 fn random_folds_partition_the_samples_and_are_not_blocks() {
     let f = random_folds(103, FOLDS).unwrap();
     let mut all: Vec<usize> = f.iter().flatten().copied().collect();

@@ -307,6 +307,9 @@ pub struct ComparisonSummary {
     pub flexible_flattered_most: bool,
     /// The semi-parametric model against the parametric ones.
     pub semi_parametric: SemiParametricFacts,
+    /// The residual floor the input noise predicts, beside the friction
+    /// model's residuals.
+    pub floor: ResidualFloor,
 }
 
 /// The forward model's scores, under `spinbot.forward`.
@@ -548,6 +551,11 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
         parametric_fold_ratio: fold_ratios.parametric,
         flexible_flattered_most: fold_ratios.flexible_flattered_most(),
         semi_parametric,
+        floor: residual_floor(
+            data,
+            &scored[index_of(InverseModel::Friction)].fit,
+            &models[index_of(InverseModel::Friction)],
+        ),
     };
 
     Ok(ComparisonResults { models, comparison })

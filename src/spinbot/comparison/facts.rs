@@ -20,10 +20,11 @@ pub const HALVING_NEGLIGIBLE: f64 = 0.01;
 /// this many percent: below, the change rounds to 0 % in whole percent.
 pub const RISE_PERCENT: f64 = 0.5;
 
-/// A model's residual on a joint counts as noise when its CV RMSE is at most
+/// A model's fit on a joint counts as stable when its CV RMSE is at most
 /// this many times its RMSE on its training samples: it predicts data it has
-/// not seen about as well as data it has.
-pub const NOISE_LIKE_RATIO: f64 = 1.0 + 2.0 * TIE_TOLERANCE;
+/// not seen about as well as data it has, so it does not overfit. That says
+/// nothing of a bias: a misspecified model can be as stable.
+pub const STABLE_RATIO: f64 = 1.0 + 2.0 * TIE_TOLERANCE;
 
 /// How one score compares with another: clearly lower, within
 /// [`TIE_TOLERANCE`], or higher.
@@ -200,12 +201,16 @@ pub struct SemiParametricFacts {
     pub loses_some_block: bool,
     /// Per joint, the friction model's blocked CV RMSE over its training RMSE.
     pub friction_cv_to_train: [f64; 3],
+    /// Per joint, the homework model's, for comparison: a misspecified
+    /// model that is as stable.
+    pub homework_cv_to_train: [f64; 3],
     /// Per joint, the semi-parametric model does not win on blocks and the
     /// friction model's `friction_cv_to_train` is at most
-    /// [`NOISE_LIKE_RATIO`]: what the mean leaves is noise.
-    pub residual_is_noise: [bool; 3],
-    /// `residual_is_noise` on some joint.
-    pub residual_is_noise_somewhere: bool,
+    /// [`STABLE_RATIO`]: the mean does not overfit (which does not make it
+    /// unbiased; [`ResidualFloor`] tells what its residual is).
+    pub mean_is_stable: [bool; 3],
+    /// `mean_is_stable` on some joint.
+    pub mean_is_stable_somewhere: bool,
     /// Per joint, it loses on blocks, does not beat its own mean there, and
     /// the friction model itself loses to the best parametric model: it
     /// inherits the mean's extrapolation error.
@@ -245,8 +250,8 @@ impl SemiParametricFacts {
         let is = |o: Outcome| blocks.map(|b| b == o);
         let friction_cv_to_train: [f64; 3] =
             std::array::from_fn(|j| mean.cv_rmse[j] / mean.train_rmse[j]);
-        let residual_is_noise: [bool; 3] = std::array::from_fn(|j| {
-            blocks[j] != Outcome::Wins && mean.cv_rmse[j] <= mean.train_rmse[j] * NOISE_LIKE_RATIO
+        let mean_is_stable: [bool; 3] = std::array::from_fn(|j| {
+            blocks[j] != Outcome::Wins && mean.cv_rmse[j] <= mean.train_rmse[j] * STABLE_RATIO
         });
         let inherits_mean_error: [bool; 3] = std::array::from_fn(|j| {
             blocks[j] == Outcome::Loses
@@ -274,8 +279,12 @@ impl SemiParametricFacts {
             ties_some_block: any(&is(Outcome::Ties)),
             loses_some_block: any(&is(Outcome::Loses)),
             friction_cv_to_train,
-            residual_is_noise,
-            residual_is_noise_somewhere: any(&residual_is_noise),
+            homework_cv_to_train: std::array::from_fn(|j| {
+                let h = &models[index_of(models, InverseModel::Homework)];
+                h.cv_rmse[j] / h.train_rmse[j]
+            }),
+            mean_is_stable,
+            mean_is_stable_somewhere: any(&mean_is_stable),
             inherits_mean_error,
             inherits_mean_error_somewhere: any(&inherits_mean_error),
             wins_only_random,
@@ -434,7 +443,7 @@ mod tests {
         assert!(!s.ties_some_block && !s.loses_some_block);
         assert_eq!(s.best_parametric, [2; 3]);
         assert_eq!(s.best_parametric_name[0], "friction model");
-        assert!(!s.residual_is_noise_somewhere);
+        assert!(!s.mean_is_stable_somewhere);
         assert!(!s.inherits_mean_error_somewhere && !s.wins_only_random_somewhere);
     }
 
@@ -451,7 +460,7 @@ mod tests {
         ]);
         let s = SemiParametricFacts::of(&models);
         assert_eq!(s.ties_blocks, [true; 3]);
-        assert_eq!(s.residual_is_noise, [true; 3]);
+        assert_eq!(s.mean_is_stable, [true; 3]);
         assert_eq!(
             s.wins_only_random, [true; 3],
             "0.5 against the friction's 1.0"
@@ -464,10 +473,7 @@ mod tests {
         assert_eq!(s.best_parametric[0], 1);
         assert_eq!(s.loses_blocks, [true, false, false]);
         assert_eq!(s.inherits_mean_error, [true, false, false]);
-        assert!(
-            !s.residual_is_noise[0],
-            "3.4 is far above the training 0.99"
-        );
+        assert!(!s.mean_is_stable[0], "3.4 is far above the training 0.99");
         assert!(s.ties_some_block && s.loses_some_block && !s.wins_some_block);
     }
 

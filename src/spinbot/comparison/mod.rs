@@ -28,12 +28,14 @@
 
 mod evaluate;
 mod facts;
+mod floor;
 mod forward;
 mod gp;
 mod nnls;
 
 pub use evaluate::*;
 pub use facts::*;
+pub use floor::*;
 pub use forward::*;
 pub use gp::*;
 pub use nnls::*;

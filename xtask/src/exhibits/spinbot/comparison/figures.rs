@@ -5,7 +5,9 @@
 
 use crate::exhibits::plot::{Figure, Style};
 use crate::exhibits::prose::{Notation, Place, fixed, number, significant};
-use crate::exhibits::spinbot::{ACCELERATION_SYMBOLS, ACCELERATION_UNITS, measured_vs_predicted};
+use crate::exhibits::spinbot::{
+    ACCELERATION_SYMBOLS, ACCELERATION_UNITS, FORCE_SYMBOLS, FORCE_UNITS, measured_vs_predicted,
+};
 use crate::exhibits::table::{Align, Table};
 use rlbook::spinbot::comparison::{ComparisonResults, ForwardModel, ModelScore};
 use rlbook::spinbot::data::SpinbotData;
@@ -54,6 +56,35 @@ pub(super) fn forward_table(forward: &ForwardModel) -> Table {
             ),
             cell(forward.cv_r2[j], Notation::Decimals(3)),
             cell(forward.train_r2[j], Notation::Decimals(3)),
+        ]);
+    }
+    t
+}
+
+/// Table `spinbot-floor`: per joint the noise of the logged acceleration,
+/// the residual it predicts (all of it, and the accelerations' part), and
+/// the friction model's residuals on its training samples and on held-out
+/// blocks.
+pub(super) fn floor_table(report: &ComparisonResults) -> Table {
+    let f = &report.comparison.floor;
+    let mut t = Table::new("spinbot-floor")
+        .column("joint", Align::Left)
+        .column("noise of $\\ddot q_j$", Align::Right)
+        .column("predicted floor", Align::Right)
+        .column("from $\\ddot q$ alone", Align::Right)
+        .column("friction model, training", Align::Right)
+        .column("friction model, CV blocks", Align::Right)
+        .column("training / predicted", Align::Right);
+    let with_unit = |x: f64, unit: &str| format!("{} {unit}", significant(x, 3));
+    for j in 0..3 {
+        t.push(vec![
+            FORCE_SYMBOLS[j].to_string(),
+            with_unit(f.noise_qdd[j], ACCELERATION_UNITS[j]),
+            with_unit(f.predicted[j], FORCE_UNITS[j]),
+            with_unit(f.from_accelerations[j], FORCE_UNITS[j]),
+            with_unit(f.measured_train[j], FORCE_UNITS[j]),
+            with_unit(f.measured_cv[j], FORCE_UNITS[j]),
+            fixed(f.ratio[j], 2),
         ]);
     }
     t

@@ -27,13 +27,17 @@ const GP_INPUT_NAMES: [&str; 9] = [
     "$\\ddot q_3$",
 ];
 
-/// Figure `spinbot-models` and the tables `spinbot-models` and
-/// `spinbot-models-r2`, in chapter order.
+/// Figure `spinbot-models` and the tables `spinbot-models`,
+/// `spinbot-models-r2` and `spinbot-floor`, in chapter order.
 pub fn exhibits(report: &ComparisonResults) -> Exhibits {
     Exhibits {
         figures: vec![figures::scores_figure(&report.models)],
         drawings: Vec::new(),
-        tables: vec![comparison_table(report), r2_table(report)],
+        tables: vec![
+            comparison_table(report),
+            r2_table(report),
+            figures::floor_table(report),
+        ],
     }
 }
 
