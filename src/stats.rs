@@ -75,13 +75,20 @@ fn is_round_off(deviations: f64, x: &[f64]) -> bool {
 /// which is taken out first (without it, an offset alone would give ρ₁ ≈ 1).
 /// 0 for a constant residual.
 pub fn lag_one_autocorrelation(r: &[f64]) -> f64 {
+    autocorrelation(r, 1)
+}
+
+/// The sample autocorrelation at lag `lag`, about the mean, as
+/// [`lag_one_autocorrelation`]: `ρ_k = Σ (r_i − r̄)(r_{i+k} − r̄) / Σ (r_i − r̄)²`
+/// (0 for a constant residual or a lag beyond the series).
+pub fn autocorrelation(r: &[f64], lag: usize) -> f64 {
     let rbar = mean(r);
     let d: Vec<f64> = r.iter().map(|x| x - rbar).collect();
     let energy: f64 = d.iter().map(|x| x * x).sum();
-    if is_round_off(energy, r) {
+    if is_round_off(energy, r) || lag >= d.len() {
         return 0.0;
     }
-    d.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / energy
+    d.iter().zip(&d[lag..]).map(|(a, b)| a * b).sum::<f64>() / energy
 }
 
 /// The median, sorting `values` in place: the middle value, or the mean of
@@ -140,6 +147,10 @@ mod tests {
         // Σ r_k r_{k+1} = −3 over Σ r² = 4.
         assert_relative_eq!(lag_one_autocorrelation(&[1.0, -1.0, 1.0, -1.0]), -0.75);
         assert_eq!(lag_one_autocorrelation(&[0.0, 0.0]), 0.0);
+        // At lag 2 an alternating series is back in phase: (n − 2)/n.
+        assert_relative_eq!(autocorrelation(&[1.0, -1.0, 1.0, -1.0], 2), 0.5);
+        assert_relative_eq!(autocorrelation(&[1.0, -1.0, 1.0, -1.0], 0), 1.0);
+        assert_eq!(autocorrelation(&[1.0, -1.0, 1.0, -1.0], 4), 0.0);
         // An offset changes nothing: it is the mean, taken out first.
         assert_relative_eq!(
             lag_one_autocorrelation(&[11.0, 9.0, 11.0, 9.0]),

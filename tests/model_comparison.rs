@@ -336,6 +336,16 @@ fn the_declared_noise_predicts_the_friction_model_s_residual_on_the_simulated_ro
         assert!(floor.from_accelerations[j] > 0.95 * floor.predicted[j]);
         assert!(floor.estimate_error.unwrap()[j].abs() < 0.15);
     }
+    // The residual is differenced white noise, correlated at lag 1 only
+    // (−1/2 for an MA(1)): the h-block gap is the two samples beyond which
+    // it is white.
+    let gap = evaluate(&data).unwrap().comparison.gap;
+    assert_eq!(
+        (gap.lags, gap.samples, gap.capped),
+        ([2; 3], 2, false),
+        "{gap:?}"
+    );
+    assert!(gap.lag_one.iter().all(|&r| r < -gap.band), "{gap:?}");
     // Without the velocity noise the floor drops to the force sensors' noise,
     // and the residual with it: the prediction is not a constant.
     let mut quiet = SimConfig::default();

@@ -246,6 +246,71 @@ impl ShortestLengthscales {
     }
 }
 
+/// Longest gap, in samples, between a held-out block and the training set:
+/// one block's length ([`contiguous_folds`]), so that at least `k − 3`
+/// blocks are left to train on whatever the residuals' correlation.
+fn max_gap(n: usize) -> usize {
+    n / FOLDS
+}
+
+/// The gap of the h-block cross-validation, from the correlation of the
+/// friction model's residuals (its fit on all samples), under
+/// `spinbot.comparison.gap`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CvGap {
+    /// Per joint, the first lag at which the residual's autocorrelation
+    /// falls inside the white-noise band `±2/√n`: its correlation time in samples.
+    pub lags: [usize; 3],
+    /// Per joint, the residual's autocorrelation at lag 1.
+    pub lag_one: [f64; 3],
+    /// The band `2/√n`.
+    pub band: f64,
+    /// The gap: the longest of `lags`, at most [`max_gap`].
+    pub samples: usize,
+    /// The gap in seconds.
+    pub seconds: f64,
+    /// The correlation time was longer than the largest gap allowed.
+    pub capped: bool,
+    /// The gap is a single sample.
+    pub single_sample: bool,
+}
+
+impl CvGap {
+    /// The gap for `data`, from its friction model's residuals.
+    fn of(data: &SpinbotData) -> Result<Self, ComparisonError> {
+        let n = data.len();
+        let all: Vec<usize> = (0..n).collect();
+        let fit = fit_inverse(InverseModel::Friction, data, &all)?;
+        let band = 2.0 / (n as f64).sqrt();
+        let residual = |j: usize| -> Vec<f64> {
+            all.iter()
+                .map(|&k| {
+                    let (q, qd, qdd) = sample(data, k);
+                    data.u()[j][k] - fit.predict(q, qd, qdd)[j]
+                })
+                .collect()
+        };
+        let residuals: [Vec<f64>; 3] = std::array::from_fn(residual);
+        let longest = max_gap(n).max(1);
+        let lags: [usize; 3] = std::array::from_fn(|j| {
+            (1..=longest + 1)
+                .find(|&k| stats::autocorrelation(&residuals[j], k).abs() < band)
+                .unwrap_or(longest + 1)
+        });
+        let wanted = lags.iter().copied().max().unwrap_or(1);
+        let samples = wanted.min(longest);
+        Ok(Self {
+            lags,
+            lag_one: std::array::from_fn(|j| stats::lag_one_autocorrelation(&residuals[j])),
+            band,
+            samples,
+            seconds: samples as f64 * crate::spinbot::data::SAMPLE_PERIOD,
+            capped: wanted > longest,
+            single_sample: samples == 1,
+        })
+    }
+}
+
 /// Summary of the comparison, under `spinbot.comparison`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ComparisonSummary {
@@ -307,6 +372,16 @@ pub struct ComparisonSummary {
     pub flexible_flattered_most: bool,
     /// The semi-parametric model against the parametric ones.
     pub semi_parametric: SemiParametricFacts,
+    /// The gap between held-out blocks and their training samples.
+    pub gap: CvGap,
+    /// The log's duration, s.
+    pub duration: f64,
+    /// Per joint, the fraction of held-out block samples whose `q_j` lies
+    /// outside the range of `q_j` over their training samples: how much
+    /// of a held-out block asks for extrapolation in the joint's position.
+    pub outside_training_range: [f64; 3],
+    /// The largest of `outside_training_range`, in percent.
+    pub outside_training_range_worst_percent: f64,
     /// The residual floor the input noise predicts, beside the friction
     /// model's residuals.
     pub floor: ResidualFloor,
@@ -376,10 +451,10 @@ struct Scored {
     fit: FittedInverse,
 }
 
-fn score(model: InverseModel, data: &SpinbotData) -> Result<Scored, ComparisonError> {
+fn score(model: InverseModel, data: &SpinbotData, gap: usize) -> Result<Scored, ComparisonError> {
     let all: Vec<usize> = (0..data.len()).collect();
     Ok(Scored {
-        blocks: cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?,
+        blocks: cross_validate_with_gap(model, data, FoldKind::Blocks, FOLDS, gap)?,
         random: cross_validate_on(model, data, FoldKind::Random, FOLDS)?,
         fit: fit_inverse(model, data, &all)?,
     })
@@ -391,10 +466,11 @@ fn score(model: InverseModel, data: &SpinbotData) -> Result<Scored, ComparisonEr
 fn score_without_random_folds(
     model: InverseModel,
     data: &SpinbotData,
+    gap: usize,
 ) -> Result<Scored, ComparisonError> {
     let all: Vec<usize> = (0..data.len()).collect();
     let fit = fit_inverse(model, data, &all)?;
-    let blocks = cross_validate_on(model, data, FoldKind::Blocks, FOLDS)?;
+    let blocks = cross_validate_with_gap(model, data, FoldKind::Blocks, FOLDS, gap)?;
     Ok(Scored {
         random: blocks.clone(),
         blocks,
@@ -421,6 +497,9 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
         });
     }
 
+    let cv_gap = CvGap::of(data)?;
+    let gap = cv_gap.samples;
+
     // Each model is scored in a task of its own (a Gaussian process in two:
     // its fit with the blocked folds, and its random folds), on the
     // process's one budget of threads; each task fills its own slot.
@@ -435,11 +514,11 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
         .zip(random.iter_mut())
     {
         if model.is_parametric() {
-            tasks.push(Box::new(move || *slot = Some(score(model, data))));
+            tasks.push(Box::new(move || *slot = Some(score(model, data, gap))));
             sizes.push(1);
         } else {
             tasks.push(Box::new(move || {
-                *slot = Some(score_without_random_folds(model, data));
+                *slot = Some(score_without_random_folds(model, data, gap));
             }));
             tasks.push(Box::new(move || {
                 *random_slot = Some(cross_validate_on(model, data, FoldKind::Random, FOLDS));
@@ -519,6 +598,21 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
     )?;
 
     let fold_samples = folds.iter().map(|b| b.len()).min().unwrap_or(0);
+    let outside_training_range: [f64; 3] = std::array::from_fn(|j| {
+        let q = &data.q()[j];
+        let outside: usize = folds
+            .iter()
+            .map(|b| {
+                let (lo, hi) = (0..n)
+                    .filter(|i| i + gap < b.start || *i >= b.end + gap)
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), i| {
+                        (lo.min(q[i]), hi.max(q[i]))
+                    });
+                b.clone().filter(|&i| q[i] < lo || q[i] > hi).count()
+            })
+            .sum();
+        outside as f64 / n as f64
+    });
     let winners = Winners::of(&models, &best);
     let fold_ratios = FoldRatios::of(&models);
     let gp_facts = GpFacts::of(&models);
@@ -551,6 +645,10 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
         parametric_fold_ratio: fold_ratios.parametric,
         flexible_flattered_most: fold_ratios.flexible_flattered_most(),
         semi_parametric,
+        gap: cv_gap,
+        duration: n as f64 * crate::spinbot::data::SAMPLE_PERIOD,
+        outside_training_range,
+        outside_training_range_worst_percent: 100.0 * worst_magnitude(&outside_training_range),
         floor: residual_floor(
             data,
             &scored[index_of(InverseModel::Friction)].fit,
@@ -717,8 +815,8 @@ fn gp_choice(
     })
 }
 
-/// Fits and cross-validates the forward model on `data` (the same blocks as
-/// [`report`]), with its held-out predictions for the figures.
+/// Fits and cross-validates the forward model on `data` (the same blocks
+/// and gap as [`evaluate`]), with its held-out predictions for the figures.
 pub fn forward_model(data: &SpinbotData) -> Result<ForwardModel, ComparisonError> {
     data.check_magnitudes().map_err(ComparisonError::TooLarge)?;
     let n = data.len();
@@ -729,8 +827,14 @@ pub fn forward_model(data: &SpinbotData) -> Result<ForwardModel, ComparisonError
         fit.predict(q, qd, [data.u()[0][k], data.u()[1][k], data.u()[2][k]])
     };
     let mut held_out: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
+    // The inverse models' h-block gap, so that both are scored alike.
+    let gap = CvGap::of(data)?.samples;
     for block in &folds {
-        let train: Vec<usize> = all.iter().copied().filter(|k| !block.contains(k)).collect();
+        let train: Vec<usize> = all
+            .iter()
+            .copied()
+            .filter(|&k| k + gap < block.start || k >= block.end + gap)
+            .collect();
         let fit = fit_forward(data, &train)?;
         for k in block.clone() {
             let a = predict_with(&fit, k);

@@ -195,6 +195,10 @@ pub struct ResidualFloor {
     /// Per joint, the prediction exceeds the measured residual by more than
     /// the tolerance (an estimate too high, or a model that fits noise).
     pub below: [bool; 3],
+    /// `above` on some joint.
+    pub above_somewhere: bool,
+    /// `below` on some joint.
+    pub below_somewhere: bool,
 }
 
 /// The residual floor of `data`, with the friction model fitted on all
@@ -253,6 +257,8 @@ pub(super) fn residual_floor(
     let ratio: [f64; 3] = std::array::from_fn(|j| measured_train[j] / predicted[j]);
     let explains =
         ratio.map(|r| (1.0 / (1.0 + FLOOR_TOLERANCE)..=1.0 + FLOOR_TOLERANCE).contains(&r));
+    let above = ratio.map(|r| r > 1.0 + FLOOR_TOLERANCE);
+    let below = ratio.map(|r| r < 1.0 / (1.0 + FLOOR_TOLERANCE));
     ResidualFloor {
         declared,
         differenced,
@@ -273,8 +279,10 @@ pub(super) fn residual_floor(
         explains,
         explains_every_joint: explains.iter().all(|&e| e),
         tolerance_percent: 100.0 * FLOOR_TOLERANCE,
-        above: ratio.map(|r| r > 1.0 + FLOOR_TOLERANCE),
-        below: ratio.map(|r| r < 1.0 / (1.0 + FLOOR_TOLERANCE)),
+        above,
+        below,
+        above_somewhere: above.iter().any(|&b| b),
+        below_somewhere: below.iter().any(|&b| b),
     }
 }
 

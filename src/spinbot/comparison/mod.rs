@@ -615,23 +615,38 @@ pub fn cross_validate(
     cross_validate_on(model, data, FoldKind::Blocks, folds)
 }
 
-/// k-fold cross-validation of `model` on folds of the given kind.
+/// k-fold cross-validation of `model` on folds of the given kind, every
+/// held-out sample's neighbours in the training set.
 pub fn cross_validate_on(
     model: InverseModel,
     data: &SpinbotData,
     kind: FoldKind,
     k: usize,
 ) -> Result<CrossValidation, ComparisonError> {
+    cross_validate_with_gap(model, data, kind, k, 0)
+}
+
+/// k-fold cross-validation of `model` with `gap` samples left out of the
+/// training set on each side of a held-out block (h-block
+/// cross-validation): a residual correlated over `gap` samples then links no
+/// training sample to a held-out one. The gap applies to blocks only; a
+/// random fold has no edges.
+pub fn cross_validate_with_gap(
+    model: InverseModel,
+    data: &SpinbotData,
+    kind: FoldKind,
+    k: usize,
+    gap: usize,
+) -> Result<CrossValidation, ComparisonError> {
     let n = data.len();
     let held_out = folds(kind, n, k)?;
+    let gap = if kind == FoldKind::Blocks { gap } else { 0 };
     let mut predictions: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
     let mut rank_deficient_folds = 0;
     let mut gp_convergence = Vec::new();
     let mut in_fold = vec![false; n];
     for fold in &held_out {
-        in_fold.iter_mut().for_each(|f| *f = false);
-        fold.iter().for_each(|&i| in_fold[i] = true);
-        let train: Vec<usize> = (0..n).filter(|&i| !in_fold[i]).collect();
+        let train = training_set(n, fold, gap, &mut in_fold);
         let fit = fit_inverse(model, data, &train)?;
         if fit.rank_deficient() {
             rank_deficient_folds += 1;
@@ -655,6 +670,18 @@ pub fn cross_validate_on(
         rank_deficient_folds,
         gp_convergence,
     })
+}
+
+/// The samples of `0..n` outside the held-out `fold` and, when `gap > 0`
+/// (for a contiguous block), outside the `gap` samples on either side of
+/// it; `in_fold` is scratch of length `n`.
+fn training_set(n: usize, fold: &[usize], gap: usize, in_fold: &mut [bool]) -> Vec<usize> {
+    in_fold.iter_mut().for_each(|f| *f = false);
+    if let (Some(&first), Some(&last), true) = (fold.first(), fold.last(), gap > 0) {
+        (first.saturating_sub(gap)..(last + 1 + gap).min(n)).for_each(|i| in_fold[i] = true);
+    }
+    fold.iter().for_each(|&i| in_fold[i] = true);
+    (0..n).filter(|&i| !in_fold[i]).collect()
 }
 
 /// RMSE and R² per joint of `predicted` against `measured`.
@@ -720,6 +747,24 @@ mod tests {
         assert!(folds.iter().all(|b| b.len() == 20 || b.len() == 21));
         assert!(contiguous_folds(3, 5).is_err());
         assert!(contiguous_folds(10, 1).is_err());
+    }
+
+    #[test]
+    fn an_h_block_training_set_leaves_the_gap_out_on_both_sides() {
+        let mut scratch = vec![false; 20];
+        let block: Vec<usize> = (8..12).collect();
+        let train = training_set(20, &block, 3, &mut scratch);
+        let expected: Vec<usize> = (0..5).chain(15..20).collect();
+        assert_eq!(train, expected);
+        // At the ends of the series the gap is cut off by them.
+        assert_eq!(
+            training_set(20, &[0, 1], 3, &mut scratch),
+            (5..20).collect::<Vec<_>>()
+        );
+        // Without a gap only the fold is left out (a random fold has gaps of its own).
+        let train = training_set(20, &[3, 9], 0, &mut scratch);
+        assert_eq!(train.len(), 18);
+        assert!(!train.contains(&3) && !train.contains(&9) && train.contains(&4));
     }
 
     #[test]
