@@ -86,6 +86,13 @@ fn constrained_fit_equals_the_unconstrained_one_when_that_is_feasible() {
     // The homework's robot: its unconstrained fit has positive constants.
     let fit = consistent_fit(&simulate_data(&SimConfig::ideal()).unwrap()).unwrap();
     assert_eq!(fit.active, [false; 3]);
+    assert!(fit.clipping_matches, "nothing to clip");
+    // The simulator declares its constants, and the fit is compared with them.
+    let truth = fit.truth.unwrap();
+    assert!(
+        fit.truth_known && fit.truth_worst_error_percent.unwrap() < 2.0,
+        "{truth:?}"
+    );
     for i in 0..3 {
         let scale = fit.unconstrained_theta[i].abs();
         assert!(
@@ -121,6 +128,16 @@ fn constrained_fit_satisfies_its_constraints_and_is_optimal() {
     assert!(fit.m1 >= 0.0 && fit.m2 >= 0.0 && fit.g >= 0.0, "{fit:?}");
     assert_eq!(fit.active, [true, false, false]);
     assert_eq!(fit.m1, 0.0);
+    // The columns of Φ T are correlated, so holding m1 at 0 moves the
+    // optimum of the others: clipping the unconstrained fit is not the
+    // constrained solution, and the chapter says so from these facts.
+    assert!(
+        fit.coherence > 0.1 && !fit.gram_is_diagonal,
+        "{}",
+        fit.coherence
+    );
+    assert!(!fit.clipping_matches, "clipped {:?}", fit.clipped);
+    assert_eq!(fit.clipped[0], 0.0);
     // No feasible neighbour fits better: the squared error at θ(p) for p ≥ 0.
     let sse = |m1: f64, m2: f64, mg: f64| -> f64 {
         let n = data.len();
@@ -320,6 +337,12 @@ fn on_the_course_file_friction_beats_the_homework_model_on_u2() {
     // The homework model's m1 is negative on these data, so the constraint binds.
     let fit = consistent_fit(&data).unwrap();
     assert!(fit.active[0] && fit.m1 == 0.0 && fit.m2 > 0.0 && fit.g > 0.0);
+    assert!(!fit.truth_known && !fit.clipping_matches);
+    // In the first fold q̇1 keeps one sign over the training samples: its
+    // Coulomb column is the constant one of gravity, and the fit says where.
+    let friction = &evaluate(&data).unwrap().models[2];
+    assert_eq!(friction.first_rank_deficient_fold, Some(1));
+    assert_eq!(friction.one_sign_joints, [true, false, false]);
 }
 
 #[test]

@@ -38,6 +38,15 @@ pub struct ModelScore {
     pub rank_deficient: bool,
     /// Exactly one fold's training fit was rank deficient.
     pub rank_deficient_in_one_fold: bool,
+    /// The first rank-deficient fold, counted from 1 (null if none).
+    pub first_rank_deficient_fold: Option<usize>,
+    /// The time its held-out block starts and ends, s (null if none).
+    pub first_rank_deficient_seconds: Option<[f64; 2]>,
+    /// Per joint, `q̇_j` keeps one sign over that fold's training samples, so
+    /// its Coulomb feature is a constant column (false if no fold is deficient).
+    pub one_sign_joints: [bool; 3],
+    /// `one_sign_joints` on some joint.
+    pub one_sign_somewhere: bool,
 }
 
 /// Hyper-parameters the Gaussian processes chose on all samples, and their approximation.
@@ -552,6 +561,15 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
                 .collect()
         });
         let (train_rmse, _) = scores(data.u(), &train);
+        let first_deficient = s.blocks.rank_deficient_fold_indices.first().copied();
+        let one_sign_joints: [bool; 3] = first_deficient.map_or([false; 3], |f| {
+            let block: Vec<usize> = folds[f].clone().collect();
+            let rows = training_set(n, &block, gap, &mut vec![false; n]);
+            std::array::from_fn(|j| {
+                let qd = &data.qd()[j];
+                rows.iter().all(|&k| qd[k] > 0.0) || rows.iter().all(|&k| qd[k] < 0.0)
+            })
+        });
         models.push(ModelScore {
             model: *model,
             name: model.name(),
@@ -567,6 +585,13 @@ pub fn evaluate(data: &SpinbotData) -> Result<ComparisonResults, ComparisonError
             rank_deficient_folds: s.blocks.rank_deficient_folds,
             rank_deficient: s.blocks.rank_deficient_folds > 0,
             rank_deficient_in_one_fold: s.blocks.rank_deficient_folds == 1,
+            first_rank_deficient_fold: first_deficient.map(|f| f + 1),
+            first_rank_deficient_seconds: first_deficient.map(|f| {
+                let dt = crate::spinbot::data::SAMPLE_PERIOD;
+                [folds[f].start as f64 * dt, folds[f].end as f64 * dt]
+            }),
+            one_sign_joints,
+            one_sign_somewhere: one_sign_joints.iter().any(|&b| b),
         });
     }
 

@@ -341,6 +341,10 @@ mod tests {
             rank_deficient_folds: 0,
             rank_deficient: false,
             rank_deficient_in_one_fold: false,
+            first_rank_deficient_fold: None,
+            first_rank_deficient_seconds: None,
+            one_sign_joints: [false; 3],
+            one_sign_somewhere: false,
         }
     }
 

@@ -601,6 +601,8 @@ pub struct CrossValidation {
     pub r2: [f64; 3],
     /// Folds whose training fit truncated a singular value.
     pub rank_deficient_folds: usize,
+    /// Those folds, by index.
+    pub rank_deficient_fold_indices: Vec<usize>,
     /// Per fold, how each joint's hyper-parameter fit ended (empty for a
     /// linear model).
     pub gp_convergence: Vec<[GpConvergence; 3]>,
@@ -643,13 +645,15 @@ pub fn cross_validate_with_gap(
     let gap = if kind == FoldKind::Blocks { gap } else { 0 };
     let mut predictions: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
     let mut rank_deficient_folds = 0;
+    let mut rank_deficient_fold_indices = Vec::new();
     let mut gp_convergence = Vec::new();
     let mut in_fold = vec![false; n];
-    for fold in &held_out {
+    for (index, fold) in held_out.iter().enumerate() {
         let train = training_set(n, fold, gap, &mut in_fold);
         let fit = fit_inverse(model, data, &train)?;
         if fit.rank_deficient() {
             rank_deficient_folds += 1;
+            rank_deficient_fold_indices.push(index);
         }
         if let FittedInverse::Gp { gps, .. } = &fit {
             gp_convergence.push(std::array::from_fn(|j| gps[j].convergence.clone()));
@@ -668,6 +672,7 @@ pub fn cross_validate_with_gap(
         rmse,
         r2,
         rank_deficient_folds,
+        rank_deficient_fold_indices,
         gp_convergence,
     })
 }
@@ -675,7 +680,12 @@ pub fn cross_validate_with_gap(
 /// The samples of `0..n` outside the held-out `fold` and, when `gap > 0`
 /// (for a contiguous block), outside the `gap` samples on either side of
 /// it; `in_fold` is scratch of length `n`.
-fn training_set(n: usize, fold: &[usize], gap: usize, in_fold: &mut [bool]) -> Vec<usize> {
+pub(super) fn training_set(
+    n: usize,
+    fold: &[usize],
+    gap: usize,
+    in_fold: &mut [bool],
+) -> Vec<usize> {
     in_fold.iter_mut().for_each(|f| *f = false);
     if let (Some(&first), Some(&last), true) = (fold.first(), fold.last(), gap > 0) {
         (first.saturating_sub(gap)..(last + 1 + gap).min(n)).for_each(|i| in_fold[i] = true);

@@ -118,7 +118,34 @@ pub struct ConsistentFit {
     pub unconstrained_is_physical: bool,
     /// The unconstrained (homework) θ on the same samples, for comparison.
     pub unconstrained_theta: [f64; 3],
+    /// The largest correlation `|G_ij| / √(G_ii G_jj)` between two columns
+    /// of `Φ T`, with `G = (Φ T)ᵀ(Φ T)`: 0 when `G` is diagonal, where the
+    /// bounded problem separates per parameter and clipping the
+    /// unconstrained `p` to `p ≥ 0` is its exact solution, whatever the
+    /// condition number.
+    pub coherence: f64,
+    /// `G` is diagonal to rounding ([`DIAGONAL_COHERENCE`]).
+    pub gram_is_diagonal: bool,
+    /// `[m1, m2, g]` of the unconstrained `p` clipped to its bounds.
+    pub clipped: [f64; 3],
+    /// Clipping gives the constrained solution (to [`CLIPPING_AGREEMENT`]).
+    pub clipping_matches: bool,
+    /// The data's true `[m1, m2, g]`, null for the course's file.
+    pub truth: Option<[f64; 3]>,
+    /// The data state their true constants.
+    pub truth_known: bool,
+    /// The largest relative error of `[m1, m2, g]` against the truth, in
+    /// percent (null without truth; 100 for a mass held at 0).
+    pub truth_worst_error_percent: Option<f64>,
 }
+
+/// Columns of `Φ T` count as orthogonal below this correlation: rounding of
+/// a Gram matrix of O(1) equilibrated columns.
+pub const DIAGONAL_COHERENCE: f64 = 1e-12;
+
+/// Clipping counts as giving the constrained solution when every one of
+/// `[m1, m2, (m1 + m2) g]` agrees to this fraction of the largest of them.
+pub const CLIPPING_AGREEMENT: f64 = 1e-9;
 
 /// `θ = T p` with `p = [m1, m2, (m1 + m2) g]`: `θ1 = p1 + p2`, `θ2 = p2`, `θ3 = p3`.
 ///
@@ -147,7 +174,37 @@ pub fn consistent_fit(data: &SpinbotData) -> Result<ConsistentFit, ComparisonErr
     let (r, c) = (reduced.r(), reduced.c());
     let (theta, active) = consistent_theta(r, c)?;
     let (free, _) = reduced_min_norm(r, c, reduced.rows(), InverseModel::Homework.name())?;
+    let t = DMatrix::from_fn(3, 3, |i, j| CONSISTENT_T[i][j]);
+    let rt = r * &t;
+    let gram = rt.transpose() * &rt;
+    let coherence = (0..3)
+        .flat_map(|i| (0..3).filter(move |&j| j != i).map(move |j| (i, j)))
+        .map(|(i, j)| gram[(i, j)].abs() / (gram[(i, i)] * gram[(j, j)]).sqrt())
+        .fold(0.0, f64::max);
+    // p = T⁻¹ θ: [θ1 − θ2, θ2, θ3], clipped to p ≥ 0.
+    let clipped_p = [free[0] - free[1], free[1], free[2]].map(|v: f64| v.max(0.0));
+    let p = [theta[0] - theta[1], theta[1], theta[2]];
+    let largest = p.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let clipping_matches =
+        (0..3).all(|i| (clipped_p[i] - p[i]).abs() <= CLIPPING_AGREEMENT * largest);
+    let clipped = [
+        clipped_p[0],
+        clipped_p[1],
+        clipped_p[2] / (clipped_p[0] + clipped_p[1]),
+    ];
+    let fitted = [theta[0] - theta[1], theta[1], theta[2] / theta[0]];
+    let truth = data
+        .truth()
+        .map(|t| [t.parameters.m1, t.parameters.m2, t.parameters.g]);
     Ok(ConsistentFit {
+        coherence,
+        gram_is_diagonal: coherence < DIAGONAL_COHERENCE,
+        clipped,
+        clipping_matches,
+        truth,
+        truth_known: truth.is_some(),
+        truth_worst_error_percent: truth
+            .map(|t| 100.0 * worst_magnitude(&std::array::from_fn(|i| fitted[i] / t[i] - 1.0))),
         theta: [theta[0], theta[1], theta[2]],
         m1: theta[0] - theta[1],
         m2: theta[1],
@@ -156,4 +213,33 @@ pub fn consistent_fit(data: &SpinbotData) -> Result<ConsistentFit, ComparisonErr
         unconstrained_is_physical: !active.iter().any(|&a| a),
         unconstrained_theta: [free[0], free[1], free[2]],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The unconstrained least-squares solution of `A x ≈ b`, clipped to `x ≥ 0`.
+    fn clipped(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
+        let (x, _) = min_norm_least_squares(a, b, "test").unwrap();
+        x.map(|v| v.max(0.0))
+    }
+
+    #[test]
+    fn clipping_is_the_bounded_solution_exactly_when_the_gram_matrix_is_diagonal() {
+        // Orthogonal columns of very different norms (condition number 10⁴):
+        // the problem separates, and clipping is exact.
+        let a = DMatrix::from_row_slice(3, 2, &[1e4, 0.0, 0.0, 1.0, 0.0, 0.0]);
+        let b = DVector::from_row_slice(&[-3.0, 2.0, 5.0]);
+        let s = nnls(&a, &b).unwrap();
+        assert!((s.x - clipped(&a, &b)).norm() < 1e-12);
+        // Correlated columns of equal norm (a far better condition number):
+        // holding x1 at 0 moves the optimum of x2, so clipping is wrong.
+        let a = DMatrix::from_row_slice(3, 2, &[1.0, 0.8, 0.0, 0.6, 0.0, 0.0]);
+        let b = DVector::from_row_slice(&[-1.0, 2.0, 0.0]);
+        let s = nnls(&a, &b).unwrap();
+        let c = clipped(&a, &b);
+        assert_eq!((s.x[0], c[0]), (0.0, 0.0));
+        assert!((s.x[1] - c[1]).abs() > 0.1, "{} vs {}", s.x[1], c[1]);
+    }
 }
