@@ -86,6 +86,13 @@ fn constrained_fit_equals_the_unconstrained_one_when_that_is_feasible() {
     // The homework's robot: its unconstrained fit has positive constants.
     let fit = consistent_fit(&simulate_data(&SimConfig::ideal()).unwrap()).unwrap();
     assert_eq!(fit.active, [false; 3]);
+    assert!(fit.clipping_matches, "nothing to clip");
+    // The simulator declares its constants, and the fit is compared with them.
+    let truth = fit.truth.unwrap();
+    assert!(
+        fit.truth_known && fit.truth_worst_error_percent.unwrap() < 2.0,
+        "{truth:?}"
+    );
     for i in 0..3 {
         let scale = fit.unconstrained_theta[i].abs();
         assert!(
@@ -121,6 +128,16 @@ fn constrained_fit_satisfies_its_constraints_and_is_optimal() {
     assert!(fit.m1 >= 0.0 && fit.m2 >= 0.0 && fit.g >= 0.0, "{fit:?}");
     assert_eq!(fit.active, [true, false, false]);
     assert_eq!(fit.m1, 0.0);
+    // The columns of Φ T are correlated, so holding m1 at 0 moves the
+    // optimum of the others: clipping the unconstrained fit is not the
+    // constrained solution, and the chapter says so from these facts.
+    assert!(
+        fit.coherence > 0.1 && !fit.gram_is_diagonal,
+        "{}",
+        fit.coherence
+    );
+    assert!(!fit.clipping_matches, "clipped {:?}", fit.clipped);
+    assert_eq!(fit.clipped[0], 0.0);
     // No feasible neighbour fits better: the squared error at θ(p) for p ≥ 0.
     let sse = |m1: f64, m2: f64, mg: f64| -> f64 {
         let n = data.len();
@@ -234,6 +251,42 @@ fn report_lists_the_homework_model_first_and_judges_every_joint() {
             assert!(m.cv_rmse[j] >= m.train_rmse[j], "{} u{}", m.name, j + 1);
         }
     }
+    // Every hyper-parameter fit is reported, on all samples and per fold
+    // kind, fold and joint, and each converged by a tolerance.
+    let gp = &r.comparison.gp;
+    assert_eq!(gp.fits.len(), 2 * 3 * (1 + 2 * FOLDS));
+    assert!(
+        gp.all_converged && gp.unconverged == 0,
+        "{:?}",
+        gp.first_unconverged
+    );
+    assert!(
+        gp.fits
+            .iter()
+            .all(|f| f.convergence.iterations <= gp.max_iterations)
+    );
+    // A linear model's effective dof is its rank; the constrained fit loses
+    // one per active bound; a GP's lies between 0 and its samples.
+    for m in &r.models[..3] {
+        assert_eq!(m.effective_dof, [m.parameters as f64; 3], "{}", m.name);
+    }
+    let active = r
+        .comparison
+        .consistent
+        .active
+        .iter()
+        .filter(|&&a| a)
+        .count();
+    assert_eq!(r.models[3].effective_dof[0], (3 - active) as f64);
+    for j in 0..3 {
+        let dof = r.models[4].effective_dof[j];
+        assert!(
+            dof > 0.0 && dof < gp.posterior_samples as f64,
+            "u{}: {dof}",
+            j + 1
+        );
+        assert!(r.models[5].effective_dof[j] > r.models[2].effective_dof[j]);
+    }
     let forward = forward_model(&data).unwrap();
     let rel = forward.truth_relative_error.unwrap();
     assert!(rel.iter().all(|e| e.abs() < 0.01), "{rel:?}");
@@ -284,6 +337,66 @@ fn on_the_course_file_friction_beats_the_homework_model_on_u2() {
     // The homework model's m1 is negative on these data, so the constraint binds.
     let fit = consistent_fit(&data).unwrap();
     assert!(fit.active[0] && fit.m1 == 0.0 && fit.m2 > 0.0 && fit.g > 0.0);
+    assert!(!fit.truth_known && !fit.clipping_matches);
+    // In the first fold q̇1 keeps one sign over the training samples: its
+    // Coulomb column is the constant one of gravity, and the fit says where.
+    let friction = &evaluate(&data).unwrap().models[2];
+    assert_eq!(friction.first_rank_deficient_fold, Some(1));
+    assert_eq!(friction.one_sign_joints, [true, false, false]);
+}
+
+#[test]
+fn the_declared_noise_predicts_the_friction_model_s_residual_on_the_simulated_robot() {
+    // The simulator's robot is the friction model's structure (up to the
+    // Coulomb band), so its residual is the input noise: the floor from the
+    // declared noise and the true constants explains it on every joint.
+    let data = simulate_data(&SimConfig::default()).unwrap();
+    let floor = evaluate(&data).unwrap().comparison.floor;
+    assert!(floor.declared && floor.differenced && floor.truth_constants);
+    assert!(floor.explains_every_joint, "{floor:?}");
+    for j in 0..3 {
+        // The accelerations' noise carries nearly all of it.
+        assert!(floor.from_accelerations[j] > 0.95 * floor.predicted[j]);
+        assert!(floor.estimate_error.unwrap()[j].abs() < 0.15);
+    }
+    // The residual is differenced white noise, correlated at lag 1 only
+    // (−1/2 for an MA(1)): the h-block gap is the two samples beyond which
+    // it is white.
+    let gap = evaluate(&data).unwrap().comparison.gap;
+    assert_eq!(
+        (gap.lags, gap.samples, gap.capped),
+        ([2; 3], 2, false),
+        "{gap:?}"
+    );
+    assert!(gap.lag_one.iter().all(|&r| r < -gap.band), "{gap:?}");
+    // Without the velocity noise the floor drops to the force sensors' noise,
+    // and the residual with it: the prediction is not a constant.
+    let mut quiet = SimConfig::default();
+    quiet.noise.qd = 0.0;
+    let floor = evaluate(&simulate_data(&quiet).unwrap())
+        .unwrap()
+        .comparison
+        .floor;
+    for j in 0..3 {
+        assert!(
+            floor.predicted[j] < 0.3 && floor.measured_train[j] < 0.5,
+            "{floor:?}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs the course's spinbotdata.txt: set RLBOOK_COURSE_DATA"]
+fn on_the_course_file_the_floor_is_estimated_from_the_log() {
+    let data = common::course_data();
+    let floor = evaluate(&data).unwrap().comparison.floor;
+    // Its accelerations are not differences of its velocities, and it declares no noise.
+    assert!(!floor.declared && !floor.differenced && !floor.output_noise_known);
+    for j in 0..3 {
+        let ratio = floor.ratio[j];
+        assert!(ratio > 0.5 && ratio < 2.0, "u{}: {ratio}", j + 1);
+        assert!(floor.noise_qdd[j] > 0.0 && floor.noise_qd[j] > 0.0);
+    }
 }
 
 #[test]

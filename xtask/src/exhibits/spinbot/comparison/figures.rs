@@ -5,7 +5,9 @@
 
 use crate::exhibits::plot::{Figure, Style};
 use crate::exhibits::prose::{Notation, Place, fixed, number, significant};
-use crate::exhibits::spinbot::{ACCELERATION_SYMBOLS, ACCELERATION_UNITS, measured_vs_predicted};
+use crate::exhibits::spinbot::{
+    ACCELERATION_SYMBOLS, ACCELERATION_UNITS, FORCE_SYMBOLS, FORCE_UNITS, measured_vs_predicted,
+};
 use crate::exhibits::table::{Align, Table};
 use rlbook::spinbot::comparison::{ComparisonResults, ForwardModel, ModelScore};
 use rlbook::spinbot::data::SpinbotData;
@@ -54,6 +56,35 @@ pub(super) fn forward_table(forward: &ForwardModel) -> Table {
             ),
             cell(forward.cv_r2[j], Notation::Decimals(3)),
             cell(forward.train_r2[j], Notation::Decimals(3)),
+        ]);
+    }
+    t
+}
+
+/// Table `spinbot-floor`: per joint the noise of the logged acceleration,
+/// the residual it predicts (all of it, and the accelerations' part), and
+/// the friction model's residuals on its training samples and on held-out
+/// blocks.
+pub(super) fn floor_table(report: &ComparisonResults) -> Table {
+    let f = &report.comparison.floor;
+    let mut t = Table::new("spinbot-floor")
+        .column("joint", Align::Left)
+        .column("noise of $\\ddot q_j$", Align::Right)
+        .column("predicted floor", Align::Right)
+        .column("from $\\ddot q$ alone", Align::Right)
+        .column("friction model, training", Align::Right)
+        .column("friction model, CV blocks", Align::Right)
+        .column("training / predicted", Align::Right);
+    let with_unit = |x: f64, unit: &str| format!("{} {unit}", significant(x, 3));
+    for j in 0..3 {
+        t.push(vec![
+            FORCE_SYMBOLS[j].to_string(),
+            with_unit(f.noise_qdd[j], ACCELERATION_UNITS[j]),
+            with_unit(f.predicted[j], FORCE_UNITS[j]),
+            with_unit(f.from_accelerations[j], FORCE_UNITS[j]),
+            with_unit(f.measured_train[j], FORCE_UNITS[j]),
+            with_unit(f.measured_cv[j], FORCE_UNITS[j]),
+            fixed(f.ratio[j], 2),
         ]);
     }
     t
@@ -121,6 +152,17 @@ pub fn r2_table(report: &ComparisonResults) -> Table {
     )
 }
 
+/// A model's effective degrees of freedom per joint: one number when the
+/// joints share them (a linear model's rank), else the three, to one
+/// decimal.
+fn effective_dof(dof: &[f64; 3]) -> String {
+    if dof.iter().all(|&d| d == dof[0] && d.fract() == 0.0) {
+        fixed(dof[0], 0)
+    } else {
+        dof.map(|d| fixed(d, 1)).join(", ")
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn score_table(
     report: &ComparisonResults,
@@ -135,7 +177,8 @@ fn score_table(
     let mut t = Table::new(id)
         .column("#", Align::Right)
         .column("model", Align::Left)
-        .column("parameters", Align::Right);
+        .column("parameters", Align::Right)
+        .column("effective dof $u_1$, $u_2$, $u_3$", Align::Right);
     for kind in ["blocks", "random"] {
         for (j, unit) in units.iter().enumerate() {
             let heading = format!("{what} $u_{}$ {unit} {kind}", j + 1).replace("  ", " ");
@@ -159,6 +202,7 @@ fn score_table(
             (i + 1).to_string(),
             m.name.to_string(),
             m.parameters.to_string(),
+            effective_dof(&m.effective_dof),
         ];
         for key in [blocks, random] {
             for j in 0..3 {
