@@ -382,7 +382,8 @@ fn check_conditions(text: &str, found: &[Found]) -> Result<(), Malformed> {
     };
     // The open blocks: where each stands, whether it is a list, and the
     // `{{else}}` of a condition.
-    let mut open: Vec<(&Range<usize>, bool, Option<&Range<usize>>)> = Vec::new();
+    type Block<'a> = (&'a Range<usize>, bool, Option<&'a Range<usize>>);
+    let mut open: Vec<Block> = Vec::new();
     for d in found {
         match &d.directive {
             Directive::If { .. } => open.push((&d.range, false, None)),
@@ -402,13 +403,11 @@ fn check_conditions(text: &str, found: &[Found]) -> Result<(), Malformed> {
                     ));
                 }
             },
-            Directive::Item => {
-                if !matches!(open.last(), Some((_, true, _))) {
-                    return Err(malformed(
-                        &d.range,
-                        "`{{item}}` outside any `{{#list}}`".to_string(),
-                    ));
-                }
+            Directive::Item if !matches!(open.last(), Some((_, true, _))) => {
+                return Err(malformed(
+                    &d.range,
+                    "`{{item}}` outside any `{{#list}}`".to_string(),
+                ));
             }
             Directive::EndIf | Directive::EndList => {
                 let list = matches!(d.directive, Directive::EndList);

@@ -350,13 +350,12 @@ fn apply_conditions(
                     items: Some((flags, at)),
                     ..
                 }) = open.last()
+                    && *at + 1 != flags.len()
                 {
-                    if *at + 1 != flags.len() {
-                        return Err(fail(
-                            d,
-                            anyhow!("the list has {} entries but {} items", flags.len(), at + 1),
-                        ));
-                    }
+                    return Err(fail(
+                        d,
+                        anyhow!("the list has {} entries but {} items", flags.len(), at + 1),
+                    ));
                 }
                 open.pop();
             }
