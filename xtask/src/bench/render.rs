@@ -196,20 +196,17 @@ fn at_sizes(g: &StageGrowth, sizes: &[f64], values: &[f64]) -> Vec<f64> {
 }
 
 /// The per-stage summary: the theory, the best fit `t = a + b·f` with its
-/// residual and the runner-up's, the growth found, and the log–log slope
-/// over the largest sizes for comparison.
+/// residual and the runner-up's, and the growth found.
 pub fn summary_table(report: &BenchAnalysis) -> String {
     let mut t = Table::new("bench-summary")
         .column("stage", Align::Left)
         .column("sizes", Align::Left)
         .column("theory", Align::Left)
-        .column("best fit $f$", Align::Left)
+        .column("best fit $f$: residual", Align::Left)
         .column("$a$", Align::Right)
         .column("$b$", Align::Right)
-        .column("residual", Align::Right)
-        .column("runner-up", Align::Left)
-        .column("growth found", Align::Left)
-        .column(&format!("slope, {UPPER_SIZES} largest"), Align::Right);
+        .column("runner-up: residual", Align::Left)
+        .column("growth found", Align::Left);
     let none = || "–".to_string();
     for s in STAGES.iter() {
         let g = &report.stages[s.id];
@@ -235,7 +232,8 @@ pub fn summary_table(report: &BenchAnalysis) -> String {
                 .filter(|f| f.tied)
                 .map(|f| format!("${}$", f.term))
                 .collect();
-            format!("cannot tell: {}", tied.join(", "))
+            // The growths the times cannot tell apart.
+            tied.join(" or ")
         } else {
             best.map_or_else(none, |f| format!("${}$", f.term))
         };
@@ -243,14 +241,11 @@ pub fn summary_table(report: &BenchAnalysis) -> String {
             format!("`{}`", s.id),
             sizes,
             format!("${}$", s.theory),
-            best.map_or_else(none, |f| format!("${}$", f.term)),
+            best.map_or_else(none, |f| format!("${}$: {}", f.term, residual(f))),
             best.map_or_else(none, |f| f.fixed_text.clone()),
             best.map_or_else(none, |f| f.rate_text.clone()),
-            best.map_or_else(none, residual),
             runner_up.map_or_else(none, |f| format!("${}$: {}", f.term, residual(f))),
             found,
-            g.upper_exponent
-                .map_or_else(none, |e| exponent(e, Place::Text)),
         ]);
     }
     t.to_markdown()

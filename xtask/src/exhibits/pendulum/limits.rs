@@ -27,18 +27,17 @@ fn times(s: Option<f64>) -> String {
 }
 
 /// Table `pendulum-budget`: per path, the torque at the binding instant
-/// split by part, and what the slowdown would be without friction or
-/// without inertia.
+/// split by part (which of friction and inertia takes more the chapter
+/// says), and what the slowdown would be without friction or without
+/// inertia.
 pub fn budget_table(report: &PendulumResults) -> Table {
     let mut t = Table::new("pendulum-budget");
     for heading in [
         "path",
-        "binding instant $t$ [s]",
-        "joint",
+        "binding instant $t$ [s], joint",
         "gravity [N\u{a0}m]",
         "friction [N\u{a0}m]",
         "inertia and Coriolis [N\u{a0}m]",
-        "sets $\\tau$",
         "times slower",
         "without friction",
         "without inertia",
@@ -50,17 +49,14 @@ pub fn budget_table(report: &PendulumResults) -> Table {
         let b = &l.budget;
         t.push(vec![
             label(&r.name),
-            cell(b.phase_time, Notation::Decimals(3)),
-            (b.joint + 1).to_string(),
+            format!(
+                "{}, {}",
+                cell(b.phase_time, Notation::Decimals(3)),
+                b.joint + 1
+            ),
             cell(b.gravity, Notation::Decimals(3)),
             cell(b.friction, Notation::Decimals(3)),
             cell(b.inertia, Notation::Decimals(3)),
-            if b.friction_binds {
-                "friction"
-            } else {
-                "inertia"
-            }
-            .to_string(),
             cell(l.slowdown, Notation::Decimals(1)),
             times(l.slowdown_without_friction),
             times(l.slowdown_without_inertia),

@@ -122,8 +122,9 @@ pub(super) fn scores_figure(models: &[ModelScore]) -> Figure {
     fig
 }
 
-/// Table `spinbot-models`: per model the cross-validated RMSE per joint on
-/// contiguous blocks and on random folds, the best of each column in bold.
+/// Table `spinbot-models`: per model its parameters and effective degrees
+/// of freedom and the cross-validated RMSE per joint on contiguous blocks
+/// and on random folds, the best of each column in bold.
 pub fn comparison_table(report: &ComparisonResults) -> Table {
     score_table(
         report,
@@ -134,11 +135,12 @@ pub fn comparison_table(report: &ComparisonResults) -> Table {
         |m| m.cv_rmse_random,
         |v| significant(v, 3),
         true,
+        true,
     )
 }
 
 /// Table `spinbot-models-r2`: the cross-validated R² of both fold kinds,
-/// same layout.
+/// same layout without the models' sizes.
 pub fn r2_table(report: &ComparisonResults) -> Table {
     score_table(
         report,
@@ -148,6 +150,7 @@ pub fn r2_table(report: &ComparisonResults) -> Table {
         |m| m.cv_r2,
         |m| m.cv_r2_random,
         |v| fixed(v, 3),
+        false,
         false,
     )
 }
@@ -173,12 +176,19 @@ fn score_table(
     random: fn(&ModelScore) -> [f64; 3],
     show: fn(f64) -> String,
     lowest_best: bool,
+    with_sizes: bool,
 ) -> Table {
+    // The models' sizes stand in the RMSE table only: a second table of as
+    // many columns would not fit a printed page's column.
     let mut t = Table::new(id)
         .column("#", Align::Right)
-        .column("model", Align::Left)
-        .column("parameters", Align::Right)
-        .column("effective dof $u_1$, $u_2$, $u_3$", Align::Right);
+        .column("model", Align::Left);
+    if with_sizes {
+        t = t.column(
+            "parameters (effective dof $u_1$, $u_2$, $u_3$)",
+            Align::Right,
+        );
+    }
     for kind in ["blocks", "random"] {
         for (j, unit) in units.iter().enumerate() {
             let heading = format!("{what} $u_{}$ {unit} {kind}", j + 1).replace("  ", " ");
@@ -198,12 +208,14 @@ fn score_table(
             .unwrap_or(0)
     };
     for (i, m) in report.models.iter().enumerate() {
-        let mut row = vec![
-            (i + 1).to_string(),
-            m.name.to_string(),
-            m.parameters.to_string(),
-            effective_dof(&m.effective_dof),
-        ];
+        let mut row = vec![(i + 1).to_string(), m.name.to_string()];
+        if with_sizes {
+            row.push(format!(
+                "{} ({})",
+                m.parameters,
+                effective_dof(&m.effective_dof)
+            ));
+        }
         for key in [blocks, random] {
             for j in 0..3 {
                 let v = show(key(m)[j]);
