@@ -93,6 +93,13 @@ impl DmpBasis {
         &self.widths
     }
 
+    /// The shifted exponent below which [`DmpBasis::psi_into`] leaves a
+    /// basis function out ([`negligible_exponent`]): whoever recomputes `ψ`
+    /// elsewhere needs it to reproduce `ψ` to the bit.
+    pub fn negligible(&self) -> f64 {
+        self.negligible
+    }
+
     /// The features of Eq. (3) at phase `z`:
     ///
     /// `ψ_i(z) = φ_i(z) z / Σ_j φ_j(z)` with `φ_i(z) = exp(−h_i (z − c_i)²)`.

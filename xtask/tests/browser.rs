@@ -156,3 +156,233 @@ fn animations_print_as_strips_of_frames() {
         "a live animation was printed: {flat}"
     );
 }
+
+/// The chapter with the DMP explorer.
+const DMP_PAGE: &str = "book/build/dmp.html";
+
+/// How closely the page's numbers must equal the library's.
+const EXACT: f64 = 1e-9;
+
+/// Slider moves timed for the redraw's median.
+const REDRAWS: usize = 60;
+
+/// One frame at 60 Hz, ms: the redraw the explorers are meant to stay within.
+const FRAME_MS: f64 = 16.0;
+
+/// The URLs that pages asked Chromium's network stack for, read from its
+/// network log (`--log-net-log`). A page's own files are not loaded through
+/// it; Chromium's own requests (its clock, updates) name no origin as their
+/// initiator, a page's name the page's (`null` for a `file:` page).
+fn page_requests(net_log: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(net_log).expect("Chromium wrote its network log");
+    let log: serde_json::Value = serde_json::from_str(&text).expect("the network log is JSON");
+    let mut urls: Vec<String> = log["events"]
+        .as_array()
+        .expect("the network log lists events")
+        .iter()
+        .map(|e| &e["params"])
+        .filter(|p| {
+            p["initiator"]
+                .as_str()
+                .is_some_and(|i| i != "not an origin")
+        })
+        .filter_map(|p| p["url"].as_str().map(str::to_string))
+        .collect();
+    urls.dedup();
+    urls
+}
+
+/// The DMP parameter sets the page is checked on: the homework's five
+/// rollouts (the demonstrated goal, the two new goals, τ = 0.5 and 1.5),
+/// a moved start, and everything moved at once.
+fn dmp_cases(dmp: &rlbook::dmp::Dmp) -> Vec<([f64; 2], f64, [f64; 2])> {
+    use rlbook::dmp::{COURSE_START, GOAL_VARIANTS, TAU_VARIANTS};
+    let demonstrated = [dmp.goal()[0], dmp.goal()[1]];
+    let mut cases = vec![(demonstrated, dmp.tau(), COURSE_START)];
+    cases.extend(GOAL_VARIANTS.map(|g| (g, dmp.tau(), COURSE_START)));
+    cases.extend(TAU_VARIANTS.map(|tau| (demonstrated, tau, COURSE_START)));
+    cases.push((demonstrated, dmp.tau(), [-2.8, 0.3]));
+    cases.push(([-0.6, 1.1], 0.8, [-3.3, -0.2]));
+    cases
+}
+
+#[test]
+#[ignore = "needs Chromium and poppler-utils (.ci/run installs them)"]
+fn the_dmp_explorer_computes_as_the_library_redraws_within_a_frame_and_fetches_nothing() {
+    let sb = book();
+    let demo = rlbook::course::imitation::single_demo();
+    let dmp = rlbook::dmp::homework(&demo).unwrap().runs.dmp;
+    let cases = dmp_cases(&dmp);
+    let params: Vec<String> = cases
+        .iter()
+        .map(|(g, tau, s)| format!("{{\"goal\":{g:?},\"tau\":{tau:?},\"start\":{s:?}}}"))
+        .collect();
+    let check = format!(
+        r##"
+  const root = doc.getElementById("explorer-dmp");
+  report("shown " + (root && !root.hidden));
+  const cases = [{cases}];
+  cases.forEach((p, i) => {{
+    const r = win.rlbook.dmp(p);
+    report("case " + i + " " + JSON.stringify({{ t: r.t, q: r.q }}));
+  }});
+  // The homework's case when nothing is given.
+  report("default " + JSON.stringify(win.rlbook.dmp({{}}).q[1].slice(-1)));
+  const tau = [...root.querySelectorAll("input[type=range]")].find(
+    s => s.labels[0] && s.labels[0].textContent === "τ");
+  const times = [];
+  for (let i = 0; i < {REDRAWS}; i++) {{
+    tau.value = String(0.25 + (1.75 * i) / {REDRAWS});
+    const t0 = win.performance.now();
+    tau.dispatchEvent(new win.Event("input", {{ bubbles: true }}));
+    times.push(win.performance.now() - t0);
+  }}
+  times.sort((a, b) => a - b);
+  report("redraw " + times[times.length >> 1]);
+  report("readout " + root.querySelector(".explorer-readout").textContent);
+  // What the page loads: resource timing (Chromium lists no `file:` loads
+  // there, so any entry is suspect) and every element that loads something.
+  for (const w of [win, window])
+    for (const e of w.performance.getEntriesByType("resource")) report("resource " + e.name);
+  for (const e of doc.querySelectorAll("script[src], link[href], img[src], object[data], iframe[src], source[src]"))
+    report("loads " + (e.src || e.href || e.data));
+"##,
+        cases = params.join(",")
+    );
+    let page = iframe_page(
+        sb,
+        "dmp-explorer.html",
+        &sb.join(DMP_PAGE),
+        (1280, 900),
+        &check,
+    );
+    // Chromium's log of its network stack: every request that is not a
+    // file's load passes through it.
+    let net_log = sb.join("dmp-explorer-net-log.json");
+    let found = findings(&dom_after_script_with(
+        &file_url(&page),
+        &[&format!("--log-net-log={}", net_log.display())],
+    ));
+    assert!(
+        !found.iter().any(|l| l.starts_with("error:")),
+        "the explorer did not run: {found:?}"
+    );
+    assert!(found.contains(&"shown true".to_string()), "{found:?}");
+
+    let n = demo.t.len();
+    let mut worst = 0.0f64;
+    for (i, (goal, tau, start)) in cases.iter().enumerate() {
+        let prefix = format!("case {i} ");
+        let line = found
+            .iter()
+            .find_map(|l| l.strip_prefix(&prefix))
+            .unwrap_or_else(|| panic!("no result for case {i}"));
+        let page: serde_json::Value = serde_json::from_str(line).unwrap();
+        let run = dmp
+            .with_goal(goal)
+            .and_then(|d| d.with_tau(*tau))
+            .and_then(|d| d.rollout(start, n))
+            .unwrap();
+        let column = |v: &serde_json::Value| -> Vec<f64> {
+            v.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        };
+        assert_eq!(column(&page["t"]), run.t, "case {i}: the time grid");
+        for j in 0..2 {
+            let q = column(&page["q"][j]);
+            assert_eq!(q.len(), n, "case {i}, joint {}", j + 1);
+            for (k, (a, b)) in q.iter().zip(&run.q[j]).enumerate() {
+                let diff = (a - b).abs();
+                worst = worst.max(diff);
+                assert!(
+                    diff <= EXACT,
+                    "case {i} {goal:?} τ = {tau} from {start:?}, joint {}, sample {k}: \
+                     the page {a}, the library {b}",
+                    j + 1
+                );
+            }
+        }
+    }
+    let homework = dmp.rollout(&rlbook::dmp::COURSE_START, n).unwrap();
+    let default: Vec<f64> = found
+        .iter()
+        .find_map(|l| l.strip_prefix("default "))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .expect("a rollout without parameters");
+    assert!(
+        (default[0] - homework.q[1][n - 1]).abs() <= EXACT,
+        "without parameters the page does not roll out the homework's case: {default:?}"
+    );
+    println!(
+        "DMP explorer: {} parameter sets, largest difference from the library {worst:e} rad",
+        cases.len()
+    );
+
+    let median: f64 = found
+        .iter()
+        .find_map(|l| l.strip_prefix("redraw "))
+        .expect("the redraw was timed")
+        .parse()
+        .unwrap();
+    println!("DMP explorer: median redraw after a slider move {median:.2} ms");
+    assert!(median < FRAME_MS, "the redraw takes {median} ms");
+    assert!(
+        found
+            .iter()
+            .any(|l| l.starts_with("readout ") && l.contains("final distance")),
+        "{found:?}"
+    );
+
+    let loads: Vec<&String> = found
+        .iter()
+        .filter(|l| l.starts_with("resource ") || l.starts_with("loads "))
+        .collect();
+    assert!(
+        loads.iter().any(|l| l.contains("explorer")),
+        "the page's script is not among what it loads: {loads:?}"
+    );
+    for l in &loads {
+        assert!(
+            l.starts_with("loads file:"),
+            "the page asked for more than its own files: {l}"
+        );
+    }
+    assert_eq!(
+        page_requests(&net_log),
+        Vec::<String>::new(),
+        "the page made network requests"
+    );
+    println!(
+        "DMP explorer: no network request ({} elements load files)",
+        loads.len()
+    );
+    let data = sb
+        .join("book/build/generated")
+        .join(xtask::exhibits::dmp::explorer::FILE);
+    let bytes = std::fs::metadata(&data).unwrap().len();
+    println!("DMP explorer: {bytes} bytes of data");
+    assert!(bytes <= 200_000, "{} is {bytes} bytes", data.display());
+}
+
+#[test]
+#[ignore = "needs Chromium and poppler-utils (.ci/run installs them)"]
+fn the_network_check_sees_a_pages_request() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("network-check");
+    std::fs::create_dir_all(&dir).unwrap();
+    let page = dir.join("asks.html");
+    // Port 9 (discard) on the loopback: refused at once, but asked for.
+    std::fs::write(
+        &page,
+        r#"<!doctype html><html><body><script>fetch("http://127.0.0.1:9/asked").catch(() => {});</script></body></html>"#,
+    )
+    .unwrap();
+    let net_log = dir.join("net-log.json");
+    dom_after_script_with(
+        &file_url(&page),
+        &[&format!("--log-net-log={}", net_log.display())],
+    );
+    assert_eq!(page_requests(&net_log), ["http://127.0.0.1:9/asked"]);
+}

@@ -7,9 +7,11 @@
 //! from the network). No script may run that the book did not put there
 //! itself: the chapters' content holds none (no `<script>`, `<iframe>`,
 //! `<object>` or `<embed>`, no `on…` event attribute, no `javascript:` URL),
-//! and the scripts around it are mdBook's own, recognized by their file
-//! names; the one `<object>` allowed is the book's own embedding of an
-//! animated figure from `generated/`. Every formula must be well-formed
+//! and the scripts around it are mdBook's own and the book's theme script
+//! (the explorers), recognized by their file names; the one `<object>`
+//! allowed is the book's own embedding of an animated figure from
+//! `generated/`, and the one `<script>` an explorer's data (JSON, which a
+//! browser does not run). Every formula must be well-formed
 //! MathML (scripts, fractions and roots with the right number of children),
 //! and the prose must not write mathematics as plain text with underscores
 //! (`q_tau`). Every homework question opens with its answer box, and every
@@ -186,13 +188,11 @@ const MDBOOK_SCRIPTS: [&str; 7] = [
     "searcher",
 ];
 
-/// Whether `src` is one of [`MDBOOK_SCRIPTS`] at the book's root, as mdBook
-/// writes it: `NAME.js`, `NAME.min.js`, or either with `-HASH` before `.js`.
-fn is_mdbook_script(src: &str) -> bool {
+/// `src` without `./`, `.js`, `.min` and the `-HASH` mdBook adds; `None`
+/// when it is not a script's file name.
+fn script_base(src: &str) -> Option<&str> {
     let name = src.trim_start_matches("./");
-    let Some(stem) = name.strip_suffix(".js") else {
-        return false;
-    };
+    let stem = name.strip_suffix(".js")?;
     let stem = stem.strip_suffix(".min").unwrap_or(stem);
     let base = match stem.rsplit_once('-') {
         Some((base, hash)) if !hash.is_empty() && hash.chars().all(|c| c.is_ascii_hexdigit()) => {
@@ -200,8 +200,28 @@ fn is_mdbook_script(src: &str) -> bool {
         }
         _ => stem,
     };
-    let base = base.strip_suffix(".min").unwrap_or(base);
-    !name.contains('/') && MDBOOK_SCRIPTS.contains(&base)
+    Some(base.strip_suffix(".min").unwrap_or(base))
+}
+
+/// Whether `src` is one of [`MDBOOK_SCRIPTS`] at the book's root, as mdBook
+/// writes it: `NAME.js`, `NAME.min.js`, or either with `-HASH` before `.js`.
+fn is_mdbook_script(src: &str) -> bool {
+    script_base(src).is_some_and(|base| !base.contains('/') && MDBOOK_SCRIPTS.contains(&base))
+}
+
+/// Whether `src` is the book's own theme script, the explorers'
+/// ([`crate::book::publish::EXPLORER_JS`]), with or without mdBook's hash.
+fn is_book_script(src: &str) -> bool {
+    let own = crate::book::publish::EXPLORER_JS.trim_end_matches(".js");
+    script_base(src).is_some_and(|base| base == own)
+}
+
+/// Whether a `<script>` in the content is an explorer's data, which the
+/// preprocessor writes (`{{explorer ID}}`) and no browser runs.
+fn is_explorer_data(tag: &Tag) -> bool {
+    attribute(tag, "type") == Some("application/json")
+        && attribute(tag, "class") == Some("explorer-data")
+        && attribute(tag, "src").is_none()
 }
 
 /// Where the page's `<main>` element starts and ends, as token indices.
@@ -233,7 +253,8 @@ fn script_problems(tokens: &[Token]) -> Vec<String> {
                 d.starts_with(&format!("{}/", crate::book::preprocess::GENERATED))
             })
             && attribute(tag, "type") == Some("image/svg+xml");
-        if matches!(name, "script" | "iframe" | "object" | "embed") && !own_animation {
+        let own_data = name == "script" && is_explorer_data(tag);
+        if matches!(name, "script" | "iframe" | "object" | "embed") && !own_animation && !own_data {
             problems.push(format!(
                 "the content holds a <{name}> the book did not put there"
             ));
@@ -254,9 +275,9 @@ fn script_problems(tokens: &[Token]) -> Vec<String> {
         .filter_map(|t| start(t, &local_name!("script")))
         .filter_map(|tag| attribute(tag, "src"))
     {
-        if !is_mdbook_script(src) {
+        if !is_mdbook_script(src) && !is_book_script(src) {
             problems.push(format!(
-                "<script> loads `{src}`, which is not one of mdBook's scripts"
+                "<script> loads `{src}`, which is neither one of mdBook's scripts nor the book's"
             ));
         }
     }
@@ -1020,6 +1041,18 @@ mod tests {
             "",
         )));
         assert!(foreign[0].contains("generated/evil.js"), "{foreign:?}");
+        // The explorers: the theme's script, and data no browser runs.
+        let explorer = page(
+            r#"<script src="theme/explorer-0a1b2c3d.js"></script>"#,
+            r#"<div class="explorer"><script type="application/json" class="explorer-data">{}</script></div>"#,
+        );
+        assert_eq!(script_problems(&tokens(&explorer)), Vec::<String>::new());
+        let executable = page(
+            "",
+            r#"<script class="explorer-data">alert(1)</script><script type="application/json" class="explorer-data" src="x.js"></script>"#,
+        );
+        assert_eq!(script_problems(&tokens(&executable)).len(), 2);
+        assert!(is_book_script("theme/explorer.js") && !is_book_script("explorer.js"));
         assert!(is_mdbook_script("toc-446ff925.js") && is_mdbook_script("highlight.js"));
         assert!(!is_mdbook_script("tocx-446ff925.js") && !is_mdbook_script("a/book.js"));
     }

@@ -88,6 +88,9 @@ pub enum Directive {
     Cite { keys: Vec<String> },
     /// `{{bibliography}}`: the list of cited works.
     Bibliography,
+    /// `{{explorer ID}}`: the page's interactive explorer `ID`, which
+    /// computes in the page from the data `generated/ID-explorer.json`.
+    Explorer { id: String },
     /// `{{#if KEY}}` or `{{#if not KEY}}`: what follows, up to its
     /// `{{else}}` or `{{/if}}`, is kept when the boolean KEY is true (false
     /// with `not`), and what follows its `{{else}}` otherwise.
@@ -149,8 +152,9 @@ const STRIPPING: [&str; 3] = ["#if", "else", "/if"];
 const FREE_TEXT_KIND: &str = "table";
 
 /// The kinds of directive the book knows.
-const KINDS: [&str; 13] = [
+const KINDS: [&str; 14] = [
     "res",
+    "explorer",
     "figure",
     "fig",
     "eq",
@@ -234,6 +238,7 @@ impl Directive {
             "/if" => none(Directive::EndIf),
             "questions" => none(Directive::Questions),
             "bibliography" => none(Directive::Bibliography),
+            "explorer" => one("ID").map(|id| Directive::Explorer { id }),
             _ => Err(format!("`{kind}` is not a directive")),
         }
     }

@@ -620,6 +620,7 @@ fn process_chapter(
         let snippet = &text[d.range.clone()];
         let replacement = render(
             &d.directive,
+            src,
             results,
             figures,
             labels,
@@ -899,6 +900,7 @@ fn link_to<'a>(chapter: &'a str, here: &str) -> &'a str {
 /// What one directive becomes in the chapter at `here`.
 fn render(
     d: &Directive,
+    src: &Path,
     results: &Value,
     figures: &BTreeMap<String, &FigureEntry>,
     labels: &Labels,
@@ -1021,6 +1023,7 @@ fn render(
             Ok(table)
         }
         Directive::Needs { .. } => Ok(String::new()),
+        Directive::Explorer { id } => explorer(src, id),
         Directive::Cite { keys } => {
             if in_math {
                 bail!("a citation cannot stand inside a formula");
@@ -1056,6 +1059,36 @@ fn render(
             bail!("a condition is left after the conditions were applied")
         }
     }
+}
+
+/// The file under `generated/` holding the data of the explorer `id`.
+pub fn explorer_data(id: &str) -> String {
+    format!("{id}-explorer.json")
+}
+
+/// The explorer `id`: an empty, hidden container that `theme/explorer.js`
+/// fills and shows, holding its data inline (a page opened from `file://`
+/// may not fetch a file beside it). Without the script it stays hidden and
+/// the static figures beside it stand for it; print hides it too
+/// (`theme/explorer.css`).
+fn explorer(src: &Path, id: &str) -> Result<String> {
+    let path = src.join(GENERATED).join(explorer_data(id));
+    let data = std::fs::read_to_string(&path)
+        .with_context(|| format!("no data for the explorer `{id}` ({})", path.display()))?;
+    serde_json::from_str::<Value>(&data)
+        .with_context(|| format!("the data of the explorer `{id}` are not JSON"))?;
+    // `</` inside a script element would end it; JSON may write `<\/`
+    // instead. Nested objects close as `}}`, which reads like an unfilled
+    // directive; a space between the braces is the same JSON.
+    let data = data
+        .replace("</", "<\\/")
+        .replace("}}", "} }")
+        .replace("}}", "} }");
+    Ok(format!(
+        "<div class=\"explorer\" id=\"explorer-{id}\" data-explorer=\"{id}\" hidden>\n\
+         <script type=\"application/json\" class=\"explorer-data\">{data}</script>\n\
+         </div>\n"
+    ))
 }
 
 /// The computed figure `id`, its number and its chapter.
@@ -1147,6 +1180,34 @@ mod tests {
         apply_conditions(&stripped, &found, &results(), &|at| format!("@{at}"))
             .unwrap()
             .text
+    }
+
+    #[test]
+    fn an_explorer_holds_its_data_inline_and_hidden() {
+        let src = std::env::temp_dir().join(format!("xtask-explorer-{}", std::process::id()));
+        let generated = src.join(GENERATED);
+        std::fs::create_dir_all(&generated).unwrap();
+        std::fs::write(
+            generated.join(explorer_data("toy")),
+            r#"{"a":{"b":[1.5]},"s":"</script>"}"#,
+        )
+        .unwrap();
+        let html = run_in(&src, "Text.\n\n{{explorer toy}}\n").unwrap();
+        assert!(
+            html.contains(r#"<div class="explorer" id="explorer-toy" data-explorer="toy" hidden>"#)
+        );
+        // Still the same JSON, but neither `}}` nor `</script>` is left in it.
+        let data = html
+            .split_once(r#"class="explorer-data">"#)
+            .and_then(|(_, rest)| rest.split_once("</script>"))
+            .map(|(data, _)| data)
+            .unwrap();
+        assert!(!data.contains("}}") && !data.contains("</"), "{data}");
+        let value: Value = serde_json::from_str(data).unwrap();
+        assert_eq!(value, json!({"a": {"b": [1.5]}, "s": "</script>"}));
+        let missing = run_in(&src, "{{explorer other}}").unwrap_err();
+        assert!(format!("{missing:#}").contains("no data for the explorer `other`"));
+        std::fs::remove_dir_all(&src).unwrap();
     }
 
     #[test]

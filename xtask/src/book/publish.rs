@@ -111,6 +111,10 @@ pub const SUBMISSION_KEY: (&str, &str) = ("meta", "submission");
 /// The stylesheet only the submission loads.
 const SUBMISSION_CSS: &str = "theme/submission.css";
 
+/// The explorers' script and stylesheet, which the submission does not load.
+pub const EXPLORER_JS: &str = "theme/explorer.js";
+const EXPLORER_CSS: &str = "theme/explorer.css";
+
 /// What a run with PDFs needs to know.
 pub struct PdfJob {
     /// The Chromium that prints them, found before the run computes anything.
@@ -652,13 +656,26 @@ fn build(
     include_from(&mut book.book, sources);
     if variant == Variant::Submission {
         keep_submission_chapters(&mut book.book)?;
+        // The submission shows no explorer (its chapters leave them out),
+        // so its pages load neither their stylesheet nor their script.
         let mut css: Vec<String> = book
             .config
-            .get("output.html.additional-css")?
-            .unwrap_or_default();
+            .get::<Vec<String>>("output.html.additional-css")?
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|f| f != EXPLORER_CSS)
+            .collect();
         css.push(SUBMISSION_CSS.to_string());
         book.config.set("output.html.additional-css", css)?;
         book.config.set("output.html.search.enable", false)?;
+        let js: Vec<String> = book
+            .config
+            .get::<Vec<String>>("output.html.additional-js")?
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|f| f != EXPLORER_JS)
+            .collect();
+        book.config.set("output.html.additional-js", js)?;
     }
     book.with_preprocessor(BookPreprocessor::with_results(results));
     // mdBook's errors are anyhow's: their chain, which says where, goes on as it is.

@@ -269,6 +269,11 @@ pub fn run_all(inputs: &Inputs, bytes: Vec<u8>, out: &mut Outputs) -> Result<()>
             let demo = rlbook::course::imitation::single_demo();
             let report = rlbook::dmp::homework(&demo)?;
             o.exhibits(&exhibits::dmp::exhibits(&report, &demo))?;
+            let explorer = exhibits::dmp::explorer::explorer(&report, &demo);
+            o.file(
+                exhibits::dmp::explorer::FILE,
+                serde_json::to_vec(&explorer)?,
+            );
             o.result_with_words("dmp", &report, exhibits::dmp::prose(&report))
         }),
         Job::new("promp", Need::Homework, Kept::By(vec![]), move |o| {

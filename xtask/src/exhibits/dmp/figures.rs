@@ -10,9 +10,9 @@ use rlbook::course::imitation::Demonstration;
 use rlbook::dmp::{Dmp, GOAL_VARIANTS, Rollout, TAU_VARIANTS};
 
 /// Label of the horizontal axis of every DMP figure.
-const TIME_LABEL: &str = "t [s]";
+pub(super) const TIME_LABEL: &str = "t [s]";
 /// Unit of the joint angles.
-const ANGLE_UNIT: &str = "[rad]";
+pub(super) const ANGLE_UNIT: &str = "[rad]";
 
 pub(super) fn figures(
     demo: &Demonstration,

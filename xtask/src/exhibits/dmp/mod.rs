@@ -1,10 +1,12 @@
 //! The DMP chapter's exhibits (Problem 2.2 b–e): the figures of the
 //! reproduction, the new goals and the new time scales ([`figures`]), the
 //! tables of the spring–damper and of how each variant ends ([`tables`]),
+//! the data of the page's explorer ([`explorer`]),
 //! and each rollout's legend text and settling times, all from
 //! [`rlbook::dmp::homework`]'s results. The sentences that interpret them
 //! are the chapter's, chosen by the facts of [`DmpResults`].
 
+pub mod explorer;
 mod figures;
 mod tables;
 

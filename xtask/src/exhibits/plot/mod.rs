@@ -251,6 +251,58 @@ const BAND_OPACITY: f64 = 0.22;
 /// A closed interval `(low, high)` of one axis.
 type Range = (f64, f64);
 
+/// Margins of the main axes inside their area (top, right), px.
+const AXES_MARGIN: (u32, u32) = (10, 16);
+/// The grey of the light grid lines.
+const GRID: RGBColor = RGBColor(238, 238, 238);
+
+/// How every figure looks, for pictures drawn elsewhere in the same style
+/// (the page's explorers): sizes, margins, palette, line and dash widths.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Look {
+    pub width: u32,
+    pub axes_height: u32,
+    pub y_label_area: u32,
+    pub x_label_area: u32,
+    pub margin_top: u32,
+    pub margin_right: u32,
+    pub text_px: f64,
+    pub ticks: usize,
+    /// CSS colours of the palette, in palette order.
+    pub palette: Vec<String>,
+    pub grey: String,
+    pub grid: String,
+    pub band_opacity: f64,
+    pub line_width: u32,
+    pub dash: (u32, u32),
+    pub dot: (u32, u32),
+}
+
+fn css(c: RGBColor) -> String {
+    format!("rgb({},{},{})", c.0, c.1, c.2)
+}
+
+/// The look of the book's figures.
+pub fn look() -> Look {
+    Look {
+        width: WIDTH,
+        axes_height: AXES_HEIGHT,
+        y_label_area: Y_LABEL_AREA,
+        x_label_area: X_LABEL_AREA,
+        margin_top: AXES_MARGIN.0,
+        margin_right: AXES_MARGIN.1,
+        text_px: TEXT_PX,
+        ticks: TICKS,
+        palette: PALETTE.iter().copied().map(css).collect(),
+        grey: css(GREY),
+        grid: css(GRID),
+        band_opacity: BAND_OPACITY,
+        line_width: Style::solid(0).width,
+        dash: legend::DASH,
+        dot: legend::DOT,
+    }
+}
+
 fn color(c: Option<usize>) -> RGBColor {
     c.map_or(GREY, |i| PALETTE[i % PALETTE.len()])
 }

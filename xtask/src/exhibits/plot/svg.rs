@@ -11,8 +11,9 @@ use super::axis::{
 };
 use super::legend::{DASH, DOT, Legend};
 use super::{
-    AXES_HEIGHT, BAND_OPACITY, Corner, Figure, Inset, Layer, PANEL_HEIGHT, PlotError, Range, Style,
-    TEXT_PX, TICKS, WIDTH, X_LABEL_AREA, Y_LABEL_AREA, backend, color, font,
+    AXES_HEIGHT, AXES_MARGIN, BAND_OPACITY, Corner, Figure, GRID, Inset, Layer, PANEL_HEIGHT,
+    PlotError, Range, Style, TEXT_PX, TICKS, WIDTH, X_LABEL_AREA, Y_LABEL_AREA, backend, color,
+    font,
 };
 
 /// Size of an inset, px.
@@ -298,8 +299,8 @@ impl Figure {
     ) -> Result<PixelRect, PlotError> {
         let (y0, y1) = y_range(drawn);
         let mut chart = ChartBuilder::on(area)
-            .margin_top(10)
-            .margin_right(16)
+            .margin_top(AXES_MARGIN.0)
+            .margin_right(AXES_MARGIN.1)
             .x_label_area_size(if x_axis { X_LABEL_AREA } else { 6 })
             .y_label_area_size(Y_LABEL_AREA)
             .build_cartesian_2d(t0..t1, y0..y1)
@@ -319,7 +320,7 @@ impl Figure {
             .y_labels(TICKS)
             .x_label_formatter(&x_ticks)
             .y_label_formatter(&y_ticks)
-            .light_line_style(RGBColor(238, 238, 238))
+            .light_line_style(GRID)
             .label_style(font(TEXT_PX))
             .axis_desc_style(font(TEXT_PX));
         if x_axis {
