@@ -185,7 +185,7 @@
    * `{level, style}` horizontal references; `legend` is `[label, style]`.
    */
   class Plot {
-    constructor(parent, look, xLabel, yLabel, legend) {
+    constructor(parent, look, xLabel, yLabel, legend, description) {
       this.look = look;
       const rows = Math.ceil(legend.length / 2);
       this.height = look.axes_height + 12 + rows * 22;
@@ -195,6 +195,7 @@
         "font-family": "sans-serif",
         "font-size": look.text_px,
         role: "img",
+        "aria-label": yLabel + " against " + xLabel + ": " + description,
       }, parent);
       el("rect", { width: look.width, height: this.height, fill: "white" }, this.svg);
       this.area = {
@@ -379,7 +380,8 @@
       ["DMP rollout", { color: 1, dashed: true }],
       ["goal", { color: null, dotted: true, width: 1 }],
     ];
-    const axes = d.y_labels.map((y) => new Plot(plots, look, d.x_label, y, legend));
+    const axes = d.y_labels.map((y) => new Plot(plots, look, d.x_label, y, legend,
+      "the demonstration and the DMP rolled out with the goal, time scale and start set above"));
 
     const explorer = {
       params() {
