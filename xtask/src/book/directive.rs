@@ -98,6 +98,9 @@ pub enum Directive {
     Cite { keys: Vec<String> },
     /// `{{bibliography}}`: the list of cited works.
     Bibliography,
+    /// `{{explorer ID}}`: the page's interactive explorer `ID`, which
+    /// computes in the page from the data `generated/ID-explorer.json`.
+    Explorer { id: String },
     /// `{{#if KEY}}` or `{{#if not KEY}}`: what follows, up to its
     /// `{{else}}` or `{{/if}}`, is kept when the boolean KEY is true (false
     /// with `not`), and what follows its `{{else}}` otherwise.
@@ -172,8 +175,9 @@ const FREE_TEXT_KIND: &str = "table";
 const OR: &str = "or";
 
 /// The kinds of directive the book knows.
-const KINDS: [&str; 16] = [
+const KINDS: [&str; 17] = [
     "res",
+    "explorer",
     "figure",
     "fig",
     "eq",
@@ -277,6 +281,7 @@ impl Directive {
             "/list" => none(Directive::EndList),
             "questions" => none(Directive::Questions),
             "bibliography" => none(Directive::Bibliography),
+            "explorer" => one("ID").map(|id| Directive::Explorer { id }),
             _ => Err(format!("`{kind}` is not a directive")),
         }
     }
