@@ -860,18 +860,25 @@ mod tests {
         }
     }
 
-    #[test]
-    fn optimizer_raises_the_likelihood_and_finds_the_irrelevant_input() {
-        let data = toy(60);
+    /// The optimizer's start on the two-input toy data and its log marginal
+    /// likelihood.
+    fn toy_start(data: &Standardized) -> (Vec<f64>, f64) {
         let start = vec![
             START_LOG_LENGTHSCALE,
             START_LOG_LENGTHSCALE,
             0.0,
             START_LOG_NOISE,
         ];
-        let before = log_marginal_likelihood(&data, &SquaredDifferences::of(&data), &start)
+        let before = log_marginal_likelihood(data, &SquaredDifferences::of(data), &start)
             .unwrap()
             .0;
+        (start, before)
+    }
+
+    #[test]
+    fn optimizer_raises_the_likelihood_and_finds_the_irrelevant_input() {
+        let data = toy(60);
+        let (start, before) = toy_start(&data);
         let best = maximize(&data, start).unwrap();
         assert!(best.lml > before + 1.0, "{} vs {before}", best.lml);
         let c = &best.convergence;
@@ -885,15 +892,7 @@ mod tests {
     #[test]
     fn a_fit_stopped_by_its_cap_says_so_and_keeps_its_best_point() {
         let data = toy(60);
-        let start = vec![
-            START_LOG_LENGTHSCALE,
-            START_LOG_LENGTHSCALE,
-            0.0,
-            START_LOG_NOISE,
-        ];
-        let before = log_marginal_likelihood(&data, &SquaredDifferences::of(&data), &start)
-            .unwrap()
-            .0;
+        let (start, before) = toy_start(&data);
         let capped = maximize_within(&data, start.clone(), 2, 1).unwrap();
         let c = &capped.convergence;
         assert!(!c.converged, "{c:?}");
