@@ -198,11 +198,17 @@ fn tau_scales_the_duration() {
     ] {
         for a in r {
             assert!(
-                relative_eq!(*a, tau * tau, max_relative = 0.02),
+                relative_eq!(
+                    *a,
+                    tau * tau,
+                    max_relative = rlbook::dmp::TAU_SQUARED_TOLERANCE
+                ),
                 "τ = {tau}: {a}"
             );
         }
     }
+    // The chapter's fact says so.
+    assert!(slow_v.acceleration_scales_as_tau_squared && fast_v.acceleration_scales_as_tau_squared);
 }
 
 /// The departure from `y_τ(t) = y_1(τt)` is the Euler scheme's first-order

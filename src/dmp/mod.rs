@@ -29,8 +29,8 @@ pub use basis::{DmpBasis, phase};
 pub use results::{
     APPROXIMATE_REPRODUCTION, CLOSE_REPRODUCTION, DmpParameters, DmpResults, DmpRuns,
     GOAL_VARIANTS, GoalVariant, ReproductionFit, RolloutSummary, SETTLE_FRACTION,
-    SUPERPOSITION_TOLERANCE, SheetLayout, StabilitySummary, TAU_VARIANTS, TauVariant,
-    TrainingSummary, homework, power_of_ten_above, settle_time,
+    SUPERPOSITION_TOLERANCE, SheetLayout, StabilitySummary, TAU_SQUARED_TOLERANCE, TAU_VARIANTS,
+    TauVariant, TrainingSummary, homework, power_of_ten_above, settle_time,
 };
 pub use stability::{Damping, Eigenvalue, SpringDamper};
 

@@ -24,6 +24,12 @@ use crate::error::ShapeError;
 pub const GOAL_VARIANTS: [[f64; 2]; 2] = [[0.0, 0.2], [0.8, 0.5]];
 /// Temporal scalings of Problem 2.2 e.
 pub const TAU_VARIANTS: [f64; 2] = [0.5, 1.5];
+
+/// Relative difference up to which a variant's peak-acceleration ratio
+/// counts as `τ²`: 2 %, above the Euler rollout's `O(Δt)` departure from
+/// the exact scaling (0.6 % at τ = 0.5 and at τ = 1.5) and far below any
+/// other cause.
+pub const TAU_SQUARED_TOLERANCE: f64 = 0.02;
 /// The settling band: 1 % of each joint's start-to-goal distance.
 pub const SETTLE_FRACTION: f64 = 0.01;
 /// A reproduction follows its demonstration closely when no joint's largest
@@ -341,6 +347,9 @@ pub struct TauVariant {
     pub acceleration_ratio: Vec<f64>,
     /// The largest of `acceleration_ratio`.
     pub max_acceleration_ratio: f64,
+    /// `max_acceleration_ratio` is `τ²` within [`TAU_SQUARED_TOLERANCE`]
+    /// (relative): the peak scales as the time scaling says.
+    pub acceleration_scales_as_tau_squared: bool,
     /// The largest of `time_scaling_rmse`, rad.
     pub max_time_scaling_rmse: f64,
     /// `τ` is larger than the reproduction's: the phase runs faster.
@@ -635,6 +644,10 @@ fn tau_variant(
         inverse_tau: 1.0 / tau,
         tau_squared: tau * tau,
         max_acceleration_ratio: acceleration_ratio.iter().copied().fold(0.0, f64::max),
+        acceleration_scales_as_tau_squared: {
+            let ratio = acceleration_ratio.iter().copied().fold(0.0, f64::max);
+            (ratio / (tau * tau) - 1.0).abs() <= TAU_SQUARED_TOLERANCE
+        },
         max_time_scaling_rmse: time_scaling_rmse.iter().copied().fold(0.0, f64::max),
         summary,
         time_scaling_rmse,
