@@ -13,10 +13,10 @@ use serde::Serialize;
 
 use super::control::{ControlSettings, track};
 use super::feasible::{BindingTerm, SETTLE_SECONDS, TorqueBudget, TorqueProfile, feasible_tau};
+use super::results::{peak_per_joint, rmse};
 use super::timing::{Path, PathTorque, time_optimal};
 use super::{DoubleLink, PendulumError};
 use crate::dmp::Rollout;
-use crate::stats::{max_abs, rms};
 
 /// The share of each motor's limit left for feedback in
 /// [`LimitStudy::margin_slowdown`]: the computed-torque controller's PD
@@ -274,7 +274,7 @@ pub fn time_optimal_run(
                 ..*settings
             },
         )?;
-        let peak: [f64; 2] = std::array::from_fn(|j| max_abs(&tracked.tau_applied[j]));
+        let peak = peak_per_joint(&tracked.tau_applied);
         run.verification_runs = attempt;
         run.peak_torque = peak;
         run.lowest_limit =
@@ -314,12 +314,7 @@ pub fn time_optimal_run(
         run.feasible = true;
         run.duration = timing.duration();
         run.horizon = run.duration + hold as f64 * dt;
-        run.rmse = std::array::from_fn(|j| {
-            rms(tracked.q_ref[j]
-                .iter()
-                .zip(&tracked.q[j])
-                .map(|(r, q)| r - q))
-        });
+        run.rmse = rmse(&tracked);
         run.slowest = [slowest, k as f64 * dt];
         run.fastest = timing.speed.iter().copied().fold(0.0, f64::max);
         let motion = tracked.t.len() - hold;

@@ -485,7 +485,8 @@ fn worse(v: [f64; 2]) -> f64 {
     v[0].max(v[1])
 }
 
-fn rmse(run: &Tracking) -> [f64; 2] {
+/// RMS of `q_ref − q` per joint, rad.
+pub(super) fn rmse(run: &Tracking) -> [f64; 2] {
     per_joint(|j| rms(run.q_ref[j].iter().zip(&run.q[j]).map(|(r, q)| r - q)))
 }
 
@@ -651,7 +652,7 @@ const FEASIBLE_TAU_MAX: f64 = TAU_VARIANTS[1];
 const MAX_VERIFICATION_RUNS: usize = 4;
 
 /// Largest of `|v|` over a run's samples, per joint.
-fn peak_per_joint(v: &[Vec<f64>]) -> [f64; 2] {
+pub(super) fn peak_per_joint(v: &[Vec<f64>]) -> [f64; 2] {
     per_joint(|j| max_abs(&v[j]))
 }
 
