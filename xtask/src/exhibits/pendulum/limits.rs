@@ -10,13 +10,22 @@ use super::label;
 use crate::exhibits::plot::{Figure, Style};
 use crate::exhibits::prose::{Notation, Place, number};
 use crate::exhibits::table::{Align, Table};
-use rlbook::pendulum::limits::{LimitPoint, PREDICTED_TAU_MIN};
+use rlbook::pendulum::limits::{LimitPoint, PREDICTED_TAU_MIN, TimeOptimalRun};
 use rlbook::pendulum::{FeasibleRun, PendulumResults};
 
 /// The feasible runs of the paths (not the `τ` variants that replay one).
 fn paths(report: &PendulumResults) -> impl Iterator<Item = &FeasibleRun> {
     report
         .feasible
+        .iter()
+        .filter(|r| r.path_of == r.name && r.feasible)
+}
+
+/// The time-optimal runs of the paths that have a verified timing (not the
+/// `τ` variants that replay one).
+fn timed_paths(report: &PendulumResults) -> impl Iterator<Item = &TimeOptimalRun> {
+    report
+        .time_optimal
         .iter()
         .filter(|r| r.path_of == r.name && r.feasible)
 }
@@ -76,11 +85,7 @@ pub fn time_optimal_table(report: &PendulumResults) -> Table {
         .column("times sooner", Align::Right)
         .column("peak torque $u_1$, $u_2$ [N\u{a0}m]", Align::Right)
         .column("RMSE $q_1$, $q_2$ [rad]", Align::Right);
-    for r in report
-        .time_optimal
-        .iter()
-        .filter(|r| r.path_of == r.name && r.feasible)
-    {
+    for r in timed_paths(report) {
         t.push(vec![
             label(&r.name),
             cell(r.duration, Notation::Decimals(1)),
@@ -146,18 +151,13 @@ fn limit_sweep(report: &PendulumResults) -> Option<Figure> {
 /// Figure `pendulum-time-optimal`: the fastest timing's path speed along
 /// each path (solid) and the uniform slowdown's (dashed, same colour).
 fn time_optimal(report: &PendulumResults) -> Option<Figure> {
-    let runs: Vec<_> = report
-        .time_optimal
-        .iter()
-        .filter(|r| r.path_of == r.name && r.feasible)
-        .collect();
+    let runs: Vec<_> = timed_paths(report).collect();
     let first = runs.first()?;
     let dt = report.control.control_dt;
     let s: Vec<f64> = (0..first.speed.len()).map(|k| k as f64 * dt).collect();
     let mut fig = Figure::new(
         "pendulum-time-optimal",
-        "Path speed along each path: the fastest timing within the torque limit (solid) and the \
-         uniform slowdown (dashed, same colour); 1 is the demonstration's speed",
+        "Path speed of each path's fastest timing (solid) and of its uniform slowdown (dashed)",
         "path time s [s]",
         "path speed ṡ [–]",
         s,
