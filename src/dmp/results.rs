@@ -634,6 +634,7 @@ fn tau_variant(
         .zip(&reproduction_summary.peak_acceleration)
         .map(|(a, b)| a / b)
         .collect();
+    let max_acceleration_ratio = acceleration_ratio.iter().copied().fold(0.0, f64::max);
     TauVariant {
         speeds_up: tau > reproduction_summary.tau,
         // The last compared time falls short of the horizon (by more than
@@ -643,11 +644,9 @@ fn tau_variant(
         replayed_until: tau * horizon,
         inverse_tau: 1.0 / tau,
         tau_squared: tau * tau,
-        max_acceleration_ratio: acceleration_ratio.iter().copied().fold(0.0, f64::max),
-        acceleration_scales_as_tau_squared: {
-            let ratio = acceleration_ratio.iter().copied().fold(0.0, f64::max);
-            (ratio / (tau * tau) - 1.0).abs() <= TAU_SQUARED_TOLERANCE
-        },
+        max_acceleration_ratio,
+        acceleration_scales_as_tau_squared: (max_acceleration_ratio / (tau * tau) - 1.0).abs()
+            <= TAU_SQUARED_TOLERANCE,
         max_time_scaling_rmse: time_scaling_rmse.iter().copied().fold(0.0, f64::max),
         summary,
         time_scaling_rmse,
